@@ -1,0 +1,213 @@
+"""The seam between the flight controller (``autopilot``) and the MAVLink bridge (``gcs_bridge``).
+
+Everything here is SI and in the project's frames: local **ENU** metres relative to the EKF origin
+(which is also the initial home), body **FLU**, ZYX Euler angles (phi, theta, psi) in radians with
+psi measured from East towards North. ``gcs_bridge`` converts to NED/FRD, degE7, cm, mrad.
+
+The bridge only talks to a :class:`VehicleAPI`; it never touches the plant or the controllers.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Protocol, Sequence
+
+
+class Mode(str, Enum):
+    """Flight modes; the values are ArduCopter's custom_mode numbers (via :data:`MODE_NUMBERS`)."""
+
+    STABILIZE = "STABILIZE"
+    ALT_HOLD = "ALT_HOLD"
+    AUTO = "AUTO"
+    GUIDED = "GUIDED"
+    LOITER = "LOITER"
+    RTL = "RTL"
+    LAND = "LAND"
+    BRAKE = "BRAKE"
+
+
+MODE_NUMBERS: dict[Mode, int] = {
+    Mode.STABILIZE: 0,
+    Mode.ALT_HOLD: 2,
+    Mode.AUTO: 3,
+    Mode.GUIDED: 4,
+    Mode.LOITER: 5,
+    Mode.RTL: 6,
+    Mode.LAND: 9,
+    Mode.BRAKE: 17,
+}
+MODES_BY_NUMBER: dict[int, Mode] = {v: k for k, v in MODE_NUMBERS.items()}
+
+
+class LandedState(str, Enum):
+    ON_GROUND = "ON_GROUND"
+    IN_AIR = "IN_AIR"
+    TAKEOFF = "TAKEOFF"
+    LANDING = "LANDING"
+
+
+class SystemStatus(str, Enum):
+    STANDBY = "STANDBY"   # on the ground, disarmed or idle
+    ACTIVE = "ACTIVE"     # flying
+    CRITICAL = "CRITICAL"  # a failsafe is active
+
+
+@dataclass(frozen=True)
+class Result:
+    """Outcome of a command: ``ok`` or refused with a human-readable ``reason`` (for STATUSTEXT)."""
+
+    ok: bool
+    reason: str = ""
+    # "accepted" | "denied" | "failed" | "unsupported" | "temporarily_rejected" | "in_progress"
+    code: str = "accepted"
+
+    @staticmethod
+    def accepted() -> "Result":
+        return Result(True, "", "accepted")
+
+    @staticmethod
+    def denied(reason: str) -> "Result":
+        return Result(False, reason, "denied")
+
+    @staticmethod
+    def failed(reason: str) -> "Result":
+        return Result(False, reason, "failed")
+
+    @staticmethod
+    def temporarily_rejected(reason: str) -> "Result":
+        return Result(False, reason, "temporarily_rejected")
+
+    @staticmethod
+    def unsupported(reason: str = "unsupported") -> "Result":
+        return Result(False, reason, "unsupported")
+
+
+@dataclass(frozen=True)
+class Telemetry:
+    """A snapshot of the vehicle for the bridge: estimated (what a real autopilot knows)."""
+
+    time_s: float                       # simulation time since boot
+    armed: bool
+    mode: Mode
+    landed_state: LandedState
+    system_status: SystemStatus
+    pos_enu: tuple[float, float, float]  # m, from origin
+    vel_enu: tuple[float, float, float]  # m/s
+    euler: tuple[float, float, float]    # phi, theta, psi (rad) ENU/FLU convention
+    omega_body: tuple[float, float, float]  # p, q, r (rad/s) FLU
+    accel_body: tuple[float, float, float]  # specific force, m/s^2 FLU (what an IMU reads)
+    home_enu: tuple[float, float, float]
+    battery_voltage: float               # V
+    battery_current: float               # A (drawn)
+    battery_remaining: float             # 0..1
+    battery_consumed_mah: float
+    battery_energy_wh: float
+    motor_voltages: tuple[float, float, float, float]   # V, our numbering (1 front, 2 right, 3 rear, 4 left)
+    motor_max_voltage: float             # V available (battery terminal voltage)
+    rotor_speeds: tuple[float, float, float, float]     # rad/s
+    range_down: float                    # m, downward rangefinder to ground or water (nan = out of range)
+    rangefinder_max: float               # m
+    airspeed: float                      # m/s (relative to the wind)
+    groundspeed: float                   # m/s
+    throttle: float                      # 0..1
+    sensors_healthy: dict[str, bool]     # gyro, accel, mag, baro, gps, rangefinder, battery, prearm
+    # canister (truth: it is a separate "component" whose sensors we trust)
+    load_pos_enu: tuple[float, float, float]
+    load_vel_enu: tuple[float, float, float]
+    cable_tension: float                 # N
+    swing_angle: float                   # rad from vertical
+    cable_taut: bool
+    submerged_fraction: float            # 0..1
+    fill_ml: float
+    # mission progress
+    mission_current: int                 # seq, ArduPilot numbering (0 = home)
+    mission_count: int                   # number of items including home
+    mission_state: str                   # "none" | "not_started" | "active" | "paused" | "complete"
+    sample_phase: str                    # "" or the SAMPLE item's phase name
+    failsafes: tuple[str, ...] = ()      # active failsafe names
+
+
+@dataclass(frozen=True)
+class PositionTarget:
+    """GUIDED target (SET_POSITION_TARGET_*): any field ``None`` means "not controlled"."""
+
+    pos_enu: tuple[float, float, float] | None = None
+    vel_enu: tuple[float, float, float] | None = None
+    yaw: float | None = None            # psi, rad (ENU convention)
+    yaw_rate: float | None = None       # rad/s about +Z (ENU)
+
+
+class VehicleAPI(Protocol):
+    """What ``gcs_bridge`` may call. Every method returns at once; effects show in telemetry."""
+
+    params: "object"  # autopilot.params.ParamStore
+
+    def telemetry(self) -> Telemetry: ...
+
+    def arm(self, force: bool = False) -> Result: ...
+
+    def disarm(self, force: bool = False) -> Result: ...
+
+    def set_mode(self, mode: Mode) -> Result: ...
+
+    def takeoff(self, alt_m: float) -> Result:
+        """Climb to ``alt_m`` above home (GUIDED, armed). Refused otherwise, with a reason."""
+        ...
+
+    def land(self) -> Result: ...
+
+    def rtl(self) -> Result: ...
+
+    def set_position_target(self, target: PositionTarget) -> Result:
+        """GUIDED position/velocity target; refused outside GUIDED."""
+        ...
+
+    def reposition(self, pos_enu: tuple[float, float, float], yaw: float | None = None) -> Result:
+        """MAV_CMD_DO_REPOSITION: switch to GUIDED if needed and fly to ``pos_enu``."""
+        ...
+
+    def set_speed(self, speed_mps: float) -> Result: ...
+
+    def set_home(self, pos_enu: tuple[float, float, float] | None) -> Result:
+        """None = use the current position."""
+        ...
+
+    # Missions: items as :class:`mission.items.MissionItem`; seq 0 is home (ArduPilot).
+    def check_mission(self, items: Sequence["object"]) -> Result:
+        """Validate a whole uploaded mission (before it replaces the stored one)."""
+        ...
+
+    def set_mission(self, items: Sequence["object"]) -> Result: ...
+
+    def get_mission(self) -> list: ...
+
+    def mission_start(self, first: int = 0, last: int = 0) -> Result: ...
+
+    def set_mission_current(self, seq: int) -> Result: ...
+
+    def gcs_heartbeat(self, sysid: int) -> None:
+        """A GCS heartbeat arrived (the bridge calls this; the vehicle runs the GCS failsafe)."""
+        ...
+
+    def gcs_link_lost(self) -> None:
+        """The bridge judged the GCS link lost (timeout counted in the GCS's clock, see docs)."""
+        ...
+
+    def drain_events(self) -> list["Event"]:
+        """Events since the last call, in order (status texts, mission item reached, ...)."""
+        ...
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something the bridge should tell the GCS about.
+
+    kind: "statustext" (severity 0..7 as MAV_SEVERITY, text) | "item_reached" (seq) |
+    "mission_current" (seq) | "mode" | "armed" | "disarmed"
+    """
+
+    kind: str
+    text: str = ""
+    severity: int = 6  # MAV_SEVERITY_INFO
+    seq: int = -1
+    data: dict = field(default_factory=dict)

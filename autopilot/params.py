@@ -1,0 +1,256 @@
+"""The one parameter table.
+
+Every tunable of the flight controller, the vehicle and the sampling job is a :class:`ParamDef`
+(name <= 16 characters, type, default, min, max, units, description). The code reads values from a
+:class:`ParamStore`, the MAVLink PARAM protocol (``gcs_bridge``) serves the same store, and
+``docs/parameters.md`` is generated from the same definitions (``slung-sitl params --markdown``).
+
+Sections are contributed by the modules that own them (``autopilot.control.params``,
+``mission.params``); :func:`all_params` assembles them in a fixed order so that indices are stable.
+
+Values are SI (the ``units`` column says which); ArduPilot names are used where ArduPilot has the
+concept, with ArduPilot's units where a GCS depends on them (e.g. ``RTL_ALT`` in cm).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+PARAM_TYPES = ("float", "int")
+
+
+@dataclass(frozen=True)
+class ParamDef:
+    name: str
+    type: str  # "float" or "int"
+    default: float
+    min: float
+    max: float
+    units: str
+    description: str
+
+    def __post_init__(self) -> None:
+        if not (1 <= len(self.name) <= 16):
+            raise ValueError(f"parameter name {self.name!r} must have 1..16 characters")
+        if self.type not in PARAM_TYPES:
+            raise ValueError(f"parameter {self.name}: type must be one of {PARAM_TYPES}")
+        if not (self.min <= self.default <= self.max):
+            raise ValueError(f"parameter {self.name}: default {self.default} outside [{self.min}, {self.max}]")
+
+
+class ParamError(ValueError):
+    """A parameter name or value was refused; the message says which and why."""
+
+
+def P(name, type_, default, lo, hi, units, desc) -> ParamDef:  # compact table rows
+    return ParamDef(name, type_, default, lo, hi, units, desc)
+
+
+# ArduPilot-named vehicle parameters (those a GCS looks for, and those whose concept we have).
+CORE_PARAMS: list[ParamDef] = [
+    P("SYSID_THISMAV", "int", 1, 1, 255, "", "MAVLink system id of this vehicle"),
+    P("SYSID_MYGCS", "int", 255, 1, 255, "", "System id of the ground station whose heartbeat counts for the GCS failsafe"),
+    P("FRAME_CLASS", "int", 1, 0, 15, "", "ArduCopter frame class (1 = quad)"),
+    P("FRAME_TYPE", "int", 0, 0, 18, "", "ArduCopter frame type (0 = plus)"),
+    P("WPNAV_SPEED", "float", 300, 20, 2000, "cm/s", "Horizontal speed in AUTO/GUIDED legs"),
+    P("WPNAV_SPEED_UP", "float", 150, 10, 1000, "cm/s", "Climb speed in AUTO/GUIDED"),
+    P("WPNAV_SPEED_DN", "float", 80, 10, 500, "cm/s", "Descent speed in AUTO/GUIDED"),
+    P("WPNAV_RADIUS", "float", 100, 5, 1000, "cm", "Default waypoint acceptance radius"),
+    P("WPNAV_ACCEL", "float", 150, 50, 500, "cm/s/s", "Horizontal acceleration limit of the navigator"),
+    P("LAND_SPEED", "float", 50, 20, 200, "cm/s", "Final descent speed when landing"),
+    P("LAND_SPEED_HIGH", "float", 0, 0, 500, "cm/s", "Descent speed above LAND_ALT_LOW (0 = WPNAV_SPEED_DN)"),
+    P("LAND_ALT_LOW", "float", 300, 100, 10000, "cm", "Altitude below which LAND_SPEED is used"),
+    P("RTL_ALT", "float", 1000, 200, 8000, "cm", "Return altitude above home (0 = current)"),
+    P("RTL_LOIT_TIME", "float", 2000, 0, 60000, "ms", "Time to loiter over home before landing in RTL"),
+    P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED)"),
+    P("PILOT_TKOFF_ALT", "float", 250, 0, 1000, "cm", "Default take-off altitude"),
+    P("PILOT_SPEED_UP", "float", 150, 50, 500, "cm/s", "Maximum climb rate of the pilot / takeoff"),
+    P("ANGLE_MAX", "float", 3000, 1000, 8000, "cdeg", "Maximum lean angle"),
+    P("FS_GCS_ENABLE", "int", 1, 0, 5, "", "GCS failsafe: 0 off, 1 RTL, 2 continue mission in AUTO else RTL, 5 LAND"),
+    P("FS_GCS_TIMEOUT", "float", 5, 2, 120, "s", "GCS heartbeat timeout (wall-clock seconds of the GCS)"),
+    P("FS_THR_ENABLE", "int", 0, 0, 7, "", "Throttle (RC) failsafe (no RC in SITL: kept 0)"),
+    P("BATT_MONITOR", "int", 4, 0, 30, "", "Battery monitor type (4 = analog voltage and current)"),
+    P("BATT_CAPACITY", "float", 2200, 0, 100000, "mAh", "Battery capacity"),
+    P("BATT_LOW_VOLT", "float", 10.5, 0, 100, "V", "Low-battery voltage (0 = off)"),
+    P("BATT_CRT_VOLT", "float", 10.0, 0, 100, "V", "Critical battery voltage (0 = off)"),
+    P("BATT_LOW_MAH", "float", 300, 0, 50000, "mAh", "Low-battery remaining capacity (0 = off)"),
+    P("BATT_CRT_MAH", "float", 100, 0, 50000, "mAh", "Critical remaining capacity (0 = off)"),
+    P("BATT_FS_LOW_ACT", "int", 2, 0, 5, "", "Low-battery action: 0 none, 1 LAND, 2 RTL"),
+    P("BATT_FS_CRT_ACT", "int", 1, 0, 5, "", "Critical-battery action: 0 none, 1 LAND, 2 RTL"),
+    P("BATT_ARM_VOLT", "float", 10.8, 0, 100, "V", "Minimum battery voltage to arm"),
+    P("ARMING_CHECK", "int", 1, 0, 1048575, "", "Pre-arm checks bitmask (1 = all)"),
+    P("DISARM_DELAY", "float", 10, 0, 127, "s", "Auto-disarm after this long landed with no take-off"),
+    P("FENCE_ENABLE", "int", 0, 0, 1, "", "Geofence enable"),
+    P("FENCE_ALT_MAX", "float", 60, 10, 1000, "m", "Fence maximum altitude above home"),
+    P("FENCE_RADIUS", "float", 300, 30, 10000, "m", "Fence circle radius around home"),
+    P("FENCE_ACTION", "int", 1, 0, 5, "", "Fence breach action: 0 report, 1 RTL, 2 LAND"),
+    P("SIM_SPEEDUP", "float", 1, 0, 1000, "", "Simulation speed-up factor (0 = as fast as possible)"),
+    # Calibration values QGroundControl checks before calling the vehicle set up (SITL values).
+    P("COMPASS_OFS_X", "float", 5, -400, 400, "mGauss", "Compass offset X (SITL calibration value)"),
+    P("COMPASS_OFS_Y", "float", 13, -400, 400, "mGauss", "Compass offset Y (SITL calibration value)"),
+    P("COMPASS_OFS_Z", "float", -18, -400, 400, "mGauss", "Compass offset Z (SITL calibration value)"),
+    P("COMPASS_DEV_ID", "int", 97539, 0, 16777215, "", "Compass device id (SITL)"),
+    P("COMPASS_USE", "int", 1, 0, 1, "", "Use the compass for yaw"),
+    P("INS_ACCOFFS_X", "float", 0.001, -3.5, 3.5, "m/s/s", "Accelerometer offset X (SITL calibration value)"),
+    P("INS_ACCOFFS_Y", "float", 0.001, -3.5, 3.5, "m/s/s", "Accelerometer offset Y (SITL calibration value)"),
+    P("INS_ACCOFFS_Z", "float", 0.001, -3.5, 3.5, "m/s/s", "Accelerometer offset Z (SITL calibration value)"),
+    P("INS_ACCSCAL_X", "float", 1.001, 0.8, 1.2, "", "Accelerometer scale X (SITL calibration value)"),
+    P("INS_ACCSCAL_Y", "float", 1.001, 0.8, 1.2, "", "Accelerometer scale Y (SITL calibration value)"),
+    P("INS_ACCSCAL_Z", "float", 1.001, 0.8, 1.2, "", "Accelerometer scale Z (SITL calibration value)"),
+    P("INS_ACC_ID", "int", 2753028, 0, 16777215, "", "Accelerometer device id (SITL)"),
+    P("INS_GYR_ID", "int", 2752772, 0, 16777215, "", "Gyro device id (SITL)"),
+    P("RC_SPEED", "int", 490, 50, 490, "Hz", "ESC update rate"),
+    P("MOT_PWM_MIN", "int", 1000, 0, 2000, "PWM", "PWM sent for 0 V to the motors (SERVO_OUTPUT_RAW)"),
+    P("MOT_PWM_MAX", "int", 2000, 0, 2000, "PWM", "PWM sent for full battery voltage"),
+]
+
+
+def all_params() -> list[ParamDef]:
+    """The whole table in its fixed order (core, controllers, sampling)."""
+    defs = list(CORE_PARAMS)
+    try:
+        from autopilot.control.params import CONTROL_PARAMS
+        defs += CONTROL_PARAMS
+    except ImportError:  # pragma: no cover - section not built yet
+        pass
+    try:
+        from mission.params import MISSION_PARAMS
+        defs += MISSION_PARAMS
+    except ImportError:  # pragma: no cover - section not built yet
+        pass
+    seen: set[str] = set()
+    for d in defs:
+        if d.name in seen:
+            raise ValueError(f"parameter {d.name} defined twice")
+        seen.add(d.name)
+    return defs
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (temp file in the same folder, fsync, rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=str(path.parent))
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+class ParamStore:
+    """Current values of the table, with range-checked sets and atomic persistence.
+
+    ``path`` (optional) is a JSON file ``{name: value}``; it is loaded at construction (unknown or
+    out-of-range entries are reported in ``load_warnings`` and ignored, never fatal) and rewritten
+    atomically after every successful :meth:`set`.
+    """
+
+    def __init__(self, defs: Iterable[ParamDef] | None = None, path: str | Path | None = None,
+                 overrides: dict[str, float] | None = None):
+        self.defs: list[ParamDef] = list(defs) if defs is not None else all_params()
+        self._by_name = {d.name: d for d in self.defs}
+        self._index = {d.name: i for i, d in enumerate(self.defs)}
+        self._values: dict[str, float] = {d.name: self._coerce(d, d.default) for d in self.defs}
+        self.path = Path(path) if path else None
+        self.load_warnings: list[str] = []
+        self._listeners: list = []
+        if self.path and self.path.exists():
+            self._load()
+        for k, v in (overrides or {}).items():
+            self.set(k, v, persist=False)
+
+    # -- lookup -----------------------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self.defs)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._by_name
+
+    def __getitem__(self, name: str) -> float:
+        return self._values[name]
+
+    def get(self, name: str, default=None):
+        return self._values.get(name, default)
+
+    def definition(self, name: str) -> ParamDef:
+        return self._by_name[name]
+
+    def index(self, name: str) -> int:
+        return self._index[name]
+
+    def by_index(self, i: int) -> ParamDef:
+        return self.defs[i]
+
+    def items(self):
+        return [(d.name, self._values[d.name]) for d in self.defs]
+
+    def on_change(self, fn) -> None:
+        """Register ``fn(name, value)`` called after every accepted change."""
+        self._listeners.append(fn)
+
+    # -- change -----------------------------------------------------------------------------
+    @staticmethod
+    def _coerce(d: ParamDef, value) -> float:
+        v = float(value)
+        if d.type == "int":
+            return float(int(round(v)))
+        return v
+
+    def check(self, name: str, value) -> float:
+        """Return the value that would be stored, or raise :class:`ParamError`."""
+        d = self._by_name.get(name)
+        if d is None:
+            raise ParamError(f"unknown parameter {name!r}")
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ParamError(f"{name}: value {value!r} is not a number") from None
+        if not math.isfinite(v):
+            raise ParamError(f"{name}: value {value!r} is not finite")
+        v = self._coerce(d, v)
+        if not (d.min <= v <= d.max):
+            raise ParamError(f"{name}: {v:g} outside [{d.min:g}, {d.max:g}] {d.units}".rstrip())
+        return v
+
+    def set(self, name: str, value, persist: bool = True) -> float:
+        v = self.check(name, value)
+        self._values[name] = v
+        if persist and self.path:
+            self.save()
+        for fn in self._listeners:
+            fn(name, v)
+        return v
+
+    # -- persistence ------------------------------------------------------------------------
+    def save(self) -> None:
+        if not self.path:
+            return
+        changed = {d.name: self._values[d.name] for d in self.defs}
+        atomic_write_text(self.path, json.dumps(changed, indent=1, sort_keys=True) + "\n")
+
+    def _load(self) -> None:
+        try:
+            data = json.loads(self.path.read_text(encoding="utf-8"))
+            if not isinstance(data, dict):
+                raise ValueError("top level is not an object")
+        except (OSError, ValueError) as e:
+            self.load_warnings.append(f"{self.path}: unreadable parameter file ignored ({e})")
+            return
+        for k, v in data.items():
+            try:
+                self._values[k] = self.check(k, v)
+            except ParamError as e:
+                self.load_warnings.append(f"{self.path}: {e}; kept default")

@@ -1,0 +1,54 @@
+"""``slung-sitl`` console script: one subcommand per job, each in the module that owns it.
+
+Each command module provides ``configure(parser)`` (adds its arguments; must import nothing heavy)
+and ``run(args) -> int`` (the exit status).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+COMMANDS: list[tuple[str, str, str]] = [
+    ("run", "gcs_bridge.runner", "start the emulated vehicle (MAVLink 2 over UDP/TCP)"),
+    ("demo", "slung_sitl.demo", "fly the built-in sampling mission over real UDP and report"),
+    ("plan", "mission.plan_cli", "validate a sampling-mission YAML and write .waypoints/.plan"),
+    ("experiments", "autopilot.experiments", "reproduce the thesis' chapter 4 (PID vs PD-ADRC)"),
+    ("bench", "slung_sitl.bench", "measure speed (plant, controller, stack, demo)"),
+    ("params", "slung_sitl.params_cmd", "list the parameter table (or write it as Markdown)"),
+    ("plant-demo", "physics.demo", "hover trim then a load swing, printing plant state"),
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="slung-sitl", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, modname, helptext in COMMANDS:
+        p = sub.add_parser(name, help=helptext, description=helptext)
+        try:
+            mod = importlib.import_module(modname)
+        except ImportError as e:  # a command whose module is missing says so instead of crashing
+            p.set_defaults(_missing=f"{name}: not available ({e})")
+            continue
+        mod.configure(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not args.command:
+        parser.print_help()
+        return 2
+    if getattr(args, "_missing", None):
+        print(args._missing, file=sys.stderr)
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
