@@ -58,3 +58,47 @@ class MissionItem:
 
     def with_seq(self, seq: int) -> "MissionItem":
         return replace(self, seq=seq)
+
+
+# --- helpers added by mission/ (the fields and values above are the shared contract) --------------
+
+#: Commands that carry a position (x = lat, y = lon, z = alt) the vehicle flies to.
+NAV_COMMANDS: frozenset[int] = frozenset({
+    Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_UNLIM, Cmd.NAV_LOITER_TIME, Cmd.NAV_RETURN_TO_LAUNCH,
+    Cmd.NAV_LAND, Cmd.NAV_TAKEOFF, Cmd.NAV_DELAY, Cmd.SAMPLE,
+})
+#: Frames a positional item may use (terrain and local frames are refused at upload).
+POSITION_FRAMES: frozenset[int] = frozenset({
+    Frame.GLOBAL, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT,
+})
+RELATIVE_FRAMES: frozenset[int] = frozenset({Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT})
+
+#: Lowest point of the canister below the quad's centre of mass: 0.05 m attachment + 0.25 m cable
+#: to the canister's centre + its 0.05 m radius.
+LOAD_HANG_M = 0.35
+#: Centre of the canister below the quad's centre of mass.
+LOAD_CENTRE_M = 0.30
+#: Clearance kept between the hanging canister and the ground/water in transit.
+TRANSIT_MARGIN_M = 1.0
+#: Lowest transit altitude (above home) of a SAMPLE item or a sampling plan.
+MIN_TRANSIT_ALT_M = LOAD_HANG_M + TRANSIT_MARGIN_M
+
+# Names of some common MAV_CMDs, so that a refusal can say what was refused.
+_OTHER_CMD_NAMES = {
+    18: "NAV_LOITER_TURNS", 30: "NAV_CONTINUE_AND_CHANGE_ALT", 31: "NAV_LOITER_TO_ALT",
+    82: "NAV_SPLINE_WAYPOINT", 84: "NAV_VTOL_TAKEOFF", 85: "NAV_VTOL_LAND", 92: "NAV_GUIDED_ENABLE",
+    94: "NAV_PAYLOAD_PLACE", 113: "CONDITION_CHANGE_ALT", 114: "CONDITION_DISTANCE", 115: "CONDITION_YAW",
+    176: "DO_SET_MODE", 179: "DO_SET_HOME", 181: "DO_SET_RELAY", 182: "DO_REPEAT_RELAY",
+    183: "DO_SET_SERVO", 184: "DO_REPEAT_SERVO", 189: "DO_LAND_START", 193: "DO_PAUSE_CONTINUE",
+    195: "DO_SET_ROI_LOCATION", 201: "DO_SET_ROI", 203: "DO_DIGICAM_CONTROL", 205: "DO_MOUNT_CONTROL",
+    206: "DO_SET_CAM_TRIGG_DIST", 207: "DO_FENCE_ENABLE", 211: "DO_GRIPPER", 212: "DO_AUTOTUNE_ENABLE",
+    2000: "IMAGE_START_CAPTURE", 2500: "VIDEO_START_CAPTURE", 42600: "DO_WINCH",
+}
+
+
+def command_name(command: int) -> str:
+    """``"NAV_WAYPOINT"`` for 16, ``"DO_SET_SERVO"`` for 183, ``"MAV_CMD 12345"`` for unknown numbers."""
+    try:
+        return Cmd(int(command)).name
+    except ValueError:
+        return _OTHER_CMD_NAMES.get(int(command), f"MAV_CMD {int(command)}")

@@ -1,0 +1,210 @@
+"""Upload-time validation of a mission (MISSION_COUNT ... MISSION_ACK).
+
+Anything the vehicle would not execute as written is refused *before* it replaces the stored mission,
+never skipped in flight. Each problem is an :class:`ItemError` naming the item (seq and command), the
+field and the reason, plus the MAV_MISSION_RESULT name the bridge should answer with
+(``mav_result``, a string: this package imports no MAVLink).
+
+Items use ArduPilot numbering: ``items[0]`` is home (seq 0) and is never executed; its lat/lon/alt
+(AMSL) are used for the fence checks when they are non-zero.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+from mission.items import (MIN_TRANSIT_ALT_M, NAV_COMMANDS, POSITION_FRAMES, RELATIVE_FRAMES, Cmd,
+                           MissionItem, command_name)
+
+SUPPORTED_COMMANDS: frozenset[int] = frozenset(int(c) for c in Cmd)
+
+_PARAM_RESULT = {
+    "param1": "MAV_MISSION_INVALID_PARAM1", "param2": "MAV_MISSION_INVALID_PARAM2",
+    "param3": "MAV_MISSION_INVALID_PARAM3", "param4": "MAV_MISSION_INVALID_PARAM4",
+    "x": "MAV_MISSION_INVALID_PARAM5_X", "y": "MAV_MISSION_INVALID_PARAM6_Y",
+    "z": "MAV_MISSION_INVALID_PARAM7", "command": "MAV_MISSION_UNSUPPORTED",
+    "frame": "MAV_MISSION_UNSUPPORTED_FRAME", "seq": "MAV_MISSION_INVALID_SEQUENCE",
+}
+
+
+@dataclass(frozen=True)
+class ItemError:
+    seq: int
+    command: int
+    field: str   # "command" | "frame" | "param1".."param4" | "x" | "y" | "z" | "seq" | "mission"
+    reason: str
+
+    @property
+    def mav_result(self) -> str:
+        """MAV_MISSION_RESULT enum name for the MISSION_ACK."""
+        return _PARAM_RESULT.get(self.field, "MAV_MISSION_INVALID")
+
+    @property
+    def unsupported(self) -> bool:
+        return self.field in ("command", "frame")
+
+    def __str__(self) -> str:
+        return f"item {self.seq} ({command_name(self.command)}) {self.field}: {self.reason}"
+
+
+def _sample_bounds() -> dict[str, tuple[str, float, float, str]]:
+    from mission.params import MISSION_PARAMS
+
+    by = {d.name: d for d in MISSION_PARAMS}
+    out = {}
+    for field, name in (("param1", "SAMPLE_VOLUME"), ("param2", "SAMPLE_DEPTH"),
+                        ("param3", "SAMPLE_TIME_MAX"), ("param4", "SAMPLE_RADIUS")):
+        d = by[name]
+        out[field] = (name, d.min, d.max, d.units)
+    return out
+
+
+def _finite(v: float) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
+                   liftable_ml: float | None = None, battery_voltage: float | None = None) -> list[ItemError]:
+    """All problems of ``items`` (empty list = acceptable).
+
+    ``params``: the parameter values (a ParamStore or dict); with ``FENCE_ENABLE`` = 1 the items are
+    checked against ``FENCE_ALT_MAX`` and ``FENCE_RADIUS`` around the home item. ``liftable_ml``
+    (optional): the fill the vehicle can lift now (at ``battery_voltage``); SAMPLE volumes above it are
+    refused.
+    """
+    params = params if params is not None else {}
+    errs: list[ItemError] = []
+    n = len(items)
+    home = items[0] if n else None
+    home_known = home is not None and (home.x != 0.0 or home.y != 0.0)
+    fence_on = int(params.get("FENCE_ENABLE", 0) or 0) == 1
+    fence_alt = float(params.get("FENCE_ALT_MAX", 60.0))
+    fence_r = float(params.get("FENCE_RADIUS", 300.0))
+    bounds = _sample_bounds()
+
+    def err(it: MissionItem, field: str, reason: str) -> None:
+        errs.append(ItemError(it.seq, int(it.command), field, reason))
+
+    for i, it in enumerate(items):
+        if it.seq != i:
+            err(it, "seq", f"sequence number {it.seq} at position {i}")
+            continue
+        if i == 0:
+            continue  # home: stored, never executed
+        if it.mission_type != 0:
+            err(it, "mission", f"mission_type {it.mission_type} item in a mission (fence/rally go separately)")
+            continue
+        cmd = int(it.command)
+        if cmd not in SUPPORTED_COMMANDS:
+            err(it, "command", f"{command_name(cmd)} is not supported by this vehicle")
+            continue
+        for f in ("param1", "param2", "param3", "param4", "x", "y", "z"):
+            v = getattr(it, f)
+            if isinstance(v, float) and math.isinf(v):
+                err(it, f, "is infinite")
+        is_nav = cmd in NAV_COMMANDS and cmd not in (Cmd.NAV_DELAY, Cmd.NAV_RETURN_TO_LAUNCH)
+        if is_nav:
+            if int(it.frame) not in POSITION_FRAMES:
+                err(it, "frame", f"frame {int(it.frame)} is not supported (use 3 GLOBAL_RELATIVE_ALT or 0 GLOBAL)")
+                continue
+            if not (_finite(it.x) and -90.0 <= it.x <= 90.0):
+                err(it, "x", f"latitude {it.x} outside [-90, 90]")
+            if not (_finite(it.y) and -180.0 <= it.y <= 180.0):
+                err(it, "y", f"longitude {it.y} outside [-180, 180]")
+            if not _finite(it.z):
+                err(it, "z", "altitude is not a number")
+                continue
+            rel = None
+            if int(it.frame) in RELATIVE_FRAMES:
+                rel = it.z
+            elif home_known:
+                rel = it.z - home.z
+            if cmd == Cmd.NAV_TAKEOFF and rel is not None and rel <= 0.0:
+                err(it, "z", f"take-off altitude {rel:g} m above home must be > 0")
+            if cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM) and rel is not None \
+                    and rel < 0.0:
+                err(it, "z", f"altitude {rel:g} m is below home")
+            if cmd == Cmd.SAMPLE and rel is not None and rel < MIN_TRANSIT_ALT_M:
+                err(it, "z", f"transit altitude {rel:g} m is below {MIN_TRANSIT_ALT_M:g} m "
+                             f"(canister hangs 0.35 m below the quad + 1 m clearance)")
+            if fence_on and rel is not None and rel > fence_alt:
+                err(it, "z", f"altitude {rel:g} m above home exceeds FENCE_ALT_MAX {fence_alt:g} m")
+            if fence_on and home_known and (it.x != 0.0 or it.y != 0.0) and _finite(it.x) and _finite(it.y):
+                d = _ground_distance(home.x, home.y, it.x, it.y)
+                if d > fence_r:
+                    err(it, "x", f"position {d:.0f} m from home is outside FENCE_RADIUS {fence_r:g} m")
+        if cmd == Cmd.NAV_WAYPOINT:
+            if not (_finite(it.param1) and 0.0 <= it.param1 <= 3600.0):
+                err(it, "param1", f"hold time {it.param1} s outside [0, 3600]")
+            if not (_finite(it.param2) and 0.0 <= it.param2 <= 100.0):
+                err(it, "param2", f"acceptance radius {it.param2} m outside [0, 100]")
+        elif cmd == Cmd.NAV_LOITER_TIME:
+            if not (_finite(it.param1) and 0.0 <= it.param1 <= 86400.0):
+                err(it, "param1", f"loiter time {it.param1} s outside [0, 86400]")
+        elif cmd == Cmd.NAV_DELAY:
+            if _finite(it.param1) and it.param1 < 0:
+                err(it, "param1", "time-of-day delays (param1 = -1) need a UTC clock; give seconds in param1")
+            elif not (_finite(it.param1) and it.param1 <= 86400.0):
+                err(it, "param1", f"delay {it.param1} s outside [0, 86400]")
+        elif cmd == Cmd.CONDITION_DELAY:
+            if not (_finite(it.param1) and 0.0 <= it.param1 <= 86400.0):
+                err(it, "param1", f"delay {it.param1} s outside [0, 86400]")
+        elif cmd == Cmd.DO_CHANGE_SPEED:
+            if not (_finite(it.param1) and int(it.param1) == it.param1 and 0 <= it.param1 <= 3):
+                err(it, "param1", f"speed type {it.param1} must be 0 (air), 1 (ground), 2 (climb) or 3 (descent)")
+            if not (_finite(it.param2) and (0.0 < it.param2 <= 20.0 or it.param2 in (-1.0, -2.0))):
+                err(it, "param2", f"speed {it.param2} m/s must be in (0, 20], -1 (no change) or -2 (default)")
+        elif cmd == Cmd.DO_JUMP:
+            tgt, count = it.param1, it.param2
+            if not (_finite(tgt) and int(tgt) == tgt and 1 <= tgt < n):
+                err(it, "param1", f"jump target {tgt} is not an item of this mission (1..{n - 1})")
+            elif int(tgt) == i:
+                err(it, "param1", "jumps to itself")
+            elif not (_finite(count) and int(count) == count and count >= -1):
+                err(it, "param2", f"repeat count {count} must be an integer >= -1 (-1 = forever)")
+            else:
+                lo, hi = sorted((int(tgt), i))
+                body = [items[k] for k in range(lo, hi + (0 if int(tgt) < i else 1))]
+                if int(tgt) < i and not any(int(b.command) in NAV_COMMANDS for b in body):
+                    err(it, "param1", f"loop {int(tgt)}..{i} contains no navigation item")
+        elif cmd == Cmd.SAMPLE:
+            for field, (pname, lo, hi, units) in bounds.items():
+                v = getattr(it, field)
+                if not _finite(v) or (v != 0.0 and not (lo <= v <= hi)):
+                    err(it, field, f"{v} {units} outside [{lo:g}, {hi:g}] (0 = {pname})")
+            vol = it.param1 if it.param1 > 0 else float(params.get("SAMPLE_VOLUME", 250.0))
+            if liftable_ml is not None and _finite(liftable_ml) and vol > liftable_ml:
+                at = f" at {battery_voltage:.1f} V" if battery_voltage is not None else ""
+                err(it, "param1", f"volume {vol:g} mL exceeds the {liftable_ml:.0f} mL the vehicle can lift{at}")
+    return errs
+
+
+def validate_items(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
+                   liftable_ml: float | None = None, battery_voltage: float | None = None) -> list[str]:
+    """The problems of :func:`mission_errors` as messages ("item 3 (DO_SET_SERVO) command: ...")."""
+    return [str(e) for e in mission_errors(items, params, liftable_ml, battery_voltage)]
+
+
+def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
+                  liftable_ml: float | None = None, battery_voltage: float | None = None):
+    """A :class:`autopilot.interface.Result` for ``VehicleAPI.check_mission``: accepted, or refused with
+    the first problem as the reason (code ``"unsupported"`` for an unknown command or frame, else
+    ``"denied"``)."""
+    from autopilot.interface import Result
+
+    errs = mission_errors(items, params, liftable_ml, battery_voltage)
+    if not errs:
+        return Result.accepted()
+    e = errs[0]
+    more = f" (+{len(errs) - 1} more)" if len(errs) > 1 else ""
+    return Result.unsupported(str(e) + more) if e.unsupported else Result.denied(str(e) + more)
+
+
+def _ground_distance(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
+    """Great-circle distance, m (haversine; plenty for fence radii)."""
+    r = 6371008.8
+    p1, p2 = math.radians(lat1), math.radians(lat2)
+    dp, dl = p2 - p1, math.radians(lon2 - lon1)
+    a = math.sin(dp / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
+    return 2 * r * math.asin(min(1.0, math.sqrt(a)))
