@@ -1,0 +1,1 @@
+"""Flight controllers behind one interface (cascade PID, PD-ADRC)."""

@@ -1,0 +1,176 @@
+"""The plant's surroundings: wind, water bodies and their current, and the band-limited white noise
+on the angular accelerations (seed §4.3). Presets ``calm`` and ``thesis`` (chapter 4).
+
+Fluid laws follow chapter 4: speed and azimuth are constants plus up to three sines; the polar angle
+is constant. Angles: ``polar`` from +Z (90 deg = horizontal), ``azimuth`` from +X (East) towards +Y
+(North); the vector is where the fluid goes (ERRATA 19). The thesis' wind (theta = 45 deg) read this
+way has a 2.47 m/s upward component; we keep that reading (documented in docs/physics.md).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from physics import layout as Lx
+from physics.params import PlantConfigError
+
+
+@dataclass(frozen=True)
+class FluidLaw:
+    """u(t) = speed + sum A sin(w t + phase); az(t) likewise (deg); polar constant (deg)."""
+
+    speed: float = 0.0
+    speed_sines: tuple[tuple[float, float, float], ...] = ()   # (amplitude m/s, omega rad/s, phase rad)
+    azimuth_deg: float = 0.0
+    azimuth_sines: tuple[tuple[float, float, float], ...] = ()  # (amplitude deg, omega rad/s, phase rad)
+    polar_deg: float = 90.0
+    t_on: float = 0.0  # s; zero before
+
+    def pack(self) -> np.ndarray:
+        v = np.zeros(Lx.LAW_LEN)
+        v[0] = self.t_on
+        v[1] = self.speed
+        for k, (a, w, ph) in enumerate(self.speed_sines[:3]):
+            v[2 + 3 * k: 5 + 3 * k] = (a, w, ph)
+        v[11] = math.radians(self.azimuth_deg)
+        for k, (a, w, ph) in enumerate(self.azimuth_sines[:3]):
+            v[12 + 3 * k: 15 + 3 * k] = (math.radians(a), w, ph)
+        v[21] = math.radians(self.polar_deg)
+        return v
+
+    def velocity(self, t: float) -> np.ndarray:
+        """Fluid velocity (ENU, m/s) at time t."""
+        from physics.kernel import fluid_velocity
+
+        out = np.zeros(3)
+        fluid_velocity(self.pack(), 0, float(t), out)
+        return out
+
+
+THESIS_WIND = FluidLaw(speed=3.5, speed_sines=((0.01, 0.04, 0.0), (0.08, 0.1, 0.0)),
+                       azimuth_deg=30.0, azimuth_sines=((5.0, 1.0, 0.0), (3.0, 0.03, 0.0)), polar_deg=45.0)
+THESIS_CURRENT = FluidLaw(speed=0.7, speed_sines=((0.01, 3.0, 0.0), (0.08, 0.1, 0.0)),
+                          azimuth_deg=30.0, azimuth_sines=((5.0, 0.05, 0.0), (3.0, 0.1, 0.0)), polar_deg=90.0)
+
+
+@dataclass(frozen=True)
+class WaterBody:
+    """A region (polygon in local ENU x/y, m) filled with water up to ``surface_z`` (m, ENU)."""
+
+    name: str
+    polygon: tuple[tuple[float, float], ...]
+    surface_z: float
+    bottom_z: float
+
+    def contains(self, x: float, y: float) -> bool:
+        from physics.kernel import water_at
+
+        poly, start, surf, bot = _pack_water([self])
+        return water_at(float(x), float(y), poly, start, surf, bot) >= 0
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Band-limited white noise on the three angular accelerations (seed §4.3, ERRATA 21):
+    a held sample every ``sample_time`` s with standard deviation sqrt(power / sample_time) rad/s^2."""
+
+    power: float = 0.0
+    sample_time: float = 0.1
+
+    @property
+    def sigma(self) -> float:
+        return math.sqrt(self.power / self.sample_time) if self.power > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class Environment:
+    wind: FluidLaw = field(default_factory=FluidLaw)
+    current: FluidLaw = field(default_factory=FluidLaw)
+    water: tuple[WaterBody, ...] = ()
+    noise: Noise = field(default_factory=Noise)
+
+    @classmethod
+    def preset(cls, name: str, water: Sequence[WaterBody] = ()) -> "Environment":
+        if name == "calm":
+            return cls(water=tuple(water))
+        if name == "thesis":
+            return cls(wind=THESIS_WIND, current=THESIS_CURRENT, water=tuple(water))
+        raise PlantConfigError(f"unknown environment preset {name!r} (known: calm, thesis)")
+
+    def with_water(self, water: Sequence[WaterBody]) -> "Environment":
+        return replace(self, water=tuple(water))
+
+    def pack(self):
+        env = np.concatenate([self.wind.pack(), self.current.pack()])
+        return (env,) + _pack_water(self.water)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any] | None, source: str = "<dict>",
+                  water: Sequence[WaterBody] = ()) -> "Environment":
+        """``{preset: calm|thesis, wind: {...}, current: {...}, noise: {power, sample_time}}``."""
+        data = dict(data or {})
+        known = {"preset", "wind", "current", "noise"}
+        for k in data:
+            if k not in known:
+                raise PlantConfigError(f"{source}: unknown key 'environment.{k}' (known: {', '.join(sorted(known))})")
+        env = cls.preset(str(data.get("preset", "calm")), water)
+        if "wind" in data:
+            env = replace(env, wind=_law(data["wind"], env.wind, f"{source}: environment.wind"))
+        if "current" in data:
+            env = replace(env, current=_law(data["current"], env.current, f"{source}: environment.current"))
+        if "noise" in data:
+            nd = data["noise"] or {}
+            if not isinstance(nd, dict) or set(nd) - {"power", "sample_time"}:
+                raise PlantConfigError(f"{source}: environment.noise takes power and sample_time")
+            power = _num(nd.get("power", 0.0), f"{source}: environment.noise.power", 0.0, 10.0)
+            ts = _num(nd.get("sample_time", 0.1), f"{source}: environment.noise.sample_time", 1e-4, 10.0)
+            env = replace(env, noise=Noise(power, ts))
+        return env
+
+
+def _num(v, where, lo, hi) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise PlantConfigError(f"{where} must be a number, got {v!r}")
+    if not (lo <= float(v) <= hi):
+        raise PlantConfigError(f"{where} = {v!r} is out of range [{lo:g}, {hi:g}]")
+    return float(v)
+
+
+def _law(d, base: FluidLaw, where: str) -> FluidLaw:
+    if not isinstance(d, dict):
+        raise PlantConfigError(f"{where} must be a mapping")
+    allowed = {"speed", "speed_sines", "azimuth_deg", "azimuth_sines", "polar_deg", "t_on"}
+    for k in d:
+        if k not in allowed:
+            raise PlantConfigError(f"{where}: unknown key '{k}' (known: {', '.join(sorted(allowed))})")
+    kw: dict[str, Any] = {}
+    for k in ("speed", "azimuth_deg", "polar_deg", "t_on"):
+        if k in d:
+            kw[k] = _num(d[k], f"{where}.{k}", -1e4 if k != "speed" else 0.0, 1e4)
+    for k in ("speed_sines", "azimuth_sines"):
+        if k in d:
+            rows = d[k] or []
+            if not isinstance(rows, list) or len(rows) > 3 or any(
+                    not isinstance(r, (list, tuple)) or len(r) != 3 for r in rows):
+                raise PlantConfigError(f"{where}.{k} must be a list of at most 3 [amplitude, omega, phase]")
+            kw[k] = tuple(tuple(_num(x, f"{where}.{k}", -1e4, 1e4) for x in r) for r in rows)
+    return replace(base, **kw)
+
+
+def _pack_water(water: Sequence[WaterBody]):
+    pts = [pt for w in water for pt in w.polygon]
+    poly = np.array(pts, dtype=np.float64).reshape(-1, 2) if pts else np.zeros((0, 2))
+    start = np.zeros(len(water) + 1, dtype=np.int64)
+    for i, w in enumerate(water):
+        start[i + 1] = start[i] + len(w.polygon)
+    surf = np.array([w.surface_z for w in water], dtype=np.float64)
+    bot = np.array([w.bottom_z for w in water], dtype=np.float64)
+    return poly, start, surf, bot
+
+
+def box_water(x0: float, x1: float, y0: float, y1: float, surface_z: float, bottom_z: float,
+              name: str = "pool") -> WaterBody:
+    return WaterBody(name, ((x0, y0), (x1, y0), (x1, y1), (x0, y1)), surface_z, bottom_z)

@@ -1,0 +1,545 @@
+"""Numerical kernel of the plant: derivatives and the fixed-step RK4 with its hybrid events.
+
+Compiled with numba (``cache=True``): pure functions of flat arrays. The layouts are in
+``physics.layout``; the public, named API is ``physics.plant.Plant``. Equations: ERRATA §2
+(Newton-Euler form of the seed's (1.7)-(1.13) and chapter 2, with the closed-form cable tension).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from physics.layout import (
+    A_BUOY, A_GROUND, A_IBAT, A_IMOT, A_LIFT, A_LOADFH, A_LOADGND, A_SF, A_SUBFRAC, A_SURF,
+    A_TENSION, A_U1, A_VBUS, A_VM, CHG, EUL, FILL, LANDED, LAW_LEN, LPOS, LREST, LVEL, NAUX, NRG,
+    NX, OMG, POS, ROT, TAUT, VEL, E_CUR, E_WIND,
+    P_A_INLET, P_ADDED_MASS, P_B, P_CAP_C, P_CD_INLET, P_CD_LOAD, P_CD_LOAD_AIR, P_CELLS, P_D,
+    P_ETA, P_G, P_GROUND_Z, P_GYRO, P_H_LEG, P_HOLD_ATT, P_HOLD_QUAD, P_IXX, P_IYY, P_IZZ,
+    P_JTP, P_K_AIR, P_K_GND, P_KE, P_KM, P_L_ARM, P_L_CABLE, P_M, P_M_SHELL, P_MU_GND, P_NG,
+    P_R_INT, P_R_LOAD, P_R_PEN, P_RHO_AIR, P_RHO_W, P_RM, P_ROTOR_REACTION, P_V_INT,
+)
+
+# LiPo open-circuit voltage per cell against state of charge (typical discharge curve).
+_SOC = np.array([0.0, 0.05, 0.10, 0.20, 0.40, 0.60, 0.80, 0.90, 1.00])
+_OCV = np.array([3.27, 3.61, 3.69, 3.73, 3.80, 3.87, 3.99, 4.07, 4.20])
+
+
+@njit(cache=True)
+def rotation(phi, th, psi, R):
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
+    R[0, 0] = cp * ct
+    R[0, 1] = cp * st * sf - sp * cf
+    R[0, 2] = cp * st * cf + sp * sf
+    R[1, 0] = sp * ct
+    R[1, 1] = sp * st * sf + cp * cf
+    R[1, 2] = sp * st * cf - cp * sf
+    R[2, 0] = -st
+    R[2, 1] = ct * sf
+    R[2, 2] = ct * cf
+
+
+@njit(cache=True)
+def ocv(soc, cells):
+    s = min(max(soc, 0.0), 1.0)
+    for i in range(1, _SOC.shape[0]):
+        if s <= _SOC[i]:
+            f = (s - _SOC[i - 1]) / (_SOC[i] - _SOC[i - 1])
+            return cells * (_OCV[i - 1] + f * (_OCV[i] - _OCV[i - 1]))
+    return cells * _OCV[-1]
+
+
+@njit(cache=True)
+def fluid_velocity(env, off, t, out):
+    """Chapter-4 law: speed and azimuth as constants plus three sines, polar angle constant.
+
+    theta is the polar angle from +Z (ERRATA 19), phi the azimuth from +X (East) towards +Y; the
+    vector is the velocity of the fluid (blowing *to*). Zero before ``t_on``."""
+    if t < env[off]:
+        out[0] = 0.0
+        out[1] = 0.0
+        out[2] = 0.0
+        return
+    u = env[off + 1]
+    for k in range(3):
+        j = off + 2 + 3 * k
+        u += env[j] * math.sin(env[j + 1] * t + env[j + 2])
+    az = env[off + 11]
+    for k in range(3):
+        j = off + 12 + 3 * k
+        az += env[j] * math.sin(env[j + 1] * t + env[j + 2])
+    pol = env[off + 21]
+    sp = math.sin(pol)
+    out[0] = u * sp * math.cos(az)
+    out[1] = u * sp * math.sin(az)
+    out[2] = u * math.cos(pol)
+
+
+@njit(cache=True)
+def water_at(x, y, wpoly, wstart, wsurf, wbot):
+    """Index of the water body containing (x, y), or -1 (even-odd point-in-polygon)."""
+    nb = wsurf.shape[0]
+    for b in range(nb):
+        i0 = wstart[b]
+        i1 = wstart[b + 1]
+        inside = False
+        j = i1 - 1
+        for i in range(i0, i1):
+            xi, yi = wpoly[i, 0], wpoly[i, 1]
+            xj, yj = wpoly[j, 0], wpoly[j, 1]
+            if (yi > y) != (yj > y):
+                xc = xi + (y - yi) * (xj - xi) / (yj - yi)
+                if x < xc:
+                    inside = not inside
+            j = i
+        if inside:
+            return b
+    return -1
+
+
+@njit(cache=True)
+def cap_volume(h, r):
+    """Volume of a spherical cap of height h (0..2r) of a sphere of radius r."""
+    if h <= 0.0:
+        return 0.0
+    if h >= 2.0 * r:
+        return 4.0 / 3.0 * math.pi * r ** 3
+    return math.pi * h * h * (3.0 * r - h) / 3.0
+
+
+@njit(cache=True)
+def cap_height(v, r):
+    """Inverse of :func:`cap_volume` (closed form)."""
+    vs = 4.0 / 3.0 * math.pi * r ** 3
+    f = min(max(v / vs, 0.0), 1.0)
+    return r * (1.0 - 2.0 * math.cos((math.acos(1.0 - 2.0 * f) + math.pi) / 3.0))
+
+
+@njit(cache=True)
+def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
+    """dx = f(t, x, V). ``aux`` receives tension, bus voltage, currents, ... (layout.A_*)."""
+    for i in range(NX):
+        dx[i] = 0.0
+    g = p[P_G]
+    M = p[P_M]
+    Ixx, Iyy, Izz = p[P_IXX], p[P_IYY], p[P_IZZ]
+    b, d, l = p[P_B], p[P_D], p[P_L_ARM]
+    jtp = p[P_JTP]
+    L = p[P_L_CABLE]
+    rpen = p[P_R_PEN]
+    r = p[P_R_LOAD]
+    rho_w = p[P_RHO_W]
+    hold_quad = p[P_HOLD_QUAD] > 0.5 or x[LANDED] > 0.5
+    hold_att = hold_quad or p[P_HOLD_ATT] > 0.5
+
+    phi, th, psi = x[EUL], x[EUL + 1], x[EUL + 2]
+    pr, qr, rr = x[OMG], x[OMG + 1], x[OMG + 2]
+    R = np.empty((3, 3))
+    rotation(phi, th, psi, R)
+
+    # ---- battery and motors (1.13) ----------------------------------------------------------
+    cells = p[P_CELLS]
+    soc = 1.0 - x[CHG] / p[P_CAP_C]
+    e0 = ocv(soc, cells)
+    ke, km, eta, ng, rm = p[P_KE], p[P_KM], p[P_ETA], p[P_NG], p[P_RM]
+    pwr = 0.0
+    for i in range(4):
+        vi = min(max(V[i], 0.0), e0)
+        im = (vi - ke * ng * x[ROT + i]) / rm
+        if im > 0.0:
+            pwr += vi * im
+    rint = p[P_R_INT]
+    disc = e0 * e0 - 4.0 * rint * pwr
+    vbus = 0.5 * (e0 + math.sqrt(disc)) if disc > 0.0 else 0.5 * e0
+    pwr = 0.0
+    om2 = np.empty(4)
+    domr = 0.0
+    for i in range(4):
+        vi = min(max(V[i], 0.0), vbus)
+        om = x[ROT + i]
+        im = (vi - ke * ng * om) / rm
+        aux[A_VM + i] = vi
+        aux[A_IMOT + i] = im
+        if im > 0.0:
+            pwr += vi * im
+        dom = (-(ke * km * eta * ng * ng / rm) * om - d * om * om + (km * eta * ng / rm) * vi) / jtp
+        if om <= 0.0 and dom < 0.0:
+            dom = 0.0
+        dx[ROT + i] = dom
+        om2[i] = om * om
+        sgn = 1.0 if (i % 2 == 0) else -1.0
+        domr += sgn * dom
+    ibat = pwr / vbus if vbus > 0.0 else 0.0
+    dx[CHG] = ibat
+    dx[NRG] = pwr
+    aux[A_VBUS] = vbus
+    aux[A_IBAT] = ibat
+    omr = x[ROT] - x[ROT + 1] + x[ROT + 2] - x[ROT + 3]
+
+    U1 = b * (om2[0] + om2[1] + om2[2] + om2[3])
+    U2 = l * b * (om2[3] - om2[1])
+    U3 = l * b * (om2[2] - om2[0])
+    U4 = d * (-om2[0] + om2[1] - om2[2] + om2[3])
+    aux[A_U1] = U1
+
+    # ---- quad forces (world) and torques (body) without the cable ---------------------------
+    wind = np.empty(3)
+    fluid_velocity(env, E_WIND, t, wind)
+    Fq = np.empty(3)
+    for k in range(3):
+        Fq[k] = U1 * R[k, 2]
+    Fq[2] -= M * g
+    kair = p[P_K_AIR]
+    rx, ry, rz = wind[0] - x[VEL], wind[1] - x[VEL + 1], wind[2] - x[VEL + 2]
+    rn = math.sqrt(rx * rx + ry * ry + rz * rz)
+    Fq[0] += kair * rn * rx
+    Fq[1] += kair * rn * ry
+    Fq[2] += kair * rn * rz
+    aux[A_LIFT] = Fq[2] + M * g  # upward force besides gravity and the ground (cable added below)
+
+    gyro = p[P_GYRO]
+    tq0 = (Iyy - Izz) * qr * rr + gyro * jtp * omr * (-qr) + U2
+    tq1 = (Izz - Ixx) * pr * rr + gyro * jtp * omr * pr + U3
+    tq2 = (Ixx - Iyy) * pr * qr + U4 - p[P_ROTOR_REACTION] * jtp * domr
+
+    # accelerations with T = 0
+    if hold_quad:
+        aq = np.zeros(3)
+        wd = np.zeros(3)
+    else:
+        aq = Fq / M
+        wd = np.empty(3)
+        wd[0] = tq0 / Ixx + noise[0]
+        wd[1] = tq1 / Iyy + noise[1]
+        wd[2] = tq2 / Izz + noise[2]
+        if hold_att:
+            wd[0] = 0.0
+            wd[1] = 0.0
+            wd[2] = 0.0
+
+    # ---- load -------------------------------------------------------------------------------
+    mass = p[P_M_SHELL] + rho_w * x[FILL]
+    xp0, xp1, xp2 = x[LPOS], x[LPOS + 1], x[LPOS + 2]
+    vp0, vp1, vp2 = x[LVEL], x[LVEL + 1], x[LVEL + 2]
+    wb = water_at(xp0, xp1, wpoly, wstart, wsurf, wbot)
+    if wb >= 0:
+        zs = wsurf[wb]
+        zg_load = wbot[wb]
+        aux[A_SURF] = zs
+    else:
+        zs = -1e30
+        zg_load = p[P_GROUND_Z]
+        aux[A_SURF] = np.nan
+    h = min(max(zs - (xp2 - r), 0.0), 2.0 * r)
+    vsub = cap_volume(h, r)
+    vtot = 4.0 / 3.0 * math.pi * r ** 3
+    frac = vsub / vtot
+    aux[A_SUBFRAC] = frac
+    buoy = rho_w * g * vsub
+    aux[A_BUOY] = buoy
+    madd = p[P_ADDED_MASS] * 0.5 * rho_w * vsub
+    meff = mass + madd
+    Fp = np.zeros(3)
+    Fp[2] = buoy - mass * g
+    # water drag (4.1) on the wetted part, relative to the current
+    if h > 0.0:
+        cur = np.empty(3)
+        fluid_velocity(env, E_CUR, t, cur)
+        ux, uy, uz = cur[0] - vp0, cur[1] - vp1, cur[2] - vp2
+        un = math.sqrt(ux * ux + uy * uy + uz * uz)
+        hh = min(h, 2.0 * r)
+        c = (r - hh) / r
+        c = min(max(c, -1.0), 1.0)
+        a_side = r * r * math.acos(c) - (r - hh) * math.sqrt(max(2.0 * r * hh - hh * hh, 0.0))
+        a_top = math.pi * r * r if hh >= r else math.pi * (2.0 * r * hh - hh * hh)
+        kw = 0.5 * p[P_CD_LOAD] * rho_w * un
+        Fp[0] += kw * a_side * ux
+        Fp[1] += kw * a_side * uy
+        Fp[2] += kw * a_top * uz
+    # air drag on the dry part, relative to the wind
+    ax_, ay_, az_ = wind[0] - vp0, wind[1] - vp1, wind[2] - vp2
+    an = math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_)
+    ka = 0.5 * p[P_CD_LOAD_AIR] * p[P_RHO_AIR] * math.pi * r * r * (1.0 - frac) * an
+    Fp[0] += ka * ax_
+    Fp[1] += ka * ay_
+    Fp[2] += ka * az_
+    aux[A_LOADFH] = math.sqrt(Fp[0] * Fp[0] + Fp[1] * Fp[1])
+    # ground under the canister: stiff penalty spring-damper, Coulomb friction (viscous regularised)
+    pen = zg_load - (xp2 - r)
+    fn = 0.0
+    if pen > 0.0:
+        kg = p[P_K_GND]
+        fn = kg * pen - 2.0 * math.sqrt(kg * meff) * vp2
+        if fn < 0.0:
+            fn = 0.0
+        Fp[2] += fn
+        mu = p[P_MU_GND]
+        vh = math.sqrt(vp0 * vp0 + vp1 * vp1)
+        if vh > 1e-12:
+            ff = min(mu * fn, 20.0 * mass * vh)
+            Fp[0] -= ff * vp0 / vh
+            Fp[1] -= ff * vp1 / vh
+    aux[A_LOADGND] = fn
+    ap = Fp / meff
+    if x[LREST] > 0.5:  # held by static friction (step-level latch)
+        ap[0] = 0.0
+        ap[1] = 0.0
+
+    # ---- cable: closed-form tension (ERRATA §2) ---------------------------------------------
+    sB2 = -rpen  # s_B = [0, 0, -r_pen]
+    att = np.empty(3)
+    for k in range(3):
+        att[k] = x[POS + k] + R[k, 2] * sB2
+    dvec = np.empty(3)
+    dvec[0] = xp0 - att[0]
+    dvec[1] = xp1 - att[1]
+    dvec[2] = xp2 - att[2]
+    dist = math.sqrt(dvec[0] ** 2 + dvec[1] ** 2 + dvec[2] ** 2)
+    # w x s_B  (body)
+    wxs0 = qr * sB2
+    wxs1 = -pr * sB2
+    wxs2 = 0.0
+    vatt = np.empty(3)
+    for k in range(3):
+        vatt[k] = x[VEL + k] + R[k, 0] * wxs0 + R[k, 1] * wxs1 + R[k, 2] * wxs2
+    ddot = np.empty(3)
+    ddot[0] = vp0 - vatt[0]
+    ddot[1] = vp1 - vatt[1]
+    ddot[2] = vp2 - vatt[2]
+    T = 0.0
+    n = np.zeros(3)
+    if x[TAUT] > 0.5 and dist > 1e-9:
+        for k in range(3):
+            n[k] = dvec[k] / dist
+        # attachment acceleration with T = 0: aq + R (wd x s_B + w x (w x s_B))
+        c0 = wd[1] * sB2 + (qr * wxs2 - rr * wxs1)
+        c1 = -wd[0] * sB2 + (rr * wxs0 - pr * wxs2)
+        c2 = 0.0 + (pr * wxs1 - qr * wxs0)
+        nd0 = 0.0
+        for k in range(3):
+            aatt = aq[k] + R[k, 0] * c0 + R[k, 1] * c1 + R[k, 2] * c2
+            nd0 += n[k] * (ap[k] - aatt)
+        vd2 = ddot[0] ** 2 + ddot[1] ** 2 + ddot[2] ** 2
+        # body-frame n and s_B x n_B
+        nb0 = R[0, 0] * n[0] + R[1, 0] * n[1] + R[2, 0] * n[2]
+        nb1 = R[0, 1] * n[0] + R[1, 1] * n[1] + R[2, 1] * n[2]
+        sxn0 = -sB2 * nb1
+        sxn1 = sB2 * nb0
+        denom = 1.0 / meff
+        if not hold_quad:
+            denom += 1.0 / M
+            if not hold_att:
+                denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
+        T = (nd0 + vd2 / dist) / denom
+        for k in range(3):
+            ap[k] -= T * n[k] / meff
+        if not hold_quad:
+            for k in range(3):
+                aq[k] += T * n[k] / M
+            if not hold_att:
+                wd[0] += T * sxn0 / Ixx
+                wd[1] += T * sxn1 / Iyy
+        aux[A_LIFT] += T * n[2]
+    aux[A_TENSION] = T
+
+    # ---- assemble ---------------------------------------------------------------------------
+    if not hold_quad:
+        for k in range(3):
+            dx[POS + k] = x[VEL + k]
+            dx[VEL + k] = aq[k]
+        # Euler-angle rates: Theta_dot = T_Theta w
+        cf, sf = math.cos(phi), math.sin(phi)
+        ct = math.cos(th)
+        tt = math.tan(th)
+        dx[EUL] = pr + sf * tt * qr + cf * tt * rr
+        dx[EUL + 1] = cf * qr - sf * rr
+        dx[EUL + 2] = (sf * qr + cf * rr) / ct
+        for k in range(3):
+            dx[OMG + k] = wd[k]
+    for k in range(3):
+        dx[LPOS + k] = x[LVEL + k]
+        dx[LVEL + k] = ap[k]
+    if x[LREST] > 0.5:
+        dx[LPOS] = 0.0
+        dx[LPOS + 1] = 0.0
+
+    # specific force (accelerometer) in body axes: R^T (a - g)
+    sf0 = aq[0]
+    sf1 = aq[1]
+    sf2 = aq[2] + g
+    if hold_quad:
+        sf0 = 0.0
+        sf1 = 0.0
+        sf2 = g
+    aux[A_SF] = R[0, 0] * sf0 + R[1, 0] * sf1 + R[2, 0] * sf2
+    aux[A_SF + 1] = R[0, 1] * sf0 + R[1, 1] * sf1 + R[2, 1] * sf2
+    aux[A_SF + 2] = R[0, 2] * sf0 + R[1, 2] * sf1 + R[2, 2] * sf2
+
+    # ---- canister fill: orifice law through the bottom inlet ------------------------------------
+    vint = p[P_V_INT]
+    head_out = zs - (xp2 - r)  # depth of the inlet below the surface
+    if head_out > 0.0 and x[FILL] < vint:
+        h_in = cap_height(x[FILL], r)
+        dh = head_out - h_in
+        if dh > 0.0:
+            dx[FILL] = p[P_CD_INLET] * p[P_A_INLET] * math.sqrt(2.0 * g * dh)
+    # ground height under the quad
+    wq = water_at(x[POS], x[POS + 1], wpoly, wstart, wsurf, wbot)
+    aux[A_GROUND] = wsurf[wq] if wq >= 0 else p[P_GROUND_Z]
+
+
+@njit(cache=True)
+def _impulse_taut(x, p, R):
+    """Make the relative velocity along the cable zero with an impulse along it (momentum-conserving).
+    Returns the impulse (>= 0 pulls the pair together)."""
+    rpen = p[P_R_PEN]
+    L = p[P_L_CABLE]
+    M = p[P_M]
+    Ixx, Iyy = p[P_IXX], p[P_IYY]
+    hold_quad = p[P_HOLD_QUAD] > 0.5 or x[LANDED] > 0.5
+    hold_att = hold_quad or p[P_HOLD_ATT] > 0.5
+    sB2 = -rpen
+    att = np.empty(3)
+    for k in range(3):
+        att[k] = x[POS + k] + R[k, 2] * sB2
+    dv = np.empty(3)
+    for k in range(3):
+        dv[k] = x[LPOS + k] - att[k]
+    dist = math.sqrt(dv[0] ** 2 + dv[1] ** 2 + dv[2] ** 2)
+    if dist < 1e-12:
+        return 0.0
+    n = dv / dist
+    # project the load onto the sphere |d| = L
+    for k in range(3):
+        x[LPOS + k] = att[k] + L * n[k]
+    pr, qr = x[OMG], x[OMG + 1]
+    wxs0 = qr * sB2
+    wxs1 = -pr * sB2
+    vrel = 0.0
+    for k in range(3):
+        vatt = x[VEL + k] + R[k, 0] * wxs0 + R[k, 1] * wxs1
+        vrel += n[k] * (x[LVEL + k] - vatt)
+    mass = p[P_M_SHELL] + p[P_RHO_W] * x[FILL]
+    nb0 = R[0, 0] * n[0] + R[1, 0] * n[1] + R[2, 0] * n[2]
+    nb1 = R[0, 1] * n[0] + R[1, 1] * n[1] + R[2, 1] * n[2]
+    sxn0 = -sB2 * nb1
+    sxn1 = sB2 * nb0
+    denom = 1.0 / mass
+    if not hold_quad:
+        denom += 1.0 / M
+        if not hold_att:
+            denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
+    J = vrel / denom
+    for k in range(3):
+        x[LVEL + k] -= J * n[k] / mass
+    if not hold_quad:
+        for k in range(3):
+            x[VEL + k] += J * n[k] / M
+        if not hold_att:
+            x[OMG] += J * sxn0 / Ixx
+            x[OMG + 1] += J * sxn1 / Iyy
+    return J
+
+
+@njit(cache=True)
+def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
+    """One fixed step: mode switches at the start, RK4, then the hybrid events at the end."""
+    for i in range(NX):
+        xout[i] = x[i]
+    k1 = np.empty(NX)
+    k2 = np.empty(NX)
+    k3 = np.empty(NX)
+    k4 = np.empty(NX)
+    xs = np.empty(NX)
+    # mode switches decided on the state at the start of the step
+    derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    if xout[TAUT] > 0.5 and aux[A_TENSION] < 0.0:
+        xout[TAUT] = 0.0  # the cable goes slack
+        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    if xout[LANDED] > 0.5 and aux[A_LIFT] > p[P_M] * p[P_G]:
+        xout[LANDED] = 0.0  # take-off: thrust (and cable) lift more than the weight
+        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    if xout[LREST] > 0.5 and (aux[A_LOADGND] <= 0.0 or aux[A_LOADFH] > p[P_MU_GND] * aux[A_LOADGND]
+                              or aux[A_TENSION] > 0.0):
+        xout[LREST] = 0.0
+        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    for i in range(NX):
+        xs[i] = xout[i] + 0.5 * dt * k1[i]
+    derivatives(t + 0.5 * dt, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k2, aux)
+    for i in range(NX):
+        xs[i] = xout[i] + 0.5 * dt * k2[i]
+    derivatives(t + 0.5 * dt, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k3, aux)
+    for i in range(NX):
+        xs[i] = xout[i] + dt * k3[i]
+    derivatives(t + dt, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k4, aux)
+    for i in range(NX):
+        xout[i] = xout[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    # ---- events -----------------------------------------------------------------------------
+    for i in range(4):
+        if xout[ROT + i] < 0.0:
+            xout[ROT + i] = 0.0
+    vint = p[P_V_INT]
+    if xout[FILL] > vint:
+        xout[FILL] = vint
+    R = np.empty((3, 3))
+    rotation(xout[EUL], xout[EUL + 1], xout[EUL + 2], R)
+    L = p[P_L_CABLE]
+    sB2 = -p[P_R_PEN]
+    dist2 = 0.0
+    for k in range(3):
+        dk = xout[LPOS + k] - (xout[POS + k] + R[k, 2] * sB2)
+        dist2 += dk * dk
+    if xout[TAUT] > 0.5:
+        _impulse_taut(xout, p, R)  # constraint projection (removes integration drift)
+    elif dist2 > L * L:
+        # slack -> taut: the cable snaps taut, an inelastic jerk conserving the pair's momentum
+        J = _impulse_taut(xout, p, R)
+        if J >= 0.0:
+            xout[TAUT] = 1.0
+    # quad touchdown: legs reach the ground (or the water surface)
+    derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    zg = aux[A_GROUND]
+    hleg = p[P_H_LEG]
+    if xout[LANDED] < 0.5 and p[P_HOLD_QUAD] < 0.5 and xout[POS + 2] - hleg <= zg and xout[VEL + 2] <= 0.0:
+        xout[POS + 2] = zg + hleg
+        for k in range(3):
+            xout[VEL + k] = 0.0
+            xout[OMG + k] = 0.0
+        xout[EUL] = 0.0
+        xout[EUL + 1] = 0.0
+        if aux[A_LIFT] <= p[P_M] * p[P_G]:
+            xout[LANDED] = 1.0
+        if xout[TAUT] > 0.5:
+            rotation(0.0, 0.0, xout[EUL + 2], R)
+            _impulse_taut(xout, p, R)
+    # canister static friction latch
+    if xout[LREST] < 0.5 and aux[A_LOADGND] > 0.0:
+        vh = math.sqrt(xout[LVEL] ** 2 + xout[LVEL + 1] ** 2)
+        if vh < 1e-3 and aux[A_LOADFH] <= p[P_MU_GND] * aux[A_LOADGND] and xout[TAUT] < 0.5:
+            xout[LREST] = 1.0
+            xout[LVEL] = 0.0
+            xout[LVEL + 1] = 0.0
+    # wrap yaw to (-pi, pi]
+    psi = xout[EUL + 2]
+    if psi > math.pi or psi <= -math.pi:
+        xout[EUL + 2] = psi - 2.0 * math.pi * math.floor((psi + math.pi) / (2.0 * math.pi))
+    derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+
+
+@njit(cache=True)
+def rk4_steps(t, x, V, dt, n, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
+    """``n`` steps with constant voltages (the physics steps between two control ticks)."""
+    xa = x.copy()
+    for _ in range(n):
+        rk4_step(t, xa, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux)
+        t += dt
+        for i in range(NX):
+            xa[i] = xout[i]
+    return t
+
+
+def empty_aux() -> np.ndarray:
+    return np.zeros(NAUX)

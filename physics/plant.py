@@ -1,0 +1,210 @@
+"""The slung-load quadrotor plant: motor voltages in, true state out.
+
+    plant = Plant(PlantParams.from_seed(), environment="thesis", rng=np.random.default_rng(1))
+    state, volts = plant.trim_hover(altitude=2.0)
+    state = plant.step(state, volts)          # one fixed step (params.integration_dt)
+    out = plant.outputs(state)                # named outputs: tension, swing angle, fill, ...
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from physics import kernel as K
+from physics import layout as Lx
+from physics.environment import Environment
+from physics.params import PlantParams
+from physics.state import State
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """What the plant shows at a state (SI)."""
+
+    t: float
+    pos: np.ndarray
+    vel: np.ndarray
+    euler: np.ndarray
+    omega: np.ndarray
+    rotor_speeds: np.ndarray
+    load_pos: np.ndarray
+    load_vel: np.ndarray
+    cable_angle: float        # rad, cable from the vertical (0 = hanging straight down)
+    cable_length: float       # m, current attachment-to-load distance (= L when taut)
+    tension: float            # N (0 when slack)
+    taut: bool
+    landed: bool
+    load_on_ground: bool
+    submerged_fraction: float
+    buoyancy: float           # N
+    fill_volume: float        # m^3
+    fill_ml: float
+    load_mass: float          # kg (shell + water)
+    battery_voltage: float    # V, terminal
+    battery_current: float    # A
+    battery_soc: float        # 0..1
+    charge_drawn_mah: float
+    energy_drawn_wh: float
+    motor_voltages: np.ndarray  # V applied (after the battery limit)
+    thrust: float             # U1, N
+    specific_force: np.ndarray  # body frame, m/s^2 (accelerometer)
+    water_surface: float      # m, surface height under the load (nan if not over water)
+    ground_z: float           # m, surface height under the quad (ground or water)
+    wind: np.ndarray          # m/s, air velocity
+    current: np.ndarray       # m/s, water velocity
+
+
+class Plant:
+    """Pure dynamics. ``environment`` is an :class:`Environment` or a preset name ("calm", "thesis").
+
+    ``rng`` (a seeded ``numpy.random.Generator``) drives the angular-acceleration noise; the same
+    generator state gives the same flight. ``hold_quad`` pins the quad (fixed pivot), ``hold_attitude``
+    freezes only its attitude; both are for analysis and tests.
+    """
+
+    def __init__(self, params: PlantParams | None = None, environment: Environment | str = "calm",
+                 rng: np.random.Generator | None = None, hold_quad: bool = False,
+                 hold_attitude: bool = False, water: Sequence = ()):
+        self.params = params or PlantParams.from_seed()
+        if isinstance(environment, str):
+            environment = Environment.preset(environment, water)
+        self.environment = environment
+        self.dt = self.params.integration_dt
+        self._p = self.params.vector()
+        self._p[Lx.P_HOLD_QUAD] = 1.0 if hold_quad else 0.0
+        self._p[Lx.P_HOLD_ATT] = 1.0 if hold_attitude else 0.0
+        self._env, self._wpoly, self._wstart, self._wsurf, self._wbot = environment.pack()
+        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._noise_samples: list[np.ndarray] = []
+        self._aux = np.zeros(Lx.NAUX)
+        self._xout = np.zeros(Lx.NX)
+
+    # ---- options --------------------------------------------------------------------------------
+    def set_option(self, name: str, enabled: bool) -> None:
+        """Switch modelling terms: "gyro" (rotor gyroscopic torque), "rotor_reaction" (-J_TP dOmega_r/dt
+        yaw reaction), "added_mass". Used by the seed-reference comparison."""
+        idx = {"gyro": Lx.P_GYRO, "rotor_reaction": Lx.P_ROTOR_REACTION, "added_mass": Lx.P_ADDED_MASS}[name]
+        self._p[idx] = (self.params.canister_added_mass if name == "added_mass" else 1.0) if enabled else 0.0
+
+    # ---- noise ----------------------------------------------------------------------------------
+    def noise_at(self, t: float) -> np.ndarray:
+        nz = self.environment.noise
+        if nz.power <= 0.0:
+            return np.zeros(3)
+        k = int(math.floor(t / nz.sample_time + 1e-9))
+        while len(self._noise_samples) <= k:
+            self._noise_samples.append(self._rng.normal(0.0, nz.sigma, 3))
+        return self._noise_samples[k]
+
+    # ---- dynamics -------------------------------------------------------------------------------
+    def derivatives(self, t: float, state: State, voltages) -> State:
+        """The time derivative of the integrated fields (as a State whose fields are rates)."""
+        dx = np.zeros(Lx.NX)
+        K.derivatives(float(t), state.as_array(), np.asarray(voltages, dtype=np.float64), self._p,
+                      self._env, self._wpoly, self._wstart, self._wsurf, self._wbot, self.noise_at(t),
+                      dx, self._aux)
+        return State(t, dx)
+
+    def step(self, state: State, voltages, dt: float | None = None) -> State:
+        dt = self.dt if dt is None else float(dt)
+        x = state.as_array()
+        K.rk4_step(state.t, x, np.asarray(voltages, dtype=np.float64), dt, self._p, self._env,
+                   self._wpoly, self._wstart, self._wsurf, self._wbot, self.noise_at(state.t),
+                   self._xout, self._aux)
+        return State(state.t + dt, self._xout.copy())
+
+    def steps(self, state: State, voltages, n: int, dt: float | None = None) -> State:
+        """``n`` steps with constant voltages (noise held per step as in :meth:`step`)."""
+        dt = self.dt if dt is None else float(dt)
+        V = np.asarray(voltages, dtype=np.float64)
+        if self.environment.noise.power > 0.0:
+            for _ in range(n):
+                state = self.step(state, V, dt)
+            return state
+        t = K.rk4_steps(state.t, state.as_array(), V, dt, int(n), self._p, self._env, self._wpoly,
+                        self._wstart, self._wsurf, self._wbot, np.zeros(3), self._xout, self._aux)
+        return State(state.t + n * dt, self._xout.copy())
+
+    # ---- outputs --------------------------------------------------------------------------------
+    def outputs(self, state: State, voltages=None) -> Outputs:
+        V = np.zeros(4) if voltages is None else np.asarray(voltages, dtype=np.float64)
+        self.derivatives(state.t, state, V)
+        a = self._aux.copy()
+        x = state.as_array()
+        R = rotation_matrix(*state.euler)
+        att = state.pos + R @ np.array([0.0, 0.0, -self.params.cable_r_pen])
+        d = state.load_pos - att
+        dist = float(np.linalg.norm(d))
+        angle = math.acos(max(-1.0, min(1.0, -d[2] / dist))) if dist > 1e-12 else 0.0
+        p = self.params
+        cap_c = p.battery_capacity_mah * 3.6
+        load_mass = p.canister_mass + p.water_density * state.fill_volume
+        return Outputs(
+            t=state.t, pos=state.pos, vel=state.vel, euler=state.euler, omega=state.omega,
+            rotor_speeds=state.rotor_speeds, load_pos=state.load_pos, load_vel=state.load_vel,
+            cable_angle=angle, cable_length=dist, tension=max(0.0, float(a[Lx.A_TENSION])) if state.taut else 0.0,
+            taut=state.taut, landed=state.landed, load_on_ground=bool(a[Lx.A_LOADGND] > 0.0),
+            submerged_fraction=float(a[Lx.A_SUBFRAC]), buoyancy=float(a[Lx.A_BUOY]),
+            fill_volume=state.fill_volume, fill_ml=state.fill_volume * 1e6, load_mass=load_mass,
+            battery_voltage=float(a[Lx.A_VBUS]), battery_current=float(a[Lx.A_IBAT]),
+            battery_soc=max(0.0, 1.0 - x[Lx.CHG] / cap_c), charge_drawn_mah=x[Lx.CHG] / 3.6,
+            energy_drawn_wh=x[Lx.NRG] / 3600.0, motor_voltages=a[Lx.A_VM:Lx.A_VM + 4].copy(),
+            thrust=float(a[Lx.A_U1]), specific_force=a[Lx.A_SF:Lx.A_SF + 3].copy(),
+            water_surface=float(a[Lx.A_SURF]), ground_z=float(a[Lx.A_GROUND]),
+            wind=self.environment.wind.velocity(state.t), current=self.environment.current.velocity(state.t),
+        )
+
+    def energy(self, state: State) -> float:
+        """Total mechanical energy of quad and canister (J): kinetic + gravitational potential.
+        (Rotor kinetic energy and contact springs are not included.)"""
+        p = self.params
+        m_load = p.canister_mass + p.water_density * state.fill_volume
+        w = state.omega
+        ke = 0.5 * p.vehicle_mass * float(state.vel @ state.vel)
+        ke += 0.5 * (p.vehicle_ixx * w[0] ** 2 + p.vehicle_iyy * w[1] ** 2 + p.vehicle_izz * w[2] ** 2)
+        ke += 0.5 * m_load * float(state.load_vel @ state.load_vel)
+        pe = p.vehicle_gravity * (p.vehicle_mass * state.pos[2] + m_load * state.load_pos[2])
+        return ke + pe
+
+    # ---- equilibria -----------------------------------------------------------------------------
+    def hover_speed(self, load_mass: float | None = None) -> float:
+        p = self.params
+        m = p.vehicle_mass + (p.canister_mass if load_mass is None else load_mass)
+        return math.sqrt(m * p.vehicle_gravity / (4.0 * p.vehicle_thrust_factor))
+
+    def trim_hover(self, pos=(0.0, 0.0, 2.0), yaw: float = 0.0, fill_volume: float = 0.0):
+        """Hover equilibrium in calm air with the load hanging still below the attachment point.
+
+        Returns ``(state, voltages)``: the four motor voltages of the steady-state motor inverse that
+        hold the rotors at Omega_H, where 4 b Omega_H^2 = (M_q + m_load) g.
+        """
+        p = self.params
+        m_load = p.canister_mass + p.water_density * fill_volume
+        om = self.hover_speed(m_load)
+        v = p.motor_steady_voltage(om)
+        pos = np.asarray(pos, dtype=np.float64)
+        load = pos + np.array([0.0, 0.0, -p.cable_r_pen - p.cable_length])
+        state = State.make(pos=pos, euler=(0.0, 0.0, yaw), rotor_speeds=(om,) * 4, load_pos=load,
+                           fill_volume=fill_volume, taut=True)
+        return state, np.full(4, v)
+
+    def on_ground(self, xy=(0.0, 0.0), yaw: float = 0.0, load_offset=(-0.2, 0.0)) -> State:
+        """Quad landed at ``xy`` (motors stopped), canister resting on the ground beside it."""
+        p = self.params
+        gz = p.contact_ground_z
+        pos = np.array([xy[0], xy[1], gz + p.vehicle_leg_height])
+        load = np.array([xy[0] + load_offset[0], xy[1] + load_offset[1],
+                         gz + p.canister_radius - p.canister_mass * p.vehicle_gravity / p.contact_load_stiffness])
+        s = State.make(pos=pos, euler=(0.0, 0.0, yaw), load_pos=load, landed=True, load_resting=True)
+        if np.linalg.norm(load - (pos + np.array([0, 0, -p.cable_r_pen]))) > p.cable_length:
+            raise ValueError("load_offset puts the canister beyond the cable's reach")
+        return s
+
+
+def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
+    R = np.empty((3, 3))
+    K.rotation(float(phi), float(theta), float(psi), R)
+    return R
