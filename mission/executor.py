@@ -410,6 +410,8 @@ class MissionExecutor:
         r = self._run
         it = self.items[r.seq]
         cmd = int(it.command)
+        if cmd in NAV_COMMANDS:
+            self._say(f"Mission: item {r.seq} {command_name(cmd)}", SEV_INFO)
         if cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM):
             r.target = (*self._item_xy(it, s), self._item_z(it, s))
         elif cmd == Cmd.NAV_TAKEOFF:
@@ -430,8 +432,6 @@ class MissionExecutor:
             r.target = self._last_target if (self._last_target and cmd == Cmd.CONDITION_DELAY) else tuple(s.pos_enu)
         elif cmd == Cmd.SAMPLE:
             self._begin_sample(s, it)
-        if cmd in NAV_COMMANDS:
-            self._say(f"Mission: item {r.seq} {command_name(cmd)}", SEV_INFO)
 
     def _step(self, s: NavState, dt: float) -> NavCommand | None:
         r = self._run
