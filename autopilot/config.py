@@ -1,0 +1,116 @@
+"""Emulator configuration: site, environment, plant constants, rates and parameter overrides.
+
+A YAML file (``--config``) with the sections of ``autopilot/default_config.yaml``; every section is
+optional and falls back to the embedded default. Errors name the key and the file.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from physics.environment import Environment, WaterBody
+from physics.params import PlantConfigError, PlantParams, load_yaml_file
+from physics.site import DEFAULT_SITE, Site, WaterBodyGeo
+
+ConfigError = PlantConfigError
+KNOWN = {"site", "environment", "plant", "sim", "params"}
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    site: Site
+    environment: Environment
+    plant: PlantParams
+    physics_hz: int = 1000
+    control_hz: int = 500
+    nav_hz: int = 50
+    seed: int = 0
+    params: dict[str, float] = field(default_factory=dict)
+    source: str = "<embedded default>"
+
+
+def default_text() -> str:
+    return resources.files("autopilot").joinpath("default_config.yaml").read_text(encoding="utf-8")
+
+
+def _site(d: Any, src: str) -> Site:
+    if d in (None, "default"):
+        return DEFAULT_SITE
+    if not isinstance(d, dict):
+        raise ConfigError(f"{src}: 'site' must be 'default' or a mapping")
+    unknown = set(d) - {"name", "home", "water"}
+    if unknown:
+        raise ConfigError(f"{src}: unknown key 'site.{sorted(unknown)[0]}' (known: home, name, water)")
+    home = d.get("home", list(DEFAULT_SITE.home))
+    if not isinstance(home, (list, tuple)) or len(home) != 4 or not all(isinstance(v, (int, float)) for v in home):
+        raise ConfigError(f"{src}: 'site.home' must be [lat, lon, alt_m, heading_deg]")
+    if not (-90 <= home[0] <= 90 and -180 <= home[1] <= 180):
+        raise ConfigError(f"{src}: 'site.home' latitude/longitude out of range")
+    water = []
+    for i, w in enumerate(d.get("water", []) or []):
+        where = f"{src}: site.water[{i}]"
+        if not isinstance(w, dict) or "polygon" not in w or "surface_alt" not in w:
+            raise ConfigError(f"{where} needs polygon [[lat, lon], ...] and surface_alt")
+        poly = w["polygon"]
+        if not isinstance(poly, list) or len(poly) < 3:
+            raise ConfigError(f"{where}.polygon needs at least 3 [lat, lon] points")
+        water.append(WaterBodyGeo(str(w.get("name", f"water{i}")), tuple((float(a), float(b)) for a, b in poly),
+                                  float(w["surface_alt"]), float(w.get("depth", 1.0))))
+    return Site(str(d.get("name", "custom site")), tuple(float(v) for v in home), tuple(water))
+
+
+def load(path: str | Path | None = None, overrides: dict | None = None) -> SimConfig:
+    base = load_yaml_dict(None)
+    src = "<embedded default>"
+    if path is not None:
+        src = str(path)
+        user = load_yaml_file(path)
+        if user is None:
+            user = {}
+        if not isinstance(user, dict):
+            raise ConfigError(f"{src}: top level must be a mapping")
+        for k in user:
+            if k not in KNOWN:
+                raise ConfigError(f"{src}: unknown section '{k}' (known: {', '.join(sorted(KNOWN))})")
+        base.update(user)
+    if overrides:
+        base.update(overrides)
+    site = _site(base.get("site"), src)
+    water = [WaterBody(n, tuple(map(tuple, poly)), s, b) for n, poly, s, b in site.water_enu()]
+    env = Environment.from_dict(base.get("environment"), src, water)
+    plant = PlantParams.from_dict(base.get("plant"), src)
+    sim = base.get("sim") or {}
+    if not isinstance(sim, dict):
+        raise ConfigError(f"{src}: 'sim' must be a mapping")
+    unknown = set(sim) - {"physics_hz", "control_hz", "nav_hz", "seed"}
+    if unknown:
+        raise ConfigError(f"{src}: unknown key 'sim.{sorted(unknown)[0]}'")
+    vals = {}
+    for k, lo, hi, dflt in (("physics_hz", 100, 10000, 1000), ("control_hz", 10, 5000, 500),
+                            ("nav_hz", 1, 500, 50), ("seed", 0, 2**31 - 1, 0)):
+        v = sim.get(k, dflt)
+        if isinstance(v, bool) or not isinstance(v, int) or not (lo <= v <= hi):
+            raise ConfigError(f"{src}: 'sim.{k}' = {v!r} must be a whole number in [{lo}, {hi}]")
+        vals[k] = v
+    if vals["physics_hz"] % vals["control_hz"]:
+        raise ConfigError(f"{src}: sim.control_hz ({vals['control_hz']}) must divide sim.physics_hz ({vals['physics_hz']})")
+    if vals["control_hz"] % vals["nav_hz"]:
+        raise ConfigError(f"{src}: sim.nav_hz ({vals['nav_hz']}) must divide sim.control_hz ({vals['control_hz']})")
+    if not math.isclose(1.0 / vals["physics_hz"], plant.integration_dt) and "plant" in (base or {}) and \
+            "integration" in (base.get("plant") or {}):
+        raise ConfigError(f"{src}: plant.integration.dt must equal 1/sim.physics_hz")
+    plant = PlantParams.from_dict({"integration": {"dt": 1.0 / vals["physics_hz"]}}, src, plant)
+    params = base.get("params") or {}
+    if not isinstance(params, dict):
+        raise ConfigError(f"{src}: 'params' must be a mapping of NAME: value")
+    return SimConfig(site, env, plant, vals["physics_hz"], vals["control_hz"], vals["nav_hz"], vals["seed"],
+                     dict(params), src)
+
+
+def load_yaml_dict(_unused) -> dict:
+    import yaml
+
+    return dict(yaml.safe_load(default_text()) or {})

@@ -1,0 +1,90 @@
+"""``slung-sitl bench [--json] [--only NAME ...]``: the speed figures of docs/performance.md.
+
+Each figure is measured in this process on this machine (numba compile time excluded: every kernel is
+run once before timing). The JSON object has one key per figure.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+
+def configure(p) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--only", action="append", metavar="NAME",
+                   help="measure only these figures (plant, controller, stack, demo, experiments)")
+    p.add_argument("--quick", action="store_true", help="shorter runs (less precise)")
+
+
+def bench_plant(quick: bool = False) -> dict:
+    import numpy as np
+
+    from physics import Plant
+
+    plant = Plant()
+    state, volts = plant.trim_hover((0.0, 0.0, 5.0))
+    plant.steps(state, volts, 10)
+    n = 20000 if quick else 100000
+    t0 = time.perf_counter()
+    plant.steps(state, volts, n)
+    wall = time.perf_counter() - t0
+    rtf = n * plant.dt / wall
+    from physics import kernel as K, layout as Lx
+
+    x = state.as_array()
+    dx = np.zeros(Lx.NX)
+    aux = np.zeros(Lx.NAUX)
+    args = (plant._p, plant._env, plant._wpoly, plant._wstart, plant._wsurf, plant._wbot, np.zeros(3), dx, aux)
+    K.derivatives(0.0, x, volts, *args)
+    m = 50000 if quick else 200000
+    t0 = time.perf_counter()
+    _loop_derivs(K.derivatives, x, volts, args, m)
+    dps = m / (time.perf_counter() - t0)
+    return {"plant_rtf": round(rtf, 1), "plant_derivatives_per_s": round(dps)}
+
+
+def _loop_derivs(fn, x, volts, args, m):
+    for _ in range(m):
+        fn(0.0, x, volts, *args)
+
+
+BENCHES = {"plant": bench_plant}
+
+
+def _optional(name: str, modname: str, fn: str):
+    def run(quick=False):
+        import importlib
+
+        mod = importlib.import_module(modname)
+        return getattr(mod, fn)(quick=quick)
+    BENCHES[name] = run
+
+
+_optional("controller", "autopilot.harness", "bench_controller")
+_optional("stack", "gcs_bridge.bench", "bench_stack")
+_optional("demo", "slung_sitl.demo", "bench_demo")
+_optional("experiments", "autopilot.experiments", "bench_experiments")
+
+
+def run(args) -> int:
+    out: dict = {}
+    names = args.only or list(BENCHES)
+    for name in names:
+        if name not in BENCHES:
+            print(f"bench: unknown figure {name!r} (known: {', '.join(BENCHES)})", file=sys.stderr)
+            return 2
+        if not args.json:
+            print(f"measuring {name} ...", file=sys.stderr)
+        try:
+            out.update(BENCHES[name](quick=args.quick))
+        except (ImportError, AttributeError) as e:
+            out[f"{name}_error"] = f"not available: {e}"
+    if args.json:
+        print(json.dumps(out))
+    else:
+        width = max(len(k) for k in out)
+        print(f"{'figure':{width}s}  value")
+        for k, v in out.items():
+            print(f"{k:{width}s}  {v}")
+    return 0
