@@ -1,0 +1,255 @@
+"""Mission files: QGC WPL 110 (``.waypoints``, MAVProxy ``wp load``/``wp save``) and QGC ``.plan`` JSON.
+
+Both carry the same :class:`~mission.items.MissionItem` list with ArduPilot numbering (item 0 = home).
+
+*WPL 110* is what MAVProxy and QGroundControl write: the line ``QGC WPL 110``, then one line per item
+with 12 tab-separated columns ``seq current frame command p1 p2 p3 p4 x(lat) y(lon) z(alt) autocontinue``.
+Numbers are written like MAVProxy (``%f``) unless that would lose precision, in which case the shortest
+exact decimal is written, so that a round trip is lossless.
+
+*.plan* is QGroundControl's JSON (``fileType: Plan``): home in ``mission.plannedHomePosition``, the
+other items as ``SimpleItem`` s with 7 params (NaN as ``null``), an optional inclusion geofence
+(circles and polygons) in ``geoFence``.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from decimal import Decimal
+from pathlib import Path
+from typing import Sequence
+
+from mission.items import NAV_COMMANDS, Cmd, Frame, MissionItem, RELATIVE_FRAMES
+
+WPL_HEADER = "QGC WPL 110"
+
+
+class MissionFormatError(ValueError):
+    """A mission file could not be read; the message names the file and the line or key."""
+
+
+@dataclass(frozen=True)
+class Fence:
+    """Inclusion geofence: stay below ``alt_max_m`` (above home), inside every circle and polygon."""
+
+    alt_max_m: float | None = None
+    circles: tuple[tuple[float, float, float], ...] = ()               # (lat, lon, radius m)
+    polygons: tuple[tuple[tuple[float, float], ...], ...] = ()          # ((lat, lon), ...)
+
+    @property
+    def empty(self) -> bool:
+        return self.alt_max_m is None and not self.circles and not self.polygons
+
+
+@dataclass
+class MissionFile:
+    items: list[MissionItem]
+    fence: Fence = field(default_factory=Fence)
+    cruise_speed: float | None = None
+    hover_speed: float | None = None
+
+
+# -- WPL ---------------------------------------------------------------------------------------------
+def _fmt(v: float) -> str:
+    v = float(v)
+    if math.isnan(v):
+        return "nan"
+    s = "%f" % v
+    if float(s) == v:
+        return s
+    return format(Decimal(repr(v)), "f")
+
+
+def write_wpl(items: Sequence[MissionItem]) -> str:
+    lines = [WPL_HEADER]
+    for it in items:
+        lines.append("\t".join([
+            "%u" % it.seq, "%u" % int(bool(it.current)), "%u" % int(it.frame), "%u" % int(it.command),
+            _fmt(it.param1), _fmt(it.param2), _fmt(it.param3), _fmt(it.param4),
+            _fmt(it.x), _fmt(it.y), _fmt(it.z), "%u" % int(bool(it.autocontinue))]))
+    return "\n".join(lines) + "\n"
+
+
+def read_wpl(text: str, source: str = "<wpl>") -> list[MissionItem]:
+    lines = text.splitlines()
+    if not lines or lines[0].strip() != WPL_HEADER:
+        first = lines[0].strip() if lines else ""
+        raise MissionFormatError(f"{source}: line 1: expected {WPL_HEADER!r}, found {first[:40]!r}")
+    items: list[MissionItem] = []
+    for n, line in enumerate(lines[1:], start=2):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        a = line.split()
+        if len(a) != 12:
+            raise MissionFormatError(f"{source}: line {n}: {len(a)} columns, a WPL 110 row has 12")
+        try:
+            seq, cur, frame, cmd = (int(a[0]), int(a[1]), int(a[2]), int(a[3]))
+            p = [float(v) for v in a[4:11]]
+            auto = int(float(a[11]))
+        except ValueError as e:
+            raise MissionFormatError(f"{source}: line {n}: {e}") from None
+        if seq == 0 and cmd == 0:
+            cmd = int(Cmd.NAV_WAYPOINT)  # Mission Planner writes home as command 0
+        items.append(MissionItem(seq, cmd, frame, p[0], p[1], p[2], p[3], p[4], p[5], p[6],
+                                 autocontinue=bool(auto), current=bool(cur)))
+    for i, it in enumerate(items):
+        if it.seq != i:
+            raise MissionFormatError(f"{source}: row {i + 1} has seq {it.seq}, expected {i}")
+    return items
+
+
+# -- .plan -------------------------------------------------------------------------------------------
+def _num_or_null(v: float):
+    v = float(v)
+    return None if math.isnan(v) else (int(v) if v.is_integer() and abs(v) < 2 ** 53 else v)
+
+
+def write_plan(items: Sequence[MissionItem], fence: Fence | None = None, cruise_speed: float = 3.0,
+               hover_speed: float = 3.0) -> str:
+    if not items:
+        raise ValueError("a .plan needs at least the home item")
+    home = items[0]
+    out_items = []
+    for it in items[1:]:
+        d = {
+            "autoContinue": bool(it.autocontinue),
+            "command": int(it.command),
+            "doJumpId": it.seq,
+            "frame": int(it.frame),
+            "params": [_num_or_null(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)],
+            "type": "SimpleItem",
+        }
+        if int(it.command) in NAV_COMMANDS and int(it.command) != Cmd.NAV_RETURN_TO_LAUNCH:
+            d["AMSLAltAboveTerrain"] = None
+            d["Altitude"] = _num_or_null(it.z)
+            d["AltitudeMode"] = 1 if int(it.frame) in RELATIVE_FRAMES else 2
+        out_items.append(dict(sorted(d.items())))
+    fence = fence or Fence()
+    doc = {
+        "fileType": "Plan",
+        "geoFence": {
+            "circles": [{"circle": {"center": [la, lo], "radius": r}, "inclusion": True, "version": 1}
+                        for la, lo, r in fence.circles],
+            "polygons": [{"inclusion": True, "polygon": [[la, lo] for la, lo in poly], "version": 1}
+                         for poly in fence.polygons],
+            "version": 2,
+        },
+        "groundStation": "slung-sitl",
+        "mission": {
+            "cruiseSpeed": cruise_speed,
+            "firmwareType": 3,          # MAV_AUTOPILOT_ARDUPILOTMEGA
+            "globalPlanAltitudeMode": 1,
+            "hoverSpeed": hover_speed,
+            "items": out_items,
+            "plannedHomePosition": [home.x, home.y, home.z],
+            "vehicleType": 2,           # MAV_TYPE_QUADROTOR
+            "version": 2,
+        },
+        "rallyPoints": {"points": [], "version": 2},
+        "version": 1,
+    }
+    if fence.alt_max_m is not None:
+        doc["geoFence"]["slungSitlAltMax"] = fence.alt_max_m  # QGC keeps the altitude in FENCE_ALT_MAX
+    return json.dumps(doc, indent=4) + "\n"
+
+
+def _f(v, where: str) -> float:
+    if v is None:
+        return math.nan
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise MissionFormatError(f"{where}: {v!r} is not a number")
+    return float(v)
+
+
+def read_plan(text: str, source: str = "<plan>") -> MissionFile:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise MissionFormatError(f"{source}: line {e.lineno} column {e.colno}: invalid JSON ({e.msg})") from None
+    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
+        raise MissionFormatError(f"{source}: not a QGroundControl plan (fileType must be 'Plan')")
+    m = doc.get("mission")
+    if not isinstance(m, dict):
+        raise MissionFormatError(f"{source}: mission: missing")
+    hp = m.get("plannedHomePosition")
+    if not (isinstance(hp, list) and len(hp) == 3):
+        raise MissionFormatError(f"{source}: mission.plannedHomePosition: expected [lat, lon, alt]")
+    hp = [_f(v, f"{source}: mission.plannedHomePosition") for v in hp]
+    items = [MissionItem(0, int(Cmd.NAV_WAYPOINT), int(Frame.GLOBAL), x=hp[0], y=hp[1], z=hp[2])]
+    raw = m.get("items", [])
+    if not isinstance(raw, list):
+        raise MissionFormatError(f"{source}: mission.items: expected a list")
+    for i, d in enumerate(raw):
+        where = f"{source}: mission.items[{i}]"
+        if not isinstance(d, dict):
+            raise MissionFormatError(f"{where}: expected an object")
+        if d.get("type") != "SimpleItem":
+            raise MissionFormatError(f"{where}: type {d.get('type')!r} (survey/structure scan etc.) is not "
+                                     f"supported; only SimpleItem")
+        params = d.get("params")
+        if not (isinstance(params, list) and len(params) == 7):
+            raise MissionFormatError(f"{where}.params: expected 7 values")
+        try:
+            cmd, frame = int(d["command"]), int(d["frame"])
+        except (KeyError, TypeError, ValueError):
+            raise MissionFormatError(f"{where}: command and frame must be integers") from None
+        p = [_f(v, f"{where}.params[{k}]") for k, v in enumerate(params)]
+        items.append(MissionItem(len(items), cmd, frame, p[0], p[1], p[2], p[3], p[4], p[5], p[6],
+                                 autocontinue=bool(d.get("autoContinue", True))))
+    gf = doc.get("geoFence") or {}
+    circles, polys = [], []
+    for k, c in enumerate(gf.get("circles", []) or []):
+        if not c.get("inclusion", True):
+            raise MissionFormatError(f"{source}: geoFence.circles[{k}]: exclusion zones are not supported")
+        cc = c.get("circle", {})
+        la, lo = cc.get("center", [None, None])
+        circles.append((_f(la, "geoFence"), _f(lo, "geoFence"), _f(cc.get("radius"), "geoFence")))
+    for k, pg in enumerate(gf.get("polygons", []) or []):
+        if not pg.get("inclusion", True):
+            raise MissionFormatError(f"{source}: geoFence.polygons[{k}]: exclusion zones are not supported")
+        polys.append(tuple((_f(a, "geoFence"), _f(b, "geoFence")) for a, b in pg.get("polygon", [])))
+    alt = gf.get("slungSitlAltMax")
+    fence = Fence(None if alt is None else _f(alt, "geoFence.slungSitlAltMax"), tuple(circles), tuple(polys))
+    cs, hs = m.get("cruiseSpeed"), m.get("hoverSpeed")
+    return MissionFile(items, fence, None if cs is None else float(cs), None if hs is None else float(hs))
+
+
+# -- files ---------------------------------------------------------------------------------------
+def sniff(text: str) -> str:
+    """"wpl" | "plan" | "yaml" from the content."""
+    head = text.lstrip()
+    if head.startswith(WPL_HEADER):
+        return "wpl"
+    if head.startswith("{"):
+        return "plan"
+    return "yaml"
+
+
+def read_mission_file(path: str | Path) -> MissionFile:
+    """Read a ``.waypoints`` or ``.plan`` file (by content). Raises :class:`MissionFormatError`."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise MissionFormatError(f"{path}: cannot read ({e})") from None
+    kind = sniff(text)
+    if kind == "wpl":
+        return MissionFile(read_wpl(text, str(path)))
+    if kind == "plan":
+        return read_plan(text, str(path))
+    raise MissionFormatError(f"{path}: neither a QGC WPL 110 file nor a .plan")
+
+
+def write_mission_file(path: str | Path, items: Sequence[MissionItem], fence: Fence | None = None,
+                       speed: float = 3.0) -> str:
+    """Write by extension: ``.plan`` = QGC JSON, anything else (``.waypoints``, ``.txt``) = WPL 110.
+    Atomic. Returns the format written ("plan" | "wpl")."""
+    from autopilot.params import atomic_write_text
+
+    path = Path(path)
+    if path.suffix.lower() == ".plan":
+        atomic_write_text(path, write_plan(items, fence, cruise_speed=speed, hover_speed=speed))
+        return "plan"
+    atomic_write_text(path, write_wpl(items))
+    return "wpl"

@@ -1,0 +1,124 @@
+"""``slung-sitl plan FILE [-o OUT ...]``: validate a sampling mission and write .waypoints / .plan.
+
+FILE is a sampling-mission YAML (docs/missions.md), a QGC WPL 110 file or a QGC .plan. Problems are
+printed one a line naming the field (exit 1); an unreadable file is one clear line (exit 2), never a
+traceback. ``--example`` prints the built-in mission's YAML.
+"""
+from __future__ import annotations
+
+import sys
+
+
+def configure(p) -> None:
+    p.add_argument("file", nargs="?", help="mission: .yaml (sampling format), .waypoints (QGC WPL 110) or .plan")
+    p.add_argument("-o", "--output", action="append", default=[], metavar="OUT",
+                   help="write the mission: OUT.plan = QGC plan JSON, otherwise QGC WPL 110 (repeatable)")
+    p.add_argument("--example", action="store_true", help="print the built-in mission's YAML and exit")
+    p.add_argument("--site", metavar="SITE.yaml",
+                   help="site file (name, home: [lat, lon, alt], water: [...]) instead of the built-in Round Pond")
+    p.add_argument("--battery-v", type=float, default=None,
+                   help="check the lift margin at this battery voltage (default: the plan's battery_v, 11.1 V)")
+    p.add_argument("-q", "--quiet", action="store_true", help="print only problems")
+
+
+def load_site(path):
+    """A :class:`physics.site.Site` from a small YAML file (see docs/missions.md)."""
+    from physics.site import Site, WaterBodyGeo
+    from mission.plan import PlanError, load_yaml_file
+
+    doc = load_yaml_file(path)
+    if not isinstance(doc, dict):
+        raise PlanError(f"{path}: top level: expected a mapping (name, home, water)")
+    unknown = set(doc) - {"name", "home", "water"}
+    if unknown:
+        raise PlanError(f"{path}: {sorted(unknown)[0]}: unknown key (allowed: home, name, water)")
+    try:
+        h = [float(x) for x in doc["home"]]
+        if len(h) == 3:
+            h.append(0.0)
+        water = []
+        for k, w in enumerate(doc.get("water", []) or []):
+            poly = tuple((float(a), float(b)) for a, b in w["polygon"])
+            water.append(WaterBodyGeo(str(w.get("name", f"water[{k}]")), poly,
+                                      float(w.get("surface_alt_m", h[2])), float(w.get("depth_m", 1.0))))
+    except (KeyError, TypeError, ValueError) as e:
+        raise PlanError(f"{path}: home: [lat, lon, alt] and water: [{{polygon: [[lat, lon], ...], "
+                        f"surface_alt_m, depth_m}}] expected ({e!r})") from None
+    return Site(str(doc.get("name", path)), tuple(h[:4]), tuple(water))
+
+
+def describe(items) -> list[str]:
+    from mission.items import Cmd, command_name
+
+    out = []
+    for it in items:
+        if it.seq == 0:
+            out.append(f"  0 HOME            {it.x:.7f} {it.y:.7f} {it.z:g} m AMSL")
+            continue
+        s = f"  {it.seq} {command_name(it.command):15s}"
+        if it.command == Cmd.SAMPLE:
+            s += (f" {it.x:.7f} {it.y:.7f} transit {it.z:g} m: {it.param1:g} mL at {it.param2:g} m, "
+                  f"<= {it.param3:g} s, radius {it.param4:g} m")
+        elif it.command == Cmd.DO_CHANGE_SPEED:
+            s += f" {it.param2:g} m/s"
+        elif it.command in (Cmd.NAV_TAKEOFF, Cmd.NAV_WAYPOINT, Cmd.NAV_LAND):
+            s += f" {it.x:.7f} {it.y:.7f} {it.z:g} m"
+        out.append(s)
+    return out
+
+
+def run(args) -> int:
+    from mission.builtin import builtin_mission_yaml
+    from mission.formats import Fence, MissionFormatError, read_mission_file, sniff, write_mission_file
+    from mission.plan import PlanError, check_items_over_water, load_yaml_text, parse_plan
+
+    if args.example:
+        sys.stdout.write(builtin_mission_yaml())
+        return 0
+    if not args.file:
+        print("plan: give a mission file (or --example)", file=sys.stderr)
+        return 2
+    try:
+        site = load_site(args.site) if args.site else None
+        try:
+            with open(args.file, encoding="utf-8") as f:
+                text = f.read()
+        except (OSError, UnicodeDecodeError) as e:
+            raise PlanError(f"{args.file}: cannot read ({e.strerror if isinstance(e, OSError) else e})") from None
+        kind = sniff(text)
+        warnings: list[str] = []
+        fence, speed = Fence(), 3.0
+        if kind == "yaml":
+            doc = load_yaml_text(text, args.file)
+            if args.battery_v is not None and isinstance(doc, dict):
+                doc = dict(doc, battery_v=args.battery_v)
+            plan = parse_plan(doc, site=site)
+            errors, warnings, items = plan.errors, plan.warnings, plan.items
+            fence, speed = plan.fence, plan.speed_mps
+        else:
+            mf = read_mission_file(args.file)
+            items, fence = mf.items, mf.fence
+            speed = mf.cruise_speed or 3.0
+            errors = check_items_over_water(items, site=site, battery_v=args.battery_v or 11.1)
+    except (PlanError, MissionFormatError) as e:
+        print(f"plan: {e}", file=sys.stderr)
+        return 2
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if errors:
+        for e in errors:
+            print(f"{args.file}: {e}", file=sys.stderr)
+        print(f"plan: {len(errors)} problem(s); nothing written", file=sys.stderr)
+        return 1
+    if not args.quiet:
+        print(f"{args.file}: OK, {len(items) - 1} items")
+        print("\n".join(describe(items)))
+    for out in args.output:
+        try:
+            fmt = write_mission_file(out, items, fence, speed)
+        except OSError as e:
+            print(f"plan: cannot write {out} ({e.strerror})", file=sys.stderr)
+            return 2
+        if not args.quiet:
+            print(f"wrote {out} ({'QGC plan JSON' if fmt == 'plan' else 'QGC WPL 110'})")
+    return 0
