@@ -53,16 +53,13 @@ def ocv(soc, cells):
 
 
 @njit(cache=True)
-def fluid_velocity(env, off, t, out):
+def fluid_xyz(env, off, t):
     """Chapter-4 law: speed and azimuth as constants plus three sines, polar angle constant.
 
     theta is the polar angle from +Z (ERRATA 19), phi the azimuth from +X (East) towards +Y; the
-    vector is the velocity of the fluid (blowing *to*). Zero before ``t_on``."""
+    vector is the velocity of the fluid (blowing *to*). Zero before ``t_on``. Returns (vx, vy, vz)."""
     if t < env[off]:
-        out[0] = 0.0
-        out[1] = 0.0
-        out[2] = 0.0
-        return
+        return 0.0, 0.0, 0.0
     u = env[off + 1]
     for k in range(3):
         j = off + 2 + 3 * k
@@ -73,9 +70,13 @@ def fluid_velocity(env, off, t, out):
         az += env[j] * math.sin(env[j + 1] * t + env[j + 2])
     pol = env[off + 21]
     sp = math.sin(pol)
-    out[0] = u * sp * math.cos(az)
-    out[1] = u * sp * math.sin(az)
-    out[2] = u * math.cos(pol)
+    return u * sp * math.cos(az), u * sp * math.sin(az), u * math.cos(pol)
+
+
+@njit(cache=True)
+def fluid_velocity(env, off, t, out):
+    """:func:`fluid_xyz` into ``out`` (3)."""
+    out[0], out[1], out[2] = fluid_xyz(env, off, t)
 
 
 @njit(cache=True)
@@ -120,7 +121,9 @@ def cap_height(v, r):
 
 @njit(cache=True)
 def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
-    """dx = f(t, x, V). ``aux`` receives tension, bus voltage, currents, ... (layout.A_*)."""
+    """dx = f(t, x, V). ``aux`` receives tension, bus voltage, currents, ... (layout.A_*).
+
+    Written with scalars only (no temporary arrays): this function runs four to five times per step."""
     for i in range(NX):
         dx[i] = 0.0
     g = p[P_G]
@@ -128,7 +131,6 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     Ixx, Iyy, Izz = p[P_IXX], p[P_IYY], p[P_IZZ]
     b, d, l = p[P_B], p[P_D], p[P_L_ARM]
     jtp = p[P_JTP]
-    L = p[P_L_CABLE]
     rpen = p[P_R_PEN]
     r = p[P_R_LOAD]
     rho_w = p[P_RHO_W]
@@ -137,8 +139,19 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
 
     phi, th, psi = x[EUL], x[EUL + 1], x[EUL + 2]
     pr, qr, rr = x[OMG], x[OMG + 1], x[OMG + 2]
-    R = np.empty((3, 3))
-    rotation(phi, th, psi, R)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
+    # R = Rz(psi) Ry(theta) Rx(phi), body -> world (ERRATA §2)
+    R00 = cp * ct
+    R01 = cp * st * sf - sp * cf
+    R02 = cp * st * cf + sp * sf
+    R10 = sp * ct
+    R11 = sp * st * sf + cp * cf
+    R12 = sp * st * cf - cp * sf
+    R20 = -st
+    R21 = ct * sf
+    R22 = ct * cf
 
     # ---- battery and motors (1.13) ----------------------------------------------------------
     cells = p[P_CELLS]
@@ -155,7 +168,6 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     disc = e0 * e0 - 4.0 * rint * pwr
     vbus = 0.5 * (e0 + math.sqrt(disc)) if disc > 0.0 else 0.5 * e0
     pwr = 0.0
-    om2 = np.empty(4)
     domr = 0.0
     for i in range(4):
         vi = min(max(V[i], 0.0), vbus)
@@ -169,7 +181,6 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
         if om <= 0.0 and dom < 0.0:
             dom = 0.0
         dx[ROT + i] = dom
-        om2[i] = om * om
         sgn = 1.0 if (i % 2 == 0) else -1.0
         domr += sgn * dom
     ibat = pwr / vbus if vbus > 0.0 else 0.0
@@ -177,28 +188,29 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     dx[NRG] = pwr
     aux[A_VBUS] = vbus
     aux[A_IBAT] = ibat
-    omr = x[ROT] - x[ROT + 1] + x[ROT + 2] - x[ROT + 3]
+    om1, om2_, om3, om4 = x[ROT], x[ROT + 1], x[ROT + 2], x[ROT + 3]
+    omr = om1 - om2_ + om3 - om4
+    s1, s2, s3, s4 = om1 * om1, om2_ * om2_, om3 * om3, om4 * om4
 
-    U1 = b * (om2[0] + om2[1] + om2[2] + om2[3])
-    U2 = l * b * (om2[3] - om2[1])
-    U3 = l * b * (om2[2] - om2[0])
-    U4 = d * (-om2[0] + om2[1] - om2[2] + om2[3])
+    U1 = b * (s1 + s2 + s3 + s4)
+    U2 = l * b * (s4 - s2)
+    U3 = l * b * (s3 - s1)
+    U4 = d * (-s1 + s2 - s3 + s4)
     aux[A_U1] = U1
 
     # ---- quad forces (world) and torques (body) without the cable ---------------------------
-    wind = np.empty(3)
-    fluid_velocity(env, E_WIND, t, wind)
-    Fq = np.empty(3)
-    for k in range(3):
-        Fq[k] = U1 * R[k, 2]
-    Fq[2] -= M * g
+    wx, wy, wz = fluid_xyz(env, E_WIND, t)
+    Fq0 = U1 * R02
+    Fq1 = U1 * R12
+    Fq2 = U1 * R22
+    Fq2 -= M * g
     kair = p[P_K_AIR]
-    rx, ry, rz = wind[0] - x[VEL], wind[1] - x[VEL + 1], wind[2] - x[VEL + 2]
+    rx, ry, rz = wx - x[VEL], wy - x[VEL + 1], wz - x[VEL + 2]
     rn = math.sqrt(rx * rx + ry * ry + rz * rz)
-    Fq[0] += kair * rn * rx
-    Fq[1] += kair * rn * ry
-    Fq[2] += kair * rn * rz
-    aux[A_LIFT] = Fq[2] + M * g  # upward force besides gravity and the ground (cable added below)
+    Fq0 += kair * rn * rx
+    Fq1 += kair * rn * ry
+    Fq2 += kair * rn * rz
+    aux[A_LIFT] = Fq2 + M * g  # upward force besides gravity and the ground (cable added below)
 
     gyro = p[P_GYRO]
     tq0 = (Iyy - Izz) * qr * rr + gyro * jtp * omr * (-qr) + U2
@@ -207,18 +219,23 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
 
     # accelerations with T = 0
     if hold_quad:
-        aq = np.zeros(3)
-        wd = np.zeros(3)
+        aq0 = 0.0
+        aq1 = 0.0
+        aq2 = 0.0
+        wd0 = 0.0
+        wd1 = 0.0
+        wd2 = 0.0
     else:
-        aq = Fq / M
-        wd = np.empty(3)
-        wd[0] = tq0 / Ixx + noise[0]
-        wd[1] = tq1 / Iyy + noise[1]
-        wd[2] = tq2 / Izz + noise[2]
+        aq0 = Fq0 / M
+        aq1 = Fq1 / M
+        aq2 = Fq2 / M
+        wd0 = tq0 / Ixx + noise[0]
+        wd1 = tq1 / Iyy + noise[1]
+        wd2 = tq2 / Izz + noise[2]
         if hold_att:
-            wd[0] = 0.0
-            wd[1] = 0.0
-            wd[2] = 0.0
+            wd0 = 0.0
+            wd1 = 0.0
+            wd2 = 0.0
 
     # ---- load -------------------------------------------------------------------------------
     mass = p[P_M_SHELL] + rho_w * x[FILL]
@@ -242,13 +259,13 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     aux[A_BUOY] = buoy
     madd = p[P_ADDED_MASS] * 0.5 * rho_w * vsub
     meff = mass + madd
-    Fp = np.zeros(3)
-    Fp[2] = buoy - mass * g
+    Fp0 = 0.0
+    Fp1 = 0.0
+    Fp2 = buoy - mass * g
     # water drag (4.1) on the wetted part, relative to the current
     if h > 0.0:
-        cur = np.empty(3)
-        fluid_velocity(env, E_CUR, t, cur)
-        ux, uy, uz = cur[0] - vp0, cur[1] - vp1, cur[2] - vp2
+        cx, cy, cz = fluid_xyz(env, E_CUR, t)
+        ux, uy, uz = cx - vp0, cy - vp1, cz - vp2
         un = math.sqrt(ux * ux + uy * uy + uz * uz)
         hh = min(h, 2.0 * r)
         c = (r - hh) / r
@@ -256,17 +273,17 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
         a_side = r * r * math.acos(c) - (r - hh) * math.sqrt(max(2.0 * r * hh - hh * hh, 0.0))
         a_top = math.pi * r * r if hh >= r else math.pi * (2.0 * r * hh - hh * hh)
         kw = 0.5 * p[P_CD_LOAD] * rho_w * un
-        Fp[0] += kw * a_side * ux
-        Fp[1] += kw * a_side * uy
-        Fp[2] += kw * a_top * uz
+        Fp0 += kw * a_side * ux
+        Fp1 += kw * a_side * uy
+        Fp2 += kw * a_top * uz
     # air drag on the dry part, relative to the wind
-    ax_, ay_, az_ = wind[0] - vp0, wind[1] - vp1, wind[2] - vp2
+    ax_, ay_, az_ = wx - vp0, wy - vp1, wz - vp2
     an = math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_)
     ka = 0.5 * p[P_CD_LOAD_AIR] * p[P_RHO_AIR] * math.pi * r * r * (1.0 - frac) * an
-    Fp[0] += ka * ax_
-    Fp[1] += ka * ay_
-    Fp[2] += ka * az_
-    aux[A_LOADFH] = math.sqrt(Fp[0] * Fp[0] + Fp[1] * Fp[1])
+    Fp0 += ka * ax_
+    Fp1 += ka * ay_
+    Fp2 += ka * az_
+    aux[A_LOADFH] = math.sqrt(Fp0 * Fp0 + Fp1 * Fp1)
     # ground under the canister: stiff penalty spring-damper, Coulomb friction (viscous regularised)
     pen = zg_load - (xp2 - r)
     fn = 0.0
@@ -275,57 +292,54 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
         fn = kg * pen - 2.0 * math.sqrt(kg * meff) * vp2
         if fn < 0.0:
             fn = 0.0
-        Fp[2] += fn
+        Fp2 += fn
         mu = p[P_MU_GND]
         vh = math.sqrt(vp0 * vp0 + vp1 * vp1)
         if vh > 1e-12:
             ff = min(mu * fn, 20.0 * mass * vh)
-            Fp[0] -= ff * vp0 / vh
-            Fp[1] -= ff * vp1 / vh
+            Fp0 -= ff * vp0 / vh
+            Fp1 -= ff * vp1 / vh
     aux[A_LOADGND] = fn
-    ap = Fp / meff
+    ap0 = Fp0 / meff
+    ap1 = Fp1 / meff
+    ap2 = Fp2 / meff
     if x[LREST] > 0.5:  # held by static friction (step-level latch)
-        ap[0] = 0.0
-        ap[1] = 0.0
+        ap0 = 0.0
+        ap1 = 0.0
 
     # ---- cable: closed-form tension (ERRATA §2) ---------------------------------------------
     sB2 = -rpen  # s_B = [0, 0, -r_pen]
-    att = np.empty(3)
-    for k in range(3):
-        att[k] = x[POS + k] + R[k, 2] * sB2
-    dvec = np.empty(3)
-    dvec[0] = xp0 - att[0]
-    dvec[1] = xp1 - att[1]
-    dvec[2] = xp2 - att[2]
-    dist = math.sqrt(dvec[0] ** 2 + dvec[1] ** 2 + dvec[2] ** 2)
+    att0 = x[POS] + R02 * sB2
+    att1 = x[POS + 1] + R12 * sB2
+    att2 = x[POS + 2] + R22 * sB2
+    dv0 = xp0 - att0
+    dv1 = xp1 - att1
+    dv2 = xp2 - att2
+    dist = math.sqrt(dv0 ** 2 + dv1 ** 2 + dv2 ** 2)
     # w x s_B  (body)
     wxs0 = qr * sB2
     wxs1 = -pr * sB2
     wxs2 = 0.0
-    vatt = np.empty(3)
-    for k in range(3):
-        vatt[k] = x[VEL + k] + R[k, 0] * wxs0 + R[k, 1] * wxs1 + R[k, 2] * wxs2
-    ddot = np.empty(3)
-    ddot[0] = vp0 - vatt[0]
-    ddot[1] = vp1 - vatt[1]
-    ddot[2] = vp2 - vatt[2]
+    dd0 = vp0 - (x[VEL] + R00 * wxs0 + R01 * wxs1 + R02 * wxs2)
+    dd1 = vp1 - (x[VEL + 1] + R10 * wxs0 + R11 * wxs1 + R12 * wxs2)
+    dd2 = vp2 - (x[VEL + 2] + R20 * wxs0 + R21 * wxs1 + R22 * wxs2)
     T = 0.0
-    n = np.zeros(3)
     if x[TAUT] > 0.5 and dist > 1e-9:
-        for k in range(3):
-            n[k] = dvec[k] / dist
+        n0 = dv0 / dist
+        n1 = dv1 / dist
+        n2 = dv2 / dist
         # attachment acceleration with T = 0: aq + R (wd x s_B + w x (w x s_B))
-        c0 = wd[1] * sB2 + (qr * wxs2 - rr * wxs1)
-        c1 = -wd[0] * sB2 + (rr * wxs0 - pr * wxs2)
+        c0 = wd1 * sB2 + (qr * wxs2 - rr * wxs1)
+        c1 = -wd0 * sB2 + (rr * wxs0 - pr * wxs2)
         c2 = 0.0 + (pr * wxs1 - qr * wxs0)
         nd0 = 0.0
-        for k in range(3):
-            aatt = aq[k] + R[k, 0] * c0 + R[k, 1] * c1 + R[k, 2] * c2
-            nd0 += n[k] * (ap[k] - aatt)
-        vd2 = ddot[0] ** 2 + ddot[1] ** 2 + ddot[2] ** 2
+        nd0 += n0 * (ap0 - (aq0 + R00 * c0 + R01 * c1 + R02 * c2))
+        nd0 += n1 * (ap1 - (aq1 + R10 * c0 + R11 * c1 + R12 * c2))
+        nd0 += n2 * (ap2 - (aq2 + R20 * c0 + R21 * c1 + R22 * c2))
+        vd2 = dd0 ** 2 + dd1 ** 2 + dd2 ** 2
         # body-frame n and s_B x n_B
-        nb0 = R[0, 0] * n[0] + R[1, 0] * n[1] + R[2, 0] * n[2]
-        nb1 = R[0, 1] * n[0] + R[1, 1] * n[1] + R[2, 1] * n[2]
+        nb0 = R00 * n0 + R10 * n1 + R20 * n2
+        nb1 = R01 * n0 + R11 * n1 + R21 * n2
         sxn0 = -sB2 * nb1
         sxn1 = sB2 * nb0
         denom = 1.0 / meff
@@ -334,49 +348,56 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
             if not hold_att:
                 denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
         T = (nd0 + vd2 / dist) / denom
-        for k in range(3):
-            ap[k] -= T * n[k] / meff
+        ap0 -= T * n0 / meff
+        ap1 -= T * n1 / meff
+        ap2 -= T * n2 / meff
         if not hold_quad:
-            for k in range(3):
-                aq[k] += T * n[k] / M
+            aq0 += T * n0 / M
+            aq1 += T * n1 / M
+            aq2 += T * n2 / M
             if not hold_att:
-                wd[0] += T * sxn0 / Ixx
-                wd[1] += T * sxn1 / Iyy
-        aux[A_LIFT] += T * n[2]
+                wd0 += T * sxn0 / Ixx
+                wd1 += T * sxn1 / Iyy
+        aux[A_LIFT] += T * n2
     aux[A_TENSION] = T
 
     # ---- assemble ---------------------------------------------------------------------------
     if not hold_quad:
-        for k in range(3):
-            dx[POS + k] = x[VEL + k]
-            dx[VEL + k] = aq[k]
+        dx[POS] = x[VEL]
+        dx[POS + 1] = x[VEL + 1]
+        dx[POS + 2] = x[VEL + 2]
+        dx[VEL] = aq0
+        dx[VEL + 1] = aq1
+        dx[VEL + 2] = aq2
         # Euler-angle rates: Theta_dot = T_Theta w
-        cf, sf = math.cos(phi), math.sin(phi)
-        ct = math.cos(th)
         tt = math.tan(th)
         dx[EUL] = pr + sf * tt * qr + cf * tt * rr
         dx[EUL + 1] = cf * qr - sf * rr
         dx[EUL + 2] = (sf * qr + cf * rr) / ct
-        for k in range(3):
-            dx[OMG + k] = wd[k]
-    for k in range(3):
-        dx[LPOS + k] = x[LVEL + k]
-        dx[LVEL + k] = ap[k]
+        dx[OMG] = wd0
+        dx[OMG + 1] = wd1
+        dx[OMG + 2] = wd2
+    dx[LPOS] = x[LVEL]
+    dx[LPOS + 1] = x[LVEL + 1]
+    dx[LPOS + 2] = x[LVEL + 2]
+    dx[LVEL] = ap0
+    dx[LVEL + 1] = ap1
+    dx[LVEL + 2] = ap2
     if x[LREST] > 0.5:
         dx[LPOS] = 0.0
         dx[LPOS + 1] = 0.0
 
     # specific force (accelerometer) in body axes: R^T (a - g)
-    sf0 = aq[0]
-    sf1 = aq[1]
-    sf2 = aq[2] + g
+    sf0 = aq0
+    sf1 = aq1
+    sf2 = aq2 + g
     if hold_quad:
         sf0 = 0.0
         sf1 = 0.0
         sf2 = g
-    aux[A_SF] = R[0, 0] * sf0 + R[1, 0] * sf1 + R[2, 0] * sf2
-    aux[A_SF + 1] = R[0, 1] * sf0 + R[1, 1] * sf1 + R[2, 1] * sf2
-    aux[A_SF + 2] = R[0, 2] * sf0 + R[1, 2] * sf1 + R[2, 2] * sf2
+    aux[A_SF] = R00 * sf0 + R10 * sf1 + R20 * sf2
+    aux[A_SF + 1] = R01 * sf0 + R11 * sf1 + R21 * sf2
+    aux[A_SF + 2] = R02 * sf0 + R12 * sf1 + R22 * sf2
 
     # ---- canister fill: orifice law through the bottom inlet ------------------------------------
     vint = p[P_V_INT]
@@ -402,29 +423,32 @@ def _impulse_taut(x, p, R):
     hold_quad = p[P_HOLD_QUAD] > 0.5 or x[LANDED] > 0.5
     hold_att = hold_quad or p[P_HOLD_ATT] > 0.5
     sB2 = -rpen
-    att = np.empty(3)
-    for k in range(3):
-        att[k] = x[POS + k] + R[k, 2] * sB2
-    dv = np.empty(3)
-    for k in range(3):
-        dv[k] = x[LPOS + k] - att[k]
-    dist = math.sqrt(dv[0] ** 2 + dv[1] ** 2 + dv[2] ** 2)
+    att0 = x[POS] + R[0, 2] * sB2
+    att1 = x[POS + 1] + R[1, 2] * sB2
+    att2 = x[POS + 2] + R[2, 2] * sB2
+    dv0 = x[LPOS] - att0
+    dv1 = x[LPOS + 1] - att1
+    dv2 = x[LPOS + 2] - att2
+    dist = math.sqrt(dv0 ** 2 + dv1 ** 2 + dv2 ** 2)
     if dist < 1e-12:
         return 0.0
-    n = dv / dist
+    n0 = dv0 / dist
+    n1 = dv1 / dist
+    n2 = dv2 / dist
     # project the load onto the sphere |d| = L
-    for k in range(3):
-        x[LPOS + k] = att[k] + L * n[k]
+    x[LPOS] = att0 + L * n0
+    x[LPOS + 1] = att1 + L * n1
+    x[LPOS + 2] = att2 + L * n2
     pr, qr = x[OMG], x[OMG + 1]
     wxs0 = qr * sB2
     wxs1 = -pr * sB2
     vrel = 0.0
-    for k in range(3):
-        vatt = x[VEL + k] + R[k, 0] * wxs0 + R[k, 1] * wxs1
-        vrel += n[k] * (x[LVEL + k] - vatt)
+    vrel += n0 * (x[LVEL] - (x[VEL] + R[0, 0] * wxs0 + R[0, 1] * wxs1))
+    vrel += n1 * (x[LVEL + 1] - (x[VEL + 1] + R[1, 0] * wxs0 + R[1, 1] * wxs1))
+    vrel += n2 * (x[LVEL + 2] - (x[VEL + 2] + R[2, 0] * wxs0 + R[2, 1] * wxs1))
     mass = p[P_M_SHELL] + p[P_RHO_W] * x[FILL]
-    nb0 = R[0, 0] * n[0] + R[1, 0] * n[1] + R[2, 0] * n[2]
-    nb1 = R[0, 1] * n[0] + R[1, 1] * n[1] + R[2, 1] * n[2]
+    nb0 = R[0, 0] * n0 + R[1, 0] * n1 + R[2, 0] * n2
+    nb1 = R[0, 1] * n0 + R[1, 1] * n1 + R[2, 1] * n2
     sxn0 = -sB2 * nb1
     sxn1 = sB2 * nb0
     denom = 1.0 / mass
@@ -433,11 +457,13 @@ def _impulse_taut(x, p, R):
         if not hold_att:
             denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
     J = vrel / denom
-    for k in range(3):
-        x[LVEL + k] -= J * n[k] / mass
+    x[LVEL] -= J * n0 / mass
+    x[LVEL + 1] -= J * n1 / mass
+    x[LVEL + 2] -= J * n2 / mass
     if not hold_quad:
-        for k in range(3):
-            x[VEL + k] += J * n[k] / M
+        x[VEL] += J * n0 / M
+        x[VEL + 1] += J * n1 / M
+        x[VEL + 2] += J * n2 / M
         if not hold_att:
             x[OMG] += J * sxn0 / Ixx
             x[OMG + 1] += J * sxn1 / Iyy
@@ -445,17 +471,19 @@ def _impulse_taut(x, p, R):
 
 
 @njit(cache=True)
-def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
-    """One fixed step: mode switches at the start, RK4, then the hybrid events at the end."""
-    for i in range(NX):
-        xout[i] = x[i]
-    k1 = np.empty(NX)
-    k2 = np.empty(NX)
-    k3 = np.empty(NX)
-    k4 = np.empty(NX)
-    xs = np.empty(NX)
+def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, have_k1, buf, R):
+    """One fixed step in place on ``xout`` (the state at ``t``).
+
+    ``k1`` holds f(t, xout) (and ``aux`` its outputs) when ``have_k1``; on return it holds
+    f(t + dt, xout) for the new state, so consecutive steps evaluate the derivatives four times,
+    not six. ``buf`` is (4, NX) scratch, ``R`` (3, 3) scratch."""
+    k2 = buf[0]
+    k3 = buf[1]
+    k4 = buf[2]
+    xs = buf[3]
     # mode switches decided on the state at the start of the step
-    derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    if not have_k1:
+        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
     if xout[TAUT] > 0.5 and aux[A_TENSION] < 0.0:
         xout[TAUT] = 0.0  # the cable goes slack
         derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
@@ -484,7 +512,6 @@ def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
     vint = p[P_V_INT]
     if xout[FILL] > vint:
         xout[FILL] = vint
-    R = np.empty((3, 3))
     rotation(xout[EUL], xout[EUL + 1], xout[EUL + 2], R)
     L = p[P_L_CABLE]
     sB2 = -p[P_R_PEN]
@@ -501,9 +528,11 @@ def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
             xout[TAUT] = 1.0
     # quad touchdown: legs reach the ground (or the water surface)
     derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    changed = False
     zg = aux[A_GROUND]
     hleg = p[P_H_LEG]
     if xout[LANDED] < 0.5 and p[P_HOLD_QUAD] < 0.5 and xout[POS + 2] - hleg <= zg and xout[VEL + 2] <= 0.0:
+        changed = True
         xout[POS + 2] = zg + hleg
         for k in range(3):
             xout[VEL + k] = 0.0
@@ -519,25 +548,42 @@ def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
     if xout[LREST] < 0.5 and aux[A_LOADGND] > 0.0:
         vh = math.sqrt(xout[LVEL] ** 2 + xout[LVEL + 1] ** 2)
         if vh < 1e-3 and aux[A_LOADFH] <= p[P_MU_GND] * aux[A_LOADGND] and xout[TAUT] < 0.5:
+            changed = True
             xout[LREST] = 1.0
             xout[LVEL] = 0.0
             xout[LVEL + 1] = 0.0
     # wrap yaw to (-pi, pi]
     psi = xout[EUL + 2]
     if psi > math.pi or psi <= -math.pi:
+        changed = True
         xout[EUL + 2] = psi - 2.0 * math.pi * math.floor((psi + math.pi) / (2.0 * math.pi))
-    derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    if changed:  # otherwise k1/aux already describe the final state
+        derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+
+
+@njit(cache=True)
+def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
+    """One fixed step: mode switches at the start, RK4, then the hybrid events at the end.
+    ``xout`` receives the new state, ``aux`` the outputs at it."""
+    for i in range(NX):
+        xout[i] = x[i]
+    k1 = np.empty(NX)
+    buf = np.empty((4, NX))
+    R = np.empty((3, 3))
+    _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, False, buf, R)
 
 
 @njit(cache=True)
 def rk4_steps(t, x, V, dt, n, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
     """``n`` steps with constant voltages (the physics steps between two control ticks)."""
-    xa = x.copy()
-    for _ in range(n):
-        rk4_step(t, xa, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux)
+    for i in range(NX):
+        xout[i] = x[i]
+    k1 = np.empty(NX)
+    buf = np.empty((4, NX))
+    R = np.empty((3, 3))
+    for j in range(n):
+        _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, j > 0, buf, R)
         t += dt
-        for i in range(NX):
-            xa[i] = xout[i]
     return t
 
 
