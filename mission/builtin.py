@@ -7,7 +7,7 @@ name: Round Pond, one sample
 home: current            # the vehicle's home: the default site's, on the pond's east shore
 transit_alt_m: 8         # m above home: take-off, transit and the climb-out after each dip
 speed_mps: 3             # horizontal speed between points
-battery_v: 11.1          # voltage at which the lift margin of each volume is checked
+battery_v: 11.5          # expected battery voltage at the dip: volumes are checked against the lift there
 samples:
   - name: west of home
     east_m: -45          # offsets from home (m); or lat:/lon: in degrees

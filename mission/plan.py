@@ -26,7 +26,7 @@ SAMPLE_KEYS = {"name", "lat", "lon", "east_m", "north_m", "volume_ml", "depth_m"
 FENCE_KEYS = {"alt_max_m", "radius_m", "polygon"}
 WATER_KEYS = {"name", "polygon", "surface_alt_m", "depth_m"}
 HOME_KEYS = {"lat", "lon", "alt"}
-DEFAULT_BATTERY_V = 11.1        # 3S nominal: the voltage the lift margin is checked at
+DEFAULT_BATTERY_V = 11.5        # the voltage the lift margin is checked at: a 3S pack about half used, under load
 DEFAULT_FENCE_ALT = 60.0        # FENCE_ALT_MAX default
 WATER_MARGIN_M = 1.0            # besides the hold radius, keep this far from the shore
 

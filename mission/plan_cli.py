@@ -17,7 +17,7 @@ def configure(p) -> None:
     p.add_argument("--site", metavar="SITE.yaml",
                    help="site file (name, home: [lat, lon, alt], water: [...]) instead of the built-in Round Pond")
     p.add_argument("--battery-v", type=float, default=None,
-                   help="check the lift margin at this battery voltage (default: the plan's battery_v, 11.1 V)")
+                   help="check the lift margin at this battery voltage (default: the plan's battery_v, 11.5 V)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only problems")
 
 
@@ -99,7 +99,7 @@ def run(args) -> int:
             mf = read_mission_file(args.file)
             items, fence = mf.items, mf.fence
             speed = mf.cruise_speed or 3.0
-            errors = check_items_over_water(items, site=site, battery_v=args.battery_v or 11.1)
+            errors = check_items_over_water(items, site=site, battery_v=args.battery_v or 11.5)
     except (PlanError, MissionFormatError) as e:
         print(f"plan: {e}", file=sys.stderr)
         return 2
