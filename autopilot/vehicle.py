@@ -52,8 +52,9 @@ class Vehicle:
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store."""
 
     def __init__(self, loop, params: ParamStore, origin: LocalFrame, nav_hz: float = 50.0,
-                 plant_params=None):
+                 plant_params=None, water=()):
         self.loop = loop
+        self.water = tuple(water)
         self.params = params
         self.origin = origin
         self.plant_params = plant_params
@@ -541,14 +542,22 @@ class Vehicle:
 
     # ------------------------------------------------------------------ VehicleAPI: missions
     def check_mission(self, items: Sequence[MissionItem]) -> Result:
-        from mission.validate import validate_items
+        """Whole-mission validation before it replaces the stored one: supported commands and
+        frames, sane parameters, lift margin at the present battery voltage, and every SAMPLE point
+        over one of the plant's water bodies."""
+        from mission.items import Cmd
+        from mission.validate import check_mission
 
-        try:
-            errors = validate_items(list(items))
-        except TypeError:
-            errors = validate_items(list(items), None)
-        if errors:
-            return Result.unsupported(errors[0] if isinstance(errors[0], str) else str(errors[0]))
+        v = float(self._truth.battery_voltage)
+        r = check_mission(list(items), self.params, self._max_fill(v), v)
+        if not r.ok:
+            return r
+        for it in items[1:]:
+            if int(it.command) == Cmd.SAMPLE:
+                e, n, _ = self.origin.to_enu(it.x, it.y, self.origin.alt0)
+                if not any(w.contains(e, n) for w in self.water):
+                    return Result.denied(f"item {it.seq} (SAMPLE): sample point {e:.1f} m E, {n:.1f} m N "
+                                         f"of the origin is not over water")
         return Result.accepted()
 
     def set_mission(self, items: Sequence[MissionItem]) -> Result:

@@ -1,0 +1,109 @@
+"""Flight recorder: samples the vehicle at a fixed simulation-time rate for the flight report.
+
+Pure bookkeeping in simulation time; the report (``slung_sitl.report``) turns a recording into JSON,
+Markdown and a PNG figure.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "lx", "ly", "lz", "swing", "tension", "taut", "fill_ml",
+          "submerged", "batt_v", "batt_a", "energy_wh", "mah", "armed", "landed", "load_ground")
+
+
+class FlightRecorder:
+    def __init__(self, rate_hz: float = 10.0):
+        self.dt = 1.0 / rate_hz
+        self._next = 0.0
+        self.rows: list[tuple] = []
+        self.phases: list[tuple[float, str]] = []   # (t, phase label) changes
+        self.modes: list[tuple[float, str]] = []
+        self.messages: list[tuple[float, int, str]] = []
+        self.failsafes: list[tuple[float, str]] = []
+        self._last_phase = None
+        self._last_mode = None
+        self._fs_seen: set[str] = set()
+
+    def sample(self, vehicle) -> None:
+        t = vehicle.time_s
+        if t + 1e-9 < self._next:
+            return
+        self._next = t + self.dt
+        tel = vehicle.telemetry()
+        tr = vehicle.truth
+        st = vehicle.loop.state
+        self.rows.append((
+            t, *map(float, st.pos), *map(float, st.vel), *map(float, tr.load_pos), float(tr.cable_angle),
+            float(tr.tension), float(tr.taut), float(tr.fill_ml), float(tr.submerged_fraction),
+            float(tr.battery_voltage), float(tr.battery_current), float(tr.energy_drawn_wh),
+            float(tr.charge_drawn_mah), float(vehicle.armed), float(st.landed), float(tr.load_on_ground),
+        ))
+        phase = tel.sample_phase or vehicle.flight.phase
+        label = f"{tel.mode.value}:{phase}"
+        if label != self._last_phase:
+            self.phases.append((t, label))
+            self._last_phase = label
+        if tel.mode.value != self._last_mode:
+            self.modes.append((t, tel.mode.value))
+            self._last_mode = tel.mode.value
+        for fs in tel.failsafes:
+            if fs not in self._fs_seen:
+                self._fs_seen.add(fs)
+                self.failsafes.append((t, fs))
+
+    def note(self, t: float, severity: int, text: str) -> None:
+        self.messages.append((t, severity, text))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        if not self.rows:
+            return {k: np.zeros(0) for k in FIELDS}
+        a = np.array(self.rows)
+        return {k: a[:, i] for i, k in enumerate(FIELDS)}
+
+    def summary(self, home=(0.0, 0.0, 0.0), sample_phases=("approach", "settle", "dip", "fill", "ascend")) -> dict:
+        a = self.arrays()
+        if a["t"].size == 0:
+            return {"duration_s": 0.0}
+        t = a["t"]
+        out: dict = {"duration_s": float(t[-1] - t[0])}
+        # phase durations
+        spans = []
+        for i, (t0, label) in enumerate(self.phases):
+            t1 = self.phases[i + 1][0] if i + 1 < len(self.phases) else float(t[-1])
+            spans.append({"phase": label, "start_s": round(t0, 2), "duration_s": round(t1 - t0, 2)})
+        out["phases"] = spans
+        out["sample_volume_ml"] = float(a["fill_ml"][-1])
+        fill_t = [s for s in spans if s["phase"].endswith(":fill")]
+        out["fill_time_s"] = round(sum(s["duration_s"] for s in fill_t), 2)
+        # station keeping during fill-wait
+        mask = np.zeros_like(t, dtype=bool)
+        for s in fill_t:
+            mask |= (t >= s["start_s"]) & (t <= s["start_s"] + s["duration_s"])
+        if mask.any():
+            cx, cy = np.mean(a["x"][mask]), np.mean(a["y"][mask])
+            err = np.hypot(a["x"][mask] - cx, a["y"][mask] - cy)
+            out["fill_station_rms_m"] = float(np.sqrt(np.mean(err ** 2)))
+            out["fill_station_max_m"] = float(np.max(err))
+        dip_start = min((s["start_s"] for s in spans if s["phase"].endswith(":dip")), default=None)
+        swing = np.degrees(a["swing"])
+        taut = a["taut"] > 0.5
+        air = taut & (a["landed"] < 0.5)
+        if dip_start is not None:
+            before = air & (t < dip_start)
+            after = air & (t > dip_start) & (a["submerged"] <= 0.0)
+            out["max_swing_transit_deg"] = float(np.max(swing[before])) if before.any() else 0.0
+            out["max_swing_after_dip_deg"] = float(np.max(swing[after])) if after.any() else 0.0
+        else:
+            out["max_swing_transit_deg"] = float(np.max(swing[air])) if air.any() else 0.0
+        out["max_tension_n"] = float(np.max(a["tension"]))
+        out["energy_wh"] = float(a["energy_wh"][-1] - a["energy_wh"][0])
+        out["charge_mah"] = float(a["mah"][-1] - a["mah"][0])
+        out["min_battery_v"] = float(np.min(a["batt_v"]))
+        out["final_distance_from_home_m"] = float(math.hypot(a["x"][-1] - home[0], a["y"][-1] - home[1]))
+        out["landed"] = bool(a["landed"][-1] > 0.5)
+        out["disarmed"] = bool(a["armed"][-1] < 0.5)
+        out["canister_on_ground"] = bool(a["load_ground"][-1] > 0.5)
+        out["failsafes"] = [{"t": round(tt, 2), "name": n} for tt, n in self.failsafes]
+        return out
