@@ -110,7 +110,8 @@ class Toy:
                 break
             if ex.state == "complete" and not self.armed:
                 break
-            if cmd.kind == "rtl":
+            if cmd.kind == "rtl":          # the vehicle would switch to RTL mode: stop here
+                self.rtl = cmd
                 break
             self.apply(cmd, dt)
             self.t += dt
