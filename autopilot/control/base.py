@@ -22,6 +22,7 @@ class Estimate:
     omega: np.ndarray          # rad/s body (p, q, r)
     battery_voltage: float     # V available to the motors
     payload_mass: float | None = None  # kg hanging on the cable if known (None: use parameters)
+    rotor_speeds: np.ndarray | None = None  # rad/s, motors 1..4 (ESC telemetry) if known
 
 
 @dataclass(frozen=True)
