@@ -410,3 +410,14 @@ def isa_pressure_hpa(alt_amsl_m: float) -> float:
 
 def celsius_to_cdeg(t: float) -> int:
     return clamp_int(float(t) * 100.0 if finite(t) else float("nan"), INT16_MIN, INT16_MAX, 0)
+
+
+# -------------------------------------------------------------------------- body-yaw frames
+def body_xy_to_ned(x_fwd: float, y_right: float, yaw_ned: float) -> tuple[float, float]:
+    """A horizontal vector in the yaw-aligned body frame (forward, right) -> (north, east)."""
+    c, s = math.cos(yaw_ned), math.sin(yaw_ned)
+    return (x_fwd * c - y_right * s, x_fwd * s + y_right * c)
+
+
+def deg_to_rad(d: float) -> float:
+    return math.radians(float(d))

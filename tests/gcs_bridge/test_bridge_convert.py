@@ -206,3 +206,10 @@ def test_isa_pressure():
     assert C.isa_pressure_hpa(0.0) == pytest.approx(1013.25)
     assert C.isa_pressure_hpa(1000.0) == pytest.approx(898.75, rel=1e-3)
     assert C.celsius_to_cdeg(21.5) == 2150
+
+
+def test_body_xy_to_ned():
+    assert C.body_xy_to_ned(1.0, 0.0, 0.0) == pytest.approx((1.0, 0.0))
+    assert C.body_xy_to_ned(1.0, 0.0, math.pi / 2) == pytest.approx((0.0, 1.0))   # facing east
+    assert C.body_xy_to_ned(0.0, 1.0, math.pi / 2) == pytest.approx((-1.0, 0.0))  # right is south
+    assert C.deg_to_rad(180) == pytest.approx(math.pi)

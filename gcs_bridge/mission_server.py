@@ -1,0 +1,245 @@
+"""Mission protocol server (MAVLink mission microservice), sans-IO, wall-clock timeouts.
+
+Upload:   MISSION_COUNT -> MISSION_REQUEST_INT(seq) ... (MISSION_REQUEST if the GCS sent legacy
+          MISSION_ITEM) -> MISSION_ITEM_INT / MISSION_ITEM -> MISSION_ACK.
+          Items must arrive in order; anything else re-requests the expected one. A silent GCS is
+          re-requested every ``retry_s`` wall seconds, ``max_retries`` times, then the transfer is
+          cancelled (MAV_MISSION_OPERATION_CANCELLED). The complete list is validated by
+          ``vehicle.check_mission``; only then does ``vehicle.set_mission`` replace the stored
+          mission. An error ACK leaves the stored mission unchanged. Count 0 clears.
+Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT / MISSION_REQUEST(seq) ->
+          MISSION_ITEM_INT / MISSION_ITEM; stateless, any seq in range is served.
+Fence and rally: not supported. Uploads are refused with MAV_MISSION_UNSUPPORTED; downloads
+          report MISSION_COUNT 0 (honest: there is none). MISSION_CLEAR_ALL of them is ACCEPTED.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from gcs_bridge import convert as C
+from mission.items import MissionItem
+
+MAX_ITEMS = 724  # ArduCopter's mission capacity on common boards; beyond it MAV_MISSION_NO_SPACE
+
+# Result.code -> MAV_MISSION_RESULT. Besides the generic codes, a vehicle may use the lower-case
+# name of any MAV_MISSION_RESULT (e.g. "invalid_param5_x") as Result.code.
+_GENERIC = {
+    "unsupported": mav.MAV_MISSION_UNSUPPORTED,
+    "denied": mav.MAV_MISSION_DENIED,
+    "failed": mav.MAV_MISSION_ERROR,
+    "temporarily_rejected": mav.MAV_MISSION_DENIED,
+}
+
+# commands whose x/y/z are a position (checked here before the vehicle sees them)
+_POSITION_COMMANDS = frozenset({16, 17, 18, 19, 21, 22, 31010, 192})
+
+
+def mission_result_for(code: str) -> int:
+    if code in _GENERIC:
+        return _GENERIC[code]
+    v = getattr(mav, "MAV_MISSION_" + str(code).upper(), None)
+    if isinstance(v, int) and v != mav.MAV_MISSION_ACCEPTED:
+        return v
+    return mav.MAV_MISSION_ERROR
+
+
+def item_from_msg(msg, is_int: bool) -> MissionItem:
+    frame = int(msg.frame)
+    if is_int:
+        x, y = C.mission_int_xy_to_float(frame, int(msg.x), int(msg.y))
+    else:
+        x, y = float(msg.x), float(msg.y)
+    frame = C.INT_FRAME_TO_PLAIN.get(frame, frame)
+    return MissionItem(seq=int(msg.seq), command=int(msg.command), frame=frame,
+                       param1=float(msg.param1), param2=float(msg.param2), param3=float(msg.param3),
+                       param4=float(msg.param4), x=x, y=y, z=float(msg.z),
+                       autocontinue=bool(msg.autocontinue), current=bool(msg.current),
+                       mission_type=int(getattr(msg, "mission_type", 0)))
+
+
+def check_item(item: MissionItem) -> int:
+    """Bridge-side sanity of one item; MAV_MISSION_ACCEPTED or the error to NACK with."""
+    if item.command in _POSITION_COMMANDS and item.frame in C.GLOBAL_FRAMES:
+        if not (C.finite(item.x) and -90.0 <= item.x <= 90.0):
+            return mav.MAV_MISSION_INVALID_PARAM5_X
+        if not (C.finite(item.y) and -180.0 <= item.y <= 180.0):
+            return mav.MAV_MISSION_INVALID_PARAM6_Y
+        if not C.finite(item.z):
+            return mav.MAV_MISSION_INVALID_PARAM7
+    if item.frame not in C.GLOBAL_FRAMES | C.LOCAL_FRAMES | {2}:
+        return mav.MAV_MISSION_UNSUPPORTED_FRAME
+    return mav.MAV_MISSION_ACCEPTED
+
+
+@dataclass
+class _Upload:
+    peer: object
+    sysid: int
+    compid: int
+    count: int
+    legacy: bool
+    items: list = field(default_factory=list)
+    last_request_wall: float = 0.0
+    retries: int = 0
+
+
+class MissionServer:
+    def __init__(self, vehicle, send, statustext, retry_s: float = 1.5, max_retries: int = 5):
+        self.vehicle = vehicle
+        self._send = send
+        self._statustext = statustext
+        self.retry_s = float(retry_s)
+        self.max_retries = int(max_retries)
+        self.upload: _Upload | None = None
+        self.legacy_peers: set = set()
+
+    # -- helpers --------------------------------------------------------------------------------
+    def _ack(self, enc, peer, sysid, compid, result, mission_type=0):
+        self._send(enc.mission_ack_encode(sysid, compid, result, mission_type), peer)
+
+    def _request(self, enc, up: _Upload, wall_time: float):
+        seq = len(up.items)
+        if up.legacy:
+            m = enc.mission_request_encode(up.sysid, up.compid, seq, mav.MAV_MISSION_TYPE_MISSION)
+        else:
+            m = enc.mission_request_int_encode(up.sysid, up.compid, seq, mav.MAV_MISSION_TYPE_MISSION)
+        self._send(m, up.peer)
+        up.last_request_wall = wall_time
+
+    # -- upload ---------------------------------------------------------------------------------
+    def on_count(self, enc, msg, peer, wall_time):
+        sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
+        mtype = int(getattr(msg, "mission_type", 0))
+        if mtype != mav.MAV_MISSION_TYPE_MISSION:
+            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_UNSUPPORTED, mtype)
+            return
+        count = int(msg.count)
+        if count > MAX_ITEMS:
+            self._statustext(f"Mission of {count} items exceeds {MAX_ITEMS}", mav.MAV_SEVERITY_WARNING, peer)
+            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_NO_SPACE, mtype)
+            return
+        self.upload = None
+        if count == 0:
+            self._finish(enc, [], peer, sysid, compid)
+            return
+        self.upload = _Upload(peer, sysid, compid, count, legacy=peer in self.legacy_peers)
+        self._request(enc, self.upload, wall_time)
+
+    def on_item(self, enc, msg, peer, wall_time, is_int: bool):
+        up = self.upload
+        if up is None or peer != up.peer or msg.get_srcSystem() != up.sysid:
+            return  # not part of a transfer (or a late duplicate): ignore, as the spec allows
+        if int(getattr(msg, "mission_type", 0)) != mav.MAV_MISSION_TYPE_MISSION:
+            return
+        if not is_int and not up.legacy:
+            up.legacy = True
+            self.legacy_peers.add(peer)
+        seq = int(msg.seq)
+        expected = len(up.items)
+        if seq != expected:
+            if seq > expected and seq < up.count:
+                self._request(enc, up, wall_time)  # re-request what we need
+            return  # seq < expected: duplicate of one we have
+        try:
+            item = item_from_msg(msg, is_int)
+        except (TypeError, ValueError, OverflowError):
+            self._ack(enc, peer, up.sysid, up.compid, mav.MAV_MISSION_ERROR)
+            self.upload = None
+            return
+        err = check_item(item)
+        if err != mav.MAV_MISSION_ACCEPTED:
+            self._statustext(f"Mission item {seq} refused", mav.MAV_SEVERITY_WARNING, peer)
+            self._ack(enc, peer, up.sysid, up.compid, err)
+            self.upload = None
+            return
+        up.items.append(item)
+        up.retries = 0
+        if len(up.items) < up.count:
+            self._request(enc, up, wall_time)
+        else:
+            self.upload = None
+            self._finish(enc, up.items, peer, up.sysid, up.compid)
+
+    def _finish(self, enc, items, peer, sysid, compid):
+        try:
+            res = self.vehicle.check_mission(items)
+            if res.ok:
+                res = self.vehicle.set_mission(items)
+        except Exception as e:  # a vehicle bug must not kill the link
+            self._statustext(f"Mission refused: internal error {type(e).__name__}", mav.MAV_SEVERITY_ERROR, peer)
+            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_ERROR)
+            return
+        if res.ok:
+            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_ACCEPTED)
+        else:
+            if res.reason:
+                self._statustext(f"Mission refused: {res.reason}", mav.MAV_SEVERITY_WARNING, peer)
+            self._ack(enc, peer, sysid, compid, mission_result_for(res.code))
+
+    def on_ack(self, msg, peer):
+        """A GCS ACK during our upload means it gave up (or it acknowledges a download)."""
+        up = self.upload
+        if up is not None and peer == up.peer and msg.get_srcSystem() == up.sysid:
+            self.upload = None
+
+    def poll(self, enc, wall_time):
+        up = self.upload
+        if up is None or wall_time - up.last_request_wall < self.retry_s:
+            return
+        if up.retries >= self.max_retries:
+            self._ack(enc, up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED)
+            self._statustext("Mission upload timed out", mav.MAV_SEVERITY_WARNING, up.peer)
+            self.upload = None
+            return
+        up.retries += 1
+        self._request(enc, up, wall_time)
+
+    # -- clear ----------------------------------------------------------------------------------
+    def on_clear_all(self, enc, msg, peer):
+        sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
+        mtype = int(getattr(msg, "mission_type", 0))
+        if mtype in (mav.MAV_MISSION_TYPE_MISSION, mav.MAV_MISSION_TYPE_ALL):
+            self.upload = None
+            self._finish(enc, [], peer, sysid, compid)
+        else:  # there is no fence or rally list: clearing it is trivially done
+            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)
+
+    # -- download -------------------------------------------------------------------------------
+    def _items(self):
+        try:
+            return list(self.vehicle.get_mission())
+        except Exception:
+            return []
+
+    def on_request_list(self, enc, msg, peer):
+        sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
+        mtype = int(getattr(msg, "mission_type", 0))
+        n = len(self._items()) if mtype == mav.MAV_MISSION_TYPE_MISSION else 0
+        self._send(enc.mission_count_encode(sysid, compid, n, mtype), peer)
+
+    def on_request(self, enc, msg, peer, is_int: bool):
+        sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
+        mtype = int(getattr(msg, "mission_type", 0))
+        if not is_int:
+            self.legacy_peers.add(peer)
+        if self.upload is not None and self.upload.peer == peer:
+            return  # a GCS does not download while uploading to us
+        items = self._items() if mtype == mav.MAV_MISSION_TYPE_MISSION else []
+        seq = int(msg.seq)
+        if not (0 <= seq < len(items)):
+            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_INVALID_SEQUENCE, mtype)
+            return
+        it = items[seq]
+        common = dict(target_system=sysid, target_component=compid, seq=seq, frame=int(it.frame),
+                      command=int(it.command), current=int(bool(it.current)),
+                      autocontinue=int(bool(it.autocontinue)), param1=float(it.param1),
+                      param2=float(it.param2), param3=float(it.param3), param4=float(it.param4),
+                      z=float(it.z), mission_type=mtype)
+        if is_int:
+            x, y = C.mission_float_xy_to_int(int(it.frame), it.x, it.y)
+            m = enc.mission_item_int_encode(x=x, y=y, **common)
+        else:
+            m = enc.mission_item_encode(x=float(it.x), y=float(it.y), **common)
+        self._send(m, peer)

@@ -1,0 +1,89 @@
+"""PARAM protocol server over an :class:`autopilot.params.ParamStore` (sans-IO).
+
+* PARAM_REQUEST_LIST: the whole table is queued and streamed over wall time (``rate_hz`` per
+  second, at most ``burst`` per poll), never in one burst; a new request restarts the stream.
+* PARAM_REQUEST_READ: by index (``param_index >= 0``) or by name (``param_index == -1``).
+* PARAM_SET: range checked by ``ParamStore.set``; always answered by PARAM_VALUE carrying the value
+  in force (the new one, or the old one with a STATUSTEXT saying why the set was refused).
+  Unknown names get only the STATUSTEXT (there is no value to report).
+
+Values go on the wire "C-cast" as ArduPilot does: a float whose value is the parameter's value;
+``param_type`` is MAV_PARAM_TYPE_INT32 for integer parameters and REAL32 for the rest.
+"""
+from __future__ import annotations
+
+from collections import deque
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from autopilot.params import ParamError
+from gcs_bridge import convert as C
+
+
+class ParamServer:
+    def __init__(self, store, send, statustext, rate_hz: float = 1000.0, burst: int = 40):
+        """``send(msg, peer)`` queues a message (peer None = broadcast); ``statustext(text, severity, peer)``."""
+        self.store = store
+        self._send = send
+        self._statustext = statustext
+        self.rate_hz = float(rate_hz)
+        self.burst = int(burst)
+        self._queue: deque = deque()  # (peer, index)
+        self._tokens = float(self.burst)
+        self._last_wall: float | None = None
+
+    # -- encoding -----------------------------------------------------------------------------
+    def value_msg(self, enc, index: int):
+        d = self.store.by_index(index)
+        ptype = mav.MAV_PARAM_TYPE_INT32 if d.type == "int" else mav.MAV_PARAM_TYPE_REAL32
+        return enc.param_value_encode(d.name.encode("ascii"), float(self.store[d.name]), ptype,
+                                      len(self.store), index)
+
+    # -- requests -----------------------------------------------------------------------------
+    def request_list(self, peer) -> None:
+        self._queue = deque(item for item in self._queue if item[0] != peer)
+        self._queue.extend((peer, i) for i in range(len(self.store)))
+
+    def request_read(self, enc, msg, peer) -> None:
+        idx = int(msg.param_index)
+        if idx >= 0:
+            if idx < len(self.store):
+                self._send(self.value_msg(enc, idx), peer)
+            return
+        name = C.param_id_to_str(msg.param_id)
+        if name in self.store:
+            self._send(self.value_msg(enc, self.store.index(name)), peer)
+
+    def set(self, enc, msg, peer) -> None:
+        name = C.param_id_to_str(msg.param_id)
+        if name not in self.store:
+            self._statustext(f"Unknown parameter {name}", mav.MAV_SEVERITY_WARNING, peer)
+            return
+        try:
+            self.store.set(name, float(msg.param_value))
+        except (ParamError, OSError, ValueError, TypeError) as e:
+            self._statustext(f"Param set refused: {e}", mav.MAV_SEVERITY_WARNING, peer)
+            self._send(self.value_msg(enc, self.store.index(name)), peer)
+            return
+        # an accepted change is announced to every GCS (as ArduPilot does)
+        self._send(self.value_msg(enc, self.store.index(name)), None)
+
+    # -- pacing ---------------------------------------------------------------------------------
+    def poll(self, enc, wall_time: float) -> None:
+        if self._last_wall is None:
+            self._last_wall = wall_time
+        dt = max(0.0, wall_time - self._last_wall)
+        self._last_wall = wall_time
+        if not self._queue:
+            self._tokens = float(self.burst)
+            return
+        self._tokens = min(float(self.burst), self._tokens + dt * self.rate_hz)
+        while self._queue and self._tokens >= 1.0:
+            peer, idx = self._queue.popleft()
+            if idx < len(self.store):
+                self._send(self.value_msg(enc, idx), peer)
+            self._tokens -= 1.0
+
+    @property
+    def pending(self) -> int:
+        return len(self._queue)

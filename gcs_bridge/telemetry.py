@@ -1,0 +1,262 @@
+"""Builders: one :class:`autopilot.interface.Telemetry` snapshot -> MAVLink telemetry messages.
+
+Pure functions of (encoder, telemetry, origin, params, wall time); every unit and frame change is a
+call into :mod:`gcs_bridge.convert`. Message names are the keys of :data:`BUILDERS`.
+"""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from autopilot.interface import LandedState, MODE_NUMBERS, SystemStatus, Telemetry
+from gcs_bridge import convert as C
+
+# ---- HEARTBEAT ------------------------------------------------------------------------------
+SYSTEM_STATUS = {
+    SystemStatus.STANDBY: mav.MAV_STATE_STANDBY,
+    SystemStatus.ACTIVE: mav.MAV_STATE_ACTIVE,
+    SystemStatus.CRITICAL: mav.MAV_STATE_CRITICAL,
+}
+LANDED_STATE = {
+    LandedState.ON_GROUND: mav.MAV_LANDED_STATE_ON_GROUND,
+    LandedState.IN_AIR: mav.MAV_LANDED_STATE_IN_AIR,
+    LandedState.TAKEOFF: mav.MAV_LANDED_STATE_TAKEOFF,
+    LandedState.LANDING: mav.MAV_LANDED_STATE_LANDING,
+}
+MISSION_STATE = {
+    "none": mav.MISSION_STATE_NO_MISSION,
+    "not_started": mav.MISSION_STATE_NOT_STARTED,
+    "active": mav.MISSION_STATE_ACTIVE,
+    "paused": mav.MISSION_STATE_PAUSED,
+    "complete": mav.MISSION_STATE_COMPLETE,
+}
+
+
+def base_mode(tel: Telemetry) -> int:
+    """ArduCopter's base_mode: CUSTOM_MODE_ENABLED | GUIDED_ENABLED | STABILIZE_ENABLED (+ SAFETY_ARMED)."""
+    m = (mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mav.MAV_MODE_FLAG_GUIDED_ENABLED
+         | mav.MAV_MODE_FLAG_STABILIZE_ENABLED)
+    if tel.armed:
+        m |= mav.MAV_MODE_FLAG_SAFETY_ARMED
+    return m
+
+
+def heartbeat(enc, tel: Telemetry):
+    return enc.heartbeat_encode(mav.MAV_TYPE_QUADROTOR, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode(tel),
+                                MODE_NUMBERS.get(tel.mode, 0),
+                                SYSTEM_STATUS.get(tel.system_status, mav.MAV_STATE_STANDBY))
+
+
+def load_heartbeat(enc):
+    """The canister component: a generic peripheral, autopilot INVALID (so no GCS takes it for a
+    vehicle: pymavlink, MAVProxy and MAVSDK ignore MAV_AUTOPILOT_INVALID, QGC ignores compid != 1)."""
+    return enc.heartbeat_encode(mav.MAV_TYPE_GENERIC, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE)
+
+
+# ---- SYS_STATUS -----------------------------------------------------------------------------
+SENSOR_BITS = {
+    "gyro": mav.MAV_SYS_STATUS_SENSOR_3D_GYRO,
+    "accel": mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL,
+    "mag": mav.MAV_SYS_STATUS_SENSOR_3D_MAG,
+    "baro": mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE,
+    "gps": mav.MAV_SYS_STATUS_SENSOR_GPS,
+    "rangefinder": mav.MAV_SYS_STATUS_SENSOR_LASER_POSITION,
+    "battery": mav.MAV_SYS_STATUS_SENSOR_BATTERY,
+    "prearm": mav.MAV_SYS_STATUS_PREARM_CHECK,
+}
+CONTROL_BITS = (mav.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | mav.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+                | mav.MAV_SYS_STATUS_SENSOR_YAW_POSITION | mav.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+                | mav.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+                | mav.MAV_SYS_STATUS_AHRS)
+
+
+def sensor_bits(tel: Telemetry) -> tuple[int, int, int]:
+    present = CONTROL_BITS
+    for bit in SENSOR_BITS.values():
+        present |= bit
+    enabled = present
+    healthy = CONTROL_BITS
+    for name, bit in SENSOR_BITS.items():
+        if tel.sensors_healthy.get(name, False):
+            healthy |= bit
+    return present, enabled, healthy
+
+
+def sys_status(enc, tel: Telemetry):
+    present, enabled, healthy = sensor_bits(tel)
+    return enc.sys_status_encode(present, enabled, healthy, 100, C.volts_to_mv(tel.battery_voltage),
+                                 C.amps_to_ca(tel.battery_current), C.fraction_to_percent(tel.battery_remaining),
+                                 0, 0, 0, 0, 0, 0)
+
+
+# ---- position -------------------------------------------------------------------------------
+def _geo(origin, enu):
+    lat, lon, alt = origin.to_geodetic(*enu)
+    return lat, lon, alt
+
+
+def global_position_int(enc, tel: Telemetry, origin, pos=None, vel=None, psi=None):
+    pos = tel.pos_enu if pos is None else pos
+    vel = tel.vel_enu if vel is None else vel
+    psi = tel.euler[2] if psi is None else psi
+    lat, lon, alt = _geo(origin, pos)
+    vn = C.enu_to_ned(vel)
+    return enc.global_position_int_encode(
+        C.s_to_ms_u32(tel.time_s), C.deg_to_e7(lat), C.deg_to_e7(lon), C.m_to_mm(alt),
+        C.m_to_mm(pos[2] - tel.home_enu[2]), C.mps_to_cms_i16(vn[0]), C.mps_to_cms_i16(vn[1]),
+        C.mps_to_cms_i16(vn[2]), C.heading_cdeg(psi))
+
+
+def gps_raw_int(enc, tel: Telemetry, origin):
+    ok = tel.sensors_healthy.get("gps", False)
+    lat, lon, alt = _geo(origin, tel.pos_enu)
+    return enc.gps_raw_int_encode(
+        C.s_to_us(tel.time_s), mav.GPS_FIX_TYPE_3D_FIX if ok else mav.GPS_FIX_TYPE_NO_FIX,
+        C.deg_to_e7(lat), C.deg_to_e7(lon), C.m_to_mm(alt), 121, 200,
+        C.mps_to_cms_u16(tel.groundspeed), C.ground_course_cdeg(tel.vel_enu), 10 if ok else 0,
+        C.m_to_mm(alt), 300, 500, 100, 0, 0)
+
+
+def local_position_ned(enc, tel: Telemetry):
+    p = C.enu_to_ned(tel.pos_enu)
+    v = C.enu_to_ned(tel.vel_enu)
+    return enc.local_position_ned_encode(C.s_to_ms_u32(tel.time_s), *p, *v)
+
+
+def home_position(enc, tel: Telemetry, origin):
+    lat, lon, alt = _geo(origin, tel.home_enu)
+    x, y, z = C.enu_to_ned(tel.home_enu)
+    return enc.home_position_encode(C.deg_to_e7(lat), C.deg_to_e7(lon), C.m_to_mm(alt), x, y, z,
+                                    [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, C.s_to_us(tel.time_s))
+
+
+# ---- attitude -------------------------------------------------------------------------------
+def attitude(enc, tel: Telemetry):
+    roll, pitch, yaw = C.euler_enu_to_ned(tel.euler)
+    p, q, r = C.flu_to_frd(tel.omega_body)
+    return enc.attitude_encode(C.s_to_ms_u32(tel.time_s), roll, pitch, yaw, p, q, r)
+
+
+def attitude_quaternion(enc, tel: Telemetry):
+    q = C.quat_enu_to_ned(C.quat_from_euler(*tel.euler))
+    p, qq, r = C.flu_to_frd(tel.omega_body)
+    return enc.attitude_quaternion_encode(C.s_to_ms_u32(tel.time_s), *q, p, qq, r)
+
+
+def vfr_hud(enc, tel: Telemetry, origin):
+    _, _, alt = _geo(origin, tel.pos_enu)
+    return enc.vfr_hud_encode(float(tel.airspeed), float(tel.groundspeed), C.heading_deg(tel.euler[2]),
+                              C.fraction_to_percent(tel.throttle) if C.finite(tel.throttle) else 0,
+                              float(alt), float(tel.vel_enu[2]))
+
+
+# ---- status ---------------------------------------------------------------------------------
+def extended_sys_state(enc, tel: Telemetry):
+    return enc.extended_sys_state_encode(mav.MAV_VTOL_STATE_UNDEFINED,
+                                         LANDED_STATE.get(tel.landed_state, mav.MAV_LANDED_STATE_UNDEFINED))
+
+
+def battery_status(enc, tel: Telemetry):
+    return enc.battery_status_encode(
+        0, mav.MAV_BATTERY_FUNCTION_ALL, mav.MAV_BATTERY_TYPE_LIPO, C.INT16_MAX,
+        C.cell_voltages_mv(tel.battery_voltage), C.amps_to_ca(tel.battery_current),
+        C.mah_to_int(tel.battery_consumed_mah), C.wh_to_hj(tel.battery_energy_wh),
+        C.fraction_to_percent(tel.battery_remaining))
+
+
+def system_time(enc, tel: Telemetry, wall_time: float):
+    unix_us = C.s_to_us(wall_time) if wall_time > 1.0e9 else 0  # only a real epoch clock is a date
+    return enc.system_time_encode(unix_us, C.s_to_ms_u32(tel.time_s))
+
+
+def mission_current(enc, tel: Telemetry):
+    total = max(0, int(tel.mission_count) - 1) if tel.mission_count > 0 else C.UINT16_MAX
+    return enc.mission_current_encode(max(0, min(C.UINT16_MAX, int(tel.mission_current))), total,
+                                      MISSION_STATE.get(tel.mission_state, mav.MISSION_STATE_UNKNOWN), 0)
+
+
+def servo_output_raw(enc, tel: Telemetry, params):
+    pwm_min = int(params.get("MOT_PWM_MIN", 1000))
+    pwm_max = int(params.get("MOT_PWM_MAX", 2000))
+    out = C.servo_outputs(tel.motor_voltages, tel.motor_max_voltage, pwm_min, pwm_max)
+    return enc.servo_output_raw_encode(C.s_to_us(tel.time_s) & C.UINT32_MAX, 0, *out)
+
+
+def distance_sensor(enc, tel: Telemetry):
+    max_cm = C.m_to_cm_u16(tel.rangefinder_max)
+    cur = tel.range_down
+    cur_cm = C.m_to_cm_u16(cur) if C.finite(cur) and cur <= tel.rangefinder_max else C.UINT16_MAX
+    return enc.distance_sensor_encode(C.s_to_ms_u32(tel.time_s), 20, max_cm, cur_cm,
+                                      mav.MAV_DISTANCE_SENSOR_LASER, 0, mav.MAV_SENSOR_ROTATION_PITCH_270, 255)
+
+
+def raw_imu(enc, tel: Telemetry):
+    ax, ay, az = C.accel_to_mg(C.flu_to_frd(tel.accel_body))
+    gx, gy, gz = C.gyro_to_mrads(C.flu_to_frd(tel.omega_body))
+    mx, my, mz = C.mag_body_mgauss(C.euler_enu_to_ned(tel.euler))
+    return enc.raw_imu_encode(C.s_to_us(tel.time_s), ax, ay, az, gx, gy, gz, mx, my, mz)
+
+
+def scaled_pressure(enc, tel: Telemetry, origin):
+    _, _, alt = _geo(origin, tel.pos_enu)
+    return enc.scaled_pressure_encode(C.s_to_ms_u32(tel.time_s), C.isa_pressure_hpa(alt), 0.0,
+                                      C.celsius_to_cdeg(20.0))
+
+
+# ---- canister component ---------------------------------------------------------------------
+def load_global_position_int(enc, tel: Telemetry, origin):
+    return global_position_int(enc, tel, origin, pos=tel.load_pos_enu, vel=tel.load_vel_enu,
+                               psi=float("nan"))
+
+
+def load_named_values(enc, tel: Telemetry):
+    t = C.s_to_ms_u32(tel.time_s)
+    vals = (("tension", tel.cable_tension), ("swing", tel.swing_angle),
+            ("submerged", tel.submerged_fraction), ("fill_ml", tel.fill_ml))
+    return [enc.named_value_float_encode(t, name.encode(), float(v) if C.finite(v) else math.nan)
+            for name, v in vals]
+
+
+# name -> (builder(enc, tel, origin, params, wall_time), MAVLink message id)
+BUILDERS = {
+    "SYS_STATUS": (lambda e, t, o, p, w: sys_status(e, t), mav.MAVLINK_MSG_ID_SYS_STATUS),
+    "GPS_RAW_INT": (lambda e, t, o, p, w: gps_raw_int(e, t, o), mav.MAVLINK_MSG_ID_GPS_RAW_INT),
+    "GLOBAL_POSITION_INT": (lambda e, t, o, p, w: global_position_int(e, t, o),
+                            mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT),
+    "LOCAL_POSITION_NED": (lambda e, t, o, p, w: local_position_ned(e, t), mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED),
+    "ATTITUDE": (lambda e, t, o, p, w: attitude(e, t), mav.MAVLINK_MSG_ID_ATTITUDE),
+    "ATTITUDE_QUATERNION": (lambda e, t, o, p, w: attitude_quaternion(e, t),
+                            mav.MAVLINK_MSG_ID_ATTITUDE_QUATERNION),
+    "VFR_HUD": (lambda e, t, o, p, w: vfr_hud(e, t, o), mav.MAVLINK_MSG_ID_VFR_HUD),
+    "HOME_POSITION": (lambda e, t, o, p, w: home_position(e, t, o), mav.MAVLINK_MSG_ID_HOME_POSITION),
+    "EXTENDED_SYS_STATE": (lambda e, t, o, p, w: extended_sys_state(e, t), mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE),
+    "BATTERY_STATUS": (lambda e, t, o, p, w: battery_status(e, t), mav.MAVLINK_MSG_ID_BATTERY_STATUS),
+    "SYSTEM_TIME": (lambda e, t, o, p, w: system_time(e, t, w), mav.MAVLINK_MSG_ID_SYSTEM_TIME),
+    "MISSION_CURRENT": (lambda e, t, o, p, w: mission_current(e, t), mav.MAVLINK_MSG_ID_MISSION_CURRENT),
+    "SERVO_OUTPUT_RAW": (lambda e, t, o, p, w: servo_output_raw(e, t, p), mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW),
+    "DISTANCE_SENSOR": (lambda e, t, o, p, w: distance_sensor(e, t), mav.MAVLINK_MSG_ID_DISTANCE_SENSOR),
+    "RAW_IMU": (lambda e, t, o, p, w: raw_imu(e, t), mav.MAVLINK_MSG_ID_RAW_IMU),
+    "SCALED_PRESSURE": (lambda e, t, o, p, w: scaled_pressure(e, t, o), mav.MAVLINK_MSG_ID_SCALED_PRESSURE),
+}
+NAME_BY_ID = {mid: name for name, (_, mid) in BUILDERS.items()}
+
+# Default rates (Hz) streamed without any request, so QGC and MAVSDK work out of the box.
+DEFAULT_RATES_HZ = {
+    "SYS_STATUS": 2.0, "GPS_RAW_INT": 2.0, "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 5.0,
+    "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 4.0, "HOME_POSITION": 0.5,
+    "EXTENDED_SYS_STATE": 2.0, "BATTERY_STATUS": 1.0, "SYSTEM_TIME": 1.0, "MISSION_CURRENT": 1.0,
+    "SERVO_OUTPUT_RAW": 2.0, "DISTANCE_SENSOR": 2.0, "RAW_IMU": 2.0, "SCALED_PRESSURE": 1.0,
+}
+
+# REQUEST_DATA_STREAM groups, as ArduCopter assigns its messages to them.
+STREAM_GROUPS = {
+    mav.MAV_DATA_STREAM_RAW_SENSORS: ("RAW_IMU", "SCALED_PRESSURE"),
+    mav.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "GPS_RAW_INT", "MISSION_CURRENT"),
+    mav.MAV_DATA_STREAM_RC_CHANNELS: ("SERVO_OUTPUT_RAW",),
+    mav.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
+    mav.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE", "ATTITUDE_QUATERNION"),
+    mav.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
+    mav.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "DISTANCE_SENSOR", "BATTERY_STATUS", "EXTENDED_SYS_STATE",
+                                 "HOME_POSITION"),
+}

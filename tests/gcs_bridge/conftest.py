@@ -1,0 +1,110 @@
+"""Shared fixtures of the gcs_bridge tests: an in-memory GCS talking to a MavlinkCore over a FakeVehicle."""
+from __future__ import annotations
+
+import socket
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from fakes import FakeVehicle
+from gcs_bridge.core import MavlinkCore
+
+
+class _Buf:
+    def __init__(self):
+        self.data = bytearray()
+
+    def write(self, b):
+        self.data += b
+
+
+class MemGcs:
+    """A GCS (sysid 255) wired to a core in memory; the clocks are advanced by hand."""
+
+    def __init__(self, core: MavlinkCore, vehicle: FakeVehicle, sysid=255, compid=190, peer="gcs"):
+        self.core, self.vehicle, self.peer = core, vehicle, peer
+        self._buf = _Buf()
+        self.mav = mav.MAVLink(self._buf, sysid, compid)
+        self.parser = mav.MAVLink(None)
+        self.parser.robust_parsing = True
+        self.wall = 1000.0
+        self.received: list = []
+        self.pending: list = []  # received but not yet looked at by wait()
+
+    def send(self, msg, mavlink1=False):
+        self.pending.clear()  # answers to this message come after it
+        self._buf.data.clear()
+        self.mav.send(msg, force_mavlink1=mavlink1)
+        self.send_raw(bytes(self._buf.data))
+
+    def send_raw(self, data: bytes):
+        self.core.receive(data, self.peer, self.wall, self.vehicle.time_s)
+
+    def step(self, dt=0.02, n=1, advance_sim=True):
+        got = []
+        for _ in range(n):
+            self.wall += dt
+            if advance_sim:
+                self.vehicle.advance(dt)
+            for peer, frame in self.core.poll(self.wall, self.vehicle.time_s):
+                if peer is None or peer == self.peer:
+                    for m in self.parser.parse_buffer(frame) or []:
+                        if m.get_type() != "BAD_DATA":
+                            got.append(m)
+        self.received += got
+        self.pending += got
+        return got
+
+    def wait(self, pred, timeout=5.0, dt=0.02):
+        """Step until a received message satisfies ``pred``; returns it (or None)."""
+        t = 0.0
+        while True:
+            while self.pending:
+                m = self.pending.pop(0)
+                if pred(m):
+                    return m
+            if t >= timeout:
+                return None
+            self.step(dt)
+            t += dt
+
+    def wait_type(self, type_, timeout=5.0, **fields):
+        def pred(m):
+            return m.get_type() == type_ and all(getattr(m, k) == v for k, v in fields.items())
+        return self.wait(pred, timeout)
+
+    def command(self, cmd, *params, confirmation=0, target_component=1):
+        p = list(params) + [0.0] * (7 - len(params))
+        self.send(self.mav.command_long_encode(1, target_component, cmd, confirmation, *p))
+        return self.wait_type("COMMAND_ACK", command=cmd)
+
+
+@pytest.fixture
+def vehicle(tmp_path):
+    return FakeVehicle(state_dir=tmp_path)
+
+
+@pytest.fixture
+def core(vehicle):
+    return MavlinkCore(vehicle, sysid=1, origin=vehicle.origin)
+
+
+@pytest.fixture
+def gcs(core, vehicle):
+    return MemGcs(core, vehicle)
+
+
+def free_udp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def free_tcp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
