@@ -215,11 +215,10 @@ def test_waypoint_hold_time_and_speed_change():
                (Cmd.NAV_WAYPOINT, dict(east=15.0, z=5.0, param1=4.0)),
                (Cmd.NAV_LAND, dict()))
     ex, toy, ev = run(items)
-    speeds = {round(c, 2) for c in [None] if c}
     pos_rows = [row for row in toy.log if row[1] in ("position",) and row[3] == 3]
     hold_rows = [row for row in toy.log if row[1] == "hold" and row[3] == 3]
     assert pos_rows and len(hold_rows) == pytest.approx(40, abs=2)     # 4 s at 10 Hz
-    assert ex.state == "complete" and not speeds
+    assert ex.state == "complete"
 
 
 def test_speed_change_applies_to_commands():

@@ -1,0 +1,106 @@
+"""QGC WPL 110 and .plan files: exact format, lossless round trips, clear errors."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from mission.builtin import builtin_mission_items
+from mission.formats import (Fence, MissionFormatError, read_mission_file, read_plan, read_wpl, write_mission_file,
+                             write_plan, write_wpl)
+from mission.items import Cmd, Frame, MissionItem
+from mission_helpers import mk
+
+
+def odd_items():
+    items = mk((Cmd.NAV_TAKEOFF, dict(z=7.25)),
+               (Cmd.NAV_WAYPOINT, dict(x=51.50551234, y=-0.18212345, z=8.123456789, param1=2.5, param2=0.7)),
+               (Cmd.DO_JUMP, dict(param1=2, param2=3)),
+               (Cmd.SAMPLE, dict(x=51.5055, y=-0.1825, z=8, param1=250, param2=0.1, param3=120, param4=1)),
+               (Cmd.NAV_RETURN_TO_LAUNCH, dict()))
+    items[1] = MissionItem(1, Cmd.NAV_TAKEOFF, Frame.GLOBAL_RELATIVE_ALT, z=7.25, param3=1e-9, autocontinue=False)
+    return items
+
+
+def test_wpl_layout_as_mavproxy_writes_it():
+    text = write_wpl(builtin_mission_items())
+    lines = text.splitlines()
+    assert lines[0] == "QGC WPL 110"
+    for n, line in enumerate(lines[1:]):
+        cols = line.split("\t")
+        assert len(cols) == 12 and cols[0] == str(n)
+        int(cols[1]), int(cols[2]), int(cols[3]), int(cols[11])
+        [float(c) for c in cols[4:11]]
+    assert lines[1].split("\t")[2:4] == ["0", "16"]          # home: GLOBAL frame, NAV_WAYPOINT
+    assert lines[1].split("\t")[4] == "0.000000"              # MAVProxy's %f
+    assert "31010" in lines[4].split("\t")[3]
+    assert text.endswith("\n")
+
+
+def test_wpl_readable_by_pymavlink(tmp_path):
+    mavwp = pytest.importorskip("pymavlink.mavwp")
+    p = tmp_path / "m.waypoints"
+    write_mission_file(p, builtin_mission_items())
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(p)) == 5
+    w = loader.wp(3)
+    assert w.command == 31010 and w.param1 == 250 and w.z == 8
+
+
+def test_wpl_round_trip_lossless():
+    items = odd_items()
+    assert read_wpl(write_wpl(items)) == items
+
+
+def test_mavproxy_saved_file_reads(tmp_path):
+    mavwp = pytest.importorskip("pymavlink.mavwp")
+    p = tmp_path / "a.waypoints"
+    write_mission_file(p, builtin_mission_items())
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(p))
+    q = tmp_path / "b.waypoints"
+    loader.save(str(q))                                    # MAVProxy's own writer (%f: 1e-6 deg)
+    back = read_mission_file(q).items
+    assert [(i.command, i.frame, i.param1) for i in back] == [(i.command, i.frame, i.param1)
+                                                              for i in builtin_mission_items()]
+
+
+def test_plan_round_trip_lossless_and_shape():
+    items = odd_items()
+    fence = Fence(30.0, ((51.5, -0.18, 150.0),), (((51.5, -0.18), (51.51, -0.18), (51.51, -0.19)),))
+    text = write_plan(items, fence, cruise_speed=3.0)
+    doc = json.loads(text)
+    assert doc["fileType"] == "Plan" and doc["mission"]["version"] == 2 and doc["version"] == 1
+    assert doc["mission"]["plannedHomePosition"] == [items[0].x, items[0].y, items[0].z]
+    assert all(len(i["params"]) == 7 and i["type"] == "SimpleItem" for i in doc["mission"]["items"])
+    mf = read_plan(text)
+    assert mf.items == items and mf.fence == fence and mf.cruise_speed == 3.0
+
+
+def test_plan_nan_is_null():
+    items = mk((Cmd.NAV_WAYPOINT, dict(x=51.5, y=-0.18, z=5, param4=float("nan"))))
+    doc = json.loads(write_plan(items))
+    assert doc["mission"]["items"][0]["params"][3] is None
+    back = read_plan(json.dumps(doc)).items[1]
+    assert back.param4 != back.param4
+
+
+def test_broken_files_clear_errors(tmp_path):
+    with pytest.raises(MissionFormatError, match="line 1: expected 'QGC WPL 110'"):
+        read_wpl("QGC WPL 100\n")
+    with pytest.raises(MissionFormatError, match="line 3: 11 columns"):
+        read_wpl("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n1\t0\t3\t16\t0\t0\t0\t0\t1\t2\t3\n")
+    with pytest.raises(MissionFormatError, match="invalid JSON"):
+        read_plan("{nope")
+    with pytest.raises(MissionFormatError, match="ComplexItem|survey"):
+        read_plan(json.dumps({"fileType": "Plan", "mission": {"plannedHomePosition": [1, 2, 3],
+                                                              "items": [{"type": "ComplexItem"}]}}))
+    with pytest.raises(MissionFormatError, match="cannot read"):
+        read_mission_file(tmp_path / "missing.plan")
+
+
+def test_write_is_atomic_and_by_extension(tmp_path):
+    assert write_mission_file(tmp_path / "x.plan", builtin_mission_items()) == "plan"
+    assert write_mission_file(tmp_path / "x.waypoints", builtin_mission_items()) == "wpl"
+    assert read_mission_file(tmp_path / "x.plan").items == read_mission_file(tmp_path / "x.waypoints").items
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.plan", "x.waypoints"]   # no temp files left
