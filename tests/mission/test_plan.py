@@ -61,11 +61,8 @@ def test_volume_over_lift_names_field_and_numbers():
     d["battery_v"] = 11.1
     d["samples"].append(dict(d["samples"][0], volume_ml=600))
     d["samples"][1]["volume_ml"] = 450
-    e = errs(d)
-    assert e == ["samples[1].volume_ml: 450 mL exceeds the 387 mL the vehicle can lift at 11.1 V "
-                 "(430 mL less the 10% SAMPLE_LIFT_MARG reserve)"] or \
-        any(x.startswith("samples[1].volume_ml: 450 mL exceeds the 387 mL") for x in e)
-    assert any(x.startswith("samples[1].volume_ml") for x in e)
+    assert errs(d) == ["samples[1].volume_ml: 450 mL exceeds the 387 mL the vehicle can lift at 11.1 V "
+                       "(430 mL less the 10% SAMPLE_LIFT_MARG reserve)"]
 
 
 def test_field_errors_named():
