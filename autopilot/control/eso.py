@@ -70,15 +70,16 @@ def discretise(w0: float, b0: float, ts: float, method: int):
 
 
 class LESO:
-    """One channel's observer, scalar state (``x2``, ``x3``). ``step(y, u)`` advances one sample
+    """One channel's observer, scalar state (``x2``, ``x3``). ``step(y, u, ts)`` advances one sample
     with the input ``u`` that acted over it (the *achieved* command) and the newest measurement y."""
 
-    __slots__ = ("w0", "b0", "method", "x2", "x3", "_ts", "_m", "euler_flag")
+    __slots__ = ("w0", "b0", "method", "x2", "x3", "_ts", "_m", "euler_flag", "y_prev")
 
     def __init__(self, w0: float, b0: float, method: int = ZOH):
         self.w0, self.b0, self.method = float(w0), float(b0), int(method)
         self.x2 = 0.0
         self.x3 = 0.0
+        self.y_prev = None
         self._ts = None
         self._m = None
         self.euler_flag: str | None = None
@@ -104,9 +105,16 @@ class LESO:
 
     def reset(self, x2: float, x3: float) -> None:
         self.x2, self.x3 = float(x2), float(x3)
+        self.y_prev = self.x2
 
     def step(self, y: float, u: float, ts: float) -> None:
+        """The measurement enters as the mean of the last two samples (the best held value for a
+        signal that ramps over the sample; feeding the newest sample alone biases x2^ by y' Ts/2)."""
         p11, p12, p21, p22, g11, g12, g21, g22 = self._matrices(ts)
         x2, x3 = self.x2, self.x3
+        yp = self.y_prev
+        self.y_prev = y
+        if yp is not None:
+            y = 0.5 * (y + yp)
         self.x2 = p11 * x2 + p12 * x3 + g11 * u + g12 * y
         self.x3 = p21 * x2 + p22 * x3 + g21 * u + g22 * y
