@@ -7,7 +7,7 @@ to send (None = every known peer / output). One MAVLink frame per entry.
 Two clocks (see docs/mavlink.md):
 * ``sim_time`` (vehicle seconds) drives HEARTBEAT (1 Hz) and every telemetry stream rate, exactly as
   a SITL autopilot's scheduler does, so at speed-up the streams speed up too (but a message is never
-  emitted more than once per poll).
+  emitted more than once per poll, nor more than ``max_stream_wall_hz`` times per wall second).
 * ``wall_time`` drives what a real GCS measures with its own clock: the GCS-heartbeat-loss timeout
   (FS_GCS_TIMEOUT wall seconds) and the mission/param protocol retries and pacing.
 
@@ -151,6 +151,9 @@ class MavlinkCore:
             self.default_intervals.setdefault(n, 0.0)
         self.intervals = dict(self.default_intervals)
         self._next_due: dict[str, float] = {}
+        # at high speed-up, no stream exceeds this many messages per *wall* second (a GCS must keep up)
+        self.max_stream_wall_hz = 50.0
+        self._last_emit_wall: dict[str, float] = {}
         self._next_hb = None
         self._next_load = None
         self._next_load_nv = None
@@ -711,8 +714,12 @@ class MavlinkCore:
                     continue
                 nxt = self._next_due.get(name)
                 if nxt is None or self.sim_time >= nxt:
+                    min_gap = 0.9 * min(1.0 / self.max_stream_wall_hz, iv)  # never below the asked rate
+                    if self.wall_time - self._last_emit_wall.get(name, -1e18) < min_gap:
+                        continue
                     base = self.sim_time if nxt is None or self.sim_time - nxt > iv else nxt
                     self._next_due[name] = base + iv
+                    self._last_emit_wall[name] = self.wall_time
                     self._send_stream(name, None)
             if self._due("_next_load", self.load_gpi_interval):
                 self._queue(T.load_global_position_int(self.load_enc, tel, self.origin), None, self.load_enc)

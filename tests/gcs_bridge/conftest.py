@@ -108,3 +108,25 @@ def free_tcp_port() -> int:
     port = s.getsockname()[1]
     s.close()
     return port
+
+
+@pytest.fixture
+def live(tmp_path):
+    """Start a Runner (FakeVehicle, real sockets) in a background thread; yields a factory."""
+    from gcs_bridge.runner import Runner
+    from gcs_bridge.tlog import TlogWriter
+
+    made = []
+
+    def make(outs=None, tcp_port=None, speedup=1.0, tlog=False, signing_key=None, vehicle=None):
+        v = vehicle or FakeVehicle(state_dir=tmp_path / f"veh{len(made)}")
+        tl = TlogWriter(tmp_path / "run.tlog") if tlog else None
+        r = Runner(v, speedup=speedup, outs=outs or [], tcp_port=tcp_port, tlog=tl, signing_key=signing_key)
+        made.append(r)
+        r.start()
+        return r
+
+    yield make
+    for r in made:
+        r.close()
+        assert r.error is None, r.error

@@ -1,0 +1,228 @@
+"""Socket adapter around :class:`gcs_bridge.core.MavlinkCore`: UDP outputs and a TCP server.
+
+* Each ``--out udp:HOST:PORT`` gets its own UDP socket bound to an ephemeral port on the loopback
+  (or on the out's interface when HOST is not loopback); broadcasts go to HOST:PORT, and each GCS
+  is answered on the socket its frames came in on, at the address they came from.
+  Defaults: 127.0.0.1:14550 (MAVProxy, QGroundControl) and 127.0.0.1:14540 (MAVSDK).
+* ``--tcp PORT``: a TCP server on 127.0.0.1:PORT like ArduPilot SITL's 5760; every client is a peer.
+
+Non-blocking and select-based; the wall clock is read here (and in the runner), never in the core.
+"""
+from __future__ import annotations
+
+import errno
+import logging
+import select
+import socket
+import time
+
+log = logging.getLogger(__name__)
+
+DEFAULT_OUTS = (("127.0.0.1", 14550), ("127.0.0.1", 14540))
+MAX_TCP_BACKLOG = 1 << 20  # bytes queued for a slow TCP client before it is dropped
+MAX_LEARNED = 8
+
+
+def parse_out(spec: str) -> tuple[str, int]:
+    """``udp:HOST:PORT`` (or ``HOST:PORT``) -> (host, port)."""
+    s = spec.strip()
+    if s.startswith("udp:"):
+        s = s[4:]
+    elif s.startswith("udpout:"):
+        s = s[7:]
+    host, _, port = s.rpartition(":")
+    if not host or not port.isdigit() or not (0 < int(port) < 65536):
+        raise ValueError(f"bad output {spec!r}: expected udp:HOST:PORT")
+    return host, int(port)
+
+
+def instance_ports(outs, tcp_port, instance: int):
+    """ArduPilot's ``-I N``: every port + 10*N."""
+    off = 10 * int(instance)
+    return [(h, p + off) for h, p in outs], (tcp_port + off if tcp_port else tcp_port)
+
+
+class _UdpOut:
+    def __init__(self, index: int, target: tuple[str, int]):
+        self.index = index
+        self.target = target
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        host = target[0]
+        bind_host = "127.0.0.1" if host in ("127.0.0.1", "localhost") or host.startswith("127.") else "0.0.0.0"
+        self.sock.bind((bind_host, 0))
+        self.sock.setblocking(False)
+        self.learned: list[tuple[str, int]] = []
+
+    def learn(self, addr) -> None:
+        if addr != self.target and addr not in self.learned:
+            self.learned.append(addr)
+            del self.learned[:-MAX_LEARNED]
+
+    def sendto(self, data: bytes, addr) -> None:
+        try:
+            self.sock.sendto(data, addr)
+        except OSError as e:  # nobody listening, buffer full: UDP may lose frames
+            if e.errno not in (errno.ECONNREFUSED, errno.EAGAIN, errno.EWOULDBLOCK, errno.ENOBUFS):
+                log.debug("udp send to %s failed: %s", addr, e)
+
+
+class _TcpClient:
+    def __init__(self, cid: int, sock: socket.socket, addr):
+        self.cid = cid
+        self.sock = sock
+        self.addr = addr
+        self.out = bytearray()
+
+
+class Adapter:
+    def __init__(self, core, outs=DEFAULT_OUTS, tcp_port: int | None = None, tcp_host: str = "127.0.0.1",
+                 clock=time.time):
+        self.core = core
+        self.clock = clock
+        self.outs = [_UdpOut(i, (h, int(p))) for i, (h, p) in enumerate(outs)]
+        self.tcp_server: socket.socket | None = None
+        self.tcp_clients: dict[int, _TcpClient] = {}
+        self._next_cid = 0
+        if tcp_port:
+            srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            srv.bind((tcp_host, int(tcp_port)))
+            srv.listen(8)
+            srv.setblocking(False)
+            self.tcp_server = srv
+        self.rx_datagrams = 0
+
+    # ------------------------------------------------------------------------- info
+    @property
+    def local_ports(self) -> list[int]:
+        return [o.sock.getsockname()[1] for o in self.outs]
+
+    @property
+    def tcp_port(self) -> int | None:
+        return self.tcp_server.getsockname()[1] if self.tcp_server else None
+
+    # ------------------------------------------------------------------------- send
+    def send(self, outputs) -> None:
+        for peer, frame in outputs:
+            if peer is None:
+                for o in self.outs:
+                    o.sendto(frame, o.target)
+                    for a in o.learned:
+                        o.sendto(frame, a)
+                for c in list(self.tcp_clients.values()):
+                    self._tcp_queue(c, frame)
+            elif peer[0] == "udp":
+                _, idx, addr = peer
+                if 0 <= idx < len(self.outs):
+                    self.outs[idx].sendto(frame, addr)
+            elif peer[0] == "tcp":
+                c = self.tcp_clients.get(peer[1])
+                if c is not None:
+                    self._tcp_queue(c, frame)
+        for c in list(self.tcp_clients.values()):
+            self._tcp_flush(c)
+
+    def _tcp_queue(self, c: _TcpClient, frame: bytes) -> None:
+        c.out += frame
+        if len(c.out) > MAX_TCP_BACKLOG:
+            log.warning("TCP client %s too slow; dropping it", c.addr)
+            self._tcp_close(c)
+
+    def _tcp_flush(self, c: _TcpClient) -> None:
+        if not c.out:
+            return
+        try:
+            n = c.sock.send(c.out)
+            del c.out[:n]
+        except (BlockingIOError, InterruptedError):
+            pass
+        except OSError:
+            self._tcp_close(c)
+
+    def _tcp_close(self, c: _TcpClient) -> None:
+        self.tcp_clients.pop(c.cid, None)
+        try:
+            c.sock.close()
+        except OSError:
+            pass
+
+    # ---------------------------------------------------------------------- receive
+    def service(self, timeout: float, sim_time: float) -> int:
+        """Wait up to ``timeout`` s for input and feed all of it to the core. Returns frames read."""
+        rlist = [o.sock for o in self.outs] + [c.sock for c in self.tcp_clients.values()]
+        if self.tcp_server is not None:
+            rlist.append(self.tcp_server)
+        wlist = [c.sock for c in self.tcp_clients.values() if c.out]
+        try:
+            readable, writable, _ = select.select(rlist, wlist, [], max(0.0, timeout))
+        except (OSError, ValueError):
+            return 0
+        n = 0
+        by_sock = {o.sock: o for o in self.outs}
+        tcp_by_sock = {c.sock: c for c in self.tcp_clients.values()}
+        for s in readable:
+            if s is self.tcp_server:
+                self._accept()
+            elif s in by_sock:
+                n += self._read_udp(by_sock[s], sim_time)
+            elif s in tcp_by_sock:
+                n += self._read_tcp(tcp_by_sock[s], sim_time)
+        for s in writable:
+            c = tcp_by_sock.get(s)
+            if c is not None and c.cid in self.tcp_clients:
+                self._tcp_flush(c)
+        return n
+
+    def _read_udp(self, o: _UdpOut, sim_time: float) -> int:
+        n = 0
+        for _ in range(256):  # bounded: never starve the simulation
+            try:
+                data, addr = o.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                break  # e.g. ECONNREFUSED reported by the kernel: ignore
+            o.learn(addr)
+            self.rx_datagrams += 1
+            self.core.receive(data, ("udp", o.index, addr), self.clock(), sim_time)
+            n += 1
+        return n
+
+    def _accept(self) -> None:
+        try:
+            sock, addr = self.tcp_server.accept()
+        except OSError:
+            return
+        sock.setblocking(False)
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._next_cid += 1
+        self.tcp_clients[self._next_cid] = _TcpClient(self._next_cid, sock, addr)
+        log.info("TCP client %s connected", addr)
+
+    def _read_tcp(self, c: _TcpClient, sim_time: float) -> int:
+        try:
+            data = c.sock.recv(65536)
+        except (BlockingIOError, InterruptedError):
+            return 0
+        except OSError:
+            data = b""
+        if not data:
+            self._tcp_close(c)
+            return 0
+        self.core.receive(data, ("tcp", c.cid), self.clock(), sim_time, stream=True)
+        return 1
+
+    def close(self) -> None:
+        for o in self.outs:
+            try:
+                o.sock.close()
+            except OSError:
+                pass
+        for c in list(self.tcp_clients.values()):
+            self._tcp_close(c)
+        if self.tcp_server is not None:
+            try:
+                self.tcp_server.close()
+            except OSError:
+                pass
+            self.tcp_server = None
