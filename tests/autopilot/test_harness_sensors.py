@@ -1,0 +1,93 @@
+"""Harness rate checks and loop semantics; the sensors step; the parameter section."""
+import numpy as np
+import pytest
+
+from autopilot.control import CascadePID, PDADRC, SensorConfig, Sensors, Setpoint, SwitchingController
+from autopilot.control.params import CONTROL_PARAMS, gains
+from autopilot.harness import Harness, RateError, check_rates
+from autopilot.params import ParamStore, all_params
+from physics import Plant, PlantParams
+
+
+def test_rate_ratio_checked_at_start_up():
+    assert check_rates(1000, 500) == 2
+    assert check_rates(1000, 1000) == 1
+    assert check_rates(1000, 250) == 4
+    for bad in (300, 400, 1500, 0, -5):
+        with pytest.raises(RateError):
+            check_rates(1000, bad)
+    plant = Plant(PlantParams.from_seed())
+    with pytest.raises(RateError, match="integer divisor"):
+        Harness(plant, CascadePID(), Sensors(plant), physics_hz=1000, control_hz=300)
+    with pytest.raises(RateError, match="plant step"):
+        Harness(plant, CascadePID(), Sensors(plant), physics_hz=2000, control_hz=500)
+
+
+def test_tick_holds_voltages_over_the_physics_steps():
+    plant = Plant(PlantParams.from_seed())
+    h = Harness(plant, PDADRC(), Sensors(plant), control_hz=250)
+    s0 = h.state
+    h.tick(Setpoint(pos=np.array([0.2, 0.0, 2.0])))
+    assert h.t == pytest.approx(s0.t + 0.004)
+    ref = plant.steps(s0, h.last_output.voltages, 4)      # the same zero-order hold, by hand
+    assert np.allclose(ref.as_array(), h.state.as_array())
+    assert h.estimate.t == pytest.approx(s0.t)
+
+
+def test_run_records_arrays():
+    plant = Plant(PlantParams.from_seed())
+    h = Harness(plant, CascadePID(), Sensors(plant))
+    rec = h.run(lambda t: Setpoint(pos=np.array([0.0, 0.0, 2.0])), 0.1, record=5)
+    assert rec["pos"].shape == (11, 3) and rec["volts"].shape == (11, 4) and rec["t"][-1] == pytest.approx(0.1)
+    assert np.all(np.isfinite(rec["tension"])) and rec["tension"][0] == pytest.approx(0.98, rel=1e-6)
+
+
+def test_ideal_sensors_are_truth_and_noisy_ones_are_seeded():
+    plant = Plant(PlantParams.from_seed())
+    s, v = plant.trim_hover((1.0, 2.0, 3.0), yaw=0.3)
+    e = Sensors(plant).measure(s, v)
+    assert np.array_equal(e.pos, s.pos) and np.array_equal(e.euler, s.euler) and e.t == s.t
+    assert e.battery_voltage == pytest.approx(plant.outputs(s, v).battery_voltage)
+    assert e.payload_mass == pytest.approx(0.1)
+    cfg = SensorConfig.from_params()
+    a = Sensors(plant, cfg, np.random.default_rng(5)).measure(s, v)
+    b = Sensors(plant, cfg, np.random.default_rng(5)).measure(s, v)
+    c = Sensors(plant, cfg, np.random.default_rng(6)).measure(s, v)
+    assert np.array_equal(a.pos, b.pos) and not np.array_equal(a.pos, c.pos)
+    assert 0 < np.abs(a.pos - s.pos).max() < 0.1
+
+
+def test_sensor_latency_in_ticks():
+    plant = Plant(PlantParams.from_seed())
+    sens = Sensors(plant, SensorConfig(latency=3))
+    s, v = plant.trim_hover()
+    ts = []
+    for k in range(6):
+        ts.append(sens.measure(s.replace(t=k * 0.002), v).t)
+    assert ts == pytest.approx([0, 0, 0, 0, 0.002, 0.004])
+
+
+def test_parameter_section():
+    names = [d.name for d in CONTROL_PARAMS]
+    assert all(len(n) <= 16 for n in names) and len(set(names)) == len(names)
+    table = {d.name for d in all_params()}          # no clash with the other sections
+    assert set(names) <= table
+    for d in CONTROL_PARAMS:
+        assert d.units is not None and d.description
+    g = gains({"PID_P_ROLL": 2.0, "ANGLE_MAX": 4500})
+    assert g["PID_P_ROLL"] == 2.0 and g["max_tilt"] == pytest.approx(np.radians(45))
+
+
+def test_ctrl_type_parameter_selects_and_switches():
+    store = ParamStore()
+    store.set("CTRL_TYPE", 0, persist=False)
+    sc = SwitchingController(params=store)
+    assert sc.name == "PID"
+    plant = Plant(PlantParams.from_seed())
+    h = Harness(plant, sc, Sensors(plant))
+    h.tick(Setpoint(pos=np.array([0, 0, 2.0])))
+    store.set("CTRL_TYPE", 1, persist=False)
+    h.tick(Setpoint(pos=np.array([0, 0, 2.0])))
+    assert sc.name == "ADRC" and sc.switches[-1][1] == "ADRC"
+    store.set("ADRC_K1_RP", 30.0, persist=False)        # live gain change
+    assert sc.ctrls[1].k1[0] == 30.0
