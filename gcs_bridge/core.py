@@ -115,7 +115,7 @@ class _Cmd:
 class MavlinkCore:
     def __init__(self, vehicle, sysid: int, compid: int = 1, origin=None, signing_key: bytes | None = None,
                  load_compid: int = LOAD_COMPID, frame_sink=None, param_rate_hz: float = 1000.0,
-                 default_rates_hz: dict | None = None):
+                 default_rates_hz: dict | None = None, load_position_hz: float = 0.0):
         if origin is None:
             origin = vehicle.origin
         self.vehicle = vehicle
@@ -157,7 +157,10 @@ class MavlinkCore:
         self._next_hb = None
         self._next_load = None
         self._next_load_nv = None
-        self.load_gpi_interval = 0.2
+        # The canister's own GLOBAL_POSITION_INT is off by default: pymavlink (hence MAVProxy) files
+        # messages by type per *system*, so it would overwrite the vehicle's position. Enable it
+        # with load_position_hz or SET_MESSAGE_INTERVAL(33) addressed to the canister component.
+        self.load_gpi_interval = 1.0 / load_position_hz if load_position_hz > 0 else 0.0
         self.load_nv_interval = 0.5
         # GCS link (wall time)
         self._gcs_last_wall: float | None = None
@@ -364,7 +367,7 @@ class MavlinkCore:
             return
         tc = m.target_component
         if tc == self.load_compid:
-            self._ack(m.command, mav.MAV_RESULT_UNSUPPORTED, m, peer)
+            self._ack(m.command, self._load_command(m), m, peer)
             return
         if tc not in (0, self.compid):
             return
@@ -389,6 +392,16 @@ class MavlinkCore:
             self._last_ack.pop(next(iter(self._last_ack)))
         for fn in after:
             fn()
+
+    def _load_command(self, m) -> int:
+        """Commands to the canister component: only SET_MESSAGE_INTERVAL of its position."""
+        if (int(m.command) == mav.MAV_CMD_SET_MESSAGE_INTERVAL and not getattr(m, "frame", None)
+                and C.finite(m.param1, m.param2) and int(m.param1) == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT):
+            iv = C.interval_us_to_s(m.param2)
+            self.load_gpi_interval = 0.0 if iv is None else (max(iv, 0.001) if iv > 0 else 0.0)
+            self._next_load = None
+            return mav.MAV_RESULT_ACCEPTED
+        return mav.MAV_RESULT_UNSUPPORTED
 
     def _set_mode_number(self, base_mode, custom_mode) -> Result:
         if not C.finite(base_mode, custom_mode):
@@ -721,7 +734,7 @@ class MavlinkCore:
                     self._next_due[name] = base + iv
                     self._last_emit_wall[name] = self.wall_time
                     self._send_stream(name, None)
-            if self._due("_next_load", self.load_gpi_interval):
+            if self.load_gpi_interval > 0 and self._due("_next_load", self.load_gpi_interval):
                 self._queue(T.load_global_position_int(self.load_enc, tel, self.origin), None, self.load_enc)
             if self._due("_next_load_nv", self.load_nv_interval):
                 for msg in T.load_named_values(self.load_enc, tel):

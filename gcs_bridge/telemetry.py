@@ -212,8 +212,11 @@ def load_global_position_int(enc, tel: Telemetry, origin):
 
 def load_named_values(enc, tel: Telemetry):
     t = C.s_to_ms_u32(tel.time_s)
+    # canister position relative to the vehicle, NED metres (names <= 10 characters)
+    rel = C.enu_to_ned(tuple(a - b for a, b in zip(tel.load_pos_enu, tel.pos_enu)))
     vals = (("tension", tel.cable_tension), ("swing", tel.swing_angle),
-            ("submerged", tel.submerged_fraction), ("fill_ml", tel.fill_ml))
+            ("submerged", tel.submerged_fraction), ("fill_ml", tel.fill_ml),
+            ("load_dn", rel[0]), ("load_de", rel[1]), ("load_dd", rel[2]))
     return [enc.named_value_float_encode(t, name.encode(), float(v) if C.finite(v) else math.nan)
             for name, v in vals]
 

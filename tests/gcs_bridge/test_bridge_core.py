@@ -44,14 +44,22 @@ def test_heartbeat_follows_sim_time_not_wall(gcs, vehicle):
     assert 9 <= len([m for m in got if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1]) <= 11
 
 
-def test_canister_component(gcs):
+def test_canister_component(gcs, vehicle):
+    vehicle.pos = [0.0, 0.0, 5.0]  # the fake's canister hangs 2 m below
     msgs = gcs.step(0.02, 150)
     load = [m for m in msgs if m.get_srcComponent() == core_mod.LOAD_COMPID]
     hb = [m for m in load if m.get_type() == "HEARTBEAT"]
-    assert hb and hb[0].autopilot == mav.MAV_AUTOPILOT_INVALID
-    assert "GLOBAL_POSITION_INT" in types(load)
-    names = {m.name for m in load if m.get_type() == "NAMED_VALUE_FLOAT"}
-    assert names == {"tension", "swing", "submerged", "fill_ml"}
+    assert hb and hb[0].autopilot == mav.MAV_AUTOPILOT_INVALID and hb[0].type == mav.MAV_TYPE_GENERIC
+    assert "GLOBAL_POSITION_INT" not in types(load)  # off by default (would alias the vehicle's)
+    nv = {m.name: m.value for m in load if m.get_type() == "NAMED_VALUE_FLOAT"}
+    assert set(nv) == {"tension", "swing", "submerged", "fill_ml", "load_dn", "load_de", "load_dd"}
+    assert 5 <= [m.get_type() for m in load].count("NAMED_VALUE_FLOAT") / 7 <= 7  # 2 Hz over 3 s
+    assert nv["tension"] == 1.0 and nv["load_dd"] == pytest.approx(2.0)
+    ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 200000,
+                      target_component=core_mod.LOAD_COMPID)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    g = gcs.wait(lambda m: m.get_type() == "GLOBAL_POSITION_INT" and m.get_srcComponent() == core_mod.LOAD_COMPID)
+    assert g is not None and g.relative_alt == 3000
 
 
 def test_default_streams_without_request(gcs):
