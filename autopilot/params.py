@@ -89,6 +89,7 @@ CORE_PARAMS: list[ParamDef] = [
     P("FENCE_ALT_MAX", "float", 60, 10, 1000, "m", "Fence maximum altitude above home"),
     P("FENCE_RADIUS", "float", 300, 30, 10000, "m", "Fence circle radius around home"),
     P("FENCE_ACTION", "int", 1, 0, 5, "", "Fence breach action: 0 report, 1 RTL, 2 LAND"),
+    P("SWING_DAMP", "float", 1.0, 0, 5, "", "Anti-swing gain: the position target moves with the canister's velocity relative to the quad times this (0 = off)"),
     P("SIM_SPEEDUP", "float", 1, 0, 1000, "", "Simulation speed-up factor (0 = as fast as possible)"),
     # Calibration values QGroundControl checks before calling the vehicle set up (SITL values).
     P("COMPASS_OFS_X", "float", 5, -400, 400, "mGauss", "Compass offset X (SITL calibration value)"),

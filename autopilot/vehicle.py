@@ -144,12 +144,22 @@ class Vehicle:
             self.loop.tick(None, IDLE_VOLTS)
             return
         self.shaper.update(self.control_dt, *self._speeds())
-        sp = Setpoint(pos=np.array(self.shaper.pos), vel=np.array(self.shaper.vel),
+        vel = list(self.shaper.vel)
+        k = self._swing_gain
+        if k > 0.0 and self.loop.state.taut:
+            # anti-swing: move the pivot with the canister's velocity relative to the quad (from the
+            # canister's own GPS/IMU), which removes the pendulum's energy: theta'' = -(g/L) theta - k theta'
+            st = self.loop.state
+            lv, qv = st.load_vel, st.vel
+            vel[0] += k * (lv[0] - qv[0])
+            vel[1] += k * (lv[1] - qv[1])
+        sp = Setpoint(pos=np.array(self.shaper.pos), vel=np.array(vel),
                       yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate)
         self.loop.tick(sp, None)
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
+        self._swing_gain = float(self.params.get("SWING_DAMP", 0.0) or 0.0)
 
     def _navigate(self) -> None:
         self._refresh()
@@ -323,6 +333,8 @@ class Vehicle:
         self._say(text, SEV_CRITICAL)
         if not self.armed or self.landed and self.flight.phase == "idle":
             return
+        if self.mode == Mode.AUTO and self.executor is not None and self.executor.state == "active":
+            return  # in AUTO the mission executor decides (it sees the same battery/fence state)
         if action == "rtl" and self.mode not in (Mode.RTL, Mode.LAND):
             self._set_mode(Mode.RTL)
         elif action == "land" and self.mode != Mode.LAND:

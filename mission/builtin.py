@@ -13,7 +13,7 @@ samples:
     east_m: -45          # offsets from home (m); or lat:/lon: in degrees
     north_m: 0
     volume_ml: 250       # target fill
-    depth_m: 0.10        # immersion depth of the canister's centre
+    depth_m: 0.05        # immersion depth of the canister's centre
     max_time_s: 120      # give up filling after this long
     radius_m: 1.0        # hold radius around the point
 return: rtl              # rtl = RETURN_TO_LAUNCH (climb to RTL_ALT, home, land); land = fly home and LAND

@@ -13,7 +13,7 @@ from autopilot.params import P, ParamDef
 
 MISSION_PARAMS: list[ParamDef] = [
     P("SAMPLE_VOLUME", "float", 250, 10, 600, "mL", "Default sample volume to fill (SAMPLE item param1 = 0)"),
-    P("SAMPLE_DEPTH", "float", 0.10, 0.0, 0.25, "m",
+    P("SAMPLE_DEPTH", "float", 0.05, 0.0, 0.25, "m",
       "Default immersion depth of the canister's centre below the water surface (param2 = 0)"),
     P("SAMPLE_TIME_MAX", "float", 120, 5, 1800, "s", "Default maximum fill time before climbing out (param3 = 0)"),
     P("SAMPLE_RADIUS", "float", 1.0, 0.2, 20, "m",
@@ -22,7 +22,7 @@ MISSION_PARAMS: list[ParamDef] = [
     P("SAMPLE_SETTLE_S", "float", 3.0, 0, 60, "s", "The swing must stay below SAMPLE_SWING_MAX this long before the dip"),
     P("SAMPLE_SETTLE_TO", "float", 60, 0, 600, "s", "Give up the sample if the swing has not settled after this long (0 = wait forever)"),
     P("SAMPLE_DIP_SPEED", "float", 0.3, 0.05, 1.5, "m/s", "Descent speed of the dip and climb speed while the canister is wet"),
-    P("SAMPLE_MIN_RNG", "float", 0.15, 0.05, 2.0, "m",
+    P("SAMPLE_MIN_RNG", "float", 0.25, 0.2, 2.0, "m",
       "Lowest height of the quad above the water (downward rangefinder) the dip may reach"),
     P("SAMPLE_DIP_TO", "float", 60, 5, 600, "s", "Dip phase time-out (no immersion reached) before the sample is abandoned"),
     P("SAMPLE_TENS_MAX", "float", 9.0, 1.0, 50, "N",

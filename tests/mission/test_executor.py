@@ -42,8 +42,8 @@ def test_dip_uses_rangefinder_and_keeps_min_height():
         if ex.sample_phase in ("dip", "fill"):
             lowest.append(toy.state().range_down)
         return False
-    ex, toy, ev = run(sampling_mission(depth=0.10), stop=stop)
-    assert min(lowest) >= 0.15 - 1e-6                          # SAMPLE_MIN_RNG
+    ex, toy, ev = run(sampling_mission(depth=0.05), stop=stop)
+    assert min(lowest) >= 0.25 - 1e-6                          # SAMPLE_MIN_RNG
     assert any("immersed" in t for t in texts(ev))
 
 

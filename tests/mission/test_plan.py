@@ -30,7 +30,7 @@ def test_builtin_plan_valid_and_shape():
     cmds = [i.command for i in plan.items]
     assert cmds == [Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.DO_CHANGE_SPEED, Cmd.SAMPLE, Cmd.NAV_RETURN_TO_LAUNCH]
     s = plan.items[3]
-    assert (s.param1, s.param2, s.param3, s.param4, s.z) == (250, 0.10, 120, 1.0, 8)
+    assert (s.param1, s.param2, s.param3, s.param4, s.z) == (250, 0.05, 120, 1.0, 8)
     from mission_helpers import FRAME
     e, n, _ = FRAME.to_enu(s.x, s.y, FRAME.alt0)
     assert e == pytest.approx(-45.0, abs=0.05) and abs(n) < 0.05

@@ -1,0 +1,117 @@
+"""The SITL assembly: plant + sensors + controller on one fixed-rate clock, wrapped as a
+:class:`autopilot.vehicle.Vehicle` (``build_vehicle``)."""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+from autopilot import config as cfgmod
+from autopilot.control.common import Frame
+from autopilot.control.sensors import SensorConfig, Sensors
+from autopilot.control.switching import SwitchingController
+from autopilot.harness import Harness
+from autopilot.params import ParamStore, atomic_write_text
+from autopilot.vehicle import Vehicle
+from mission.items import MissionItem
+from physics import Plant
+from physics.site import Site
+
+
+class VehicleLoop(Harness):
+    """The harness plus what a vehicle needs: motors off / idle ticks and truth outputs."""
+
+    def tick(self, setpoint, volts: float | None = None) -> None:  # type: ignore[override]
+        if setpoint is not None:
+            super().tick(setpoint)
+            return
+        v = np.full(4, float(volts or 0.0))
+        self._est = self.sensors.measure(self._state, self._volts)
+        self._volts = v
+        self._out = None
+        self._state = self.plant.steps(self._state, v, self.n)
+        self._k += 1
+
+    def reset_controller(self) -> None:
+        est = self.sensors.measure(self._state, self._volts)
+        self._est = est
+        self.controller.reset(est)
+
+    def outputs(self):
+        return self.plant.outputs(self._state, self._volts)
+
+
+def _controller_index(controller) -> int:
+    c = str(controller).lower()
+    if c in ("pid", "0"):
+        return 0
+    if c in ("adrc", "1", "pd-adrc", "pdadrc"):
+        return 1
+    raise ValueError(f"unknown controller {controller!r} (adrc or pid)")
+
+
+class SimVehicle(Vehicle):
+    """A :class:`Vehicle` that persists its mission in the state dir."""
+
+    mission_path: Path | None = None
+
+    def set_mission(self, items):
+        r = super().set_mission(items)
+        if r.ok and self.mission_path is not None:
+            atomic_write_text(self.mission_path, json.dumps([asdict(i) for i in items], indent=1) + "\n")
+        return r
+
+
+def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, home=None, state_dir=None,
+                  sysid: int = 1, config: cfgmod.SimConfig | None = None, sensors: str = "realistic") -> SimVehicle:
+    """The emulated vehicle, landed at home with the canister beside it, motors off.
+
+    ``home`` = (lat, lon, alt_amsl, heading_deg) overrides the site's home; the water bodies keep
+    their geodetic place. ``sensors`` "realistic" (parameter defaults) or "ideal" (truth)."""
+    cfg = config or cfgmod.load(config_path)
+    site = cfg.site
+    if home is not None:
+        site = Site(site.name, tuple(float(v) for v in home), site.water)
+        from physics.environment import WaterBody
+        water = [WaterBody(n, tuple(map(tuple, poly)), s, b) for n, poly, s, b in site.water_enu()]
+        cfg = replace(cfg, site=site, environment=cfg.environment.with_water(water))
+    seed = cfg.seed if seed is None else int(seed)
+    ss = np.random.SeedSequence(seed)
+    rng_plant, rng_sensors = (np.random.default_rng(s) for s in ss.spawn(2))
+    plant = Plant(cfg.plant, cfg.environment, rng=rng_plant)
+    state_dir = Path(state_dir) if state_dir else None
+    params = ParamStore(path=(state_dir / "params.json") if state_dir else None)
+    for k, v in cfg.params.items():
+        params.set(k, v, persist=False)
+    params.set("SYSID_THISMAV", sysid, persist=False)
+    if controller is not None:
+        params.set("CTRL_TYPE", _controller_index(controller), persist=False)
+    scfg = SensorConfig.from_params(params) if sensors == "realistic" else SensorConfig.ideal()
+    sens = Sensors(plant, scfg, rng=rng_sensors)
+    ctrl = SwitchingController(Frame.from_plant(cfg.plant), params, initial=int(params["CTRL_TYPE"]))
+    psi = math.atan2(math.cos(math.radians(site.home[3])), math.sin(math.radians(site.home[3])))
+    state0 = plant.on_ground((0.0, 0.0), yaw=psi,
+                             load_offset=(-0.2 * math.cos(psi), -0.2 * math.sin(psi)))
+    loop = VehicleLoop(plant, ctrl, sens, cfg.physics_hz, cfg.control_hz, state=state0)
+    v = SimVehicle(loop, params, site.frame, nav_hz=cfg.nav_hz, plant_params=cfg.plant,
+                   water=cfg.environment.water)
+    v.site = site
+    v.config = cfg
+    v.seed = seed
+    v.origin = site.frame
+    if state_dir:
+        v.mission_path = state_dir / "mission.json"
+        for w in params.load_warnings:
+            v._say(w, 4)
+        if v.mission_path.exists():
+            try:
+                items = [MissionItem(**d) for d in json.loads(v.mission_path.read_text())]
+                r = v.set_mission(items)
+                if not r.ok:
+                    v._say(f"Stored mission refused: {r.reason}", 4)
+            except (OSError, ValueError, TypeError) as e:
+                v._say(f"Stored mission unreadable, ignored: {e}", 4)
+    return v
