@@ -1,0 +1,111 @@
+"""Real MAVProxy (1.8.75, default modules, driven through its console on a pipe) against the bridge."""
+from __future__ import annotations
+
+import os
+import queue
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from autopilot.interface import Mode
+from conftest import free_udp_port
+
+MAVPROXY = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
+pytestmark = pytest.mark.skipif(not os.path.exists(MAVPROXY), reason="MAVProxy not installed")
+
+
+class Console:
+    def __init__(self, port, home):
+        env = dict(os.environ, HOME=str(home), PYTHONUNBUFFERED="1")
+        self.p = subprocess.Popen(
+            [sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}", f"--state-basedir={home}",
+             "--source-system=255"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=str(home))
+        self.lines: queue.Queue = queue.Queue()
+        self.log: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.p.stdout:
+            self.lines.put(line.rstrip("\n"))
+
+    def send(self, cmd):
+        self.p.stdin.write(cmd + "\n")
+        self.p.stdin.flush()
+
+    def expect(self, text, timeout=20.0):
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            try:
+                line = self.lines.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            self.log.append(line)
+            if text in line:
+                return line
+        raise AssertionError(f"MAVProxy never printed {text!r}; last lines:\n" + "\n".join(self.log[-30:]))
+
+    def close(self):
+        try:
+            self.send("exit")
+        except OSError:
+            pass
+        try:
+            self.p.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            self.p.kill()
+            self.p.wait(timeout=5)
+
+
+def _wait(pred, timeout=20.0):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if pred():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_mavproxy_params_modes_takeoff_land_and_waypoints(live, tmp_path):
+    port = free_udp_port()
+    con = Console(port, tmp_path)
+    try:
+        r = live(outs=[("127.0.0.1", port)], speedup=2.0)
+        v = r.vehicle
+        t0 = time.monotonic()
+        line = con.expect("Received", timeout=30)          # param download (FTP first, as for ArduPilot)
+        assert f"{len(v.params)} parameters (ftp)" in line, line
+        assert time.monotonic() - t0 < 20
+        con.send("param show RTL_ALT")
+        con.expect("RTL_ALT")
+        con.send("param set RTL_ALT 1200")
+        assert _wait(lambda: v.params["RTL_ALT"] == 1200)
+        con.send("mode guided")
+        assert _wait(lambda: v.mode == Mode.GUIDED)
+        con.send("arm throttle")
+        con.expect("ARMED")
+        con.send("takeoff 5")
+        con.expect("NAV_TAKEOFF: ACCEPTED")
+        assert _wait(lambda: v.pos[2] > 4.9, timeout=20)
+        con.send("mode land")
+        assert _wait(lambda: v.mode == Mode.LAND)
+        assert _wait(lambda: not v.armed, timeout=30)
+        # mission round trip through a QGC WPL 110 file
+        lat, lon = v.origin.lat0, v.origin.lon0
+        wpl = tmp_path / "m.waypoints"
+        wpl.write_text("QGC WPL 110\n"
+                       f"0\t1\t0\t16\t0\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t488.0\t1\n"
+                       f"1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t10.0\t1\n"
+                       f"2\t0\t3\t16\t0\t0\t0\t0\t{lat + 1e-4:.7f}\t{lon + 1e-4:.7f}\t15.0\t1\n"
+                       f"3\t0\t3\t20\t0\t0\t0\t0\t0\t0\t0\t1\n")
+        con.send(f"wp load {wpl}")
+        con.expect("Loaded 4 waypoints", timeout=30)
+        assert _wait(lambda: len(v.mission) == 4)
+        assert abs(v.mission[2].x - (lat + 1e-4)) < 1e-6 and v.mission[2].z == 15.0
+        con.send("wp list")
+        con.expect("Saved 4 waypoints", timeout=30)
+    finally:
+        con.close()
