@@ -559,6 +559,12 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1
         xout[EUL + 2] = psi - 2.0 * math.pi * math.floor((psi + math.pi) / (2.0 * math.pi))
     if changed:  # otherwise k1/aux already describe the final state
         derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+    # a taut cable whose tension has turned negative goes slack now, so that every returned state
+    # satisfies "taut => tension >= 0" (the next step would switch it at its start anyway: the
+    # trajectory is the same)
+    if xout[TAUT] > 0.5 and aux[A_TENSION] < 0.0:
+        xout[TAUT] = 0.0
+        derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
 
 
 @njit(cache=True)
