@@ -340,8 +340,7 @@ class MavlinkCore:
                 self.ftp.handle(self.enc, m, peer)
         elif t == "TIMESYNC":
             if int(m.tc1) == 0:
-                self._queue(self.enc.timesync_encode(int(self.sim_time * 1e9), int(m.ts1),
-                                                     m.get_srcSystem(), m.get_srcComponent()), peer)
+                self._queue(self.enc.timesync_encode(int(self.sim_time * 1e9), int(m.ts1)), peer)
         # everything else (GCS telemetry, RADIO_STATUS, SYSTEM_TIME, ...) is ignored
 
     # ================================================================== commands

@@ -436,3 +436,10 @@ def test_vehicle_exceptions_are_contained(gcs, vehicle):
     vehicle.telemetry = boom
     gcs.step(0.1, 20)  # no exception
     assert gcs.core.stats["handler_errors"] > 0
+
+
+def test_timesync_answered(gcs, vehicle):
+    vehicle.advance(2.0)
+    gcs.send(gcs.mav.timesync_encode(0, 123456))
+    ts = gcs.wait_type("TIMESYNC")
+    assert ts.ts1 == 123456 and ts.tc1 == pytest.approx(2.0e9, rel=0.05)
