@@ -18,6 +18,7 @@ from autopilot.interface import (
 )
 from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
+from autopilot.recorder import FlightRecorder
 from mission.executor import MissionExecutor, NavCommand, NavState
 from mission.items import MissionItem
 from physics.geo import LocalFrame
@@ -84,6 +85,9 @@ class Vehicle:
         self._tel: Telemetry | None = None
         self._truth = None
         self._max_fill_cache = (None, math.inf)
+        self.recorder: FlightRecorder | None = None
+        self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
+        self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
         self._refresh()
 
     # ------------------------------------------------------------------ time
@@ -110,11 +114,18 @@ class Vehicle:
 
     def _say(self, text: str, severity: int = SEV_INFO) -> None:
         self._events.append(Event("statustext", text=text[:200], severity=severity))
+        if self.recorder is not None:
+            self.recorder.note(self.time_s, severity, text)
 
     def drain_events(self) -> list[Event]:
         ev, self._events = self._events, []
         if self.executor is not None:
-            ev += self.executor.drain_events()
+            mev = self.executor.drain_events()
+            if self.recorder is not None:
+                for e in mev:
+                    if e.kind == "statustext":
+                        self.recorder.note(self.time_s, e.severity, e.text)
+            ev += mev
         return ev
 
     @property
@@ -175,6 +186,8 @@ class Vehicle:
             if self.armed:
                 self._took_off = True
         self._check_failsafes()
+        if self.recorder is not None and self.armed:
+            self.recorder.sample(self)
         if self.armed:
             self._mode_logic(est, landed, t)
             # auto-disarm
@@ -416,6 +429,8 @@ class Vehicle:
             return Result.failed(why)
         self.armed = True
         self._armed_at = self.time_s
+        self.recorder = FlightRecorder()
+        self.recorder.sample(self)
         self._took_off = False
         self.flight = _Flight("idle", self.time_s, yaw=float(self.loop.estimate.euler[2]))
         self.shaper.reset(self.loop.estimate.pos)
@@ -428,9 +443,26 @@ class Vehicle:
         self.flight = _Flight("idle", self.time_s)
         self._events.append(Event("disarmed"))
         self._say(f"Disarming motors ({why})", SEV_INFO)
-        if self.mode in (Mode.LAND, Mode.RTL) or (self.mode == Mode.AUTO and self.executor is not None
-                                                  and self.executor.state == "complete"):
-            pass
+        rec = self.recorder
+        if rec is not None:
+            self._tel = None
+            rec._next = -1.0
+            rec.sample(self)
+            summary = self.flight_summary(rec)
+            self.flights.append(summary)
+            for hook in self.flight_end_hooks:
+                hook(self, rec, summary)
+
+    def flight_summary(self, rec: FlightRecorder | None = None) -> dict:
+        rec = rec or self.recorder
+        s = rec.summary(home=self.home) if rec is not None else {}
+        s["controller"] = getattr(self.loop.controller, "name", "?")
+        s["seed"] = getattr(self, "seed", 0)
+        if self.executor is not None:
+            s["samples"] = [{"seq": r.seq, "volume_ml": r.volume_ml, "target_ml": r.target_ml,
+                             "outcome": r.outcome, "text": r.text} for r in self.executor.samples]
+        s["messages"] = [{"t": round(t, 2), "severity": sev, "text": txt} for t, sev, txt in rec.messages] if rec else []
+        return s
 
     def disarm(self, force: bool = False) -> Result:
         if not self.armed:
