@@ -413,9 +413,10 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
 
 
 @njit(cache=True)
-def _impulse_taut(x, p, R):
-    """Make the relative velocity along the cable zero with an impulse along it (momentum-conserving).
-    Returns the impulse (>= 0 pulls the pair together)."""
+def _impulse_taut(x, p, R, wpoly, wstart, wsurf):
+    """Make the relative velocity along the cable zero with an impulse along it (momentum-conserving),
+    after projecting the load onto |d| = L. The load's inertia includes the added mass of its wetted
+    part, as in :func:`derivatives`. Returns the impulse (>= 0 pulls the pair together)."""
     rpen = p[P_R_PEN]
     L = p[P_L_CABLE]
     M = p[P_M]
@@ -447,6 +448,11 @@ def _impulse_taut(x, p, R):
     vrel += n1 * (x[LVEL + 1] - (x[VEL + 1] + R[1, 0] * wxs0 + R[1, 1] * wxs1))
     vrel += n2 * (x[LVEL + 2] - (x[VEL + 2] + R[2, 0] * wxs0 + R[2, 1] * wxs1))
     mass = p[P_M_SHELL] + p[P_RHO_W] * x[FILL]
+    wb = water_at(x[LPOS], x[LPOS + 1], wpoly, wstart, wsurf, wsurf) if wsurf.shape[0] > 0 else -1
+    if wb >= 0:
+        r = p[P_R_LOAD]
+        h = min(max(wsurf[wb] - (x[LPOS + 2] - r), 0.0), 2.0 * r)
+        mass += p[P_ADDED_MASS] * 0.5 * p[P_RHO_W] * cap_volume(h, r)
     nb0 = R[0, 0] * n0 + R[1, 0] * n1 + R[2, 0] * n2
     nb1 = R[0, 1] * n0 + R[1, 1] * n1 + R[2, 1] * n2
     sxn0 = -sB2 * nb1
@@ -470,17 +476,59 @@ def _impulse_taut(x, p, R):
     return J
 
 
+@njit(cache=True, inline='always')
+def _rk4_plain(t, x0, k1, h, V, p, env, wpoly, wstart, wsurf, wbot, noise, out, aux, buf):
+    """Classical RK4 step of size h from x0 (k1 = f(t, x0) given) into ``out``; buf[0:4] scratch."""
+    k2 = buf[0]
+    k3 = buf[1]
+    k4 = buf[2]
+    xs = buf[3]
+    for i in range(NX):
+        xs[i] = x0[i] + 0.5 * h * k1[i]
+    derivatives(t + 0.5 * h, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k2, aux)
+    for i in range(NX):
+        xs[i] = x0[i] + 0.5 * h * k2[i]
+    derivatives(t + 0.5 * h, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k3, aux)
+    for i in range(NX):
+        xs[i] = x0[i] + h * k3[i]
+    derivatives(t + h, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k4, aux)
+    for i in range(NX):
+        out[i] = x0[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, inline='always')
+def _clamp(x, p):
+    """Rotor speeds stay >= 0, the fill at most the canister's volume."""
+    for i in range(4):
+        if x[ROT + i] < 0.0:
+            x[ROT + i] = 0.0
+    vint = p[P_V_INT]
+    if x[FILL] > vint:
+        x[FILL] = vint
+
+
+@njit(cache=True, inline='always')
+def _cable_dist(x, p, R):
+    """Attachment-to-load distance |d| (R: scratch, left holding the rotation of x)."""
+    rotation(x[EUL], x[EUL + 1], x[EUL + 2], R)
+    sB2 = -p[P_R_PEN]
+    dist2 = 0.0
+    for k in range(3):
+        dk = x[LPOS + k] - (x[POS + k] + R[k, 2] * sB2)
+        dist2 += dk * dk
+    return math.sqrt(dist2)
+
+
 @njit(cache=True)
 def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, have_k1, buf, R):
     """One fixed step in place on ``xout`` (the state at ``t``).
 
     ``k1`` holds f(t, xout) (and ``aux`` its outputs) when ``have_k1``; on return it holds
     f(t + dt, xout) for the new state, so consecutive steps evaluate the derivatives four times,
-    not six. ``buf`` is (4, NX) scratch, ``R`` (3, 3) scratch."""
-    k2 = buf[0]
-    k3 = buf[1]
-    k4 = buf[2]
-    xs = buf[3]
+    not six. ``buf`` is (7, NX) scratch, ``R`` (3, 3) scratch."""
+    x0 = buf[4]
+    k10 = buf[5]
+    xe = buf[6]
     # mode switches decided on the state at the start of the step
     if not have_k1:
         derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
@@ -494,38 +542,58 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1
                               or aux[A_TENSION] > 0.0):
         xout[LREST] = 0.0
         derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
-    for i in range(NX):
-        xs[i] = xout[i] + 0.5 * dt * k1[i]
-    derivatives(t + 0.5 * dt, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k2, aux)
-    for i in range(NX):
-        xs[i] = xout[i] + 0.5 * dt * k2[i]
-    derivatives(t + 0.5 * dt, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k3, aux)
-    for i in range(NX):
-        xs[i] = xout[i] + dt * k3[i]
-    derivatives(t + dt, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k4, aux)
-    for i in range(NX):
-        xout[i] = xout[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    # ---- events -----------------------------------------------------------------------------
-    for i in range(4):
-        if xout[ROT + i] < 0.0:
-            xout[ROT + i] = 0.0
-    vint = p[P_V_INT]
-    if xout[FILL] > vint:
-        xout[FILL] = vint
-    rotation(xout[EUL], xout[EUL + 1], xout[EUL + 2], R)
-    L = p[P_L_CABLE]
-    sB2 = -p[P_R_PEN]
-    dist2 = 0.0
-    for k in range(3):
-        dk = xout[LPOS + k] - (xout[POS + k] + R[k, 2] * sB2)
-        dist2 += dk * dk
     if xout[TAUT] > 0.5:
-        _impulse_taut(xout, p, R)  # constraint projection (removes integration drift)
-    elif dist2 > L * L:
-        # slack -> taut: the cable snaps taut, an inelastic jerk conserving the pair's momentum
-        J = _impulse_taut(xout, p, R)
-        if J >= 0.0:
-            xout[TAUT] = 1.0
+        _rk4_plain(t, xout, k1, dt, V, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, buf)
+    else:  # keep the start of the step for locating a slack -> taut event
+        for i in range(NX):
+            x0[i] = xout[i]
+            k10[i] = k1[i]
+        _rk4_plain(t, x0, k10, dt, V, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, buf)
+    _clamp(xout, p)
+    # ---- events -----------------------------------------------------------------------------
+    L = p[P_L_CABLE]
+    d1 = _cable_dist(xout, p, R)
+    if xout[TAUT] > 0.5:
+        _impulse_taut(xout, p, R, wpoly, wstart, wsurf)  # constraint projection (removes integration drift)
+    elif d1 > L:
+        # slack -> taut: the cable snaps taut, an inelastic jerk conserving the pair's momentum.
+        # Locate the instant |d| = L inside the step (Illinois regula falsi on RK4 sub-steps from the
+        # step start), apply the jerk there and integrate the rest of the step on the taut branch.
+        d0 = _cable_dist(x0, p, R)
+        if d0 < L:
+            lo, flo, hi, fhi = 0.0, d0 - L, dt, d1 - L
+            side = 0
+            for _ in range(40):
+                tau = lo - flo * (hi - lo) / (fhi - flo)
+                _rk4_plain(t, x0, k10, tau, V, p, env, wpoly, wstart, wsurf, wbot, noise, xe, aux, buf)
+                fe = _cable_dist(xe, p, R) - L
+                if abs(fe) < 1e-13 or hi - lo < 1e-15:
+                    break
+                if fe > 0.0:
+                    hi, fhi = tau, fe
+                    if side == 1:
+                        flo *= 0.5
+                    side = 1
+                else:
+                    lo, flo = tau, fe
+                    if side == -1:
+                        fhi *= 0.5
+                    side = -1
+            _clamp(xe, p)
+            rotation(xe[EUL], xe[EUL + 1], xe[EUL + 2], R)
+            J = _impulse_taut(xe, p, R, wpoly, wstart, wsurf)
+            if J >= 0.0:
+                xe[TAUT] = 1.0
+            derivatives(t + tau, xe, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+            _rk4_plain(t + tau, xe, k1, dt - tau, V, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, buf)
+            _clamp(xout, p)
+            rotation(xout[EUL], xout[EUL + 1], xout[EUL + 2], R)
+            if xout[TAUT] > 0.5:
+                _impulse_taut(xout, p, R, wpoly, wstart, wsurf)
+        else:  # already beyond L at the start (a state set by hand): jerk at the end of the step
+            J = _impulse_taut(xout, p, R, wpoly, wstart, wsurf)
+            if J >= 0.0:
+                xout[TAUT] = 1.0
     # quad touchdown: legs reach the ground (or the water surface)
     derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
     changed = False
@@ -543,7 +611,7 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1
             xout[LANDED] = 1.0
         if xout[TAUT] > 0.5:
             rotation(0.0, 0.0, xout[EUL + 2], R)
-            _impulse_taut(xout, p, R)
+            _impulse_taut(xout, p, R, wpoly, wstart, wsurf)
     # canister static friction latch
     if xout[LREST] < 0.5 and aux[A_LOADGND] > 0.0:
         vh = math.sqrt(xout[LVEL] ** 2 + xout[LVEL + 1] ** 2)
@@ -574,7 +642,7 @@ def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
     for i in range(NX):
         xout[i] = x[i]
     k1 = np.empty(NX)
-    buf = np.empty((4, NX))
+    buf = np.empty((7, NX))
     R = np.empty((3, 3))
     _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, False, buf, R)
 
@@ -585,7 +653,7 @@ def rk4_steps(t, x, V, dt, n, p, env, wpoly, wstart, wsurf, wbot, noise, xout, a
     for i in range(NX):
         xout[i] = x[i]
     k1 = np.empty(NX)
-    buf = np.empty((4, NX))
+    buf = np.empty((7, NX))
     R = np.empty((3, 3))
     for j in range(n):
         _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, j > 0, buf, R)

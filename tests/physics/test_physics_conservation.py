@@ -20,7 +20,7 @@ def _tumbling_launch(plant: Plant) -> State:
     s = State.make(pos=(0, 0, 10.0), vel=(0.3, -0.2, 49.0), euler=eul, omega=(2.0, -1.5, 3.0),
                    load_pos=att + d, load_vel=(0.3 - 1.5, -0.2 + 1.0, 49.0), taut=True)
     x = s.as_array()
-    K._impulse_taut(x, plant._p, R)   # remove the radial relative velocity: a consistent taut state
+    K._impulse_taut(x, plant._p, R, plant._wpoly, plant._wstart, plant._wsurf)   # remove the radial relative velocity: a consistent taut state
     return State(0.0, x)
 
 
@@ -93,7 +93,7 @@ def test_constraint_projection_does_not_spoil_energy(free_plant):
         xp = xp + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         e_before = p.energy(State(t, xp))
         K.rotation(xp[Lx.EUL], xp[Lx.EUL + 1], xp[Lx.EUL + 2], R)
-        K._impulse_taut(xp, p._p, R)
+        K._impulse_taut(xp, p._p, R, p._wpoly, p._wstart, p._wsurf)
         worst_proj = max(worst_proj, abs(p.energy(State(t, xp)) - e_before))
         t += dt
     plain = abs(p.energy(State(t, x)) - E0)
@@ -152,10 +152,17 @@ def test_slack_to_taut_jerk_conserves_momentum(free_plant):
             expect = np.cross([0, 0, -P.cable_r_pen], rotation_matrix(*nxt.euler).T @ J)
             assert np.linalg.norm(J) > 0.1 and np.linalg.norm(kick) > 1e-3
             assert np.linalg.norm(kick - expect) < 0.01 * np.linalg.norm(expect), (kick, expect)
-            # angular momentum about the CM: internal impulse along the cable conserves it; what
-            # remains is the O(dt) error of resolving the snap at the step's end (overshoot ~2.7 mm)
+            # angular momentum about the CM: the impulse is internal and along the cable, and the
+            # kernel locates the instant |d| = L inside the step, so it is conserved to rounding
+            # (resolving the snap at the step's end instead moved it by 5e-3 relative)
             dL = np.linalg.norm(_angular_momentum_cm(P, nxt) - _angular_momentum_cm(P, s))
-            assert dL < 0.01 * np.linalg.norm(_angular_momentum_cm(P, s))
+            assert dL < 1e-9 * np.linalg.norm(_angular_momentum_cm(P, s))
+            # and the centre of mass stays on its parabola (no position jump at the snap)
+            M, m = P.vehicle_mass, P.canister_mass
+            cm = lambda st: (M * st.pos + m * st.load_pos) / (M + m)
+            vcm = _momentum(P, s) / (M + m)
+            expect = cm(s) + vcm * p.dt + 0.5 * np.array([0, 0, -P.vehicle_gravity]) * p.dt ** 2
+            assert np.max(np.abs(cm(nxt) - expect)) < 1e-12
             break
         assert np.linalg.norm(nxt.load_pos - nxt.pos) < 0.4
         s = nxt
