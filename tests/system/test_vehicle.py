@@ -1,0 +1,200 @@
+"""The vehicle (flight modes, arming, failsafes, missions) over the real plant and controllers,
+driven through its VehicleAPI in simulation time (no sockets: those are tests/system/test_udp_*)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.interface import LandedState, Mode, PositionTarget, SystemStatus
+from autopilot.sitl import build_vehicle
+from mission.builtin import builtin_mission_items
+from mission.items import Cmd, Frame, MissionItem
+
+
+def fly_until(v, cond, limit_s, step=0.1):
+    t_end = v.time_s + limit_s
+    while v.time_s < t_end:
+        v.advance(step)
+        if cond(v):
+            return True
+    return False
+
+
+def texts(v):
+    return [e.text for e in v.drain_events() if e.kind == "statustext"]
+
+
+@pytest.fixture(params=["adrc", "pid"])
+def vehicle(request, tmp_path):
+    return build_vehicle(controller=request.param, state_dir=tmp_path)
+
+
+def takeoff(v, alt=5.0):
+    v.advance(1.5)
+    assert v.set_mode(Mode.GUIDED).ok
+    assert v.arm().ok
+    assert v.takeoff(alt).ok
+    assert fly_until(v, lambda v: v.flight.phase == "hold", 20), "take-off never completed"
+
+
+def test_boot_state_and_prearm(vehicle):
+    v = vehicle
+    tel = v.telemetry()
+    assert not tel.armed and tel.landed_state == LandedState.ON_GROUND and tel.system_status == SystemStatus.STANDBY
+    # the estimator needs a moment: arming right at boot is refused with a reason
+    r = v.arm()
+    assert not r.ok and "PreArm" in r.reason
+    v.advance(1.5)
+    # not armable in AUTO / RTL / LAND
+    v.set_mode(Mode.RTL)
+    r = v.arm()
+    assert not r.ok and "not armable" in r.reason
+    v.set_mode(Mode.GUIDED)
+    assert v.arm().ok and v.telemetry().armed
+
+
+def test_takeoff_hover_land_disarm(vehicle):
+    v = vehicle
+    takeoff(v, 5.0)
+    # hover: holds position and altitude
+    zs, xs = [], []
+    for _ in range(50):
+        v.advance(0.1)
+        zs.append(v.loop.state.pos[2])
+        xs.append(np.hypot(*v.loop.state.pos[:2]))
+    assert abs(np.mean(zs) - (5.0 + v.home[2])) < 0.15
+    assert max(xs) < 0.2
+    assert v.telemetry().landed_state == LandedState.IN_AIR and v.telemetry().system_status == SystemStatus.ACTIVE
+    assert v.land().ok
+    assert fly_until(v, lambda v: not v.armed, 40), "did not land and disarm"
+    st = v.loop.state
+    assert st.landed and math.hypot(*st.pos[:2]) < 0.5
+    assert v.truth.load_on_ground  # the canister is on the ground too
+
+
+def test_guided_goto_and_rtl(vehicle):
+    v = vehicle
+    takeoff(v, 4.0)
+    assert v.set_position_target(PositionTarget(pos_enu=(10.0, 5.0, 4.0 + v.home[2]))).ok
+    assert fly_until(v, lambda v: math.dist(v.loop.state.pos, (10.0, 5.0, 4.0 + v.home[2])) < 0.3, 30)
+    # swing is damped once there
+    v.advance(5.0)
+    assert math.degrees(v.truth.cable_angle) < 5.0
+    assert v.rtl().ok
+    assert fly_until(v, lambda v: not v.armed, 80), "RTL did not end landed and disarmed"
+    assert math.hypot(*v.loop.state.pos[:2]) < 1.0
+
+
+def test_guided_refusals(vehicle):
+    v = vehicle
+    v.advance(1.5)
+    assert not v.takeoff(5).ok                      # not armed / not GUIDED
+    v.set_mode(Mode.GUIDED)
+    v.arm()
+    assert not v.set_position_target(PositionTarget(pos_enu=(1, 1, 1))).ok   # not flying
+    assert not v.takeoff(float("nan")).ok
+    v.set_mode(Mode.LOITER)
+    assert not v.takeoff(5).ok
+    assert not v.set_mode(Mode.STABILIZE).ok         # no RC: not offered
+
+
+def test_auto_disarm_when_no_takeoff(tmp_path):
+    v = build_vehicle(controller="adrc", state_dir=tmp_path)
+    v.params.set("DISARM_DELAY", 3)
+    v.advance(1.5)
+    v.set_mode(Mode.GUIDED)
+    assert v.arm().ok
+    assert fly_until(v, lambda v: not v.armed, 6.0)
+    assert any("auto-disarm" in t for t in texts(v))
+
+
+def test_gcs_loss_failsafe_rtl(tmp_path):
+    v = build_vehicle(controller="adrc", state_dir=tmp_path)
+    takeoff(v, 4.0)
+    v.set_position_target(PositionTarget(pos_enu=(8.0, 0.0, 4.0 + v.home[2])))
+    v.advance(5)
+    v.gcs_heartbeat(255)
+    v.gcs_link_lost()
+    assert v.mode == Mode.RTL and "gcs" in v.telemetry().failsafes
+    assert v.telemetry().system_status == SystemStatus.CRITICAL
+    assert fly_until(v, lambda v: not v.armed, 80)
+    assert math.hypot(*v.loop.state.pos[:2]) < 1.0
+
+
+def test_battery_failsafe_rtl(tmp_path):
+    v = build_vehicle(controller="pid", state_dir=tmp_path)
+    takeoff(v, 3.0)
+    v.params.set("BATT_LOW_VOLT", 12.9)   # the battery is "low" at once
+    assert fly_until(v, lambda v: v.mode == Mode.RTL, 10.0), "low battery did not trigger RTL"
+    assert any("Battery low" in t for t in texts(v))
+
+
+def test_fence_breach_rtl(tmp_path):
+    v = build_vehicle(controller="adrc", state_dir=tmp_path)
+    v.params.set("FENCE_ENABLE", 1)
+    v.params.set("FENCE_RADIUS", 30)
+    takeoff(v, 3.0)
+    v.set_position_target(PositionTarget(pos_enu=(40.0, 0.0, 3.0 + v.home[2])))
+    assert fly_until(v, lambda v: v.mode == Mode.RTL, 30.0), "fence breach did not trigger RTL"
+
+
+def test_mission_refused_over_dry_land_and_unsupported(tmp_path):
+    v = build_vehicle(controller="adrc", state_dir=tmp_path)
+    v.advance(1.0)
+    items = builtin_mission_items()
+    home = items[0]
+    dry = [it if it.command != Cmd.SAMPLE else MissionItem(it.seq, it.command, it.frame, *[it.param1, it.param2,
+           it.param3, it.param4], x=home.x, y=home.y + 0.0005, z=it.z) for it in items]
+    r = v.check_mission(dry)
+    assert not r.ok and "not over water" in r.reason
+    bad = items[:2] + [MissionItem(2, 183, Frame.MISSION)]  # DO_SET_SERVO: not supported
+    r = v.set_mission(bad)
+    assert not r.ok and r.code == "unsupported"
+    assert v.get_mission() == []                             # nothing stored
+
+
+def test_mission_persisted_in_state_dir(tmp_path):
+    v = build_vehicle(controller="adrc", state_dir=tmp_path)
+    v.advance(0.5)
+    assert v.set_mission(builtin_mission_items()).ok
+    assert (tmp_path / "mission.json").exists()
+    v2 = build_vehicle(controller="adrc", state_dir=tmp_path)
+    assert v2.get_mission() == builtin_mission_items()
+
+
+@pytest.mark.parametrize("controller", ["adrc", "pid"])
+def test_builtin_sampling_mission_direct(controller, tmp_path):
+    v = build_vehicle(controller=controller, state_dir=tmp_path)
+    v.advance(1.5)
+    assert v.set_mission(builtin_mission_items()).ok
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.mission_start().ok
+    phases = []
+
+    def watch(v):
+        p = v.telemetry().sample_phase
+        if p and (not phases or phases[-1] != p):
+            phases.append(p)
+        return not v.armed
+
+    assert fly_until(v, watch, 300, step=0.2), "mission did not end disarmed"
+    assert phases[:5] == ["approach", "settle", "dip", "fill", "ascend"]
+    s = v.flights[-1]
+    assert s["samples"][0]["outcome"] == "filled" and s["samples"][0]["volume_ml"] >= 245
+    assert s["final_distance_from_home_m"] < 1.0 and s["landed"] and s["disarmed"]
+    assert s["canister_on_ground"]
+    assert v.truth.fill_ml >= 245                   # the sample came home
+
+
+def test_same_seed_same_flight(tmp_path):
+    def flight(seed):
+        v = build_vehicle(controller="adrc", seed=seed)
+        takeoff(v, 3.0)
+        v.set_position_target(PositionTarget(pos_enu=(5.0, -3.0, 3.0 + v.home[2])))
+        v.advance(5.0)
+        return v.loop.state.as_array()
+
+    a, b, c = flight(3), flight(3), flight(4)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)   # the sensor noise differs with the seed
