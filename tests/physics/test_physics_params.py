@@ -85,3 +85,11 @@ def test_spec_defaults_in_range_and_table():
     assert table.count("\n") == len(SPEC) + 1 and "`cable.r_pen`" in table
     # J_TP = J_P + eta N^2 J_M = 1.04e-4 (App. 5.6)
     assert PlantParams.from_seed().j_tp == pytest.approx(1.04e-4, rel=2e-3)
+
+
+def test_docs_parameter_table_is_current():
+    """docs/physics.md carries the generated table (regenerate with physics.params.spec_markdown())."""
+    from pathlib import Path
+
+    doc = Path(__file__).resolve().parents[2] / "docs" / "physics.md"
+    assert spec_markdown() in doc.read_text(encoding="utf-8")
