@@ -26,6 +26,7 @@ SCENARIOS = [
     ("step_xyz_yaw", "calm", 0.0, dict(pos=(1.0, 0.5, 2.5), yaw=0.8), 6.0),
     ("heavy_thesis", "thesis", 0.4e-3, dict(pos=(-0.5, 0.5, 2.0)), 6.0),
     ("attitude", "calm", 0.0, dict(pos=(0.0, 0.0, 2.0), attitude=(0.15, 0.0)), 2.0),
+    ("wind_hold", "thesis", 0.0, dict(pos=(0.0, 0.0, 2.0)), 10.0),
 ]
 
 PID_KEYS = [("PID_P_ROLL", "PID_P_PITCH"), ("PID_I_ROLL", "PID_I_PITCH"), ("PID_D_ROLL", "PID_D_PITCH"),
@@ -116,13 +117,15 @@ def _eval(args):
         return 1e6
 
 
-def tune(kind: str, maxfev: int = 120, workers: int = 1, log=print) -> dict:
-    """Nelder-Mead over log-gains; the simplex' evaluations of one iteration run in ``workers``."""
+def tune(kind: str, maxfev: int = 120, workers: int = 1, log=print, start: dict | None = None) -> dict:
+    """Nelder-Mead over log-gains from the defaults (or ``start``); the initial simplex is
+    evaluated in ``workers`` processes."""
     from scipy.optimize import minimize
 
     from autopilot.control.params import defaults
 
     base = defaults()
+    base.update(start or {})
     x0 = _gains_to_vector(kind, base)
     cache: dict[tuple, float] = {}
     pool = ProcessPoolExecutor(workers) if workers > 1 else None
@@ -160,14 +163,18 @@ def tune(kind: str, maxfev: int = 120, workers: int = 1, log=print) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--controller", choices=["PID", "ADRC", "both"], default="both", type=str.upper
-                    if False else str)
+    ap.add_argument("--controller", choices=["PID", "ADRC", "both"], default="both")
     ap.add_argument("--maxfev", type=int, default=120)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default="tuning.json")
+    ap.add_argument("--start", help="JSON from a previous run: continue from its gains")
     a = ap.parse_args(argv)
     kinds = ["PID", "ADRC"] if a.controller.lower() == "both" else [a.controller.upper()]
-    results = [tune(k, a.maxfev, a.workers) for k in kinds]
+    start = {}
+    if a.start:
+        for r in json.load(open(a.start)):
+            start.update(r["gains"])
+    results = [tune(k, a.maxfev, a.workers, start=start) for k in kinds]
     with open(a.out, "w") as fh:
         json.dump(results, fh, indent=1)
     for r in results:
