@@ -31,7 +31,8 @@ from gcs_bridge.params_server import ParamServer
 
 log = logging.getLogger(__name__)
 
-LOAD_COMPID = mav.MAV_COMP_ID_PERIPHERAL  # 158: the canister's own component
+LOAD_COMPID = mav.MAV_COMP_ID_USER11  # the canister's component (as ArduPilot's SIM_SlungPayload)
+LOAD_SYSID_OFFSET = 100              # the canister's own system id: vehicle sysid + 100
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (7 << 8) | mav.FIRMWARE_VERSION_TYPE_OFFICIAL
 VERSION_TEXT = "ArduCopter V4.5.7 (slung-sitl)"
 CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
@@ -115,13 +116,15 @@ class _Cmd:
 class MavlinkCore:
     def __init__(self, vehicle, sysid: int, compid: int = 1, origin=None, signing_key: bytes | None = None,
                  load_compid: int = LOAD_COMPID, frame_sink=None, param_rate_hz: float = 1000.0,
-                 default_rates_hz: dict | None = None, load_position_hz: float = 0.0):
+                 default_rates_hz: dict | None = None, load_position_hz: float = 5.0,
+                 load_sysid: int | None = None):
         if origin is None:
             origin = vehicle.origin
         self.vehicle = vehicle
         self.sysid = int(sysid)
         self.compid = int(compid)
         self.load_compid = int(load_compid)
+        self.load_sysid = int(load_sysid) if load_sysid is not None else (self.sysid + LOAD_SYSID_OFFSET - 1) % 255 + 1
         self.origin = origin
         self.signing_key = bytes(signing_key) if signing_key is not None else None
         if self.signing_key is not None and len(self.signing_key) != 32:
@@ -129,7 +132,7 @@ class MavlinkCore:
         self.frame_sink = frame_sink
         self._sink = _Sink()
         self.enc = mav.MAVLink(self._sink, self.sysid, self.compid)
-        self.load_enc = mav.MAVLink(self._sink, self.sysid, self.load_compid)
+        self.load_enc = mav.MAVLink(self._sink, self.load_sysid, self.load_compid)
         for e in (self.enc, self.load_enc):
             if self.signing_key is not None:
                 e.signing.secret_key = self.signing_key
@@ -157,9 +160,10 @@ class MavlinkCore:
         self._next_hb = None
         self._next_load = None
         self._next_load_nv = None
-        # The canister's own GLOBAL_POSITION_INT is off by default: pymavlink (hence MAVProxy) files
-        # messages by type per *system*, so it would overwrite the vehicle's position. Enable it
-        # with load_position_hz or SET_MESSAGE_INTERVAL(33) addressed to the canister component.
+        # The canister is its own MAVLink system (vehicle sysid + 100, component USER11, like
+        # ArduPilot's slung-payload simulation): its GLOBAL_POSITION_INT puts it on a GCS map without
+        # overwriting the vehicle's position (pymavlink/MAVProxy file messages per system id).
+        # Its tension, swing, submerged fraction and fill go out as NAMED_VALUE_FLOATs of the vehicle.
         self.load_gpi_interval = 1.0 / load_position_hz if load_position_hz > 0 else 0.0
         self.load_nv_interval = 0.5
         # GCS link (wall time)
@@ -261,7 +265,8 @@ class MavlinkCore:
                         self.frame_sink(self.wall_time, bytes(m.get_msgbuf()))
                     except Exception:
                         pass
-                if m.get_srcSystem() == self.sysid and m.get_srcComponent() in (self.compid, self.load_compid):
+                if (m.get_srcSystem(), m.get_srcComponent()) in ((self.sysid, self.compid),
+                                                                 (self.load_sysid, self.load_compid)):
                     continue  # our own frames echoed back
                 self._handle(m, p)
             except Exception as e:
@@ -345,7 +350,8 @@ class MavlinkCore:
 
     # ================================================================== commands
     def _ack(self, command: int, result: int, m, peer, progress: int = 0) -> None:
-        enc = self.load_enc if getattr(m, "target_component", 0) == self.load_compid else self.enc
+        enc = self.load_enc if getattr(m, "target_system", 0) == self.load_sysid and \
+            self.load_sysid != self.sysid else self.enc
         self._queue(enc.command_ack_encode(int(command), int(result), progress, 0,
                                            m.get_srcSystem(), m.get_srcComponent()), peer, enc)
 
@@ -362,12 +368,13 @@ class MavlinkCore:
 
     def _on_command(self, m, p: _Peer, is_int: bool) -> None:
         peer = p.key
+        if m.target_system == self.load_sysid and m.target_system != self.sysid:
+            if m.target_component in (0, self.load_compid):
+                self._ack(m.command, self._load_command(m), m, peer)
+            return
         if m.target_system not in (0, self.sysid):
             return
         tc = m.target_component
-        if tc == self.load_compid:
-            self._ack(m.command, self._load_command(m), m, peer)
-            return
         if tc not in (0, self.compid):
             return
         cmd = _Cmd(m, is_int)
@@ -736,8 +743,8 @@ class MavlinkCore:
             if self.load_gpi_interval > 0 and self._due("_next_load", self.load_gpi_interval):
                 self._queue(T.load_global_position_int(self.load_enc, tel, self.origin), None, self.load_enc)
             if self._due("_next_load_nv", self.load_nv_interval):
-                for msg in T.load_named_values(self.load_enc, tel):
-                    self._queue(msg, None, self.load_enc)
+                for msg in T.load_named_values(self.enc, tel):
+                    self._queue(msg, None, self.enc)
         self.params.poll(self.enc, self.wall_time)
         self.missions.poll(self.enc, self.wall_time)
         self._check_gcs_link()

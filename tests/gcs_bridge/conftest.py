@@ -73,9 +73,9 @@ class MemGcs:
             return m.get_type() == type_ and all(getattr(m, k) == v for k, v in fields.items())
         return self.wait(pred, timeout)
 
-    def command(self, cmd, *params, confirmation=0, target_component=1):
+    def command(self, cmd, *params, confirmation=0, target_component=1, target_system=1):
         p = list(params) + [0.0] * (7 - len(params))
-        self.send(self.mav.command_long_encode(1, target_component, cmd, confirmation, *p))
+        self.send(self.mav.command_long_encode(target_system, target_component, cmd, confirmation, *p))
         return self.wait_type("COMMAND_ACK", command=cmd)
 
 

@@ -47,19 +47,29 @@ def test_heartbeat_follows_sim_time_not_wall(gcs, vehicle):
 def test_canister_component(gcs, vehicle):
     vehicle.pos = [0.0, 0.0, 5.0]  # the fake's canister hangs 2 m below
     msgs = gcs.step(0.02, 150)
-    load = [m for m in msgs if m.get_srcComponent() == core_mod.LOAD_COMPID]
+    load_sys = 1 + core_mod.LOAD_SYSID_OFFSET
+    load = [m for m in msgs if (m.get_srcSystem(), m.get_srcComponent()) == (load_sys, core_mod.LOAD_COMPID)]
     hb = [m for m in load if m.get_type() == "HEARTBEAT"]
+    # its own system (like ArduPilot's slung payload): not an autopilot, so no GCS takes it for a vehicle
     assert hb and hb[0].autopilot == mav.MAV_AUTOPILOT_INVALID and hb[0].type == mav.MAV_TYPE_GENERIC
-    assert "GLOBAL_POSITION_INT" not in types(load)  # off by default (would alias the vehicle's)
-    nv = {m.name: m.value for m in load if m.get_type() == "NAMED_VALUE_FLOAT"}
+    gpi = [m for m in load if m.get_type() == "GLOBAL_POSITION_INT"]
+    assert 12 <= len(gpi) <= 18                      # 5 Hz over 3 s, so it shows on a map
+    assert gpi[-1].relative_alt == 3000              # the canister 2 m below the vehicle at 5 m
+    # the vehicle's own position is not overwritten: its GLOBAL_POSITION_INT comes from system 1
+    veh = [m for m in msgs if m.get_type() == "GLOBAL_POSITION_INT" and m.get_srcSystem() == 1]
+    assert veh and veh[-1].relative_alt == 5000
+    # tension, swing, submerged fraction and fill as NAMED_VALUE_FLOATs of the vehicle
+    nvm = [m for m in msgs if m.get_type() == "NAMED_VALUE_FLOAT" and m.get_srcSystem() == 1]
+    nv = {m.name: m.value for m in nvm}
     assert set(nv) == {"tension", "swing", "submerged", "fill_ml", "load_dn", "load_de", "load_dd"}
-    assert 5 <= [m.get_type() for m in load].count("NAMED_VALUE_FLOAT") / 7 <= 7  # 2 Hz over 3 s
+    assert 5 <= len(nvm) / 7 <= 7  # 2 Hz over 3 s
     assert nv["tension"] == 1.0 and nv["load_dd"] == pytest.approx(2.0)
-    ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 200000,
-                      target_component=core_mod.LOAD_COMPID)
-    assert ack.result == mav.MAV_RESULT_ACCEPTED
-    g = gcs.wait(lambda m: m.get_type() == "GLOBAL_POSITION_INT" and m.get_srcComponent() == core_mod.LOAD_COMPID)
-    assert g is not None and g.relative_alt == 3000
+    # its position rate can be changed by a command addressed to the canister's system
+    ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, -1,
+                      target_component=core_mod.LOAD_COMPID, target_system=load_sys)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED and ack.get_srcSystem() == load_sys
+    later = gcs.step(0.02, 100)
+    assert not [m for m in later if m.get_type() == "GLOBAL_POSITION_INT" and m.get_srcSystem() == load_sys]
 
 
 def test_default_streams_without_request(gcs):
@@ -149,7 +159,8 @@ def test_every_command_is_acked_unknown_unsupported(gcs):
     gcs.send(gcs.mav.command_long_encode(7, 1, 31337, 0, 0, 0, 0, 0, 0, 0, 0))
     assert gcs.wait_type("COMMAND_ACK", timeout=0.3) is None
     # the canister answers for itself
-    ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, target_component=core_mod.LOAD_COMPID)
+    ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, target_component=core_mod.LOAD_COMPID,
+                      target_system=1 + core_mod.LOAD_SYSID_OFFSET)
     assert ack.result == mav.MAV_RESULT_UNSUPPORTED and ack.get_srcComponent() == core_mod.LOAD_COMPID
 
 
