@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
-from mission.items import MissionItem
+from mission.items import (RAW_LATLON_COMMANDS, RAW_LATLON_SCALE, MissionItem, deg_to_raw_latlon,
+                           raw_latlon_to_deg)
 
 MAX_ITEMS = 724  # ArduCopter's mission capacity on common boards; beyond it MAV_MISSION_NO_SPACE
 
@@ -47,7 +48,19 @@ def mission_result_for(code: str) -> int:
 
 def item_from_msg(msg, is_int: bool) -> MissionItem:
     frame = int(msg.frame)
-    if is_int:
+    if int(msg.command) in RAW_LATLON_COMMANDS:
+        # MAV_CMD_USER_1 (SAMPLE) has no location in MAVLink's definitions: GCSs send params 5/6 raw,
+        # and we define them as lat/lon x 1e7 (docs/missions.md). A MISSION_ITEM_INT whose raw x/y
+        # look like whole degrees was truncated by the sender (degrees in a raw field): refused.
+        if is_int:
+            xi, yi = int(msg.x), int(msg.y)
+            if (xi, yi) != (0, 0) and abs(xi) <= 90 and abs(yi) <= 180:
+                x = y = float("nan")
+            else:
+                x, y = xi / RAW_LATLON_SCALE, yi / RAW_LATLON_SCALE
+        else:
+            x, y = raw_latlon_to_deg(int(msg.command), float(msg.x), float(msg.y))
+    elif is_int:
         x, y = C.mission_int_xy_to_float(frame, int(msg.x), int(msg.y))
     else:
         x, y = float(msg.x), float(msg.y)
@@ -241,5 +254,6 @@ class MissionServer:
             x, y = C.mission_float_xy_to_int(int(it.frame), it.x, it.y)
             m = enc.mission_item_int_encode(x=x, y=y, **common)
         else:
-            m = enc.mission_item_encode(x=float(it.x), y=float(it.y), **common)
+            x, y = deg_to_raw_latlon(int(it.command), float(it.x), float(it.y))
+            m = enc.mission_item_encode(x=x, y=y, **common)
         self._send(m, peer)

@@ -34,6 +34,9 @@ def configure(p) -> None:
     p.add_argument("--signing-passphrase", metavar="TEXT", default=None,
                    help="enable MAVLink 2 signing with key sha256(TEXT) (as MAVProxy 'signing setup TEXT')")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S wall seconds")
+    p.add_argument("--report-dir", metavar="DIR", default=None,
+                   help="where each flight's report goes (JSON, Markdown, PNG; default STATE_DIR/reports "
+                        "or ./reports)")
 
 
 def parse_speedup(s) -> float:
@@ -204,6 +207,27 @@ def build_vehicle(args):
                   home=parse_home(args.home), state_dir=args.state_dir, sysid=args.instance + 1)
 
 
+def flight_report_writer(report_dir):
+    """A vehicle flight-end hook writing ``flight-N.{json,md,png}`` (atomically) into ``report_dir``."""
+    count = [0]
+
+    def hook(vehicle, rec, summary):
+        from slung_sitl.report import write_report
+
+        count[0] += 1
+        env = vehicle.config.environment
+        try:
+            paths = write_report(rec, report_dir, summary, stem=f"flight-{count[0]}",
+                                 water_polys=[w.polygon for w in env.water],
+                                 water_surface=env.water[0].surface_z if env.water else None,
+                                 title=f"slung-sitl flight {count[0]} ({summary.get('controller')})")
+            log.info("flight report: %s", paths["md"])
+            print(f"slung-sitl: flight report {paths['json']}", flush=True)
+        except OSError as e:  # a report that cannot be written must not stop the vehicle
+            log.warning("could not write the flight report: %s", e)
+    return hook
+
+
 def run(args) -> int:
     from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_out
     from gcs_bridge.tlog import TlogWriter
@@ -222,6 +246,16 @@ def run(args) -> int:
     tlog = TlogWriter(args.tlog) if args.tlog else None
     key = signing_key_from_passphrase(args.signing_passphrase) if args.signing_passphrase else None
     runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog, signing_key=key)
+    report_dir = args.report_dir or (f"{args.state_dir}/reports" if args.state_dir else "reports")
+    vehicle.flight_end_hooks.append(flight_report_writer(report_dir))
+    import signal
+
+    def _terminate(signum, frame):
+        raise KeyboardInterrupt
+    try:
+        signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not in the main thread
+        pass
     print(f"slung-sitl: sysid {sysid}, UDP out {', '.join(f'{h}:{p}' for h, p in outs)}"
           + (f", TCP 127.0.0.1:{tcp}" if tcp else "") + f", speedup {args.speedup}", flush=True)
     try:

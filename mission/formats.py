@@ -20,7 +20,7 @@ from decimal import Decimal
 from pathlib import Path
 from typing import Sequence
 
-from mission.items import NAV_COMMANDS, Cmd, Frame, MissionItem, RELATIVE_FRAMES
+from mission.items import NAV_COMMANDS, Cmd, Frame, MissionItem, RELATIVE_FRAMES, deg_to_raw_latlon, raw_latlon_to_deg
 
 WPL_HEADER = "QGC WPL 110"
 
@@ -64,10 +64,11 @@ def _fmt(v: float) -> str:
 def write_wpl(items: Sequence[MissionItem]) -> str:
     lines = [WPL_HEADER]
     for it in items:
+        x, y = deg_to_raw_latlon(it.command, it.x, it.y)
         lines.append("\t".join([
             "%u" % it.seq, "%u" % int(bool(it.current)), "%u" % int(it.frame), "%u" % int(it.command),
             _fmt(it.param1), _fmt(it.param2), _fmt(it.param3), _fmt(it.param4),
-            _fmt(it.x), _fmt(it.y), _fmt(it.z), "%u" % int(bool(it.autocontinue))]))
+            _fmt(x), _fmt(y), _fmt(it.z), "%u" % int(bool(it.autocontinue))]))
     return "\n".join(lines) + "\n"
 
 
@@ -91,7 +92,8 @@ def read_wpl(text: str, source: str = "<wpl>") -> list[MissionItem]:
             raise MissionFormatError(f"{source}: line {n}: {e}") from None
         if seq == 0 and cmd == 0:
             cmd = int(Cmd.NAV_WAYPOINT)  # Mission Planner writes home as command 0
-        items.append(MissionItem(seq, cmd, frame, p[0], p[1], p[2], p[3], p[4], p[5], p[6],
+        x, y = raw_latlon_to_deg(cmd, p[4], p[5])
+        items.append(MissionItem(seq, cmd, frame, p[0], p[1], p[2], p[3], x, y, p[6],
                                  autocontinue=bool(auto), current=bool(cur)))
     for i, it in enumerate(items):
         if it.seq != i:
@@ -117,7 +119,8 @@ def write_plan(items: Sequence[MissionItem], fence: Fence | None = None, cruise_
             "command": int(it.command),
             "doJumpId": it.seq,
             "frame": int(it.frame),
-            "params": [_num_or_null(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)],
+            "params": [_num_or_null(v) for v in (it.param1, it.param2, it.param3, it.param4,
+                                                  *deg_to_raw_latlon(it.command, it.x, it.y), it.z)],
             "type": "SimpleItem",
         }
         if int(it.command) in NAV_COMMANDS and int(it.command) != Cmd.NAV_RETURN_TO_LAUNCH:
@@ -195,7 +198,8 @@ def read_plan(text: str, source: str = "<plan>") -> MissionFile:
         except (KeyError, TypeError, ValueError):
             raise MissionFormatError(f"{where}: command and frame must be integers") from None
         p = [_f(v, f"{where}.params[{k}]") for k, v in enumerate(params)]
-        items.append(MissionItem(len(items), cmd, frame, p[0], p[1], p[2], p[3], p[4], p[5], p[6],
+        x, y = raw_latlon_to_deg(cmd, p[4], p[5])
+        items.append(MissionItem(len(items), cmd, frame, p[0], p[1], p[2], p[3], x, y, p[6],
                                  autocontinue=bool(d.get("autoContinue", True))))
     gf = doc.get("geoFence") or {}
     circles, polys = [], []

@@ -102,3 +102,24 @@ def command_name(command: int) -> str:
         return Cmd(int(command)).name
     except ValueError:
         return _OTHER_CMD_NAMES.get(int(command), f"MAV_CMD {int(command)}")
+
+
+# MAV_CMD_USER_1 has no location in MAVLink's command definitions, so ground stations (MAVProxy,
+# QGC, pymavlink's mavwp) pass its params 5/6 through *raw*: int() of them in MISSION_ITEM_INT.
+# A SAMPLE item therefore carries its sample point in files and on the wire as latitude/longitude
+# x 1e7 (like an int frame's degE7), while MissionItem.x/y hold degrees as for every other item.
+RAW_LATLON_COMMANDS = frozenset({int(Cmd.SAMPLE)})
+RAW_LATLON_SCALE = 1e7
+
+
+def raw_latlon_to_deg(command: int, x: float, y: float) -> tuple[float, float]:
+    """File/wire x, y of an item -> degrees (SAMPLE: lat/lon x 1e7; degrees accepted when small)."""
+    if int(command) in RAW_LATLON_COMMANDS and (abs(x) > 1000.0 or abs(y) > 1000.0):
+        return x / RAW_LATLON_SCALE, y / RAW_LATLON_SCALE
+    return x, y
+
+
+def deg_to_raw_latlon(command: int, x: float, y: float) -> tuple[float, float]:
+    if int(command) in RAW_LATLON_COMMANDS:
+        return float(round(x * RAW_LATLON_SCALE)), float(round(y * RAW_LATLON_SCALE))
+    return x, y

@@ -58,6 +58,7 @@ SPEC: list[tuple[str, str, float, float, float, str, str]] = [
     ("battery", "cells", 3, 1, 14, "", "LiPo cells in series"),
     ("battery", "capacity_mah", 2200.0, 100.0, 100000.0, "mAh", "battery capacity"),
     ("battery", "internal_resistance", 0.05, 0.0, 2.0, "ohm", "pack internal resistance"),
+    ("battery", "initial_soc", 1.0, 0.05, 1.0, "", "state of charge at start (1 = full)"),
     ("contact", "load_stiffness", 2.0e4, 1e2, 1e6, "N/m", "ground stiffness under the canister"),
     ("contact", "friction", 0.6, 0.0, 2.0, "", "Coulomb friction coefficient on the ground"),
     ("contact", "ground_z", 0.0, -1e4, 1e4, "m", "ground height (local ENU) outside water bodies"),
@@ -106,6 +107,7 @@ class PlantParams:
     battery_cells: int
     battery_capacity_mah: float
     battery_internal_resistance: float
+    battery_initial_soc: float
     contact_load_stiffness: float
     contact_friction: float
     contact_ground_z: float

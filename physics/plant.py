@@ -81,6 +81,9 @@ class Plant:
         self._noise_samples: list[np.ndarray] = []
         self._aux = np.zeros(Lx.NAUX)
         self._xout = np.zeros(Lx.NX)
+        self._dx = np.zeros(Lx.NX)
+        self._env_src = environment          # what self._env was packed from (see outputs)
+        self._pen = np.array([0.0, 0.0, -self.params.cable_r_pen])
 
     # ---- options --------------------------------------------------------------------------------
     def set_option(self, name: str, enabled: bool) -> None:
@@ -110,11 +113,11 @@ class Plant:
 
     def step(self, state: State, voltages, dt: float | None = None) -> State:
         dt = self.dt if dt is None else float(dt)
-        x = state.as_array()
-        K.rk4_step(state.t, x, np.asarray(voltages, dtype=np.float64), dt, self._p, self._env,
+        xout = np.empty(Lx.NX)
+        K.rk4_step(state.t, state._x, np.asarray(voltages, dtype=np.float64), dt, self._p, self._env,
                    self._wpoly, self._wstart, self._wsurf, self._wbot, self.noise_at(state.t),
-                   self._xout, self._aux)
-        return State(state.t + dt, self._xout.copy())
+                   xout, self._aux)
+        return _state(state.t + dt, xout)
 
     def steps(self, state: State, voltages, n: int, dt: float | None = None) -> State:
         """``n`` steps with constant voltages (noise held per step as in :meth:`step`)."""
@@ -124,38 +127,69 @@ class Plant:
             for _ in range(n):
                 state = self.step(state, V, dt)
             return state
-        t = K.rk4_steps(state.t, state.as_array(), V, dt, int(n), self._p, self._env, self._wpoly,
-                        self._wstart, self._wsurf, self._wbot, np.zeros(3), self._xout, self._aux)
-        return State(state.t + n * dt, self._xout.copy())
+        xout = np.empty(Lx.NX)
+        # (the kernel copies x into xout first and never writes x: the state's own vector is passed)
+        K.rk4_steps(state.t, state._x, V, dt, int(n), self._p, self._env, self._wpoly,
+                    self._wstart, self._wsurf, self._wbot, _ZERO3, xout, self._aux)
+        return _state(state.t + n * dt, xout)
+
+    # ---- cheap views for the sensors step ----------------------------------------------------------
+    def kinematics(self, state: State) -> np.ndarray:
+        """A copy of (pos, vel, euler, omega, rotor_speeds) as 16 values: what the sensors step reads
+        every control tick (one copy instead of five)."""
+        return state._x[Lx.POS:Lx.ROT + 4].copy()
+
+    def battery_voltage(self, state: State, voltages=None) -> float:
+        """``outputs(state, voltages).battery_voltage`` without the rest of the outputs."""
+        V = _ZERO4 if voltages is None else np.asarray(voltages, dtype=np.float64)
+        t = state.t
+        K.derivatives(float(t), state._x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
+                      self._wbot, self.noise_at(t), self._dx, self._aux)
+        return float(self._aux[Lx.A_VBUS])
 
     # ---- outputs --------------------------------------------------------------------------------
     def outputs(self, state: State, voltages=None) -> Outputs:
-        V = np.zeros(4) if voltages is None else np.asarray(voltages, dtype=np.float64)
-        self.derivatives(state.t, state, V)
+        V = _ZERO4 if voltages is None else np.asarray(voltages, dtype=np.float64)
+        t = state.t
+        x = state._x
+        K.derivatives(float(t), x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
+                      self._wbot, self.noise_at(t), self._dx, self._aux)
         a = self._aux.copy()
-        x = state.as_array()
-        R = rotation_matrix(*state.euler)
-        att = state.pos + R @ np.array([0.0, 0.0, -self.params.cable_r_pen])
-        d = state.load_pos - att
+        xc = x.copy()                        # the vector fields below are views of this private copy
+        pos, load_pos = xc[Lx.POS:Lx.POS + 3], xc[Lx.LPOS:Lx.LPOS + 3]
+        R = rotation_matrix(xc[Lx.EUL], xc[Lx.EUL + 1], xc[Lx.EUL + 2])
+        att = pos + R @ self._pen
+        d = load_pos - att
         dist = float(np.linalg.norm(d))
         angle = math.acos(max(-1.0, min(1.0, -d[2] / dist))) if dist > 1e-12 else 0.0
         p = self.params
         cap_c = p.battery_capacity_mah * 3.6
-        load_mass = p.canister_mass + p.water_density * state.fill_volume
-        return Outputs(
-            t=state.t, pos=state.pos, vel=state.vel, euler=state.euler, omega=state.omega,
-            rotor_speeds=state.rotor_speeds, load_pos=state.load_pos, load_vel=state.load_vel,
-            cable_angle=angle, cable_length=dist, tension=max(0.0, float(a[Lx.A_TENSION])) if state.taut else 0.0,
-            taut=state.taut, landed=state.landed, load_on_ground=bool(a[Lx.A_LOADGND] > 0.0),
+        fill = float(xc[Lx.FILL])
+        chg = xc[Lx.CHG]
+        taut = bool(xc[Lx.TAUT] > 0.5)
+        env = self.environment
+        if env is self._env_src:
+            wind, cur = np.empty(3), np.empty(3)
+            K.fluid_velocity(self._env, Lx.E_WIND, float(t), wind)
+            K.fluid_velocity(self._env, Lx.E_CUR, float(t), cur)
+        else:
+            wind, cur = env.wind.velocity(t), env.current.velocity(t)
+        o = object.__new__(Outputs)          # (frozen dataclass: fill its fields directly)
+        o.__dict__.update(
+            t=t, pos=pos, vel=xc[Lx.VEL:Lx.VEL + 3], euler=xc[Lx.EUL:Lx.EUL + 3], omega=xc[Lx.OMG:Lx.OMG + 3],
+            rotor_speeds=xc[Lx.ROT:Lx.ROT + 4], load_pos=load_pos, load_vel=xc[Lx.LVEL:Lx.LVEL + 3],
+            cable_angle=angle, cable_length=dist, tension=max(0.0, float(a[Lx.A_TENSION])) if taut else 0.0,
+            taut=taut, landed=bool(xc[Lx.LANDED] > 0.5), load_on_ground=bool(a[Lx.A_LOADGND] > 0.0),
             submerged_fraction=float(a[Lx.A_SUBFRAC]), buoyancy=float(a[Lx.A_BUOY]),
-            fill_volume=state.fill_volume, fill_ml=state.fill_volume * 1e6, load_mass=load_mass,
+            fill_volume=fill, fill_ml=fill * 1e6, load_mass=p.canister_mass + p.water_density * fill,
             battery_voltage=float(a[Lx.A_VBUS]), battery_current=float(a[Lx.A_IBAT]),
-            battery_soc=max(0.0, 1.0 - x[Lx.CHG] / cap_c), charge_drawn_mah=x[Lx.CHG] / 3.6,
-            energy_drawn_wh=x[Lx.NRG] / 3600.0, motor_voltages=a[Lx.A_VM:Lx.A_VM + 4].copy(),
-            thrust=float(a[Lx.A_U1]), specific_force=a[Lx.A_SF:Lx.A_SF + 3].copy(),
+            battery_soc=max(0.0, 1.0 - chg / cap_c), charge_drawn_mah=chg / 3.6,
+            energy_drawn_wh=xc[Lx.NRG] / 3600.0, motor_voltages=a[Lx.A_VM:Lx.A_VM + 4],
+            thrust=float(a[Lx.A_U1]), specific_force=a[Lx.A_SF:Lx.A_SF + 3],
             water_surface=float(a[Lx.A_SURF]), ground_z=float(a[Lx.A_GROUND]),
-            wind=self.environment.wind.velocity(state.t), current=self.environment.current.velocity(state.t),
+            wind=wind, current=cur,
         )
+        return o
 
     def energy(self, state: State) -> float:
         """Total mechanical energy of quad and canister (J): kinetic + gravitational potential.
@@ -198,10 +232,23 @@ class Plant:
         pos = np.array([xy[0], xy[1], gz + p.vehicle_leg_height])
         load = np.array([xy[0] + load_offset[0], xy[1] + load_offset[1],
                          gz + p.canister_radius - p.canister_mass * p.vehicle_gravity / p.contact_load_stiffness])
-        s = State.make(pos=pos, euler=(0.0, 0.0, yaw), load_pos=load, landed=True, load_resting=True)
+        s = State.make(pos=pos, euler=(0.0, 0.0, yaw), load_pos=load, landed=True, load_resting=True,
+                       charge_drawn=(1.0 - p.battery_initial_soc) * p.battery_capacity_mah * 3.6)
         if np.linalg.norm(load - (pos + np.array([0, 0, -p.cable_r_pen]))) > p.cable_length:
             raise ValueError("load_offset puts the canister beyond the cable's reach")
         return s
+
+
+_ZERO3 = np.zeros(3)
+_ZERO4 = np.zeros(4)
+
+
+def _state(t: float, x: np.ndarray) -> State:
+    """State(t, x) for a fresh float64 vector of the right shape (skips the checks)."""
+    s = object.__new__(State)
+    s.t = t
+    s._x = x
+    return s
 
 
 def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:

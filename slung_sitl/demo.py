@@ -1,14 +1,18 @@
-"""``slung-sitl demo``: the vehicle and a built-in pymavlink ground client over real UDP.
+"""``slung-sitl demo``: the vehicle (``slung-sitl run`` in its own process) and a built-in pymavlink
+ground client, talking over real UDP.
 
 The client uploads the built-in sampling mission, switches to GUIDED, arms, starts the mission with
-MAV_CMD_MISSION_START (as QGC and MAVProxy do with ArduCopter), prints a live phase line and a final
-report. Exit status 0 only if a sample came home and the vehicle landed and disarmed within 1 m of
-home.
+MAV_CMD_MISSION_START (as QGC and MAVProxy do with ArduCopter), prints a live phase line, and reads
+back the flight report the vehicle writes when it disarms. Exit status 0 only if a sample came home
+and the vehicle landed and disarmed within 1 m of home.
 """
 from __future__ import annotations
 
+import json
 import math
+import os
 import socket
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -32,99 +36,128 @@ def free_udp_port() -> int:
     return port
 
 
-def fly_demo(controller="adrc", speedup="max", seed=0, config=None, out_dir="demo-report", timeout=600.0,
-             quiet=False, items=None, on_event=None, setup=None) -> dict:
-    """Run the demo; returns a result dict (``ok``, ``summary``, ``phases``, ``report`` paths, ``wall_s``,
-    ``sim_s``). ``setup(vehicle, client)`` runs after connecting (tests use it to inject faults)."""
-    from autopilot.sitl import build_vehicle
-    from gcs_bridge.runner import Runner
+def start_vehicle(port: int, controller="adrc", speedup="max", seed=0, config=None, report_dir=None,
+                  state_dir=None, extra=(), log_path=None) -> subprocess.Popen:
+    """``slung-sitl run`` in a child process, sending to udp:127.0.0.1:``port``."""
+    cmd = [sys.executable, "-m", "slung_sitl.cli", "run", "--speedup", str(speedup), "--out",
+           f"udp:127.0.0.1:{port}", "--controller", controller, "--seed", str(seed)]
+    if config:
+        cmd += ["--config", str(config)]
+    if report_dir:
+        cmd += ["--report-dir", str(report_dir)]
+    if state_dir:
+        cmd += ["--state-dir", str(state_dir)]
+    cmd += list(extra)
+    out = open(log_path, "w") if log_path else subprocess.DEVNULL
+    return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+
+
+def stop_vehicle(proc: subprocess.Popen, timeout: float = 10.0) -> None:
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
+
+
+def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=None, out_dir="demo-report",
+                timeout=600.0, quiet=False, params=None, on_text=None) -> dict:
+    """Fly ``items`` (default: the built-in sampling mission) through a real UDP link. Returns
+    ``ok``, ``summary`` (the vehicle's flight report), ``phases`` (sample phases seen in STATUSTEXT),
+    ``texts``, ``wall_s``, ``sim_s``, ``report`` (paths). ``params`` are set by PARAM_SET before the
+    flight; ``on_text(client, text)`` is called for each STATUSTEXT (tests inject faults there)."""
     from mission.builtin import builtin_mission_items
     from slung_sitl.groundclient import GroundClient, mavlink
-    from slung_sitl.report import write_report
 
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for old in out_dir.glob("flight-*.json"):
+        old.unlink()
     port = free_udp_port()
-    vehicle = build_vehicle(config_path=config, controller=controller, seed=seed)
-    reports: list[dict] = []
-
-    def on_flight_end(v, rec, summary):
-        water = [w.polygon for w in v.config.environment.water]
-        surf = v.config.environment.water[0].surface_z if v.config.environment.water else None
-        paths = write_report(rec, out_dir, summary, stem=f"flight-{len(reports) + 1}", water_polys=water,
-                             water_surface=surf, title=f"slung-sitl demo ({summary.get('controller')})")
-        reports.append({"summary": summary, "paths": {k: str(p) for k, p in paths.items()}})
-
-    vehicle.flight_end_hooks.append(on_flight_end)
-    runner = Runner(vehicle, speedup=speedup, outs=[("127.0.0.1", port)])
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    t0 = time.monotonic()
+    proc = start_vehicle(port, controller, speedup, seed, config, report_dir=out_dir,
+                         log_path=out_dir / "vehicle.log")
     client = GroundClient(f"udpin:127.0.0.1:{port}")
     phases: list[str] = []
-    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
-    t_wall0 = time.monotonic()
-    runner.start()
-    ok = False
+    texts: list[str] = []
+    sim_s = 0.0
     try:
-        client.wait_heartbeat(timeout=20)
+        client.wait_heartbeat(timeout=60)
         client.start_heartbeat()
-        if setup is not None:
-            setup(vehicle, client)
+        for name, value in (params or {}).items():
+            client.set_param(name, value)
         items = items if items is not None else builtin_mission_items()
         ack = client.upload_mission(items)
         if ack != mavlink.MAV_MISSION_ACCEPTED:
-            raise RuntimeError(f"mission upload refused (MAV_MISSION_RESULT {ack})")
+            raise RuntimeError(f"mission upload refused (MAV_MISSION_RESULT {ack}): "
+                               f"{client.texts[-1][2] if client.texts else ''}")
         say(f"mission uploaded: {len(items) - 1} items")
-        client.wait_armable(timeout=30)
+        client.wait_armable(timeout=60)
         client.set_mode("GUIDED")
         client.arm()
-        res = client.command(mavlink.MAV_CMD_MISSION_START, 0, 0)
-        if res != mavlink.MAV_RESULT_ACCEPTED:
-            raise RuntimeError(f"MISSION_START refused (result {res})")
+        if client.command(mavlink.MAV_CMD_MISSION_START, 0, 0) != mavlink.MAV_RESULT_ACCEPTED:
+            raise RuntimeError("MISSION_START refused")
         say("armed, mission started")
-        armed_seen = True
         deadline = time.monotonic() + timeout
-        last_line = ""
+        last = ""
+        report = None
         while time.monotonic() < deadline:
-            m = client.recv({"HEARTBEAT", "STATUSTEXT", "NAMED_VALUE_FLOAT", "GLOBAL_POSITION_INT"}, 1.0)
+            m = client.recv({"HEARTBEAT", "STATUSTEXT", "SYSTEM_TIME"}, 1.0)
             if m is None:
-                continue
-            t = m.get_type()
-            if t == "STATUSTEXT":
-                say(f"  [{vehicle.time_s:7.1f} s] {m.text}")
-                if on_event:
-                    on_event(vehicle, client, m.text)
-            elif t == "HEARTBEAT" and m.get_srcComponent() == 1:
+                pass
+            elif m.get_type() == "SYSTEM_TIME":
+                sim_s = m.time_boot_ms / 1000.0
+            elif m.get_type() == "STATUSTEXT":
+                text = m.text
+                texts.append(text)
+                say(f"  [{sim_s:7.1f} s] {text}")
+                if text.startswith("SAMPLE") and ":" in text:
+                    ph = text.split(":")[1].strip().split(" ")[0].rstrip(",")
+                    if ph and (not phases or phases[-1] != ph):
+                        phases.append(ph)
+                if on_text is not None:
+                    on_text(client, text)
+            elif m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1:
                 armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-                tel = vehicle.telemetry()
-                line = f"{tel.mode.value}:{tel.sample_phase or vehicle.flight.phase}"
-                if line != last_line:
-                    phases.append(line)
-                    last_line = line
-                    if not quiet:
-                        print(f"phase {line:24s} t={tel.time_s:7.1f} s alt={tel.pos_enu[2]:6.2f} m "
-                              f"fill={tel.fill_ml:5.0f} mL swing={math.degrees(tel.swing_angle):5.1f} deg", flush=True)
-                if armed_seen and not armed and reports:
-                    break
-        summary = reports[-1]["summary"] if reports else vehicle.flight_summary()
+                line = f"mode {m.custom_mode} armed={armed}"
+                if line != last and not quiet:
+                    print(f"phase: {line} (t = {sim_s:.1f} s)", flush=True)
+                last = line
+                if not armed:
+                    files = sorted(out_dir.glob("flight-*.json"))
+                    if files:
+                        report = json.loads(files[-1].read_text())
+                        break
+        summary = report or {}
         samples = summary.get("samples", [])
-        ok = bool(reports) and summary.get("landed") and summary.get("disarmed") and \
-            summary.get("final_distance_from_home_m", 99) <= 1.0 and \
-            any(s["volume_ml"] > 0 and s["outcome"] in ("filled", "timeout", "lift_limit") for s in samples)
+        ok = bool(report) and summary.get("landed") and summary.get("disarmed") and \
+            summary.get("final_distance_from_home_m", 99.0) <= 1.0 and \
+            any(s["volume_ml"] > 0 for s in samples)
+        if report:
+            sim_s = max(sim_s, summary.get("phases", [{}])[-1].get("start_s", 0.0))
     finally:
-        wall = time.monotonic() - t_wall0
-        runner.close()
+        wall = time.monotonic() - t0
         client.close()
-    return {"ok": bool(ok), "summary": reports[-1]["summary"] if reports else {}, "phases": phases,
-            "report": reports[-1]["paths"] if reports else {}, "wall_s": wall, "sim_s": vehicle.time_s,
-            "vehicle": vehicle}
+        stop_vehicle(proc)
+    stem = out_dir / "flight-1"
+    return {"ok": bool(ok), "summary": summary, "phases": phases, "texts": texts, "wall_s": wall,
+            "sim_s": sim_s, "report": {k: str(stem.with_suffix("." + k)) for k in ("json", "md", "png")}}
 
 
 def run(args) -> int:
-    res = fly_demo(args.controller, args.speedup, args.seed, args.config, args.out, args.timeout, args.quiet)
-    s = res["summary"]
+    res = fly_mission(None, args.controller, args.speedup, args.seed, args.config, args.out, args.timeout,
+                      args.quiet)
     from slung_sitl.report import markdown
 
+    s = res["summary"]
     print()
     print(markdown(s, "Demo flight report") if s else "no flight report")
-    if res["report"]:
-        print(f"report: {res['report'].get('md')}, {res['report'].get('json')}, {res['report'].get('png')}")
+    if s:
+        print(f"report: {res['report']['md']}, {res['report']['json']}, {res['report']['png']}")
     print(f"demo {'OK' if res['ok'] else 'FAILED'}: {res['sim_s']:.1f} s simulated in {res['wall_s']:.1f} s wall")
     return 0 if res["ok"] else 1
 
@@ -133,6 +166,6 @@ def bench_demo(quick: bool = False) -> dict:
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
-        res = fly_demo(out_dir=d, quiet=True)
+        res = fly_mission(out_dir=d, quiet=True)
     return {"demo_wall_s": round(res["wall_s"], 2), "demo_rtf": round(res["sim_s"] / res["wall_s"], 1),
             "demo_ok": res["ok"]}

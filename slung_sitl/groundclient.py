@@ -147,3 +147,15 @@ class GroundClient:
                     1 if it.seq == 0 else 0, int(it.autocontinue), it.param1, it.param2, it.param3, it.param4,
                     int(round(it.x * 1e7)), int(round(it.y * 1e7)), float(it.z), mavlink.MAV_MISSION_TYPE_MISSION)
         raise GroundClientError("mission upload timed out")
+
+    # ---- parameters ---------------------------------------------------------------------------
+    def set_param(self, name: str, value: float, timeout: float = 3.0, retries: int = 3) -> float:
+        """PARAM_SET and wait for the PARAM_VALUE echo; returns the value in force."""
+        for _ in range(retries):
+            with self._lock:
+                self.conn.mav.param_set_send(self.target_system, self.target_component, name.encode(),
+                                             float(value), mavlink.MAV_PARAM_TYPE_REAL32)
+            m = self.recv({"PARAM_VALUE"}, timeout, cond=lambda m: m.param_id == name)
+            if m is not None:
+                return float(m.param_value)
+        raise GroundClientError(f"no PARAM_VALUE for {name}")

@@ -136,3 +136,37 @@ def test_set_current_and_progress_events(gcs, vehicle):
     vehicle.events.append(Event("statustext", "Sampling started", 5))
     st = gcs.wait_type("STATUSTEXT", text="Sampling started")
     assert st.severity == 5
+
+
+def _sample_items(vehicle, x, y):
+    items = _items(None, vehicle, 2)
+    items.append(dict(seq=2, frame=mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=int(Cmd.SAMPLE), current=0,
+                      autocontinue=1, param1=250, param2=0.05, param3=120, param4=1, x=x, y=y, z=8.0))
+    return items
+
+
+def test_sample_point_travels_raw_as_lat_lon_e7(gcs, vehicle):
+    """MAV_CMD_USER_1 has no location in MAVLink, so GCSs pass its params 5/6 raw (MAVProxy: int());
+    SAMPLE defines them as lat/lon x 1e7, in MISSION_ITEM_INT and in legacy MISSION_ITEM alike."""
+    lat, lon = vehicle.origin.lat0 + 1e-4, vehicle.origin.lon0 - 6e-4
+    ack = _upload(gcs, _sample_items(vehicle, round(lat * 1e7), round(lon * 1e7)))
+    assert ack.type == mav.MAV_MISSION_ACCEPTED
+    assert abs(vehicle.mission[2].x - lat) < 1e-7 and abs(vehicle.mission[2].y - lon) < 1e-7
+    # legacy float MISSION_ITEM: the raw value as a float
+    items = _sample_items(vehicle, round(lat * 1e7), round(lon * 1e7))
+    items[2]["x"], items[2]["y"] = items[2]["x"] * 1e7, items[2]["y"] * 1e7  # _upload(legacy) scales by 1e-7
+    ack = _upload(gcs, items, legacy=True)
+    assert ack.type == mav.MAV_MISSION_ACCEPTED and abs(vehicle.mission[2].y - lon) < 1e-6
+    # download gives the same raw values back
+    gcs.send(gcs.mav.mission_request_int_encode(1, 1, 2, 0))
+    it = gcs.wait_type("MISSION_ITEM_INT", seq=2)
+    assert abs(it.x - lat * 1e7) <= 40 and abs(it.y - lon * 1e7) <= 40
+
+
+def test_sample_with_truncated_degrees_refused(gcs, vehicle):
+    """A sender that put degrees into the raw fields (int(51.5) = 51) lost the point: refused, and the
+    stored mission is unchanged."""
+    before = list(vehicle.mission)
+    ack = _upload(gcs, _sample_items(vehicle, 51, 0))
+    assert ack.type == mav.MAV_MISSION_INVALID_PARAM5_X
+    assert vehicle.mission == before

@@ -1,0 +1,222 @@
+"""Sampling missions end to end over real UDP: the vehicle runs as `slung-sitl run` in its own
+process at --speedup max, and a ground client (pymavlink, or real MAVProxy) uploads and flies the
+mission. Each flight ends with the vehicle's own report (JSON), which the assertions read."""
+from __future__ import annotations
+
+import json
+import os
+import queue
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mission.builtin import builtin_mission_items, builtin_mission_yaml
+from mission.items import Cmd, MissionItem
+from slung_sitl.demo import fly_mission, free_udp_port, start_vehicle, stop_vehicle
+from slung_sitl.groundclient import GroundClient, mavlink
+
+SLUNG = [sys.executable, "-m", "slung_sitl.cli"]
+
+
+def assert_sampled_and_home(res, min_ml=245.0):
+    s = res["summary"]
+    assert s, f"no flight report; texts: {res['texts'][-10:]}"
+    assert s["landed"] and s["disarmed"], s
+    assert s["final_distance_from_home_m"] < 1.0
+    assert s["canister_on_ground"]
+    assert s["samples"] and all(x["volume_ml"] >= min_ml for x in s["samples"]), s["samples"]
+
+
+@pytest.mark.parametrize("controller", ["adrc", "pid"])
+def test_builtin_mission_over_udp(controller, tmp_path):
+    res = fly_mission(controller=controller, out_dir=tmp_path, quiet=True, timeout=240)
+    assert res["ok"], res["texts"][-10:]
+    assert res["phases"][:5] == ["approach", "settle", "dip", "fill", "ascend"]
+    assert_sampled_and_home(res)
+    assert res["summary"]["samples"][0]["outcome"] == "filled"
+    assert res["summary"]["controller"] == controller.upper()
+    for ext in ("json", "md", "png"):
+        assert Path(res["report"][ext]).stat().st_size > 200
+
+
+def test_two_sample_points(tmp_path):
+    doc = yaml.safe_load(builtin_mission_yaml())
+    first = doc["samples"][0]
+    second = dict(first, name="further out", east_m=first["east_m"] - 20.0, north_m=10.0, volume_ml=150)
+    doc["samples"].append(second)
+    src = tmp_path / "two.yaml"
+    src.write_text(yaml.safe_dump(doc))
+    wpl = tmp_path / "two.waypoints"
+    r = subprocess.run(SLUNG + ["plan", str(src), "-o", str(wpl)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    from mission.formats import read_wpl
+
+    items = read_wpl(wpl.read_text())
+    assert [i.command for i in items].count(Cmd.SAMPLE) == 2
+    res = fly_mission(items, out_dir=tmp_path / "out", quiet=True, timeout=300)
+    assert res["ok"], res["texts"][-10:]
+    s = res["summary"]
+    assert [x["outcome"] for x in s["samples"]] == ["filled", "filled"]
+    assert s["samples"][0]["volume_ml"] >= 245 and s["samples"][1]["volume_ml"] >= 145
+    assert_sampled_and_home(res, min_ml=145)
+
+
+def test_fill_the_vehicle_cannot_lift_is_cut_short_in_flight(tmp_path):
+    """At 50 % charge the battery's rest voltage (11.5 V) lets the upload through (the vehicle could
+    lift 261 mL), but under load in flight it sags, and the executor stops the fill at what it can lift."""
+    cfg = tmp_path / "half.yaml"
+    cfg.write_text("plant:\n  battery:\n    initial_soc: 0.5\n")
+    res = fly_mission(config=cfg, out_dir=tmp_path / "out", quiet=True, timeout=240)
+    s = res["summary"]
+    assert s and s["landed"] and s["disarmed"] and s["final_distance_from_home_m"] < 1.0
+    smp = s["samples"][0]
+    assert smp["outcome"] == "lift_limit", smp
+    assert 100 < smp["volume_ml"] < 245
+    assert any("reduced" in t or "lift" in t for t in res["texts"]), res["texts"]
+
+
+def test_plan_refuses_a_volume_it_cannot_lift(tmp_path):
+    doc = yaml.safe_load(builtin_mission_yaml())
+    doc["samples"][0]["volume_ml"] = 520
+    src = tmp_path / "heavy.yaml"
+    src.write_text(yaml.safe_dump(doc))
+    r = subprocess.run(SLUNG + ["plan", str(src), "-o", str(tmp_path / "x.waypoints")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1
+    assert "samples[0].volume_ml" in r.stdout + r.stderr and "lift" in r.stdout + r.stderr
+    assert not (tmp_path / "x.waypoints").exists()
+
+
+def test_gcs_loss_during_fill_rtl_and_safe_landing(tmp_path):
+    lost = {}
+
+    def on_text(client, text):
+        if "fill:" in text and not lost:
+            lost["at"] = time.monotonic()
+            client.pause_heartbeat(True)  # the GCS goes silent while the canister fills
+
+    res = fly_mission(speedup=6, out_dir=tmp_path, quiet=True, timeout=240,
+                      params={"SAMPLE_FS_GCS": 1, "FS_GCS_TIMEOUT": 2, "SAMPLE_VOLUME": 400}, on_text=on_text,
+                      items=[i if i.command != Cmd.SAMPLE else MissionItem(**{**i.__dict__, "param1": 0.0})
+                             for i in builtin_mission_items()])
+    s = res["summary"]
+    assert lost, "never reached the fill phase"
+    assert any("GCS" in t for t in res["texts"]), res["texts"][-15:]
+    assert any(f["name"] == "gcs" for f in s["failsafes"])
+    assert [p["phase"] for p in s["phases"]].count("RTL:fly") + sum(p["phase"].startswith("RTL") for p in s["phases"]) > 0
+    assert s["landed"] and s["disarmed"] and s["final_distance_from_home_m"] < 1.0
+    assert s["canister_on_ground"]
+    assert 0 < s["samples"][0]["volume_ml"] < 400 if s["samples"] else True
+
+
+def test_sample_over_dry_land_refused_at_upload(tmp_path):
+    port = free_udp_port()
+    proc = start_vehicle(port, log_path=tmp_path / "v.log")
+    c = GroundClient(f"udpin:127.0.0.1:{port}")
+    try:
+        c.wait_heartbeat(60)
+        items = builtin_mission_items()
+        home = items[0]
+        dry = [MissionItem(**{**i.__dict__, "x": home.x, "y": home.y + 0.0003}) if i.command == Cmd.SAMPLE else i
+               for i in items]
+        ack = c.upload_mission(dry)
+        assert ack != mavlink.MAV_MISSION_ACCEPTED
+        assert any("not over water" in t for _, _, t in c.texts)
+        # the stored mission is unchanged (empty): download it
+        c.conn.mav.mission_request_list_send(1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
+        cnt = c.recv({"MISSION_COUNT"}, 5)
+        assert cnt is not None and cnt.count <= 1
+        assert c.upload_mission(items) == mavlink.MAV_MISSION_ACCEPTED
+    finally:
+        c.close()
+        stop_vehicle(proc)
+
+
+MAVPROXY = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
+
+
+@pytest.mark.skipif(not os.path.exists(MAVPROXY), reason="MAVProxy not installed")
+def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(tmp_path):
+    """`slung-sitl plan` writes the built-in mission as QGC WPL 110; MAVProxy (default modules)
+    loads it with `wp load`, then `mode guided`, `arm throttle`, `mode auto`."""
+    src = tmp_path / "m.yaml"
+    r = subprocess.run(SLUNG + ["plan", "--example"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0
+    src.write_text(r.stdout)
+    wpl = tmp_path / "m.waypoints"
+    r = subprocess.run(SLUNG + ["plan", str(src), "-o", str(wpl)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert wpl.read_text().startswith("QGC WPL 110")
+    port = free_udp_port()
+    reports = tmp_path / "reports"
+    # a person typing into MAVProxy works in wall time: at --speedup max the vehicle's 10 s auto-disarm
+    # (sim time) would pass between `arm throttle` and `mode auto`, so this runs at 5x
+    proc = start_vehicle(port, speedup=5, report_dir=reports, log_path=tmp_path / "v.log")
+    env = dict(os.environ, HOME=str(tmp_path), PYTHONUNBUFFERED="1")
+    mp = subprocess.Popen([sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}",
+                           f"--state-basedir={tmp_path}", "--source-system=255"], stdin=subprocess.PIPE,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=str(tmp_path))
+    lines: queue.Queue = queue.Queue()
+    log: list[str] = []
+    threading.Thread(target=lambda: [lines.put(x.rstrip("\n")) for x in mp.stdout], daemon=True).start()
+
+    def send(cmd):
+        mp.stdin.write(cmd + "\n")
+        mp.stdin.flush()
+
+    def expect(text, timeout=60.0):
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            try:
+                line = lines.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            log.append(line)
+            if text in line:
+                return line
+        raise AssertionError(f"MAVProxy never printed {text!r}; last lines:\n" + "\n".join(log[-40:]))
+
+    try:
+        expect("Received", timeout=60)        # its parameter download finished
+        send(f"wp load {wpl}")
+        expect("Sent all", timeout=30)
+        send("wp list")
+        expect("Requesting", timeout=30)
+        send("mode guided")
+        expect("GUIDED", timeout=20)
+        time.sleep(1.0)
+        send("arm throttle")
+        expect("ARMED", timeout=20)
+        send("mode auto")
+        expect("AUTO", timeout=20)
+        deadline = time.monotonic() + 120
+        report = None
+        while time.monotonic() < deadline:
+            files = sorted(reports.glob("flight-*.json")) if reports.exists() else []
+            if files:
+                report = json.loads(files[-1].read_text())
+                break
+            try:
+                log.append(lines.get(timeout=0.5))
+            except queue.Empty:
+                pass
+        assert report is not None, "no flight report; MAVProxy said:\n" + "\n".join(log[-40:])
+        assert report.get("samples") and report["samples"][0]["outcome"] == "filled", (report, log[-40:])
+        assert report["samples"][0]["volume_ml"] >= 245
+        assert report["landed"] and report["disarmed"] and report["final_distance_from_home_m"] < 1.0
+        assert any("SAMPLE 3: fill" in x for x in log), "MAVProxy did not show the phase messages"
+    finally:
+        try:
+            send("exit")
+        except OSError:
+            pass
+        try:
+            mp.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            mp.kill()
+        stop_vehicle(proc)
