@@ -80,6 +80,13 @@ def sensor_bits(tel: Telemetry) -> tuple[int, int, int]:
     for name, bit in SENSOR_BITS.items():
         if tel.sensors_healthy.get(name, False):
             healthy |= bit
+    # geofence as ArduPilot: present/enabled when a fence is on, healthy unless breached
+    # (MAVProxy says "fence breach" when the health bit is clear)
+    if tel.sensors_healthy.get("geofence_enabled", False):
+        present |= mav.MAV_SYS_STATUS_GEOFENCE
+        enabled |= mav.MAV_SYS_STATUS_GEOFENCE
+    if "fence" not in tel.failsafes:
+        healthy |= mav.MAV_SYS_STATUS_GEOFENCE
     return present, enabled, healthy
 
 
