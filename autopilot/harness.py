@@ -162,3 +162,23 @@ def bench(controller=None, seconds: float = 2.0) -> dict[str, float]:
         h.run(lambda t: sp, seconds, record=False)
         res[f"{ctrl.name}.harness_realtime_factor"] = seconds / (time.perf_counter() - t0)
     return res
+
+
+def bench_controller(quick: bool = False) -> dict[str, float]:
+    """``slung-sitl bench --only controller``: controller updates per second (hover, both
+    controllers) and the harness' real-time factor (plant 1 kHz + ideal sensors + controller 500 Hz).
+    ``controller_steps_per_s`` is the vehicle's default controller (PD-ADRC). Numba kernels are run
+    once before timing."""
+    from autopilot.control import CascadePID, PDADRC
+
+    seconds = 1.0 if quick else 4.0
+    out: dict[str, float] = {}
+    for ctrl in (CascadePID(), PDADRC()):
+        bench(ctrl, 0.05)                      # warm-up: numba cache loads
+        r = bench(ctrl, seconds)
+        k = ctrl.name.lower()
+        out[f"controller_steps_per_s_{k}"] = round(r[f"{ctrl.name}.controller_steps_per_s"])
+        out[f"controller_us_{k}"] = round(r[f"{ctrl.name}.controller_us"], 2)
+        out[f"harness_rtf_{k}"] = round(r[f"{ctrl.name}.harness_realtime_factor"], 1)
+    out["controller_steps_per_s"] = out["controller_steps_per_s_adrc"]
+    return out

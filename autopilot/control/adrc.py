@@ -11,30 +11,80 @@ force U1 c_phi c_theta with b0 = 1/M_tot (ERRATA: b0 = c_phi c_theta / M_tot wit
 absorbs -g and U1 = u / (c_phi c_theta). The LESO is fed the *achieved* input: either what the mixer
 and battery allowed (ADRC_ESO_IN = 0) or the output of the controller's motor model, which also has
 the rotors' 44 ms lag (ADRC_ESO_IN = 1, default). X/Y: the PIDx/PIDy of Fig. 3.2 (ERRATA §2).
-Discretisation: :mod:`autopilot.control.eso` (ADRC_DISC).
+Discretisation: :mod:`autopilot.control.eso` (ADRC_DISC). The step is ``autopilot.control.fast.update``
+(kind 1); the attributes here (``eso``, ``k1`` ...) are views of its state and gain vectors.
 """
 from __future__ import annotations
 
 import math
 
-from autopilot.control.cascade import CascadeBase, z_target
+from autopilot.control import fast as F
+from autopilot.control.cascade import CascadeBase, _Num, _Vec
 from autopilot.control.eso import LESO
-from autopilot.control.common import wrap_pi
+
+
+class _EsoView(LESO):
+    """One channel's :class:`LESO` with its state and discrete matrices in the controller's state
+    vector (the kernel steps it); configure/reset/step work as on a plain LESO."""
+
+    x2 = _Num("_S", F.O_X2, base="_o")
+    x3 = _Num("_S", F.O_X3, base="_o")
+    y_prev = _Num("_S", F.O_YP, "o", base="_o")
+    b0 = _Num("_S", F.O_B0, base="_o")
+    method = _Num("_S", F.O_METHOD, "i", base="_o")
+    _m = _Vec("_S", F.O_P11, 8, base="_o")
+
+    @property
+    def _ref(self):
+        S, k = self._S, self._k
+        return (float(S[self._o + F.O_B0REF]), float(S[F.S_ESO_REF + 2 * k]), float(S[F.S_ESO_REF + 2 * k + 1]))
+
+    @_ref.setter
+    def _ref(self, v):
+        if v is not None:
+            S, k = self._S, self._k
+            S[self._o + F.O_B0REF], S[F.S_ESO_REF + 2 * k], S[F.S_ESO_REF + 2 * k + 1] = v
+
+    def __init__(self, owner, k: int, w0: float, b0: float, method: int = 1):
+        self._S, self._k, self._o, self._owner = owner._S, k, F.S_ESO + k * F.ESO_LEN, owner
+        super().__init__(w0, b0, method)
+
+    def configure(self, w0: float, b0: float, method: int) -> None:
+        super().configure(w0, b0, method)
+        if self._ts is None:
+            self._owner._ready_dt = None     # matrices are recomputed before the next update
 
 
 class PDADRC(CascadeBase):
     name = "ADRC"
+    _kind = 1
     _xy_keys = ("ADRC_P_XY", "ADRC_I_XY", "ADRC_D_XY", "ADRC_IMAX_XY")
 
-    def __init__(self, frame=None, params=None, **overrides):
-        self.eso = [LESO(1, 1), LESO(1, 1), LESO(1, 1), LESO(1, 1)]  # phi, theta, psi, Z
-        self.ztgt = [None]
-        self._x2d = [0.0] * 4
+    k1 = _Vec("_G", F.G_K1, 4)
+    k2 = _Vec("_G", F.G_K2, 4)
+    td = _Vec("_G", F.G_TD, 4)
+    rate_max = _Vec("_G", F.G_RMAX, 4)
+    eso_in = _Num("_G", F.G_ESO_IN, "i")
+    _x2d = _Vec("_S", F.S_X2D, 4, "l")
+    _cc = _Num("_S", F.S_CC)
+    _bz = _Num("_S", F.S_BZ)
+    _uprev = _Vec("_S", F.S_UPREV, 3)
+    _uz_prev = _Num("_S", F.S_UZP)
+    _ztgt = _Num("_S", F.S_ZTGT, "o")
+
+    @property
+    def ztgt(self) -> list:
+        """[virtual altitude target or None] (climb-rate mode)."""
+        return [self._ztgt]
+
+    @ztgt.setter
+    def ztgt(self, v) -> None:
+        self._ztgt = v[0]
+
+    def _init_channels(self):
+        self.eso = [_EsoView(self, k, 1, 1) for k in range(4)]  # phi, theta, psi, Z
         self._cc = 1.0
         self._bz = 1.0
-        self._uprev = (0.0, 0.0, 0.0)
-        self._uz_prev = 0.0
-        super().__init__(frame, params, **overrides)
 
     def _configure(self):
         g = self.g
@@ -48,6 +98,12 @@ class PDADRC(CascadeBase):
             self.eso[k].configure(w0[k], b0[k], m)
         self.rate_max = (g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_Y_MAX"], 1e9)
         self.eso_in = int(g["ADRC_ESO_IN"])
+
+    def _prepare(self, dt: float) -> None:
+        for es in self.eso:
+            es._matrices(dt)
+        self._S[F.S_TS] = dt
+        self._ready_dt = dt
 
     def _b0z(self, m_tot=None):
         v = self.g["ADRC_B0_Z"]
@@ -73,7 +129,7 @@ class PDADRC(CascadeBase):
         self.eso[3].configure(self.eso[3].w0, b0z, self.eso[3].method)
         ins = (u[1], u[2], u[3], self._uz_prev)
         for k in range(4):
-            # bumpless: x2^ = measured rate, x3^ = -b0 u_trim (refined in _bumpless at the first update)
+            # bumpless: x2^ = measured rate, x3^ = -b0 u_trim (refined by the bumpless first step)
             self.eso[k].reset(x2[k], -self.eso[k].b0 * ins[k])
 
     def _reset_z(self, est):
@@ -81,61 +137,3 @@ class PDADRC(CascadeBase):
 
     def _transfer_z(self, other):
         self.ztgt = list(getattr(other, "ztgt", [None]))
-
-    # ---- channels ------------------------------------------------------------------------------
-    def _channel_x2d(self, k, e, de):
-        x2d = self.k2[k] * (e + self.td[k] * de)
-        m = self.rate_max[k]
-        x2d = -m if x2d < -m else (m if x2d > m else x2d)
-        self._x2d[k] = x2d
-        return x2d
-
-    def _vertical(self, z, vz, zd, vzd, azd, m_tot, phi, th, dt):
-        esz = self.eso[3]
-        b0 = self._b0z(m_tot)
-        if b0 != esz.b0:
-            esz.configure(esz.w0, b0, esz.method)
-        self._bz = b0
-        self._cc = max(math.cos(phi) * math.cos(th), 0.5)
-        esz.step(vz, self._uz_prev, dt)
-        zt, vt = z_target(self.ztgt, z, zd, vzd, dt, self.g["CTRL_LEASH"])
-        x2d = self._channel_x2d(3, zt - z, vt - vz)
-        u0 = self.k1[3] * (x2d - esz.x2) + azd
-        fz = (u0 - esz.x3) / b0
-        return max(fz, 0.0)
-
-    def _thrust_attitude_mode(self, fz, phi, th):
-        return fz / self._cc
-
-    def _thrust_position_mode(self, U1f, fz, phi, th):
-        return fz / self._cc
-
-    def _attitude(self, phi, th, psi, dphi, dth, dpsi, phi_d, th_d, psi_d, yaw_rate, dt):
-        x1 = (phi, th, psi)
-        x2 = (dphi, dth, dpsi)
-        e = (phi_d - phi, th_d - th, wrap_pi(psi_d - psi))
-        de = (-dphi, -dth, yaw_rate - dpsi)
-        up = self._uprev
-        out = []
-        for k in range(3):
-            es = self.eso[k]
-            es.step(x2[k], up[k], dt)
-            x2d = self._channel_x2d(k, e[k], de[k])
-            out.append((self.k1[k] * (x2d - es.x2) - es.x3) / es.b0)
-        return out
-
-    def _feedback(self, U, Ua, Um, phi, th):
-        src = Um if self.eso_in == 1 else Ua
-        self._uprev = (src[1], src[2], src[3])
-        self._uz_prev = src[0] * self._cc
-
-    def _bumpless(self, target, raw, phi, th):
-        # choose x3^ so that this output equals ``target`` exactly (x2^ = measured rate already)
-        for k in range(3):
-            es = self.eso[k]
-            es.x3 = self.k1[k] * (self._x2d[k] - es.x2) - es.b0 * target[k + 1]
-        esz = self.eso[3]
-        esz.x3 = self.k1[3] * (self._x2d[3] - esz.x2) - esz.b0 * target[0] * self._cc
-        self._uprev = tuple(target[1:])
-        self._uz_prev = target[0] * self._cc
-        return target

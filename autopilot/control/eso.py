@@ -73,7 +73,7 @@ class LESO:
     """One channel's observer, scalar state (``x2``, ``x3``). ``step(y, u, ts)`` advances one sample
     with the input ``u`` that acted over it (the *achieved* command) and the newest measurement y."""
 
-    __slots__ = ("w0", "b0", "method", "x2", "x3", "_ts", "_m", "euler_flag", "y_prev")
+    __slots__ = ("w0", "b0", "method", "x2", "x3", "_ts", "_m", "_ref", "euler_flag", "y_prev")
 
     def __init__(self, w0: float, b0: float, method: int = ZOH):
         self.w0, self.b0, self.method = float(w0), float(b0), int(method)
@@ -82,18 +82,40 @@ class LESO:
         self.y_prev = None
         self._ts = None
         self._m = None
+        self._ref = None
         self.euler_flag: str | None = None
 
     def configure(self, w0: float, b0: float, method: int) -> None:
-        if (w0, b0, method) != (self.w0, self.b0, self.method):
+        """New observer constants. A change of ``b0`` alone (the Z channel's 1/M_tot while the
+        canister fills) only rescales the input column of Gamma (it is linear in b0) instead of
+        recomputing the matrix exponential."""
+        if (w0, method) != (self.w0, self.method):
             self.w0, self.b0, self.method = float(w0), float(b0), int(method)
             self._ts = None
+        elif b0 != self.b0:
+            self.b0 = float(b0)
+            if self._ts is not None:
+                self._rescale()
+
+    def _rescale(self) -> None:
+        p11, p12, p21, p22, g11, g12, g21, g22 = self._m
+        if self.method == EULER:
+            g11, g21 = self.b0 * self._ts, 0.0           # Gamma = B Ts exactly
+        else:
+            b0r, g11r, g21r = self._ref
+            if self.b0 == b0r:
+                g11, g21 = g11r, g21r
+            else:
+                f = self.b0 / b0r
+                g11, g21 = g11r * f, g21r * f
+        self._m = (p11, p12, p21, p22, g11, g12, g21, g22)
 
     def _matrices(self, ts: float):
         if self._ts != ts:
             (p11, p12), (p21, p22) = (g := discretise(self.w0, self.b0, ts, self.method))[0]
             (g11, g12), (g21, g22) = g[1]
             self._m = (p11, p12, p21, p22, g11, g12, g21, g22)
+            self._ref = (self.b0, g11, g21)
             self._ts = ts
             self.euler_flag = euler_check(self.w0, ts) if self.method == EULER else None
             if self.euler_flag:

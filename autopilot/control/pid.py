@@ -8,26 +8,42 @@ Inner: one PID per Euler angle, errors desired - actual, derivative on the measu
 (T_Theta omega), output torque U2..U4 (N m):  U = kp e + I - kd x1_dot  (yaw: kd (psi_rate_d - psi_dot)).
 Anti-windup: integrators clamped to +-IMAX and frozen while the mixer/battery could not deliver the
 command in the direction the error pushes (conditional integration on the achieved command).
+
+The step is ``autopilot.control.fast.update`` (kind 0); the attributes here are views of its state.
 """
 from __future__ import annotations
 
-import math
-
-from autopilot.control.cascade import CascadeBase, z_target
-from autopilot.control.common import PositionLoop, wrap_pi
+from autopilot.control import fast as F
+from autopilot.control.cascade import CascadeBase, _LoopView, _Num, _Vec
 
 
 class CascadePID(CascadeBase):
     name = "PID"
+    _kind = 0
     _xy_keys = ("PID_P_XY", "PID_I_XY", "PID_D_XY", "PID_IMAX_XY")
 
-    def __init__(self, frame=None, params=None, **overrides):
-        self.loop_z = PositionLoop(0, 0, 0, 0, 1, 1)
-        self.ztgt = [None]
-        self.i_att = [0.0, 0.0, 0.0]
-        self.sat_att = [0, 0, 0]
-        self.sat_z = 0
-        super().__init__(frame, params, **overrides)
+    kp = _Vec("_G", F.G_KP, 3)
+    ki = _Vec("_G", F.G_KI, 3)
+    kd = _Vec("_G", F.G_KD, 3)
+    imax = _Vec("_G", F.G_IMAX, 3)
+    i_att = _Vec("_S", F.S_IATT, 3, "l")
+    sat_att = _Vec("_S", F.S_SATATT, 3, "il")
+    sat_z = _Num("_S", F.S_SATZ, "i")
+    _m_tot = _Num("_S", F.S_MTOT)
+    _ztgt = _Num("_S", F.S_ZTGT, "o")
+
+    @property
+    def ztgt(self) -> list:
+        """[virtual altitude target or None] (climb-rate mode)."""
+        return [self._ztgt]
+
+    @ztgt.setter
+    def ztgt(self, v) -> None:
+        self._ztgt = v[0]
+
+    def _init_channels(self):
+        self.loop_z = _LoopView(self._S, self._G, F.S_LZ, F.G_LZ)
+        self.loop_z.umax = self.loop_z.leash = 1.0
 
     def _configure(self):
         g = self.g
@@ -52,43 +68,3 @@ class CascadePID(CascadeBase):
     def _transfer_z(self, other):
         self.ztgt = list(getattr(other, "ztgt", [None]))
         self.loop_z.reset()
-
-    # ---- channels ------------------------------------------------------------------------------
-    def _vertical(self, z, vz, zd, vzd, azd, m_tot, phi, th, dt):
-        zt, vt = z_target(self.ztgt, z, zd, vzd, dt, self.g["CTRL_LEASH"])
-        uz = self.loop_z.update(z, vz, zt, vt, azd, dt, self.sat_z)
-        g = self.frame.g
-        uz = max(uz, -0.8 * g)
-        self._m_tot = m_tot
-        return m_tot * (g + uz)
-
-    def _attitude(self, phi, th, psi, dphi, dth, dpsi, phi_d, th_d, psi_d, yaw_rate, dt):
-        e = (phi_d - phi, th_d - th, wrap_pi(psi_d - psi))
-        rates = (-dphi, -dth, yaw_rate - dpsi)
-        out = []
-        for k in range(3):
-            ek = e[k]
-            s = self.sat_att[k]
-            if not (s and (ek > 0.0) == (s > 0)):
-                ik = self.i_att[k] + self.ki[k] * ek * dt
-                m = self.imax[k]
-                self.i_att[k] = -m if ik < -m else (m if ik > m else ik)
-            out.append(self.kp[k] * ek + self.i_att[k] + self.kd[k] * rates[k])
-        return out
-
-    def _feedback(self, U, Ua, Um, phi, th):
-        tol = (0.01 * max(U[0], 1.0), 1e-4, 1e-4, 1e-4)
-        d = [U[i] - Ua[i] for i in range(4)]
-        self.sat_z = (1 if d[0] > 0 else -1) if abs(d[0]) > tol[0] else 0
-        self.sat_att = [((1 if d[i] > 0 else -1) if abs(d[i]) > tol[i] else 0) for i in (1, 2, 3)]
-
-    def _bumpless(self, target, raw, phi, th):
-        for k in range(3):
-            m = self.imax[k]
-            ik = self.i_att[k] + target[k + 1] - raw[k + 1]
-            self.i_att[k] = -m if ik < -m else (m if ik > m else ik)
-        c = max(math.cos(phi) * math.cos(th), 0.5)
-        lz = self.loop_z
-        iz = lz.i + (target[0] - raw[0]) * c / self._m_tot
-        lz.i = -lz.imax if iz < -lz.imax else (lz.imax if iz > lz.imax else iz)
-        return target

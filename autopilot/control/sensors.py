@@ -11,12 +11,12 @@ The battery voltage comes from ``plant.outputs`` (the terminal voltage under loa
 """
 from __future__ import annotations
 
-import math
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
+from autopilot.control import fast as F
 from autopilot.control.base import Estimate
 
 
@@ -66,31 +66,57 @@ class Sensors:
         self._k = 0
         p = plant.params
         self._m_shell, self._rho = p.canister_mass, p.water_density
+        self._cfg_seen = None
+        self._kin = getattr(plant, "kinematics", None)
+        self._batt = getattr(plant, "battery_voltage", None)
 
     def reset(self) -> None:
         self._queue.clear()
         self._vbat = None
         self._k = 0
 
+    def _config_changed(self) -> None:
+        c = self._cfg_seen = self.cfg
+        self._noisy = c.noisy
+        self._scale = np.repeat([c.pos_noise, c.vel_noise, c.att_noise, c.gyro_noise], 3)
+
     def measure(self, state, volts=None) -> Estimate:
         c = self.cfg
+        if c is not self._cfg_seen:
+            self._config_changed()
         if self._vbat is None or self._k % c.battery_every == 0:
-            self._vbat = self.plant.outputs(state, volts).battery_voltage
+            self._vbat = (self._batt(state, volts) if self._batt is not None
+                          else self.plant.outputs(state, volts).battery_voltage)
         self._k += 1
-        pos, vel, eul, om = state.pos, state.vel, state.euler, state.omega
+        # one flat vector E (autopilot.control.fast.E_*) whose slices are the estimate's arrays: the
+        # controller reads it without repacking
+        E = np.empty(_NE)
+        if self._kin is not None:
+            kin = self._kin(state)
+        else:
+            kin = np.concatenate([state.pos, state.vel, state.euler, state.omega, state.rotor_speeds])
         vb = self._vbat
-        if c.noisy:
+        if self._noisy:
             n = self.rng.normal(0.0, 1.0, 13)
-            pos = pos + c.pos_noise * n[0:3]
-            vel = vel + c.vel_noise * n[3:6]
-            eul = eul + c.att_noise * n[6:9]
-            eul[2] = (eul[2] + math.pi) % (2 * math.pi) - math.pi
-            om = om + self.bias + c.gyro_noise * n[9:12]
+            _sense_noisy(kin, self.bias, self._scale, n, E)   # pos + pos_noise n ... (omega + bias) + ..
             vb = vb + c.batt_noise * n[12]
+        else:
+            E[1:13] = kin[0:12]
         m = (self._m_shell + self._rho * state.fill_volume) if c.report_payload else None
-        est = Estimate(state.t, pos, vel, eul, om, vb, m,
-                       state.rotor_speeds if c.report_rotors else None)
+        t = state.t
+        E[0] = t
+        E[13] = vb
+        E[14] = 0.0 if m is None else m
+        E[15] = 0.0 if m is None else 1.0
+        est = object.__new__(Estimate)             # (frozen dataclass: fill its fields directly)
+        est.__dict__.update(t=t, pos=E[1:4], vel=E[4:7], euler=E[7:10], omega=E[10:13],
+                            battery_voltage=vb, payload_mass=m,
+                            rotor_speeds=kin[12:16] if c.report_rotors else None, _flat=E)
         if c.latency == 0:
             return est
         self._queue.append(est)
         return self._queue[0]
+
+
+_NE = F.NE
+_sense_noisy = F.sense_noisy

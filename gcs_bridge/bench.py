@@ -1,0 +1,133 @@
+"""Speed of the whole stack (``slung-sitl bench --only stack``; docs/performance.md).
+
+``bench_stack``: the emulated vehicle (physics 1 kHz, control 500 Hz, navigation 50 Hz) behind the
+MAVLink bridge in :class:`gcs_bridge.runner.Runner` at ``--speedup max``, streaming its telemetry to
+one UDP peer (a socket here that reads and discards), flying a fixed GUIDED pattern: arm, take off to
+5 m, a square of 10 m legs, land. ``stack_rtf`` = simulated seconds / wall seconds of that flight
+(boot to armable, which loads the numba caches, is not timed).
+
+``armable_wall_s``: wall time from the start of ``build_vehicle`` (imports and numba cache loads
+included, in a fresh interpreter) until the vehicle reports ready to arm, at speed-up 1.
+"""
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+LEG_M = 10.0
+ALT_M = 5.0
+
+
+class _Sink:
+    """A UDP peer that reads and discards (in a thread)."""
+
+    def __init__(self):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.2)
+        self.port = self.sock.getsockname()[1]
+        self.packets = 0
+        self.bytes = 0
+        self._stop = threading.Event()
+        self._t = threading.Thread(target=self._run, name="bench-sink", daemon=True)
+        self._t.start()
+
+    def _run(self):
+        while not self._stop.is_set():
+            try:
+                data = self.sock.recv(65536)
+            except (socket.timeout, OSError):
+                continue
+            self.packets += 1
+            self.bytes += len(data)
+
+    def close(self):
+        self._stop.set()
+        self._t.join(1.0)
+        self.sock.close()
+
+
+def fly_pattern(runner, vehicle, legs: int = 4, leg_timeout: float = 20.0) -> None:
+    """GUIDED, arm, take off to ALT_M, ``legs`` legs of a LEG_M square, land; sim time only."""
+    from autopilot.interface import Mode, PositionTarget
+
+    v = vehicle
+
+    def run_until(pred, sim_timeout):
+        end = v.time_s + sim_timeout
+        runner.run_until(lambda: pred() or v.time_s >= end)
+        return pred()
+
+    home = v.home
+    assert v.set_mode(Mode.GUIDED).ok
+    r = v.arm()
+    assert r.ok, r
+    assert v.takeoff(ALT_M).ok
+    z = home[2] + ALT_M
+    run_until(lambda: v.flight.phase == "hold", 20.0)
+    corners = [(LEG_M, 0.0), (LEG_M, LEG_M), (0.0, LEG_M), (0.0, 0.0)]
+    for k in range(legs):
+        x, y = corners[k % 4]
+        goal = (home[0] + x, home[1] + y, z)
+        assert v.set_position_target(PositionTarget(pos_enu=goal)).ok
+        run_until(lambda: v.shaper.at_goal(0.05) and _dist(v.loop.estimate.pos, goal) < 0.3, leg_timeout)
+        run_until(lambda: False, 1.0)          # settle
+    assert v.land().ok
+    run_until(lambda: not v.armed, 30.0)
+
+
+def _dist(p, q) -> float:
+    return sum((float(a) - float(b)) ** 2 for a, b in zip(p, q)) ** 0.5
+
+
+def bench_stack(quick: bool = False, controller: str = "adrc", armable: bool = True) -> dict:
+    from autopilot.sitl import build_vehicle
+    from gcs_bridge.runner import Runner
+
+    sink = _Sink()
+    try:
+        v = build_vehicle(controller=controller)
+        runner = Runner(v, speedup="max", outs=[("127.0.0.1", sink.port)])
+        try:
+            runner.run_until(lambda: v.prearm_ok() or v.time_s > 10.0)   # boot (+ numba cache loads)
+            sim0, w0, c0 = v.time_s, time.perf_counter(), time.process_time()
+            fly_pattern(runner, v, legs=2 if quick else 4)
+            wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+            sim = v.time_s - sim0
+        finally:
+            runner.close()
+    finally:
+        sink.close()
+    res = {"stack_rtf": round(sim / wall, 1), "stack_rtf_cpu": round(sim / cpu, 1),
+           "stack_sim_s": round(sim, 1), "stack_wall_s": round(wall, 2),
+           "stack_landed": bool(not v.armed and v.landed), "stack_udp_packets": sink.packets}
+    if armable:
+        res["armable_wall_s"] = bench_armable()
+    return res
+
+
+_ARMABLE = r"""
+import time
+t0 = time.perf_counter()
+from autopilot.sitl import build_vehicle
+from gcs_bridge.runner import Runner
+import socket
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", 0))
+v = build_vehicle()
+r = Runner(v, speedup=1.0, outs=[("127.0.0.1", s.getsockname()[1])])
+r.run_until(lambda: v.prearm_ok(), timeout_wall=30.0)
+print(time.perf_counter() - t0)
+r.close()
+"""
+
+
+def bench_armable() -> float:
+    """Seconds of wall time from a fresh interpreter's ``import autopilot.sitl`` to armable (speed-up 1)."""
+    out = subprocess.run([sys.executable, "-c", _ARMABLE], capture_output=True, text=True, timeout=120)
+    try:
+        return round(float(out.stdout.strip().splitlines()[-1]), 2)
+    except (ValueError, IndexError):
+        raise RuntimeError(f"armable benchmark failed: {out.stderr[-500:]}")
