@@ -90,13 +90,22 @@ class FlightRecorder:
         swing = np.degrees(a["swing"])
         taut = a["taut"] > 0.5
         air = taut & (a["landed"] < 0.5)
+        # the phase label of every row (phases are change points)
+        label = np.empty(t.size, dtype=object)
+        for i, (t0, lab) in enumerate(self.phases):
+            label[t >= t0 - 1e-9] = lab
+        moving = np.array([str(x).split(":")[-1] in ("approach", "fly", "rtl_climb", "rtl_return")
+                           for x in label], dtype=bool)
+        lifted = np.flatnonzero(air)
+        if lifted.size:
+            t_lift = t[lifted[0]]
+            first = air & (t <= t_lift + 5.0)
+            out["max_swing_liftoff_deg"] = float(np.max(swing[first]))   # the canister swings in under the quad
+        before = air & moving & ((t < dip_start) if dip_start is not None else True)
+        out["max_swing_transit_deg"] = float(np.max(swing[before])) if before.any() else 0.0
         if dip_start is not None:
-            before = air & (t < dip_start)
-            after = air & (t > dip_start) & (a["submerged"] <= 0.0)
-            out["max_swing_transit_deg"] = float(np.max(swing[before])) if before.any() else 0.0
+            after = air & moving & (t > dip_start) & (a["submerged"] <= 0.0)
             out["max_swing_after_dip_deg"] = float(np.max(swing[after])) if after.any() else 0.0
-        else:
-            out["max_swing_transit_deg"] = float(np.max(swing[air])) if air.any() else 0.0
         out["max_tension_n"] = float(np.max(a["tension"]))
         out["energy_wh"] = float(a["energy_wh"][-1] - a["energy_wh"][0])
         out["charge_mah"] = float(a["mah"][-1] - a["mah"][0])

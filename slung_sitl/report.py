@@ -43,6 +43,7 @@ def markdown(summary: dict, title: str = "Flight report") -> str:
         ("fill_time_s", "fill time", "{:.1f} s"),
         ("fill_station_rms_m", "station keeping during fill (RMS)", "{:.3f} m"),
         ("fill_station_max_m", "station keeping during fill (max)", "{:.3f} m"),
+        ("max_swing_liftoff_deg", "max swing at lift-off (first 5 s)", "{:.1f} deg"),
         ("max_swing_transit_deg", "max swing in transit", "{:.1f} deg"),
         ("max_swing_after_dip_deg", "max swing after the dip", "{:.1f} deg"),
         ("max_tension_n", "max cable tension", "{:.2f} N"),
