@@ -24,11 +24,19 @@ def _wait(m, type_, timeout=10.0, cond=None, beat=None):
     return None
 
 
-def test_qgc_connect_sequence_then_takeoff(live):
+import pytest
+
+
+@pytest.mark.parametrize("which", ["fake", "real"])
+def test_qgc_connect_sequence_then_takeoff(live, which, tmp_path):
     port = free_udp_port()
     m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
     try:
-        r = live(outs=[("127.0.0.1", port)], speedup=1.0)
+        vehicle = None
+        if which == "real":
+            from autopilot.sitl import build_vehicle
+            vehicle = build_vehicle(state_dir=tmp_path / "real")
+        r = live(outs=[("127.0.0.1", port)], speedup=1.0, vehicle=vehicle)
 
         def beat():
             m.mav.heartbeat_send(L.MAV_TYPE_GCS, L.MAV_AUTOPILOT_INVALID, 0, 0, L.MAV_STATE_ACTIVE)
@@ -84,6 +92,9 @@ def test_qgc_connect_sequence_then_takeoff(live):
         assert hb is not None  # QGC: "flying"
         assert _wait(m, "GLOBAL_POSITION_INT", timeout=15, beat=beat,
                      cond=lambda g: g.get_srcComponent() == 1 and g.relative_alt > 2400) is not None
-        assert r.vehicle.gcs_beats and r.vehicle.gcs_lost == 0
+        if which == "fake":
+            assert r.vehicle.gcs_beats and r.vehicle.gcs_lost == 0
+        else:
+            assert "gcs" not in r.vehicle.failsafes and r.vehicle.armed
     finally:
         m.close()
