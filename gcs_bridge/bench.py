@@ -14,7 +14,6 @@ from __future__ import annotations
 import socket
 import subprocess
 import sys
-import threading
 import time
 
 LEG_M = 10.0
@@ -22,32 +21,28 @@ ALT_M = 5.0
 
 
 class _Sink:
-    """A UDP peer that reads and discards (in a thread)."""
+    """A UDP peer that reads and discards, in its own process (as a real GCS would be: it must not
+    take the vehicle's interpreter lock)."""
+
+    _CODE = ("import socket,sys\n"
+             "s=socket.socket(socket.AF_INET,socket.SOCK_DGRAM);s.bind(('127.0.0.1',0))\n"
+             "print(s.getsockname()[1],flush=True)\n"
+             "s.settimeout(5.0)\n"
+             "n=0\n"
+             "while True:\n"
+             "    try:\n"
+             "        s.recv(65536);n+=1\n"
+             "    except socket.timeout:\n"
+             "        break\n")
 
     def __init__(self):
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", 0))
-        self.sock.settimeout(0.2)
-        self.port = self.sock.getsockname()[1]
-        self.packets = 0
-        self.bytes = 0
-        self._stop = threading.Event()
-        self._t = threading.Thread(target=self._run, name="bench-sink", daemon=True)
-        self._t.start()
-
-    def _run(self):
-        while not self._stop.is_set():
-            try:
-                data = self.sock.recv(65536)
-            except (socket.timeout, OSError):
-                continue
-            self.packets += 1
-            self.bytes += len(data)
+        self.proc = subprocess.Popen([sys.executable, "-c", self._CODE], stdout=subprocess.PIPE, text=True)
+        self.port = int(self.proc.stdout.readline())
+        self.packets = -1   # counted in the other process (not reported back)
 
     def close(self):
-        self._stop.set()
-        self._t.join(1.0)
-        self.sock.close()
+        self.proc.kill()
+        self.proc.wait(5)
 
 
 def fly_pattern(runner, vehicle, legs: int = 4, leg_timeout: float = 20.0) -> None:

@@ -85,6 +85,7 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
     phases: list[str] = []
     texts: list[str] = []
     sim_s = 0.0
+    t_flight0 = t_flight1 = None
     try:
         client.wait_heartbeat(timeout=60)
         client.start_heartbeat()
@@ -101,10 +102,12 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
         client.arm()
         if client.command(mavlink.MAV_CMD_MISSION_START, 0, 0) != mavlink.MAV_RESULT_ACCEPTED:
             raise RuntimeError("MISSION_START refused")
+        t_flight0 = time.monotonic()
         say("armed, mission started")
         deadline = time.monotonic() + timeout
         last = ""
         report = None
+        t_flight1 = None
         while time.monotonic() < deadline:
             m = client.recv({"HEARTBEAT", "STATUSTEXT", "SYSTEM_TIME"}, 1.0)
             if m is None:
@@ -128,6 +131,7 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
                     print(f"phase: {line} (t = {sim_s:.1f} s)", flush=True)
                 last = line
                 if not armed:
+                    t_flight1 = time.monotonic() if t_flight1 is None else t_flight1
                     files = sorted(out_dir.glob("flight-*.json"))
                     if files:
                         report = json.loads(files[-1].read_text())
@@ -144,8 +148,10 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
         client.close()
         stop_vehicle(proc)
     stem = out_dir / "flight-1"
+    flight_wall = (t_flight1 - t_flight0) if (t_flight0 is not None and t_flight1 is not None) else None
     return {"ok": bool(ok), "summary": summary, "phases": phases, "texts": texts, "wall_s": wall,
-            "sim_s": sim_s, "report": {k: str(stem.with_suffix("." + k)) for k in ("json", "md", "png")}}
+            "sim_s": sim_s, "flight_wall_s": flight_wall, "flight_sim_s": summary.get("duration_s"),
+            "report": {k: str(stem.with_suffix("." + k)) for k in ("json", "md", "png")}}
 
 
 def run(args) -> int:
@@ -158,7 +164,10 @@ def run(args) -> int:
     print(markdown(s, "Demo flight report") if s else "no flight report")
     if s:
         print(f"report: {res['report']['md']}, {res['report']['json']}, {res['report']['png']}")
-    print(f"demo {'OK' if res['ok'] else 'FAILED'}: {res['sim_s']:.1f} s simulated in {res['wall_s']:.1f} s wall")
+    fw, fs = res["flight_wall_s"], res["flight_sim_s"]
+    if fw and fs:
+        print(f"mission: {fs:.1f} s simulated in {fw:.1f} s wall ({fs / fw:.0f}x real time)")
+    print(f"demo {'OK' if res['ok'] else 'FAILED'}: {res['wall_s']:.1f} s wall in all (start-up included)")
     return 0 if res["ok"] else 1
 
 
@@ -167,5 +176,8 @@ def bench_demo(quick: bool = False) -> dict:
 
     with tempfile.TemporaryDirectory() as d:
         res = fly_mission(out_dir=d, quiet=True)
-    return {"demo_wall_s": round(res["wall_s"], 2), "demo_rtf": round(res["sim_s"] / res["wall_s"], 1),
+    fw, fs = res["flight_wall_s"], res["flight_sim_s"]
+    return {"demo_wall_s": round(res["wall_s"], 2),             # the whole demo: start-up, upload, flight
+            "demo_rtf": round(fs / fw, 1) if fw and fs else None,  # the mission, MISSION_START -> disarm
+            "demo_flight_sim_s": round(fs, 1) if fs else None, "demo_flight_wall_s": round(fw, 2) if fw else None,
             "demo_ok": res["ok"]}
