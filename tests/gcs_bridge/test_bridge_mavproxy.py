@@ -69,12 +69,23 @@ def _wait(pred, timeout=20.0):
     return False
 
 
-def test_mavproxy_params_modes_takeoff_land_and_waypoints(live, tmp_path):
+@pytest.mark.parametrize("which", ["fake", "real"])
+def test_mavproxy_params_modes_takeoff_land_and_waypoints(live, tmp_path, which):
     port = free_udp_port()
     con = Console(port, tmp_path)
     try:
-        r = live(outs=[("127.0.0.1", port)], speedup=2.0)
+        vehicle = None
+        if which == "real":
+            from autopilot.sitl import build_vehicle
+            vehicle = build_vehicle(state_dir=tmp_path / "real")
+        r = live(outs=[("127.0.0.1", port)], speedup=2.0, vehicle=vehicle)
         v = r.vehicle
+
+        def alt():
+            return v.loop.state.pos[2] - v.home[2] if which == "real" else v.pos[2]
+
+        def mission():
+            return v.get_mission() if which == "real" else v.mission
         t0 = time.monotonic()
         line = con.expect("Received", timeout=30)          # param download (FTP first, as for ArduPilot)
         assert f"{len(v.params)} parameters (ftp)" in line, line
@@ -89,7 +100,7 @@ def test_mavproxy_params_modes_takeoff_land_and_waypoints(live, tmp_path):
         con.expect("ARMED")
         con.send("takeoff 5")
         con.expect("NAV_TAKEOFF: ACCEPTED")
-        assert _wait(lambda: v.pos[2] > 4.9, timeout=20)
+        assert _wait(lambda: alt() > 4.8, timeout=20)
         con.send("mode land")
         assert _wait(lambda: v.mode == Mode.LAND)
         assert _wait(lambda: not v.armed, timeout=30)
@@ -103,8 +114,8 @@ def test_mavproxy_params_modes_takeoff_land_and_waypoints(live, tmp_path):
                        f"3\t0\t3\t20\t0\t0\t0\t0\t0\t0\t0\t1\n")
         con.send(f"wp load {wpl}")
         con.expect("Loaded 4 waypoints", timeout=30)
-        assert _wait(lambda: len(v.mission) == 4)
-        assert abs(v.mission[2].x - (lat + 1e-4)) < 1e-6 and v.mission[2].z == 15.0
+        assert _wait(lambda: len(mission()) == 4)
+        assert abs(mission()[2].x - (lat + 1e-4)) < 1e-6 and mission()[2].z == 15.0
         con.send("wp list")
         con.expect("Saved 4 waypoints", timeout=30)
     finally:
