@@ -34,11 +34,10 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -439,20 +438,14 @@ def _write(path: Path, text: str) -> None:
 
 
 def save_fig(fig, path: Path, dpi: int = 80) -> None:
-    """PNG written to a temp file in the same folder, then renamed (atomic)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=str(path.parent))
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    """PNG written atomically (temp file in the same folder, then renamed)."""
+    import io
+
+    from autopilot.params import atomic_write_bytes
+
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="png")
+    atomic_write_bytes(Path(path), buf.getvalue())
 
 
 def run_id(name: str, ctrl: str, seed: int) -> str:

@@ -11,7 +11,6 @@ included, in a fresh interpreter) until the vehicle reports ready to arm, at spe
 """
 from __future__ import annotations
 
-import socket
 import subprocess
 import sys
 import time

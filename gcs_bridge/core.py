@@ -22,7 +22,7 @@ from collections import OrderedDict
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.interface import Mode, MODE_NUMBERS, MODES_BY_NUMBER, PositionTarget, Result
+from autopilot.interface import MODES_BY_NUMBER, PositionTarget, Result
 from gcs_bridge import convert as C
 from gcs_bridge import telemetry as T
 from gcs_bridge.ftp import FtpServer

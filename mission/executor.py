@@ -26,7 +26,7 @@ NavCommand kinds (the vehicle's side of the contract)::
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 from autopilot.interface import Event, Result

@@ -9,7 +9,6 @@ and the vehicle landed and disarmed within 1 m of home.
 from __future__ import annotations
 
 import json
-import math
 import os
 import socket
 import subprocess

@@ -6,28 +6,11 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from autopilot.params import atomic_write_text
-
-
-def _atomic_bytes(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=str(path.parent))
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+from autopilot.params import atomic_write_bytes, atomic_write_text
 
 
 def markdown(summary: dict, title: str = "Flight report") -> str:
@@ -134,5 +117,5 @@ def write_report(rec, out_dir: str | Path, summary: dict, stem: str = "flight", 
     paths = {"json": out / f"{stem}.json", "md": out / f"{stem}.md", "png": out / f"{stem}.png"}
     atomic_write_text(paths["json"], json.dumps(summary, indent=1, default=float) + "\n")
     atomic_write_text(paths["md"], markdown(summary, title or "Flight report"))
-    _atomic_bytes(paths["png"], figure_png(rec, water_polys, water_surface, title))
+    atomic_write_bytes(paths["png"], figure_png(rec, water_polys, water_surface, title))
     return paths
