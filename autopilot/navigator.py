@@ -2,68 +2,127 @@
 acceleration limits (the role of ArduCopter's WPNAV/position-control shaping).
 
 The controller tracks ``pos`` with ``vel`` as feed-forward, so legs start and stop smoothly and the
-slung canister is not jerked into a large swing. Pure; time is the ``dt`` passed in.
+slung canister is not jerked into a large swing. Pure; time is the ``dt`` passed in. The update runs
+at the control rate, so its arithmetic is a small numba function over one flat vector.
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
+from numba import njit
+
+# layout of the shaper's vector
+_POS, _VEL, _GOAL, _VGOAL, _MODE = 0, 3, 6, 9, 12  # _MODE: 0 = go to goal, 1 = velocity goal
+_N = 13
+
+
+@njit(cache=True)
+def _update(s, dt, v_xy, v_up, v_dn, a_xy, a_z):
+    des0 = 0.0
+    des1 = 0.0
+    des2 = 0.0
+    if s[_MODE] > 0.5:
+        des0 = s[_VGOAL]
+        des1 = s[_VGOAL + 1]
+        des2 = s[_VGOAL + 2]
+        hx = math.sqrt(des0 * des0 + des1 * des1)
+        if hx > v_xy > 0:
+            des0 *= v_xy / hx
+            des1 *= v_xy / hx
+        des2 = min(max(des2, -v_dn), v_up)
+    else:
+        ex = s[_GOAL] - s[_POS]
+        ey = s[_GOAL + 1] - s[_POS + 1]
+        ez = s[_GOAL + 2] - s[_POS + 2]
+        dh = math.sqrt(ex * ex + ey * ey)
+        tdt = max(dt, 1e-6)
+        # speed that still allows stopping at the goal: sqrt(2 a d), capped; linear near the goal
+        sh = min(v_xy, math.sqrt(2.0 * a_xy * dh), 2.0 * dh / tdt * 0.5)
+        if dh > 1e-9:
+            des0 = sh * ex / dh
+            des1 = sh * ey / dh
+        dz = abs(ez)
+        sz = min(v_up if ez > 0 else v_dn, math.sqrt(2.0 * a_z * dz), dz / tdt * 0.5)
+        if dz > 1e-9:
+            des2 = sz if ez >= 0 else -sz
+    # acceleration limits
+    dvx = des0 - s[_VEL]
+    dvy = des1 - s[_VEL + 1]
+    dvh = math.sqrt(dvx * dvx + dvy * dvy)
+    lim = a_xy * dt
+    if dvh > lim:
+        dvx *= lim / dvh
+        dvy *= lim / dvh
+    dvz = min(max(des2 - s[_VEL + 2], -a_z * dt), a_z * dt)
+    s[_VEL] += dvx
+    s[_VEL + 1] += dvy
+    s[_VEL + 2] += dvz
+    for i in range(3):
+        s[_POS + i] += s[_VEL + i] * dt
+    if s[_MODE] < 0.5:
+        # snap when within one step of the goal (no limit cycle around it)
+        d2 = 0.0
+        for i in range(3):
+            d2 += (s[_POS + i] - s[_GOAL + i]) ** 2
+        v2 = s[_VEL] ** 2 + s[_VEL + 1] ** 2 + s[_VEL + 2] ** 2
+        if math.sqrt(d2) < 1e-3 and math.sqrt(v2) < a_xy * dt * 2:
+            for i in range(3):
+                s[_POS + i] = s[_GOAL + i]
+                s[_VEL + i] = 0.0
+
 
 class TargetShaper:
+    """``pos``, ``vel`` and ``goal`` are length-3 views into the shaper's vector (assignable by item)."""
+
     def __init__(self, pos=(0.0, 0.0, 0.0)):
-        self.pos = [float(v) for v in pos]
-        self.vel = [0.0, 0.0, 0.0]
-        self.goal = list(self.pos)
-        self.vel_goal: list[float] | None = None  # velocity mode (GUIDED velocity targets)
+        self._s = np.zeros(_N)
+        self._s[_POS:_POS + 3] = pos
+        self._s[_GOAL:_GOAL + 3] = pos
+
+    # views (item assignment writes through); assigning a whole sequence copies into the view
+    @property
+    def pos(self):
+        return self._s[_POS:_POS + 3]
+
+    @pos.setter
+    def pos(self, v):
+        self._s[_POS:_POS + 3] = v
+
+    @property
+    def vel(self):
+        return self._s[_VEL:_VEL + 3]
+
+    @vel.setter
+    def vel(self, v):
+        self._s[_VEL:_VEL + 3] = v
+
+    @property
+    def goal(self):
+        return self._s[_GOAL:_GOAL + 3]
+
+    @property
+    def vel_goal(self):
+        return self._s[_VGOAL:_VGOAL + 3].copy() if self._s[_MODE] > 0.5 else None
 
     def reset(self, pos, vel=(0.0, 0.0, 0.0)) -> None:
-        self.pos = [float(v) for v in pos]
-        self.vel = [float(v) for v in vel]
-        self.goal = list(self.pos)
-        self.vel_goal = None
+        self._s[_POS:_POS + 3] = pos
+        self._s[_VEL:_VEL + 3] = vel
+        self._s[_GOAL:_GOAL + 3] = pos
+        self._s[_MODE] = 0.0
 
     def set_goal(self, goal) -> None:
-        self.goal = [float(v) for v in goal]
-        self.vel_goal = None
+        self._s[_GOAL:_GOAL + 3] = [float(v) for v in goal]
+        self._s[_MODE] = 0.0
 
     def set_velocity(self, vel) -> None:
-        self.vel_goal = [float(v) for v in vel]
+        self._s[_VGOAL:_VGOAL + 3] = [float(v) for v in vel]
+        self._s[_MODE] = 1.0
 
     def at_goal(self, tol: float = 0.05) -> bool:
-        return self.vel_goal is None and math.dist(self.pos, self.goal) < tol and math.hypot(*self.vel) < 0.05
+        s = self._s
+        return (s[_MODE] < 0.5 and math.dist(s[_POS:_POS + 3], s[_GOAL:_GOAL + 3]) < tol
+                and math.hypot(s[_VEL], s[_VEL + 1], s[_VEL + 2]) < 0.05)
 
     def update(self, dt: float, v_xy: float, v_up: float, v_dn: float, a_xy: float, a_z: float = 2.0) -> None:
-        if self.vel_goal is not None:
-            des = list(self.vel_goal)
-            hx = math.hypot(des[0], des[1])
-            if hx > v_xy > 0:
-                des[0] *= v_xy / hx
-                des[1] *= v_xy / hx
-            des[2] = min(max(des[2], -v_dn), v_up)
-        else:
-            ex, ey, ez = (self.goal[i] - self.pos[i] for i in range(3))
-            dh = math.hypot(ex, ey)
-            # speed that still allows stopping at the goal: sqrt(2 a d), capped; linear near the goal
-            sh = min(v_xy, math.sqrt(2.0 * a_xy * dh), 2.0 * dh / max(dt, 1e-6) * 0.5)
-            des = [sh * ex / dh, sh * ey / dh, 0.0] if dh > 1e-9 else [0.0, 0.0, 0.0]
-            dz = abs(ez)
-            sz = min(v_up if ez > 0 else v_dn, math.sqrt(2.0 * a_z * dz), dz / max(dt, 1e-6) * 0.5)
-            des[2] = math.copysign(sz, ez) if dz > 1e-9 else 0.0
-        # acceleration limits
-        dvx, dvy = des[0] - self.vel[0], des[1] - self.vel[1]
-        dvh = math.hypot(dvx, dvy)
-        lim = a_xy * dt
-        if dvh > lim:
-            dvx *= lim / dvh
-            dvy *= lim / dvh
-        dvz = min(max(des[2] - self.vel[2], -a_z * dt), a_z * dt)
-        self.vel[0] += dvx
-        self.vel[1] += dvy
-        self.vel[2] += dvz
-        for i in range(3):
-            self.pos[i] += self.vel[i] * dt
-        if self.vel_goal is None:
-            # snap when within one step of the goal (no limit cycle around it)
-            if math.dist(self.pos, self.goal) < 1e-3 and math.hypot(*self.vel) < a_xy * dt * 2:
-                self.pos = list(self.goal)
-                self.vel = [0.0, 0.0, 0.0]
+        _update(self._s, float(dt), float(v_xy), float(v_up), float(v_dn), float(a_xy), float(a_z))

@@ -88,6 +88,8 @@ class Vehicle:
         self.recorder: FlightRecorder | None = None
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
+        self._speeds_cache = None
+        params.on_change(lambda name, value: setattr(self, "_speeds_cache", None))
         self._refresh()
 
     # ------------------------------------------------------------------ time
@@ -133,8 +135,13 @@ class Vehicle:
         return bool(self.loop.state.landed)
 
     def _speeds(self):
-        v_xy = self.speed_override or self._p("WPNAV_SPEED") / 100.0
-        return v_xy, self._p("WPNAV_SPEED_UP") / 100.0, self._p("WPNAV_SPEED_DN") / 100.0, self._p("WPNAV_ACCEL") / 100.0
+        c = self._speeds_cache
+        if c is None or c[0] != self.speed_override:
+            v_xy = self.speed_override or self._p("WPNAV_SPEED") / 100.0
+            c = self._speeds_cache = (self.speed_override, (
+                v_xy, self._p("WPNAV_SPEED_UP") / 100.0, self._p("WPNAV_SPEED_DN") / 100.0,
+                self._p("WPNAV_ACCEL") / 100.0))
+        return c[1]
 
     def _ground_z(self) -> float:
         return float(self._truth.ground_z) if self._truth is not None else 0.0
@@ -160,10 +167,9 @@ class Vehicle:
         if k > 0.0 and self.loop.state.taut:
             # anti-swing: move the pivot with the canister's velocity relative to the quad (from the
             # canister's own GPS/IMU), which removes the pendulum's energy: theta'' = -(g/L) theta - k theta'
-            st = self.loop.state
-            lv, qv = st.load_vel, st.vel
-            vel[0] += k * (lv[0] - qv[0])
-            vel[1] += k * (lv[1] - qv[1])
+            qx, qy, _, lx, ly, _ = self.loop.state.velocities()
+            vel[0] += k * (lx - qx)
+            vel[1] += k * (ly - qy)
         sp = Setpoint(pos=np.array(self.shaper.pos), vel=np.array(vel),
                       yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate)
         self.loop.tick(sp, None)

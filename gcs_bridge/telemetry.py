@@ -98,9 +98,16 @@ def sys_status(enc, tel: Telemetry):
 
 
 # ---- position -------------------------------------------------------------------------------
+_GEO_LAST: list = [None, None]
+
+
 def _geo(origin, enu):
-    lat, lon, alt = origin.to_geodetic(*enu)
-    return lat, lon, alt
+    """origin.to_geodetic, remembering the last answer (GLOBAL_POSITION_INT and GPS_RAW_INT convert
+    the same position in the same poll)."""
+    key = (origin, float(enu[0]), float(enu[1]), float(enu[2]))
+    if _GEO_LAST[0] != key:
+        _GEO_LAST[0], _GEO_LAST[1] = key, origin.to_geodetic(*enu)
+    return _GEO_LAST[1]
 
 
 def global_position_int(enc, tel: Telemetry, origin, pos=None, vel=None, psi=None):

@@ -55,6 +55,12 @@ class State:
         """The flat vector (for numerical work inside ``physics``; never index it elsewhere)."""
         return self._x.copy()
 
+    def velocities(self) -> tuple[float, float, float, float, float, float]:
+        """(vx, vy, vz) of the quad and of the load as plain floats (cheap: no array copies)."""
+        x = self._x
+        return (float(x[Lx.VEL]), float(x[Lx.VEL + 1]), float(x[Lx.VEL + 2]),
+                float(x[Lx.LVEL]), float(x[Lx.LVEL + 1]), float(x[Lx.LVEL + 2]))
+
     def copy(self) -> "State":
         return State(self.t, self._x.copy())
 
