@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 
 from autopilot import config as cfgmod
+from autopilot import fastloop
 from autopilot.control.common import Frame
 from autopilot.control.sensors import SensorConfig, Sensors
 from autopilot.control.switching import SwitchingController
@@ -22,7 +24,19 @@ from physics.site import Site
 
 
 class VehicleLoop(Harness):
-    """The harness plus what a vehicle needs: motors off / idle ticks and truth outputs."""
+    """The harness plus what a vehicle needs: motors off / idle ticks, several ticks in one fused call
+    (:meth:`run_ticks`) and truth outputs."""
+
+    #: False: :meth:`run_ticks` declines, the vehicle ticks one by one (the reference path; also
+    #: ``SLUNG_SITL_FUSED=0`` in the environment)
+    fused = os.environ.get("SLUNG_SITL_FUSED", "1") != "0"
+
+    def run_ticks(self, k: int, **vehicle) -> bool:
+        """``k`` control ticks in one numba call (:func:`autopilot.fastloop.run_ticks`; ``vehicle``:
+        what :meth:`Vehicle._control_tick` reads); False if not covered (nothing done)."""
+        if not self.fused or type(self).tick is not VehicleLoop.tick or "tick" in self.__dict__:
+            return False
+        return fastloop.run_ticks(self, k, **vehicle)
 
     def tick(self, setpoint, volts: float | None = None) -> None:  # type: ignore[override]
         if setpoint is not None:

@@ -104,11 +104,13 @@ class Vehicle:
     def advance(self, dt_s: float) -> None:
         """Advance simulation time by ``dt_s`` (rounded to whole control ticks)."""
         n = int(round(dt_s * self.loop.control_hz))
-        for _ in range(n):
+        while n > 0:
             if self._ticks % self.nav_div == 0:
                 self._navigate()
-            self._control_tick()
-            self._ticks += 1
+            m = min(n, self.nav_div - self._ticks % self.nav_div)   # ticks up to the next navigation
+            self._control_tick(m)
+            self._ticks += m
+            n -= m
 
     # ------------------------------------------------------------------ helpers
     def _p(self, name: str) -> float:
@@ -153,7 +155,19 @@ class Vehicle:
         return h if 0.0 <= h <= RANGEFINDER_MAX else math.nan
 
     # ------------------------------------------------------------------ the loop
-    def _control_tick(self) -> None:
+    def _control_tick(self, ticks: int = 1) -> None:
+        if ticks > 1:
+            # several ticks without navigation between them: one fused call (autopilot.fastloop) if the
+            # loop covers the situation, else one by one
+            run = getattr(self.loop, "run_ticks", None)
+            if run is None or not run(ticks, armed=self.armed, idle_phase=self.flight.phase == "idle",
+                                      idle_volts=IDLE_VOLTS, shaper=self.shaper,
+                                      speeds=self._speeds() if self.armed else (0.0,) * 4,
+                                      swing=self._swing_gain, yaw=self.flight.yaw,
+                                      yaw_rate=self.flight.yaw_rate, shaper_dt=self.control_dt):
+                for _ in range(ticks):
+                    self._control_tick()
+            return
         motors_on = self.armed
         if not motors_on:
             self.loop.tick(None, 0.0)
