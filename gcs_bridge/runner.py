@@ -98,6 +98,10 @@ class Runner:
         self.adapter = adapter
         self.speedup = parse_speedup(speedup)
         self.dt = control_dt(vehicle)
+        # advance in navigation periods where possible: the vehicle runs all control ticks of a period
+        # in one fused call (autopilot.fastloop)
+        nav = getattr(vehicle, "nav_dt", None)
+        self.chunk_ticks = max(1, int(round(nav / self.dt))) if isinstance(nav, (int, float)) and nav > 0 else 1
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._base_wall = None
@@ -119,8 +123,9 @@ class Runner:
         v = self.vehicle
         if math.isinf(self.speedup):
             deadline = now + SERVICE_PERIOD_S
+            chunk = self.chunk_ticks * self.dt
             while time.monotonic() < deadline:
-                v.advance(self.dt)
+                v.advance(chunk)
             timeout = 0.0
         else:
             target = self._base_sim + (now - self._base_wall) * self.speedup
@@ -128,8 +133,9 @@ class Runner:
             deadline = now + 0.05  # never hold the sockets longer than 50 ms
             done = 0
             while done < n and time.monotonic() < deadline:
-                v.advance(self.dt)
-                done += 1
+                k = min(n - done, self.chunk_ticks)
+                v.advance(k * self.dt)
+                done += k
             lag = target - v.time_s
             if lag > max(LAG_WARN_S, 4 * self.dt):
                 self._warn_lag(now, lag)
