@@ -18,6 +18,8 @@ the configuration, and a loop whose ``tick`` is replaced.
 """
 from __future__ import annotations
 
+import os
+
 import numpy as np
 from numba import njit
 
@@ -30,6 +32,42 @@ from autopilot.navigator import _update as _shaper_update
 from physics import kernel as K
 from physics import layout as Lx
 from physics.plant import Plant, _state
+
+
+
+def _cache_covers_callees() -> None:
+    """numba stamps a cached function with its own source file only, but ``_ticks`` has the kernels
+    of other files compiled into it: its cache entry must go stale when any of them changes too.
+    (Numba-internal locator API; on any mismatch the default locators stay in charge.)"""
+    try:
+        from numba.core import caching as C
+
+        import autopilot.navigator as nav
+        this = os.path.abspath(__file__)
+        deps = [os.path.abspath(m.__file__) for m in (F, K, Lx, nav)]
+
+        class _Stamp:
+            def get_source_stamp(self):
+                out = []
+                for path in [self._py_file, *deps]:
+                    st = os.stat(path)
+                    out.append(C._hash_source_file(path, st.st_mtime, st.st_size))
+                return tuple(out)
+
+            @classmethod
+            def from_function(cls, py_func, py_file):
+                if os.path.abspath(py_file) != this:
+                    return None
+                return super().from_function(py_func, py_file)
+
+        bases = (C.UserProvidedCacheLocator, C.InTreeCacheLocator, C.UserWideCacheLocator)
+        impl = getattr(C, "CacheImpl", None) or C._CacheImpl
+        impl._locator_classes[0:0] = [type("Fastloop" + b.__name__, (_Stamp, b), {}) for b in bases]
+    except Exception:  # pragma: no cover - another numba version
+        pass
+
+
+_cache_covers_callees()
 
 NQ = F.NE + 4        # latency-queue row: the estimate vector E, then the rotor speeds
 STATS = {"fused_calls": 0, "fused_ticks": 0}
