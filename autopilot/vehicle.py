@@ -26,7 +26,7 @@ from physics.geo import LocalFrame
 ARMABLE_MODES = {Mode.GUIDED, Mode.LOITER, Mode.ALT_HOLD, Mode.STABILIZE}
 FORCE_MAGIC = 21196.0
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
-BOOT_READY_S = 1.0        # sim time until the estimator is "converged" and the vehicle armable
+BOOT_READY_S = 0.5        # sim time until the estimator is "converged" and the vehicle armable
 RANGEFINDER_MAX = 20.0
 LOW_BATT_FILTER_S = 5.0
 SEV_EMERGENCY, SEV_ALERT, SEV_CRITICAL, SEV_ERROR, SEV_WARNING, SEV_NOTICE, SEV_INFO = 0, 1, 2, 3, 4, 5, 6
