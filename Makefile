@@ -15,6 +15,7 @@ $(STAMP): pyproject.toml Makefile
 	$(PY) -m pip install --quiet -e '.[test]'
 	# MAVProxy lean: its full dependency set pulls ~1 GB of GUI libraries
 	$(PY) -m pip install --quiet --no-deps 'MAVProxy==1.8.75'
+	$(VENV)/bin/slung-sitl warmup
 	touch $(STAMP)
 
 run: $(STAMP)

@@ -17,6 +17,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("bench", "slung_sitl.bench", "measure speed (plant, controller, stack, demo)"),
     ("params", "slung_sitl.params_cmd", "list the parameter table (or write it as Markdown)"),
     ("plant-demo", "physics.demo", "hover trim then a load swing, printing plant state"),
+    ("warmup", "slung_sitl.warmup", "compile the numerical kernels once (make does it after installing)"),
 ]
 
 

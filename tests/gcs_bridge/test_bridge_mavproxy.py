@@ -90,8 +90,14 @@ def test_mavproxy_params_modes_takeoff_land_and_waypoints(live, tmp_path, which)
         line = con.expect("Received", timeout=30)          # param download (FTP first, as for ArduPilot)
         assert f"{len(v.params)} parameters (ftp)" in line, line
         assert time.monotonic() - t0 < 20
-        con.send("param show RTL_ALT")
-        con.expect("RTL_ALT")
+        for attempt in range(3):   # MAVProxy may still be busy with a second parameter fetch
+            con.send("param show RTL_ALT")
+            try:
+                con.expect("RTL_ALT", timeout=10)
+                break
+            except AssertionError:
+                if attempt == 2:
+                    raise
         con.send("param set RTL_ALT 1200")
         assert _wait(lambda: v.params["RTL_ALT"] == 1200)
         con.send("mode guided")

@@ -1,0 +1,42 @@
+"""``slung-sitl warmup``: compile (or load from cache) every numba kernel once.
+
+numba compiles a kernel at its first call and caches it in ``__pycache__``; the first flight after an
+install would otherwise stall for several seconds mid-air while that happens. ``make`` runs this once
+after installing, so `make run` and `make test` start with warm caches.
+"""
+from __future__ import annotations
+
+import time
+
+
+def configure(p) -> None:
+    p.add_argument("--quiet", action="store_true")
+
+
+def warm_up() -> float:
+    """Fly a short GUIDED hop with each controller (plant, sensors, controllers, shaper, fused loop)."""
+    from autopilot.interface import Mode
+    from autopilot.sitl import build_vehicle
+    from physics import Environment, Noise, Plant
+
+    t0 = time.perf_counter()
+    for ctrl in ("adrc", "pid"):
+        v = build_vehicle(controller=ctrl)
+        v.advance(0.6)
+        v.set_mode(Mode.GUIDED)
+        v.arm()
+        v.takeoff(1.0)
+        v.advance(1.0)
+        v.telemetry()
+    plant = Plant(environment=Environment(noise=Noise(0.005, 0.1)))   # the per-step path (noise)
+    s, volts = plant.trim_hover()
+    plant.steps(s, volts, 2)
+    plant.outputs(s, volts)
+    return time.perf_counter() - t0
+
+
+def run(args) -> int:
+    dt = warm_up()
+    if not args.quiet:
+        print(f"slung-sitl: numerical kernels ready ({dt:.1f} s)")
+    return 0
