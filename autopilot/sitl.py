@@ -109,9 +109,22 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     psi = math.atan2(math.cos(math.radians(site.home[3])), math.sin(math.radians(site.home[3])))
     state0 = plant.on_ground((0.0, 0.0), yaw=psi,
                              load_offset=(-0.2 * math.cos(psi), -0.2 * math.sin(psi)))
-    loop = VehicleLoop(plant, ctrl, sens, cfg.physics_hz, cfg.control_hz, state=state0)
+    # SCHED_LOOP_RATE (as ArduCopter: read at start) overrides the config's sim.control_hz when it is a
+    # valid rate: an integer divisor of the physics rate and a multiple of the navigation rate
+    control_hz, rate_note = cfg.control_hz, ""
+    rate = int(params["SCHED_LOOP_RATE"])
+    if rate != control_hz:
+        if cfg.physics_hz % rate == 0 and rate % cfg.nav_hz == 0:
+            control_hz = rate
+        else:
+            rate_note = (f"SCHED_LOOP_RATE {rate} Hz ignored: it must divide the physics rate "
+                         f"{cfg.physics_hz} Hz and be a multiple of {cfg.nav_hz} Hz; using {control_hz} Hz")
+    params.set("SCHED_LOOP_RATE", control_hz, persist=False)
+    loop = VehicleLoop(plant, ctrl, sens, cfg.physics_hz, control_hz, state=state0)
     v = SimVehicle(loop, params, site.frame, nav_hz=cfg.nav_hz, plant_params=cfg.plant,
                    water=cfg.environment.water)
+    if rate_note:
+        v._say(rate_note, 4)
     v.site = site
     v.config = cfg
     v.seed = seed

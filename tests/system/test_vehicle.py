@@ -198,3 +198,17 @@ def test_same_seed_same_flight(tmp_path):
     a, b, c = flight(3), flight(3), flight(4)
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)   # the sensor noise differs with the seed
+
+
+def test_loop_rate_parameter_read_at_start(tmp_path):
+    v = build_vehicle(state_dir=tmp_path)
+    assert v.loop.control_hz == 500
+    v.params.set("SCHED_LOOP_RATE", 250)                     # persisted; takes effect at the next start
+    v2 = build_vehicle(state_dir=tmp_path)
+    assert v2.loop.control_hz == 250 and v2.nav_div == 5
+    takeoff(v2, 3.0)                                          # and it flies at that rate
+    assert abs(v2.loop.state.pos[2] - (3.0 + v2.home[2])) < 0.3
+    v2.params.set("SCHED_LOOP_RATE", 300)                     # 1000 / 300 is not whole
+    v3 = build_vehicle(state_dir=tmp_path)
+    assert v3.loop.control_hz == 500 and v3.params["SCHED_LOOP_RATE"] == 500
+    assert any("SCHED_LOOP_RATE 300 Hz ignored" in t for t in texts(v3))
