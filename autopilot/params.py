@@ -54,7 +54,7 @@ def P(name, type_, default, lo, hi, units, desc) -> ParamDef:  # compact table r
 # ArduPilot-named vehicle parameters (those a GCS looks for, and those whose concept we have).
 CORE_PARAMS: list[ParamDef] = [
     P("SYSID_THISMAV", "int", 1, 1, 255, "", "MAVLink system id of this vehicle"),
-    P("SYSID_MYGCS", "int", 255, 1, 255, "", "System id of the ground station whose heartbeat counts for the GCS failsafe"),
+    P("SYSID_MYGCS", "int", 255, 1, 255, "", "Ground station system id (informational: a heartbeat from any GCS keeps the link, so that MAVSDK (245) and QGC/MAVProxy (255) both do)"),
     P("FRAME_CLASS", "int", 1, 0, 15, "", "ArduCopter frame class (1 = quad)"),
     P("FRAME_TYPE", "int", 0, 0, 18, "", "ArduCopter frame type (0 = plus)"),
     P("WPNAV_SPEED", "float", 300, 20, 2000, "cm/s", "Horizontal speed in AUTO/GUIDED legs"),
@@ -69,7 +69,7 @@ CORE_PARAMS: list[ParamDef] = [
     P("RTL_LOIT_TIME", "float", 2000, 0, 60000, "ms", "Time to loiter over home before landing in RTL"),
     P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED)"),
     P("PILOT_TKOFF_ALT", "float", 250, 0, 1000, "cm", "Default take-off altitude"),
-    P("PILOT_SPEED_UP", "float", 150, 50, 500, "cm/s", "Maximum climb rate of the pilot / takeoff"),
+    P("PILOT_SPEED_UP", "float", 150, 50, 500, "cm/s", "Pilot climb rate (informational: no RC; take-off climbs at WPNAV_SPEED_UP)"),
     P("ANGLE_MAX", "float", 3000, 1000, 8000, "cdeg", "Maximum lean angle"),
     P("FS_GCS_ENABLE", "int", 1, 0, 5, "", "GCS failsafe: 0 off, 1 RTL, 2 continue mission in AUTO else RTL, 5 LAND"),
     P("FS_GCS_TIMEOUT", "float", 5, 2, 120, "s", "GCS heartbeat timeout (wall-clock seconds of the GCS)"),
@@ -90,7 +90,7 @@ CORE_PARAMS: list[ParamDef] = [
     P("FENCE_RADIUS", "float", 300, 30, 10000, "m", "Fence circle radius around home"),
     P("FENCE_ACTION", "int", 1, 0, 5, "", "Fence breach action: 0 report, 1 RTL, 2 LAND"),
     P("SWING_DAMP", "float", 1.0, 0, 5, "", "Anti-swing gain: the position target moves with the canister's velocity relative to the quad times this (0 = off)"),
-    P("SIM_SPEEDUP", "float", 1, 0, 1000, "", "Simulation speed-up factor (0 = as fast as possible)"),
+    P("SIM_SPEEDUP", "float", 1, 0, 1000, "", "Simulation speed-up (0 = as fast as possible); starts at --speedup, a PARAM_SET changes it live"),
     # Calibration values QGroundControl checks before calling the vehicle set up (SITL values).
     P("COMPASS_OFS_X", "float", 5, -400, 400, "mGauss", "Compass offset X (SITL calibration value)"),
     P("COMPASS_OFS_Y", "float", 13, -400, 400, "mGauss", "Compass offset Y (SITL calibration value)"),

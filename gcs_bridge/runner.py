@@ -97,6 +97,11 @@ class Runner:
             adapter = Adapter(core, outs=DEFAULT_OUTS if outs is None else outs, tcp_port=tcp_port)
         self.adapter = adapter
         self.speedup = parse_speedup(speedup)
+        # SIM_SPEEDUP mirrors the pace and a PARAM_SET of it changes the pace live (0 = max)
+        params = getattr(vehicle, "params", None)
+        if params is not None and hasattr(params, "on_change") and "SIM_SPEEDUP" in params:
+            params.set("SIM_SPEEDUP", 0.0 if math.isinf(self.speedup) else min(self.speedup, 1000.0), persist=False)
+            params.on_change(self._param_changed)
         self.dt = control_dt(vehicle)
         # advance in navigation periods where possible: the vehicle runs all control ticks of a period
         # in one fused call (autopilot.fastloop)
@@ -109,6 +114,11 @@ class Runner:
         self._last_lag_warn = -math.inf
         self.lag_warnings = 0
         self.error: BaseException | None = None
+
+    def _param_changed(self, name: str, value: float) -> None:
+        if name == "SIM_SPEEDUP":
+            self.speedup = math.inf if value <= 0 else float(value)
+            self._base_wall = None   # re-base the schedule at the next step
 
     # ------------------------------------------------------------------------ loop
     def _rebase(self, wall: float) -> None:

@@ -139,3 +139,16 @@ def test_realtime_pacing(live):
     time.sleep(1.5)
     rate = (r.vehicle.time_s - s0) / (time.monotonic() - t0)
     assert 1.6 < rate < 2.4
+
+
+def test_sim_speedup_parameter_changes_the_pace_live(live):
+    """SIM_SPEEDUP starts at --speedup; a PARAM_SET (here through the store, as the PARAM protocol
+    does) re-paces the running simulation."""
+    r = live(outs=[], speedup=2.0)
+    assert r.vehicle.params["SIM_SPEEDUP"] == 2.0
+    r.vehicle.params.set("SIM_SPEEDUP", 4.0, persist=False)
+    time.sleep(0.3)
+    s0, t0 = r.vehicle.time_s, time.monotonic()
+    time.sleep(1.5)
+    rate = (r.vehicle.time_s - s0) / (time.monotonic() - t0)
+    assert 3.2 < rate < 4.8, rate
