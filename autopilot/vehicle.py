@@ -159,7 +159,7 @@ class Vehicle:
         if ticks > 1:
             # several ticks without navigation between them: one fused call (autopilot.fastloop) if the
             # loop covers the situation, else one by one
-            run = getattr(self.loop, "run_ticks", None)
+            run = getattr(self.loop, "run_ticks", None) if not self._alt_hold_active() else None
             if run is None or not run(ticks, armed=self.armed, idle_phase=self.flight.phase == "idle",
                                       idle_volts=IDLE_VOLTS, shaper=self.shaper,
                                       speeds=self._speeds() if self.armed else (0.0,) * 4,
@@ -176,6 +176,12 @@ class Vehicle:
             self.loop.tick(None, IDLE_VOLTS)
             return
         self.shaper.update(self.control_dt, *self._speeds())
+        if self._alt_hold_active():
+            # ALT_HOLD with centred sticks (no RC): level attitude, altitude held; it drifts with the wind
+            sp = Setpoint(pos=np.array(self.shaper.pos), vel=np.array((0.0, 0.0, float(self.shaper.vel[2]))),
+                          yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate, attitude=(0.0, 0.0))
+            self.loop.tick(sp, None)
+            return
         vel = list(self.shaper.vel)
         k = self._swing_gain
         if k > 0.0 and self.loop.state.taut:
@@ -187,6 +193,9 @@ class Vehicle:
         sp = Setpoint(pos=np.array(self.shaper.pos), vel=np.array(vel),
                       yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate)
         self.loop.tick(sp, None)
+
+    def _alt_hold_active(self) -> bool:
+        return self.mode == Mode.ALT_HOLD and self.armed and self.flight.phase in ("hold", "fly")
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
@@ -512,6 +521,10 @@ class Vehicle:
             if prev == Mode.AUTO and self.executor is not None and self.executor.state == "active":
                 self.executor.pause()
             if not self.landed or self.flight.phase not in ("idle",):
+                if prev == Mode.ALT_HOLD and mode != Mode.ALT_HOLD:
+                    # it drifted in ALT_HOLD: hold where it is now, not where it entered ALT_HOLD
+                    est = self.loop.estimate
+                    self.shaper.reset((est.pos[0], est.pos[1], self.shaper.pos[2]))
                 if mode == Mode.BRAKE:
                     self.shaper.set_goal(self.shaper.pos)
                     self.shaper.vel = [0.0, 0.0, 0.0]

@@ -212,3 +212,33 @@ def test_loop_rate_parameter_read_at_start(tmp_path):
     v3 = build_vehicle(state_dir=tmp_path)
     assert v3.loop.control_hz == 500 and v3.params["SCHED_LOOP_RATE"] == 500
     assert any("SCHED_LOOP_RATE 300 Hz ignored" in t for t in texts(v3))
+
+
+def test_alt_hold_drifts_with_the_wind_loiter_holds(tmp_path):
+    """ALT_HOLD with no RC input keeps the attitude level and the altitude: the chapter-4 wind pushes
+    it away; LOITER holds the position against the same wind."""
+    cfg = tmp_path / "windy.yaml"
+    cfg.write_text("environment:\n  preset: thesis\n")
+
+    def drift(mode):
+        v = build_vehicle(config_path=cfg, controller="adrc")
+        takeoff(v, 4.0)
+        v.advance(3.0)
+        assert v.set_mode(mode).ok
+        p0 = v.loop.state.pos
+        z = []
+        for _ in range(100):
+            v.advance(0.1)
+            z.append(v.loop.state.pos[2])
+        p1 = v.loop.state.pos
+        return float(np.hypot(*(p1 - p0)[:2])), max(abs(np.array(z) - (4.0 + v.home[2]))), v
+
+    d_alt, dz_alt, v = drift(Mode.ALT_HOLD)
+    assert d_alt > 2.0 and dz_alt < 0.3                      # drifted, altitude held
+    assert max(abs(v.loop.state.euler[:2])) < 0.05            # level
+    assert v.set_mode(Mode.LOITER).ok                          # holds where it is now
+    p = v.loop.state.pos
+    v.advance(5.0)
+    assert np.hypot(*(v.loop.state.pos - p)[:2]) < 1.0
+    d_loiter, _, _ = drift(Mode.LOITER)
+    assert d_loiter < 0.3
