@@ -106,6 +106,14 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
     params = base.get("params") or {}
     if not isinstance(params, dict):
         raise ConfigError(f"{src}: 'params' must be a mapping of NAME: value")
+    from autopilot.params import ParamError, ParamStore
+
+    check = ParamStore()
+    for k, v in params.items():
+        try:
+            check.check(str(k), v)
+        except ParamError as e:
+            raise ConfigError(f"{src}: params.{e}") from None
     return SimConfig(site, env, plant, vals["physics_hz"], vals["control_hz"], vals["nav_hz"], vals["seed"],
                      dict(params), src)
 

@@ -49,6 +49,30 @@ def main(argv: list[str] | None = None) -> int:
         return int(args._run(args) or 0)
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # e.g. `slung-sitl params | head`
+        try:
+            sys.stdout.close()
+        except OSError:
+            pass
+        return 0
+    except _user_errors() as e:  # bad input: one clear line, no traceback
+        print(f"slung-sitl {args.command}: {e}", file=sys.stderr)
+        return 2
+
+
+def _user_errors() -> tuple[type, ...]:
+    """Exceptions that mean "your input is wrong" (their messages name the key, value and file)."""
+    from autopilot.params import ParamError
+    from physics.params import PlantConfigError
+
+    errs: list[type] = [PlantConfigError, ParamError]
+    try:
+        from mission.formats import MissionFormatError
+        from mission.plan import PlanError
+        errs += [MissionFormatError, PlanError]
+    except ImportError:  # pragma: no cover
+        pass
+    return tuple(errs)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -69,8 +69,11 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
     ``texts``, ``wall_s``, ``sim_s``, ``report`` (paths). ``params`` are set by PARAM_SET before the
     flight; ``on_text(client, text)`` is called for each STATUSTEXT (tests inject faults there)."""
     from mission.builtin import builtin_mission_items
-    from slung_sitl.groundclient import GroundClient, mavlink
+    from slung_sitl.groundclient import GroundClient, GroundClientError, mavlink
 
+    from autopilot.config import load as load_config
+
+    load_config(config)  # a broken configuration is reported here, before any process starts
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     for old in out_dir.glob("flight-*.json"):
@@ -86,7 +89,16 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
     sim_s = 0.0
     t_flight0 = t_flight1 = None
     try:
-        client.wait_heartbeat(timeout=60)
+        t_hb = time.monotonic()
+        while True:
+            try:
+                client.wait_heartbeat(timeout=1.0)
+                break
+            except GroundClientError:
+                if proc.poll() is not None or time.monotonic() - t_hb > 60:
+                    log = (out_dir / "vehicle.log").read_text(errors="replace").strip().splitlines()
+                    raise GroundClientError("the vehicle never answered"
+                                            + (f": {log[-1]}" if log else "")) from None
         client.start_heartbeat()
         for name, value in (params or {}).items():
             client.set_param(name, value)
@@ -154,8 +166,14 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
 
 
 def run(args) -> int:
-    res = fly_mission(None, args.controller, args.speedup, args.seed, args.config, args.out, args.timeout,
-                      args.quiet)
+    from slung_sitl.groundclient import GroundClientError
+
+    try:
+        res = fly_mission(None, args.controller, args.speedup, args.seed, args.config, args.out, args.timeout,
+                          args.quiet)
+    except (GroundClientError, RuntimeError) as e:
+        print(f"demo FAILED: {e}")
+        return 1
     from slung_sitl.report import markdown
 
     s = res["summary"]

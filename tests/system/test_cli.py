@@ -1,0 +1,33 @@
+"""The console script: every subcommand has --help; bad input gives one clear line and exit 2."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+SLUNG = [sys.executable, "-m", "slung_sitl.cli"]
+
+
+@pytest.mark.parametrize("cmd", ["run", "demo", "plan", "experiments", "bench", "params", "plant-demo", "warmup"])
+def test_help(cmd):
+    r = subprocess.run(SLUNG + [cmd, "--help"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and "usage" in r.stdout
+
+
+@pytest.mark.parametrize("text, expect", [
+    ("broken: [\n", "not valid YAML at line 2"),
+    ("plant:\n  cable:\n    length: -3\n", "'cable.length' = -3 is out of range [0.05, 20] m"),
+    ("plant:\n  cable:\n    lenght: 0.3\n", "unknown key 'cable.lenght'"),
+    ("params:\n  RTL_ALT: 1e9\n", "RTL_ALT: 1e+09 outside [200, 8000] cm"),
+    ("sim:\n  control_hz: 300\n", "must divide sim.physics_hz"),
+])
+@pytest.mark.parametrize("cmd", ["run", "demo"])
+def test_bad_config_is_one_clear_line(tmp_path, text, expect, cmd):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(text)
+    r = subprocess.run(SLUNG + [cmd, "--config", str(cfg)] + (["--duration", "1"] if cmd == "run" else []),
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert expect in r.stderr and str(cfg) in r.stderr
+    assert "Traceback" not in r.stderr
