@@ -80,8 +80,6 @@ class Vehicle:
         self._batt_crt_since: float | None = None
         self._landed_since: float | None = 0.0
         self._armed_at = 0.0
-        self._took_off = False
-        self._last_nav: NavCommand | None = None
         self._tel: Telemetry | None = None
         self._truth = None
         self._max_fill_cache = (None, math.inf)
@@ -212,8 +210,6 @@ class Vehicle:
                 self._landed_since = t
         else:
             self._landed_since = None
-            if self.armed:
-                self._took_off = True
         self._check_failsafes()
         if self.recorder is not None and self.armed:
             self.recorder.sample(self)
@@ -306,7 +302,6 @@ class Vehicle:
         if ex.state not in ("active",):
             return
         cmd = ex.tick(self._nav_state(est, landed, t))
-        self._last_nav = cmd
         self._apply_nav(cmd)
 
     def _apply_nav(self, cmd: NavCommand) -> None:
@@ -460,7 +455,6 @@ class Vehicle:
         self._armed_at = self.time_s
         self.recorder = FlightRecorder()
         self.recorder.sample(self)
-        self._took_off = False
         self.flight = _Flight("idle", self.time_s, yaw=float(self.loop.estimate.euler[2]))
         self.shaper.reset(self.loop.estimate.pos)
         self._events.append(Event("armed"))
@@ -507,12 +501,9 @@ class Vehicle:
         if mode == Mode.STABILIZE:
             # without RC there is no pilot throttle: refuse rather than fall
             return Result.unsupported("STABILIZE needs RC input; not offered (use ALT_HOLD)")
-        if mode == Mode.AUTO:
-            if not self._mission_items or len(self._mission_items) <= 1:
-                self._say("AUTO: no mission", SEV_WARNING)
-                return Result.failed("no mission loaded")
-            if not self.armed or self.landed and self.flight.phase == "idle" and not self.armed:
-                pass
+        if mode == Mode.AUTO and len(self._mission_items) <= 1:
+            self._say("AUTO: no mission", SEV_WARNING)
+            return Result.failed("no mission loaded")
         self.mode = mode
         self._events.append(Event("mode", data={"mode": mode.value}))
         if not self.armed:
@@ -609,8 +600,6 @@ class Vehicle:
     def set_home(self, pos_enu=None) -> Result:
         if pos_enu is None:
             pos_enu = tuple(map(float, self.loop.estimate.pos))
-            if self.landed:
-                pos_enu = (pos_enu[0], pos_enu[1], pos_enu[2])
         if any(not math.isfinite(v) for v in pos_enu):
             return Result.denied("home has NaN values")
         self.home = tuple(map(float, pos_enu))
@@ -652,12 +641,8 @@ class Vehicle:
         if self.executor is None:
             return Result.failed("no mission loaded")
         if self.executor.state == "paused":
-            r = self.executor.resume()
-        else:
-            r = self.executor.start(first)
-        if r.ok and self.armed and self.landed and self.flight.phase == "idle":
-            pass  # the executor's takeoff item lifts off
-        return r
+            return self.executor.resume()
+        return self.executor.start(first)   # on the ground, the mission's take-off item lifts off
 
     def mission_start(self, first: int = 0, last: int = 0) -> Result:
         if self.executor is None:
@@ -666,11 +651,7 @@ class Vehicle:
             return Result.denied("not armed")
         self.mode = Mode.AUTO
         self._events.append(Event("mode", data={"mode": Mode.AUTO.value}))
-        if self.executor.state in ("complete", "paused") or first:
-            r = self.executor.start(first or None)
-        else:
-            r = self.executor.start(None)
-        return r
+        return self.executor.start(first or None)
 
     def set_mission_current(self, seq: int) -> Result:
         if self.executor is None:
