@@ -58,15 +58,6 @@ class VehicleLoop(Harness):
         return self.plant.outputs(self._state, self._volts)
 
 
-def _controller_index(controller) -> int:
-    c = str(controller).lower()
-    if c in ("pid", "0"):
-        return 0
-    if c in ("adrc", "1", "pd-adrc", "pdadrc"):
-        return 1
-    raise ValueError(f"unknown controller {controller!r} (adrc or pid)")
-
-
 class SimVehicle(Vehicle):
     """A :class:`Vehicle` that persists its mission in the state dir."""
 
@@ -102,7 +93,7 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
         params.set(k, v, persist=False)
     params.set("SYSID_THISMAV", sysid, persist=False)
     if controller is not None:
-        params.set("CTRL_TYPE", _controller_index(controller), persist=False)
+        params.set("CTRL_TYPE", SwitchingController._index(controller), persist=False)
     scfg = SensorConfig.from_params(params) if sensors == "realistic" else SensorConfig.ideal()
     sens = Sensors(plant, scfg, rng=rng_sensors)
     ctrl = SwitchingController(Frame.from_plant(cfg.plant), params, initial=int(params["CTRL_TYPE"]))

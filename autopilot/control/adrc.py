@@ -70,16 +70,6 @@ class PDADRC(CascadeBase):
     _bz = _Num("_S", F.S_BZ)
     _uprev = _Vec("_S", F.S_UPREV, 3)
     _uz_prev = _Num("_S", F.S_UZP)
-    _ztgt = _Num("_S", F.S_ZTGT, "o")
-
-    @property
-    def ztgt(self) -> list:
-        """[virtual altitude target or None] (climb-rate mode)."""
-        return [self._ztgt]
-
-    @ztgt.setter
-    def ztgt(self, v) -> None:
-        self._ztgt = v[0]
 
     def _init_channels(self):
         self.eso = [_EsoView(self, k, 1, 1) for k in range(4)]  # phi, theta, psi, Z

@@ -170,6 +170,16 @@ class CascadeBase:
     _xy_keys = ("PID_P_XY", "PID_I_XY", "PID_D_XY", "PID_IMAX_XY")
 
     yaw_tgt = _Num("_S", F.S_YAWT, "o")
+    _ztgt = _Num("_S", F.S_ZTGT, "o")
+
+    @property
+    def ztgt(self) -> list:
+        """[virtual altitude target or None] (climb-rate mode)."""
+        return [self._ztgt]
+
+    @ztgt.setter
+    def ztgt(self, v) -> None:
+        self._ztgt = v[0]
     last_U = _Vec("_S", F.S_LU, 4)          # commanded
     last_Ua = _Vec("_S", F.S_LUA, 4)        # achieved (after mixer / voltage saturation)
     last_volts = _Vec("_S", F.S_LV, 4, "l")

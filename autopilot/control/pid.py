@@ -30,16 +30,6 @@ class CascadePID(CascadeBase):
     sat_att = _Vec("_S", F.S_SATATT, 3, "il")
     sat_z = _Num("_S", F.S_SATZ, "i")
     _m_tot = _Num("_S", F.S_MTOT)
-    _ztgt = _Num("_S", F.S_ZTGT, "o")
-
-    @property
-    def ztgt(self) -> list:
-        """[virtual altitude target or None] (climb-rate mode)."""
-        return [self._ztgt]
-
-    @ztgt.setter
-    def ztgt(self, v) -> None:
-        self._ztgt = v[0]
 
     def _init_channels(self):
         self.loop_z = _LoopView(self._S, self._G, F.S_LZ, F.G_LZ)
