@@ -189,26 +189,8 @@ class MotorModel:
 
 # ---- position loop -------------------------------------------------------------------------------
 
-def attitude_from_force(fx: float, fy: float, fz: float, psi: float, max_tilt: float):
-    """ERRATA §2: U1 = |f|, phi_d = asin((fx s_psi - fy c_psi)/|f|), theta_d = atan2(fx c_psi +
-    fy s_psi, fz), after limiting the tilt of f to ``max_tilt`` (horizontal part scaled; fz >= 0).
-    Returns (U1, phi_d, theta_d)."""
-    if fz < 0.0:
-        fz = 0.0
-    h = math.sqrt(fx * fx + fy * fy)
-    hmax = fz * math.tan(max_tilt)
-    if h > hmax:
-        s = hmax / h if h > 0.0 else 0.0
-        fx *= s
-        fy *= s
-    n = math.sqrt(fx * fx + fy * fy + fz * fz)
-    if n < 1e-9:
-        return 0.0, 0.0, 0.0
-    cp, sp = math.cos(psi), math.sin(psi)
-    arg = (fx * sp - fy * cp) / n
-    phi = math.asin(-1.0 if arg < -1.0 else (1.0 if arg > 1.0 else arg))
-    theta = math.atan2(fx * cp + fy * sp, fz)
-    return n, phi, theta
+# the position loop's force -> attitude map is the controllers' own numba function (one copy)
+from autopilot.control.fast import attitude_from_force  # noqa: E402
 
 
 def limit_tilt(phi: float, theta: float, max_tilt: float):

@@ -233,6 +233,29 @@ def sense_noisy(kin, bias, scale, n, E):
 
 
 @njit(cache=True)
+def attitude_from_force(fx, fy, fz, psi, max_tilt):
+    """ERRATA §2: U1 = |f|, phi_d = asin((fx s_psi - fy c_psi)/|f|), theta_d = atan2(fx c_psi +
+    fy s_psi, fz), after limiting the tilt of f to ``max_tilt`` (horizontal part scaled; fz >= 0).
+    Returns (U1, phi_d, theta_d)."""
+    if fz < 0.0:
+        fz = 0.0
+    h = math.sqrt(fx * fx + fy * fy)
+    hmax = fz * math.tan(max_tilt)
+    if h > hmax:
+        s = hmax / h if h > 0.0 else 0.0
+        fx *= s
+        fy *= s
+    n = math.sqrt(fx * fx + fy * fy + fz * fz)
+    if n < 1e-9:
+        return 0.0, 0.0, 0.0
+    cp, sp = math.cos(psi), math.sin(psi)
+    arg = (fx * sp - fy * cp) / n
+    phi = math.asin(-1.0 if arg < -1.0 else (1.0 if arg > 1.0 else arg))
+    theta = math.atan2(fx * cp + fy * sp, fz)
+    return n, phi, theta
+
+
+@njit(cache=True)
 def update(kind, S, G, E, SP, flags, dt, out):
     """One control step (kind 0 cascade PID, 1 PD-ADRC). See the module doc."""
     x, y, z = E[E_POS], E[E_POS + 1], E[E_POS + 2]
@@ -332,25 +355,7 @@ def update(kind, S, G, E, SP, flags, dt, out):
         uy = _loop(S, G, S_LY, G_LY, y, vy, has_pos, SP[SP_POS + 1], has_vel, SP[SP_VEL + 1],
                    SP[SP_ACC + 1] if has_acc else 0.0, dt, S[S_SATY])
         fx, fy = m_tot * ux, m_tot * uy
-        # attitude_from_force
-        ax, ay, az = fx, fy, fz
-        if az < 0.0:
-            az = 0.0
-        h = math.sqrt(ax * ax + ay * ay)
-        hmax = az * math.tan(max_tilt)
-        if h > hmax:
-            s = hmax / h if h > 0.0 else 0.0
-            ax *= s
-            ay *= s
-        n = math.sqrt(ax * ax + ay * ay + az * az)
-        if n < 1e-9:
-            U1f, phi_d, th_d = 0.0, 0.0, 0.0
-        else:
-            cp, spp = math.cos(psi_d), math.sin(psi_d)
-            arg = (ax * spp - ay * cp) / n
-            U1f = n
-            phi_d = math.asin(-1.0 if arg < -1.0 else (1.0 if arg > 1.0 else arg))
-            th_d = math.atan2(ax * cp + ay * spp, az)
+        U1f, phi_d, th_d = attitude_from_force(fx, fy, fz, psi_d, max_tilt)
         h2 = fx * fx + fy * fy
         tilt_sat = h2 > 0.0 and h2 > (fz * math.tan(max_tilt)) ** 2 * (1 + 1e-9)
         S[S_SATX] = ((1.0 if ux > 0 else -1.0) if tilt_sat else 0.0)
@@ -420,7 +425,6 @@ def update(kind, S, G, E, SP, flags, dt, out):
         S[S_HAS_PEND] = 0.0
 
     # ---- mixer inside what the battery allows, motor inverse, motor model
-    fb = G[G_B]
     res, d, km, eta, gear, ke, jtp = G[G_RES], G[G_D], G[G_KM], G[G_ETA], G[G_GEAR], G[G_KE], G[G_JTP]
     a = res * d / (km * eta * gear)
     bb = ke * gear

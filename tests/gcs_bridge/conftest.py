@@ -94,12 +94,7 @@ def gcs(core, vehicle):
     return MemGcs(core, vehicle)
 
 
-def free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+from slung_sitl.demo import free_udp_port  # noqa: E402,F401  (one helper for the whole suite)
 
 
 def free_tcp_port() -> int:
