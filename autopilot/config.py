@@ -11,11 +11,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from autopilot.params import ParamError, ParamStore
 from physics.environment import Environment, WaterBody
-from physics.params import PlantConfigError, PlantParams, load_yaml_file
+from physics.params import PlantParams
+from physics.schema import ConfigError, parse_yaml, read_yaml_file
 from physics.site import DEFAULT_SITE, Site, WaterBodyGeo
 
-ConfigError = PlantConfigError
 KNOWN = {"site", "environment", "plant", "sim", "params"}
 
 
@@ -63,11 +64,11 @@ def _site(d: Any, src: str) -> Site:
 
 
 def load(path: str | Path | None = None, overrides: dict | None = None) -> SimConfig:
-    base = load_yaml_dict(None)
+    base = dict(parse_yaml(default_text(), "<embedded default>") or {})
     src = "<embedded default>"
     if path is not None:
         src = str(path)
-        user = load_yaml_file(path)
+        user = read_yaml_file(path)
         if user is None:
             user = {}
         if not isinstance(user, dict):
@@ -106,8 +107,6 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
     params = base.get("params") or {}
     if not isinstance(params, dict):
         raise ConfigError(f"{src}: 'params' must be a mapping of NAME: value")
-    from autopilot.params import ParamError, ParamStore
-
     check = ParamStore()
     for k, v in params.items():
         try:
@@ -117,8 +116,3 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
     return SimConfig(site, env, plant, vals["physics_hz"], vals["control_hz"], vals["nav_hz"], vals["seed"],
                      dict(params), src)
 
-
-def load_yaml_dict(_unused) -> dict:
-    import yaml
-
-    return dict(yaml.safe_load(default_text()) or {})

@@ -432,7 +432,7 @@ def run_csv(rec) -> str:
 
 
 def _write(path: Path, text: str) -> None:
-    from autopilot.params import atomic_write_text
+    from mission.fileio import atomic_write_text
 
     atomic_write_text(Path(path), text)
 
@@ -441,7 +441,7 @@ def save_fig(fig, path: Path, dpi: int = 80) -> None:
     """PNG written atomically (temp file in the same folder, then renamed)."""
     import io
 
-    from autopilot.params import atomic_write_bytes
+    from mission.fileio import atomic_write_bytes
 
     buf = io.BytesIO()
     fig.savefig(buf, dpi=dpi, format="png")

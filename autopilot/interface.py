@@ -12,31 +12,10 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Protocol, Sequence
 
-
-class Mode(str, Enum):
-    """Flight modes; the values are ArduCopter's custom_mode numbers (via :data:`MODE_NUMBERS`)."""
-
-    STABILIZE = "STABILIZE"
-    ALT_HOLD = "ALT_HOLD"
-    AUTO = "AUTO"
-    GUIDED = "GUIDED"
-    LOITER = "LOITER"
-    RTL = "RTL"
-    LAND = "LAND"
-    BRAKE = "BRAKE"
+from autopilot.modes import Mode
+from mission.status import Event, Result
 
 
-MODE_NUMBERS: dict[Mode, int] = {
-    Mode.STABILIZE: 0,
-    Mode.ALT_HOLD: 2,
-    Mode.AUTO: 3,
-    Mode.GUIDED: 4,
-    Mode.LOITER: 5,
-    Mode.RTL: 6,
-    Mode.LAND: 9,
-    Mode.BRAKE: 17,
-}
-MODES_BY_NUMBER: dict[int, Mode] = {v: k for k, v in MODE_NUMBERS.items()}
 
 
 class LandedState(str, Enum):
@@ -52,34 +31,6 @@ class SystemStatus(str, Enum):
     CRITICAL = "CRITICAL"  # a failsafe is active
 
 
-@dataclass(frozen=True)
-class Result:
-    """Outcome of a command: ``ok`` or refused with a human-readable ``reason`` (for STATUSTEXT)."""
-
-    ok: bool
-    reason: str = ""
-    # "accepted" | "denied" | "failed" | "unsupported" | "temporarily_rejected" | "in_progress"
-    code: str = "accepted"
-
-    @staticmethod
-    def accepted() -> "Result":
-        return Result(True, "", "accepted")
-
-    @staticmethod
-    def denied(reason: str) -> "Result":
-        return Result(False, reason, "denied")
-
-    @staticmethod
-    def failed(reason: str) -> "Result":
-        return Result(False, reason, "failed")
-
-    @staticmethod
-    def temporarily_rejected(reason: str) -> "Result":
-        return Result(False, reason, "temporarily_rejected")
-
-    @staticmethod
-    def unsupported(reason: str = "unsupported") -> "Result":
-        return Result(False, reason, "unsupported")
 
 
 @dataclass(frozen=True)
@@ -196,18 +147,3 @@ class VehicleAPI(Protocol):
     def drain_events(self) -> list["Event"]:
         """Events since the last call, in order (status texts, mission item reached, ...)."""
         ...
-
-
-@dataclass(frozen=True)
-class Event:
-    """Something the bridge should tell the GCS about.
-
-    kind: "statustext" (severity 0..7 as MAV_SEVERITY, text) | "item_reached" (seq) |
-    "mission_current" (seq) | "mode" | "armed" | "disarmed"
-    """
-
-    kind: str
-    text: str = ""
-    severity: int = 6  # MAV_SEVERITY_INFO
-    seq: int = -1
-    data: dict = field(default_factory=dict)

@@ -6,7 +6,8 @@ Every tunable of the flight controller, the vehicle and the sampling job is a :c
 ``docs/parameters.md`` is generated from the same definitions (``slung-sitl params --markdown``).
 
 Sections are contributed by the modules that own them (``autopilot.control.params``,
-``mission.params``); :func:`all_params` assembles them in a fixed order so that indices are stable.
+``mission.params``, which also defines the row type :class:`mission.params.ParamDef`); :func:`all_params`
+assembles them in a fixed order so that indices are stable.
 
 Values are SI (the ``units`` column says which); ArduPilot names are used where ArduPilot has the
 concept, with ArduPilot's units where a GCS depends on them (e.g. ``RTL_ALT`` in cm).
@@ -15,40 +16,17 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
 
-PARAM_TYPES = ("float", "int")
+from autopilot.control.params import CONTROL_PARAMS
+from mission.fileio import atomic_write_text
+from mission.params import MISSION_PARAMS, P, ParamDef
+from physics.schema import ConfigError
 
 
-@dataclass(frozen=True)
-class ParamDef:
-    name: str
-    type: str  # "float" or "int"
-    default: float
-    min: float
-    max: float
-    units: str
-    description: str
-
-    def __post_init__(self) -> None:
-        if not (1 <= len(self.name) <= 16):
-            raise ValueError(f"parameter name {self.name!r} must have 1..16 characters")
-        if self.type not in PARAM_TYPES:
-            raise ValueError(f"parameter {self.name}: type must be one of {PARAM_TYPES}")
-        if not (self.min <= self.default <= self.max):
-            raise ValueError(f"parameter {self.name}: default {self.default} outside [{self.min}, {self.max}]")
-
-
-class ParamError(ValueError):
+class ParamError(ConfigError):
     """A parameter name or value was refused; the message says which and why."""
-
-
-def P(name, type_, default, lo, hi, units, desc) -> ParamDef:  # compact table rows
-    return ParamDef(name, type_, default, lo, hi, units, desc)
 
 
 # ArduPilot-named vehicle parameters (those a GCS looks for, and those whose concept we have).
@@ -113,17 +91,7 @@ CORE_PARAMS: list[ParamDef] = [
 
 def all_params() -> list[ParamDef]:
     """The whole table in its fixed order (core, controllers, sampling)."""
-    defs = list(CORE_PARAMS)
-    try:
-        from autopilot.control.params import CONTROL_PARAMS
-        defs += CONTROL_PARAMS
-    except ImportError:  # pragma: no cover - section not built yet
-        pass
-    try:
-        from mission.params import MISSION_PARAMS
-        defs += MISSION_PARAMS
-    except ImportError:  # pragma: no cover - section not built yet
-        pass
+    defs = list(CORE_PARAMS) + CONTROL_PARAMS + MISSION_PARAMS
     seen: set[str] = set()
     for d in defs:
         if d.name in seen:
@@ -132,28 +100,6 @@ def all_params() -> list[ParamDef]:
     return defs
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=str(path.parent))
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically."""
-    atomic_write_bytes(path, text.encode("utf-8"))
 
 
 class ParamStore:

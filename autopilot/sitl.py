@@ -16,7 +16,8 @@ from autopilot.control.common import Frame
 from autopilot.control.sensors import SensorConfig, Sensors
 from autopilot.control.switching import SwitchingController
 from autopilot.harness import Harness
-from autopilot.params import ParamStore, atomic_write_text
+from autopilot.params import ParamStore
+from mission.fileio import atomic_write_text
 from autopilot.vehicle import Vehicle
 from mission.items import MissionItem
 from physics import Plant

@@ -13,9 +13,9 @@ from typing import Sequence
 import numpy as np
 
 from autopilot.control.base import Setpoint
-from autopilot.interface import (
-    Event, LandedState, Mode, PositionTarget, Result, SystemStatus, Telemetry,
-)
+from autopilot.modes import Mode
+from autopilot.interface import LandedState, PositionTarget, SystemStatus, Telemetry
+from mission.status import Event, Result, Severity
 from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
 from autopilot.recorder import FlightRecorder
@@ -29,7 +29,6 @@ IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopte
 BOOT_READY_S = 0.5        # sim time until the estimator is "converged" and the vehicle armable
 RANGEFINDER_MAX = 20.0
 LOW_BATT_FILTER_S = 5.0
-SEV_EMERGENCY, SEV_ALERT, SEV_CRITICAL, SEV_ERROR, SEV_WARNING, SEV_NOTICE, SEV_INFO = 0, 1, 2, 3, 4, 5, 6
 
 
 def _wrap(a: float) -> float:
@@ -114,7 +113,7 @@ class Vehicle:
     def _p(self, name: str) -> float:
         return float(self.params[name])
 
-    def _say(self, text: str, severity: int = SEV_INFO) -> None:
+    def _say(self, text: str, severity: int = Severity.INFO) -> None:
         self._events.append(Event("statustext", text=text[:200], severity=severity))
         if self.recorder is not None:
             self.recorder.note(self.time_s, severity, text)
@@ -334,7 +333,7 @@ class Vehicle:
                 self._begin_land(xy)
             return
         if k == "rtl":
-            self._say(f"Mission: RTL ({cmd.reason})" if cmd.reason else "Mission: RTL", SEV_WARNING)
+            self._say(f"Mission: RTL ({cmd.reason})" if cmd.reason else "Mission: RTL", Severity.WARNING)
             self._set_mode(Mode.RTL)
             return
         if k == "disarm":
@@ -367,7 +366,7 @@ class Vehicle:
         if name in self.failsafes:
             return
         self.failsafes.add(name)
-        self._say(text, SEV_CRITICAL)
+        self._say(text, Severity.CRITICAL)
         if not self.armed or self.landed and self.flight.phase == "idle":
             return
         if self.mode == Mode.AUTO and self.executor is not None and self.executor.state == "active":
@@ -407,7 +406,7 @@ class Vehicle:
         if not self._gcs_ok:
             self._gcs_ok = True
             self.failsafes.discard("gcs")
-            self._say("GCS link regained", SEV_NOTICE)
+            self._say("GCS link regained", Severity.NOTICE)
 
     def gcs_link_lost(self) -> None:
         if not self._gcs_ok:
@@ -416,12 +415,12 @@ class Vehicle:
         en = int(self._p("FS_GCS_ENABLE"))
         if en == 0 or not self.armed or (self.landed and self.flight.phase == "idle"):
             self.failsafes.add("gcs")
-            self._say("GCS link lost", SEV_WARNING)
+            self._say("GCS link lost", Severity.WARNING)
             return
         if self.mode == Mode.AUTO and en != 5:
             # in AUTO the sampling job decides (SAMPLE_FS_GCS: continue or RTL), see docs/missions.md
             self.failsafes.add("gcs")
-            self._say("GCS link lost: mission failsafe per SAMPLE_FS_GCS", SEV_WARNING)
+            self._say("GCS link lost: mission failsafe per SAMPLE_FS_GCS", Severity.WARNING)
             return
         self._failsafe("gcs", "GCS failsafe: link lost", "land" if en == 5 else "rtl")
 
@@ -449,7 +448,7 @@ class Vehicle:
             return Result.accepted()
         why = "" if force else self._prearm()
         if why:
-            self._say(why, SEV_CRITICAL)
+            self._say(why, Severity.CRITICAL)
             return Result.failed(why)
         self.armed = True
         self._armed_at = self.time_s
@@ -458,14 +457,14 @@ class Vehicle:
         self.flight = _Flight("idle", self.time_s, yaw=float(self.loop.estimate.euler[2]))
         self.shaper.reset(self.loop.estimate.pos)
         self._events.append(Event("armed"))
-        self._say("Arming motors", SEV_INFO)
+        self._say("Arming motors", Severity.INFO)
         return Result.accepted()
 
     def _disarm(self, why: str) -> None:
         self.armed = False
         self.flight = _Flight("idle", self.time_s)
         self._events.append(Event("disarmed"))
-        self._say(f"Disarming motors ({why})", SEV_INFO)
+        self._say(f"Disarming motors ({why})", Severity.INFO)
         rec = self.recorder
         if rec is not None:
             self._tel = None
@@ -491,7 +490,7 @@ class Vehicle:
         if not self.armed:
             return Result.accepted()
         if not force and not self.landed:
-            self._say("Disarm: vehicle is flying (use force)", SEV_WARNING)
+            self._say("Disarm: vehicle is flying (use force)", Severity.WARNING)
             return Result.denied("vehicle is flying")
         self._disarm("forced" if force and not self.landed else "commanded")
         return Result.accepted()
@@ -502,7 +501,7 @@ class Vehicle:
             # without RC there is no pilot throttle: refuse rather than fall
             return Result.unsupported("STABILIZE needs RC input; not offered (use ALT_HOLD)")
         if mode == Mode.AUTO and len(self._mission_items) <= 1:
-            self._say("AUTO: no mission", SEV_WARNING)
+            self._say("AUTO: no mission", Severity.WARNING)
             return Result.failed("no mission loaded")
         self.mode = mode
         self._events.append(Event("mode", data={"mode": mode.value}))

@@ -46,7 +46,8 @@ class _Sink:
 
 def fly_pattern(runner, vehicle, legs: int = 4, leg_timeout: float = 20.0) -> None:
     """GUIDED, arm, take off to ALT_M, ``legs`` legs of a LEG_M square, land; sim time only."""
-    from autopilot.interface import Mode, PositionTarget
+    from autopilot.modes import Mode
+    from autopilot.interface import PositionTarget
 
     v = vehicle
 

@@ -22,7 +22,9 @@ from collections import OrderedDict
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.interface import MODES_BY_NUMBER, PositionTarget, Result
+from autopilot.modes import MODES_BY_NUMBER
+from autopilot.interface import PositionTarget
+from mission.status import Result
 from gcs_bridge import convert as C
 from gcs_bridge import telemetry as T
 from gcs_bridge.ftp import FtpServer

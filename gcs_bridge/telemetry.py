@@ -9,7 +9,8 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.interface import LandedState, MODE_NUMBERS, SystemStatus, Telemetry
+from autopilot.modes import MODE_NUMBERS
+from autopilot.interface import LandedState, SystemStatus, Telemetry
 from gcs_bridge import convert as C
 
 # ---- HEARTBEAT ------------------------------------------------------------------------------

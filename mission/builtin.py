@@ -26,16 +26,18 @@ def builtin_mission_yaml() -> str:
 
 def builtin_plan(max_fill_ml=None, site=None):
     """The parsed built-in plan (lift margin checked when a lift function is available)."""
-    from mission.plan import load_yaml_text, parse_plan
+    from mission.plan import parse_plan
+    from physics.schema import parse_yaml
 
-    return parse_plan(load_yaml_text(BUILTIN_YAML, "<builtin>"), site=site, max_fill_ml=max_fill_ml)
+    return parse_plan(parse_yaml(BUILTIN_YAML, "<builtin>"), site=site, max_fill_ml=max_fill_ml)
 
 
 def builtin_mission_items(site=None) -> list:
     """Mission items of the built-in plan (item 0 = home). The lift check is left to the vehicle."""
-    from mission.plan import load_yaml_text, parse_plan
+    from mission.plan import parse_plan
+    from physics.schema import parse_yaml
 
-    plan = parse_plan(load_yaml_text(BUILTIN_YAML, "<builtin>"), site=site, check_lift=False)
+    plan = parse_plan(parse_yaml(BUILTIN_YAML, "<builtin>"), site=site, check_lift=False)
     if not plan.ok:  # pragma: no cover - the built-in plan is tested
         raise ValueError("built-in mission invalid: " + "; ".join(plan.errors))
     return plan.items

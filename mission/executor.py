@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
-from autopilot.interface import Event, Result
+from mission.status import Event, Result, Severity
 from mission.items import NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name
 
 Vec3 = tuple[float, float, float]
@@ -42,7 +42,6 @@ SURFACE_TAU_S = 1.0      # s, filter of the water-surface estimate from the rang
 RANGE_LOST_S = 5.0       # s without a rangefinder reading before a dip is abandoned
 MAX_CHAIN = 256          # instantaneous items processed in one tick at most
 
-SEV_CRITICAL, SEV_ERROR, SEV_WARNING, SEV_NOTICE, SEV_INFO = 2, 3, 4, 5, 6
 
 SAMPLE_PHASES = ("approach", "settle", "dip", "fill", "ascend", "abort")
 
@@ -160,22 +159,11 @@ class MissionExecutor:
         self._fs_latched: set[str] = set()
         self._batt_since: dict[str, float | None] = {"battery_low": None, "battery_critical": None}
         self._ground_warned = False
-        self._defaults = None
         self._handover: NavCommand | None = None  # rtl/land given to the vehicle by a failsafe
 
     # -- parameters ----------------------------------------------------------------------------
     def _p(self, name: str) -> float:
-        v = None
-        try:
-            v = self.params.get(name)
-        except AttributeError:
-            pass
-        if v is None:
-            if self._defaults is None:
-                from autopilot.params import all_params
-                self._defaults = {d.name: d.default for d in all_params()}
-            v = self._defaults[name]
-        return float(v)
+        return float(self.params[name])
 
     # -- public control ----------------------------------------------------------------------------
     @property
@@ -207,7 +195,7 @@ class MissionExecutor:
         self._hold_pos = None
         self._handover = None
         self._fs_latched.clear()
-        self._say(f"Mission: started at item {self.current_seq}", SEV_INFO)
+        self._say(f"Mission: started at item {self.current_seq}", Severity.INFO)
         self._events.append(Event("mission_current", seq=self.current_seq))
         return Result.accepted()
 
@@ -229,7 +217,7 @@ class MissionExecutor:
             return Result.denied(f"mission is {self.state}, not active")
         self.state = "paused"
         self._hold_pos = None
-        self._say(f"Mission: paused at item {self.current_seq}", SEV_INFO)
+        self._say(f"Mission: paused at item {self.current_seq}", Severity.INFO)
         return Result.accepted()
 
     def resume(self) -> Result:
@@ -240,7 +228,7 @@ class MissionExecutor:
         self.state = "active"
         self._run = None
         self._handover = None
-        self._say(f"Mission: resumed at item {self.current_seq}", SEV_INFO)
+        self._say(f"Mission: resumed at item {self.current_seq}", Severity.INFO)
         return Result.accepted()
 
     # -- the tick ----------------------------------------------------------------------------------
@@ -270,7 +258,7 @@ class MissionExecutor:
                 return self._handover or self._hold(s)
             if not self._advance(s):
                 return self.tick_complete(s)
-        self._say("Mission: too many items without navigation in a row; holding", SEV_ERROR)
+        self._say("Mission: too many items without navigation in a row; holding", Severity.ERROR)
         self.pause()
         return self._hold(s)
 
@@ -284,7 +272,7 @@ class MissionExecutor:
         return self._hold(s)
 
     # -- helpers -----------------------------------------------------------------------------------
-    def _say(self, text: str, severity: int = SEV_INFO, **data) -> None:
+    def _say(self, text: str, severity: int = Severity.INFO, **data) -> None:
         self._events.append(Event("statustext", text=text[:250], severity=severity, seq=self.current_seq, data=data))
 
     def _hold(self, s: NavState) -> NavCommand:
@@ -320,7 +308,7 @@ class MissionExecutor:
             return float(it.param2)
         return self._p("WPNAV_RADIUS") / 100.0
 
-    def _set_phase(self, s: NavState, phase: str, text: str = "", severity: int = SEV_INFO) -> None:
+    def _set_phase(self, s: NavState, phase: str, text: str = "", severity: int = Severity.INFO) -> None:
         r = self._run
         r.phase, r.t_phase = phase, s.time_s
         it = self.items[r.seq]
@@ -342,7 +330,7 @@ class MissionExecutor:
         if nxt >= len(self.items):
             self.state = "complete"
             self._hold_pos = None
-            self._say("Mission: complete", SEV_INFO)
+            self._say("Mission: complete", Severity.INFO)
             return False
         self.current_seq = nxt
         self._events.append(Event("mission_current", seq=nxt))
@@ -360,7 +348,7 @@ class MissionExecutor:
             self._fs_latched.add("gcs")
             if int(self._p("SAMPLE_FS_GCS")) == 1:
                 return self._fs_action(2, "gcs", "GCS link lost", over_water)
-            self._say("Failsafe: GCS link lost: continuing the mission (SAMPLE_FS_GCS 0)", SEV_WARNING,
+            self._say("Failsafe: GCS link lost: continuing the mission (SAMPLE_FS_GCS 0)", Severity.WARNING,
                       failsafe="gcs")
         # battery (critical first: it may escalate a low-battery RTL to LAND)
         timer = self._p("MIS_BATT_TIMER")
@@ -393,13 +381,13 @@ class MissionExecutor:
     def _fs_action(self, action: int, name: str, what: str, over_water: bool) -> NavCommand | None:
         """action: 0 report only, 1 LAND, else RTL (ArduPilot's BATT_FS_*_ACT numbering)."""
         if action == 0:
-            self._say(f"Failsafe: {what}: reported only", SEV_WARNING, failsafe=name)
+            self._say(f"Failsafe: {what}: reported only", Severity.WARNING, failsafe=name)
             return None
         kind = "land" if action == 1 else "rtl"
         note = ""
         if kind == "land" and over_water:
             kind, note = "rtl", " (over water: RTL instead of LAND)"
-        self._say(f"Failsafe: {what}: {kind.upper()}{note}", SEV_CRITICAL, failsafe=name)
+        self._say(f"Failsafe: {what}: {kind.upper()}{note}", Severity.CRITICAL, failsafe=name)
         self.state = "paused"
         self._hold_pos = None
         self._handover = NavCommand(kind, reason=what + note, failsafe=name)
@@ -411,7 +399,7 @@ class MissionExecutor:
         it = self.items[r.seq]
         cmd = int(it.command)
         if cmd in NAV_COMMANDS:
-            self._say(f"Mission: item {r.seq} {command_name(cmd)}", SEV_INFO)
+            self._say(f"Mission: item {r.seq} {command_name(cmd)}", Severity.INFO)
         if cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM):
             r.target = (*self._item_xy(it, s), self._item_z(it, s))
         elif cmd == Cmd.NAV_TAKEOFF:
@@ -444,7 +432,7 @@ class MissionExecutor:
             if not self._ground_warned:
                 self._ground_warned = True
                 self._say(f"Mission: on the ground and item {r.seq} ({command_name(cmd)}) is not a TAKEOFF",
-                          SEV_WARNING)
+                          Severity.WARNING)
             return NavCommand("idle", reason="on the ground: a TAKEOFF item must come first")
         self._ground_warned = False
 
@@ -482,7 +470,7 @@ class MissionExecutor:
         if cmd == Cmd.SAMPLE:
             return self._step_sample(s, dt, it)
         # validate_items refuses everything else; an unvalidated list gets a loud skip
-        self._say(f"Mission: item {r.seq} {command_name(cmd)} not supported: skipped", SEV_ERROR)
+        self._say(f"Mission: item {r.seq} {command_name(cmd)} not supported: skipped", Severity.ERROR)
         return None
 
     def _step_land(self, s: NavState, it: MissionItem) -> NavCommand | None:
@@ -526,7 +514,7 @@ class MissionExecutor:
             return
         if v > 0:
             setattr(self, attr, v)
-            self._say(f"Mission: {('speed', 'speed', 'climb speed', 'descent speed')[kind]} {v:g} m/s", SEV_INFO)
+            self._say(f"Mission: {('speed', 'speed', 'climb speed', 'descent speed')[kind]} {v:g} m/s", Severity.INFO)
         elif v == -2:
             setattr(self, attr, None)
 
@@ -539,7 +527,7 @@ class MissionExecutor:
             self._jumps[seq] = left
             self._next_seq = int(it.param1)
             rep = "forever" if left == -1 else f"{left} more"
-            self._say(f"Mission: jump to item {int(it.param1)} ({rep})", SEV_INFO)
+            self._say(f"Mission: jump to item {int(it.param1)} ({rep})", Severity.INFO)
         else:
             self._jumps[seq] = left
 
@@ -560,7 +548,7 @@ class MissionExecutor:
             return math.inf
         return liftable * (1.0 - self._p("SAMPLE_LIFT_MARG") / 100.0)
 
-    def _abort(self, s: NavState, outcome: str, text: str, severity: int = SEV_WARNING, after: str = "") -> None:
+    def _abort(self, s: NavState, outcome: str, text: str, severity: int = Severity.WARNING, after: str = "") -> None:
         r = self._run
         r.outcome, r.outcome_text, r.after = outcome, text, after
         self._set_phase(s, "abort", text, severity)
@@ -591,7 +579,7 @@ class MissionExecutor:
                     act = int(self._p("SAMPLE_SNAG_ACT"))
                     self._abort(s, "snag", f"cable tension {s.cable_tension:.1f} N > SAMPLE_TENS_MAX "
                                            f"{self._p('SAMPLE_TENS_MAX'):g} N (snag): dip aborted, climbing"
-                                           + (", then RTL" if act == 1 else ""), SEV_CRITICAL,
+                                           + (", then RTL" if act == 1 else ""), Severity.CRITICAL,
                                 after="rtl" if act == 1 else "")
             else:
                 r.snag_since = None
@@ -651,7 +639,7 @@ class MissionExecutor:
                 if not inside and not r.drift_warned:
                     r.drift_warned = True
                     self._say(f"SAMPLE {r.seq}: drifted {_hdist(s.pos_enu, r.target):.1f} m from the sample "
-                              f"point (hold radius {r.radius:g} m)", SEV_WARNING, sample_phase="fill")
+                              f"point (hold radius {r.radius:g} m)", Severity.WARNING, sample_phase="fill")
             if r.phase in ("dip", "fill"):
                 return self._pos_cmd("position", self._sample_target(s), speed_down=dip_v, speed_up=dip_v)
 
@@ -661,7 +649,7 @@ class MissionExecutor:
                 liftable = s.max_liftable_fill_ml
                 if liftable is not None and math.isfinite(liftable) and s.fill_ml > liftable:
                     self._say(f"SAMPLE {r.seq}: fill {s.fill_ml:.0f} mL exceeds the {liftable:.0f} mL liftable "
-                              f"at {s.battery_voltage:.1f} V: climbing anyway", SEV_CRITICAL,
+                              f"at {s.battery_voltage:.1f} V: climbing anyway", Severity.CRITICAL,
                               sample_phase=r.phase)
             if s.pos_enu[2] >= r.transit_z - ALT_TOL_M:
                 return self._finish_sample(s)
@@ -682,7 +670,7 @@ class MissionExecutor:
         if r.volume > limit:
             self._say(f"SAMPLE {r.seq}: target {r.volume:g} mL reduced to {limit:.0f} mL (the vehicle can lift "
                       f"{s.max_liftable_fill_ml:.0f} mL at {s.battery_voltage:.1f} V, "
-                      f"{self._p('SAMPLE_LIFT_MARG'):g}% reserve)", SEV_WARNING, sample_phase="settle")
+                      f"{self._p('SAMPLE_LIFT_MARG'):g}% reserve)", Severity.WARNING, sample_phase="settle")
             r.volume = float(math.floor(limit))
         if r.surface_z is None:
             if s.time_s - r.t_phase > RANGE_LOST_S:
@@ -714,7 +702,7 @@ class MissionExecutor:
         else:
             return None
         self._set_phase(s, "ascend", r.outcome_text + ", climbing to transit altitude",
-                        SEV_INFO if r.outcome == "filled" else SEV_WARNING)
+                        Severity.INFO if r.outcome == "filled" else Severity.WARNING)
         return r.outcome
 
     def _finish_sample(self, s: NavState) -> NavCommand | None:
@@ -722,10 +710,10 @@ class MissionExecutor:
         res = SampleResult(r.seq, float(s.fill_ml), float(r.volume), r.outcome or "filled", r.outcome_text)
         self.samples.append(res)
         self._say(f"SAMPLE {r.seq}: done, {s.fill_ml:.0f} mL ({res.outcome})",
-                  SEV_INFO if res.outcome in ("filled",) else SEV_NOTICE, sample_phase="done",
+                  Severity.INFO if res.outcome in ("filled",) else Severity.NOTICE, sample_phase="done",
                   outcome=res.outcome, fill_ml=float(s.fill_ml))
         if r.after == "rtl":
-            self._say(f"SAMPLE {r.seq}: RTL after the snag (SAMPLE_SNAG_ACT 1)", SEV_CRITICAL, failsafe="snag")
+            self._say(f"SAMPLE {r.seq}: RTL after the snag (SAMPLE_SNAG_ACT 1)", Severity.CRITICAL, failsafe="snag")
             self._handover = NavCommand("rtl", reason="snag: dip aborted", failsafe="snag")
             if self._advance(s):
                 self.state = "paused"

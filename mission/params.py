@@ -9,7 +9,23 @@ so an immersion depth ``d`` of the canister's centre needs the quad about ``0.30
 """
 from __future__ import annotations
 
-from autopilot.params import P, ParamDef
+from dataclasses import dataclass
+
+from physics.schema import Field
+
+
+@dataclass(frozen=True)
+class ParamDef(Field):
+    """One row of the parameter table (``autopilot.params`` assembles it): a :class:`Field` whose name
+    fits MAVLink's 16-character param_id. Defined here, the lowest layer with parameters."""
+
+    def __post_init__(self) -> None:
+        if not (1 <= len(self.name) <= 16):
+            raise ValueError(f"parameter name {self.name!r} must have 1..16 characters")
+        super().__post_init__()
+
+
+P = ParamDef  # compact table rows
 
 MISSION_PARAMS: list[ParamDef] = [
     P("SAMPLE_VOLUME", "float", 250, 10, 600, "mL", "Default sample volume to fill (SAMPLE item param1 = 0)"),

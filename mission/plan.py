@@ -14,8 +14,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
-import yaml
-
 from mission.formats import Fence
 from mission.geometry import distance_to_polygon_edge, point_in_polygon
 from mission.items import LOAD_CENTRE_M, MIN_TRANSIT_ALT_M, Cmd, Frame, MissionItem
@@ -31,8 +29,6 @@ DEFAULT_FENCE_ALT = 60.0        # FENCE_ALT_MAX default
 WATER_MARGIN_M = 1.0            # besides the hold radius, keep this far from the shore
 
 
-class PlanError(ValueError):
-    """The plan could not be read at all (file, YAML syntax); the message says where."""
 
 
 @dataclass
@@ -84,25 +80,6 @@ def site_water(site) -> list[WaterBody]:
     return [WaterBody(n, list(p), s, b) for n, p, s, b in site.water_enu()]
 
 
-def load_yaml_text(text: str, source: str = "<yaml>") -> Any:
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1} column {mark.column + 1}: " if mark is not None else ""
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise PlanError(f"{source}: {where}invalid YAML ({problem})") from None
-
-
-def load_yaml_file(path) -> Any:
-    from pathlib import Path
-
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise PlanError(f"{p}: cannot read ({e})") from None
-    return load_yaml_text(text, str(p))
 
 
 class _V:

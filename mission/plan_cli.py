@@ -24,14 +24,14 @@ def configure(p) -> None:
 def load_site(path):
     """A :class:`physics.site.Site` from a small YAML file (see docs/missions.md)."""
     from physics.site import Site, WaterBodyGeo
-    from mission.plan import PlanError, load_yaml_file
+    from physics.schema import ConfigError, read_yaml_file
 
-    doc = load_yaml_file(path)
+    doc = read_yaml_file(path)
     if not isinstance(doc, dict):
-        raise PlanError(f"{path}: top level: expected a mapping (name, home, water)")
+        raise ConfigError(f"{path}: top level: expected a mapping (name, home, water)")
     unknown = set(doc) - {"name", "home", "water"}
     if unknown:
-        raise PlanError(f"{path}: {sorted(unknown)[0]}: unknown key (allowed: home, name, water)")
+        raise ConfigError(f"{path}: {sorted(unknown)[0]}: unknown key (allowed: home, name, water)")
     try:
         h = [float(x) for x in doc["home"]]
         if len(h) == 3:
@@ -42,7 +42,7 @@ def load_site(path):
             water.append(WaterBodyGeo(str(w.get("name", f"water[{k}]")), poly,
                                       float(w.get("surface_alt_m", h[2])), float(w.get("depth_m", 1.0))))
     except (KeyError, TypeError, ValueError) as e:
-        raise PlanError(f"{path}: home: [lat, lon, alt] and water: [{{polygon: [[lat, lon], ...], "
+        raise ConfigError(f"{path}: home: [lat, lon, alt] and water: [{{polygon: [[lat, lon], ...], "
                         f"surface_alt_m, depth_m}}] expected ({e!r})") from None
     return Site(str(doc.get("name", path)), tuple(h[:4]), tuple(water))
 
@@ -70,7 +70,8 @@ def describe(items) -> list[str]:
 def run(args) -> int:
     from mission.builtin import builtin_mission_yaml
     from mission.formats import Fence, MissionFormatError, read_mission_file, sniff, write_mission_file
-    from mission.plan import PlanError, check_items_over_water, load_yaml_text, parse_plan
+    from mission.plan import check_items_over_water, parse_plan
+    from physics.schema import ConfigError, parse_yaml
 
     if args.example:
         sys.stdout.write(builtin_mission_yaml())
@@ -84,12 +85,12 @@ def run(args) -> int:
             with open(args.file, encoding="utf-8") as f:
                 text = f.read()
         except (OSError, UnicodeDecodeError) as e:
-            raise PlanError(f"{args.file}: cannot read ({e.strerror if isinstance(e, OSError) else e})") from None
+            raise ConfigError(f"{args.file}: cannot read ({e.strerror if isinstance(e, OSError) else e})") from None
         kind = sniff(text)
         warnings: list[str] = []
         fence, speed = Fence(), 3.0
         if kind == "yaml":
-            doc = load_yaml_text(text, args.file)
+            doc = parse_yaml(text, args.file)
             if args.battery_v is not None and isinstance(doc, dict):
                 doc = dict(doc, battery_v=args.battery_v)
             plan = parse_plan(doc, site=site)
@@ -100,7 +101,7 @@ def run(args) -> int:
             items, fence = mf.items, mf.fence
             speed = mf.cruise_speed or 3.0
             errors = check_items_over_water(items, site=site, battery_v=args.battery_v or 11.5)
-    except (PlanError, MissionFormatError) as e:
+    except ConfigError as e:
         print(f"plan: {e}", file=sys.stderr)
         return 2
     for w in warnings:

@@ -14,6 +14,8 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
+from mission.params import MISSION_PARAMS
+from mission.status import Result
 from mission.items import (MIN_TRANSIT_ALT_M, NAV_COMMANDS, POSITION_FRAMES, RELATIVE_FRAMES, Cmd,
                            MissionItem, command_name)
 
@@ -49,8 +51,6 @@ class ItemError:
 
 
 def _sample_bounds() -> dict[str, tuple[str, float, float, str]]:
-    from mission.params import MISSION_PARAMS
-
     by = {d.name: d for d in MISSION_PARAMS}
     out = {}
     for field, name in (("param1", "SAMPLE_VOLUME"), ("param2", "SAMPLE_DEPTH"),
@@ -191,8 +191,6 @@ def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | No
     """A :class:`autopilot.interface.Result` for ``VehicleAPI.check_mission``: accepted, or refused with
     the first problem as the reason (code ``"unsupported"`` for an unknown command or frame, else
     ``"denied"``)."""
-    from autopilot.interface import Result
-
     errs = mission_errors(items, params, liftable_ml, battery_voltage)
     if not errs:
         return Result.accepted()

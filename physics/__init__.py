@@ -1,8 +1,9 @@
 """The slung-load quadrotor plant (pure dynamics; knows nothing of controllers or MAVLink)."""
 from physics.environment import Environment, FluidLaw, Noise, WaterBody, box_water
-from physics.params import PlantConfigError, PlantParams
+from physics.params import PlantParams
+from physics.schema import ConfigError
 from physics.plant import Outputs, Plant, rotation_matrix
 from physics.state import State
 
-__all__ = ["Environment", "FluidLaw", "Noise", "WaterBody", "box_water", "PlantConfigError",
+__all__ = ["Environment", "FluidLaw", "Noise", "WaterBody", "box_water", "ConfigError",
            "PlantParams", "Outputs", "Plant", "rotation_matrix", "State"]

@@ -15,7 +15,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from physics import layout as Lx
-from physics.params import PlantConfigError
+from physics.schema import ConfigError
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ class Environment:
             return cls(water=tuple(water))
         if name == "thesis":
             return cls(wind=THESIS_WIND, current=THESIS_CURRENT, water=tuple(water))
-        raise PlantConfigError(f"unknown environment preset {name!r} (known: calm, thesis)")
+        raise ConfigError(f"unknown environment preset {name!r} (known: calm, thesis)")
 
     def with_water(self, water: Sequence[WaterBody]) -> "Environment":
         return replace(self, water=tuple(water))
@@ -115,7 +115,7 @@ class Environment:
         known = {"preset", "wind", "current", "noise"}
         for k in data:
             if k not in known:
-                raise PlantConfigError(f"{source}: unknown key 'environment.{k}' (known: {', '.join(sorted(known))})")
+                raise ConfigError(f"{source}: unknown key 'environment.{k}' (known: {', '.join(sorted(known))})")
         env = cls.preset(str(data.get("preset", "calm")), water)
         if "wind" in data:
             env = replace(env, wind=_law(data["wind"], env.wind, f"{source}: environment.wind"))
@@ -124,7 +124,7 @@ class Environment:
         if "noise" in data:
             nd = data["noise"] or {}
             if not isinstance(nd, dict) or set(nd) - {"power", "sample_time"}:
-                raise PlantConfigError(f"{source}: environment.noise takes power and sample_time")
+                raise ConfigError(f"{source}: environment.noise takes power and sample_time")
             power = _num(nd.get("power", 0.0), f"{source}: environment.noise.power", 0.0, 10.0)
             ts = _num(nd.get("sample_time", 0.1), f"{source}: environment.noise.sample_time", 1e-4, 10.0)
             env = replace(env, noise=Noise(power, ts))
@@ -133,19 +133,19 @@ class Environment:
 
 def _num(v, where, lo, hi) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise PlantConfigError(f"{where} must be a number, got {v!r}")
+        raise ConfigError(f"{where} must be a number, got {v!r}")
     if not (lo <= float(v) <= hi):
-        raise PlantConfigError(f"{where} = {v!r} is out of range [{lo:g}, {hi:g}]")
+        raise ConfigError(f"{where} = {v!r} is out of range [{lo:g}, {hi:g}]")
     return float(v)
 
 
 def _law(d, base: FluidLaw, where: str) -> FluidLaw:
     if not isinstance(d, dict):
-        raise PlantConfigError(f"{where} must be a mapping")
+        raise ConfigError(f"{where} must be a mapping")
     allowed = {"speed", "speed_sines", "azimuth_deg", "azimuth_sines", "polar_deg", "t_on"}
     for k in d:
         if k not in allowed:
-            raise PlantConfigError(f"{where}: unknown key '{k}' (known: {', '.join(sorted(allowed))})")
+            raise ConfigError(f"{where}: unknown key '{k}' (known: {', '.join(sorted(allowed))})")
     kw: dict[str, Any] = {}
     for k in ("speed", "azimuth_deg", "polar_deg", "t_on"):
         if k in d:
@@ -155,7 +155,7 @@ def _law(d, base: FluidLaw, where: str) -> FluidLaw:
             rows = d[k] or []
             if not isinstance(rows, list) or len(rows) > 3 or any(
                     not isinstance(r, (list, tuple)) or len(r) != 3 for r in rows):
-                raise PlantConfigError(f"{where}.{k} must be a list of at most 3 [amplitude, omega, phase]")
+                raise ConfigError(f"{where}.{k} must be a list of at most 3 [amplitude, omega, phase]")
             kw[k] = tuple(tuple(_num(x, f"{where}.{k}", -1e4, 1e4) for x in r) for r in rows)
     return replace(base, **kw)
 

@@ -16,13 +16,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from physics import layout as Lx
+from physics.schema import ConfigError, read_yaml_file
 
 
-class PlantConfigError(ValueError):
-    """A plant configuration file or value was refused; the message names the key and the file."""
 
 
 # (section, key, default, min, max, units, description, seed reference)
@@ -127,29 +125,29 @@ class PlantParams:
         if data is None:
             return base
         if not isinstance(data, dict):
-            raise PlantConfigError(f"{source}: plant configuration must be a mapping of sections")
+            raise ConfigError(f"{source}: plant configuration must be a mapping of sections")
         changes: dict[str, Any] = {}
         for section, body in data.items():
             if not isinstance(body, dict):
-                raise PlantConfigError(f"{source}: '{section}' must be a mapping of keys to numbers")
+                raise ConfigError(f"{source}: '{section}' must be a mapping of keys to numbers")
             for key, value in body.items():
                 row = _SPEC_BY_KEY.get((section, key))
                 if row is None:
                     known = sorted({s for s, *_ in SPEC})
                     if section not in known:
-                        raise PlantConfigError(f"{source}: unknown section '{section}' (known: {', '.join(known)})")
+                        raise ConfigError(f"{source}: unknown section '{section}' (known: {', '.join(known)})")
                     keys = sorted(k for s, k, *_ in SPEC if s == section)
-                    raise PlantConfigError(f"{source}: unknown key '{section}.{key}' (known: {', '.join(keys)})")
+                    raise ConfigError(f"{source}: unknown key '{section}.{key}' (known: {', '.join(keys)})")
                 _, _, _, lo, hi, units, _ = row
                 if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    raise PlantConfigError(f"{source}: '{section}.{key}' must be a number, got {value!r}")
+                    raise ConfigError(f"{source}: '{section}.{key}' must be a number, got {value!r}")
                 v = float(value)
                 if not math.isfinite(v) or not (lo <= v <= hi):
-                    raise PlantConfigError(
+                    raise ConfigError(
                         f"{source}: '{section}.{key}' = {value!r} is out of range [{lo:g}, {hi:g}] {units}".rstrip())
                 if (section, key) in _INT_KEYS:
                     if v != int(v):
-                        raise PlantConfigError(f"{source}: '{section}.{key}' must be a whole number")
+                        raise ConfigError(f"{source}: '{section}.{key}' must be a whole number")
                     v = int(v)
                 changes[_field_name(section, key)] = v
         return replace(base, **changes)
@@ -157,7 +155,7 @@ class PlantParams:
     @classmethod
     def from_yaml(cls, path: str | Path) -> "PlantParams":
         """Load a YAML file whose top level has the plant sections (or a ``plant:`` section)."""
-        data = load_yaml_file(path)
+        data = read_yaml_file(path)
         if isinstance(data, dict) and "plant" in data:
             data = data["plant"]
         return cls.from_dict(data, source=str(path))
@@ -236,21 +234,6 @@ class PlantParams:
         p[Lx.P_ROTOR_REACTION] = 1.0
         p[Lx.P_GYRO] = 1.0
         return p
-
-
-def load_yaml_file(path: str | Path) -> Any:
-    """Read YAML with errors that name the file (never a bare traceback for bad input)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise PlantConfigError(f"{path}: cannot read ({e.strerror or e})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise PlantConfigError(f"{path}: not valid YAML{where}: {getattr(e, 'problem', e)}") from None
 
 
 def spec_markdown() -> str:

@@ -62,17 +62,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _user_errors() -> tuple[type, ...]:
     """Exceptions that mean "your input is wrong" (their messages name the key, value and file)."""
-    from autopilot.params import ParamError
-    from physics.params import PlantConfigError
+    from physics.schema import ConfigError
 
-    errs: list[type] = [PlantConfigError, ParamError]
-    try:
-        from mission.formats import MissionFormatError
-        from mission.plan import PlanError
-        errs += [MissionFormatError, PlanError]
-    except ImportError:  # pragma: no cover
-        pass
-    return tuple(errs)
+    return (ConfigError,)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,9 +13,10 @@ from typing import Callable, Sequence
 
 from pymavlink import mavutil
 
+from autopilot.modes import MODE_NUMBERS, Mode
+
 mavlink = mavutil.mavlink
 
-COPTER_MODES = {"STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9, "BRAKE": 17}
 
 
 class GroundClientError(RuntimeError):
@@ -109,7 +110,7 @@ class GroundClient:
         raise GroundClientError(f"no COMMAND_ACK for command {cmd}")
 
     def set_mode(self, name: str, timeout: float = 5.0) -> None:
-        num = COPTER_MODES[name]
+        num = MODE_NUMBERS[Mode(name)]
         res = self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, num)
         if res != mavlink.MAV_RESULT_ACCEPTED:
             raise GroundClientError(f"mode {name} refused (result {res})")

@@ -27,7 +27,8 @@ def markdown() -> str:
 
 
 def run(args) -> int:
-    from autopilot.params import all_params, atomic_write_text
+    from autopilot.params import all_params
+    from mission.fileio import atomic_write_text
 
     if args.markdown:
         text = markdown()

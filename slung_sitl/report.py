@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.params import atomic_write_bytes, atomic_write_text
+from mission.fileio import atomic_write_bytes, atomic_write_text
 
 
 def markdown(summary: dict, title: str = "Flight report") -> str:

@@ -15,7 +15,7 @@ def configure(p) -> None:
 
 def warm_up() -> float:
     """Fly a short GUIDED hop with each controller (plant, sensors, controllers, shaper, fused loop)."""
-    from autopilot.interface import Mode
+    from autopilot.modes import Mode
     from autopilot.sitl import build_vehicle
     from physics import Environment, Noise, Plant
 

@@ -9,7 +9,7 @@ The defaults come from ``autopilot/tuning.py`` (docs/control.md, "Tuning").
 """
 from __future__ import annotations
 
-from autopilot.params import ParamDef
+from mission.params import ParamDef
 
 P = ParamDef
 

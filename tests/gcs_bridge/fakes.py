@@ -11,8 +11,9 @@ import math
 import tempfile
 from pathlib import Path
 
-from autopilot.interface import (Event, LandedState, Mode, PositionTarget, Result, SystemStatus,
-                                 Telemetry)
+from autopilot.modes import Mode
+from autopilot.interface import LandedState, PositionTarget, SystemStatus, Telemetry
+from mission.status import Event, Result
 from autopilot.params import ParamStore
 from mission.items import Cmd, MissionItem
 from physics.geo import LocalFrame

@@ -7,7 +7,7 @@ import struct
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.interface import Mode, MODE_NUMBERS
+from autopilot.modes import Mode, MODE_NUMBERS
 from gcs_bridge import core as core_mod
 from gcs_bridge.core import MavlinkCore
 from gcs_bridge.ftp import pack_params

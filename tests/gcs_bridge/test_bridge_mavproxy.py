@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from autopilot.interface import Mode
+from autopilot.modes import Mode
 from conftest import free_udp_port
 
 MAVPROXY = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")

@@ -126,7 +126,7 @@ def test_absurd_count_clear_and_types(gcs, vehicle):
 
 
 def test_set_current_and_progress_events(gcs, vehicle):
-    from autopilot.interface import Event
+    from mission.status import Event
     assert _upload(gcs, _items(gcs, vehicle)).type == mav.MAV_MISSION_ACCEPTED
     gcs.send(gcs.mav.mission_set_current_encode(1, 1, 2))
     mc = gcs.wait_type("MISSION_CURRENT", seq=2)

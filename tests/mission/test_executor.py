@@ -225,7 +225,7 @@ def test_speed_change_applies_to_commands():
     items = mk((Cmd.NAV_TAKEOFF, dict(z=5.0)),
                (Cmd.DO_CHANGE_SPEED, dict(param1=1, param2=1.5)),
                (Cmd.NAV_WAYPOINT, dict(east=15.0, z=5.0)))
-    ex = MissionExecutor(items, {}, FRAME)
+    ex = MissionExecutor(items, ParamStore(), FRAME)
     ex.start()
     s = NavState(0.0, (0.0, 0.0, 5.0))
     cmd = ex.tick(s)
@@ -249,7 +249,7 @@ def test_loiter_unlimited_until_set_current():
     items = mk((Cmd.NAV_TAKEOFF, dict(z=5.0)),
                (Cmd.NAV_LOITER_UNLIM, dict(east=4.0, z=5.0)),
                (Cmd.NAV_LAND, dict()))
-    ex = MissionExecutor(items, {}, FRAME)
+    ex = MissionExecutor(items, ParamStore(), FRAME)
     ex.start()
     toy = Toy()
     toy.run(ex, t_max=60.0)
@@ -261,7 +261,7 @@ def test_loiter_unlimited_until_set_current():
 
 def test_pause_and_resume():
     items = mk((Cmd.NAV_TAKEOFF, dict(z=5.0)), (Cmd.NAV_WAYPOINT, dict(east=30.0, z=5.0)), (Cmd.NAV_LAND, dict()))
-    ex = MissionExecutor(items, {}, FRAME)
+    ex = MissionExecutor(items, ParamStore(), FRAME)
     ex.start()
     toy = Toy()
     toy.run(ex, stop=lambda toy, ex, cmd: toy.pos[0] > 10.0)
@@ -275,16 +275,16 @@ def test_pause_and_resume():
 
 
 def test_not_started_and_empty():
-    ex = MissionExecutor(mk(), {}, FRAME)
+    ex = MissionExecutor(mk(), ParamStore(), FRAME)
     assert ex.state == "none" and not ex.start().ok
-    ex = MissionExecutor(sampling_mission(), {}, FRAME)
+    ex = MissionExecutor(sampling_mission(), ParamStore(), FRAME)
     assert ex.tick(NavState(0.0, (0.0, 0.0, 0.0), landed=True)).kind == "idle"
     assert not ex.set_current(99).ok and not ex.start(first=99).ok
 
 
 def test_on_ground_without_takeoff_refuses_to_fly():
     items = mk((Cmd.NAV_WAYPOINT, dict(east=5.0, z=5.0)))
-    ex = MissionExecutor(items, {}, FRAME)
+    ex = MissionExecutor(items, ParamStore(), FRAME)
     ex.start()
     cmd = ex.tick(NavState(0.0, (0.0, 0.0, 0.0), landed=True))
     assert cmd.kind == "idle" and "TAKEOFF" in cmd.reason

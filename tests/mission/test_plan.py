@@ -9,7 +9,8 @@ import yaml
 from mission.builtin import builtin_mission_items, builtin_mission_yaml, builtin_plan
 from mission.formats import read_mission_file, read_wpl, write_wpl
 from mission.items import Cmd
-from mission.plan import PlanError, load_yaml_text, parse_plan
+from mission.plan import parse_plan
+from physics.schema import ConfigError, parse_yaml
 from mission.plan_cli import run as plan_run
 from slung_sitl.cli import main as cli_main
 
@@ -140,8 +141,8 @@ def test_land_return_variant():
 
 
 def test_broken_yaml_clear_error():
-    with pytest.raises(PlanError, match=r"m.yaml: line 3 column 1: invalid YAML"):
-        load_yaml_text("samples:\n  - a: [1\n", "m.yaml")
+    with pytest.raises(ConfigError, match=r"m.yaml: not valid YAML at line 3, column 1"):
+        parse_yaml("samples:\n  - a: [1\n", "m.yaml")
     assert parse_plan([1, 2], max_fill_ml=LIFT).errors[0].startswith("top level:")
     assert errs({"transit_alt_m": 8}) == ["samples: expected a non-empty list of sample points"]
 
@@ -175,7 +176,7 @@ def test_cli_errors_no_traceback(tmp_path, capsys, lift):
     bad.write_text("samples: [\n  - {east_m: -45\n")
     assert cli_main(["plan", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "invalid YAML" in err and "Traceback" not in err and "line" in err
+    assert "not valid YAML" in err and "Traceback" not in err and "line" in err
     dry = tmp_path / "dry.yaml"
     d = base()
     d["samples"][0]["east_m"] = 20

@@ -3,7 +3,7 @@ import re
 
 import pytest
 
-from physics import PlantConfigError, PlantParams
+from physics import ConfigError, PlantParams
 from physics.params import SPEC, spec_markdown
 
 
@@ -25,7 +25,7 @@ def test_yaml_overrides_and_plant_section(tmp_path):
 
 def test_unknown_key_names_key_and_file(tmp_path):
     f = _write(tmp_path, "cable:\n  lenght: 0.5\n")
-    with pytest.raises(PlantConfigError) as e:
+    with pytest.raises(ConfigError) as e:
         PlantParams.from_yaml(f)
     msg = str(e.value)
     assert str(f) in msg and "cable.lenght" in msg and "length" in msg  # lists the known keys
@@ -33,13 +33,13 @@ def test_unknown_key_names_key_and_file(tmp_path):
 
 def test_unknown_section_names_section_and_file(tmp_path):
     f = _write(tmp_path, "cabel:\n  length: 0.5\n")
-    with pytest.raises(PlantConfigError, match=re.escape(str(f)) + ".*cabel"):
+    with pytest.raises(ConfigError, match=re.escape(str(f)) + ".*cabel"):
         PlantParams.from_yaml(f)
 
 
 def test_out_of_range_names_key_value_range_and_file(tmp_path):
     f = _write(tmp_path, "vehicle:\n  mass: 80\n")
-    with pytest.raises(PlantConfigError) as e:
+    with pytest.raises(ConfigError) as e:
         PlantParams.from_yaml(f)
     msg = str(e.value)
     assert str(f) in msg and "vehicle.mass" in msg and "80" in msg and "[0.05, 50]" in msg and "kg" in msg
@@ -47,34 +47,34 @@ def test_out_of_range_names_key_value_range_and_file(tmp_path):
 
 def test_broken_yaml_names_file_and_line(tmp_path):
     f = _write(tmp_path, "vehicle:\n  mass: 1.0\n  ixx: [1, 2\ncable:\n  length: 0.3\n")
-    with pytest.raises(PlantConfigError) as e:
+    with pytest.raises(ConfigError) as e:
         PlantParams.from_yaml(f)
     msg = str(e.value)
     assert str(f) in msg and re.search(r"line [45]", msg), msg
 
 
 def test_missing_file_named(tmp_path):
-    with pytest.raises(PlantConfigError, match="nope.yaml"):
+    with pytest.raises(ConfigError, match="nope.yaml"):
         PlantParams.from_yaml(tmp_path / "nope.yaml")
 
 
 @pytest.mark.parametrize("value", ["'heavy'", "true", "[1, 2]", ".nan"])
 def test_non_number_refused(tmp_path, value):
     f = _write(tmp_path, f"vehicle:\n  mass: {value}\n")
-    with pytest.raises(PlantConfigError) as e:
+    with pytest.raises(ConfigError) as e:
         PlantParams.from_yaml(f)
     assert str(f) in str(e.value) and "vehicle.mass" in str(e.value)
 
 
 def test_integer_key_refuses_fraction(tmp_path):
     f = _write(tmp_path, "battery:\n  cells: 3.5\n")
-    with pytest.raises(PlantConfigError, match="battery.cells.*whole"):
+    with pytest.raises(ConfigError, match="battery.cells.*whole"):
         PlantParams.from_yaml(f)
 
 
 def test_section_must_be_mapping(tmp_path):
     f = _write(tmp_path, "vehicle: 3\n")
-    with pytest.raises(PlantConfigError, match=re.escape(str(f)) + ".*vehicle"):
+    with pytest.raises(ConfigError, match=re.escape(str(f)) + ".*vehicle"):
         PlantParams.from_yaml(f)
 
 

@@ -31,7 +31,8 @@ STEPS = (0.02, 0.02, 0.006, 0.014, 0.002, 0.018, 0.04, 0.1, 0.012, 0.008)
 
 def _api():
     """The vehicle-building entry points (one place to adapt when they move)."""
-    from autopilot.interface import Mode, PositionTarget
+    from autopilot.modes import Mode
+    from autopilot.interface import PositionTarget
     from autopilot.sitl import build_vehicle
     from mission.builtin import builtin_mission_items
 

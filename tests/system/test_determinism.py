@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from autopilot.interface import Mode, PositionTarget
+from autopilot.modes import Mode
+from autopilot.interface import PositionTarget
 from autopilot.sitl import build_vehicle
 from gcs_bridge.runner import Runner
 from slung_sitl.demo import free_udp_port

@@ -16,7 +16,8 @@ import sys
 import numpy as np
 import pytest
 
-from autopilot.interface import Mode, PositionTarget
+from autopilot.modes import Mode
+from autopilot.interface import PositionTarget
 from autopilot.sitl import build_vehicle
 from mission.builtin import builtin_mission_items
 

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.interface import LandedState, Mode, PositionTarget, SystemStatus
+from autopilot.modes import Mode
+from autopilot.interface import LandedState, PositionTarget, SystemStatus
 from autopilot.sitl import build_vehicle
 from mission.builtin import builtin_mission_items
 from mission.items import Cmd, Frame, MissionItem
