@@ -16,6 +16,7 @@ started / not prepared for this ``dt`` (the first period after arming or a switc
 controller classes that override the methods fused here, a latency queue whose length disagrees with
 the configuration, and a loop whose ``tick`` is replaced.
 """
+# slung-sitl: kernel source
 from __future__ import annotations
 
 import os
@@ -86,7 +87,7 @@ def _ticks(k, armed, idle_phase, idle_volts,
     """``k`` control ticks from the plant state ``x`` (overwritten with the final state) at io[IO_T]
     with the held voltages ``V`` (overwritten). See the module doc; ``Q`` rows q0.. receive each tick's
     estimate, rows < q0 hold the latency queue's."""
-    xb = np.empty(Lx.NX)
+    xb = np.empty(Lx.X.SIZE)
     E = np.empty(F.NE)
     nz = np.empty(13)
     t = io[IO_T]
@@ -103,7 +104,7 @@ def _ticks(k, armed, idle_phase, idle_volts,
     for i in range(k):
         if not armed:
             mode = MODE_OFF
-        elif idle_phase and x[Lx.LANDED] > 0.5:
+        elif idle_phase and x[Lx.X.LANDED] > 0.5:
             mode = MODE_IDLE
         else:
             mode = MODE_FLY
@@ -111,13 +112,13 @@ def _ticks(k, armed, idle_phase, idle_volts,
         if mode == MODE_FLY:
             _shaper_update(sh, sh_dt, v_xy, v_up, v_dn, a_xy, 2.0)
             vx, vy, vz = sh[3], sh[4], sh[5]
-            if swing > 0.0 and x[Lx.TAUT] > 0.5:
-                vx += swing * (x[Lx.LVEL] - x[Lx.VEL])
-                vy += swing * (x[Lx.LVEL + 1] - x[Lx.VEL + 1])
+            if swing > 0.0 and x[Lx.X.TAUT] > 0.5:
+                vx += swing * (x[Lx.X.LVEL] - x[Lx.X.VEL])
+                vy += swing * (x[Lx.X.LVEL + 1] - x[Lx.X.VEL + 1])
         # ---- Sensors.measure(state, volts)
         if not has_vbat or sk % batt_every == 0:
             K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, zero3, dx, aux)
-            vbat = aux[Lx.A_VBUS]
+            vbat = aux[Lx.AUX.VBUS]
             has_vbat = True
         sk += 1
         vb = vbat
@@ -132,7 +133,7 @@ def _ticks(k, armed, idle_phase, idle_volts,
         E[F.E_T] = t
         E[F.E_VBUS] = vb
         if payload:
-            E[F.E_MASS] = m_shell + rho * x[Lx.FILL]
+            E[F.E_MASS] = m_shell + rho * x[Lx.X.FILL]
             E[F.E_HAS_MASS] = 1.0
         else:
             E[F.E_MASS] = 0.0
@@ -141,7 +142,7 @@ def _ticks(k, armed, idle_phase, idle_volts,
         for j in range(F.NE):
             Q[r, j] = E[j]
         for j in range(4):
-            Q[r, F.NE + j] = x[Lx.ROT + j]
+            Q[r, F.NE + j] = x[Lx.X.ROT + j]
         # ---- controller (the estimate the latency queue hands out) or motors off / idle
         if mode == MODE_FLY:
             if lat > 0:
@@ -170,7 +171,7 @@ def _ticks(k, armed, idle_phase, idle_volts,
         # ---- Plant.steps
         K.rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wbot, zero3, xb, aux)
         t = t + n * pdt
-        for j in range(Lx.NX):
+        for j in range(Lx.X.SIZE):
             x[j] = xb[j]
     io[IO_SK] = sk
     io[IO_VBAT] = vbat

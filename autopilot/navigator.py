@@ -5,6 +5,7 @@ The controller tracks ``pos`` with ``vel`` as feed-forward, so legs start and st
 slung canister is not jerked into a large swing. Pure; time is the ``dt`` passed in. The update runs
 at the control rate, so its arithmetic is a small numba function over one flat vector.
 """
+# slung-sitl: kernel source
 from __future__ import annotations
 
 import math

@@ -30,15 +30,17 @@ class FluidLaw:
     t_on: float = 0.0  # s; zero before
 
     def pack(self) -> np.ndarray:
-        v = np.zeros(Lx.LAW_LEN)
-        v[0] = self.t_on
-        v[1] = self.speed
+        v = np.zeros(Lx.LAW.SIZE)
+        v[Lx.LAW.T_ON] = self.t_on
+        v[Lx.LAW.SPEED] = self.speed
         for k, (a, w, ph) in enumerate(self.speed_sines[:3]):
-            v[2 + 3 * k: 5 + 3 * k] = (a, w, ph)
-        v[11] = math.radians(self.azimuth_deg)
+            j = Lx.LAW.SPEED_SINES + 3 * k
+            v[j:j + 3] = (a, w, ph)
+        v[Lx.LAW.AZ] = math.radians(self.azimuth_deg)
         for k, (a, w, ph) in enumerate(self.azimuth_sines[:3]):
-            v[12 + 3 * k: 15 + 3 * k] = (math.radians(a), w, ph)
-        v[21] = math.radians(self.polar_deg)
+            j = Lx.LAW.AZ_SINES + 3 * k
+            v[j:j + 3] = (math.radians(a), w, ph)
+        v[Lx.LAW.POLAR] = math.radians(self.polar_deg)
         return v
 
     def velocity(self, t: float) -> np.ndarray:

@@ -1,60 +1,90 @@
-"""Index layout of the plant's flat state vector and parameter vector (internal to ``physics``).
+"""Index layouts of the flat vectors the numba kernels work on, and the helper that makes them.
 
-Outside ``physics/`` the state is addressed only through :class:`physics.state.State`'s named fields.
+A layout is a named tuple of offsets built by :func:`layout` from ``(name, length)`` pairs, plus ``SIZE``
+(the vector's length). numba reads a module-level named tuple as compile-time constants, so a kernel
+writes ``x[X.VEL + 2]`` and compiles to a fixed index; Python code reads the same names. This module
+holds the plant's layouts (internal to ``physics``: outside it the state is addressed through
+:class:`physics.state.State`'s named fields); ``autopilot.layout`` holds the flight controller's.
 """
-# --- state vector ------------------------------------------------------------------------------
-POS = 0        # quad CM position, ENU world, m (3)
-VEL = 3        # quad CM velocity, m/s (3)
-EUL = 6        # ZYX Euler angles phi, theta, psi, rad (3)
-OMG = 9        # body rates p, q, r (FLU), rad/s (3)
-ROT = 12       # rotor speeds Omega_1..4, rad/s (4)
-LPOS = 16      # load (canister centre) position, m (3)
-LVEL = 19      # load velocity, m/s (3)
-FILL = 22      # water in the canister, m^3
-CHG = 23       # battery charge drawn, C
-NRG = 24       # battery energy drawn, J
-TAUT = 25      # 1 = cable taut (rigid-rod branch), 0 = slack (mode flag, not integrated)
-LANDED = 26    # 1 = quad resting on the ground (mode flag)
-LREST = 27     # 1 = canister stuck by static friction on the ground (mode flag)
-NX = 28
-N_INTEGRATED = 25  # entries 0..24 are integrated; 25.. are mode flags
+# slung-sitl: kernel source
+from __future__ import annotations
+
+from collections import namedtuple
+
+
+def layout(name: str, *fields: tuple[str, int]):
+    """A named tuple ``name`` whose field ``F`` is the offset of ``F`` in a vector made of ``fields``
+    (``(F, length)`` in order) and whose ``SIZE`` is the total length."""
+    names, offsets, i = [], [], 0
+    for field, n in fields:
+        if n < 1:
+            raise ValueError(f"{name}.{field}: length {n} must be >= 1")
+        names.append(field)
+        offsets.append(i)
+        i += n
+    return namedtuple(name, names + ["SIZE"])(*offsets, i)
+
+
+def lengths(lay) -> dict[str, int]:
+    """``{field: length}`` of a layout made by :func:`layout` (for views and tests)."""
+    d = lay._asdict()
+    names = list(d)
+    return {f: d[names[k + 1]] - d[f] for k, f in enumerate(names[:-1])}
+
+
+# --- the plant's state vector -------------------------------------------------------------------
+X = layout(
+    "X",
+    ("POS", 3),      # quad CM position, ENU world, m
+    ("VEL", 3),      # quad CM velocity, m/s
+    ("EUL", 3),      # ZYX Euler angles phi, theta, psi, rad
+    ("OMG", 3),      # body rates p, q, r (FLU), rad/s
+    ("ROT", 4),      # rotor speeds Omega_1..4, rad/s
+    ("LPOS", 3),     # load (canister centre) position, m
+    ("LVEL", 3),     # load velocity, m/s
+    ("FILL", 1),     # water in the canister, m^3
+    ("CHG", 1),      # battery charge drawn, C
+    ("NRG", 1),      # battery energy drawn, J
+    ("TAUT", 1),     # 1 = cable taut (rigid-rod branch), 0 = slack (mode flag, not integrated)
+    ("LANDED", 1),   # 1 = quad resting on the ground (mode flag)
+    ("LREST", 1),    # 1 = canister stuck by static friction on the ground (mode flag)
+)
+N_INTEGRATED = X.TAUT  # entries before the mode flags are integrated
 
 # --- auxiliary outputs of the derivative function ------------------------------------------------
-A_TENSION = 0
-A_U1 = 1
-A_VBUS = 2
-A_IBAT = 3
-A_SUBFRAC = 4
-A_BUOY = 5
-A_SF = 6       # quad specific force in body frame (3): what an accelerometer reads
-A_LIFT = 9     # net upward force on the (landed) quad besides the ground, N
-A_LOADGND = 10  # normal force of the ground on the load, N
-A_LOADFH = 11   # horizontal force on the load besides ground friction, N (magnitude)
-A_SURF = 12     # water surface height under the load (nan if not over water)
-A_GROUND = 13   # ground height under the quad
-A_VM = 14       # applied motor voltages (4)
-A_IMOT = 18     # motor currents (4)
-NAUX = 22
+AUX = layout(
+    "AUX",
+    ("TENSION", 1),  # cable tension, N (negative: the cable would push)
+    ("U1", 1),       # total thrust, N
+    ("VBUS", 1),     # battery terminal voltage, V
+    ("IBAT", 1),     # battery current, A
+    ("SUBFRAC", 1),  # submerged volume fraction of the canister
+    ("BUOY", 1),     # buoyancy, N
+    ("SF", 3),       # quad specific force in body frame: what an accelerometer reads, m/s^2
+    ("LIFT", 1),     # net upward force on the (landed) quad besides the ground, N
+    ("LOADGND", 1),  # normal force of the ground on the load, N
+    ("LOADFH", 1),   # horizontal force on the load besides ground friction, N (magnitude)
+    ("SURF", 1),     # water surface height under the load (nan if not over water), m
+    ("GROUND", 1),   # ground height under the quad, m
+    ("VM", 4),       # applied motor voltages, V
+    ("IMOT", 4),     # motor currents, A
+)
 
-# --- parameter vector --------------------------------------------------------------------------
-_P_NAMES = [
-    "M", "G", "L_ARM", "IXX", "IYY", "IZZ", "B", "D",
-    "KE", "KM", "ETA", "NG", "RM", "JTP",
-    "K_AIR", "RHO_AIR", "CD_LOAD_AIR",
-    "L_CABLE", "R_PEN",
-    "M_SHELL", "R_LOAD", "CD_LOAD", "A_INLET", "CD_INLET", "V_INT",
-    "RHO_W",
-    "CELLS", "CAP_C", "R_INT",
-    "H_LEG", "K_GND", "MU_GND", "GROUND_Z",
-    "HOLD_QUAD", "HOLD_ATT", "ADDED_MASS", "ROTOR_REACTION", "GYRO",
-]
-for _i, _n in enumerate(_P_NAMES):
-    globals()["P_" + _n] = _i
-NP = len(_P_NAMES)
+# --- parameter vector (PlantParams.vector) -------------------------------------------------------
+P = layout(
+    "P",
+    ("M", 1), ("G", 1), ("L_ARM", 1), ("IXX", 1), ("IYY", 1), ("IZZ", 1), ("B", 1), ("D", 1),
+    ("KE", 1), ("KM", 1), ("ETA", 1), ("NG", 1), ("RM", 1), ("JTP", 1),
+    ("K_AIR", 1), ("RHO_AIR", 1), ("CD_LOAD_AIR", 1),
+    ("L_CABLE", 1), ("R_PEN", 1),
+    ("M_SHELL", 1), ("R_LOAD", 1), ("CD_LOAD", 1), ("A_INLET", 1), ("CD_INLET", 1), ("V_INT", 1),
+    ("RHO_W", 1),
+    ("CELLS", 1), ("CAP_C", 1), ("R_INT", 1),
+    ("H_LEG", 1), ("K_GND", 1), ("MU_GND", 1), ("GROUND_Z", 1),
+    ("HOLD_QUAD", 1), ("HOLD_ATT", 1), ("ADDED_MASS", 1), ("ROTOR_REACTION", 1), ("GYRO", 1),
+)
 
-# --- environment vector (two fluid laws: wind then current) -------------------------------------
-# per law: t_on, speed0, (A, w, phase) x3, az0, (A, w, phase) x3, polar
-LAW_LEN = 22
-E_WIND = 0
-E_CUR = LAW_LEN
-NE = 2 * LAW_LEN
+# --- one fluid law (FluidLaw.pack): t_on, speed0, (A, w, phase) x3, az0, (A, w, phase) x3, polar ----
+LAW = layout("LAW", ("T_ON", 1), ("SPEED", 1), ("SPEED_SINES", 9), ("AZ", 1), ("AZ_SINES", 9), ("POLAR", 1))
+# --- environment vector: the wind law, then the current law ----------------------------------------
+ENV = layout("ENV", ("WIND", LAW.SIZE), ("CUR", LAW.SIZE))

@@ -74,14 +74,14 @@ class Plant:
         self.environment = environment
         self.dt = self.params.integration_dt
         self._p = self.params.vector()
-        self._p[Lx.P_HOLD_QUAD] = 1.0 if hold_quad else 0.0
-        self._p[Lx.P_HOLD_ATT] = 1.0 if hold_attitude else 0.0
+        self._p[Lx.P.HOLD_QUAD] = 1.0 if hold_quad else 0.0
+        self._p[Lx.P.HOLD_ATT] = 1.0 if hold_attitude else 0.0
         self._env, self._wpoly, self._wstart, self._wsurf, self._wbot = environment.pack()
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._noise_samples: list[np.ndarray] = []
-        self._aux = np.zeros(Lx.NAUX)
-        self._xout = np.zeros(Lx.NX)
-        self._dx = np.zeros(Lx.NX)
+        self._aux = np.zeros(Lx.AUX.SIZE)
+        self._xout = np.zeros(Lx.X.SIZE)
+        self._dx = np.zeros(Lx.X.SIZE)
         self._env_src = environment          # what self._env was packed from (see outputs)
         self._pen = np.array([0.0, 0.0, -self.params.cable_r_pen])
 
@@ -89,7 +89,7 @@ class Plant:
     def set_option(self, name: str, enabled: bool) -> None:
         """Switch modelling terms: "gyro" (rotor gyroscopic torque), "rotor_reaction" (-J_TP dOmega_r/dt
         yaw reaction), "added_mass". Used by the seed-reference comparison."""
-        idx = {"gyro": Lx.P_GYRO, "rotor_reaction": Lx.P_ROTOR_REACTION, "added_mass": Lx.P_ADDED_MASS}[name]
+        idx = {"gyro": Lx.P.GYRO, "rotor_reaction": Lx.P.ROTOR_REACTION, "added_mass": Lx.P.ADDED_MASS}[name]
         self._p[idx] = (self.params.canister_added_mass if name == "added_mass" else 1.0) if enabled else 0.0
 
     # ---- noise ----------------------------------------------------------------------------------
@@ -105,7 +105,7 @@ class Plant:
     # ---- dynamics -------------------------------------------------------------------------------
     def derivatives(self, t: float, state: State, voltages) -> State:
         """The time derivative of the integrated fields (as a State whose fields are rates)."""
-        dx = np.zeros(Lx.NX)
+        dx = np.zeros(Lx.X.SIZE)
         K.derivatives(float(t), state.as_array(), np.asarray(voltages, dtype=np.float64), self._p,
                       self._env, self._wpoly, self._wstart, self._wsurf, self._wbot, self.noise_at(t),
                       dx, self._aux)
@@ -113,7 +113,7 @@ class Plant:
 
     def step(self, state: State, voltages, dt: float | None = None) -> State:
         dt = self.dt if dt is None else float(dt)
-        xout = np.empty(Lx.NX)
+        xout = np.empty(Lx.X.SIZE)
         K.rk4_step(state.t, state._x, np.asarray(voltages, dtype=np.float64), dt, self._p, self._env,
                    self._wpoly, self._wstart, self._wsurf, self._wbot, self.noise_at(state.t),
                    xout, self._aux)
@@ -127,7 +127,7 @@ class Plant:
             for _ in range(n):
                 state = self.step(state, V, dt)
             return state
-        xout = np.empty(Lx.NX)
+        xout = np.empty(Lx.X.SIZE)
         # (the kernel copies x into xout first and never writes x: the state's own vector is passed)
         K.rk4_steps(state.t, state._x, V, dt, int(n), self._p, self._env, self._wpoly,
                     self._wstart, self._wsurf, self._wbot, _ZERO3, xout, self._aux)
@@ -137,7 +137,7 @@ class Plant:
     def kinematics(self, state: State) -> np.ndarray:
         """A copy of (pos, vel, euler, omega, rotor_speeds) as 16 values: what the sensors step reads
         every control tick (one copy instead of five)."""
-        return state._x[Lx.POS:Lx.ROT + 4].copy()
+        return state._x[Lx.X.POS:Lx.X.ROT + 4].copy()
 
     def battery_voltage(self, state: State, voltages=None) -> float:
         """``outputs(state, voltages).battery_voltage`` without the rest of the outputs."""
@@ -145,7 +145,7 @@ class Plant:
         t = state.t
         K.derivatives(float(t), state._x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
                       self._wbot, self.noise_at(t), self._dx, self._aux)
-        return float(self._aux[Lx.A_VBUS])
+        return float(self._aux[Lx.AUX.VBUS])
 
     # ---- outputs --------------------------------------------------------------------------------
     def outputs(self, state: State, voltages=None) -> Outputs:
@@ -156,37 +156,37 @@ class Plant:
                       self._wbot, self.noise_at(t), self._dx, self._aux)
         a = self._aux.copy()
         xc = x.copy()                        # the vector fields below are views of this private copy
-        pos, load_pos = xc[Lx.POS:Lx.POS + 3], xc[Lx.LPOS:Lx.LPOS + 3]
-        R = rotation_matrix(xc[Lx.EUL], xc[Lx.EUL + 1], xc[Lx.EUL + 2])
+        pos, load_pos = xc[Lx.X.POS:Lx.X.POS + 3], xc[Lx.X.LPOS:Lx.X.LPOS + 3]
+        R = rotation_matrix(xc[Lx.X.EUL], xc[Lx.X.EUL + 1], xc[Lx.X.EUL + 2])
         att = pos + R @ self._pen
         d = load_pos - att
         dist = float(np.linalg.norm(d))
         angle = math.acos(max(-1.0, min(1.0, -d[2] / dist))) if dist > 1e-12 else 0.0
         p = self.params
         cap_c = p.battery_capacity_mah * 3.6
-        fill = float(xc[Lx.FILL])
-        chg = xc[Lx.CHG]
-        taut = bool(xc[Lx.TAUT] > 0.5)
+        fill = float(xc[Lx.X.FILL])
+        chg = xc[Lx.X.CHG]
+        taut = bool(xc[Lx.X.TAUT] > 0.5)
         env = self.environment
         if env is self._env_src:
             wind, cur = np.empty(3), np.empty(3)
-            K.fluid_velocity(self._env, Lx.E_WIND, float(t), wind)
-            K.fluid_velocity(self._env, Lx.E_CUR, float(t), cur)
+            K.fluid_velocity(self._env, Lx.ENV.WIND, float(t), wind)
+            K.fluid_velocity(self._env, Lx.ENV.CUR, float(t), cur)
         else:
             wind, cur = env.wind.velocity(t), env.current.velocity(t)
         o = object.__new__(Outputs)          # (frozen dataclass: fill its fields directly)
         o.__dict__.update(
-            t=t, pos=pos, vel=xc[Lx.VEL:Lx.VEL + 3], euler=xc[Lx.EUL:Lx.EUL + 3], omega=xc[Lx.OMG:Lx.OMG + 3],
-            rotor_speeds=xc[Lx.ROT:Lx.ROT + 4], load_pos=load_pos, load_vel=xc[Lx.LVEL:Lx.LVEL + 3],
-            cable_angle=angle, cable_length=dist, tension=max(0.0, float(a[Lx.A_TENSION])) if taut else 0.0,
-            taut=taut, landed=bool(xc[Lx.LANDED] > 0.5), load_on_ground=bool(a[Lx.A_LOADGND] > 0.0),
-            submerged_fraction=float(a[Lx.A_SUBFRAC]), buoyancy=float(a[Lx.A_BUOY]),
+            t=t, pos=pos, vel=xc[Lx.X.VEL:Lx.X.VEL + 3], euler=xc[Lx.X.EUL:Lx.X.EUL + 3], omega=xc[Lx.X.OMG:Lx.X.OMG + 3],
+            rotor_speeds=xc[Lx.X.ROT:Lx.X.ROT + 4], load_pos=load_pos, load_vel=xc[Lx.X.LVEL:Lx.X.LVEL + 3],
+            cable_angle=angle, cable_length=dist, tension=max(0.0, float(a[Lx.AUX.TENSION])) if taut else 0.0,
+            taut=taut, landed=bool(xc[Lx.X.LANDED] > 0.5), load_on_ground=bool(a[Lx.AUX.LOADGND] > 0.0),
+            submerged_fraction=float(a[Lx.AUX.SUBFRAC]), buoyancy=float(a[Lx.AUX.BUOY]),
             fill_volume=fill, fill_ml=fill * 1e6, load_mass=p.canister_mass + p.water_density * fill,
-            battery_voltage=float(a[Lx.A_VBUS]), battery_current=float(a[Lx.A_IBAT]),
+            battery_voltage=float(a[Lx.AUX.VBUS]), battery_current=float(a[Lx.AUX.IBAT]),
             battery_soc=max(0.0, 1.0 - chg / cap_c), charge_drawn_mah=chg / 3.6,
-            energy_drawn_wh=xc[Lx.NRG] / 3600.0, motor_voltages=a[Lx.A_VM:Lx.A_VM + 4],
-            thrust=float(a[Lx.A_U1]), specific_force=a[Lx.A_SF:Lx.A_SF + 3],
-            water_surface=float(a[Lx.A_SURF]), ground_z=float(a[Lx.A_GROUND]),
+            energy_drawn_wh=xc[Lx.X.NRG] / 3600.0, motor_voltages=a[Lx.AUX.VM:Lx.AUX.VM + 4],
+            thrust=float(a[Lx.AUX.U1]), specific_force=a[Lx.AUX.SF:Lx.AUX.SF + 3],
+            water_surface=float(a[Lx.AUX.SURF]), ground_z=float(a[Lx.AUX.GROUND]),
             wind=wind, current=cur,
         )
         return o

@@ -6,11 +6,11 @@ import numpy as np
 from physics import layout as Lx
 
 _FIELDS = {
-    "pos": (Lx.POS, 3), "vel": (Lx.VEL, 3), "euler": (Lx.EUL, 3), "omega": (Lx.OMG, 3),
-    "rotor_speeds": (Lx.ROT, 4), "load_pos": (Lx.LPOS, 3), "load_vel": (Lx.LVEL, 3),
+    "pos": (Lx.X.POS, 3), "vel": (Lx.X.VEL, 3), "euler": (Lx.X.EUL, 3), "omega": (Lx.X.OMG, 3),
+    "rotor_speeds": (Lx.X.ROT, 4), "load_pos": (Lx.X.LPOS, 3), "load_vel": (Lx.X.LVEL, 3),
 }
-_SCALARS = {"fill_volume": Lx.FILL, "charge_drawn": Lx.CHG, "energy_drawn": Lx.NRG}
-_FLAGS = {"taut": Lx.TAUT, "landed": Lx.LANDED, "load_resting": Lx.LREST}
+_SCALARS = {"fill_volume": Lx.X.FILL, "charge_drawn": Lx.X.CHG, "energy_drawn": Lx.X.NRG}
+_FLAGS = {"taut": Lx.X.TAUT, "landed": Lx.X.LANDED, "load_resting": Lx.X.LREST}
 
 
 class State:
@@ -29,12 +29,12 @@ class State:
     def __init__(self, t: float, x: np.ndarray):
         self.t = float(t)
         self._x = np.asarray(x, dtype=np.float64)
-        if self._x.shape != (Lx.NX,):
-            raise ValueError(f"state vector must have {Lx.NX} entries")
+        if self._x.shape != (Lx.X.SIZE,):
+            raise ValueError(f"state vector must have {Lx.X.SIZE} entries")
 
     @classmethod
     def make(cls, t: float = 0.0, **kw) -> "State":
-        s = cls(t, np.zeros(Lx.NX))
+        s = cls(t, np.zeros(Lx.X.SIZE))
         return s.replace(**kw)
 
     def replace(self, t: float | None = None, **kw) -> "State":
@@ -58,8 +58,8 @@ class State:
     def velocities(self) -> tuple[float, float, float, float, float, float]:
         """(vx, vy, vz) of the quad and of the load as plain floats (cheap: no array copies)."""
         x = self._x
-        return (float(x[Lx.VEL]), float(x[Lx.VEL + 1]), float(x[Lx.VEL + 2]),
-                float(x[Lx.LVEL]), float(x[Lx.LVEL + 1]), float(x[Lx.LVEL + 2]))
+        return (float(x[Lx.X.VEL]), float(x[Lx.X.VEL + 1]), float(x[Lx.X.VEL + 2]),
+                float(x[Lx.X.LVEL]), float(x[Lx.X.LVEL + 1]), float(x[Lx.X.LVEL + 2]))
 
     def copy(self) -> "State":
         return State(self.t, self._x.copy())

@@ -33,8 +33,8 @@ def bench_plant(quick: bool = False) -> dict:
     from physics import kernel as K, layout as Lx
 
     x = state.as_array()
-    dx = np.zeros(Lx.NX)
-    aux = np.zeros(Lx.NAUX)
+    dx = np.zeros(Lx.X.SIZE)
+    aux = np.zeros(Lx.AUX.SIZE)
     args = (plant._p, plant._env, plant._wpoly, plant._wstart, plant._wsurf, plant._wbot, np.zeros(3), dx, aux)
     K.derivatives(0.0, x, volts, *args)
     m = 50000 if quick else 200000

@@ -10,6 +10,7 @@ voltages (4), U1..U4 and (phi_d, theta_d, psi_d).
 
 Compiled once and cached (``cache=True``); a few small helpers, all called from ``update``.
 """
+# slung-sitl: kernel source
 from __future__ import annotations
 
 import math

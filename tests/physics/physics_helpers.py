@@ -19,7 +19,7 @@ def raw_tension(plant: Plant, state: State, volts=np.zeros(4)) -> float:
     from physics import layout as Lx
 
     plant.derivatives(state.t, state, volts)
-    return float(plant._aux[Lx.A_TENSION])
+    return float(plant._aux[Lx.AUX.TENSION])
 
 
 def aux(plant: Plant, state: State, volts=np.zeros(4)) -> np.ndarray:

@@ -70,14 +70,14 @@ def test_constraint_projection_does_not_spoil_energy(free_plant):
     s0 = _tumbling_launch(p)
     E0 = p.energy(s0)
     x = s0.as_array()
-    a = np.zeros(Lx.NAUX)
+    a = np.zeros(Lx.AUX.SIZE)
     nz = np.zeros(3)
     V = np.zeros(4)
     dt = p.dt
     R = np.empty((3, 3))
 
     def f(t, x):
-        dx = np.zeros(Lx.NX)
+        dx = np.zeros(Lx.X.SIZE)
         K.derivatives(t, x, V, p._p, p._env, p._wpoly, p._wstart, p._wsurf, p._wbot, nz, dx, a)
         return dx
 
@@ -92,7 +92,7 @@ def test_constraint_projection_does_not_spoil_energy(free_plant):
         k4 = f(t + dt, xp + dt * k3)
         xp = xp + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         e_before = p.energy(State(t, xp))
-        K.rotation(xp[Lx.EUL], xp[Lx.EUL + 1], xp[Lx.EUL + 2], R)
+        K.rotation(xp[Lx.X.EUL], xp[Lx.X.EUL + 1], xp[Lx.X.EUL + 2], R)
         K._impulse_taut(xp, p._p, R, p._wpoly, p._wstart, p._wsurf)
         worst_proj = max(worst_proj, abs(p.energy(State(t, xp)) - e_before))
         t += dt
