@@ -12,10 +12,10 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.params import ParamError, ParamStore
-from physics.environment import Environment, WaterBody
+from physics.environment import Environment
 from physics.params import PlantParams
 from physics.schema import ConfigError, parse_yaml, read_yaml_file
-from physics.site import DEFAULT_SITE, Site, WaterBodyGeo
+from physics.site import DEFAULT_SITE, Site
 
 KNOWN = {"site", "environment", "plant", "sim", "params"}
 
@@ -40,27 +40,7 @@ def default_text() -> str:
 def _site(d: Any, src: str) -> Site:
     if d in (None, "default"):
         return DEFAULT_SITE
-    if not isinstance(d, dict):
-        raise ConfigError(f"{src}: 'site' must be 'default' or a mapping")
-    unknown = set(d) - {"name", "home", "water"}
-    if unknown:
-        raise ConfigError(f"{src}: unknown key 'site.{sorted(unknown)[0]}' (known: home, name, water)")
-    home = d.get("home", list(DEFAULT_SITE.home))
-    if not isinstance(home, (list, tuple)) or len(home) != 4 or not all(isinstance(v, (int, float)) for v in home):
-        raise ConfigError(f"{src}: 'site.home' must be [lat, lon, alt_m, heading_deg]")
-    if not (-90 <= home[0] <= 90 and -180 <= home[1] <= 180):
-        raise ConfigError(f"{src}: 'site.home' latitude/longitude out of range")
-    water = []
-    for i, w in enumerate(d.get("water", []) or []):
-        where = f"{src}: site.water[{i}]"
-        if not isinstance(w, dict) or "polygon" not in w or "surface_alt" not in w:
-            raise ConfigError(f"{where} needs polygon [[lat, lon], ...] and surface_alt")
-        poly = w["polygon"]
-        if not isinstance(poly, list) or len(poly) < 3:
-            raise ConfigError(f"{where}.polygon needs at least 3 [lat, lon] points")
-        water.append(WaterBodyGeo(str(w.get("name", f"water{i}")), tuple((float(a), float(b)) for a, b in poly),
-                                  float(w["surface_alt"]), float(w.get("depth", 1.0))))
-    return Site(str(d.get("name", "custom site")), tuple(float(v) for v in home), tuple(water))
+    return Site.from_dict(d, src)
 
 
 def load(path: str | Path | None = None, overrides: dict | None = None) -> SimConfig:
@@ -80,8 +60,7 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
     if overrides:
         base.update(overrides)
     site = _site(base.get("site"), src)
-    water = [WaterBody(n, tuple(map(tuple, poly)), s, b) for n, poly, s, b in site.water_enu()]
-    env = Environment.from_dict(base.get("environment"), src, water)
+    env = Environment.from_dict(base.get("environment"), src, site.water_bodies())
     plant = PlantParams.from_dict(base.get("plant"), src)
     sim = base.get("sim") or {}
     if not isinstance(sim, dict):

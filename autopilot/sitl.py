@@ -21,7 +21,6 @@ from mission.fileio import atomic_write_text
 from autopilot.vehicle import Vehicle
 from mission.items import MissionItem
 from physics import Plant
-from physics.site import Site
 
 
 class VehicleLoop(Harness):
@@ -80,10 +79,8 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     cfg = config or cfgmod.load(config_path)
     site = cfg.site
     if home is not None:
-        site = Site(site.name, tuple(float(v) for v in home), site.water)
-        from physics.environment import WaterBody
-        water = [WaterBody(n, tuple(map(tuple, poly)), s, b) for n, poly, s, b in site.water_enu()]
-        cfg = replace(cfg, site=site, environment=cfg.environment.with_water(water))
+        site = site.with_home(home)
+        cfg = replace(cfg, site=site, environment=cfg.environment.with_water(site.water_bodies()))
     seed = cfg.seed if seed is None else int(seed)
     ss = np.random.SeedSequence(seed)
     rng_plant, rng_sensors = (np.random.default_rng(s) for s in ss.spawn(2))

@@ -15,8 +15,14 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from mission.formats import Fence
-from mission.geometry import distance_to_polygon_edge, point_in_polygon
 from mission.items import LOAD_CENTRE_M, MIN_TRANSIT_ALT_M, Cmd, Frame, MissionItem
+from mission.params import MISSION_PARAMS
+from mission.validate import validate_items
+from physics.environment import WaterBody
+from physics.geo import LocalFrame
+from physics.geometry import point_in_polygon
+from physics.lift import max_fill_ml as default_max_fill
+from physics.site import DEFAULT_SITE
 
 TOP_KEYS = {"name", "home", "transit_alt_m", "takeoff_alt_m", "speed_mps", "battery_v", "fence", "water",
             "samples", "return"}
@@ -31,12 +37,6 @@ WATER_MARGIN_M = 1.0            # besides the hold radius, keep this far from th
 
 
 
-@dataclass
-class WaterBody:
-    name: str
-    polygon_enu: list[tuple[float, float]]
-    surface_z: float   # m relative to home ground
-    bottom_z: float
 
 
 @dataclass
@@ -56,29 +56,11 @@ class Plan:
 
 
 def _default_params() -> dict[str, float]:
-    from mission.params import MISSION_PARAMS
-
     return {d.name: d.default for d in MISSION_PARAMS}
 
 
 def _param_def(name: str):
-    from mission.params import MISSION_PARAMS
-
     return next(d for d in MISSION_PARAMS if d.name == name)
-
-
-def default_max_fill_ml() -> Callable[[float], float] | None:
-    """``physics.lift.max_fill_ml`` if it exists (None otherwise)."""
-    try:
-        from physics.lift import max_fill_ml
-    except ImportError:
-        return None
-    return max_fill_ml
-
-
-def site_water(site) -> list[WaterBody]:
-    return [WaterBody(n, list(p), s, b) for n, p, s, b in site.water_enu()]
-
 
 
 
@@ -128,10 +110,7 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
     ``f(voltage) -> mL`` (default ``physics.lift.max_fill_ml``; if neither exists the lift check is
     skipped with a warning). ``params``: SAMPLE_* values (defaults from the table).
     """
-    from physics.geo import LocalFrame
-
-    if site is None:
-        from physics.site import DEFAULT_SITE as site
+    site = site or DEFAULT_SITE
     prm = _default_params()
     prm.update(params or {})
     plan = Plan()
@@ -197,11 +176,10 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
                 surf = v.num(w, "surface_alt_m", p, default=halt, lo=-500, hi=9000, units="m")
                 depth = v.num(w, "depth_m", p, default=1.0, lo=0, hi=11000, units="m", lo_open=True)
                 if poly:
-                    waters.append(WaterBody(str(w.get("name", p)), [frame.to_enu(a, b, halt)[:2] for a, b in poly],
+                    waters.append(WaterBody(str(w.get("name", p)), tuple(frame.to_enu(a, b, halt)[:2] for a, b in poly),
                                             surf - halt, surf - halt - depth))
     else:
-        waters = [WaterBody(w.name, [_shift(frame, site, xy) for xy in w.polygon_enu], w.surface_z, w.bottom_z)
-                  for w in site_water(site)]
+        waters = list(site.water_bodies(frame))
 
     # flight
     transit = v.num(doc, "transit_alt_m", "", lo=MIN_TRANSIT_ALT_M, hi=1000, units="m", required=True)
@@ -220,12 +198,8 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
     # lift limit
     liftable = None
     margin = prm["SAMPLE_LIFT_MARG"]
-    if check_lift:
-        fn = max_fill_ml or default_max_fill_ml()
-        if fn is None:
-            plan.warnings.append("lift margin not checked: physics.lift.max_fill_ml is not available")
-        elif batt is not None:
-            liftable = float(fn(batt))
+    if check_lift and batt is not None:
+        liftable = float((max_fill_ml or default_max_fill)(batt))
 
     # samples
     samples = doc.get("samples")
@@ -278,16 +252,16 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
                                         f"{batt:g} V ({liftable:.0f} mL less the {margin:g}% SAMPLE_LIFT_MARG "
                                         f"reserve)")
         where = f"({e:.1f} m east, {n:.1f} m north of home)"
-        body = next((w for w in waters if point_in_polygon((e, n), w.polygon_enu)), None)
+        body = next((w for w in waters if w.contains(e, n)), None)
         if body is None:
             if waters:
-                near = min(waters, key=lambda w: distance_to_polygon_edge((e, n), w.polygon_enu))
-                d = distance_to_polygon_edge((e, n), near.polygon_enu)
+                near = min(waters, key=lambda w: w.distance_to_shore(e, n))
+                d = near.distance_to_shore(e, n)
                 v.err(p, f"sample point {where} is not over water (nearest: {near.name}, {d:.0f} m away)")
             else:
                 v.err(p, f"sample point {where} is not over water (the site has no water bodies)")
         else:
-            shore = distance_to_polygon_edge((e, n), body.polygon_enu)
+            shore = body.distance_to_shore(e, n)
             need = (rad or 0.0) + WATER_MARGIN_M
             if shore < need:
                 v.err(p, f"sample point {where} is {shore:.1f} m from the shore of {body.name}; keep at "
@@ -297,7 +271,7 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
         if fence_r is not None and math.hypot(e, n) + (rad or 0.0) > fence_r:
             v.err(p, f"sample point {where} is {math.hypot(e, n):.0f} m from home, outside fence.radius_m "
                      f"{fence_r:g} m")
-        if fence_poly and not point_in_polygon((e, n), fence_poly):
+        if fence_poly and not point_in_polygon(e, n, fence_poly):
             v.err(p, f"sample point {where} is outside fence.polygon")
         if len(v.errors) == n_err:  # degE7 resolution, as MISSION_ITEM_INT carries it
             sample_items.append((round(lat, 7), round(lon, 7), vol, depth, tmax, rad))
@@ -325,13 +299,6 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
     return plan
 
 
-def _shift(frame, site, xy):
-    """A site-frame ENU point expressed in ``frame`` (the plan's home may differ from the site's)."""
-    sf = site.frame
-    if (sf.lat0, sf.lon0, sf.alt0) == (frame.lat0, frame.lon0, frame.alt0):
-        return xy
-    lat, lon, _ = sf.to_geodetic(xy[0], xy[1], 0.0)
-    return frame.to_enu(lat, lon, sf.alt0)[:2]
 
 
 def _latlon_list(v: _V, raw, path: str) -> list[tuple[float, float]]:
@@ -356,22 +323,19 @@ def check_items_over_water(items: Sequence[MissionItem], *, site=None, max_fill_
                            battery_v: float = DEFAULT_BATTERY_V, params: dict | None = None) -> list[str]:
     """Plan-level checks of an item list (read from .waypoints/.plan): SAMPLE items over the site's
     water and within the lift limit, on top of :func:`mission.validate.validate_items`."""
-    from mission.validate import validate_items
-
-    if site is None:
-        from physics.site import DEFAULT_SITE as site
+    site = site or DEFAULT_SITE
     prm = _default_params()
     prm.update(params or {})
     errs = validate_items(items, params)
-    waters = site_water(site)
+    waters = site.water_bodies()
     frame = site.frame
-    fn = max_fill_ml or default_max_fill_ml()
-    liftable = float(fn(battery_v)) if fn is not None else None
+    fn = max_fill_ml or default_max_fill
+    liftable = float(fn(battery_v))
     for it in items[1:]:
         if int(it.command) != Cmd.SAMPLE:
             continue
         e, n, _ = frame.to_enu(it.x, it.y, frame.alt0)
-        if not any(point_in_polygon((e, n), w.polygon_enu) for w in waters):
+        if not any(w.contains(e, n) for w in waters):
             errs.append(f"item {it.seq} (SAMPLE): sample point ({e:.1f} m east, {n:.1f} m north of the site's "
                         f"home) is not over water")
         vol = it.param1 if it.param1 > 0 else prm["SAMPLE_VOLUME"]

@@ -22,29 +22,11 @@ def configure(p) -> None:
 
 
 def load_site(path):
-    """A :class:`physics.site.Site` from a small YAML file (see docs/missions.md)."""
-    from physics.site import Site, WaterBodyGeo
-    from physics.schema import ConfigError, read_yaml_file
+    """A :class:`physics.site.Site` from a YAML file (the format of a config's ``site:`` section)."""
+    from physics.schema import read_yaml_file
+    from physics.site import Site
 
-    doc = read_yaml_file(path)
-    if not isinstance(doc, dict):
-        raise ConfigError(f"{path}: top level: expected a mapping (name, home, water)")
-    unknown = set(doc) - {"name", "home", "water"}
-    if unknown:
-        raise ConfigError(f"{path}: {sorted(unknown)[0]}: unknown key (allowed: home, name, water)")
-    try:
-        h = [float(x) for x in doc["home"]]
-        if len(h) == 3:
-            h.append(0.0)
-        water = []
-        for k, w in enumerate(doc.get("water", []) or []):
-            poly = tuple((float(a), float(b)) for a, b in w["polygon"])
-            water.append(WaterBodyGeo(str(w.get("name", f"water[{k}]")), poly,
-                                      float(w.get("surface_alt_m", h[2])), float(w.get("depth_m", 1.0))))
-    except (KeyError, TypeError, ValueError) as e:
-        raise ConfigError(f"{path}: home: [lat, lon, alt] and water: [{{polygon: [[lat, lon], ...], "
-                        f"surface_alt_m, depth_m}}] expected ({e!r})") from None
-    return Site(str(doc.get("name", path)), tuple(h[:4]), tuple(water))
+    return Site.from_dict(read_yaml_file(path), str(path), key="site file")
 
 
 def describe(items) -> list[str]:

@@ -15,6 +15,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from physics import layout as Lx
+from physics.kernel import fluid_velocity
+from physics.geometry import distance_to_polygon_edge, point_in_polygon
 from physics.schema import ConfigError
 
 
@@ -45,8 +47,6 @@ class FluidLaw:
 
     def velocity(self, t: float) -> np.ndarray:
         """Fluid velocity (ENU, m/s) at time t."""
-        from physics.kernel import fluid_velocity
-
         out = np.zeros(3)
         fluid_velocity(self.pack(), 0, float(t), out)
         return out
@@ -68,10 +68,16 @@ class WaterBody:
     bottom_z: float
 
     def contains(self, x: float, y: float) -> bool:
-        from physics.kernel import water_at
+        """(x, y) over this body's water (the kernel's test)."""
+        return point_in_polygon(x, y, self.polygon)
 
-        poly, start, surf, bot = _pack_water([self])
-        return water_at(float(x), float(y), poly, start, surf, bot) >= 0
+    def distance_to_shore(self, x: float, y: float) -> float:
+        """Distance (m) from (x, y) to the polygon's edge."""
+        return distance_to_polygon_edge(x, y, self.polygon)
+
+    @property
+    def depth(self) -> float:
+        return self.surface_z - self.bottom_z
 
 
 @dataclass(frozen=True)

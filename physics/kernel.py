@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from physics.geometry import inside
 from physics.jit import kernel
 from physics.layout import AUX, ENV, LAW, P, X
 
@@ -74,22 +75,9 @@ def fluid_velocity(env, off, t, out):
 
 @kernel
 def water_at(x, y, wpoly, wstart, wsurf, wbot):
-    """Index of the water body containing (x, y), or -1 (even-odd point-in-polygon)."""
-    nb = wsurf.shape[0]
-    for b in range(nb):
-        i0 = wstart[b]
-        i1 = wstart[b + 1]
-        inside = False
-        j = i1 - 1
-        for i in range(i0, i1):
-            xi, yi = wpoly[i, 0], wpoly[i, 1]
-            xj, yj = wpoly[j, 0], wpoly[j, 1]
-            if (yi > y) != (yj > y):
-                xc = xi + (y - yi) * (xj - xi) / (yj - yi)
-                if x < xc:
-                    inside = not inside
-            j = i
-        if inside:
+    """Index of the water body containing (x, y), or -1."""
+    for b in range(wsurf.shape[0]):
+        if inside(x, y, wpoly, wstart[b], wstart[b + 1]):
             return b
     return -1
 

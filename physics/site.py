@@ -9,7 +9,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from typing import Any
+
+from physics.environment import WaterBody
 from physics.geo import LocalFrame
+from physics.schema import ConfigError, Field
+
+LAT = Field("lat", "float", 0.0, -90.0, 90.0, "deg", "latitude")
+LON = Field("lon", "float", 0.0, -180.0, 180.0, "deg", "longitude")
+ALT = Field("alt", "float", 0.0, -500.0, 9000.0, "m", "altitude above mean sea level")
+HEADING = Field("heading", "float", 0.0, -360.0, 360.0, "deg", "heading from North")
+DEPTH = Field("depth", "float", 1.0, 0.01, 11000.0, "m", "depth below the surface")
 
 
 @dataclass(frozen=True)
@@ -30,15 +40,59 @@ class Site:
     def frame(self) -> LocalFrame:
         return LocalFrame(self.home[0], self.home[1], self.home[2])
 
-    def water_enu(self) -> list[tuple[str, list[tuple[float, float]], float, float]]:
-        """Water bodies in the local ENU frame: (name, [(x, y), ...], surface_z, bottom_z)."""
-        f = self.frame
-        out = []
-        for w in self.water:
-            poly = [f.to_enu(lat, lon, self.home[2])[:2] for lat, lon in w.polygon_latlon]
-            surface_z = w.surface_alt - self.home[2]
-            out.append((w.name, poly, surface_z, surface_z - w.depth))
-        return out
+    def water_bodies(self, frame: LocalFrame | None = None) -> tuple[WaterBody, ...]:
+        """The water bodies in the local ENU frame ``frame`` (default: the site's, origin at home)."""
+        f = frame or self.frame
+        return tuple(WaterBody(w.name, tuple(f.to_enu(lat, lon, f.alt0)[:2] for lat, lon in w.polygon_latlon),
+                               w.surface_alt - f.alt0, w.surface_alt - f.alt0 - w.depth) for w in self.water)
+
+    def with_home(self, home) -> "Site":
+        """The same site (water in its geodetic place) with another home."""
+        return Site(self.name, tuple(float(v) for v in home), self.water)
+
+    @classmethod
+    def from_dict(cls, d: Any, source: str = "<site>", key: str = "site") -> "Site":
+        """``{name, home: [lat, lon, alt_m(, heading_deg)], water: [{name, polygon: [[lat, lon], ...],
+        surface_alt, depth}]}`` (``surface_alt_m``/``depth_m`` accepted too); every value checked."""
+        where = f"{source}: {key}"
+        if not isinstance(d, dict):
+            raise ConfigError(f"{where} must be a mapping (name, home, water)")
+        unknown = set(d) - {"name", "home", "water"}
+        if unknown:
+            raise ConfigError(f"{where}.{sorted(map(str, unknown))[0]}: unknown key (known: home, name, water)")
+        home = d.get("home", list(DEFAULT_SITE.home))
+        if not isinstance(home, (list, tuple)) or len(home) not in (3, 4):
+            raise ConfigError(f"{where}.home must be [lat, lon, alt_m, heading_deg], got {home!r}")
+        fields = (LAT, LON, ALT, HEADING)
+        h = [f.check(v, f"{where}.home[{i}] ({f.description})") for i, (f, v) in enumerate(zip(fields, home))]
+        if len(h) == 3:
+            h.append(0.0)
+        water = d.get("water", []) or []
+        if not isinstance(water, list):
+            raise ConfigError(f"{where}.water must be a list of water bodies")
+        bodies = []
+        for i, w in enumerate(water):
+            wh = f"{where}.water[{i}]"
+            if not isinstance(w, dict):
+                raise ConfigError(f"{wh} must be a mapping (name, polygon, surface_alt, depth)")
+            unknown = set(w) - {"name", "polygon", "surface_alt", "surface_alt_m", "depth", "depth_m"}
+            if unknown:
+                raise ConfigError(f"{wh}.{sorted(map(str, unknown))[0]}: unknown key "
+                                  f"(known: depth, name, polygon, surface_alt)")
+            poly = w.get("polygon")
+            if not isinstance(poly, list) or len(poly) < 3:
+                raise ConfigError(f"{wh}.polygon needs at least 3 [lat, lon] points")
+            pts = []
+            for k, pt in enumerate(poly):
+                if not isinstance(pt, (list, tuple)) or len(pt) != 2:
+                    raise ConfigError(f"{wh}.polygon[{k}] must be [lat, lon], got {pt!r}")
+                pts.append((LAT.check(pt[0], f"{wh}.polygon[{k}][0] (latitude)"),
+                            LON.check(pt[1], f"{wh}.polygon[{k}][1] (longitude)")))
+            surf = w.get("surface_alt", w.get("surface_alt_m", h[2]))
+            depth = w.get("depth", w.get("depth_m", 1.0))
+            bodies.append(WaterBodyGeo(str(w.get("name", f"water{i}")), tuple(pts),
+                                       ALT.check(surf, f"{wh}.surface_alt"), DEPTH.check(depth, f"{wh}.depth")))
+        return cls(str(d.get("name", "custom site")), tuple(h), tuple(bodies))
 
 
 def _ellipse_latlon(lat_c: float, lon_c: float, a_east: float, b_north: float, n: int = 48):

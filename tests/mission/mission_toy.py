@@ -11,21 +11,20 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from mission.executor import MissionExecutor, NavCommand, NavState
-from mission.geometry import point_in_polygon
 from physics.site import DEFAULT_SITE
 
-WATER = DEFAULT_SITE.water_enu()
+WATER = DEFAULT_SITE.water_bodies()
 
 
 def surface_at(x: float, y: float) -> float:
-    for _name, poly, surface_z, _bottom in WATER:
-        if point_in_polygon((x, y), poly):
-            return surface_z
+    for w in WATER:
+        if w.contains(x, y):
+            return w.surface_z
     return 0.0
 
 
 def over_water(x: float, y: float) -> bool:
-    return any(point_in_polygon((x, y), poly) for _n, poly, _s, _b in WATER)
+    return any(w.contains(x, y) for w in WATER)
 
 
 @dataclass

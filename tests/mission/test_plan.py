@@ -119,12 +119,6 @@ def test_custom_water_replaces_site():
     assert not any("not over water" in x for x in e)
 
 
-def test_missing_lift_function_warns(monkeypatch):
-    import mission.plan as mp
-    monkeypatch.setattr(mp, "default_max_fill_ml", lambda: None)
-    plan = parse_plan(base())
-    assert plan.ok and any("lift margin not checked" in w for w in plan.warnings)
-
 
 def test_yaml_round_trip_through_waypoints_lossless():
     plan = builtin_plan(max_fill_ml=LIFT)
@@ -151,7 +145,7 @@ def test_broken_yaml_clear_error():
 @pytest.fixture
 def lift(monkeypatch):
     import mission.plan as mp
-    monkeypatch.setattr(mp, "default_max_fill_ml", lambda: LIFT)
+    monkeypatch.setattr(mp, "default_max_fill", LIFT)
 
 
 def test_cli_example_and_outputs(tmp_path, capsys, lift):

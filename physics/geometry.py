@@ -1,0 +1,69 @@
+"""Plane geometry and angles of the local ENU frame: the one point-in-polygon test (water bodies, fences,
+plans), the distance to a polygon's edge, and the one angle wrap. numba kernels, callable from Python
+too (polygons as (n, 2) float arrays, closed implicitly)."""
+# slung-sitl: kernel source
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from physics.jit import kernel
+
+
+@kernel
+def wrap_pi(a):
+    """Angle (rad) wrapped into [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@kernel
+def inside(x, y, poly, i0, i1):
+    """Even-odd rule for the point (x, y) and the polygon ``poly[i0:i1]`` (rows x, y). A point exactly on
+    an edge may go either way."""
+    result = False
+    j = i1 - 1
+    for i in range(i0, i1):
+        xi, yi = poly[i, 0], poly[i, 1]
+        xj, yj = poly[j, 0], poly[j, 1]
+        if (yi > y) != (yj > y):
+            xc = xi + (y - yi) * (xj - xi) / (yj - yi)
+            if x < xc:
+                result = not result
+        j = i
+    return result
+
+
+@kernel
+def edge_distance(x, y, poly, i0, i1):
+    """Shortest distance (m) from (x, y) to the boundary of ``poly[i0:i1]``."""
+    best = math.inf
+    j = i1 - 1
+    for i in range(i0, i1):
+        ax, ay = poly[j, 0], poly[j, 1]
+        bx, by = poly[i, 0], poly[i, 1]
+        dx, dy = bx - ax, by - ay
+        L2 = dx * dx + dy * dy
+        t = 0.0
+        if L2 > 0.0:
+            t = min(1.0, max(0.0, ((x - ax) * dx + (y - ay) * dy) / L2))
+        d = math.hypot(x - (ax + t * dx), y - (ay + t * dy))
+        if d < best:
+            best = d
+        j = i
+    return best
+
+
+def as_polygon(points) -> np.ndarray:
+    """A polygon given as (x, y) pairs -> the (n, 2) float array the kernels take."""
+    return np.asarray(points, dtype=np.float64).reshape(-1, 2)
+
+
+def point_in_polygon(x: float, y: float, points) -> bool:
+    poly = as_polygon(points)
+    return bool(inside(float(x), float(y), poly, 0, poly.shape[0]))
+
+
+def distance_to_polygon_edge(x: float, y: float, points) -> float:
+    poly = as_polygon(points)
+    return float(edge_distance(float(x), float(y), poly, 0, poly.shape[0]))
