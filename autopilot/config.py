@@ -14,10 +14,16 @@ from typing import Any
 from autopilot.params import ParamError, ParamStore
 from physics.environment import Environment
 from physics.params import PlantParams
-from physics.schema import ConfigError, parse_yaml, read_yaml_file
+from physics.schema import ConfigError, Field, parse_yaml, read_yaml_file
 from physics.site import DEFAULT_SITE, Site
 
 KNOWN = {"site", "environment", "plant", "sim", "params"}
+SIM_FIELDS = {
+    "physics_hz": Field("physics_hz", "int", 1000, 100, 10000, "Hz", "plant integration rate"),
+    "control_hz": Field("control_hz", "int", 500, 10, 5000, "Hz", "controller rate (divides physics_hz)"),
+    "nav_hz": Field("nav_hz", "int", 50, 1, 500, "Hz", "navigation/mission rate (divides control_hz)"),
+    "seed": Field("seed", "int", 0, 0, 2**31 - 1, "", "random seed"),
+}
 
 
 @dataclass(frozen=True)
@@ -65,16 +71,10 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
     sim = base.get("sim") or {}
     if not isinstance(sim, dict):
         raise ConfigError(f"{src}: 'sim' must be a mapping")
-    unknown = set(sim) - {"physics_hz", "control_hz", "nav_hz", "seed"}
+    unknown = set(sim) - set(SIM_FIELDS)
     if unknown:
         raise ConfigError(f"{src}: unknown key 'sim.{sorted(unknown)[0]}'")
-    vals = {}
-    for k, lo, hi, dflt in (("physics_hz", 100, 10000, 1000), ("control_hz", 10, 5000, 500),
-                            ("nav_hz", 1, 500, 50), ("seed", 0, 2**31 - 1, 0)):
-        v = sim.get(k, dflt)
-        if isinstance(v, bool) or not isinstance(v, int) or not (lo <= v <= hi):
-            raise ConfigError(f"{src}: 'sim.{k}' = {v!r} must be a whole number in [{lo}, {hi}]")
-        vals[k] = v
+    vals = {k: f.check(sim.get(k, f.default), f"{src}: 'sim.{k}'") for k, f in SIM_FIELDS.items()}
     if vals["physics_hz"] % vals["control_hz"]:
         raise ConfigError(f"{src}: sim.control_hz ({vals['control_hz']}) must divide sim.physics_hz ({vals['physics_hz']})")
     if vals["control_hz"] % vals["nav_hz"]:

@@ -22,7 +22,8 @@ from physics.environment import WaterBody
 from physics.geo import LocalFrame
 from physics.geometry import point_in_polygon
 from physics.lift import max_fill_ml as default_max_fill
-from physics.site import DEFAULT_SITE
+from physics.schema import Field
+from physics.site import ALT, DEFAULT_SITE, DEPTH, LAT, LON
 
 TOP_KEYS = {"name", "home", "transit_alt_m", "takeoff_alt_m", "speed_mps", "battery_v", "fence", "water",
             "samples", "return"}
@@ -33,6 +34,16 @@ HOME_KEYS = {"lat", "lon", "alt"}
 DEFAULT_BATTERY_V = 11.5        # the voltage the lift margin is checked at: a 3S pack about half used, under load
 DEFAULT_FENCE_ALT = 60.0        # FENCE_ALT_MAX default
 WATER_MARGIN_M = 1.0            # besides the hold radius, keep this far from the shore
+
+# the plan format's values (with the site's LAT, LON, ALT, DEPTH and the SAMPLE_* parameters)
+F_FENCE_ALT = Field("fence.alt_max_m", "float", DEFAULT_FENCE_ALT, 2.0, 1000.0, "m", "fence altitude above home")
+F_FENCE_R = Field("fence.radius_m", "float", 300.0, 5.0, 10000.0, "m", "fence radius around home")
+F_TRANSIT = Field("transit_alt_m", "float", 8.0, MIN_TRANSIT_ALT_M, 1000.0, "m", "transit altitude above home")
+F_SPEED = Field("speed_mps", "float", 3.0, 0.2, 20.0, "m/s", "horizontal speed")
+F_BATTERY = Field("battery_v", "float", DEFAULT_BATTERY_V, 6.0, 60.0, "V", "battery voltage for the lift check")
+F_OFFSET = Field("offset", "float", 0.0, -20000.0, 20000.0, "m", "offset from home")
+F_SAMPLE_DEPTH = Field("depth_m", "float", 0.05, 0.0, next(d for d in MISSION_PARAMS if d.name == "SAMPLE_DEPTH").max,
+                       "m", "immersion depth", min_exclusive=True)
 
 
 
@@ -79,26 +90,18 @@ class _V:
                 self.err(f"{path}.{k}" if path else str(k),
                          f"unknown key (allowed: {', '.join(sorted(allowed))})")
 
-    def num(self, d: dict, key: str, path: str, default=None, lo=None, hi=None, units: str = "",
-            required: bool = False, lo_open: bool = False):
+    def num(self, d: dict, key: str, path: str, field: Field, default=None, required: bool = False):
+        """``d[key]`` checked against ``field`` (an error is collected and ``default`` returned)."""
         p = f"{path}.{key}" if path else key
         if key not in d or d[key] is None:
             if required:
                 self.err(p, "missing")
             return default
-        v = d[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-            self.err(p, f"{v!r} is not a number")
+        why = field.problem(d[key])
+        if why:
+            self.err(p, why)
             return default
-        v = float(v)
-        u = f" {units}" if units else ""
-        if lo is not None and (v <= lo if lo_open else v < lo):
-            self.err(p, f"{v:g}{u} must be {'>' if lo_open else '>='} {lo:g}{u}")
-            return default
-        if hi is not None and v > hi:
-            self.err(p, f"{v:g}{u} must be <= {hi:g}{u}")
-            return default
-        return v
+        return float(d[key])
 
 
 def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | None = None,
@@ -128,9 +131,9 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
         hlat, hlon, halt = site.home[:3]
     elif isinstance(home, dict):
         v.keys(home, HOME_KEYS, "home")
-        hlat = v.num(home, "lat", "home", lo=-90, hi=90, units="deg", required=True)
-        hlon = v.num(home, "lon", "home", lo=-180, hi=180, units="deg", required=True)
-        halt = v.num(home, "alt", "home", default=site.home[2], lo=-500, hi=9000, units="m")
+        hlat = v.num(home, "lat", "home", LAT, required=True)
+        hlon = v.num(home, "lon", "home", LON, required=True)
+        halt = v.num(home, "alt", "home", ALT, default=site.home[2])
         if hlat is None or hlon is None:
             plan.errors = v.errors
             return plan
@@ -150,8 +153,8 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
             v.err("fence", "expected a mapping (alt_max_m, radius_m, polygon)")
         else:
             v.keys(fd, FENCE_KEYS, "fence")
-            fence_alt = v.num(fd, "alt_max_m", "fence", default=DEFAULT_FENCE_ALT, lo=2, hi=1000, units="m")
-            fence_r = v.num(fd, "radius_m", "fence", lo=5, hi=10000, units="m")
+            fence_alt = v.num(fd, "alt_max_m", "fence", F_FENCE_ALT, default=DEFAULT_FENCE_ALT)
+            fence_r = v.num(fd, "radius_m", "fence", F_FENCE_R)
             if "polygon" in fd:
                 fence_poly_ll = _latlon_list(v, fd["polygon"], "fence.polygon")
     fence_poly = [frame.to_enu(la, lo, halt)[:2] for la, lo in fence_poly_ll]
@@ -173,8 +176,8 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
                     continue
                 v.keys(w, WATER_KEYS, p)
                 poly = _latlon_list(v, w.get("polygon"), f"{p}.polygon")
-                surf = v.num(w, "surface_alt_m", p, default=halt, lo=-500, hi=9000, units="m")
-                depth = v.num(w, "depth_m", p, default=1.0, lo=0, hi=11000, units="m", lo_open=True)
+                surf = v.num(w, "surface_alt_m", p, ALT, default=halt)
+                depth = v.num(w, "depth_m", p, DEPTH, default=1.0)
                 if poly:
                     waters.append(WaterBody(str(w.get("name", p)), tuple(frame.to_enu(a, b, halt)[:2] for a, b in poly),
                                             surf - halt, surf - halt - depth))
@@ -182,15 +185,15 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
         waters = list(site.water_bodies(frame))
 
     # flight
-    transit = v.num(doc, "transit_alt_m", "", lo=MIN_TRANSIT_ALT_M, hi=1000, units="m", required=True)
+    transit = v.num(doc, "transit_alt_m", "", F_TRANSIT, required=True)
     if transit is not None and fence_alt is not None and transit > fence_alt:
         v.err("transit_alt_m", f"{transit:g} m is above the fence altitude {fence_alt:g} m")
-    takeoff = v.num(doc, "takeoff_alt_m", "", default=transit, lo=MIN_TRANSIT_ALT_M, hi=1000, units="m")
+    takeoff = v.num(doc, "takeoff_alt_m", "", F_TRANSIT, default=transit)
     if takeoff is not None and fence_alt is not None and takeoff > fence_alt:
         v.err("takeoff_alt_m", f"{takeoff:g} m is above the fence altitude {fence_alt:g} m")
-    speed = v.num(doc, "speed_mps", "", default=3.0, lo=0.2, hi=20.0, units="m/s")
+    speed = v.num(doc, "speed_mps", "", F_SPEED, default=F_SPEED.default)
     plan.speed_mps = speed if speed is not None else 3.0
-    batt = v.num(doc, "battery_v", "", default=DEFAULT_BATTERY_V, lo=6.0, hi=60.0, units="V")
+    batt = v.num(doc, "battery_v", "", F_BATTERY, default=DEFAULT_BATTERY_V)
     ret = doc.get("return", "rtl")
     if ret not in ("rtl", "land"):
         v.err("return", f"{ret!r}: expected 'rtl' (RETURN_TO_LAUNCH) or 'land' (fly home, LAND)")
@@ -223,24 +226,24 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
             v.err(p, "give either lat/lon or east_m/north_m, not both")
             continue
         if has_ll:
-            lat = v.num(sd, "lat", p, lo=-90, hi=90, units="deg", required=True)
-            lon = v.num(sd, "lon", p, lo=-180, hi=180, units="deg", required=True)
+            lat = v.num(sd, "lat", p, LAT, required=True)
+            lon = v.num(sd, "lon", p, LON, required=True)
             if lat is None or lon is None:
                 continue
             e, n, _ = frame.to_enu(lat, lon, halt)
         elif has_en:
-            e = v.num(sd, "east_m", p, default=0.0, lo=-20000, hi=20000, units="m")
-            n = v.num(sd, "north_m", p, default=0.0, lo=-20000, hi=20000, units="m")
+            e = v.num(sd, "east_m", p, F_OFFSET, default=0.0)
+            n = v.num(sd, "north_m", p, F_OFFSET, default=0.0)
             if e is None or n is None:
                 continue
             lat, lon, _ = frame.to_geodetic(e, n, 0.0)
         else:
             v.err(p, "no position: give lat/lon or east_m/north_m (offsets from home)")
             continue
-        vol = v.num(sd, "volume_ml", p, default=vol_d.default, lo=vol_d.min, hi=vol_d.max, units="mL")
-        depth = v.num(sd, "depth_m", p, default=depth_d.default, lo=0.0, hi=depth_d.max, units="m", lo_open=True)
-        tmax = v.num(sd, "max_time_s", p, default=time_d.default, lo=time_d.min, hi=time_d.max, units="s")
-        rad = v.num(sd, "radius_m", p, default=rad_d.default, lo=rad_d.min, hi=rad_d.max, units="m")
+        vol = v.num(sd, "volume_ml", p, vol_d, default=vol_d.default)
+        depth = v.num(sd, "depth_m", p, F_SAMPLE_DEPTH, default=depth_d.default)
+        tmax = v.num(sd, "max_time_s", p, time_d, default=time_d.default)
+        rad = v.num(sd, "radius_m", p, rad_d, default=rad_d.default)
         if depth is not None and depth > max_depth + 1e-9:
             v.err(f"{p}.depth_m", f"{depth:g} m cannot be reached: the canister's centre hangs "
                                   f"{LOAD_CENTRE_M:g} m below the quad, which stays SAMPLE_MIN_RNG "

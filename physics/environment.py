@@ -17,7 +17,7 @@ import numpy as np
 from physics import layout as Lx
 from physics.kernel import fluid_velocity
 from physics.geometry import distance_to_polygon_edge, point_in_polygon
-from physics.schema import ConfigError
+from physics.schema import ConfigError, Field
 
 
 @dataclass(frozen=True)
@@ -119,7 +119,11 @@ class Environment:
     def from_dict(cls, data: dict[str, Any] | None, source: str = "<dict>",
                   water: Sequence[WaterBody] = ()) -> "Environment":
         """``{preset: calm|thesis, wind: {...}, current: {...}, noise: {power, sample_time}}``."""
-        data = dict(data or {})
+        if data is None:
+            data = {}
+        if not isinstance(data, dict):
+            raise ConfigError(f"{source}: environment must be a mapping (preset, wind, current, noise), "
+                              f"got {data!r}")
         known = {"preset", "wind", "current", "noise"}
         for k in data:
             if k not in known:
@@ -133,38 +137,39 @@ class Environment:
             nd = data["noise"] or {}
             if not isinstance(nd, dict) or set(nd) - {"power", "sample_time"}:
                 raise ConfigError(f"{source}: environment.noise takes power and sample_time")
-            power = _num(nd.get("power", 0.0), f"{source}: environment.noise.power", 0.0, 10.0)
-            ts = _num(nd.get("sample_time", 0.1), f"{source}: environment.noise.sample_time", 1e-4, 10.0)
+            power = NOISE_POWER.check(nd.get("power", 0.0), f"{source}: environment.noise.power")
+            ts = NOISE_TS.check(nd.get("sample_time", 0.1), f"{source}: environment.noise.sample_time")
             env = replace(env, noise=Noise(power, ts))
         return env
 
 
-def _num(v, where, lo, hi) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise ConfigError(f"{where} must be a number, got {v!r}")
-    if not (lo <= float(v) <= hi):
-        raise ConfigError(f"{where} = {v!r} is out of range [{lo:g}, {hi:g}]")
-    return float(v)
+NOISE_POWER = Field("power", "float", 0.0, 0.0, 10.0, "(rad/s^2)^2 s", "noise power")
+NOISE_TS = Field("sample_time", "float", 0.1, 1e-4, 10.0, "s", "noise sample time")
+LAW_FIELDS = {
+    "speed": Field("speed", "float", 0.0, 0.0, 1e4, "m/s", "mean speed"),
+    "azimuth_deg": Field("azimuth_deg", "float", 0.0, -1e4, 1e4, "deg", "azimuth from East towards North"),
+    "polar_deg": Field("polar_deg", "float", 90.0, -1e4, 1e4, "deg", "polar angle from +Z"),
+    "t_on": Field("t_on", "float", 0.0, -1e4, 1e4, "s", "onset time"),
+}
+SINE_TERM = Field("sine", "float", 0.0, -1e4, 1e4, "", "amplitude, omega (rad/s) or phase (rad)")
 
 
 def _law(d, base: FluidLaw, where: str) -> FluidLaw:
     if not isinstance(d, dict):
         raise ConfigError(f"{where} must be a mapping")
-    allowed = {"speed", "speed_sines", "azimuth_deg", "azimuth_sines", "polar_deg", "t_on"}
+    allowed = set(LAW_FIELDS) | {"speed_sines", "azimuth_sines"}
     for k in d:
         if k not in allowed:
             raise ConfigError(f"{where}: unknown key '{k}' (known: {', '.join(sorted(allowed))})")
-    kw: dict[str, Any] = {}
-    for k in ("speed", "azimuth_deg", "polar_deg", "t_on"):
-        if k in d:
-            kw[k] = _num(d[k], f"{where}.{k}", -1e4 if k != "speed" else 0.0, 1e4)
+    kw: dict[str, Any] = {k: f.check(d[k], f"{where}.{k}") for k, f in LAW_FIELDS.items() if k in d}
     for k in ("speed_sines", "azimuth_sines"):
         if k in d:
             rows = d[k] or []
             if not isinstance(rows, list) or len(rows) > 3 or any(
                     not isinstance(r, (list, tuple)) or len(r) != 3 for r in rows):
                 raise ConfigError(f"{where}.{k} must be a list of at most 3 [amplitude, omega, phase]")
-            kw[k] = tuple(tuple(_num(x, f"{where}.{k}", -1e4, 1e4) for x in r) for r in rows)
+            kw[k] = tuple(tuple(SINE_TERM.check(x, f"{where}.{k}[{i}][{j}]") for j, x in enumerate(r))
+                          for i, r in enumerate(rows))
     return replace(base, **kw)
 
 

@@ -18,13 +18,13 @@ from typing import Any
 import numpy as np
 
 from physics import layout as Lx
-from physics.schema import ConfigError, read_yaml_file
+from physics.schema import ConfigError, Field, read_yaml_file
 
 
 
 
-# (section, key, default, min, max, units, description, seed reference)
-SPEC: list[tuple[str, str, float, float, float, str, str]] = [
+# one Field per constant, named "section.key" (the YAML layout above)
+_ROWS: list[tuple[str, str, float, float, float, str, str]] = [
     ("vehicle", "mass", 1.0, 0.05, 50.0, "kg", "quadrotor mass M_q (App. 5.6)"),
     ("vehicle", "gravity", 9.8, 9.0, 10.5, "m/s^2", "gravitational acceleration g (App. 5.6)"),
     ("vehicle", "arm_length", 0.24, 0.02, 2.0, "m", "arm length l, motor to CM (App. 5.6)"),
@@ -62,12 +62,16 @@ SPEC: list[tuple[str, str, float, float, float, str, str]] = [
     ("contact", "ground_z", 0.0, -1e4, 1e4, "m", "ground height (local ENU) outside water bodies"),
     ("integration", "dt", 0.001, 1e-5, 0.01, "s", "fixed RK4 step"),
 ]
-_SPEC_BY_KEY = {(r[0], r[1]): r for r in SPEC}
 _INT_KEYS = {("battery", "cells")}
+SPEC: list[Field] = [Field(f"{s}.{k}", "int" if (s, k) in _INT_KEYS else "float", d, lo, hi, u, doc)
+                     for s, k, d, lo, hi, u, doc in _ROWS]
+_SPEC_BY_NAME = {f.name: f for f in SPEC}
+SECTIONS = tuple(dict.fromkeys(f.name.split(".")[0] for f in SPEC))
 
 
-def _field_name(section: str, key: str) -> str:
-    return f"{section}_{key}"
+def _attr(field: Field) -> str:
+    """The PlantParams attribute of a SPEC field ("cable.length" -> "cable_length")."""
+    return field.name.replace(".", "_")
 
 
 @dataclass(frozen=True)
@@ -115,8 +119,7 @@ class PlantParams:
     @classmethod
     def from_seed(cls) -> "PlantParams":
         """The seed's constants (App. 5.6, ch. 4) and this project's documented extras."""
-        return cls(**{_field_name(s, k): (int(d) if (s, k) in _INT_KEYS else float(d))
-                      for s, k, d, *_ in SPEC})
+        return cls(**{_attr(f): f.check(f.default) for f in SPEC})
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None, source: str = "<dict>",
@@ -131,25 +134,13 @@ class PlantParams:
             if not isinstance(body, dict):
                 raise ConfigError(f"{source}: '{section}' must be a mapping of keys to numbers")
             for key, value in body.items():
-                row = _SPEC_BY_KEY.get((section, key))
-                if row is None:
-                    known = sorted({s for s, *_ in SPEC})
-                    if section not in known:
-                        raise ConfigError(f"{source}: unknown section '{section}' (known: {', '.join(known)})")
-                    keys = sorted(k for s, k, *_ in SPEC if s == section)
+                f = _SPEC_BY_NAME.get(f"{section}.{key}")
+                if f is None:
+                    if section not in SECTIONS:
+                        raise ConfigError(f"{source}: unknown section '{section}' (known: {', '.join(sorted(SECTIONS))})")
+                    keys = sorted(g.name.split(".")[1] for g in SPEC if g.name.startswith(section + "."))
                     raise ConfigError(f"{source}: unknown key '{section}.{key}' (known: {', '.join(keys)})")
-                _, _, _, lo, hi, units, _ = row
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    raise ConfigError(f"{source}: '{section}.{key}' must be a number, got {value!r}")
-                v = float(value)
-                if not math.isfinite(v) or not (lo <= v <= hi):
-                    raise ConfigError(
-                        f"{source}: '{section}.{key}' = {value!r} is out of range [{lo:g}, {hi:g}] {units}".rstrip())
-                if (section, key) in _INT_KEYS:
-                    if v != int(v):
-                        raise ConfigError(f"{source}: '{section}.{key}' must be a whole number")
-                    v = int(v)
-                changes[_field_name(section, key)] = v
+                changes[_attr(f)] = f.check(value, f"{source}: '{f.name}'")
         return replace(base, **changes)
 
     @classmethod
@@ -162,8 +153,9 @@ class PlantParams:
 
     def to_dict(self) -> dict[str, dict[str, float]]:
         out: dict[str, dict[str, float]] = {}
-        for s, k, *_ in SPEC:
-            out.setdefault(s, {})[k] = getattr(self, _field_name(s, k))
+        for f in SPEC:
+            s, k = f.name.split(".")
+            out.setdefault(s, {})[k] = getattr(self, _attr(f))
         return out
 
     # ---- derived quantities -------------------------------------------------------------------
@@ -238,6 +230,6 @@ class PlantParams:
 
 def spec_markdown() -> str:
     lines = ["| key | default | range | units | meaning |", "|---|---|---|---|---|"]
-    for s, k, d, lo, hi, u, doc in SPEC:
-        lines.append(f"| `{s}.{k}` | {d:g} | [{lo:g}, {hi:g}] | {u} | {doc} |")
+    for f in SPEC:
+        lines.append(f"| `{f.name}` | {f.default:g} | [{f.min:g}, {f.max:g}] | {f.units} | {f.description} |")
     return "\n".join(lines)

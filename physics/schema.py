@@ -34,12 +34,16 @@ class Field:
     max: float
     units: str
     description: str
+    min_exclusive: bool = False   # the value must be > min (not >=)
 
     def __post_init__(self) -> None:
         if self.type not in FIELD_TYPES:
             raise ValueError(f"{self.name}: type must be one of {FIELD_TYPES}")
         if not (self.min <= self.default <= self.max):
             raise ValueError(f"{self.name}: default {self.default} outside [{self.min}, {self.max}]")
+
+    def in_range(self, v: float) -> bool:
+        return math.isfinite(v) and (self.min < v if self.min_exclusive else self.min <= v) and v <= self.max
 
     def check(self, value: Any, where: str = "") -> float:
         """``value`` as this field's number (an int for ``"int"`` fields), or :class:`ConfigError`
@@ -48,14 +52,32 @@ class Field:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{where} must be a number, got {value!r}")
         v = float(value)
-        if not math.isfinite(v) or not (self.min <= v <= self.max):
-            raise ConfigError(f"{where} = {value!r} is out of range [{self.min:g}, {self.max:g}] "
+        if not self.in_range(v):
+            lo = "(" if self.min_exclusive else "["
+            raise ConfigError(f"{where} = {value!r} is out of range {lo}{self.min:g}, {self.max:g}] "
                               f"{self.units}".rstrip())
         if self.type == "int":
             if v != int(v):
                 raise ConfigError(f"{where} must be a whole number, got {value!r}")
             return int(v)
         return v
+
+    def problem(self, value: Any) -> str:
+        """Why ``value`` is refused, in the words of a field-by-field report ("0.5 m must be >= 1.35 m",
+        "'fast' is not a number"), or "" when it is acceptable."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
+            return f"{value!r} is not a number"
+        v = float(value)
+        u = f" {self.units}" if self.units else ""
+        if self.min_exclusive and v <= self.min:
+            return f"{v:g}{u} must be > {self.min:g}{u}"
+        if v < self.min:
+            return f"{v:g}{u} must be >= {self.min:g}{u}"
+        if v > self.max:
+            return f"{v:g}{u} must be <= {self.max:g}{u}"
+        if self.type == "int" and v != int(v):
+            return f"{v:g} must be a whole number"
+        return ""
 
     def si(self, value: float) -> float:
         """``value`` (in this field's units) in SI units."""

@@ -79,8 +79,8 @@ def test_section_must_be_mapping(tmp_path):
 
 
 def test_spec_defaults_in_range_and_table():
-    for s, k, d, lo, hi, *_ in SPEC:
-        assert lo <= d <= hi, (s, k)
+    for f in SPEC:
+        assert f.min <= f.default <= f.max, f.name
     table = spec_markdown()
     assert table.count("\n") == len(SPEC) + 1 and "`cable.r_pen`" in table
     # J_TP = J_P + eta N^2 J_M = 1.04e-4 (App. 5.6)
