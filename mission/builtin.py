@@ -1,6 +1,9 @@
 """The built-in sampling mission: one sample 45 m west of the default home, over the Round Pond."""
 from __future__ import annotations
 
+from mission.plan import parse_plan
+from physics.schema import parse_yaml
+
 BUILTIN_YAML = """\
 # slung-sitl sampling mission (slung-sitl plan --example)
 name: Round Pond, one sample
@@ -26,16 +29,12 @@ def builtin_mission_yaml() -> str:
 
 def builtin_plan(max_fill_ml=None, site=None):
     """The parsed built-in plan (lift margin checked when a lift function is available)."""
-    from mission.plan import parse_plan
-    from physics.schema import parse_yaml
 
     return parse_plan(parse_yaml(BUILTIN_YAML, "<builtin>"), site=site, max_fill_ml=max_fill_ml)
 
 
 def builtin_mission_items(site=None) -> list:
     """Mission items of the built-in plan (item 0 = home). The lift check is left to the vehicle."""
-    from mission.plan import parse_plan
-    from physics.schema import parse_yaml
 
     plan = parse_plan(parse_yaml(BUILTIN_YAML, "<builtin>"), site=site, check_lift=False)
     if not plan.ok:  # pragma: no cover - the built-in plan is tested

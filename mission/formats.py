@@ -20,8 +20,17 @@ from decimal import Decimal
 from pathlib import Path
 from typing import Sequence
 
+from mission.fileio import atomic_write_text
+from mission.items import (
+    NAV_COMMANDS,
+    RELATIVE_FRAMES,
+    Cmd,
+    Frame,
+    MissionItem,
+    deg_to_raw_latlon,
+    raw_latlon_to_deg,
+)
 from physics.schema import ConfigError
-from mission.items import NAV_COMMANDS, Cmd, Frame, MissionItem, RELATIVE_FRAMES, deg_to_raw_latlon, raw_latlon_to_deg
 
 WPL_HEADER = "QGC WPL 110"
 
@@ -250,7 +259,6 @@ def write_mission_file(path: str | Path, items: Sequence[MissionItem], fence: Fe
                        speed: float = 3.0) -> str:
     """Write by extension: ``.plan`` = QGC JSON, anything else (``.waypoints``, ``.txt``) = WPL 110.
     Atomic. Returns the format written ("plan" | "wpl")."""
-    from mission.fileio import atomic_write_text
 
     path = Path(path)
     if path.suffix.lower() == ".plan":

@@ -1,7 +1,8 @@
 """``slung-sitl`` console script: one subcommand per job, each in the module that owns it.
 
-Each command module provides ``configure(parser)`` (adds its arguments; must import nothing heavy)
-and ``run(args) -> int`` (the exit status).
+Each command module provides ``configure(parser)`` (adds its arguments) and ``run(args) -> int`` (the exit
+status). Only the module of the command being run is imported (so each keeps its imports at the top and
+``slung-sitl --help`` stays instant).
 """
 from __future__ import annotations
 
@@ -12,20 +13,23 @@ import sys
 COMMANDS: list[tuple[str, str, str]] = [
     ("run", "gcs_bridge.runner", "start the emulated vehicle (MAVLink 2 over UDP/TCP)"),
     ("demo", "slung_sitl.demo", "fly the built-in sampling mission over real UDP and report"),
-    ("plan", "mission.plan_cli", "validate a sampling-mission YAML and write .waypoints/.plan"),
+    ("plan", "slung_sitl.plan_cmd", "validate a sampling-mission YAML and write .waypoints/.plan"),
     ("experiments", "autopilot.experiments", "reproduce the thesis' chapter 4 (PID vs PD-ADRC)"),
     ("bench", "slung_sitl.bench", "measure speed (plant, controller, stack, demo)"),
     ("params", "slung_sitl.params_cmd", "list the parameter table (or write it as Markdown)"),
-    ("plant-demo", "physics.demo", "hover trim then a load swing, printing plant state"),
+    ("plant-demo", "slung_sitl.plant_demo", "hover trim then a load swing, printing plant state"),
     ("warmup", "slung_sitl.warmup", "compile the numerical kernels once (make does it after installing)"),
 ]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; only ``command``'s module is imported and configures its sub-parser."""
     parser = argparse.ArgumentParser(prog="slung-sitl", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, modname, helptext in COMMANDS:
         p = sub.add_parser(name, help=helptext, description=helptext)
+        if name != command:
+            continue
         try:
             mod = importlib.import_module(modname)
         except ImportError as e:  # a command whose module is missing says so instead of crashing
@@ -37,7 +41,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    names = {name for name, _, _ in COMMANDS}
+    command = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(command if command in names else None)
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()

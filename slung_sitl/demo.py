@@ -13,8 +13,14 @@ import os
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
+
+from autopilot.config import load as load_config
+from mission.builtin import builtin_mission_items
+from slung_sitl.groundclient import GroundClient, GroundClientError, mavlink
+from slung_sitl.report import markdown
 
 
 def configure(p) -> None:
@@ -68,10 +74,6 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
     ``ok``, ``summary`` (the vehicle's flight report), ``phases`` (sample phases seen in STATUSTEXT),
     ``texts``, ``wall_s``, ``sim_s``, ``report`` (paths). ``params`` are set by PARAM_SET before the
     flight; ``on_text(client, text)`` is called for each STATUSTEXT (tests inject faults there)."""
-    from mission.builtin import builtin_mission_items
-    from slung_sitl.groundclient import GroundClient, GroundClientError, mavlink
-
-    from autopilot.config import load as load_config
 
     load_config(config)  # a broken configuration is reported here, before any process starts
     out_dir = Path(out_dir)
@@ -166,15 +168,12 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
 
 
 def run(args) -> int:
-    from slung_sitl.groundclient import GroundClientError
-
     try:
         res = fly_mission(None, args.controller, args.speedup, args.seed, args.config, args.out, args.timeout,
                           args.quiet)
     except (GroundClientError, RuntimeError) as e:
         print(f"demo FAILED: {e}")
         return 1
-    from slung_sitl.report import markdown
 
     s = res["summary"]
     print()
@@ -189,8 +188,6 @@ def run(args) -> int:
 
 
 def bench_demo(quick: bool = False) -> dict:
-    import tempfile
-
     with tempfile.TemporaryDirectory() as d:
         res = fly_mission(out_dir=d, quiet=True)
     fw, fs = res["flight_wall_s"], res["flight_sim_s"]

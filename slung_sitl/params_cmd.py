@@ -3,14 +3,15 @@ from __future__ import annotations
 
 import sys
 
+from autopilot.params import all_params
+from mission.fileio import atomic_write_text
+
 
 def configure(p) -> None:
     p.add_argument("--markdown", metavar="FILE", help="write the table as Markdown to FILE ('-' = stdout)")
 
 
 def markdown() -> str:
-    from autopilot.params import all_params
-
     lines = [
         "# Parameters",
         "",
@@ -27,9 +28,6 @@ def markdown() -> str:
 
 
 def run(args) -> int:
-    from autopilot.params import all_params
-    from mission.fileio import atomic_write_text
-
     if args.markdown:
         text = markdown()
         if args.markdown == "-":

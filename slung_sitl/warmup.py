@@ -8,6 +8,10 @@ from __future__ import annotations
 
 import time
 
+from autopilot.modes import Mode
+from autopilot.sitl import build_vehicle
+from physics import Environment, Noise, Plant
+
 
 def configure(p) -> None:
     p.add_argument("--quiet", action="store_true")
@@ -15,9 +19,6 @@ def configure(p) -> None:
 
 def warm_up() -> float:
     """Fly a short GUIDED hop with each controller (plant, sensors, controllers, shaper, fused loop)."""
-    from autopilot.modes import Mode
-    from autopilot.sitl import build_vehicle
-    from physics import Environment, Noise, Plant
 
     t0 = time.perf_counter()
     for ctrl in ("adrc", "pid"):

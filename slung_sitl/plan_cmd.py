@@ -8,6 +8,13 @@ from __future__ import annotations
 
 import sys
 
+from mission.builtin import builtin_mission_yaml
+from mission.formats import Fence, read_mission_file, sniff, write_mission_file
+from mission.items import Cmd, command_name
+from mission.plan import check_items_over_water, parse_plan
+from physics.schema import ConfigError, parse_yaml, read_yaml_file
+from physics.site import Site
+
 
 def configure(p) -> None:
     p.add_argument("file", nargs="?", help="mission: .yaml (sampling format), .waypoints (QGC WPL 110) or .plan")
@@ -23,15 +30,11 @@ def configure(p) -> None:
 
 def load_site(path):
     """A :class:`physics.site.Site` from a YAML file (the format of a config's ``site:`` section)."""
-    from physics.schema import read_yaml_file
-    from physics.site import Site
 
     return Site.from_dict(read_yaml_file(path), str(path), key="site file")
 
 
 def describe(items) -> list[str]:
-    from mission.items import Cmd, command_name
-
     out = []
     for it in items:
         if it.seq == 0:
@@ -50,11 +53,6 @@ def describe(items) -> list[str]:
 
 
 def run(args) -> int:
-    from mission.builtin import builtin_mission_yaml
-    from mission.formats import Fence, MissionFormatError, read_mission_file, sniff, write_mission_file
-    from mission.plan import check_items_over_water, parse_plan
-    from physics.schema import ConfigError, parse_yaml
-
     if args.example:
         sys.stdout.write(builtin_mission_yaml())
         return 0

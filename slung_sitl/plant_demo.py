@@ -4,6 +4,11 @@ voltages are applied, so the swing also rocks and drifts it a little)."""
 from __future__ import annotations
 
 import argparse
+import math
+
+import numpy as np
+
+from physics import Plant, PlantParams
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -16,12 +21,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import math
-
-    import numpy as np
-
-    from physics import Plant, PlantParams
-
     plant = Plant(PlantParams.from_seed(), environment=args.environment, rng=np.random.default_rng(0))
     p = plant.params
     state, volts = plant.trim_hover(pos=(0.0, 0.0, args.altitude))
