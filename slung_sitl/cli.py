@@ -13,7 +13,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("run", "gcs_bridge.runner", "start the emulated vehicle (MAVLink 2 over UDP/TCP)"),
     ("demo", "slung_sitl.demo", "fly the built-in sampling mission over real UDP and report"),
     ("plan", "mission.plan_cli", "validate a sampling-mission YAML and write .waypoints/.plan"),
-    ("experiments", "autopilot.experiments", "reproduce the thesis' chapter 4 (PID vs PD-ADRC)"),
+    ("experiments", "slung_sitl.experiments.cli", "reproduce the thesis' chapter 4 (PID vs PD-ADRC)"),
     ("bench", "slung_sitl.bench", "measure speed (plant, controller, stack, demo)"),
     ("params", "slung_sitl.params_cmd", "list the parameter table (or write it as Markdown)"),
     ("plant-demo", "physics.demo", "hover trim then a load swing, printing plant state"),

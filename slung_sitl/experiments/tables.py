@@ -168,7 +168,8 @@ def sweep_md(results: list[dict]) -> str:
             continue
         ax = "X" if group == "sweep-x" else "phi"
         unit = "m" if group == "sweep-x" else "rad"
-        L += [f"**{group}** ({'X step, 4.2 conditions' if group == 'sweep-x' else 'phi set-point, 4.1w conditions'})", "",
+        what = "X step, 4.2 conditions" if group == "sweep-x" else "phi set-point, 4.1w conditions"
+        L += [f"**{group}** ({what})", "",
               f"| size ({unit}) | ctrl | rise (s) | overshoot | settle (s) | max {ax} err before dist. | "
               "max swing (rad) | max tension (N) | max tilt (rad) | stable | settled |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]

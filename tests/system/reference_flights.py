@@ -163,16 +163,18 @@ def fly_rtl_failsafe(controller="pid"):
 
 
 def _experiments():
-    import autopilot.experiments as E
+    """The experiment entry points (one place to adapt when they move): the scenario table and the run."""
+    from slung_sitl.experiments.scenarios import SCENARIOS
+    from slung_sitl.experiments.simulate import simulate
 
-    return E
+    return SCENARIOS, simulate
 
 
 def fly_experiment(name: str, ctrl: str, duration: float) -> dict:
     """One chapter-4 scenario through the experiments' harness (ideal sensors, set-point functions);
     the recorded arrays are hashed in blocks of 100 samples."""
-    E = _experiments()
-    rec = E.simulate(E.SCENARIOS[name], ctrl, seed=1, duration=duration)
+    scenarios, simulate = _experiments()
+    rec = simulate(scenarios[name], ctrl, seed=1, duration=duration)
     keys = sorted(k for k, a in rec.items() if isinstance(a, np.ndarray))
     n = len(rec["t"])
     h = hashlib.sha256()

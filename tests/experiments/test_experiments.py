@@ -1,4 +1,4 @@
-"""autopilot.experiments: a short smoke run (both controllers, files, sane metrics) in the normal suite;
+"""slung_sitl.experiments: a short smoke run (both controllers, files, sane metrics) in the normal suite;
 the full chapter-4 set behind ``-m slow``. Sim time only, seeded generators."""
 import argparse
 import csv
@@ -7,43 +7,43 @@ import math
 import numpy as np
 import pytest
 
-from autopilot import experiments as E
+from slung_sitl.experiments import cli, claims, metrics, scenarios, simulate, tables
 
 
 def _args(tmp_path, *extra):
     p = argparse.ArgumentParser()
-    E.configure(p)
+    cli.configure(p)
     return p.parse_args(["--out", str(tmp_path), "--quiet", *extra])
 
 
 def test_min_jerk_and_dip_timing():
-    x, v, a = E.min_jerk(1.0, 0.0, 2.0, 0.0, 1.0)
+    x, v, a = scenarios.min_jerk(1.0, 0.0, 2.0, 0.0, 1.0)
     assert x == pytest.approx(0.5) and v == pytest.approx(15 / 16) and a == pytest.approx(0.0, abs=1e-12)
-    assert E.min_jerk(-1, 0, 2, 0, 1) == (0, 0, 0) and E.min_jerk(3, 0, 2, 0, 1)[0] == 1
+    assert scenarios.min_jerk(-1, 0, 2, 0, 1) == (0, 0, 0) and scenarios.min_jerk(3, 0, 2, 0, 1)[0] == 1
     # 4.1: the hanging canister's bottom (0.35 m below the CM) meets the surface (-0.40) at t = 10 s
-    z10 = E.reference(E.SCENARIOS["4.1-phi0.04"], 10.0)[0][2]
+    z10 = scenarios.reference(scenarios.SCENARIOS["4.1-phi0.04"], 10.0)[0][2]
     assert z10 - 0.35 == pytest.approx(-0.40, abs=1e-9)
 
 
 def test_step_metrics_on_a_known_response():
     t = np.linspace(0, 10, 1001)
     y = 1 - np.exp(-t)                       # first order, tau 1 s
-    rise, over, settle = E.step_metrics(t, y, 0.0, 1.0)
+    rise, over, settle = metrics.step_metrics(t, y, 0.0, 1.0)
     assert rise == pytest.approx(math.log(9), abs=0.02)       # 10 -> 90 %: tau ln 9
     assert over == 0.0 and settle == pytest.approx(math.log(20), abs=0.02)
 
 
 def test_select_groups_and_errors():
-    assert {s.name for s in E.select(["4.2"])} == {"4.2-x0.1", "4.2-x0.3", "4.2-x0.4"}
-    assert len(E.select(["thesis"])) == 10
-    assert [s.name for s in E.select(["4.3-ts0.1"])] == ["4.3-ts0.1"]
+    assert {s.name for s in scenarios.select(["4.2"])} == {"4.2-x0.1", "4.2-x0.3", "4.2-x0.4"}
+    assert len(scenarios.select(["thesis"])) == 10
+    assert [s.name for s in scenarios.select(["4.3-ts0.1"])] == ["4.3-ts0.1"]
     with pytest.raises(KeyError):
-        E.select(["4.9"])
+        scenarios.select(["4.9"])
 
 
 def test_smoke_run_writes_files_and_both_are_stable(tmp_path, capsys):
     # 4.2 at 0.1 m, 14 s (the wind and current arrive at 12 s), both controllers, one worker
-    assert E.run(_args(tmp_path, "--only", "4.2-x0.1", "--duration", "14")) == 0
+    assert cli.run(_args(tmp_path, "--only", "4.2-x0.1", "--duration", "14")) == 0
     for f in ("fig_4_10.png", "fig_4_11.png", "fig_4_12.png", "metrics.md", "metrics.csv",
               "runs/4.2-x0.1_PID.csv", "runs/4.2-x0.1_ADRC.csv"):
         assert (tmp_path / f).stat().st_size > 100, f
@@ -66,22 +66,22 @@ def test_smoke_run_writes_files_and_both_are_stable(tmp_path, capsys):
 
 
 def test_same_seed_same_numbers():
-    scn = E.SCENARIOS["4.3-ts0.005"]
-    a = E.simulate(scn, "PID", seed=3, duration=1.0)
-    b = E.simulate(scn, "PID", seed=3, duration=1.0)
-    c = E.simulate(scn, "PID", seed=4, duration=1.0)
+    scn = scenarios.SCENARIOS["4.3-ts0.005"]
+    a = simulate.simulate(scn, "PID", seed=3, duration=1.0)
+    b = simulate.simulate(scn, "PID", seed=3, duration=1.0)
+    c = simulate.simulate(scn, "PID", seed=4, duration=1.0)
     assert np.array_equal(a["euler"], b["euler"])
     assert not np.array_equal(a["euler"], c["euler"])
 
 
 def test_claims_decide_on_synthetic_results():
     def res(name, ctrl, iae_pre):
-        axes = {ax: {k: 1.0 for k in E.METRIC_COLS + ("max_pre",)} for ax in E.AXES["attitude"]}
+        axes = {ax: {k: 1.0 for k in tables.METRIC_COLS + ("max_pre",)} for ax in metrics.AXES["attitude"]}
         axes["phi"]["iae_pre"] = iae_pre
         return {"name": name, "ctrl": ctrl, "seed": 1,
                 "metrics": {"axes": axes, "ditched": False, "stable": True, "reason": ""}}
-    rs = [res(f"4.1-phi{p}", c, 1.0 if c == "PID" else 0.5) for p in ("0.04", "0.4") for c in E.CONTROLLERS]
-    cl = {c["id"]: c for c in E.claims(rs)}
+    rs = [res(f"4.1-phi{p}", c, 1.0 if c == "PID" else 0.5) for p in ("0.04", "0.4") for c in scenarios.CONTROLLERS]
+    cl = {c["id"]: c for c in claims.claims(rs)}
     assert cl["4.1a"]["verdict"] == "reproduced"
     assert cl["4.1b"]["verdict"] == "not reproduced"
 
@@ -92,7 +92,7 @@ def test_full_set_two_workers(tmp_path):
     import time
 
     t0 = time.perf_counter()
-    assert E.run(_args(tmp_path, "--workers", "2")) == 0
+    assert cli.run(_args(tmp_path, "--workers", "2")) == 0
     assert time.perf_counter() - t0 < 600
     for n in range(2, 25):
         assert (tmp_path / f"fig_4_{n:02d}.png").exists()
