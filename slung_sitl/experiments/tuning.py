@@ -1,7 +1,7 @@
 """Tune both controllers the same way: one cost over the same scenarios, minimised by Nelder-Mead
 in log-gain space from the physics-based starting gains, with the same evaluation budget.
 
-    .venv/bin/python -m autopilot.tuning --controller both --maxfev 120 --workers 2 --out tuning.json
+    .venv/bin/python -m slung_sitl.experiments.tuning --controller both --maxfev 120 --workers 2 --out tuning.json
 
 Not part of the test run (minutes of CPU). docs/control.md ("Tuning") describes the cost and
 records the result; the defaults in ``autopilot/control/params.py`` are its output, rounded.
@@ -18,8 +18,16 @@ import json
 import math
 import sys
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
+from scipy.optimize import minimize
+
+from autopilot.control import Sensors, Setpoint, make_controller
+from autopilot.control.params import defaults
+from autopilot.harness import Harness
+from mission.fileio import atomic_write_text
+from physics import Plant, PlantParams
 
 # (name, environment, fill volume m^3, set-point kwargs, duration s)
 SCENARIOS = [
@@ -39,10 +47,8 @@ TD_FLOOR = 0.02  # Td is optimised as log(Td + TD_FLOOR)
 
 
 def scenario_cost(kind: str, gains: dict, scenario) -> float:
-    from autopilot.control import Sensors, Setpoint, make_controller
-    from autopilot.harness import Harness
-    from physics import Plant, PlantParams
-
+    """The cost (module docstring) of one scenario flown by controller ``kind`` with ``gains``
+    (parameter names -> values; the others at their defaults)."""
     name, env, fill, spkw, dur = scenario
     plant = Plant(PlantParams.from_seed(), environment=env)
     ctrl = make_controller(kind, **gains)
@@ -85,10 +91,11 @@ def scenario_cost(kind: str, gains: dict, scenario) -> float:
 
 
 def total_cost(kind: str, gains: dict) -> float:
+    """The sum of the scenarios' costs."""
     return sum(scenario_cost(kind, gains, sc) for sc in SCENARIOS)
 
 
-def _vector_to_gains(kind: str, x, base: dict) -> dict:
+def _vector_to_gains(kind: str, x) -> dict:
     keys = PID_KEYS if kind == "PID" else ADRC_KEYS
     out = {}
     for xi, group in zip(x, keys):
@@ -119,11 +126,7 @@ def _eval(args):
 
 def tune(kind: str, maxfev: int = 120, workers: int = 1, log=print, start: dict | None = None) -> dict:
     """Nelder-Mead over log-gains from the defaults (or ``start``); the initial simplex is
-    evaluated in ``workers`` processes."""
-    from scipy.optimize import minimize
-
-    from autopilot.control.params import defaults
-
+    evaluated in ``workers`` processes. Returns the best gains, their cost and each scenario's."""
     base = defaults()
     base.update(start or {})
     x0 = _gains_to_vector(kind, base)
@@ -134,7 +137,7 @@ def tune(kind: str, maxfev: int = 120, workers: int = 1, log=print, start: dict 
     def f(x):
         key = tuple(np.round(x, 6))
         if key not in cache:
-            cache[key] = _eval((kind, _vector_to_gains(kind, x, base)))
+            cache[key] = _eval((kind, _vector_to_gains(kind, x)))
             if cache[key] < best[0]:
                 best[0], best[1] = cache[key], x.copy()
                 log(f"  {kind} eval {len(cache):4d}: cost {cache[key]:.4f}")
@@ -144,7 +147,7 @@ def tune(kind: str, maxfev: int = 120, workers: int = 1, log=print, start: dict 
     step = 0.35
     simplex = [x0] + [x0 + step * np.eye(len(x0))[i] for i in range(len(x0))]
     if pool:
-        vals = list(pool.map(_eval, [(kind, _vector_to_gains(kind, s, base)) for s in simplex]))
+        vals = list(pool.map(_eval, [(kind, _vector_to_gains(kind, s)) for s in simplex]))
         for s, v in zip(simplex, vals):
             cache[tuple(np.round(s, 6))] = v
             if v < best[0]:
@@ -155,10 +158,27 @@ def tune(kind: str, maxfev: int = 120, workers: int = 1, log=print, start: dict 
                    options=dict(maxfev=maxfev, initial_simplex=np.array(simplex), xatol=0.02, fatol=1e-3))
     if pool:
         pool.shutdown()
-    g = _vector_to_gains(kind, best[1], base)
+    g = _vector_to_gains(kind, best[1])
     log(f"{kind}: final cost {best[0]:.4f} after {len(cache)} evaluations")
     return {"controller": kind, "start_cost": c0, "cost": best[0], "evaluations": len(cache), "gains": g,
             "scenario_costs": {sc[0]: scenario_cost(kind, g, sc) for sc in SCENARIOS}}
+
+
+def load_start(path: str) -> dict:
+    """The gains of a previous run's JSON (a list of results with ``gains``), merged; ``ValueError``
+    naming the file and what is wrong with it."""
+    try:
+        runs = json.loads(Path(path).read_text())
+    except OSError as e:
+        raise ValueError(f"--start {path}: cannot read it ({e.strerror})") from None
+    except ValueError as e:
+        raise ValueError(f"--start {path}: not valid JSON ({e})") from None
+    start: dict = {}
+    if not isinstance(runs, list) or not all(isinstance(r, dict) and isinstance(r.get("gains"), dict) for r in runs):
+        raise ValueError(f"--start {path}: expected a list of results with 'gains' (what this tool writes)")
+    for r in runs:
+        start.update(r["gains"])
+    return start
 
 
 def main(argv=None) -> int:
@@ -169,14 +189,16 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="tuning.json")
     ap.add_argument("--start", help="JSON from a previous run: continue from its gains")
     a = ap.parse_args(argv)
+    if a.maxfev < 1 or a.workers < 1:
+        ap.error("--maxfev and --workers must be >= 1")
     kinds = ["PID", "ADRC"] if a.controller.lower() == "both" else [a.controller.upper()]
-    start = {}
-    if a.start:
-        for r in json.load(open(a.start)):
-            start.update(r["gains"])
+    try:
+        start = load_start(a.start) if a.start else {}
+    except ValueError as e:
+        print(f"tuning: {e}", file=sys.stderr)
+        return 2
     results = [tune(k, a.maxfev, a.workers, start=start) for k in kinds]
-    with open(a.out, "w") as fh:
-        json.dump(results, fh, indent=1)
+    atomic_write_text(a.out, json.dumps(results, indent=1))
     for r in results:
         print(r["controller"], f"{r['start_cost']:.3f} -> {r['cost']:.3f}", json.dumps(
             {k: round(v, 4) for k, v in r["gains"].items()}))
