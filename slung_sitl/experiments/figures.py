@@ -70,7 +70,7 @@ def write_figures(results: list[dict], dest: Path) -> None:
 
 
 def _plt():
-    # matplotlib is imported on first use, not at the top: it is heavy (~0.5 s) and only the figures
+    # matplotlib is imported on first use, not at the top: it is heavy (~0.6 s) and only the figures
     # need it (the command line and the runs in the worker processes do not).
     import matplotlib
 

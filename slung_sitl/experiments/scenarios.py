@@ -120,7 +120,7 @@ DIP_TIME = 2.0        # s, its duration
 def dip_start() -> float:
     """Start of 4.1's descent (s) so that the hanging canister's bottom (0.35 m below the CM at Z = 0)
     reaches the surface (0.40 m below) -- one third of the 0.15 m descent -- at exactly t = 10 s."""
-    # scipy.optimize is imported here, not at the top: it costs ~0.4 s and `slung-sitl` imports every
+    # scipy.optimize is imported here, not at the top: it costs ~0.6 s and `slung-sitl` imports every
     # command's module at start-up (the emulator's start-to-armable time); only this root needs it.
     from scipy.optimize import brentq
 
