@@ -5,7 +5,7 @@ dict of overrides, or nothing for the defaults).
 Gains are in SI and in the units of the law they multiply (docs/control.md): the PID's attitude gains
 give torque (N m per rad, per rad s, per rad/s), the position gains acceleration (m/s^2 per m ...),
 the PD-ADRC's k1, k2 are in 1/s and Td in s, omega_0 in rad/s, b0 in the channel's input gain.
-The defaults come from ``autopilot/tuning.py`` (docs/control.md, "Tuning").
+The defaults come from ``slung_sitl/experiments/tuning.py`` (docs/control.md, "Tuning").
 """
 from __future__ import annotations
 
