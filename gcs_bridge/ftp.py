@@ -46,25 +46,27 @@ def pack_params(store) -> bytes:
 
 
 class FtpServer:
-    def __init__(self, store, send):
-        """``send(msg, peer)`` queues a message."""
+    def __init__(self, store, outbox):
+        """``store``: the ParamStore served as ``@PARAM/param.pck``; ``outbox``: the shared
+        :class:`gcs_bridge.outbox.Outbox`."""
         self.store = store
-        self._send = send
+        self.out = outbox
         self._file: bytes | None = None
         self._session = 0
 
-    def _reply(self, enc, msg, peer, req, opcode, payload=b"", offset=0, burst_complete=0, size=None):
+    def _reply(self, msg, peer, req, opcode, payload=b"", offset=0, burst_complete=0, size=None):
         seq, session, req_op = req
         hdr = HDR.pack((seq + 1) & 0xFFFF, session, opcode, len(payload) if size is None else size,
                        req_op, burst_complete, 0, offset)
         data = (hdr + payload).ljust(251, b"\x00")
-        self._send(enc.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(),
-                                                     list(data)), peer)
+        self.out.send(self.out.enc.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(),
+                                                                 list(data)), peer)
 
-    def _nak(self, enc, msg, peer, req, err):
-        self._reply(enc, msg, peer, req, OP_Nack, bytes([err]))
+    def _nak(self, msg, peer, req, err):
+        self._reply(msg, peer, req, OP_Nack, bytes([err]))
 
-    def handle(self, enc, msg, peer) -> None:
+    def on_message(self, msg, peer, wall_time: float, sim_time: float) -> None:
+        """One FILE_TRANSFER_PROTOCOL request; its replies are queued at once."""
         raw = bytes(msg.payload)
         if len(raw) < HDR.size:
             return
@@ -73,31 +75,31 @@ class FtpServer:
         req = (seq, session, opcode)
         if opcode in (OP_TerminateSession, OP_ResetSessions):
             self._file = None
-            self._reply(enc, msg, peer, req, OP_Ack)
+            self._reply(msg, peer, req, OP_Ack)
         elif opcode == OP_OpenFileRO:
             path = data.split(b"\x00", 1)[0].decode("ascii", errors="replace")
             if path.split("?", 1)[0] != "@PARAM/param.pck":
-                self._nak(enc, msg, peer, req, ERR_FileNotFound)
+                self._nak(msg, peer, req, ERR_FileNotFound)
                 return
             self._file = pack_params(self.store)
             self._session = session
-            self._reply(enc, msg, peer, req, OP_Ack, struct.pack("<I", len(self._file)))
+            self._reply(msg, peer, req, OP_Ack, struct.pack("<I", len(self._file)))
         elif opcode in (OP_ReadFile, OP_BurstReadFile):
             if self._file is None or session != self._session:
-                self._nak(enc, msg, peer, req, ERR_InvalidSession)
+                self._nak(msg, peer, req, ERR_InvalidSession)
                 return
             if offset >= len(self._file):
-                self._nak(enc, msg, peer, req, ERR_EndOfFile)
+                self._nak(msg, peer, req, ERR_EndOfFile)
                 return
             chunk = max(1, min(MAX_DATA, size or MAX_DATA))
             if opcode == OP_ReadFile:
-                self._reply(enc, msg, peer, req, OP_Ack, self._file[offset:offset + chunk], offset)
+                self._reply(msg, peer, req, OP_Ack, self._file[offset:offset + chunk], offset)
                 return
             ofs = offset
             while ofs < len(self._file):
                 part = self._file[ofs:ofs + chunk]
                 last = ofs + len(part) >= len(self._file)
-                self._reply(enc, msg, peer, req, OP_Ack, part, ofs, burst_complete=int(last))
+                self._reply(msg, peer, req, OP_Ack, part, ofs, burst_complete=int(last))
                 ofs += len(part)
         else:
-            self._nak(enc, msg, peer, req, ERR_UnknownCommand)
+            self._nak(msg, peer, req, ERR_UnknownCommand)

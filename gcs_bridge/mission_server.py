@@ -99,48 +99,52 @@ class _Upload:
 
 
 class MissionServer:
-    def __init__(self, vehicle, send, statustext, retry_s: float = 1.5, max_retries: int = 5):
+    def __init__(self, vehicle, outbox, retry_s: float = 1.5, max_retries: int = 5):
+        """``outbox``: the shared :class:`gcs_bridge.outbox.Outbox`; a silent GCS is re-requested every
+        ``retry_s`` wall seconds, ``max_retries`` times."""
         self.vehicle = vehicle
-        self._send = send
-        self._statustext = statustext
+        self.out = outbox
         self.retry_s = float(retry_s)
         self.max_retries = int(max_retries)
         self.upload: _Upload | None = None
         self.legacy_peers: set = set()
 
     # -- helpers --------------------------------------------------------------------------------
-    def _ack(self, enc, peer, sysid, compid, result, mission_type=0):
-        self._send(enc.mission_ack_encode(sysid, compid, result, mission_type), peer)
+    def _ack(self, peer, sysid, compid, result, mission_type=0):
+        self.out.send(self.out.enc.mission_ack_encode(sysid, compid, result, mission_type), peer)
 
-    def _request(self, enc, up: _Upload, wall_time: float):
+    def _request(self, up: _Upload, wall_time: float):
+        enc = self.out.enc
         seq = len(up.items)
         if up.legacy:
             m = enc.mission_request_encode(up.sysid, up.compid, seq, mav.MAV_MISSION_TYPE_MISSION)
         else:
             m = enc.mission_request_int_encode(up.sysid, up.compid, seq, mav.MAV_MISSION_TYPE_MISSION)
-        self._send(m, up.peer)
+        self.out.send(m, up.peer)
         up.last_request_wall = wall_time
 
     # -- upload ---------------------------------------------------------------------------------
-    def on_count(self, enc, msg, peer, wall_time):
+    def on_count(self, msg, peer, wall_time: float, sim_time: float) -> None:
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
         if mtype != mav.MAV_MISSION_TYPE_MISSION:
-            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_UNSUPPORTED, mtype)
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_UNSUPPORTED, mtype)
             return
         count = int(msg.count)
         if count > MAX_ITEMS:
-            self._statustext(f"Mission of {count} items exceeds {MAX_ITEMS}", mav.MAV_SEVERITY_WARNING, peer)
-            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_NO_SPACE, mtype)
+            self.out.statustext(f"Mission of {count} items exceeds {MAX_ITEMS}", mav.MAV_SEVERITY_WARNING, peer)
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_NO_SPACE, mtype)
             return
         self.upload = None
         if count == 0:
-            self._finish(enc, [], peer, sysid, compid)
+            self._finish([], peer, sysid, compid)
             return
         self.upload = _Upload(peer, sysid, compid, count, legacy=peer in self.legacy_peers)
-        self._request(enc, self.upload, wall_time)
+        self._request(self.upload, wall_time)
 
-    def on_item(self, enc, msg, peer, wall_time, is_int: bool):
+    def on_item(self, msg, peer, wall_time: float, sim_time: float) -> None:
+        """MISSION_ITEM_INT or (legacy) MISSION_ITEM."""
+        is_int = msg.get_type() == "MISSION_ITEM_INT"
         up = self.upload
         if up is None or peer != up.peer or msg.get_srcSystem() != up.sysid:
             return  # not part of a transfer (or a late duplicate): ignore, as the spec allows
@@ -153,71 +157,71 @@ class MissionServer:
         expected = len(up.items)
         if seq != expected:
             if seq > expected and seq < up.count:
-                self._request(enc, up, wall_time)  # re-request what we need
+                self._request(up, wall_time)  # re-request what we need
             return  # seq < expected: duplicate of one we have
         try:
             item = item_from_msg(msg, is_int)
         except (TypeError, ValueError, OverflowError):
-            self._ack(enc, peer, up.sysid, up.compid, mav.MAV_MISSION_ERROR)
+            self._ack(peer, up.sysid, up.compid, mav.MAV_MISSION_ERROR)
             self.upload = None
             return
         err = check_item(item)
         if err != mav.MAV_MISSION_ACCEPTED:
-            self._statustext(f"Mission item {seq} refused", mav.MAV_SEVERITY_WARNING, peer)
-            self._ack(enc, peer, up.sysid, up.compid, err)
+            self.out.statustext(f"Mission item {seq} refused", mav.MAV_SEVERITY_WARNING, peer)
+            self._ack(peer, up.sysid, up.compid, err)
             self.upload = None
             return
         up.items.append(item)
         up.retries = 0
         if len(up.items) < up.count:
-            self._request(enc, up, wall_time)
+            self._request(up, wall_time)
         else:
             self.upload = None
-            self._finish(enc, up.items, peer, up.sysid, up.compid)
+            self._finish(up.items, peer, up.sysid, up.compid)
 
-    def _finish(self, enc, items, peer, sysid, compid):
+    def _finish(self, items, peer, sysid, compid):
         try:
             res = self.vehicle.check_mission(items)
             if res.ok:
                 res = self.vehicle.set_mission(items)
         except Exception as e:  # a vehicle bug must not kill the link
-            self._statustext(f"Mission refused: internal error {type(e).__name__}", mav.MAV_SEVERITY_ERROR, peer)
-            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_ERROR)
+            self.out.statustext(f"Mission refused: internal error {type(e).__name__}", mav.MAV_SEVERITY_ERROR, peer)
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_ERROR)
             return
         if res.ok:
-            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_ACCEPTED)
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED)
         else:
             if res.reason:
-                self._statustext(f"Mission refused: {res.reason}", mav.MAV_SEVERITY_WARNING, peer)
-            self._ack(enc, peer, sysid, compid, mission_result_for(res.code))
+                self.out.statustext(f"Mission refused: {res.reason}", mav.MAV_SEVERITY_WARNING, peer)
+            self._ack(peer, sysid, compid, mission_result_for(res.code))
 
-    def on_ack(self, msg, peer):
+    def on_ack(self, msg, peer, wall_time: float, sim_time: float) -> None:
         """A GCS ACK during our upload means it gave up (or it acknowledges a download)."""
         up = self.upload
         if up is not None and peer == up.peer and msg.get_srcSystem() == up.sysid:
             self.upload = None
 
-    def poll(self, enc, wall_time):
+    def poll(self, wall_time: float, sim_time: float) -> None:
         up = self.upload
         if up is None or wall_time - up.last_request_wall < self.retry_s:
             return
         if up.retries >= self.max_retries:
-            self._ack(enc, up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED)
-            self._statustext("Mission upload timed out", mav.MAV_SEVERITY_WARNING, up.peer)
+            self._ack(up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED)
+            self.out.statustext("Mission upload timed out", mav.MAV_SEVERITY_WARNING, up.peer)
             self.upload = None
             return
         up.retries += 1
-        self._request(enc, up, wall_time)
+        self._request(up, wall_time)
 
     # -- clear ----------------------------------------------------------------------------------
-    def on_clear_all(self, enc, msg, peer):
+    def on_clear_all(self, msg, peer, wall_time: float, sim_time: float) -> None:
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
         if mtype in (mav.MAV_MISSION_TYPE_MISSION, mav.MAV_MISSION_TYPE_ALL):
             self.upload = None
-            self._finish(enc, [], peer, sysid, compid)
+            self._finish([], peer, sysid, compid)
         else:  # there is no fence or rally list: clearing it is trivially done
-            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)
 
     # -- download -------------------------------------------------------------------------------
     def _items(self):
@@ -226,13 +230,16 @@ class MissionServer:
         except Exception:
             return []
 
-    def on_request_list(self, enc, msg, peer):
+    def on_request_list(self, msg, peer, wall_time: float, sim_time: float) -> None:
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
         n = len(self._items()) if mtype == mav.MAV_MISSION_TYPE_MISSION else 0
-        self._send(enc.mission_count_encode(sysid, compid, n, mtype), peer)
+        self.out.send(self.out.enc.mission_count_encode(sysid, compid, n, mtype), peer)
 
-    def on_request(self, enc, msg, peer, is_int: bool):
+    def on_request(self, msg, peer, wall_time: float, sim_time: float) -> None:
+        """MISSION_REQUEST_INT or (legacy) MISSION_REQUEST."""
+        is_int = msg.get_type() == "MISSION_REQUEST_INT"
+        enc = self.out.enc
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
         if not is_int:
@@ -242,7 +249,7 @@ class MissionServer:
         items = self._items() if mtype == mav.MAV_MISSION_TYPE_MISSION else []
         seq = int(msg.seq)
         if not (0 <= seq < len(items)):
-            self._ack(enc, peer, sysid, compid, mav.MAV_MISSION_INVALID_SEQUENCE, mtype)
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_INVALID_SEQUENCE, mtype)
             return
         it = items[seq]
         common = dict(target_system=sysid, target_component=compid, seq=seq, frame=int(it.frame),
@@ -256,4 +263,4 @@ class MissionServer:
         else:
             x, y = deg_to_raw_latlon(int(it.command), float(it.x), float(it.y))
             m = enc.mission_item_encode(x=x, y=y, **common)
-        self._send(m, peer)
+        self.out.send(m, peer)

@@ -21,11 +21,11 @@ from gcs_bridge import convert as C
 
 
 class ParamServer:
-    def __init__(self, store, send, statustext, rate_hz: float = 1000.0, burst: int = 40):
-        """``send(msg, peer)`` queues a message (peer None = broadcast); ``statustext(text, severity, peer)``."""
+    def __init__(self, store, outbox, rate_hz: float = 1000.0, burst: int = 40):
+        """``outbox``: the shared :class:`gcs_bridge.outbox.Outbox`; ``rate_hz``: PARAM_VALUEs per wall
+        second of a list download, at most ``burst`` per poll."""
         self.store = store
-        self._send = send
-        self._statustext = statustext
+        self.out = outbox
         self.rate_hz = float(rate_hz)
         self.burst = int(burst)
         self._queue: deque = deque()  # (peer, index)
@@ -33,43 +33,45 @@ class ParamServer:
         self._last_wall: float | None = None
 
     # -- encoding -----------------------------------------------------------------------------
-    def value_msg(self, enc, index: int):
+    def value_msg(self, index: int):
+        """PARAM_VALUE of the parameter at ``index``, with the value in force."""
+        enc = self.out.enc
         d = self.store.by_index(index)
         ptype = mav.MAV_PARAM_TYPE_INT32 if d.type == "int" else mav.MAV_PARAM_TYPE_REAL32
         return enc.param_value_encode(d.name.encode("ascii"), float(self.store[d.name]), ptype,
                                       len(self.store), index)
 
     # -- requests -----------------------------------------------------------------------------
-    def request_list(self, peer) -> None:
+    def on_request_list(self, msg, peer, wall_time: float, sim_time: float) -> None:
         self._queue = deque(item for item in self._queue if item[0] != peer)
         self._queue.extend((peer, i) for i in range(len(self.store)))
 
-    def request_read(self, enc, msg, peer) -> None:
+    def on_request_read(self, msg, peer, wall_time: float, sim_time: float) -> None:
         idx = int(msg.param_index)
         if idx >= 0:
             if idx < len(self.store):
-                self._send(self.value_msg(enc, idx), peer)
+                self.out.send(self.value_msg(idx), peer)
             return
         name = C.param_id_to_str(msg.param_id)
         if name in self.store:
-            self._send(self.value_msg(enc, self.store.index(name)), peer)
+            self.out.send(self.value_msg(self.store.index(name)), peer)
 
-    def set(self, enc, msg, peer) -> None:
+    def on_set(self, msg, peer, wall_time: float, sim_time: float) -> None:
         name = C.param_id_to_str(msg.param_id)
         if name not in self.store:
-            self._statustext(f"Unknown parameter {name}", mav.MAV_SEVERITY_WARNING, peer)
+            self.out.statustext(f"Unknown parameter {name}", mav.MAV_SEVERITY_WARNING, peer)
             return
         try:
             self.store.set(name, float(msg.param_value))
         except (ParamError, OSError, ValueError, TypeError) as e:
-            self._statustext(f"Param set refused: {e}", mav.MAV_SEVERITY_WARNING, peer)
-            self._send(self.value_msg(enc, self.store.index(name)), peer)
+            self.out.statustext(f"Param set refused: {e}", mav.MAV_SEVERITY_WARNING, peer)
+            self.out.send(self.value_msg(self.store.index(name)), peer)
             return
         # an accepted change is announced to every GCS (as ArduPilot does)
-        self._send(self.value_msg(enc, self.store.index(name)), None)
+        self.out.send(self.value_msg(self.store.index(name)), None)
 
     # -- pacing ---------------------------------------------------------------------------------
-    def poll(self, enc, wall_time: float) -> None:
+    def poll(self, wall_time: float, sim_time: float) -> None:
         if self._last_wall is None:
             self._last_wall = wall_time
         dt = max(0.0, wall_time - self._last_wall)
@@ -81,7 +83,7 @@ class ParamServer:
         while self._queue and self._tokens >= 1.0:
             peer, idx = self._queue.popleft()
             if idx < len(self.store):
-                self._send(self.value_msg(enc, idx), peer)
+                self.out.send(self.value_msg(idx), peer)
             self._tokens -= 1.0
 
     @property

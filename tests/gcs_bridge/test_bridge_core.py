@@ -8,9 +8,10 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.modes import Mode, MODE_NUMBERS
-from gcs_bridge import core as core_mod
+from gcs_bridge import identity
 from gcs_bridge.core import MavlinkCore
 from gcs_bridge.ftp import pack_params
+from gcs_bridge.outbox import SIGNING_EPOCH
 from conftest import MemGcs
 
 
@@ -47,8 +48,8 @@ def test_heartbeat_follows_sim_time_not_wall(gcs, vehicle):
 def test_canister_component(gcs, vehicle):
     vehicle.pos = [0.0, 0.0, 5.0]  # the fake's canister hangs 2 m below
     msgs = gcs.step(0.02, 150)
-    load_sys = 1 + core_mod.LOAD_SYSID_OFFSET
-    load = [m for m in msgs if (m.get_srcSystem(), m.get_srcComponent()) == (load_sys, core_mod.LOAD_COMPID)]
+    load_sys = 1 + identity.LOAD_SYSID_OFFSET
+    load = [m for m in msgs if (m.get_srcSystem(), m.get_srcComponent()) == (load_sys, identity.LOAD_COMPID)]
     hb = [m for m in load if m.get_type() == "HEARTBEAT"]
     # its own system (like ArduPilot's slung payload): not an autopilot, so no GCS takes it for a vehicle
     assert hb and hb[0].autopilot == mav.MAV_AUTOPILOT_INVALID and hb[0].type == mav.MAV_TYPE_GENERIC
@@ -66,7 +67,7 @@ def test_canister_component(gcs, vehicle):
     assert nv["tension"] == 1.0 and nv["load_dd"] == pytest.approx(2.0)
     # its position rate can be changed by a command addressed to the canister's system
     ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, -1,
-                      target_component=core_mod.LOAD_COMPID, target_system=load_sys)
+                      target_component=identity.LOAD_COMPID, target_system=load_sys)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and ack.get_srcSystem() == load_sys
     later = gcs.step(0.02, 100)
     assert not [m for m in later if m.get_type() == "GLOBAL_POSITION_INT" and m.get_srcSystem() == load_sys]
@@ -159,9 +160,9 @@ def test_every_command_is_acked_unknown_unsupported(gcs):
     gcs.send(gcs.mav.command_long_encode(7, 1, 31337, 0, 0, 0, 0, 0, 0, 0, 0))
     assert gcs.wait_type("COMMAND_ACK", timeout=0.3) is None
     # the canister answers for itself
-    ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, target_component=core_mod.LOAD_COMPID,
-                      target_system=1 + core_mod.LOAD_SYSID_OFFSET)
-    assert ack.result == mav.MAV_RESULT_UNSUPPORTED and ack.get_srcComponent() == core_mod.LOAD_COMPID
+    ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, target_component=identity.LOAD_COMPID,
+                      target_system=1 + identity.LOAD_SYSID_OFFSET)
+    assert ack.result == mav.MAV_RESULT_UNSUPPORTED and ack.get_srcComponent() == identity.LOAD_COMPID
 
 
 def test_guided_arm_takeoff_land(gcs, vehicle):
@@ -382,7 +383,7 @@ def test_signing_rejects_unsigned_accepts_signed(vehicle):
     assert core.stats["rx_rejected_signature"] >= 1
     gcs.mav.signing.secret_key = key
     gcs.mav.signing.sign_outgoing = True
-    gcs.mav.signing.timestamp = int((gcs.wall - core_mod.SIGNING_EPOCH) * 1e5)
+    gcs.mav.signing.timestamp = int((gcs.wall - SIGNING_EPOCH) * 1e5)
     ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4)
     assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
     assert ack._signed is False  # our parser has no key; the frame itself carries a signature

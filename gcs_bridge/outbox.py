@@ -1,0 +1,111 @@
+"""The outgoing side of the protocol core, shared by every microservice: the two encoders (the
+vehicle's and the canister's), the signing clock, the queue of frames to send and STATUSTEXT chunking.
+
+A service calls :meth:`Outbox.send` (or :meth:`Outbox.statustext`) with a message built by one of
+the encoders and a peer (``None`` = every known peer / output); the router drains the queue in
+``MavlinkCore.poll`` (answers to what ``receive`` handled go out with the next poll). No sockets, no clock of its own: the router sets
+:attr:`Outbox.wall_time` (Unix seconds) before any service runs, and that time stamps the signature
+(10 µs units since 2015-01-01) and every frame handed to ``frame_sink`` (the ``.tlog`` writer).
+
+A message whose value does not fit its field is dropped (counted as ``handler_errors``), never
+raised: one bad value must not break the link.
+"""
+from __future__ import annotations
+
+import hashlib
+import logging
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from gcs_bridge import convert as C
+
+log = logging.getLogger(__name__)
+
+SIGNING_EPOCH = 1420070400  # 2015-01-01 in Unix seconds (MAVLink 2 signing timestamps count from it)
+
+
+def signing_key_from_passphrase(text: str) -> bytes:
+    """The 32-byte signing key of a passphrase: sha256(text), as MAVProxy's ``signing setup TEXT``."""
+    return hashlib.sha256(text.encode("utf-8")).digest()
+
+
+class _Sink:
+    """What a pymavlink encoder writes into: the packed frames of one ``send``."""
+
+    def __init__(self):
+        self.frames: list[bytes] = []
+
+    def write(self, b) -> None:
+        self.frames.append(bytes(b))
+
+
+class Outbox:
+    """Encoders, signing clock and send queue of one vehicle (and its canister).
+
+    ``enc`` encodes as (``sysid``, ``compid``), ``load_enc`` as (``load_sysid``, ``load_compid``); with
+    a ``signing_key`` (32 bytes) both sign every frame. ``stats`` is the router's counter dict
+    (``tx_frames`` and ``handler_errors`` are counted here)."""
+
+    def __init__(self, sysid: int, compid: int, load_sysid: int, load_compid: int,
+                 signing_key: bytes | None = None, frame_sink=None, stats: dict | None = None):
+        self.signing_key = bytes(signing_key) if signing_key is not None else None
+        if self.signing_key is not None and len(self.signing_key) != 32:
+            raise ValueError("signing key must be 32 bytes")
+        self.frame_sink = frame_sink
+        self.stats = stats if stats is not None else {"tx_frames": 0, "handler_errors": 0}
+        self._sink = _Sink()
+        self.enc = mav.MAVLink(self._sink, int(sysid), int(compid))
+        self.load_enc = mav.MAVLink(self._sink, int(load_sysid), int(load_compid))
+        for e in (self.enc, self.load_enc):
+            if self.signing_key is not None:
+                e.signing.secret_key = self.signing_key
+                e.signing.sign_outgoing = True
+                e.signing.link_id = 0
+        self._out: list[tuple[object, bytes]] = []
+        self._statustext_id = 0
+        self.wall_time = 0.0
+
+    def _sign_clock(self) -> None:
+        """Signing timestamps follow the wall clock and never go backwards."""
+        if self.signing_key is None:
+            return
+        ts = int((self.wall_time - SIGNING_EPOCH) * 1e5)
+        for e in (self.enc, self.load_enc):
+            if ts > e.signing.timestamp:
+                e.signing.timestamp = ts
+
+    def send(self, msg, peer=None, enc=None) -> None:
+        """Pack ``msg`` with ``enc`` (default: the vehicle's encoder) and queue it for ``peer``."""
+        enc = enc or self.enc
+        self._sign_clock()
+        try:
+            enc.send(msg)
+        except Exception as e:  # a value that does not fit its field: drop the message, not the link
+            self.stats["handler_errors"] += 1
+            log.warning("could not encode %s: %s", msg.get_type(), e)
+            self._sink.frames.clear()
+            return
+        for f in self._sink.frames:
+            self._out.append((peer, f))
+            self.stats["tx_frames"] += 1
+            if self.frame_sink is not None:
+                try:
+                    self.frame_sink(self.wall_time, f)
+                except Exception:  # logging must never break the link
+                    pass
+        self._sink.frames.clear()
+
+    def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO, peer=None, enc=None) -> None:
+        """Queue ``text`` as STATUSTEXT: 50-character chunks, a chunked text numbered by one id."""
+        chunks = C.split_statustext(str(text))
+        sid = 0
+        if len(chunks) > 1:
+            self._statustext_id = (self._statustext_id % 65535) + 1
+            sid = self._statustext_id
+        for i, chunk in enumerate(chunks):
+            self.send(self.enc.statustext_encode(int(severity), chunk.encode("ascii"), sid, i), peer, enc)
+
+    def drain(self) -> list[tuple[object, bytes]]:
+        """The queued ``(peer | None, frame)`` pairs, oldest first; the queue is emptied."""
+        out, self._out = self._out, []
+        return out

@@ -1,0 +1,105 @@
+"""GUIDED position targets (sans-IO): SET_POSITION_TARGET_LOCAL_NED and SET_POSITION_TARGET_GLOBAL_INT
+-> ``vehicle.set_position_target(PositionTarget)`` in ENU metres, yaw from East (ERRATA §1).
+
+* ``type_mask``: position, velocity, yaw and yaw rate each used or ignored as a whole; a partial
+  position or velocity mask is dropped (ArduPilot ignores those too); acceleration is not used.
+* LOCAL_NED frames: LOCAL_NED (from the origin), LOCAL_OFFSET_NED (from the vehicle), BODY_NED,
+  BODY_OFFSET_NED and BODY_FRD (x forward / y right rotated by the current heading, from the
+  vehicle). GLOBAL_INT frames: GLOBAL (AMSL) and GLOBAL_RELATIVE_ALT (above home), and their *_INT.
+* NaN or out-of-range values, unknown frames and targets with nothing to fly are dropped silently
+  (a stream of targets needs no ACK); a target the vehicle refuses gets a STATUSTEXT with its reason.
+"""
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from autopilot.interface import PositionTarget
+from gcs_bridge import convert as C
+
+POS_IGNORE = mav.POSITION_TARGET_TYPEMASK_X_IGNORE | mav.POSITION_TARGET_TYPEMASK_Y_IGNORE \
+    | mav.POSITION_TARGET_TYPEMASK_Z_IGNORE
+VEL_IGNORE = mav.POSITION_TARGET_TYPEMASK_VX_IGNORE | mav.POSITION_TARGET_TYPEMASK_VY_IGNORE \
+    | mav.POSITION_TARGET_TYPEMASK_VZ_IGNORE
+BODY_FRAMES = frozenset({mav.MAV_FRAME_BODY_NED, mav.MAV_FRAME_BODY_OFFSET_NED, mav.MAV_FRAME_BODY_FRD})
+LOCAL_FRAMES = frozenset({mav.MAV_FRAME_LOCAL_NED, mav.MAV_FRAME_LOCAL_OFFSET_NED}) | BODY_FRAMES
+
+
+class PositionTargetService:
+    def __init__(self, vehicle, outbox, telemetry, origin):
+        """``telemetry``: the shared :class:`gcs_bridge.snapshot.TelemetrySnapshot` (offsets are taken
+        from the position and heading it reports); ``origin``: the geodetic frame of ENU."""
+        self.vehicle = vehicle
+        self.out = outbox
+        self.telemetry = telemetry
+        self.origin = origin
+
+    def on_local_ned(self, m, peer, wall_time: float, sim_time: float) -> None:
+        mask = int(m.type_mask)
+        frame = int(m.coordinate_frame)
+        tel = self.telemetry.get()
+        if tel is None:
+            return
+        pos = vel = None
+        yaw_ned_now = C.yaw_enu_to_ned(tel.euler[2])
+        body = frame in BODY_FRAMES
+        if frame not in LOCAL_FRAMES:
+            return
+        if not mask & POS_IGNORE:
+            if not C.finite(m.x, m.y, m.z):
+                return
+            x, y, z = float(m.x), float(m.y), float(m.z)
+            if body:
+                x, y = C.body_xy_to_ned(x, y, yaw_ned_now)
+            enu = C.ned_to_enu((x, y, z))
+            if frame != mav.MAV_FRAME_LOCAL_NED:
+                enu = tuple(a + b for a, b in zip(enu, tel.pos_enu))
+            pos = C.as_tuple3(enu)
+        elif (mask & POS_IGNORE) != POS_IGNORE:
+            return  # partial position masks are not supported (ArduPilot ignores them too)
+        if not mask & VEL_IGNORE:
+            if not C.finite(m.vx, m.vy, m.vz):
+                return
+            vx, vy = float(m.vx), float(m.vy)
+            if body:
+                vx, vy = C.body_xy_to_ned(vx, vy, yaw_ned_now)
+            vel = C.ned_to_enu((vx, vy, float(m.vz)))
+        elif (mask & VEL_IGNORE) != VEL_IGNORE:
+            return
+        self._apply(pos, vel, mask, m.yaw, m.yaw_rate, peer)
+
+    def on_global_int(self, m, peer, wall_time: float, sim_time: float) -> None:
+        mask = int(m.type_mask)
+        frame = C.INT_FRAME_TO_PLAIN.get(int(m.coordinate_frame), int(m.coordinate_frame))
+        tel = self.telemetry.get()
+        if tel is None or frame not in (mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT):
+            return
+        pos = vel = None
+        if not mask & POS_IGNORE:
+            lat, lon, alt = C.e7_to_deg(m.lat_int), C.e7_to_deg(m.lon_int), float(m.alt)
+            if not C.valid_lat_lon(lat, lon) or not C.finite(alt):
+                return
+            e, n, _ = self.origin.to_enu(lat, lon, self.origin.alt0)
+            u = alt - self.origin.alt0 if frame == mav.MAV_FRAME_GLOBAL else tel.home_enu[2] + alt
+            pos = (float(e), float(n), float(u))
+        elif (mask & POS_IGNORE) != POS_IGNORE:
+            return
+        if not mask & VEL_IGNORE:
+            if not C.finite(m.vx, m.vy, m.vz):
+                return
+            vel = C.ned_to_enu((m.vx, m.vy, m.vz))
+        elif (mask & VEL_IGNORE) != VEL_IGNORE:
+            return
+        self._apply(pos, vel, mask, m.yaw, m.yaw_rate, peer)
+
+    def _apply(self, pos, vel, mask, yaw, yaw_rate, peer) -> None:
+        psi = None
+        rate = None
+        if not mask & mav.POSITION_TARGET_TYPEMASK_YAW_IGNORE and C.finite(yaw):
+            psi = C.yaw_ned_to_enu(float(yaw))
+        if not mask & mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE and C.finite(yaw_rate):
+            rate = C.yaw_rate_ned_to_enu(float(yaw_rate))
+        if pos is None and vel is None and psi is None and rate is None:
+            return
+        res = self.vehicle.set_position_target(PositionTarget(pos_enu=pos, vel_enu=vel, yaw=psi, yaw_rate=rate))
+        if not res.ok and res.reason:
+            self.out.statustext(res.reason, mav.MAV_SEVERITY_WARNING, peer)

@@ -1,0 +1,240 @@
+"""Telemetry streams (sans-IO): what the vehicle says without being asked, and the requests that tune it.
+
+* HEARTBEAT at 1 Hz of **sim** time (and at once after a mode or arming change), the canister's own
+  heartbeat with it; every stream of :data:`gcs_bridge.telemetry.BUILDERS` at its interval in sim time
+  (defaults :data:`~gcs_bridge.telemetry.DEFAULT_RATES_HZ`), as a SITL autopilot's scheduler does.
+  At a high speed-up no stream is sent more than once per poll nor more than ``max_stream_wall_hz``
+  times per **wall** second (above its requested rate), so a GCS keeps up with ``--speedup max``.
+* REQUEST_DATA_STREAM (ArduCopter's groups, :data:`~gcs_bridge.telemetry.STREAM_GROUPS`),
+  MAV_CMD_SET_MESSAGE_INTERVAL (µs; -1 off, 0 default), MAV_CMD_GET_MESSAGE_INTERVAL (answered by
+  MESSAGE_INTERVAL), MAV_CMD_REQUEST_MESSAGE (one message now; AUTOPILOT_VERSION and HEARTBEAT too) and
+  MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: command handlers the router registers with the command
+  receiver (:meth:`command_handlers`).
+* The canister as its own MAVLink system (vehicle sysid + 100, component USER11, like ArduPilot's
+  slung-payload simulation): its GLOBAL_POSITION_INT (``load_position_hz``) puts it on a GCS map
+  without overwriting the vehicle's position; SET_MESSAGE_INTERVAL addressed to it sets that rate.
+  Its tension, swing, submerged fraction, fill and offset go out at 2 Hz as NAMED_VALUE_FLOATs of the
+  vehicle.
+* The vehicle's events (``vehicle.drain_events()``): STATUSTEXTs, MISSION_ITEM_REACHED, MISSION_CURRENT.
+* TIMESYNC requests are answered with the sim clock (ns).
+"""
+from __future__ import annotations
+
+import logging
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from gcs_bridge import convert as C
+from gcs_bridge import telemetry as T
+from gcs_bridge.identity import CAPABILITIES, FLIGHT_SW_VERSION
+from mission.status import Result
+
+log = logging.getLogger(__name__)
+
+HEARTBEAT_INTERVAL_S = 1.0
+LOAD_NAMED_VALUE_INTERVAL_S = 0.5
+MIN_INTERVAL_S = 0.001     # the fastest interval a SET_MESSAGE_INTERVAL may ask for
+
+
+class TelemetryStreams:
+    def __init__(self, vehicle, outbox, telemetry, origin, sysid: int, default_rates_hz: dict | None = None,
+                 load_position_hz: float = 5.0, max_stream_wall_hz: float = 50.0):
+        """``telemetry``: the shared :class:`gcs_bridge.snapshot.TelemetrySnapshot`; ``origin``: the
+        geodetic frame of ENU; ``default_rates_hz``: stream name -> Hz (0 off) when nobody asked."""
+        self.vehicle = vehicle
+        self.out = outbox
+        self.telemetry = telemetry
+        self.origin = origin
+        self.sysid = int(sysid)
+        rates = dict(T.DEFAULT_RATES_HZ if default_rates_hz is None else default_rates_hz)
+        self.default_intervals = {n: (1.0 / r if r > 0 else 0.0) for n, r in rates.items()}
+        for n in T.BUILDERS:
+            self.default_intervals.setdefault(n, 0.0)
+        self.intervals = dict(self.default_intervals)   # name -> interval s of sim time (0 = off)
+        self._next_due: dict[str, float] = {}
+        self.max_stream_wall_hz = float(max_stream_wall_hz)
+        self._last_emit_wall: dict[str, float] = {}
+        self._next_hb = None
+        self._next_load = None
+        self._next_load_nv = None
+        self.load_gpi_interval = 1.0 / load_position_hz if load_position_hz > 0 else 0.0
+        self.load_nv_interval = LOAD_NAMED_VALUE_INTERVAL_S
+
+    def command_handlers(self) -> dict:
+        """MAV_CMD id -> handler(cmd) -> Result, for the command receiver."""
+        return {
+            mav.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
+            mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_autopilot_capabilities,
+            mav.MAV_CMD_SET_MESSAGE_INTERVAL: self._cmd_set_message_interval,
+            mav.MAV_CMD_GET_MESSAGE_INTERVAL: self._cmd_get_message_interval,
+        }
+
+    # ---------------------------------------------------------------------------- requests
+    def on_request_data_stream(self, m, peer, wall_time: float, sim_time: float) -> None:
+        sid = int(m.req_stream_id)
+        rate = float(m.req_message_rate)
+        iv = C.rate_hz_to_interval_s(rate) if int(m.start_stop) else 0.0
+        groups = T.STREAM_GROUPS.values() if sid == mav.MAV_DATA_STREAM_ALL else [T.STREAM_GROUPS.get(sid, ())]
+        for names in groups:
+            for name in names:
+                self._set_interval(name, iv, sim_time)
+
+    def on_timesync(self, m, peer, wall_time: float, sim_time: float) -> None:
+        if int(m.tc1) == 0:
+            self.out.send(self.out.enc.timesync_encode(int(sim_time * 1e9), int(m.ts1)), peer)
+
+    def _cmd_request_message(self, cmd) -> Result:
+        msg_id = cmd.p[0]
+        if not C.finite(msg_id):
+            return Result.denied("Invalid message id")
+        mid = int(msg_id)
+        peer = cmd.peer
+        if mid == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            cmd.after.append(lambda: self.send_autopilot_version(peer))
+            return Result.accepted()
+        if mid == mav.MAVLINK_MSG_ID_HEARTBEAT:
+            cmd.after.append(lambda: self.send_heartbeats(peer))
+            return Result.accepted()
+        name = T.NAME_BY_ID.get(mid)
+        if name is None:
+            return Result.unsupported("")
+        cmd.after.append(lambda: self.send_stream(name, peer))
+        return Result.accepted()
+
+    def _cmd_autopilot_capabilities(self, cmd) -> Result:
+        peer = cmd.peer
+        cmd.after.append(lambda: self.send_autopilot_version(peer))
+        return Result.accepted()
+
+    def _cmd_set_message_interval(self, cmd) -> Result:
+        msg_id, interval_us = cmd.p[0], cmd.p[1]
+        if not C.finite(msg_id):
+            return Result.denied("Invalid message id")
+        name = T.NAME_BY_ID.get(int(msg_id))
+        if name is None:
+            return Result.unsupported(f"Message {int(msg_id)} not streamable")
+        iv = C.interval_us_to_s(interval_us)
+        if iv is None:
+            iv = self.default_intervals.get(name, 0.0)
+        elif iv > 0:
+            iv = max(iv, MIN_INTERVAL_S)
+        self._set_interval(name, iv, cmd.sim_time)
+        return Result.accepted()
+
+    def _cmd_get_message_interval(self, cmd) -> Result:
+        p0 = cmd.p[0]
+        name = T.NAME_BY_ID.get(int(p0)) if C.finite(p0) else None
+        if name is None:
+            return Result.unsupported(f"Message {p0:g} not available")
+        iv = self.intervals.get(name, 0.0)
+        us = -1 if iv <= 0 else int(iv * 1e6)
+        peer = cmd.peer
+        cmd.after.append(lambda: self.out.send(self.out.enc.message_interval_encode(int(p0), us), peer))
+        return Result.accepted()
+
+    def load_command(self, cmd) -> Result:
+        """Commands to the canister's system: only SET_MESSAGE_INTERVAL of its position."""
+        if (cmd.command == mav.MAV_CMD_SET_MESSAGE_INTERVAL and not cmd.frame
+                and C.finite(cmd.p[0], cmd.p[1]) and int(cmd.p[0]) == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT):
+            iv = C.interval_us_to_s(cmd.p[1])
+            self.load_gpi_interval = 0.0 if iv is None else (max(iv, MIN_INTERVAL_S) if iv > 0 else 0.0)
+            self._next_load = None
+            return Result.accepted()
+        return Result.unsupported("")
+
+    def _set_interval(self, name: str, iv: float, sim_time: float) -> None:
+        self.intervals[name] = float(iv)
+        if iv > 0:
+            self._next_due[name] = float(sim_time)  # start now
+        else:
+            self._next_due.pop(name, None)
+
+    # ----------------------------------------------------------------------------- sending
+    def send_autopilot_version(self, peer) -> None:
+        uid = (0x534C554E470000 << 8) | self.sysid  # "SLUNG" + sysid
+        self.out.send(self.out.enc.autopilot_version_encode(
+            CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, list(b"slungsit"), [0] * 8, [0] * 8, 0, 0, uid), peer)
+
+    def send_heartbeats(self, peer) -> None:
+        """The vehicle's HEARTBEAT (if its telemetry is available) and the canister's."""
+        tel = self.telemetry.get()
+        if tel is not None:
+            self.out.send(T.heartbeat(self.out.enc, tel), peer)
+        self.out.send(T.load_heartbeat(self.out.load_enc), peer, self.out.load_enc)
+
+    def send_stream(self, name: str, peer) -> None:
+        tel = self.telemetry.get()
+        if tel is None:
+            return
+        builder, _ = T.BUILDERS[name]
+        self.out.send(builder(self.out.enc, tel, self.origin, self.vehicle.params, self.out.wall_time), peer)
+
+    def send_mission_current(self, peer) -> None:
+        """MISSION_CURRENT from a fresh snapshot (the item in force has just changed)."""
+        self.telemetry.invalidate()
+        self.send_stream("MISSION_CURRENT", peer)
+
+    def _events(self) -> None:
+        try:
+            events = self.vehicle.drain_events()
+        except Exception as e:
+            self.out.stats["handler_errors"] += 1
+            log.warning("vehicle.drain_events() failed: %s", e)
+            return
+        beat = False
+        for ev in events:
+            k = ev.kind
+            if k == "statustext":
+                self.out.statustext(ev.text, max(0, min(7, int(ev.severity))))
+            elif k == "item_reached" and ev.seq >= 0:
+                self.out.send(self.out.enc.mission_item_reached_encode(min(ev.seq, C.UINT16_MAX)))
+            elif k == "mission_current":
+                self.send_stream("MISSION_CURRENT", None)
+            elif k in ("mode", "armed", "disarmed"):
+                beat = True
+                if ev.text:
+                    self.out.statustext(ev.text, max(0, min(7, int(ev.severity))))
+        if beat:
+            self.send_heartbeats(None)  # confirm mode / arming at once
+
+    # ------------------------------------------------------------------------------ timers
+    def reschedule(self) -> None:
+        """The sim clock went backwards (a restart): every schedule starts again."""
+        self._next_due.clear()
+        self._next_hb = self._next_load = self._next_load_nv = None
+
+    def _due(self, attr: str, interval: float, now: float) -> bool:
+        """True (and the next time scheduled) when the timer ``attr`` is due at sim time ``now``; a
+        timer more than one interval late restarts from ``now`` instead of bursting to catch up."""
+        nxt = getattr(self, attr)
+        if nxt is None or now >= nxt:
+            base = now if nxt is None or now - nxt > interval else nxt
+            setattr(self, attr, base + interval)
+            return True
+        return False
+
+    def poll(self, wall_time: float, sim_time: float) -> None:
+        now = float(sim_time)
+        self._events()
+        tel = self.telemetry.get()
+        if self._due("_next_hb", HEARTBEAT_INTERVAL_S, now):
+            self.send_heartbeats(None)
+        if tel is None:
+            return
+        for name, iv in self.intervals.items():
+            if iv <= 0:
+                continue
+            nxt = self._next_due.get(name)
+            if nxt is None or now >= nxt:
+                min_gap = 0.9 * min(1.0 / self.max_stream_wall_hz, iv)  # never below the asked rate
+                if wall_time - self._last_emit_wall.get(name, -1e18) < min_gap:
+                    continue
+                base = now if nxt is None or now - nxt > iv else nxt
+                self._next_due[name] = base + iv
+                self._last_emit_wall[name] = wall_time
+                self.send_stream(name, None)
+        if self.load_gpi_interval > 0 and self._due("_next_load", self.load_gpi_interval, now):
+            self.out.send(T.load_global_position_int(self.out.load_enc, tel, self.origin), None, self.out.load_enc)
+        if self._due("_next_load_nv", self.load_nv_interval, now):
+            for msg in T.load_named_values(self.out.enc, tel):
+                self.out.send(msg, None, self.out.enc)
