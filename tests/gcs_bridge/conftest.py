@@ -1,4 +1,6 @@
-"""Shared fixtures of the gcs_bridge tests: an in-memory GCS talking to a MavlinkCore over a FakeVehicle."""
+"""Shared fixtures of the gcs_bridge tests: an in-memory GCS talking to a MavlinkCore over a FakeVehicle,
+and the pieces to drive one microservice alone (a real Outbox whose frames are decoded, messages as
+the router hands them over)."""
 from __future__ import annotations
 
 import socket
@@ -8,6 +10,11 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from fakes import FakeVehicle
 from gcs_bridge.core import MavlinkCore
+from gcs_bridge.identity import LOAD_COMPID, load_sysid_for
+from gcs_bridge.outbox import Outbox
+from gcs_bridge.runner import Runner
+from gcs_bridge.snapshot import TelemetrySnapshot
+from gcs_bridge.tlog import TlogWriter
 
 
 class _Buf:
@@ -79,6 +86,44 @@ class MemGcs:
         return self.wait_type("COMMAND_ACK", command=cmd)
 
 
+# ------------------------------------------------------------------ one service alone
+_GCS_ENC = mav.MAVLink(None, 255, 190)
+
+
+def as_received(msg, sysid: int = 255, compid: int = 190):
+    """``msg`` (from any ``*_encode``) as the router hands it to a service: packed by system
+    ``sysid``/``compid`` and parsed back (so ``get_srcSystem`` and friends are set)."""
+    enc = mav.MAVLink(None, sysid, compid)
+    return mav.MAVLink(None).decode(bytearray(msg.pack(enc)))
+
+
+def drained(outbox: Outbox) -> list:
+    """What ``outbox`` queued, as ``(peer, message)`` oldest first; the queue is emptied."""
+    parser = mav.MAVLink(None)
+    return [(peer, parser.decode(bytearray(f))) for peer, f in outbox.drain()]
+
+
+def make_outbox(sysid: int = 1, **kw) -> Outbox:
+    return Outbox(sysid, 1, load_sysid_for(sysid), LOAD_COMPID, **kw)
+
+
+@pytest.fixture
+def gcs_enc():
+    """A GCS's encoder (system 255, component 190) for building messages."""
+    return _GCS_ENC
+
+
+@pytest.fixture
+def outbox():
+    return make_outbox()
+
+
+@pytest.fixture
+def snapshot(vehicle, outbox):
+    return TelemetrySnapshot(vehicle, outbox.stats)
+
+
+# ---------------------------------------------------------------------------- fixtures
 @pytest.fixture
 def vehicle(tmp_path):
     return FakeVehicle(state_dir=tmp_path)
@@ -108,9 +153,6 @@ def free_tcp_port() -> int:
 @pytest.fixture
 def live(tmp_path):
     """Start a Runner (FakeVehicle, real sockets) in a background thread; yields a factory."""
-    from gcs_bridge.runner import Runner
-    from gcs_bridge.tlog import TlogWriter
-
     made = []
 
     def make(outs=None, tcp_port=None, speedup=1.0, tlog=False, signing_key=None, vehicle=None):

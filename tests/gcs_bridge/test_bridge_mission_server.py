@@ -1,9 +1,13 @@
-"""Mission protocol state machine, sans-IO, wall-clock timeouts fired by hand."""
+"""Mission protocol state machine, sans-IO, wall-clock timeouts fired by hand; through the router,
+then the service alone."""
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from conftest import as_received, drained
+from gcs_bridge.mission_server import MissionServer
 from mission.items import Cmd
+from mission.status import Event
 
 
 def _items(gcs, vehicle, n=4):
@@ -126,7 +130,6 @@ def test_absurd_count_clear_and_types(gcs, vehicle):
 
 
 def test_set_current_and_progress_events(gcs, vehicle):
-    from mission.status import Event
     assert _upload(gcs, _items(gcs, vehicle)).type == mav.MAV_MISSION_ACCEPTED
     gcs.send(gcs.mav.mission_set_current_encode(1, 1, 2))
     mc = gcs.wait_type("MISSION_CURRENT", seq=2)
@@ -170,3 +173,26 @@ def test_sample_with_truncated_degrees_refused(gcs, vehicle):
     ack = _upload(gcs, _sample_items(vehicle, 51, 0))
     assert ack.type == mav.MAV_MISSION_INVALID_PARAM5_X
     assert vehicle.mission == before
+
+
+# ------------------------------------------------------------------------------ the service alone
+def test_one_upload_at_a_time_and_other_peers_cannot_disturb_it(vehicle, outbox, gcs_enc):
+    server = MissionServer(vehicle, outbox, retry_s=1.5, max_retries=2)
+    items = _items(None, vehicle, 2)
+    server.on_count(as_received(gcs_enc.mission_count_encode(1, 1, 2, 0)), "a", 0.0, 0.0)
+    server.on_item(as_received(gcs_enc.mission_item_int_encode(1, 1, **items[0]), 254), "b", 0.1, 0.0)
+    server.on_item(as_received(gcs_enc.mission_item_int_encode(1, 1, **items[0])), "a", 0.2, 0.0)
+    server.poll(1.6, 0.0)                            # 1.4 s since the last request: not yet
+    server.poll(1.8, 0.0)                            # re-request seq 1
+    server.on_item(as_received(gcs_enc.mission_item_int_encode(1, 1, **items[1])), "a", 1.9, 0.0)
+    got = drained(outbox)
+    assert [(p, m.get_type(), getattr(m, "seq", None)) for p, m in got] == [
+        ("a", "MISSION_REQUEST_INT", 0), ("a", "MISSION_REQUEST_INT", 1), ("a", "MISSION_REQUEST_INT", 1),
+        ("a", "MISSION_ACK", None)]
+    assert got[-1][1].type == mav.MAV_MISSION_ACCEPTED and len(vehicle.mission) == 2
+    server.on_count(as_received(gcs_enc.mission_count_encode(1, 1, 2, 0)), "a", 10.0, 0.0)
+    for wall in (11.6, 13.2, 14.8):
+        server.poll(wall, 0.0)
+    got = [m.get_type() for _, m in drained(outbox)]
+    assert got == ["MISSION_REQUEST_INT"] * 3 + ["MISSION_ACK", "STATUSTEXT"]   # 2 retries, then cancelled
+    assert len(vehicle.mission) == 2                 # the stored mission is untouched
