@@ -1,7 +1,8 @@
 """``slung-sitl`` console script: one subcommand per job, each in the module that owns it.
 
-Each command module provides ``configure(parser)`` (adds its arguments; must import nothing heavy)
-and ``run(args) -> int`` (the exit status).
+Each command module provides ``configure(parser)`` (adds its arguments) and ``run(args) -> int`` (the
+exit status). Only the module of the command given is imported (a command's imports cost nothing to
+the others); a module that cannot be imported makes its command say "not available".
 """
 from __future__ import annotations
 
@@ -9,8 +10,10 @@ import argparse
 import importlib
 import sys
 
+from physics.schema import ConfigError
+
 COMMANDS: list[tuple[str, str, str]] = [
-    ("run", "gcs_bridge.runner", "start the emulated vehicle (MAVLink 2 over UDP/TCP)"),
+    ("run", "slung_sitl.run", "start the emulated vehicle (MAVLink 2 over UDP/TCP)"),
     ("demo", "slung_sitl.demo", "fly the built-in sampling mission over real UDP and report"),
     ("plan", "mission.plan_cli", "validate a sampling-mission YAML and write .waypoints/.plan"),
     ("experiments", "autopilot.experiments", "reproduce the thesis' chapter 4 (PID vs PD-ADRC)"),
@@ -20,12 +23,18 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("warmup", "slung_sitl.warmup", "compile the numerical kernels once (make does it after installing)"),
 ]
 
+# exceptions that mean "your input is wrong" (their messages name the key, value and file)
+USER_ERRORS: tuple[type, ...] = (ConfigError,)
 
-def build_parser() -> argparse.ArgumentParser:
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand; ``command``'s module is imported and its arguments added."""
     parser = argparse.ArgumentParser(prog="slung-sitl", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, modname, helptext in COMMANDS:
         p = sub.add_parser(name, help=helptext, description=helptext)
+        if name != command:
+            continue
         try:
             mod = importlib.import_module(modname)
         except ImportError as e:  # a command whose module is missing says so instead of crashing
@@ -36,8 +45,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command_of(argv: list[str]) -> str | None:
+    """The subcommand named in ``argv`` (the first word that is not an option), if any."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_of(argv))
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()
@@ -55,16 +70,9 @@ def main(argv: list[str] | None = None) -> int:
         except OSError:
             pass
         return 0
-    except _user_errors() as e:  # bad input: one clear line, no traceback
+    except USER_ERRORS as e:  # bad input: one clear line, no traceback
         print(f"slung-sitl {args.command}: {e}", file=sys.stderr)
         return 2
-
-
-def _user_errors() -> tuple[type, ...]:
-    """Exceptions that mean "your input is wrong" (their messages name the key, value and file)."""
-    from physics.schema import ConfigError
-
-    return (ConfigError,)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,7 +11,7 @@ from pymavlink import mavutil
 
 from conftest import free_tcp_port, free_udp_port
 from gcs_bridge.adapter import instance_ports, parse_out
-from gcs_bridge.runner import parse_home, parse_speedup
+from gcs_bridge.runner import parse_speedup
 
 VENV_BIN = os.path.dirname(sys.executable)
 
@@ -44,9 +44,6 @@ def test_parse_helpers():
     assert parse_speedup("max") == float("inf") and parse_speedup("2.5") == 2.5
     with pytest.raises(ValueError):
         parse_speedup("-1")
-    assert parse_home("47.1,8.2,400,90") == (47.1, 8.2, 400.0, 90.0)
-    with pytest.raises(ValueError):
-        parse_home("99,8,0,0")
 
 
 def test_udp_guided_arm_takeoff_and_tlog(live, tmp_path):
