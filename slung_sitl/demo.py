@@ -186,15 +186,3 @@ def run(args) -> int:
         print(f"mission: {fs:.1f} s simulated in {fw:.1f} s wall ({fs / fw:.0f}x real time)")
     print(f"demo {'OK' if res['ok'] else 'FAILED'}: {res['wall_s']:.1f} s wall in all (start-up included)")
     return 0 if res["ok"] else 1
-
-
-def bench_demo(quick: bool = False) -> dict:
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as d:
-        res = fly_mission(out_dir=d, quiet=True)
-    fw, fs = res["flight_wall_s"], res["flight_sim_s"]
-    return {"demo_wall_s": round(res["wall_s"], 2),             # the whole demo: start-up, upload, flight
-            "demo_rtf": round(fs / fw, 1) if fw and fs else None,  # the mission, MISSION_START -> disarm
-            "demo_flight_sim_s": round(fs, 1) if fs else None, "demo_flight_wall_s": round(fw, 2) if fw else None,
-            "demo_ok": res["ok"]}

@@ -15,6 +15,11 @@ import subprocess
 import sys
 import time
 
+from autopilot.interface import PositionTarget
+from autopilot.modes import Mode
+from autopilot.sitl import build_vehicle
+from gcs_bridge.runner import Runner
+
 LEG_M = 10.0
 ALT_M = 5.0
 
@@ -46,9 +51,6 @@ class _Sink:
 
 def fly_pattern(runner, vehicle, legs: int = 4, leg_timeout: float = 20.0) -> None:
     """GUIDED, arm, take off to ALT_M, ``legs`` legs of a LEG_M square, land; sim time only."""
-    from autopilot.modes import Mode
-    from autopilot.interface import PositionTarget
-
     v = vehicle
 
     def run_until(pred, sim_timeout):
@@ -79,9 +81,6 @@ def _dist(p, q) -> float:
 
 
 def bench_stack(quick: bool = False, controller: str = "adrc", armable: bool = True) -> dict:
-    from autopilot.sitl import build_vehicle
-    from gcs_bridge.runner import Runner
-
     sink = _Sink()
     try:
         v = build_vehicle(controller=controller)
