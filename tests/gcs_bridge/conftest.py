@@ -15,6 +15,7 @@ from gcs_bridge.outbox import Outbox
 from gcs_bridge.runner import Runner
 from gcs_bridge.snapshot import TelemetrySnapshot
 from gcs_bridge.tlog import TlogWriter
+from slung_sitl.demo import free_udp_port  # noqa: F401  (one helper for the whole suite)
 
 
 class _Buf:
@@ -137,9 +138,6 @@ def core(vehicle):
 @pytest.fixture
 def gcs(core, vehicle):
     return MemGcs(core, vehicle)
-
-
-from slung_sitl.demo import free_udp_port  # noqa: E402,F401  (one helper for the whole suite)
 
 
 def free_tcp_port() -> int:

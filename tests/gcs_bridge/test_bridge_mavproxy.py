@@ -11,6 +11,7 @@ import time
 import pytest
 
 from autopilot.modes import Mode
+from autopilot.sitl import build_vehicle
 from conftest import free_udp_port
 
 MAVPROXY = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
@@ -76,7 +77,6 @@ def test_mavproxy_params_modes_takeoff_land_and_waypoints(live, tmp_path, which)
     try:
         vehicle = None
         if which == "real":
-            from autopilot.sitl import build_vehicle
             vehicle = build_vehicle(state_dir=tmp_path / "real")
         r = live(outs=[("127.0.0.1", port)], speedup=2.0, vehicle=vehicle)
         v = r.vehicle

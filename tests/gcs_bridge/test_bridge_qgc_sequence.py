@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import time
 
+import pytest
 from pymavlink import mavutil
 
+from autopilot.sitl import build_vehicle
 from conftest import free_udp_port
 
 L = mavutil.mavlink
@@ -24,9 +26,6 @@ def _wait(m, type_, timeout=10.0, cond=None, beat=None):
     return None
 
 
-import pytest
-
-
 @pytest.mark.parametrize("which", ["fake", "real"])
 def test_qgc_connect_sequence_then_takeoff(live, which, tmp_path):
     port = free_udp_port()
@@ -34,7 +33,6 @@ def test_qgc_connect_sequence_then_takeoff(live, which, tmp_path):
     try:
         vehicle = None
         if which == "real":
-            from autopilot.sitl import build_vehicle
             vehicle = build_vehicle(state_dir=tmp_path / "real")
         r = live(outs=[("127.0.0.1", port)], speedup=1.0, vehicle=vehicle)
 
