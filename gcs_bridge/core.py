@@ -8,16 +8,14 @@ to send (None = every known peer / output). One MAVLink frame per entry.
 drops our own frames echoed back, and hands every message to the microservice that owns its type
 (:data:`MavlinkCore.routes`, a table), each a class of its own with time passed in:
 
-==============================  =====================================================================
-:mod:`gcs_bridge.commands`      COMMAND_LONG / COMMAND_INT / SET_MODE / MISSION_SET_CURRENT, the ACKs
-:mod:`gcs_bridge.position_targets`  SET_POSITION_TARGET_LOCAL_NED / _GLOBAL_INT
-:mod:`gcs_bridge.streams`       HEARTBEAT, telemetry streams and their rates, AUTOPILOT_VERSION, the
-                                canister, the vehicle's events, TIMESYNC
-:mod:`gcs_bridge.gcs_link`      GCS heartbeats, FS_GCS_TIMEOUT in wall time
-:mod:`gcs_bridge.params_server` PARAM_REQUEST_LIST / _READ / PARAM_SET
-:mod:`gcs_bridge.mission_server` the mission transfer protocol
-:mod:`gcs_bridge.ftp`           MAVLink FTP (``@PARAM/param.pck``)
-==============================  =====================================================================
+* :mod:`gcs_bridge.commands`: COMMAND_LONG / COMMAND_INT / SET_MODE / MISSION_SET_CURRENT, the ACKs;
+* :mod:`gcs_bridge.position_targets`: SET_POSITION_TARGET_LOCAL_NED / _GLOBAL_INT;
+* :mod:`gcs_bridge.streams`: HEARTBEAT, telemetry streams and their rates, AUTOPILOT_VERSION, the
+  canister, the vehicle's events, TIMESYNC;
+* :mod:`gcs_bridge.gcs_link`: GCS heartbeats, FS_GCS_TIMEOUT in wall time;
+* :mod:`gcs_bridge.params_server`: PARAM_REQUEST_LIST / _READ / PARAM_SET;
+* :mod:`gcs_bridge.mission_server`: the mission transfer protocol;
+* :mod:`gcs_bridge.ftp`: MAVLink FTP (``@PARAM/param.pck``).
 
 They share the outgoing side (:class:`gcs_bridge.outbox.Outbox`: encoders, signing clock, queue) and
 one telemetry snapshot per poll (:class:`gcs_bridge.snapshot.TelemetrySnapshot`); no service calls
@@ -72,6 +70,13 @@ class _Peer:
 
 
 class MavlinkCore:
+    """The router of one vehicle (``sysid``/``compid``) and its canister (``load_sysid``, default
+    sysid + 100; ``load_compid``). ``vehicle``: an :class:`autopilot.interface.VehicleAPI` (plus
+    ``params`` and ``origin``, the geodetic frame of ENU); ``signing_key``: 32 bytes or None;
+    ``frame_sink(wall_time, frame)``: sees every frame sent and received (the .tlog writer);
+    ``param_rate_hz``: PARAM_VALUEs per wall second of a list download; ``default_rates_hz``: stream
+    name -> Hz when nobody asked; ``load_position_hz``: the canister's GLOBAL_POSITION_INT rate."""
+
     def __init__(self, vehicle, sysid: int, compid: int = 1, origin=None, signing_key: bytes | None = None,
                  load_compid: int = LOAD_COMPID, frame_sink=None, param_rate_hz: float = 1000.0,
                  default_rates_hz: dict | None = None, load_position_hz: float = 5.0,
