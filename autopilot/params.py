@@ -137,6 +137,12 @@ class ParamStore:
     def get(self, name: str, default=None):
         return self._values.get(name, default)
 
+    def si(self, name: str) -> float:
+        """The value of ``name`` in SI units (m, m/s, rad, s, fraction, C): the table's ``units``
+        column converted by :meth:`physics.schema.Field.si`. The one way code reads a parameter whose
+        units are not SI (``RTL_ALT`` cm, ``RTL_LOIT_TIME`` ms, ``SAMPLE_SWING_MAX`` deg ...)."""
+        return self._by_name[name].si(self._values[name])
+
     def definition(self, name: str) -> ParamDef:
         return self._by_name[name]
 

@@ -62,14 +62,21 @@ class Field:
         return to_si(value, self.units)
 
 
-# units of the parameter table (ArduPilot's where a ground station relies on them) -> SI factor
-_SI = {"cm": 0.01, "cm/s": 0.01, "cm/s/s": 0.01, "cdeg": math.pi / 18000.0, "deg": math.pi / 180.0,
-       "ms": 1e-3, "%": 0.01, "mAh": 3.6}
+# units of the parameter table (ArduPilot's where a ground station relies on them) -> SI as
+# (divisor, factor): a decimal prefix divides (300 cm / 100 is exactly the double nearest 3 m; times
+# 0.01, which is no binary fraction, it may be one bit off), an angle then multiplies by pi/180 as
+# math.radians does
+_SI = {"cm": (100.0, 1.0), "cm/s": (100.0, 1.0), "cm/s/s": (100.0, 1.0), "cdeg": (100.0, math.pi / 180.0),
+       "deg": (1.0, math.pi / 180.0), "ms": (1000.0, 1.0), "%": (100.0, 1.0), "mAh": (1.0, 3.6)}
 
 
 def to_si(value: float, units: str) -> float:
     """A value in ``units`` converted to SI (m, m/s, m/s^2, rad, s, fraction, C); other units are SI."""
-    return float(value) * _SI.get(units, 1.0)
+    div, factor = _SI.get(units, (1.0, 1.0))
+    v = float(value)
+    if div != 1.0:
+        v = v / div
+    return v * factor if factor != 1.0 else v
 
 
 def parse_yaml(text: str, source: str = "<yaml>") -> Any:
