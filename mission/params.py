@@ -1,7 +1,7 @@
 """The sampling/mission section of the parameter table (see :mod:`autopilot.params`).
 
 Units are SI except where the ``units`` column says otherwise (``SAMPLE_SWING_MAX`` is in degrees
-because a person types it into a GCS; the executor converts it to radians). A SAMPLE mission item's
+because a person types it into a GCS; code reads it in radians through ``ParamStore.si``). A SAMPLE mission item's
 params 1-4 override ``SAMPLE_VOLUME``, ``SAMPLE_DEPTH``, ``SAMPLE_TIME_MAX`` and ``SAMPLE_RADIUS``
 when they are > 0 (0 = use the parameter). The geometry behind the defaults: the canister (a 5 cm
 radius sphere) hangs with its centre 0.30 m below the quad's centre (0.05 m attachment + 0.25 m cable),
@@ -47,7 +47,6 @@ MISSION_PARAMS: list[ParamDef] = [
     P("SAMPLE_SNAG_ACT", "int", 1, 0, 1, "", "After a snag abort and climb: 0 continue the mission, 1 RTL"),
     P("SAMPLE_LIFT_MARG", "float", 10, 0, 50, "%",
       "Reserve kept below the liftable fill (max_liftable_fill_ml at the present voltage); filling stops there"),
-    P("SAMPLE_FS_GCS", "int", 0, 0, 1, "", "GCS link loss during an AUTO mission: 0 continue the mission, 1 RTL"),
-    P("MIS_BATT_TIMER", "float", 5, 0, 120, "s", "Battery must stay below BATT_LOW_VOLT/BATT_CRT_VOLT this long before the mission failsafe"),
+    P("SAMPLE_FS_GCS", "int", 0, 0, 1, "", "GCS link loss during an AUTO mission with a SAMPLE item (FS_GCS_ENABLE not 0): 0 continue the mission, 1 RTL"),
     P("MIS_RESTART", "int", 0, 0, 1, "", "Mission start: 0 resume at the current item, 1 restart from the first item"),
 ]

@@ -2,7 +2,8 @@
 
 The quad moves straight towards the commanded target at the commanded speed limits; the canister
 hangs 0.30 m below it, swings in proportion to horizontal speed, fills while its centre is under water
-and floats (never deeper than the cable allows). Every number is chosen by the test.
+and floats (never deeper than the cable allows). A "return" (the vehicle's RTL) flies straight home at
+3 m/s and lands there. Every number is chosen by the test.
 """
 from __future__ import annotations
 
@@ -38,8 +39,6 @@ class Toy:
     fill_rate: float = 10.0                      # mL/s while the canister is at least half wet
     voltage: Callable[[float], float] = lambda t: 12.4
     liftable: Callable[[float], float] = lambda v: 500.0
-    gcs_ok: Callable[[float], bool] = lambda t: True
-    fence_ok: Callable[[float], bool] = lambda t: True
     extra_tension: Callable[[float], float] = lambda t: 0.0
     swing_gain: float = 0.1                      # rad per m/s of horizontal speed
     range_ok: bool = True
@@ -64,8 +63,7 @@ class Toy:
             landed=self.landed, range_down=(z - surf) if self.range_ok else math.nan,
             swing_angle=min(0.6, self.swing_gain * vxy), cable_tension=tension,
             load_pos_enu=(x, y, lz), load_submerged_fraction=frac, load_immersion_depth=depth,
-            fill_ml=self.fill, battery_voltage=v, max_liftable_fill_ml=self.liftable(v),
-            gcs_ok=self.gcs_ok(self.t), fence_ok=self.fence_ok(self.t))
+            fill_ml=self.fill, battery_voltage=v, max_liftable_fill_ml=self.liftable(v))
 
     def apply(self, cmd: NavCommand, dt: float) -> None:
         s = self.state()
@@ -76,7 +74,12 @@ class Toy:
             self.armed = False
         elif cmd.kind == "rtl":
             self.rtl = cmd
-        elif cmd.kind == "land":
+        elif cmd.kind == "return" and math.hypot(self.pos[0], self.pos[1]) > 0.01:
+            d = math.hypot(self.pos[0], self.pos[1])
+            step = min(d, 3.0 * dt)
+            self.pos[0] -= self.pos[0] / d * step
+            self.pos[1] -= self.pos[1] / d * step
+        elif cmd.kind in ("land", "return"):
             ground = surface_at(self.pos[0], self.pos[1])
             self.pos[2] = max(ground, self.pos[2] - 0.5 * dt)
             self.vel[2] = -0.5

@@ -29,7 +29,9 @@ def test_full_sampling_mission_in_order():
     assert reached == [1, 2, 3, 4]
     assert ex.samples[0].outcome == "filled" and ex.samples[0].volume_ml >= 250
     kinds = [k for _t, k, _p, _s in toy.log]
-    assert kinds[0] == "takeoff" and "disarm" in kinds and "land" in kinds and kinds[-1] == "idle"
+    # the RETURN_TO_LAUNCH item asks the vehicle for its RTL, and is complete once landed
+    assert kinds[0] == "takeoff" and "disarm" in kinds and "return" in kinds and kinds[-1] == "idle"
+    assert kinds.index("disarm") > max(i for i, k in enumerate(kinds) if k == "return")
     # the dip happened over the sample point, never lower than SAMPLE_MIN_RNG above the water
     dip = [row for row in toy.log if row[2] in ("dip", "fill")]
     assert dip and all(row[3] == 3 for row in dip)
@@ -139,49 +141,36 @@ def test_tension_spike_shorter_than_debounce_ignored():
     assert ex.samples[0].outcome == "filled"
 
 
-@pytest.mark.parametrize("fs_gcs,expect_rtl", [(1, True), (0, False)])
-def test_gcs_loss_rtl_or_continue(fs_gcs, expect_rtl):
-    toy = Toy(gcs_ok=lambda t: t < 20.0)
-    ex, toy, ev = run(sampling_mission(), toy=toy, overrides={"SAMPLE_FS_GCS": fs_gcs})
-    if expect_rtl:
-        assert toy.rtl is not None and toy.rtl.failsafe == "gcs" and ex.state == "paused"
-        assert toy.t == pytest.approx(20.0, abs=0.11)
-    else:
-        assert toy.rtl is None and ex.state == "complete"
-        assert any("GCS link lost: continuing" in t for t in texts(ev))
-
-
-def test_low_battery_rtl_after_timer():
-    toy = Toy(voltage=lambda t: 12.4 if t < 30 else 10.3)
+def test_executor_has_no_failsafes_of_its_own():
+    """Battery, GCS and fence failsafes are the vehicle's (autopilot.failsafe): a battery far below
+    every limit does not stop the mission here; the vehicle would pause it by a mode change."""
+    toy = Toy(voltage=lambda t: 9.0)
     ex, toy, ev = run(sampling_mission(), toy=toy)
-    assert toy.rtl is not None and toy.rtl.failsafe == "battery_low"
-    assert toy.t == pytest.approx(35.0, abs=0.11)           # MIS_BATT_TIMER 5 s
-    assert ex.state == "paused"
+    assert toy.rtl is None and ex.state == "complete" and ex.samples[0].outcome == "filled"
+    assert not any("Failsafe" in t for t in texts(ev))
 
 
-def test_low_battery_sag_shorter_than_timer_ignored():
-    toy = Toy(voltage=lambda t: 10.3 if 30 <= t < 33 else 12.4)
-    ex, toy, ev = run(sampling_mission(), toy=toy)
-    assert toy.rtl is None and ex.state == "complete"
+def test_sampling_and_has_samples_tell_the_vehicle_about_the_water():
+    seen = set()
+    ex, toy, ev = run(sampling_mission(), stop=lambda toy, ex, cmd: seen.add((ex.current_seq, ex.sampling)) and False)
+    assert ex.has_samples
+    assert (3, True) in seen and (2, False) in seen and (4, False) in seen
+    assert not MissionExecutor(mk((Cmd.NAV_TAKEOFF, dict(z=5.0))), ParamStore(), FRAME).has_samples
 
 
-def test_critical_battery_land_becomes_rtl_over_water():
-    seen = {}
-
-    def stop(toy, ex, cmd):
-        if ex.sample_phase == "fill":
-            seen.setdefault("t", toy.t)
-        return False
-    toy = Toy(voltage=lambda t: 9.8 if seen.get("t") is not None and t > seen["t"] else 12.4)
-    ex, toy, ev = run(sampling_mission(), toy=toy, stop=stop)
-    assert toy.rtl is not None and toy.rtl.failsafe == "battery_critical"
-    assert "over water" in toy.rtl.reason
-
-
-def test_fence_breach_rtl():
-    toy = Toy(fence_ok=lambda t: t < 15.0)
-    ex, toy, ev = run(sampling_mission(), toy=toy)
-    assert toy.rtl is not None and toy.rtl.failsafe == "fence"
+def test_return_to_launch_item_waits_for_the_vehicle_to_land():
+    items = mk((Cmd.NAV_TAKEOFF, dict(z=5.0)), (Cmd.NAV_WAYPOINT, dict(east=10.0, z=5.0)),
+               (Cmd.NAV_RETURN_TO_LAUNCH, dict()))
+    ex = MissionExecutor(items, ParamStore(), FRAME)
+    ex.start()
+    toy = Toy()
+    toy.run(ex, stop=lambda toy, ex, cmd: cmd.kind == "return")
+    assert ex.current_seq == 3 and ex.state == "active"
+    # flying: the item stays current whatever the position
+    cmd = ex.tick(NavState(toy.t + 1.0, (0.0, 0.0, 0.5)))
+    assert cmd.kind == "return" and ex.current_seq == 3
+    cmd = ex.tick(NavState(toy.t + 2.0, (0.0, 0.0, 0.0), landed=True))
+    assert cmd.kind == "disarm" and ex.state == "complete"
 
 
 def test_do_jump_repeats():

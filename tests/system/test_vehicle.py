@@ -12,6 +12,7 @@ from autopilot.interface import LandedState, PositionTarget, SystemStatus
 from autopilot.sitl import build_vehicle
 from mission.builtin import builtin_mission_items
 from mission.items import Cmd, Frame, MissionItem
+from mission.status import Severity
 
 
 def fly_until(v, cond, limit_s, step=0.1):
@@ -129,7 +130,7 @@ def test_battery_failsafe_rtl(tmp_path):
     takeoff(v, 3.0)
     v.params.set("BATT_LOW_VOLT", 12.9)   # the battery is "low" at once
     assert fly_until(v, lambda v: v.mode == Mode.RTL, 10.0), "low battery did not trigger RTL"
-    assert any("Battery low" in t for t in texts(v))
+    assert any(t.startswith("Failsafe: battery") and "below BATT_LOW_VOLT 12.9 V: RTL" in t for t in texts(v))
 
 
 def test_fence_breach_rtl(tmp_path):
@@ -243,3 +244,162 @@ def test_alt_hold_drifts_with_the_wind_loiter_holds(tmp_path):
     assert np.hypot(*(v.loop.state.pos - p)[:2]) < 1.0
     d_loiter, _, _ = drift(Mode.LOITER)
     assert d_loiter < 0.3
+
+
+# -- one failsafe owner, one RTL ---------------------------------------------------------------------
+
+def _mission_vehicle(tmp_path, items=None, controller="adrc", **params):
+    v = build_vehicle(controller=controller, state_dir=tmp_path)
+    for k, val in params.items():
+        v.params.set(k, val, persist=False)
+    v.advance(1.5)
+    assert v.set_mission(items or builtin_mission_items()).ok
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.mission_start().ok
+    return v
+
+
+def _leg_items(north_deg=0.00018, last=Cmd.NAV_LAND):
+    """Take-off to 5 m, a waypoint about 20 m north of home (over land), then ``last``."""
+    home = builtin_mission_items()[0]
+    return [home, MissionItem(1, Cmd.NAV_TAKEOFF, Frame.GLOBAL_RELATIVE_ALT, z=5.0),
+            MissionItem(2, Cmd.NAV_WAYPOINT, Frame.GLOBAL_RELATIVE_ALT, x=home.x + north_deg, y=home.y, z=5.0),
+            MissionItem(3, last, Frame.GLOBAL_RELATIVE_ALT)]
+
+
+def _battery_low_after(v):
+    """Make the battery "low" now; (seconds until the failsafe acted, the vehicle's messages)."""
+    v.drain_events()
+    v.params.set("BATT_LOW_VOLT", 12.9, persist=False)           # above the battery's voltage: low at once
+    t0, mode0 = v.time_s, v.mode
+    assert fly_until(v, lambda v: v.mode != mode0, 15.0, step=0.02), "the battery failsafe never acted"
+    return v.time_s - t0, texts(v)
+
+
+@pytest.mark.parametrize("where", ["guided", "auto_over_land"])
+def test_battery_failsafe_same_timer_and_action_table_in_guided_and_auto(where, tmp_path):
+    """BATT_LOW_TIMER (s) and BATT_FS_LOW_ACT (ArduPilot numbering: 1 = LAND) mean the same in GUIDED
+    and in an AUTO mission: the vehicle's failsafe decides, the mission is paused."""
+    if where == "guided":
+        v = build_vehicle(controller="adrc", state_dir=tmp_path)
+        v.params.set("BATT_FS_LOW_ACT", 1, persist=False)
+        v.params.set("BATT_LOW_TIMER", 3, persist=False)
+        takeoff(v, 4.0)
+    else:
+        v = _mission_vehicle(tmp_path, _leg_items(), BATT_FS_LOW_ACT=1, BATT_LOW_TIMER=3)
+        assert fly_until(v, lambda v: v.telemetry().mission_current == 2 and not v.landed, 60), "no leg flown"
+        assert not v.executor.sampling
+    dt, msgs = _battery_low_after(v)
+    assert 3.0 < dt <= 3.0 + 2 * v.nav_dt + 1e-9                  # the timer, to a navigation tick
+    assert v.mode == Mode.LAND
+    assert any(m.startswith("Failsafe: battery") and m.endswith("below BATT_LOW_VOLT 12.9 V: LAND") for m in msgs), msgs
+    assert "battery_low" in v.telemetry().failsafes
+    if where != "guided":
+        assert v.executor.state == "paused"
+    assert fly_until(v, lambda v: not v.armed, 60)
+
+
+def test_battery_land_over_water_is_rtl(tmp_path):
+    """A LAND failsafe while a SAMPLE item runs (over the water) flies RTL instead."""
+    v = _mission_vehicle(tmp_path, BATT_FS_LOW_ACT=1, BATT_LOW_TIMER=1)
+    assert fly_until(v, lambda v: v.telemetry().sample_phase == "fill", 150), "never filled"
+    _, msgs = _battery_low_after(v)
+    assert v.mode == Mode.RTL
+    assert any(m.startswith("Failsafe: battery") and m.endswith(": RTL (over water: RTL instead of LAND)")
+               for m in msgs), msgs
+    assert fly_until(v, lambda v: not v.armed, 120)
+    assert math.hypot(*v.loop.state.pos[:2]) < 1.0
+
+
+def test_battery_capacity_failsafe_acts_without_the_timer(tmp_path):
+    """ArduPilot applies BATT_LOW_TIMER to the voltage only: remaining mAh below BATT_LOW_MAH acts at once."""
+    v = build_vehicle(controller="adrc", state_dir=tmp_path)
+    takeoff(v, 3.0)
+    v.drain_events()
+    used = v.telemetry().battery_consumed_mah
+    v.params.set("BATT_LOW_MAH", v.params["BATT_CAPACITY"] - used + 1.0, persist=False)
+    v.advance(2 * v.nav_dt)
+    assert v.mode == Mode.RTL
+    assert any("mAh left, below BATT_LOW_MAH" in t and t.endswith(": RTL") for t in texts(v))
+
+
+@pytest.mark.parametrize("sample_fs_gcs", [0, 1])
+def test_gcs_loss_in_a_sampling_mission_follows_sample_fs_gcs(sample_fs_gcs, tmp_path):
+    v = _mission_vehicle(tmp_path, SAMPLE_FS_GCS=sample_fs_gcs)
+    v.gcs_heartbeat(255)
+    assert fly_until(v, lambda v: v.telemetry().sample_phase == "settle", 150)
+    v.drain_events()
+    v.gcs_link_lost()
+    msgs = [(e.severity, e.text) for e in v.drain_events() if e.kind == "statustext"]
+    assert "gcs" in v.failsafes
+    if sample_fs_gcs:
+        assert v.mode == Mode.RTL and v.executor.state == "paused"
+        assert (Severity.CRITICAL, "Failsafe: GCS link lost: RTL") in msgs
+    else:
+        assert v.mode == Mode.AUTO and v.executor.state == "active"
+        assert (Severity.WARNING, "Failsafe: GCS link lost: continuing the mission (SAMPLE_FS_GCS 0)") in msgs
+
+
+def test_gcs_loss_in_a_mission_without_samples_follows_fs_gcs_enable(tmp_path):
+    """FS_GCS_ENABLE with ArduPilot's meanings: 1 RTL even in AUTO, 2 continue the mission in AUTO."""
+    items = _leg_items()
+    for enable, mode in ((2, Mode.AUTO), (1, Mode.RTL)):
+        v = _mission_vehicle(tmp_path / str(enable), items, FS_GCS_ENABLE=enable)
+        assert fly_until(v, lambda v: v.telemetry().mission_current == 2 and not v.landed, 60)
+        v.gcs_heartbeat(255)
+        v.gcs_link_lost()
+        assert v.mode == mode, enable
+
+
+def _rtl_track(v):
+    """Fly until disarmed, logging (t, phase, position, the target's horizontal speed) from the RTL's start."""
+    rows = []
+    while v.armed and len(rows) < 20000:
+        v.advance(0.1)
+        rows.append((v.time_s, v.flight.phase, tuple(v.loop.state.pos), math.hypot(*v.shaper.vel[:2])))
+        if v.landed and v.flight.phase in ("land", "idle"):
+            break                                           # touch-down (the disarm rules are not RTL's)
+    return rows
+
+
+def _phases(rows):
+    out = []
+    for _, ph, _, _ in rows:
+        if not out or out[-1] != ph:
+            out.append(ph)
+    return out
+
+
+def test_rtl_mode_and_a_missions_return_to_launch_fly_the_same_rtl(tmp_path):
+    """One RTL (ArduCopter's rules): climb to home + RTL_ALT, return at RTL_SPEED, reached within
+    WPNAV_RADIUS, loiter RTL_LOIT_TIME, land at home: the same in RTL mode and for the mission item."""
+    prm = dict(RTL_SPEED=200, RTL_ALT=900, RTL_LOIT_TIME=1000)
+    items = _leg_items(last=Cmd.NAV_RETURN_TO_LAUNCH)
+    lat, lon = items[2].x, items[2].y
+    m = _mission_vehicle(tmp_path / "auto", items, **prm)
+    assert fly_until(m, lambda v: v.flight.phase == "rtl_climb", 60), "the mission never began its RTL"
+    auto = _rtl_track(m)
+
+    g = build_vehicle(controller="adrc", state_dir=tmp_path / "guided")
+    for k, val in prm.items():
+        g.params.set(k, val, persist=False)
+    takeoff(g, 5.0)
+    wp = g.origin.to_enu(lat, lon, g.origin.alt0)
+    goal = (wp[0], wp[1], g.home[2] + 5.0)
+    assert g.set_position_target(PositionTarget(pos_enu=goal)).ok
+    assert fly_until(g, lambda v: math.dist(v.loop.estimate.pos, goal) <= 1.0, 60)    # as the mission's WPNAV_RADIUS
+    assert g.rtl().ok
+    guided = _rtl_track(g)
+
+    for v, rows in ((m, auto), (g, guided)):
+        assert _phases(rows)[:4] == ["rtl_climb", "rtl_return", "rtl_loiter", "land"], _phases(rows)
+        top = max(p[2] for _, _, p, _ in rows)
+        assert abs(top - (v.home[2] + 9.0)) < 0.3                               # home + RTL_ALT
+        ret = [s for _, ph, _, s in rows if ph == "rtl_return"]
+        assert max(ret) == pytest.approx(2.0, abs=1e-6)                         # RTL_SPEED 2 m/s
+        loiter = [t for t, ph, _, _ in rows if ph == "rtl_loiter"]
+        assert loiter[-1] - loiter[0] == pytest.approx(1.0, abs=0.15)            # RTL_LOIT_TIME
+        assert math.hypot(rows[-1][2][0] - v.home[0], rows[-1][2][1] - v.home[1]) < 0.5
+    # the same path: the same time to touch-down (to a second) and the same landing point (to 0.3 m)
+    assert auto[-1][0] - auto[0][0] == pytest.approx(guided[-1][0] - guided[0][0], abs=1.0)
+    assert math.dist(auto[-1][2][:2], guided[-1][2][:2]) < 0.3
+    assert m.executor.state == "complete" and m.mode == Mode.AUTO

@@ -1,0 +1,149 @@
+"""The navigation phases the vehicle flies over its target shaper: take-off, hold, fly, land and RTL
+(one implementation each, used by the modes, the failsafes and the mission's items).
+
+:class:`Flight` is the present phase (what the mode is doing); :class:`FlightPhases` starts phases and
+steps them once per navigation tick with ArduCopter's rules:
+
+- **take-off**: climb vertically to the requested height above home; complete within 0.05 m (target)
+  and 0.3 m (vehicle).
+- **land**: descend at ``LAND_SPEED_HIGH`` (0 = ``WPNAV_SPEED_DN``) above ``LAND_ALT_LOW`` (downward
+  rangefinder), ``LAND_SPEED`` below, holding x/y; the vehicle disarms after touch-down.
+- **RTL**: climb to max(present target altitude, home + ``RTL_ALT``) (``RTL_ALT`` 0: stay at the
+  present altitude), return over home at ``RTL_SPEED`` (0 = ``WPNAV_SPEED``), each leg "reached" when
+  the target has arrived and the vehicle is within ``WPNAV_RADIUS`` of it, loiter ``RTL_LOIT_TIME``,
+  then land at home.
+
+ENU metres of the local frame, radians, simulation seconds; parameters read in SI (``ParamStore.si``).
+``est`` is the vehicle's estimate (``pos``, ``euler``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.navigator import TargetShaper
+
+RTL_PHASES = ("rtl_climb", "rtl_return", "rtl_loiter")
+TAKEOFF_TARGET_TOL = 0.05     # m, the take-off target has reached its altitude
+TAKEOFF_VEHICLE_TOL = 0.3     # m, ... and the vehicle is this close to it
+RTL_TARGET_TOL = 0.1          # m, an RTL leg's target has arrived (and stopped)
+LAND_XY_GAIN = 0.1            # per navigation tick: the landing target's pull back to its x/y
+LAND_TARGET_LEAD = 1.0        # m, the landing target stays at most this far below the vehicle
+
+
+@dataclass
+class Flight:
+    """What the current mode is doing (the navigation phase)."""
+
+    phase: str = "idle"            # idle | takeoff | fly | hold | land | rtl_climb | rtl_return | rtl_loiter
+    t_phase: float = 0.0           # s, when the phase began
+    yaw: float | None = None       # rad ENU, held yaw (None: yaw_rate)
+    yaw_rate: float | None = None  # rad/s
+    takeoff_alt: float = 0.0       # m above home
+    land_xy: tuple[float, float] | None = None
+
+
+class FlightPhases:
+    """Starts and steps the navigation phases over ``shaper``; ``params`` is the ParamStore, ``say``
+    posts a status text. ``flight`` is the present :class:`Flight`."""
+
+    def __init__(self, shaper: TargetShaper, params, say):
+        self.shaper = shaper
+        self.params = params
+        self.say = say
+        self.flight = Flight()
+
+    def _yaw(self, est) -> float:
+        return self.flight.yaw if self.flight.yaw is not None else float(est.euler[2])
+
+    # -- starting a phase ------------------------------------------------------------------------
+    def takeoff(self, est, z: float, alt: float, t: float) -> None:
+        """Climb vertically from where the vehicle is to ENU altitude ``z`` (``alt`` above home)."""
+        self.shaper.reset(est.pos)
+        self.shaper.set_goal((est.pos[0], est.pos[1], z))
+        self.flight = Flight("takeoff", t, yaw=float(est.euler[2]), takeoff_alt=alt)
+
+    def hold(self, est, landed: bool, t: float, phase: str = "hold") -> None:
+        """Hold the present target (or, from idle, the estimated position); nothing on the ground."""
+        if self.flight.phase in ("idle",) and landed:
+            return
+        self.shaper.set_goal(self.shaper.pos if self.flight.phase != "idle" else est.pos)
+        self.flight = Flight(phase, t, yaw=self._yaw(est))
+
+    def land(self, est, landed: bool, t: float, xy=None) -> None:
+        """Land over ``xy`` (default: the present target's x/y)."""
+        if landed and self.flight.phase == "idle":
+            self.flight = Flight("land", t, yaw=float(est.euler[2]))
+            return
+        xy = tuple(xy) if xy is not None else (self.shaper.pos[0], self.shaper.pos[1])
+        self.flight = Flight("land", t, yaw=self._yaw(est), land_xy=xy)
+        self.shaper.set_goal((xy[0], xy[1], self.shaper.pos[2]))
+
+    def rtl(self, est, landed: bool, t: float, home) -> None:
+        """Return to ``home`` and land there (on the ground: land at once)."""
+        if landed:
+            self.flight = Flight("land", t, yaw=float(est.euler[2]))
+            return
+        rtl_alt = self.params.si("RTL_ALT")
+        z0 = float(self.shaper.pos[2])
+        z = max(z0, home[2] + rtl_alt) if rtl_alt > 0 else z0
+        self.shaper.set_goal((self.shaper.pos[0], self.shaper.pos[1], z))
+        self.flight = Flight("rtl_climb", t, yaw=self._yaw(est))
+
+    # -- the navigation tick ---------------------------------------------------------------------
+    def step(self, est, landed: bool, t: float, home, range_down) -> None:
+        """Advance the present phase; ``range_down()`` is the rangefinder reading (m, nan = none)."""
+        f = self.flight
+        if f.phase == "takeoff":
+            goal_z = self.shaper.goal[2]
+            if abs(self.shaper.pos[2] - goal_z) < TAKEOFF_TARGET_TOL and abs(est.pos[2] - goal_z) < TAKEOFF_VEHICLE_TOL:
+                self.say(f"Takeoff complete at {f.takeoff_alt:.1f} m")
+                self.flight = Flight("hold", t, yaw=f.yaw)
+        elif f.phase == "land":
+            if not landed:
+                self._descend(est, range_down())
+        elif f.phase == "rtl_climb":
+            if self._leg_done(est):
+                self.shaper.set_goal((home[0], home[1], self.shaper.goal[2]))
+                self.flight = Flight("rtl_return", t, yaw=f.yaw)
+        elif f.phase == "rtl_return":
+            if self._leg_done(est):
+                self.flight = Flight("rtl_loiter", t, yaw=f.yaw)
+        elif f.phase == "rtl_loiter":
+            if t - f.t_phase >= self.params.si("RTL_LOIT_TIME"):
+                self.say("RTL: landing at home")
+                self.land(est, landed, t, (home[0], home[1]))
+
+    def _leg_done(self, est) -> bool:
+        """An RTL leg is reached: its target has arrived and the vehicle is within WPNAV_RADIUS."""
+        return (self.shaper.at_goal(RTL_TARGET_TOL)
+                and math.dist(est.pos, self.shaper.goal) <= self.params.si("WPNAV_RADIUS"))
+
+    def _descend(self, est, h: float) -> None:
+        p = self.params
+        low = p.si("LAND_ALT_LOW")
+        v_low = p.si("LAND_SPEED")
+        v_high = p.si("LAND_SPEED_HIGH") or p.si("WPNAV_SPEED_DN")
+        v = v_high if (not math.isnan(h) and h > low) else v_low
+        sh = self.shaper
+        xy = self.flight.land_xy or (sh.pos[0], sh.pos[1])
+        sh.set_velocity((0.0, 0.0, -v))
+        # hold xy by steering the shaper's horizontal position back
+        sh.pos[0] += (xy[0] - sh.pos[0]) * LAND_XY_GAIN
+        sh.pos[1] += (xy[1] - sh.pos[1]) * LAND_XY_GAIN
+        sh.vel[0] = sh.vel[1] = 0.0
+        # keep the target within reach of the vehicle so that it does not run away below ground
+        if sh.pos[2] < est.pos[2] - LAND_TARGET_LEAD:
+            sh.pos[2] = est.pos[2] - LAND_TARGET_LEAD
+
+    # -- speeds ----------------------------------------------------------------------------------
+    def speeds(self, speed_override: float | None, returning: bool) -> tuple[float, float, float, float]:
+        """The shaper's limits (m/s, m/s, m/s, m/s^2): horizontal, climb, descent, acceleration.
+        Horizontal: ``RTL_SPEED`` (0 = ``WPNAV_SPEED``) while ``returning`` (RTL), else the
+        override (DO_CHANGE_SPEED, the mission's speed) or ``WPNAV_SPEED``."""
+        p = self.params
+        if returning:
+            v_xy = p.si("RTL_SPEED") or p.si("WPNAV_SPEED")
+        else:
+            v_xy = speed_override or p.si("WPNAV_SPEED")
+        return v_xy, p.si("WPNAV_SPEED_UP"), p.si("WPNAV_SPEED_DN"), p.si("WPNAV_ACCEL")

@@ -1,0 +1,62 @@
+"""The contract between the vehicle and the mission executor: each navigation tick in AUTO the vehicle
+hands the executor a frozen :class:`NavState` (what it knows) and gets back one :class:`NavCommand`
+(what to fly). SI units, local ENU metres, radians, simulation seconds.
+
+NavCommand kinds (the vehicle's side of the contract)::
+
+    idle     nothing to fly: stay as you are (on the ground, or the mission is not running)
+    takeoff  climb vertically over pos_enu[:2] to pos_enu[2] (ENU z) at speed_up; take off if landed
+    position fly to pos_enu, speeds limited to speed_xy / speed_up / speed_down (m/s)
+    hold     stay at pos_enu (same as position; the mission is waiting)
+    land     descend over pos_enu[:2] and land (the vehicle's LAND)
+    return   fly the vehicle's RTL (climb, return, loiter, land at home) and stay in AUTO: a
+             NAV_RETURN_TO_LAUNCH item, complete once landed
+    rtl      switch to RTL mode (SAMPLE_SNAG_ACT 1 after a snag: ``reason``, ``failsafe``)
+             -- the executor is then "paused"; back in AUTO call resume() or start()
+    disarm   landed at the end of the mission (or of a LAND item that is the last): disarm now
+
+Failsafes are not the executor's: the vehicle's failsafe module decides them and pauses the mission.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class NavState:
+    """What the vehicle knows at one tick. SI units, local ENU metres, radians."""
+
+    time_s: float
+    pos_enu: Vec3
+    vel_enu: Vec3 = (0.0, 0.0, 0.0)
+    yaw: float = 0.0                         # rad, ENU (from East towards North)
+    home_enu: Vec3 = (0.0, 0.0, 0.0)
+    armed: bool = True
+    landed: bool = False
+    range_down: float = math.nan             # m, downward rangefinder: quad above ground/water (nan = none)
+    swing_angle: float = 0.0                 # rad, cable from vertical
+    cable_tension: float = 0.0               # N
+    cable_taut: bool = True
+    load_pos_enu: Vec3 | None = None
+    load_submerged_fraction: float = 0.0     # 0..1, canister wet sensor (volume fraction under water)
+    load_immersion_depth: float = 0.0        # m, canister pressure sensor: depth of its centre (0 when dry)
+    fill_ml: float = 0.0                     # mL, canister fill sensor
+    battery_voltage: float = 12.6            # V
+    max_liftable_fill_ml: float = math.inf   # mL the vehicle can lift at the present voltage (vehicle computes)
+
+
+@dataclass(frozen=True)
+class NavCommand:
+    """What the vehicle should fly now (see the module docstring for the kinds)."""
+
+    kind: str                                # idle | takeoff | position | hold | land | return | rtl | disarm
+    pos_enu: Vec3 | None = None              # m, ENU target
+    speed_xy: float | None = None            # m/s horizontal limit
+    speed_up: float | None = None            # m/s climb limit
+    speed_down: float | None = None          # m/s descent limit
+    yaw: float | None = None                 # rad ENU, None = keep the present yaw
+    reason: str = ""
+    failsafe: str = ""                       # "" | "snag"
