@@ -272,7 +272,7 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
                                   f"{LOAD_CENTRE_M:g} m below the quad, which stays SAMPLE_MIN_RNG "
                                   f"{prm['SAMPLE_MIN_RNG']:g} m above the water (at most {max_depth:.2f} m)")
         if vol is not None and liftable is not None:
-            limit = liftable * (1.0 - margin / 100.0)
+            limit = liftable * (1.0 - _param_def("SAMPLE_LIFT_MARG").si(margin))
             if vol > limit:
                 v.err(f"{p}.volume_ml", f"{vol:g} mL exceeds the {limit:.0f} mL the vehicle can lift at "
                                         f"{batt:g} V ({liftable:.0f} mL less the {margin:g}% SAMPLE_LIFT_MARG "
@@ -376,7 +376,7 @@ def check_items_over_water(items: Sequence[MissionItem], *, site=None, max_fill_
                         f"home) is not over water")
         vol = it.param1 if it.param1 > 0 else prm["SAMPLE_VOLUME"]
         if liftable is not None:
-            limit = liftable * (1.0 - prm["SAMPLE_LIFT_MARG"] / 100.0)
+            limit = liftable * (1.0 - _param_def("SAMPLE_LIFT_MARG").si(prm["SAMPLE_LIFT_MARG"]))
             if vol > limit:
                 errs.append(f"item {it.seq} (SAMPLE) param1: {vol:g} mL exceeds the {limit:.0f} mL the vehicle "
                             f"can lift at {battery_v:g} V")
