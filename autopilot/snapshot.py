@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from autopilot.interface import LandedState, SystemStatus, Telemetry
-from mission.executor import NavState
+from mission.nav import NavState
 
 RANGEFINDER_MAX = 20.0    # m, downward rangefinder range
 GPS_READY_S = 0.5         # s of simulation time until the GPS reports healthy

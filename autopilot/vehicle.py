@@ -28,7 +28,8 @@ from autopilot.params import ParamStore
 from autopilot.recorder import FlightRecorder
 from autopilot.summary import flight_summary
 from mission import validate
-from mission.executor import MissionExecutor, NavCommand
+from mission.executor import MissionExecutor
+from mission.nav import NavCommand
 from mission.items import Cmd, MissionItem
 from mission.status import Event, Result, Severity
 from physics.geo import LocalFrame
