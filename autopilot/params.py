@@ -45,11 +45,11 @@ CORE_PARAMS: list[ParamDef] = [
     P("LAND_ALT_LOW", "float", 300, 100, 10000, "cm", "Altitude below which LAND_SPEED is used"),
     P("RTL_ALT", "float", 1000, 200, 8000, "cm", "Return altitude above home (0 = current)"),
     P("RTL_LOIT_TIME", "float", 2000, 0, 60000, "ms", "Time to loiter over home before landing in RTL"),
-    P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED)"),
+    P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED), in RTL mode and for a mission's RETURN_TO_LAUNCH"),
     P("PILOT_TKOFF_ALT", "float", 250, 0, 1000, "cm", "Default take-off altitude"),
     P("PILOT_SPEED_UP", "float", 150, 50, 500, "cm/s", "Pilot climb rate (informational: no RC; take-off climbs at WPNAV_SPEED_UP)"),
     P("ANGLE_MAX", "float", 3000, 1000, 8000, "cdeg", "Maximum lean angle"),
-    P("FS_GCS_ENABLE", "int", 1, 0, 5, "", "GCS failsafe: 0 off, 1 RTL, 2 continue mission in AUTO else RTL, 5 LAND"),
+    P("FS_GCS_ENABLE", "int", 1, 0, 5, "", "GCS failsafe (ArduPilot numbering): 0 off, 1 RTL, 2 continue the mission in AUTO else RTL, 3 RTL (SmartRTL or RTL: no SmartRTL here), 4 LAND (SmartRTL or LAND), 5 LAND; an AUTO sampling mission follows SAMPLE_FS_GCS instead"),
     P("FS_GCS_TIMEOUT", "float", 5, 2, 120, "s", "GCS heartbeat timeout (wall-clock seconds of the GCS)"),
     P("FS_THR_ENABLE", "int", 0, 0, 7, "", "Throttle (RC) failsafe (no RC in SITL: kept 0)"),
     P("BATT_MONITOR", "int", 4, 0, 30, "", "Battery monitor type (4 = analog voltage and current)"),
@@ -58,15 +58,16 @@ CORE_PARAMS: list[ParamDef] = [
     P("BATT_CRT_VOLT", "float", 10.0, 0, 100, "V", "Critical battery voltage (0 = off)"),
     P("BATT_LOW_MAH", "float", 300, 0, 50000, "mAh", "Low-battery remaining capacity (0 = off)"),
     P("BATT_CRT_MAH", "float", 100, 0, 50000, "mAh", "Critical remaining capacity (0 = off)"),
-    P("BATT_FS_LOW_ACT", "int", 2, 0, 5, "", "Low-battery action: 0 none, 1 LAND, 2 RTL"),
-    P("BATT_FS_CRT_ACT", "int", 1, 0, 5, "", "Critical-battery action: 0 none, 1 LAND, 2 RTL"),
+    P("BATT_LOW_TIMER", "int", 5, 0, 120, "s", "The voltage must stay below BATT_LOW_VOLT / BATT_CRT_VOLT this long before the battery failsafe (0 = no voltage failsafe, as ArduPilot); the mAh limits act at once"),
+    P("BATT_FS_LOW_ACT", "int", 2, 0, 4, "", "Low-battery action (ArduPilot numbering): 0 none, 1 LAND, 2 RTL, 3 RTL (SmartRTL or RTL: no SmartRTL here), 4 LAND (SmartRTL or LAND); a LAND over water flies RTL"),
+    P("BATT_FS_CRT_ACT", "int", 1, 0, 4, "", "Critical-battery action, numbered as BATT_FS_LOW_ACT"),
     P("BATT_ARM_VOLT", "float", 10.8, 0, 100, "V", "Minimum battery voltage to arm"),
     P("ARMING_CHECK", "int", 1, 0, 1048575, "", "Pre-arm checks bitmask (1 = all)"),
     P("DISARM_DELAY", "float", 10, 0, 127, "s", "Auto-disarm after this long landed with no take-off"),
     P("FENCE_ENABLE", "int", 0, 0, 1, "", "Geofence enable"),
     P("FENCE_ALT_MAX", "float", 60, 10, 1000, "m", "Fence maximum altitude above home"),
     P("FENCE_RADIUS", "float", 300, 30, 10000, "m", "Fence circle radius around home"),
-    P("FENCE_ACTION", "int", 1, 0, 5, "", "Fence breach action: 0 report, 1 RTL, 2 LAND"),
+    P("FENCE_ACTION", "int", 1, 0, 5, "", "Fence breach action (ArduPilot numbering): 0 report, 1 RTL, 2 LAND, 3 RTL (SmartRTL or RTL), 4 BRAKE, 5 LAND (SmartRTL or LAND); a LAND over water flies RTL"),
     P("SWING_DAMP", "float", 1.0, 0, 5, "", "Anti-swing gain: the position target moves with the canister's velocity relative to the quad times this (0 = off)"),
     P("SIM_SPEEDUP", "float", 1, 0, 1000, "", "Simulation speed-up (0 = as fast as possible); starts at --speedup, a PARAM_SET changes it live"),
     # Calibration values QGroundControl checks before calling the vehicle set up (SITL values).
@@ -136,6 +137,12 @@ class ParamStore:
 
     def get(self, name: str, default=None):
         return self._values.get(name, default)
+
+    def si(self, name: str) -> float:
+        """The value of ``name`` in SI units (m, m/s, rad, s, fraction, C): the table's ``units``
+        column converted by :meth:`physics.schema.Field.si`. The one way code reads a parameter whose
+        units are not SI (``RTL_ALT`` cm, ``RTL_LOIT_TIME`` ms, ``SAMPLE_SWING_MAX`` deg ...)."""
+        return self._by_name[name].si(self._values[name])
 
     def definition(self, name: str) -> ParamDef:
         return self._by_name[name]
