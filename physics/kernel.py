@@ -20,6 +20,13 @@ _OCV = np.array([3.27, 3.61, 3.69, 3.73, 3.80, 3.87, 3.99, 4.07, 4.20])
 
 
 @kernel
+def noise_index(t, sample_time):
+    """Which held angular-acceleration noise sample acts at time ``t`` (s): sample k holds over
+    [k T, (k + 1) T) for the sample time T (a tolerance of 1e-9 T at the boundaries)."""
+    return int(math.floor(t / sample_time + 1e-9))
+
+
+@kernel
 def rotation(phi, th, psi, R):
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(th), math.sin(th)

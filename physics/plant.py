@@ -97,10 +97,32 @@ class Plant:
         nz = self.environment.noise
         if nz.power <= 0.0:
             return np.zeros(3)
-        k = int(math.floor(t / nz.sample_time + 1e-9))
+        k = K.noise_index(float(t), nz.sample_time)
         while len(self._noise_samples) <= k:
             self._noise_samples.append(self._rng.normal(0.0, nz.sigma, 3))
         return self._noise_samples[k]
+
+    def noise_window(self, t0: float, t1: float) -> tuple[int, np.ndarray]:
+        """``(k0, samples)``: the held noise samples for every time in [t0, t1] (``samples[j]`` holds
+        from index ``k0 + j`` on, see :func:`physics.kernel.noise_index`), drawing any not yet drawn
+        from the plant's generator in order (the same samples :meth:`noise_at` gives). For a caller that
+        steps the plant inside its own kernel. Without noise: ``(0, one row of zeros)``."""
+        nz = self.environment.noise
+        if nz.power <= 0.0:
+            return 0, np.zeros((1, 3))
+        if t0 < 0.0:
+            raise ValueError(f"angular-acceleration noise is defined for t >= 0 only (t = {t0:g} s)")
+        k0 = K.noise_index(float(t0), nz.sample_time)
+        self.noise_at(t1)
+        k1 = K.noise_index(float(t1), nz.sample_time)
+        return k0, np.array(self._noise_samples[k0:k1 + 1])
+
+    @property
+    def kernel_vectors(self) -> tuple:
+        """``(p, env, wpoly, wstart, wsurf, wbot)``: the packed parameter, environment and water vectors
+        the kernels of :mod:`physics.kernel` take, for a caller that steps the plant inside its own
+        kernel (the autopilot's control loop). The plant's own arrays: read them, do not modify them."""
+        return self._p, self._env, self._wpoly, self._wstart, self._wsurf, self._wbot
 
     # ---- dynamics -------------------------------------------------------------------------------
     def derivatives(self, t: float, state: State, voltages) -> State:
