@@ -1,0 +1,194 @@
+"""Index layouts of every flat vector the flight controller's numba kernels work on (one place).
+
+Each layout is a named tuple of offsets made by :func:`physics.layout.layout` (``SIZE`` = the vector's
+length); numba reads a module-level named tuple as compile-time constants, so ``S[SC.YAWT]`` compiles
+to a fixed index. Python code (views for tests and reports, the loop) reads the same names.
+
+Controller state ``S`` and gains ``G`` are a common part (:data:`SC`, :data:`GC`: what every controller
+has, used by the shared pieces in :mod:`autopilot.control.common`) followed by the controller's own part
+(:data:`SPID`/:data:`GPID`, :data:`SADRC`/:data:`GADRC`; their first field ``COMMON`` spans the common
+part, so their offsets are absolute). Units and frames as everywhere inside: SI, ENU world, FLU body,
+ZYX Euler angles; "has" fields are 1.0/0.0 flags saying whether the value before them is set.
+"""
+# slung-sitl: kernel source
+from __future__ import annotations
+
+from collections import namedtuple
+
+from physics.layout import layout
+
+
+def flag_bits(name: str, *names: str):
+    """A named tuple of bit masks (1, 2, 4, ...) for the fields ``names`` of a flags word."""
+    return namedtuple(name, names)(*(1 << i for i in range(len(names))))
+
+
+# ---- the estimate (the sensors step's output, what the controller knows) ------------------------
+E = layout(
+    "E",
+    ("T", 1),          # s, time of the measurement
+    ("POS", 3),        # m, ENU
+    ("VEL", 3),        # m/s, ENU
+    ("EUL", 3),        # rad, (phi, theta, psi)
+    ("OMG", 3),        # rad/s, body (p, q, r)
+    ("VBUS", 1),       # V available to the motors (measured)
+    ("MASS", 1),       # kg hanging on the cable (if HAS_MASS)
+    ("HAS_MASS", 1),
+    ("ROT", 4),        # rad/s, rotor speeds 1..4 (ESC telemetry, if HAS_ROT)
+    ("HAS_ROT", 1),
+)
+
+# ---- the set-point: values, and the flags word saying which are given -----------------------------
+SP = layout(
+    "SP",
+    ("POS", 3),        # m, ENU position target
+    ("VEL", 3),        # m/s, velocity target / feed-forward
+    ("ACC", 3),        # m/s^2, acceleration feed-forward
+    ("YAW", 1),        # rad, psi_d
+    ("YAW_RATE", 1),   # rad/s
+    ("ATT", 2),        # rad, (phi_d, theta_d): attitude mode (X/Y loops off)
+    ("TILT", 1),       # rad, tilt limit overriding ANGLE_MAX
+)
+SPF = flag_bits("SPF", "POS", "VEL", "ACC", "YAW", "YAW_RATE", "ATT", "TILT")
+
+# ---- a controller step's output -----------------------------------------------------------------
+OUT = layout(
+    "OUT",
+    ("VOLTS", 4),      # V, motors 1..4
+    ("U", 4),          # U1 (N), U2..U4 (N m) commanded
+    ("ATT_D", 3),      # rad, desired (phi, theta, psi)
+)
+
+# ---- one position loop (PIDx, PIDy, the PID's PIDz): state and gains -------------------------------
+LS = layout("LS", ("I", 1), ("TGT", 1), ("HAS_TGT", 1))   # integrator (m/s^2), virtual target (m)
+LG = layout("LG", ("KP", 1), ("KI", 1), ("KD", 1), ("IMAX", 1), ("UMAX", 1), ("LEASH", 1))
+
+# ---- controller gains G: the frame's nominal constants and the common gains, then each controller's --
+GC = layout(
+    "GC",
+    ("MASS", 1), ("G", 1), ("ARM", 1), ("B", 1), ("D", 1), ("KE", 1), ("KM", 1), ("ETA", 1),
+    ("GEAR", 1), ("RES", 1), ("JTP", 1),
+    ("KV", 1),         # N m/V, motor torque per volt at stall (K_M eta N / R)
+    ("KW", 1),         # N m s, back-EMF damping (K_E K_M eta N^2 / R)
+    ("MOT_FF", 1),     # CTRL_MOT_FF
+    ("MAX_TILT", 1),   # rad (ANGLE_MAX)
+    ("LOAD_MASS", 1),  # kg, CTRL_LOAD_MASS
+    ("LEASH", 1),      # m, CTRL_LEASH (climb-rate mode's virtual altitude target)
+    ("LX", LG.SIZE),   # position loop x
+    ("LY", LG.SIZE),   # position loop y
+)
+GPID = layout(
+    "GPID",
+    ("COMMON", GC.SIZE),
+    ("LZ", LG.SIZE),   # altitude loop
+    ("KP", 3), ("KI", 3), ("KD", 3), ("IMAX", 3),   # attitude PIDs (roll, pitch, yaw)
+)
+GADRC = layout(
+    "GADRC",
+    ("COMMON", GC.SIZE),
+    ("K1", 4), ("K2", 4), ("TD", 4),   # per channel phi, theta, psi, Z
+    ("RMAX", 4),       # rate-demand limits (x2d)
+    ("ESO_IN", 1),     # ADRC_ESO_IN
+    ("B0Z", 1),        # ADRC_B0_Z parameter (0: 1/M_tot)
+)
+
+# ---- one LESO channel (autopilot.control.eso) ---------------------------------------------------
+ESO = layout(
+    "ESO",
+    ("X2", 1), ("X3", 1),            # estimates x2^, x3^
+    ("YP", 1), ("HAS_YP", 1),        # previous measurement
+    ("B0", 1), ("METHOD", 1),        # input gain, discretisation (0 Euler, 1 ZOH)
+    ("P11", 1), ("P12", 1), ("P21", 1), ("P22", 1),   # Phi
+    ("G11", 1), ("G12", 1), ("G21", 1), ("G22", 1),   # Gamma (u column G11, G21)
+    ("B0REF", 1), ("G11REF", 1), ("G21REF", 1),       # b0 and u column Gamma was computed with
+    ("TS", 1),                       # s, sample time of Phi/Gamma (0: not discretised)
+)
+
+# ---- controller state S: the common part, then each controller's ------------------------------------
+SC = layout(
+    "SC",
+    ("LX", LS.SIZE), ("LY", LS.SIZE),   # position loops x, y
+    ("OM", 4),         # rad/s, the controller's motor model (what the rotors do)
+    ("OMP", 4),        # rad/s, previous commanded speeds (motor feed-forward)
+    ("YAWT", 1), ("HAS_YAWT", 1),       # rad, yaw target
+    ("LU", 4),         # last commanded U
+    ("LUA", 4),        # last achieved U (after mixer / voltage saturation)
+    ("LV", 4),         # V, last voltages
+    ("PEND", 4), ("HAS_PEND", 1),       # U the next step matches exactly (bumpless start)
+    ("SATX", 1), ("SATY", 1),           # sign the x/y loops could not follow (tilt limit)
+    ("ZTGT", 1), ("HAS_ZTGT", 1),       # m, virtual altitude target (climb-rate mode)
+    ("PREP_DT", 1),    # s, the control period the controller is prepared for (0: not prepared)
+)
+SPID = layout(
+    "SPID",
+    ("COMMON", SC.SIZE),
+    ("LZ", LS.SIZE),   # altitude loop
+    ("IATT", 3),       # N m, attitude integrators
+    ("SATATT", 3),     # sign each torque could not be delivered in
+    ("SATZ", 1),       # sign the collective could not be delivered in
+    ("MTOT", 1),       # kg, mass used by the last step
+)
+SADRC = layout(
+    "SADRC",
+    ("COMMON", SC.SIZE),
+    ("ESO", 4 * ESO.SIZE),   # phi, theta, psi, Z
+    ("X2D", 4),        # rate demands
+    ("CC", 1),         # max(cos phi cos theta, 0.5) of the last step
+    ("BZ", 1),         # Z channel's b0 of the last step
+    ("UPREV", 3),      # N m, torques fed to the attitude LESOs
+    ("UZP", 1),        # N, vertical force fed to the Z LESO
+    ("TS", 1),         # s, sample time of the discretisation
+)
+
+# ---- the target shaper (autopilot.navigator) ------------------------------------------------------
+SH = layout(
+    "SH",
+    ("POS", 3), ("VEL", 3),    # m, m/s: the shaped target
+    ("GOAL", 3),               # m, position goal
+    ("VGOAL", 3),              # m/s, velocity goal
+    ("MODE", 1),               # 0 go to the goal, 1 velocity goal
+)
+
+# ---- the sensors step (autopilot.control.sensors): its configuration, then its state -----------------
+SN = layout(
+    "SN",
+    ("NOISY", 1),      # 1: add the noises below (drawn per tick from the sensors' generator)
+    ("BATT_NOISE", 1), # V, sd
+    ("BATT_EVERY", 1), # ticks between battery-voltage refreshes
+    ("PAYLOAD", 1),    # 1: the estimate carries the hanging mass
+    ("ROTORS", 1),     # 1: the estimate carries the rotor speeds
+    ("LATENCY", 1),    # ticks
+    ("M_SHELL", 1),    # kg, the canister's empty mass
+    ("RHO", 1),        # kg/m^3, water density
+    ("BIAS", 3),       # rad/s, gyro bias
+    ("SCALE", 12),     # sd of the white noise on pos (3), vel (3), euler (3), omega (3)
+    ("K", 1),          # ticks measured since the reset
+    ("VBAT", 1), ("HAS_VBAT", 1),   # V, the battery voltage last refreshed
+    ("QN", 1),         # estimates pushed into the latency queue since the reset
+)
+
+# ---- the control loop's kernel (autopilot.loop): what the caller commands, and its in/out slots ------
+CMD = layout(
+    "CMD",
+    ("GIVEN", 1),      # 1: the caller's set-point (SP, GIVEN_FLAGS) every tick; 0: the vehicle's below
+    ("GIVEN_FLAGS", 1),
+    ("ARMED", 1),      # 0: motors off
+    ("IDLE", 1),       # 1: idle voltage while landed (armed, before take-off)
+    ("IDLE_VOLTS", 1), # V
+    ("ALT_HOLD", 1),   # 1: level attitude, altitude held (X/Y loops off)
+    ("SWING", 1),      # 1/s, anti-swing gain on the canister's relative velocity
+    ("V_XY", 1), ("V_UP", 1), ("V_DN", 1), ("A_XY", 1),   # the shaper's limits, m/s and m/s^2
+    ("YAW", 1), ("HAS_YAW", 1),            # rad
+    ("YAW_RATE", 1), ("HAS_YAW_RATE", 1),  # rad/s
+)
+IO = layout(
+    "IO",
+    ("T", 1),          # s, plant time
+    ("PHASE", 1),      # 0: at the start of a tick; 1: sensed (and switched), the controller step next
+    ("MODE", 1),       # the tick's mode: 0 motors off, 1 idle, 2 flying (controller)
+    ("FLAGS", 1),      # the tick's set-point flags
+    ("ACTIVE", 1), ("WANT", 1),   # controller slots: stepping, asked for
+    ("SWITCHED", 1), ("SW_T", 1), # a switch was done (at estimate time SW_T, s)
+    ("NEED_PREP", 1),  # stopped: the active controller must be prepared for the period
+    ("DONE", 1),       # ticks completed
+)
