@@ -187,7 +187,7 @@ def reference(scn: Scenario, t: float):
 def build(scn: Scenario, ctrl: str, seed: int = 1):
     """Plant, harness and set-point function of one run (no wall clock, seeded generators)."""
     from autopilot.control import SensorConfig, Sensors, Setpoint, make_controller
-    from autopilot.harness import Harness
+    from autopilot.loop import ControlLoop
     from physics import Environment, Noise, Plant, PlantParams, box_water
     from physics.environment import THESIS_CURRENT, THESIS_WIND
 
@@ -206,10 +206,8 @@ def build(scn: Scenario, ctrl: str, seed: int = 1):
     s0, v0 = plant.trim_hover((0.0, 0.0, 0.0), yaw=0.0, fill_volume=fill)
     if scn.warmup > 0:
         s0 = s0.replace(t=-scn.warmup)
-    h = Harness(plant, make_controller(ctrl), sensors, physics_hz=round(1.0 / plant.dt), control_hz=500.0)
-    if hasattr(h, "_volts"):
-        h._volts = v0           # bumpless start from the trim voltages (as tests/autopilot/flight_util)
-    h.reset(s0)
+    h = ControlLoop(plant, make_controller(ctrl), sensors, physics_hz=round(1.0 / plant.dt), control_hz=500.0)
+    h.reset(s0, volts=v0)       # bumpless start from the trim voltages (as tests/autopilot/flight_util)
 
     cache: dict[float, Setpoint] = {}
 

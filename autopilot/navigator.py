@@ -3,7 +3,8 @@ acceleration limits (the role of ArduCopter's WPNAV/position-control shaping).
 
 The controller tracks ``pos`` with ``vel`` as feed-forward, so legs start and stop smoothly and the
 slung canister is not jerked into a large swing. Pure; time is the ``dt`` passed in. The update runs
-at the control rate, so its arithmetic is a small numba function over one flat vector.
+at the control rate inside the control loop's kernel (:mod:`autopilot.loop`), so it is a small numba
+function (:func:`shaper_step`) over one flat vector (layout ``SH`` of :mod:`autopilot.layout`).
 """
 # slung-sitl: kernel source
 from __future__ import annotations
@@ -11,15 +12,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-# layout of the shaper's vector
-_POS, _VEL, _GOAL, _VGOAL, _MODE = 0, 3, 6, 9, 12  # _MODE: 0 = go to goal, 1 = velocity goal
-_N = 13
+from autopilot.layout import SH
+from physics.jit import kernel
+
+_POS, _VEL, _GOAL, _VGOAL, _MODE = SH.POS, SH.VEL, SH.GOAL, SH.VGOAL, SH.MODE
 
 
-@njit(cache=True)
-def _update(s, dt, v_xy, v_up, v_dn, a_xy, a_z):
+@kernel
+def shaper_step(s, dt, v_xy, v_up, v_dn, a_xy, a_z):
+    """Advance the shaper ``s`` (layout SH) by ``dt`` s towards its goal (MODE 0) or velocity goal
+    (MODE 1) within the speed limits ``v_xy``, ``v_up``, ``v_dn`` (m/s) and accelerations ``a_xy``,
+    ``a_z`` (m/s^2)."""
     des0 = 0.0
     des1 = 0.0
     des2 = 0.0
@@ -74,56 +78,57 @@ def _update(s, dt, v_xy, v_up, v_dn, a_xy, a_z):
 
 
 class TargetShaper:
-    """``pos``, ``vel`` and ``goal`` are length-3 views into the shaper's vector (assignable by item)."""
+    """``pos``, ``vel`` and ``goal`` are length-3 views into the shaper's ``vector`` (layout SH;
+    assignable by item); the control loop advances it."""
 
     def __init__(self, pos=(0.0, 0.0, 0.0)):
-        self._s = np.zeros(_N)
-        self._s[_POS:_POS + 3] = pos
-        self._s[_GOAL:_GOAL + 3] = pos
+        self.vector = np.zeros(SH.SIZE)
+        self.vector[_POS:_POS + 3] = pos
+        self.vector[_GOAL:_GOAL + 3] = pos
 
     # views (item assignment writes through); assigning a whole sequence copies into the view
     @property
     def pos(self):
-        return self._s[_POS:_POS + 3]
+        return self.vector[_POS:_POS + 3]
 
     @pos.setter
     def pos(self, v):
-        self._s[_POS:_POS + 3] = v
+        self.vector[_POS:_POS + 3] = v
 
     @property
     def vel(self):
-        return self._s[_VEL:_VEL + 3]
+        return self.vector[_VEL:_VEL + 3]
 
     @vel.setter
     def vel(self, v):
-        self._s[_VEL:_VEL + 3] = v
+        self.vector[_VEL:_VEL + 3] = v
 
     @property
     def goal(self):
-        return self._s[_GOAL:_GOAL + 3]
+        return self.vector[_GOAL:_GOAL + 3]
 
     @property
     def vel_goal(self):
-        return self._s[_VGOAL:_VGOAL + 3].copy() if self._s[_MODE] > 0.5 else None
+        return self.vector[_VGOAL:_VGOAL + 3].copy() if self.vector[_MODE] > 0.5 else None
 
     def reset(self, pos, vel=(0.0, 0.0, 0.0)) -> None:
-        self._s[_POS:_POS + 3] = pos
-        self._s[_VEL:_VEL + 3] = vel
-        self._s[_GOAL:_GOAL + 3] = pos
-        self._s[_MODE] = 0.0
+        self.vector[_POS:_POS + 3] = pos
+        self.vector[_VEL:_VEL + 3] = vel
+        self.vector[_GOAL:_GOAL + 3] = pos
+        self.vector[_MODE] = 0.0
 
     def set_goal(self, goal) -> None:
-        self._s[_GOAL:_GOAL + 3] = [float(v) for v in goal]
-        self._s[_MODE] = 0.0
+        self.vector[_GOAL:_GOAL + 3] = [float(v) for v in goal]
+        self.vector[_MODE] = 0.0
 
     def set_velocity(self, vel) -> None:
-        self._s[_VGOAL:_VGOAL + 3] = [float(v) for v in vel]
-        self._s[_MODE] = 1.0
+        self.vector[_VGOAL:_VGOAL + 3] = [float(v) for v in vel]
+        self.vector[_MODE] = 1.0
 
     def at_goal(self, tol: float = 0.05) -> bool:
-        s = self._s
+        s = self.vector
         return (s[_MODE] < 0.5 and math.dist(s[_POS:_POS + 3], s[_GOAL:_GOAL + 3]) < tol
                 and math.hypot(s[_VEL], s[_VEL + 1], s[_VEL + 2]) < 0.05)
 
     def update(self, dt: float, v_xy: float, v_up: float, v_dn: float, a_xy: float, a_z: float = 2.0) -> None:
-        _update(self._s, float(dt), float(v_xy), float(v_up), float(v_dn), float(a_xy), float(a_z))
+        shaper_step(self.vector, float(dt), float(v_xy), float(v_up), float(v_dn), float(a_xy), float(a_z))

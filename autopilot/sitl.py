@@ -1,62 +1,26 @@
-"""The SITL assembly: plant + sensors + controller on one fixed-rate clock, wrapped as a
-:class:`autopilot.vehicle.Vehicle` (``build_vehicle``)."""
+"""The SITL assembly: plant + sensors + controllers on one fixed-rate clock
+(:class:`autopilot.loop.ControlLoop`), wrapped as a :class:`autopilot.vehicle.Vehicle` (``build_vehicle``)."""
 from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 
 from autopilot import config as cfgmod
-from autopilot import fastloop
+from autopilot.control import table
 from autopilot.control.common import Frame
 from autopilot.control.sensors import SensorConfig, Sensors
 from autopilot.control.switching import SwitchingController
-from autopilot.harness import Harness
+from autopilot.loop import ControlLoop
 from autopilot.params import ParamStore
 from mission.fileio import atomic_write_text
 from autopilot.vehicle import Vehicle
 from mission.items import MissionItem
 from physics import Plant
 from physics.site import Site
-
-
-class VehicleLoop(Harness):
-    """The harness plus what a vehicle needs: motors off / idle ticks, several ticks in one fused call
-    (:meth:`run_ticks`) and truth outputs."""
-
-    #: False: :meth:`run_ticks` declines, the vehicle ticks one by one (the reference path; also
-    #: ``SLUNG_SITL_FUSED=0`` in the environment)
-    fused = os.environ.get("SLUNG_SITL_FUSED", "1") != "0"
-
-    def run_ticks(self, k: int, **vehicle) -> bool:
-        """``k`` control ticks in one numba call (:func:`autopilot.fastloop.run_ticks`; ``vehicle``:
-        what :meth:`Vehicle._control_tick` reads); False if not covered (nothing done)."""
-        if not self.fused or type(self).tick is not VehicleLoop.tick or "tick" in self.__dict__:
-            return False
-        return fastloop.run_ticks(self, k, **vehicle)
-
-    def tick(self, setpoint, volts: float | None = None) -> None:  # type: ignore[override]
-        if setpoint is not None:
-            super().tick(setpoint)
-            return
-        v = np.full(4, float(volts or 0.0))
-        self._est = self.sensors.measure(self._state, self._volts)
-        self._volts = v
-        self._out = None
-        self._state = self.plant.steps(self._state, v, self.n)
-        self._k += 1
-
-    def reset_controller(self) -> None:
-        est = self.sensors.measure(self._state, self._volts)
-        self._est = est
-        self.controller.reset(est)
-
-    def outputs(self):
-        return self.plant.outputs(self._state, self._volts)
 
 
 class SimVehicle(Vehicle):
@@ -94,7 +58,7 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
         params.set(k, v, persist=False)
     params.set("SYSID_THISMAV", sysid, persist=False)
     if controller is not None:
-        params.set("CTRL_TYPE", SwitchingController._index(controller), persist=False)
+        params.set("CTRL_TYPE", table.parse(controller), persist=False)
     scfg = SensorConfig.from_params(params) if sensors == "realistic" else SensorConfig.ideal()
     sens = Sensors(plant, scfg, rng=rng_sensors)
     ctrl = SwitchingController(Frame.from_plant(cfg.plant), params, initial=int(params["CTRL_TYPE"]))
@@ -112,7 +76,7 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
             rate_note = (f"SCHED_LOOP_RATE {rate} Hz ignored: it must divide the physics rate "
                          f"{cfg.physics_hz} Hz and be a multiple of {cfg.nav_hz} Hz; using {control_hz} Hz")
     params.set("SCHED_LOOP_RATE", control_hz, persist=False)
-    loop = VehicleLoop(plant, ctrl, sens, cfg.physics_hz, control_hz, state=state0)
+    loop = ControlLoop(plant, ctrl, sens, cfg.physics_hz, control_hz, state=state0)
     v = SimVehicle(loop, params, site.frame, nav_hz=cfg.nav_hz, plant_params=cfg.plant,
                    water=cfg.environment.water)
     if rate_note:

@@ -40,16 +40,15 @@ TD_FLOOR = 0.02  # Td is optimised as log(Td + TD_FLOOR)
 
 def scenario_cost(kind: str, gains: dict, scenario) -> float:
     from autopilot.control import Sensors, Setpoint, make_controller
-    from autopilot.harness import Harness
+    from autopilot.loop import ControlLoop
     from physics import Plant, PlantParams
 
     name, env, fill, spkw, dur = scenario
     plant = Plant(PlantParams.from_seed(), environment=env)
     ctrl = make_controller(kind, **gains)
-    h = Harness(plant, ctrl, Sensors(plant))
+    h = ControlLoop(plant, ctrl, Sensors(plant))
     s0, v0 = plant.trim_hover((0.0, 0.0, 2.0), fill_volume=fill)
-    h._volts = v0
-    h.reset(s0)
+    h.reset(s0, volts=v0)
     kw = dict(spkw)
     pos_d = np.array(kw.pop("pos"), dtype=float)
     sp = Setpoint(pos=pos_d, **kw)

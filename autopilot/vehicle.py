@@ -12,7 +12,6 @@ from typing import Sequence
 
 import numpy as np
 
-from autopilot.control.base import Setpoint
 from autopilot.modes import Mode
 from autopilot.interface import LandedState, PositionTarget, SystemStatus, Telemetry
 from mission.status import Event, Result, Severity
@@ -153,43 +152,14 @@ class Vehicle:
 
     # ------------------------------------------------------------------ the loop
     def _control_tick(self, ticks: int = 1) -> None:
-        if ticks > 1:
-            # several ticks without navigation between them: one fused call (autopilot.fastloop) if the
-            # loop covers the situation, else one by one
-            run = getattr(self.loop, "run_ticks", None) if not self._alt_hold_active() else None
-            if run is None or not run(ticks, armed=self.armed, idle_phase=self.flight.phase == "idle",
-                                      idle_volts=IDLE_VOLTS, shaper=self.shaper,
-                                      speeds=self._speeds() if self.armed else (0.0,) * 4,
-                                      swing=self._swing_gain, yaw=self.flight.yaw,
-                                      yaw_rate=self.flight.yaw_rate, shaper_dt=self.control_dt):
-                for _ in range(ticks):
-                    self._control_tick()
-            return
-        motors_on = self.armed
-        if not motors_on:
-            self.loop.tick(None, 0.0)
-            return
-        if self.flight.phase == "idle" and self.landed:
-            self.loop.tick(None, IDLE_VOLTS)
-            return
-        self.shaper.update(self.control_dt, *self._speeds())
-        if self._alt_hold_active():
-            # ALT_HOLD with centred sticks (no RC): level attitude, altitude held; it drifts with the wind
-            sp = Setpoint(pos=np.array(self.shaper.pos), vel=np.array((0.0, 0.0, float(self.shaper.vel[2]))),
-                          yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate, attitude=(0.0, 0.0))
-            self.loop.tick(sp, None)
-            return
-        vel = list(self.shaper.vel)
-        k = self._swing_gain
-        if k > 0.0 and self.loop.state.taut:
-            # anti-swing: move the pivot with the canister's velocity relative to the quad (from the
-            # canister's own GPS/IMU), which removes the pendulum's energy: theta'' = -(g/L) theta - k theta'
-            qx, qy, _, lx, ly, _ = self.loop.state.velocities()
-            vel[0] += k * (lx - qx)
-            vel[1] += k * (ly - qy)
-        sp = Setpoint(pos=np.array(self.shaper.pos), vel=np.array(vel),
-                      yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate)
-        self.loop.tick(sp, None)
+        """``ticks`` control ticks (no navigation between them) in one call of the loop: motors off
+        while disarmed, the idle voltage while armed on the ground before take-off, else the target
+        shaper's set-point (ALT_HOLD: level attitude, altitude held; otherwise with the anti-swing
+        term SWING_DAMP)."""
+        self.loop.fly(ticks, armed=self.armed, idle=self.flight.phase == "idle", idle_volts=IDLE_VOLTS,
+                      shaper=self.shaper, speeds=self._speeds() if self.armed else (0.0,) * 4,
+                      swing=self._swing_gain, yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate,
+                      alt_hold=self._alt_hold_active())
 
     def _alt_hold_active(self) -> bool:
         return self.mode == Mode.ALT_HOLD and self.armed and self.flight.phase in ("hold", "fly")

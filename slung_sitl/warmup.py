@@ -1,6 +1,6 @@
 """``slung-sitl warmup``: compile (or load from cache) every numba kernel once.
 
-numba compiles a kernel at its first call and caches it in ``__pycache__``; the first flight after an
+numba compiles a kernel at its first call and caches it (``physics.jit``); the first flight after an
 install would otherwise stall for several seconds mid-air while that happens. ``make`` runs this once
 after installing, so `make run` and `make test` start with warm caches.
 """
@@ -14,7 +14,9 @@ def configure(p) -> None:
 
 
 def warm_up() -> float:
-    """Fly a short GUIDED hop with each controller (plant, sensors, controllers, shaper, fused loop)."""
+    """Fly a short GUIDED hop with each controller (the control loop's kernel with the plant, sensors,
+    controllers, shaper and the resets), a controller switch, and the plant's per-step path with
+    angular-acceleration noise."""
     from autopilot.modes import Mode
     from autopilot.sitl import build_vehicle
     from physics import Environment, Noise, Plant
@@ -27,6 +29,8 @@ def warm_up() -> float:
         v.arm()
         v.takeoff(1.0)
         v.advance(1.0)
+        v.params.set("CTRL_TYPE", 1 if ctrl == "pid" else 0, persist=False)
+        v.advance(0.1)
         v.telemetry()
     plant = Plant(environment=Environment(noise=Noise(0.005, 0.1)))   # the per-step path (noise)
     s, volts = plant.trim_hover()

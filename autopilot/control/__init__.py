@@ -1,11 +1,13 @@
-"""Flight controllers behind one interface (cascade PID, PD-ADRC), the shared mixer/motor inverse,
-the sensors step and in-flight switching. See docs/control.md."""
+"""Flight controllers from one table (cascade PID, PD-ADRC: :mod:`autopilot.control.table`), their
+shared numba pieces (position loop, force -> attitude, mixer, motor inverse and model), the sensors
+step and in-flight switching. See docs/control.md."""
 from autopilot.control.adrc import PDADRC
-from autopilot.control.base import ControlOutput, Controller, Estimate, Setpoint
+from autopilot.control.base import ControllerBase, ControlOutput, Estimate, Setpoint
 from autopilot.control.common import Frame
 from autopilot.control.pid import CascadePID
 from autopilot.control.sensors import SensorConfig, Sensors
-from autopilot.control.switching import SwitchingController, make_controller
+from autopilot.control.switching import SwitchingController
+from autopilot.control.table import make_controller
 
-__all__ = ["PDADRC", "CascadePID", "ControlOutput", "Controller", "Estimate", "Setpoint", "Frame",
+__all__ = ["PDADRC", "CascadePID", "ControlOutput", "ControllerBase", "Estimate", "Setpoint", "Frame",
            "SensorConfig", "Sensors", "SwitchingController", "make_controller"]

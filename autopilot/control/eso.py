@@ -12,13 +12,22 @@ zero-order-held input (z+ = e^{A Ts} z + A^{-1}(e^{A Ts} - I) B [u, y]). Euler's
 1 - w0 Ts instead of e^{-w0 Ts}: unstable for w0 Ts >= 2, oscillating (negative real pole) for
 w0 Ts > 1, and the equivalent continuous pole -ln(1 - w0 Ts)/Ts is already 19 % too fast at
 w0 Ts = 0.3 (5 % at 0.1). :func:`euler_check` classifies w0 Ts and the observer warns.
+
+A channel's state and discrete matrices live in a flat vector (layout ``ESO``; the PD-ADRC keeps its
+four channels in its state vector): :func:`eso_step`, :func:`eso_set_b0` and :func:`eso_reset` are the
+numba functions the controller's kernels call; :func:`discretise` (Python, at a new sample time or
+observer bandwidth) fills the matrices; :class:`LESO` is one channel as a Python object.
 """
+# slung-sitl: kernel source
 from __future__ import annotations
 
 import math
 import warnings
 
 import numpy as np
+
+from autopilot.layout import ESO
+from physics.jit import kernel
 
 EULER = 0
 ZOH = 1
@@ -77,74 +86,131 @@ def discretise(w0: float, b0: float, ts: float, method: int):
     return tuple(map(tuple, Phi.tolist())), tuple(map(tuple, Gam.tolist()))
 
 
+# ---- the numba side ---------------------------------------------------------------------------------
+
+@kernel
+def eso_step(x, o, y, u):
+    """Advance the channel at ``x[o:]`` one sample with the input ``u`` that acted over it (the
+    *achieved* command) and the newest measurement ``y``. The measurement enters as the mean of the
+    last two samples (the best held value for a signal that ramps over the sample; feeding the newest
+    sample alone biases x2^ by y' Ts/2)."""
+    x2, x3 = x[o + ESO.X2], x[o + ESO.X3]
+    if x[o + ESO.HAS_YP] != 0.0:
+        yp = x[o + ESO.YP]
+        x[o + ESO.YP] = y
+        y = 0.5 * (y + yp)
+    else:
+        x[o + ESO.YP] = y
+        x[o + ESO.HAS_YP] = 1.0
+    x[o + ESO.X2] = x[o + ESO.P11] * x2 + x[o + ESO.P12] * x3 + x[o + ESO.G11] * u + x[o + ESO.G12] * y
+    x[o + ESO.X3] = x[o + ESO.P21] * x2 + x[o + ESO.P22] * x3 + x[o + ESO.G21] * u + x[o + ESO.G22] * y
+
+
+@kernel
+def eso_set_b0(x, o, b0):
+    """A new input gain ``b0`` for the channel at ``x[o:]`` (the Z channel's 1/M_tot while the canister
+    fills): the input column of Gamma is linear in b0, so a valid discretisation is rescaled from the
+    one it was computed with instead of recomputing the matrix exponential."""
+    if b0 != x[o + ESO.B0]:
+        x[o + ESO.B0] = b0
+        if x[o + ESO.TS] != 0.0:
+            if x[o + ESO.METHOD] == 0.0:           # Euler: Gamma = B Ts exactly
+                x[o + ESO.G11] = b0 * x[o + ESO.TS]
+                x[o + ESO.G21] = 0.0
+            elif b0 == x[o + ESO.B0REF]:
+                x[o + ESO.G11] = x[o + ESO.G11REF]
+                x[o + ESO.G21] = x[o + ESO.G21REF]
+            else:
+                f = b0 / x[o + ESO.B0REF]
+                x[o + ESO.G11] = x[o + ESO.G11REF] * f
+                x[o + ESO.G21] = x[o + ESO.G21REF] * f
+
+
+@kernel
+def eso_reset(x, o, x2, x3):
+    """Set the estimates (x2^, x3^) of the channel at ``x[o:]``; the previous measurement is x2^."""
+    x[o + ESO.X2] = x2
+    x[o + ESO.X3] = x3
+    x[o + ESO.YP] = x2
+    x[o + ESO.HAS_YP] = 1.0
+
+
 class LESO:
-    """One channel's observer, scalar state (``x2``, ``x3``). ``step(y, u, ts)`` advances one sample
-    with the input ``u`` that acted over it (the *achieved* command) and the newest measurement y."""
+    """One channel's observer: its values at ``vec[offset:offset + ESO.SIZE]`` (a vector of its own by
+    default; the PD-ADRC passes its state vector). ``step(y, u, ts)`` advances one sample (discretising
+    first when ``ts`` is new); ``w0`` (rad/s) is kept here, everything the kernels read in the vector."""
 
-    __slots__ = ("w0", "b0", "method", "x2", "x3", "_ts", "_m", "_ref", "euler_flag", "y_prev")
-
-    def __init__(self, w0: float, b0: float, method: int = ZOH):
-        self.w0, self.b0, self.method = float(w0), float(b0), int(method)
-        self.x2 = 0.0
-        self.x3 = 0.0
-        self.y_prev = None
-        self._ts = None
-        self._m = None
-        self._ref = None
+    def __init__(self, w0: float, b0: float, method: int = ZOH, vec: np.ndarray | None = None,
+                 offset: int = 0):
+        self.vec = np.zeros(ESO.SIZE) if vec is None else vec
+        self.offset = int(offset)
+        self.w0 = float(w0)
+        v, o = self.vec, self.offset
+        v[o + ESO.B0] = float(b0)
+        v[o + ESO.METHOD] = int(method)
+        v[o + ESO.TS] = 0.0
         self.euler_flag: str | None = None
 
-    def configure(self, w0: float, b0: float, method: int) -> None:
-        """New observer constants. A change of ``b0`` alone (the Z channel's 1/M_tot while the
-        canister fills) only rescales the input column of Gamma (it is linear in b0) instead of
-        recomputing the matrix exponential."""
+    def _get(self, f: int) -> float:
+        return float(self.vec[self.offset + f])
+
+    @property
+    def x2(self) -> float:
+        return self._get(ESO.X2)
+
+    @property
+    def x3(self) -> float:
+        return self._get(ESO.X3)
+
+    @property
+    def b0(self) -> float:
+        return self._get(ESO.B0)
+
+    @property
+    def method(self) -> int:
+        return int(self._get(ESO.METHOD))
+
+    @property
+    def ts(self) -> float | None:
+        """s, the sample time of the discretisation (None: not discretised)."""
+        t = self._get(ESO.TS)
+        return t if t != 0.0 else None
+
+    def configure(self, w0: float, b0: float, method: int) -> bool:
+        """New observer constants; True if the discretisation must be recomputed (``w0`` or the
+        method changed). A change of ``b0`` alone rescales the input column (:func:`eso_set_b0`)."""
+        v, o = self.vec, self.offset
         if (w0, method) != (self.w0, self.method):
-            self.w0, self.b0, self.method = float(w0), float(b0), int(method)
-            self._ts = None
-        elif b0 != self.b0:
-            self.b0 = float(b0)
-            if self._ts is not None:
-                self._rescale()
+            self.w0 = float(w0)
+            v[o + ESO.B0] = float(b0)
+            v[o + ESO.METHOD] = int(method)
+            v[o + ESO.TS] = 0.0
+            return True
+        eso_set_b0(v, o, float(b0))
+        return False
 
-    def _rescale(self) -> None:
-        p11, p12, p21, p22, g11, g12, g21, g22 = self._m
-        if self.method == EULER:
-            g11, g21 = self.b0 * self._ts, 0.0           # Gamma = B Ts exactly
-        else:
-            b0r, g11r, g21r = self._ref
-            if self.b0 == b0r:
-                g11, g21 = g11r, g21r
-            else:
-                f = self.b0 / b0r
-                g11, g21 = g11r * f, g21r * f
-        self._m = (p11, p12, p21, p22, g11, g12, g21, g22)
-
-    def _matrices(self, ts: float):
-        if self._ts != ts:
-            (p11, p12), (p21, p22) = (g := discretise(self.w0, self.b0, ts, self.method))[0]
-            (g11, g12), (g21, g22) = g[1]
-            self._m = (p11, p12, p21, p22, g11, g12, g21, g22)
-            self._ref = (self.b0, g11, g21)
-            self._ts = ts
-            self.euler_flag = euler_check(self.w0, ts) if self.method == EULER else None
-            if self.euler_flag:
-                warnings.warn(
-                    f"forward-Euler LESO with w0*Ts = {self.w0 * ts:.3g} is {self.euler_flag} "
-                    f"(Euler: stable only below 2, distorted above {EULER_DISTORTED}); use ADRC_DISC=1 (ZOH) "
-                    f"or a lower ADRC_W0_*", EsoDiscretisationWarning, stacklevel=3)
-        return self._m
+    def discretise(self, ts: float) -> None:
+        """Phi, Gamma for the sample time ``ts`` (s) with the present w0, b0 and method (no-op when
+        already done for ``ts``); warns when forward Euler is distorted or unstable there."""
+        v, o = self.vec, self.offset
+        if v[o + ESO.TS] == ts:
+            return
+        w0, b0, m = self.w0, self.b0, self.method
+        (p11, p12), (p21, p22) = (g := discretise(w0, b0, ts, m))[0]
+        (g11, g12), (g21, g22) = g[1]
+        v[o + ESO.P11:o + ESO.G22 + 1] = (p11, p12, p21, p22, g11, g12, g21, g22)
+        v[o + ESO.B0REF], v[o + ESO.G11REF], v[o + ESO.G21REF] = b0, g11, g21
+        v[o + ESO.TS] = ts
+        self.euler_flag = euler_check(w0, ts) if m == EULER else None
+        if self.euler_flag:
+            warnings.warn(
+                f"forward-Euler LESO with w0*Ts = {w0 * ts:.3g} is {self.euler_flag} "
+                f"(Euler: stable only below 2, distorted above {EULER_DISTORTED}); use ADRC_DISC=1 (ZOH) "
+                f"or a lower ADRC_W0_*", EsoDiscretisationWarning, stacklevel=3)
 
     def reset(self, x2: float, x3: float) -> None:
-        self.x2, self.x3 = float(x2), float(x3)
-        self.y_prev = self.x2
+        eso_reset(self.vec, self.offset, float(x2), float(x3))
 
     def step(self, y: float, u: float, ts: float) -> None:
-        """The measurement enters as the mean of the last two samples (the best held value for a
-        signal that ramps over the sample; feeding the newest sample alone biases x2^ by y' Ts/2)."""
-        p11, p12, p21, p22, g11, g12, g21, g22 = self._matrices(ts)
-        x2, x3 = self.x2, self.x3
-        yp = self.y_prev
-        self.y_prev = y
-        if yp is not None:
-            y = 0.5 * (y + yp)
-        self.x2 = p11 * x2 + p12 * x3 + g11 * u + g12 * y
-        self.x3 = p21 * x2 + p22 * x3 + g21 * u + g22 * y
+        self.discretise(ts)
+        eso_step(self.vec, self.offset, float(y), float(u))

@@ -9,52 +9,158 @@ Inner: one PID per Euler angle, errors desired - actual, derivative on the measu
 Anti-windup: integrators clamped to +-IMAX and frozen while the mixer/battery could not deliver the
 command in the direction the error pushes (conditional integration on the achieved command).
 
-The step is ``autopilot.control.fast.update`` (kind 0); the attributes here are views of its state.
+:func:`step` and :func:`reset` are the numba kernels (the signature every controller shares, see
+:mod:`autopilot.control.table`) over the state ``S`` (layout ``SPID``) and gains ``G`` (``GPID``);
+:class:`CascadePID` holds the gains from the parameter table and read-only views of the state.
 """
+# slung-sitl: kernel source
 from __future__ import annotations
 
-from autopilot.control import fast as F
-from autopilot.control.cascade import CascadeBase, _LoopView, _Num, _Vec
+import math
+
+from autopilot.control.base import ControllerBase
+from autopilot.control.common import (actuate, clamp, euler_rates, finish, horizontal, position_loop,
+                                      reset_common, wrap_pi, yaw_target, z_target)
+from autopilot.layout import E, GC, GPID, LG, LS, SC, SP, SPF, SPID
+from physics.jit import kernel
 
 
-class CascadePID(CascadeBase):
+@kernel
+def step(S, G, est, sp, flags, dt, out):
+    """One control step: estimate ``est`` (layout E), set-point ``sp`` (SP) with ``flags`` (SPF),
+    period ``dt`` (s) -> ``out`` (OUT: voltages, U, desired attitude)."""
+    x, y, z = est[E.POS], est[E.POS + 1], est[E.POS + 2]
+    vx, vy, vz = est[E.VEL], est[E.VEL + 1], est[E.VEL + 2]
+    phi, th, psi = est[E.EUL], est[E.EUL + 1], est[E.EUL + 2]
+    p, q, r = est[E.OMG], est[E.OMG + 1], est[E.OMG + 2]
+    m_tot = G[GC.MASS] + (est[E.MASS] if est[E.HAS_MASS] != 0.0 else G[GC.LOAD_MASS])
+    vbus = est[E.VBUS]
+    dphi, dth, dpsi = euler_rates(phi, th, p, q, r)
+    max_tilt = sp[SP.TILT] if flags & SPF.TILT else G[GC.MAX_TILT]
+    psi_d, yaw_rate = yaw_target(S, psi, sp, flags, dt)
+    has_pos, has_vel, has_acc = (flags & SPF.POS) != 0, (flags & SPF.VEL) != 0, (flags & SPF.ACC) != 0
+    azd = sp[SP.ACC + 2] if has_acc else 0.0
+
+    # ---- vertical: PIDz on the (virtual) altitude target
+    zt, vt = z_target(S, z, has_pos, sp[SP.POS + 2], has_vel, sp[SP.VEL + 2], dt, G[GC.LEASH])
+    uz = position_loop(S, G, SPID.LZ, GPID.LZ, z, vz, True, zt, True, vt, azd, dt, S[SPID.SATZ])
+    g = G[GC.G]
+    lim = -0.8 * g
+    uz = lim if lim > uz else uz
+    S[SPID.MTOT] = m_tot
+    fz = m_tot * (g + uz)
+
+    # ---- horizontal / attitude set-point
+    phi_d, th_d, U1 = horizontal(S, G, x, y, vx, vy, m_tot, fz, psi_d, max_tilt, sp, flags, dt)
+    if flags & SPF.ATT:
+        c = math.cos(phi) * math.cos(th)
+        U1 = fz / (0.5 if 0.5 > c else c)
+
+    # ---- attitude PIDs
+    U2 = U3 = U4 = 0.0
+    e0, e1, e2 = phi_d - phi, th_d - th, wrap_pi(psi_d - psi)
+    for k in range(3):
+        ek = e0 if k == 0 else (e1 if k == 1 else e2)
+        rk = -dphi if k == 0 else (-dth if k == 1 else yaw_rate - dpsi)
+        s = S[SPID.SATATT + k]
+        if not (s != 0.0 and (ek > 0.0) == (s > 0.0)):
+            m = G[GPID.IMAX + k]
+            S[SPID.IATT + k] = clamp(S[SPID.IATT + k] + G[GPID.KI + k] * ek * dt, -m, m)
+        uk = G[GPID.KP + k] * ek + S[SPID.IATT + k] + G[GPID.KD + k] * rk
+        if k == 0:
+            U2 = uk
+        elif k == 1:
+            U3 = uk
+        else:
+            U4 = uk
+
+    # ---- bumpless start: the integrators absorb the difference to the pending command
+    if S[SC.HAS_PEND] != 0.0:
+        t0, t1, t2, t3 = S[SC.PEND], S[SC.PEND + 1], S[SC.PEND + 2], S[SC.PEND + 3]
+        for k in range(3):
+            m = G[GPID.IMAX + k]
+            tk = t1 if k == 0 else (t2 if k == 1 else t3)
+            rk = U2 if k == 0 else (U3 if k == 1 else U4)
+            S[SPID.IATT + k] = clamp(S[SPID.IATT + k] + tk - rk, -m, m)
+        c = math.cos(phi) * math.cos(th)
+        c = 0.5 if 0.5 > c else c
+        imz = G[GPID.LZ + LG.IMAX]
+        S[SPID.LZ + LS.I] = clamp(S[SPID.LZ + LS.I] + (t0 - U1) * c / S[SPID.MTOT], -imz, imz)
+        U1, U2, U3, U4 = t0, t1, t2, t3
+        S[SC.HAS_PEND] = 0.0
+
+    # ---- output stage, then what could not be delivered freezes the integrators
+    Ua0, Ua1, Ua2, Ua3, _, _, _, _, _, _, _, _ = actuate(S, G, U1, U2, U3, U4, vbus, dt, out)
+    m1 = 1.0 if 1.0 > U1 else U1
+    d0 = U1 - Ua0
+    S[SPID.SATZ] = ((1.0 if d0 > 0 else -1.0) if abs(d0) > 0.01 * m1 else 0.0)
+    for k in range(3):
+        dk = (U2 - Ua1) if k == 0 else ((U3 - Ua2) if k == 1 else (U4 - Ua3))
+        S[SPID.SATATT + k] = ((1.0 if dk > 0 else -1.0) if abs(dk) > 1e-4 else 0.0)
+    finish(S, U1, U2, U3, U4, Ua0, Ua1, Ua2, Ua3, phi_d, th_d, psi_d, out)
+
+
+@kernel
+def reset(S, G, est, U0, has_u0, So, outer):
+    """Bumpless start from ``est`` (see :func:`autopilot.control.common.reset_common`); the altitude
+    loop and the attitude integrators start from zero (the first step's bumpless match sets them)."""
+    reset_common(S, G, est, U0, has_u0, So, outer)
+    S[SPID.LZ + LS.I] = 0.0
+    S[SPID.LZ + LS.HAS_TGT] = 0.0
+    for k in range(3):
+        S[SPID.IATT + k] = 0.0
+        S[SPID.SATATT + k] = 0.0
+    S[SPID.SATZ] = 0.0
+
+
+class CascadePID(ControllerBase):
+    """The cascade PID's gains (from the parameter table, applied live by :meth:`configure`) and
+    read-only views of its state; the control step is :func:`step`."""
+
     name = "PID"
-    _kind = 0
+    step_kernel, reset_kernel = staticmethod(step), staticmethod(reset)
+    S_LAYOUT, G_LAYOUT = SPID, GPID
     _xy_keys = ("PID_P_XY", "PID_I_XY", "PID_D_XY", "PID_IMAX_XY")
 
-    kp = _Vec("_G", F.G_KP, 3)
-    ki = _Vec("_G", F.G_KI, 3)
-    kd = _Vec("_G", F.G_KD, 3)
-    imax = _Vec("_G", F.G_IMAX, 3)
-    i_att = _Vec("_S", F.S_IATT, 3, "l")
-    sat_att = _Vec("_S", F.S_SATATT, 3, "il")
-    sat_z = _Num("_S", F.S_SATZ, "i")
-    _m_tot = _Num("_S", F.S_MTOT)
+    def _init_state(self) -> None:
+        G = self.G
+        G[GPID.LZ + LG.UMAX] = G[GPID.LZ + LG.LEASH] = 1.0
 
-    def _init_channels(self):
-        self.loop_z = _LoopView(self._S, self._G, F.S_LZ, F.G_LZ)
-        self.loop_z.umax = self.loop_z.leash = 1.0
+    def _configure(self) -> None:
+        g, G = self.g, self.G
+        G[GPID.KP:GPID.KP + 3] = (g["PID_P_ROLL"], g["PID_P_PITCH"], g["PID_P_YAW"])
+        G[GPID.KI:GPID.KI + 3] = (g["PID_I_ROLL"], g["PID_I_PITCH"], g["PID_I_YAW"])
+        G[GPID.KD:GPID.KD + 3] = (g["PID_D_ROLL"], g["PID_D_PITCH"], g["PID_D_YAW"])
+        G[GPID.IMAX:GPID.IMAX + 3] = (g["PID_IMAX_RP"], g["PID_IMAX_RP"], g["PID_IMAX_YAW"])
+        self._set_loop(GPID.LZ, g["PID_P_Z"], g["PID_I_Z"], g["PID_D_Z"], g["PID_IMAX_Z"])
 
-    def _configure(self):
-        g = self.g
-        self.kp = (g["PID_P_ROLL"], g["PID_P_PITCH"], g["PID_P_YAW"])
-        self.ki = (g["PID_I_ROLL"], g["PID_I_PITCH"], g["PID_I_YAW"])
-        self.kd = (g["PID_D_ROLL"], g["PID_D_PITCH"], g["PID_D_YAW"])
-        self.imax = (g["PID_IMAX_RP"], g["PID_IMAX_RP"], g["PID_IMAX_YAW"])
-        lz = self.loop_z
-        lz.kp, lz.ki, lz.kd, lz.imax = g["PID_P_Z"], g["PID_I_Z"], g["PID_D_Z"], g["PID_IMAX_Z"]
-        lz.umax, lz.leash = g["CTRL_ACC_MAX"], g["CTRL_LEASH"]
+    # ---- read-only views ------------------------------------------------------------------------
+    @property
+    def kp(self) -> tuple:
+        """Attitude proportional gains (roll, pitch, yaw), N m/rad."""
+        return tuple(self.G[GPID.KP:GPID.KP + 3].tolist())
 
-    # ---- resets --------------------------------------------------------------------------------
-    def _reset_inner(self, est):
-        self.i_att = [0.0, 0.0, 0.0]
-        self.sat_att = [0, 0, 0]
-        self.sat_z = 0
+    @property
+    def ki(self) -> tuple:
+        return tuple(self.G[GPID.KI:GPID.KI + 3].tolist())
 
-    def _reset_z(self, est):
-        self.loop_z.reset()
-        self.ztgt = [None]
+    @property
+    def kd(self) -> tuple:
+        return tuple(self.G[GPID.KD:GPID.KD + 3].tolist())
 
-    def _transfer_z(self, other):
-        self.ztgt = list(getattr(other, "ztgt", [None]))
-        self.loop_z.reset()
+    @property
+    def imax(self) -> tuple:
+        return tuple(self.G[GPID.IMAX:GPID.IMAX + 3].tolist())
+
+    @property
+    def i_att(self) -> tuple:
+        """Attitude integrators (roll, pitch, yaw), N m."""
+        return tuple(self.S[SPID.IATT:SPID.IATT + 3].tolist())
+
+    @property
+    def i_z(self) -> float:
+        """Altitude integrator, m/s^2."""
+        return float(self.S[SPID.LZ + LS.I])
+
+
+CONTROLLER = CascadePID

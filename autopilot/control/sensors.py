@@ -1,4 +1,4 @@
-"""The sensors step: plant truth (``physics.State``) -> the controller's :class:`Estimate`.
+"""The sensors step: plant truth -> the controller's estimate (layout ``E``).
 
 Stands for IMU + EKF + battery monitor as a whole: white noise on position, velocity, attitude and
 body rates, a constant gyro bias drawn once, battery-voltage noise, and a latency of a whole number
@@ -6,18 +6,26 @@ of control ticks. Every random number comes from the injected ``numpy.random.Gen
 ``SensorConfig.ideal()`` (all zero) is what the thesis experiments use; ``SensorConfig.from_params``
 reads the ``SENS_*`` parameters (realistic defaults for the emulator).
 
-The battery voltage comes from ``plant.outputs`` (the terminal voltage under load), which costs
-~40 us, so it is refreshed every ``battery_every`` ticks (a real monitor samples at 10-50 Hz).
+The battery voltage is the plant's terminal voltage under load (one evaluation of the plant's
+derivatives), refreshed every ``battery_every`` ticks (a real monitor samples at 10-50 Hz).
+
+:func:`sense` (numba) is the step; the control loop's kernel calls it every tick, and
+:meth:`Sensors.measure` calls it for one measurement from Python.
 """
+# slung-sitl: kernel source
 from __future__ import annotations
 
-from collections import deque
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from autopilot.control import fast as F
 from autopilot.control.base import Estimate
+from autopilot.control.params import gains
+from autopilot.layout import E, SN
+from physics import kernel as K
+from physics import layout as Lx
+from physics.jit import kernel
 
 
 @dataclass(frozen=True)
@@ -33,14 +41,22 @@ class SensorConfig:
     report_payload: bool = True  # estimate carries the hanging mass (canister + water)
     report_rotors: bool = True   # estimate carries rotor speeds (ESC telemetry)
 
+    def __post_init__(self):
+        for name in ("gyro_noise", "gyro_bias", "att_noise", "pos_noise", "vel_noise", "batt_noise"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"SensorConfig.{name} = {v!r}: a standard deviation must be finite and >= 0")
+        if int(self.latency) != self.latency or self.latency < 0:
+            raise ValueError(f"SensorConfig.latency = {self.latency!r}: a whole number of ticks >= 0")
+        if int(self.battery_every) != self.battery_every or self.battery_every < 1:
+            raise ValueError(f"SensorConfig.battery_every = {self.battery_every!r}: a whole number of ticks >= 1")
+
     @classmethod
     def ideal(cls) -> "SensorConfig":
         return cls()
 
     @classmethod
     def from_params(cls, params=None) -> "SensorConfig":
-        from autopilot.control.params import gains
-
         g = gains(params)
         return cls(g["SENS_GYRO_NOISE"], g["SENS_GYRO_BIAS"], g["SENS_ATT_NOISE"], g["SENS_POS_NOISE"],
                    g["SENS_VEL_NOISE"], g["SENS_BATT_NOISE"], int(g["SENS_LATENCY"]))
@@ -51,9 +67,69 @@ class SensorConfig:
                                      self.vel_noise, self.batt_noise))
 
 
+@kernel
+def sense_noisy(x, bias, scale, n, est):
+    """``est[E.POS:E.OMG + 3]`` = (pos, vel, euler, omega + bias) of the plant state ``x`` + scale n,
+    the yaw wrapped to [-pi, pi)."""
+    for i in range(12):
+        v = x[i]
+        if i >= 9:
+            v = v + bias[i - 9]
+        est[E.POS + i] = v + scale[i] * n[i]
+    est[E.EUL + 2] = (est[E.EUL + 2] + math.pi) % (2 * math.pi) - math.pi
+
+
+@kernel
+def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux, est):
+    """One sensors step at time ``t`` (s) of the plant state ``x`` under the held voltages ``V``:
+    the battery voltage refreshed when due (the plant's derivatives with its held noise ``noise``;
+    ``dx``, ``aux`` scratch), the measurement with the standard-normal draws ``nz`` (13: pos, vel,
+    euler, omega, battery) pushed into the latency queue ``Q`` (LATENCY + 1 rows of layout E), and the
+    oldest estimate in the queue into ``est``. ``sn``: the sensors' vector (layout SN)."""
+    if sn[SN.HAS_VBAT] == 0.0 or int(sn[SN.K]) % int(sn[SN.BATT_EVERY]) == 0:
+        K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux)
+        sn[SN.VBAT] = aux[Lx.AUX.VBUS]
+        sn[SN.HAS_VBAT] = 1.0
+    sn[SN.K] += 1.0
+    rows = int(sn[SN.LATENCY]) + 1
+    n = int(sn[SN.QN])
+    row = Q[n % rows]
+    vb = sn[SN.VBAT]
+    if sn[SN.NOISY] != 0.0:
+        sense_noisy(x, sn[SN.BIAS:SN.BIAS + 3], sn[SN.SCALE:SN.SCALE + 12], nz, row)
+        vb = vb + sn[SN.BATT_NOISE] * nz[12]
+    else:
+        for j in range(12):
+            row[E.POS + j] = x[j]
+    row[E.T] = t
+    row[E.VBUS] = vb
+    if sn[SN.PAYLOAD] != 0.0:
+        row[E.MASS] = sn[SN.M_SHELL] + sn[SN.RHO] * x[Lx.X.FILL]
+        row[E.HAS_MASS] = 1.0
+    else:
+        row[E.MASS] = 0.0
+        row[E.HAS_MASS] = 0.0
+    if sn[SN.ROTORS] != 0.0:
+        for j in range(4):
+            row[E.ROT + j] = x[Lx.X.ROT + j]
+        row[E.HAS_ROT] = 1.0
+    else:
+        for j in range(4):
+            row[E.ROT + j] = 0.0
+        row[E.HAS_ROT] = 0.0
+    n += 1
+    sn[SN.QN] = n
+    oldest = Q[0] if n <= rows else Q[n % rows]
+    for j in range(E.SIZE):
+        est[j] = oldest[j]
+
+
 class Sensors:
-    """``measure(state, volts) -> Estimate`` once per control tick (``plant`` gives the battery
-    voltage and the canister's mass)."""
+    """The sensors of ``plant`` (which gives the battery voltage and the canister's mass): the
+    configuration ``cfg`` (assignable; applied at the next measurement), the generator ``rng``, the
+    gyro ``bias`` drawn at construction, and the step's vectors: ``vector`` (layout SN) and ``queue``
+    (the latency queue). :meth:`measure` is one step from Python; the control loop steps them in its
+    kernel."""
 
     def __init__(self, plant, config: SensorConfig | None = None, rng: np.random.Generator | None = None):
         self.plant = plant
@@ -61,62 +137,57 @@ class Sensors:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         c = self.cfg
         self.bias = self.rng.normal(0.0, c.gyro_bias, 3) if c.gyro_bias > 0 else np.zeros(3)
-        self._queue: deque = deque(maxlen=c.latency + 1)
-        self._vbat = None
-        self._k = 0
+        self.vector = np.zeros(SN.SIZE)
+        self.queue = np.zeros((1, E.SIZE))
         p = plant.params
         self._m_shell, self._rho = p.canister_mass, p.water_density
         self._cfg_seen = None
-        self._kin = getattr(plant, "kinematics", None)
-        self._batt = getattr(plant, "battery_voltage", None)
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Take over a changed :attr:`cfg` (a new latency empties the queue)."""
+        c = self.cfg
+        if c is self._cfg_seen:
+            return
+        v = self.vector
+        v[SN.NOISY] = 1.0 if c.noisy else 0.0
+        v[SN.BATT_NOISE] = c.batt_noise
+        v[SN.BATT_EVERY] = int(c.battery_every)
+        v[SN.PAYLOAD] = 1.0 if c.report_payload else 0.0
+        v[SN.ROTORS] = 1.0 if c.report_rotors else 0.0
+        v[SN.M_SHELL], v[SN.RHO] = self._m_shell, self._rho
+        v[SN.BIAS:SN.BIAS + 3] = self.bias
+        v[SN.SCALE:SN.SCALE + 12] = np.repeat([c.pos_noise, c.vel_noise, c.att_noise, c.gyro_noise], 3)
+        if self.queue.shape[0] != int(c.latency) + 1:
+            self.queue = np.zeros((int(c.latency) + 1, E.SIZE))
+            v[SN.QN] = 0.0
+        v[SN.LATENCY] = int(c.latency)
+        self._cfg_seen = c
+
+    @property
+    def noisy(self) -> bool:
+        return self.vector[SN.NOISY] != 0.0
 
     def reset(self) -> None:
-        self._queue.clear()
-        self._vbat = None
-        self._k = 0
+        """Empty the latency queue; the battery voltage is refreshed at the next measurement."""
+        v = self.vector
+        v[SN.K] = 0.0
+        v[SN.HAS_VBAT] = 0.0
+        v[SN.QN] = 0.0
 
-    def _config_changed(self) -> None:
-        c = self._cfg_seen = self.cfg
-        self._noisy = c.noisy
-        self._scale = np.repeat([c.pos_noise, c.vel_noise, c.att_noise, c.gyro_noise], 3)
+    def draw(self, ticks: int) -> np.ndarray:
+        """The standard-normal draws of ``ticks`` steps (13 each; none when ideal)."""
+        return self.rng.normal(0.0, 1.0, 13 * ticks) if self.noisy else _NO_DRAWS
 
     def measure(self, state, volts=None) -> Estimate:
-        c = self.cfg
-        if c is not self._cfg_seen:
-            self._config_changed()
-        if self._vbat is None or self._k % c.battery_every == 0:
-            self._vbat = (self._batt(state, volts) if self._batt is not None
-                          else self.plant.outputs(state, volts).battery_voltage)
-        self._k += 1
-        # one flat vector E (autopilot.control.fast.E_*) whose slices are the estimate's arrays: the
-        # controller reads it without repacking
-        E = np.empty(_NE)
-        if self._kin is not None:
-            kin = self._kin(state)
-        else:
-            kin = np.concatenate([state.pos, state.vel, state.euler, state.omega, state.rotor_speeds])
-        vb = self._vbat
-        if self._noisy:
-            n = self.rng.normal(0.0, 1.0, 13)
-            _sense_noisy(kin, self.bias, self._scale, n, E)   # pos + pos_noise n ... (omega + bias) + ..
-            vb = vb + c.batt_noise * n[12]
-        else:
-            E[1:13] = kin[0:12]
-        m = (self._m_shell + self._rho * state.fill_volume) if c.report_payload else None
-        t = state.t
-        E[0] = t
-        E[13] = vb
-        E[14] = 0.0 if m is None else m
-        E[15] = 0.0 if m is None else 1.0
-        est = object.__new__(Estimate)             # (frozen dataclass: fill its fields directly)
-        est.__dict__.update(t=t, pos=E[1:4], vel=E[4:7], euler=E[7:10], omega=E[10:13],
-                            battery_voltage=vb, payload_mass=m,
-                            rotor_speeds=kin[12:16] if c.report_rotors else None, _flat=E)
-        if c.latency == 0:
-            return est
-        self._queue.append(est)
-        return self._queue[0]
+        """One sensors step of the plant ``state`` under ``volts`` (the held motor voltages)."""
+        self.refresh()
+        est = np.empty(E.SIZE)
+        V = np.zeros(4) if volts is None else np.asarray(volts, dtype=np.float64)
+        t = float(state.t)
+        sense(t, state.as_array(), V, self.vector, self.queue, self.draw(1), *self.plant.kernel_vectors,
+              self.plant.noise_at(t), np.empty(Lx.X.SIZE), np.empty(Lx.AUX.SIZE), est)
+        return Estimate(est)
 
 
-_NE = F.NE
-_sense_noisy = F.sense_noisy
+_NO_DRAWS = np.zeros(0)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from autopilot.control import SensorConfig, Sensors, Setpoint, make_controller
-from autopilot.harness import Harness
+from autopilot.loop import ControlLoop
 from physics import Environment, Noise, Plant, PlantParams
 
 HOME = np.array([0.0, 0.0, 2.0])
@@ -13,10 +13,9 @@ HOME = np.array([0.0, 0.0, 2.0])
 def make(kind, env="calm", fill=0.0, sensors=None, seed=1, **overrides):
     plant = Plant(PlantParams.from_seed(), environment=env, rng=np.random.default_rng(seed))
     sens = Sensors(plant, sensors or SensorConfig.ideal(), rng=np.random.default_rng(seed + 100))
-    h = Harness(plant, make_controller(kind, **overrides), sens)
+    h = ControlLoop(plant, make_controller(kind, **overrides), sens)
     s0, v0 = plant.trim_hover(tuple(HOME), fill_volume=fill)
-    h._volts = v0
-    h.reset(s0)
+    h.reset(s0, volts=v0)
     return h
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from autopilot.control import SensorConfig, SwitchingController
 from autopilot.control.common import Frame
+from autopilot.loop import ControlLoop
 from flight_util import HOME, Setpoint, constant_torque_env, make, step_metrics
 
 KINDS = ["PID", "ADRC"]
@@ -116,10 +117,10 @@ def test_velocity_mode(kind):
 
 @pytest.mark.parametrize("first", [0, 1])
 def test_switch_in_flight_does_not_jump(first):
-    h = make("PID")
+    h0 = make("PID")
     sc = SwitchingController(Frame.from_plant(), initial=first)
-    h.controller = sc
-    h.reset(h.state)
+    h = ControlLoop(h0.plant, sc, h0.sensors)
+    h.reset(h0.state, volts=h0.volts)           # the trim state and voltages
     sp = Setpoint(pos=HOME + [0.5, -0.3, 0.3], yaw=0.3)
     volts, pos = [], []
 

@@ -1,10 +1,10 @@
-"""Harness rate checks and loop semantics; the sensors step; the parameter section."""
+"""Control-loop rate checks and tick semantics; the sensors step; the parameter section."""
 import numpy as np
 import pytest
 
 from autopilot.control import CascadePID, PDADRC, SensorConfig, Sensors, Setpoint, SwitchingController
 from autopilot.control.params import CONTROL_PARAMS, gains
-from autopilot.harness import Harness, RateError, check_rates
+from autopilot.loop import ControlLoop, RateError, check_rates
 from autopilot.params import ParamStore, all_params
 from physics import Plant, PlantParams
 
@@ -18,14 +18,14 @@ def test_rate_ratio_checked_at_start_up():
             check_rates(1000, bad)
     plant = Plant(PlantParams.from_seed())
     with pytest.raises(RateError, match="integer divisor"):
-        Harness(plant, CascadePID(), Sensors(plant), physics_hz=1000, control_hz=300)
+        ControlLoop(plant, CascadePID(), Sensors(plant), physics_hz=1000, control_hz=300)
     with pytest.raises(RateError, match="plant step"):
-        Harness(plant, CascadePID(), Sensors(plant), physics_hz=2000, control_hz=500)
+        ControlLoop(plant, CascadePID(), Sensors(plant), physics_hz=2000, control_hz=500)
 
 
 def test_tick_holds_voltages_over_the_physics_steps():
     plant = Plant(PlantParams.from_seed())
-    h = Harness(plant, PDADRC(), Sensors(plant), control_hz=250)
+    h = ControlLoop(plant, PDADRC(), Sensors(plant), control_hz=250)
     s0 = h.state
     h.tick(Setpoint(pos=np.array([0.2, 0.0, 2.0])))
     assert h.t == pytest.approx(s0.t + 0.004)
@@ -36,7 +36,7 @@ def test_tick_holds_voltages_over_the_physics_steps():
 
 def test_run_records_arrays():
     plant = Plant(PlantParams.from_seed())
-    h = Harness(plant, CascadePID(), Sensors(plant))
+    h = ControlLoop(plant, CascadePID(), Sensors(plant))
     rec = h.run(lambda t: Setpoint(pos=np.array([0.0, 0.0, 2.0])), 0.1, record=5)
     assert rec["pos"].shape == (11, 3) and rec["volts"].shape == (11, 4) and rec["t"][-1] == pytest.approx(0.1)
     assert np.all(np.isfinite(rec["tension"])) and rec["tension"][0] == pytest.approx(0.98, rel=1e-6)
@@ -84,7 +84,7 @@ def test_ctrl_type_parameter_selects_and_switches():
     sc = SwitchingController(params=store)
     assert sc.name == "PID"
     plant = Plant(PlantParams.from_seed())
-    h = Harness(plant, sc, Sensors(plant))
+    h = ControlLoop(plant, sc, Sensors(plant))
     h.tick(Setpoint(pos=np.array([0, 0, 2.0])))
     store.set("CTRL_TYPE", 1, persist=False)
     h.tick(Setpoint(pos=np.array([0, 0, 2.0])))

@@ -1,0 +1,407 @@
+"""The control loop: plant, sensors and controller on one fixed-rate clock. Sim time only; no wall clock.
+
+One control tick = the sensors step (noise, bias, battery refresh, latency queue), the set-point,
+the controller step (the one ``CTRL_TYPE`` selects; a pending switch first, with its bumpless
+transfer) or motors off / idle voltage, then ``physics_hz / control_hz`` plant steps holding the
+voltages (zero-order hold). :func:`ticks` (numba) runs k >= 1 such ticks; :class:`ControlLoop` owns the
+plant, the sensors and the controller(s) and is the only caller of it:
+
+* :meth:`ControlLoop.tick` / :meth:`ControlLoop.run`: a given set-point every tick (the harness of the
+  experiments, tuning and tests);
+* :meth:`ControlLoop.fly`: k ticks as the vehicle commands them (motors off while disarmed, idle voltage
+  while armed on the ground before take-off, else the target shaper's set-point with the anti-swing
+  term, or ALT_HOLD's level attitude).
+
+    loop = ControlLoop(plant, controller, sensors, physics_hz=1000, control_hz=500)
+    loop.reset(state, volts)                 # default: plant.trim_hover()
+    loop.tick(Setpoint(pos=np.array([0, 0, 2.0])))
+    rec = loop.run(lambda t: setpoint, duration=10.0)   # dict of numpy arrays
+
+The plant's angular-acceleration noise is held per plant step as in :meth:`physics.Plant.step`; the
+held samples a call needs are drawn from the plant's generator before it (in order, so the stream is
+the plant's), the sensors' draws of the k ticks in one call to their generator (the same stream as k
+draws of 13). A controller whose observers must be discretised for the period (``S[SC.PREP_DT]``) makes
+the kernel stop before its step; the loop prepares it (Python) and the kernel resumes there.
+"""
+# slung-sitl: kernel source
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from autopilot.control import table
+from autopilot.control.base import ControlOutput, Estimate, Setpoint
+from autopilot.control.sensors import sense
+from autopilot.control.switching import SwitchingController
+from autopilot.layout import CMD, E, IO, OUT, SC, SH, SP, SPF
+from autopilot.navigator import shaper_step
+from physics import kernel as K
+from physics import layout as Lx
+from physics.jit import kernel
+from physics.state import State
+
+MODE_OFF, MODE_IDLE, MODE_FLY = 0, 1, 2     # IO.MODE: motors off, idle voltage, controller
+
+
+class RateError(ValueError):
+    """The control rate is not an integer divisor of the physics rate (or is not positive)."""
+
+
+def check_rates(physics_hz: float, control_hz: float) -> int:
+    """The number of physics steps per control tick, or :class:`RateError`."""
+    if not (physics_hz > 0 and control_hz > 0):
+        raise RateError(f"rates must be positive (physics {physics_hz} Hz, control {control_hz} Hz)")
+    ratio = physics_hz / control_hz
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-9:
+        raise RateError(f"control rate {control_hz:g} Hz must be an integer divisor of the physics rate "
+                        f"{physics_hz:g} Hz (ratio {ratio:g}); e.g. {physics_hz / max(n, 1):g} Hz")
+    return n
+
+
+RECORD_FIELDS = ("t", "pos", "vel", "euler", "omega", "volts", "U", "attitude_d", "pos_d",
+                 "load_pos", "cable_angle", "tension", "vbus", "taut")
+
+
+# ---- the kernel -------------------------------------------------------------------------------------
+
+@kernel
+def _held_noise(t, NZ, k0, ts):
+    """The plant's held noise sample at time ``t`` from the window ``NZ`` (rows from index ``k0``)."""
+    j = K.noise_index(t, ts) - k0
+    j = 0 if j < 0 else (NZ.shape[0] - 1 if j >= NZ.shape[0] else j)
+    return NZ[j]
+
+
+@kernel
+def _vehicle_setpoint(cmd, sh, sp, x, dt):
+    """The vehicle's set-point for this tick into ``sp`` (the shaper ``sh`` advanced one period
+    first, from the state ``x`` before the tick); returns its flags."""
+    shaper_step(sh, dt, cmd[CMD.V_XY], cmd[CMD.V_UP], cmd[CMD.V_DN], cmd[CMD.A_XY], 2.0)
+    flags = SPF.POS | SPF.VEL
+    for j in range(3):
+        sp[SP.POS + j] = sh[SH.POS + j]
+    if cmd[CMD.ALT_HOLD] != 0.0:
+        # ALT_HOLD with centred sticks (no RC): level attitude, altitude held; it drifts with the wind
+        sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = 0.0, 0.0, sh[SH.VEL + 2]
+        sp[SP.ATT], sp[SP.ATT + 1] = 0.0, 0.0
+        flags |= SPF.ATT
+    else:
+        vx, vy, vz = sh[SH.VEL], sh[SH.VEL + 1], sh[SH.VEL + 2]
+        k = cmd[CMD.SWING]
+        if k > 0.0 and x[Lx.X.TAUT] > 0.5:
+            # anti-swing: move the pivot with the canister's velocity relative to the quad (from the
+            # canister's own GPS/IMU), which removes the pendulum's energy: theta'' = -(g/L) theta - k theta'
+            vx += k * (x[Lx.X.LVEL] - x[Lx.X.VEL])
+            vy += k * (x[Lx.X.LVEL + 1] - x[Lx.X.VEL + 1])
+        sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = vx, vy, vz
+    if cmd[CMD.HAS_YAW] != 0.0:
+        sp[SP.YAW] = cmd[CMD.YAW]
+        flags |= SPF.YAW
+    if cmd[CMD.HAS_YAW_RATE] != 0.0:
+        sp[SP.YAW_RATE] = cmd[CMD.YAW_RATE]
+        flags |= SPF.YAW_RATE
+    return flags
+
+
+@kernel
+def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wbot,
+          NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out):
+    """Control ticks ``i0`` .. ``k - 1`` (see the module doc). In/out: the plant state ``x`` at
+    ``io[IO.T]`` and the held voltages ``V``; the controllers' state vectors ``Ss`` (gains ``Gs``,
+    ``CTRL_TYPE`` ``kinds``; slot ``io[IO.ACTIVE]`` steps, a different ``io[IO.WANT]`` is switched to
+    at the first flying tick); the sensors' vector ``sn`` and latency queue ``Q`` (draws ``N``, 13 per
+    tick); the shaper ``sh`` and set-point ``sp`` (``cmd``: what the caller commands); ``est`` the
+    estimate the controller got; ``out`` its last output. The plant: parameter/environment/water
+    vectors, held noise ``NZ`` (from index ``k0``, sample time ``nz_ts``) if ``noisy_plant``, step
+    ``pdt``, ``n`` steps per tick of ``cdt`` s. ``u0``, ``xb``, ``dx``, ``aux``: scratch."""
+    for i in range(i0, k):
+        t = io[IO.T]
+        if io[IO.PHASE] == 0.0:
+            flags = 0
+            if cmd[CMD.GIVEN] != 0.0:
+                mode = MODE_FLY
+                flags = int(cmd[CMD.GIVEN_FLAGS])
+            elif cmd[CMD.ARMED] == 0.0:
+                mode = MODE_OFF
+            elif cmd[CMD.IDLE] != 0.0 and x[Lx.X.LANDED] > 0.5:
+                mode = MODE_IDLE
+            else:
+                mode = MODE_FLY
+                flags = _vehicle_setpoint(cmd, sh, sp, x, cdt)
+            sense(t, x, V, sn, Q, N[13 * i:13 * i + 13], p, env, wpoly, wstart, wsurf, wbot,
+                  _held_noise(t, NZ, k0, nz_ts), dx, aux, est)
+            if mode == MODE_FLY:
+                a, w = int(io[IO.ACTIVE]), int(io[IO.WANT])
+                if w != a:
+                    So = Ss[a]
+                    for j in range(4):
+                        u0[j] = So[SC.LUA + j]
+                    table.reset(kinds[w], Ss[w], Gs[w], est, u0, True, So, True)
+                    io[IO.ACTIVE] = w
+                    io[IO.SWITCHED] = 1.0
+                    io[IO.SW_T] = est[E.T]
+            io[IO.MODE] = mode
+            io[IO.FLAGS] = flags
+            io[IO.PHASE] = 1.0
+        mode = int(io[IO.MODE])
+        if mode == MODE_FLY:
+            a = int(io[IO.ACTIVE])
+            S = Ss[a]
+            if S[SC.PREP_DT] != cdt:
+                io[IO.NEED_PREP] = 1.0
+                io[IO.DONE] = i
+                return
+            table.step(kinds[a], S, Gs[a], est, sp, int(io[IO.FLAGS]), cdt, out)
+            for j in range(4):
+                V[j] = out[OUT.VOLTS + j]
+        else:
+            vv = cmd[CMD.IDLE_VOLTS] if mode == MODE_IDLE else 0.0
+            for j in range(4):
+                V[j] = vv
+        if noisy_plant:             # as Plant.steps with noise: each step with its held sample
+            for _ in range(n):
+                K.rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wbot, _held_noise(t, NZ, k0, nz_ts),
+                           xb, aux)
+                for j in range(Lx.X.SIZE):
+                    x[j] = xb[j]
+                t = t + pdt
+        else:
+            K.rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wbot, NZ[0], xb, aux)
+            for j in range(Lx.X.SIZE):
+                x[j] = xb[j]
+            t = t + n * pdt
+        io[IO.T] = t
+        io[IO.PHASE] = 0.0
+    io[IO.DONE] = k
+
+
+# ---- the class ----------------------------------------------------------------------------------
+
+class ControlLoop:
+    """``plant`` + ``sensors`` (of that plant) + ``controller`` (one controller of
+    :mod:`autopilot.control.table`, or a :class:`SwitchingController`) at ``control_hz`` (an integer
+    divisor of ``physics_hz``, which must match the plant's step). Starts from ``state`` (default: the
+    plant's hover trim) with a bumpless controller start."""
+
+    def __init__(self, plant, controller, sensors, physics_hz: float = 1000.0, control_hz: float = 500.0,
+                 state=None):
+        self.n = check_rates(physics_hz, control_hz)
+        if abs(plant.dt - 1.0 / physics_hz) > 1e-12:
+            raise RateError(f"physics_hz {physics_hz:g} disagrees with the plant step {plant.dt:g} s "
+                            f"(PlantParams integration.dt)")
+        if sensors.plant is not plant:
+            raise ValueError("the sensors must measure the loop's plant (Sensors(plant, ...))")
+        self.plant, self.sensors, self._controller = plant, sensors, controller
+        self.physics_hz, self.control_hz = float(physics_hz), float(control_hz)
+        self.dt = 1.0 / control_hz
+        if isinstance(controller, SwitchingController):
+            ctrls = controller.controllers
+        else:
+            table.type_of(controller)                     # a controller of the table
+            ctrls = (controller,) * len(table.TABLE)      # (one compiled kernel for every set-up)
+        self._ctrls = ctrls
+        self._kinds = np.array([table.type_of(c) for c in ctrls], dtype=np.int64)
+        self._Ss = tuple(c.S for c in ctrls)
+        self._Gs = tuple(c.G for c in ctrls)
+        self._pv = plant.kernel_vectors
+        self._x = np.zeros(Lx.X.SIZE)
+        self._V = np.zeros(4)
+        self._io = np.zeros(IO.SIZE)
+        self._cmd = np.zeros(CMD.SIZE)
+        self._sp = np.zeros(SP.SIZE)
+        self._est = np.zeros(E.SIZE)
+        self._out = np.zeros(OUT.SIZE)
+        self._u0 = np.zeros(4)
+        self._xb = np.zeros(Lx.X.SIZE)
+        self._dx = np.zeros(Lx.X.SIZE)
+        self._aux = np.zeros(Lx.AUX.SIZE)
+        self._no_shaper = np.zeros(SH.SIZE)
+        self._cache: dict = {}
+        self.reset(state)
+
+    # ---- start ---------------------------------------------------------------------------------
+    def reset(self, state=None, volts=None) -> None:
+        """Start from ``state`` (default: calm-air hover trim at 2 m with its voltages) holding
+        ``volts`` (V, 4; default: the trim's, or the voltages held so far) with a bumpless controller
+        start."""
+        if state is None:
+            state, v = self.plant.trim_hover()
+            self._V[:] = v
+        if volts is not None:
+            self._V[:] = volts
+        self._x[:] = state.as_array()
+        io = self._io
+        io[:] = 0.0
+        io[IO.T] = state.t
+        io[IO.MODE] = -1.0                     # no controller output yet
+        self.sensors.reset()
+        self._sense()
+        self._reset_active()
+
+    def reset_controller(self) -> None:
+        """A fresh measurement and a bumpless restart of the active controller from it."""
+        self._sense()
+        self._reset_active()
+
+    def _sense(self) -> None:
+        s = self.sensors
+        s.refresh()
+        t = float(self._io[IO.T])
+        sense(t, self._x, self._V, s.vector, s.queue, s.draw(1), *self._pv, self.plant.noise_at(t),
+              self._dx, self._aux, self._est)
+        self._cache.clear()
+
+    def _active(self) -> int:
+        c = self._controller
+        return c.active if isinstance(c, SwitchingController) else 0
+
+    def _reset_active(self) -> None:
+        a = self._active()
+        c = self._ctrls[a]
+        table.reset(int(self._kinds[a]), c.S, c.G, self._est, self._u0, False, c.S, False)
+
+    # ---- ticks ---------------------------------------------------------------------------------
+    def tick(self, setpoint: Setpoint) -> None:
+        """One control period with ``setpoint``: sensors, controller, then ``n`` plant steps."""
+        cmd = self._cmd
+        cmd[CMD.GIVEN] = 1.0
+        cmd[CMD.GIVEN_FLAGS] = setpoint.pack(self._sp)
+        self._run(1, self._no_shaper)
+
+    def fly(self, k: int, *, armed: bool, idle: bool, idle_volts: float, shaper, speeds, swing: float,
+            yaw: float | None, yaw_rate: float | None, alt_hold: bool) -> None:
+        """``k`` control periods as the vehicle commands them: motors off unless ``armed``; the idle
+        voltage ``idle_volts`` (V) while ``idle`` and landed; else the target ``shaper``
+        (:class:`autopilot.navigator.TargetShaper`, advanced every tick with ``speeds`` = (v_xy, v_up,
+        v_dn, a_xy), m/s and m/s^2) as the set-point with the anti-swing gain ``swing`` (1/s), the yaw
+        ``yaw`` (rad) or ``yaw_rate`` (rad/s) or holding it; ``alt_hold``: level attitude instead."""
+        cmd = self._cmd
+        cmd[CMD.GIVEN] = 0.0
+        cmd[CMD.ARMED] = 1.0 if armed else 0.0
+        cmd[CMD.IDLE] = 1.0 if idle else 0.0
+        cmd[CMD.IDLE_VOLTS] = idle_volts
+        cmd[CMD.ALT_HOLD] = 1.0 if alt_hold else 0.0
+        cmd[CMD.SWING] = swing
+        cmd[CMD.V_XY], cmd[CMD.V_UP], cmd[CMD.V_DN], cmd[CMD.A_XY] = speeds
+        cmd[CMD.YAW], cmd[CMD.HAS_YAW] = (0.0, 0.0) if yaw is None else (yaw, 1.0)
+        cmd[CMD.YAW_RATE], cmd[CMD.HAS_YAW_RATE] = (0.0, 0.0) if yaw_rate is None else (yaw_rate, 1.0)
+        self._run(int(k), shaper.vector)
+
+    def _run(self, k: int, sh: np.ndarray) -> None:
+        c, io, s, plant = self._controller, self._io, self.sensors, self.plant
+        switching = isinstance(c, SwitchingController)
+        io[IO.ACTIVE], io[IO.WANT] = (c.active, c.wanted) if switching else (0, 0)
+        s.refresh()
+        N = s.draw(k)
+        t0, pdt = float(io[IO.T]), plant.dt
+        nz = plant.environment.noise
+        noisy = nz.power > 0.0
+        k0, NZ = plant.noise_window(t0, t0 + (k * self.n + 1) * pdt)
+        ts = nz.sample_time if noisy else 1.0
+        i = 0
+        while True:
+            ticks(i, k, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector, s.queue, N,
+                  self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n, self.dt,
+                  self._u0, self._xb, self._dx, self._aux, io, self._out)
+            if io[IO.SWITCHED] != 0.0:
+                io[IO.SWITCHED] = 0.0
+                c.switched(float(io[IO.SW_T]))
+            if io[IO.NEED_PREP] == 0.0:
+                break
+            io[IO.NEED_PREP] = 0.0
+            self._ctrls[int(io[IO.ACTIVE])].prepare(self.dt)
+            i = int(io[IO.DONE])
+        self._cache.clear()
+
+    def run(self, setpoint_fn: Callable[[float], Setpoint], duration: float, record: bool | int = True,
+            on_tick: Callable | None = None, stop: Callable | None = None) -> dict[str, np.ndarray]:
+        """Tick for ``duration`` s of sim time. ``setpoint_fn(t)`` gives the set-point; ``record``
+        True (every tick), an int k (every k-th tick) or False. ``on_tick(loop)`` is called after
+        each tick (e.g. to change the environment or switch controllers); ``stop(loop)`` True ends
+        early. Returns arrays (see :data:`RECORD_FIELDS`); ``load_pos`` etc. are plant truth.
+        The plant's derived outputs (cable angle, tension, vbus) are sampled at the recorded ticks."""
+        every = int(record) if not isinstance(record, bool) else (1 if record else 0)
+        n = int(round(duration * self.control_hz))
+        rows: dict[str, list] = {k: [] for k in RECORD_FIELDS}
+        for k in range(n):
+            sp = setpoint_fn(self.t)
+            if every and k % every == 0:
+                self._record(rows, sp)
+            self.tick(sp)
+            if on_tick is not None:
+                on_tick(self)
+            if stop is not None and stop(self):
+                break
+        if every:
+            self._record(rows, setpoint_fn(self.t))
+        return {k: np.array(v) for k, v in rows.items()}
+
+    def _record(self, rows, sp: Setpoint) -> None:
+        s = self.state
+        out = self.last_output
+        volts = self.volts
+        rows["t"].append(s.t)
+        rows["pos"].append(s.pos)
+        rows["vel"].append(s.vel)
+        rows["euler"].append(s.euler)
+        rows["omega"].append(s.omega)
+        rows["volts"].append(volts)
+        rows["U"].append(out.U if out is not None else np.full(4, np.nan))
+        rows["attitude_d"].append(out.attitude_d if out is not None else np.full(3, np.nan))
+        rows["pos_d"].append(np.asarray(sp.pos, dtype=float) if sp.pos is not None else np.full(3, np.nan))
+        rows["load_pos"].append(s.load_pos)
+        o = self.plant.outputs(s, volts)
+        rows["cable_angle"].append(o.cable_angle)
+        rows["tension"].append(o.tension)
+        rows["vbus"].append(o.battery_voltage)
+        rows["taut"].append(float(s.taut))
+
+    # ---- what it shows -------------------------------------------------------------------------
+    @property
+    def controller(self):
+        return self._controller
+
+    @property
+    def t(self) -> float:
+        """s, plant time."""
+        return float(self._io[IO.T])
+
+    @property
+    def state(self) -> State:
+        """The plant state (truth) now."""
+        s = self._cache.get("state")
+        if s is None:
+            s = self._cache["state"] = State(self._io[IO.T], self._x.copy())
+        return s
+
+    @property
+    def estimate(self) -> Estimate:
+        """What the controller got at the last tick (or measurement)."""
+        e = self._cache.get("estimate")
+        if e is None:
+            e = self._cache["estimate"] = Estimate(self._est)
+        return e
+
+    @property
+    def last_output(self) -> ControlOutput | None:
+        """The controller's output of the last tick (None: it did not run: motors off / idle, or
+        nothing since the reset)."""
+        if int(self._io[IO.MODE]) != MODE_FLY:
+            return None
+        o = self._cache.get("output")
+        if o is None:
+            v = self._out
+            o = self._cache["output"] = ControlOutput(v[OUT.VOLTS:OUT.VOLTS + 4].copy(), v[OUT.U:OUT.U + 4].copy(),
+                                                      v[OUT.ATT_D:OUT.ATT_D + 3].copy())
+        return o
+
+    @property
+    def volts(self) -> np.ndarray:
+        """V, the motor voltages held over the plant steps (a copy)."""
+        return self._V.copy()
+
+    def outputs(self):
+        """The plant's outputs (truth: tension, battery, ...) now, under the held voltages."""
+        return self.plant.outputs(self.state, self._V)
