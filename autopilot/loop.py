@@ -218,6 +218,7 @@ class ControlLoop:
         self._dx = np.zeros(Lx.X.SIZE)
         self._aux = np.zeros(Lx.AUX.SIZE)
         self._no_shaper = np.zeros(SH.SIZE)
+        self._no_noise = np.zeros((1, 3))
         self._cache: dict = {}
         self.reset(state)
 
@@ -298,8 +299,11 @@ class ControlLoop:
         t0, pdt = float(io[IO.T]), plant.dt
         nz = plant.environment.noise
         noisy = nz.power > 0.0
-        k0, NZ = plant.noise_window(t0, t0 + (k * self.n + 1) * pdt)
-        ts = nz.sample_time if noisy else 1.0
+        if noisy:
+            k0, NZ = plant.noise_window(t0, t0 + (k * self.n + 1) * pdt)
+            ts = nz.sample_time
+        else:
+            k0, NZ, ts = 0, self._no_noise, 1.0
         i = 0
         while True:
             ticks(i, k, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector, s.queue, N,

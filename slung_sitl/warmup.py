@@ -7,6 +7,7 @@ after installing, so `make run` and `make test` start with warm caches.
 from __future__ import annotations
 
 import time
+import warnings
 
 
 def configure(p) -> None:
@@ -15,27 +16,39 @@ def configure(p) -> None:
 
 def warm_up() -> float:
     """Fly a short GUIDED hop with each controller (the control loop's kernel with the plant, sensors,
-    controllers, shaper and the resets), a controller switch, and the plant's per-step path with
-    angular-acceleration noise."""
+    controllers, shaper and the resets), a controller switch, one controller step called from Python
+    (the bench's), and the plant's per-step path with angular-acceleration noise. numba's note that
+    the controller table's dispatch uses an experimental feature (printed while compiling) is muted."""
+    # (imported here: the CLI imports this module to build its parser, which must stay light)
+    import numpy as np
+
+    from autopilot.control import Setpoint, table
+    from autopilot.layout import OUT, SP
     from autopilot.modes import Mode
     from autopilot.sitl import build_vehicle
     from physics import Environment, Noise, Plant
 
     t0 = time.perf_counter()
-    for ctrl in ("adrc", "pid"):
-        v = build_vehicle(controller=ctrl)
-        v.advance(0.6)
-        v.set_mode(Mode.GUIDED)
-        v.arm()
-        v.takeoff(1.0)
-        v.advance(1.0)
-        v.params.set("CTRL_TYPE", 1 if ctrl == "pid" else 0, persist=False)
-        v.advance(0.1)
-        v.telemetry()
-    plant = Plant(environment=Environment(noise=Noise(0.005, 0.1)))   # the per-step path (noise)
-    s, volts = plant.trim_hover()
-    plant.steps(s, volts, 2)
-    plant.outputs(s, volts)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
+        for ctrl in ("adrc", "pid"):
+            v = build_vehicle(controller=ctrl)
+            v.advance(0.6)
+            v.set_mode(Mode.GUIDED)
+            v.arm()
+            v.takeoff(1.0)
+            v.advance(1.0)
+            v.params.set("CTRL_TYPE", 1 if ctrl == "pid" else 0, persist=False)
+            v.advance(0.1)
+            v.telemetry()
+            c = v.loop.controller.current
+            sp = np.zeros(SP.SIZE)
+            table.step(table.type_of(c), c.S, c.G, v.loop.estimate.vector(), sp,
+                       Setpoint(pos=np.zeros(3)).pack(sp), v.loop.dt, np.zeros(OUT.SIZE))
+        plant = Plant(environment=Environment(noise=Noise(0.005, 0.1)))   # the per-step path (noise)
+        s, volts = plant.trim_hover()
+        plant.steps(s, volts, 2)
+        plant.outputs(s, volts)
     return time.perf_counter() - t0
 
 

@@ -42,9 +42,10 @@ def _x2d(S, G, k, e, de):
 
 
 @kernel
-def _b0z(G, est):
-    """The Z channel's b0: ADRC_B0_Z if set, else 1/M_tot of the estimate's (or the assumed) load."""
-    m_tot = G[GC.MASS] + (est[E.MASS] if est[E.HAS_MASS] != 0.0 else G[GC.LOAD_MASS])
+def b0z(G, mass, has_mass):
+    """The Z channel's b0: ADRC_B0_Z if set, else 1/M_tot with the hanging ``mass`` (kg) if
+    ``has_mass``, else the assumed load (CTRL_LOAD_MASS)."""
+    m_tot = G[GC.MASS] + (mass if has_mass != 0.0 else G[GC.LOAD_MASS])
     b0 = G[GADRC.B0Z]
     if not (b0 > 0.0):
         b0 = 1.0 / m_tot
@@ -68,7 +69,7 @@ def step(S, G, est, sp, flags, dt, out):
     azd = sp[SP.ACC + 2] if has_acc else 0.0
 
     # ---- vertical: the Z LESO on the vertical force, b0 = 1/M_tot
-    b0 = _b0z(G, est)
+    b0 = b0z(G, est[E.MASS], est[E.HAS_MASS])
     eso_set_b0(S, _EZ, b0)
     S[SADRC.BZ] = b0
     cc = math.cos(phi) * math.cos(th)
@@ -142,7 +143,7 @@ def reset(S, G, est, U0, has_u0, So, outer):
     S[SADRC.CC] = cc
     S[SADRC.UPREV], S[SADRC.UPREV + 1], S[SADRC.UPREV + 2] = u1, u2, u3
     S[SADRC.UZP] = u0 * S[SADRC.CC]
-    eso_set_b0(S, _EZ, _b0z(G, est))
+    eso_set_b0(S, _EZ, b0z(G, est[E.MASS], est[E.HAS_MASS]))
     uz = S[SADRC.UZP]
     for k in range(4):
         o = SADRC.ESO + k * ESO.SIZE
@@ -174,19 +175,12 @@ class PDADRC(ControllerBase):
         G[GADRC.TD:GADRC.TD + 4] = (g["ADRC_TD_RP"], g["ADRC_TD_RP"], g["ADRC_TD_YAW"], g["ADRC_TD_Z"])
         G[GADRC.B0Z] = g["ADRC_B0_Z"]
         w0 = (g["ADRC_W0_RP"], g["ADRC_W0_RP"], g["ADRC_W0_YAW"], g["ADRC_W0_Z"])
-        b0 = (g["ADRC_B0_ROLL"], g["ADRC_B0_PITCH"], g["ADRC_B0_YAW"], self._b0z_assumed())
+        b0 = (g["ADRC_B0_ROLL"], g["ADRC_B0_PITCH"], g["ADRC_B0_YAW"], b0z(G, 0.0, 0.0))   # assumed load
         for k in range(4):
             if self.eso[k].configure(w0[k], b0[k], m):
                 self.S[SC.PREP_DT] = 0.0      # discretised again before the next step
         G[GADRC.RMAX:GADRC.RMAX + 4] = (g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_Y_MAX"], 1e9)
         G[GADRC.ESO_IN] = int(g["ADRC_ESO_IN"])
-
-    def _b0z_assumed(self) -> float:
-        """The Z channel's b0 with the assumed load (CTRL_LOAD_MASS)."""
-        v = self.g["ADRC_B0_Z"]
-        if v > 0.0:
-            return v
-        return 1.0 / (self.frame.mass + self.g["CTRL_LOAD_MASS"])
 
     def prepare(self, dt: float) -> None:
         """Discretise the observers for the control period ``dt`` (s) with their present b0."""

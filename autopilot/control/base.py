@@ -25,6 +25,7 @@ class Estimate:
         v = np.array(vector, dtype=np.float64)
         if v.shape != (E.SIZE,):
             raise ValueError(f"an estimate vector has {E.SIZE} entries (autopilot.layout.E), not {v.shape}")
+        v.flags.writeable = False           # (its array fields are views of it: read-only too)
         self._v = v
 
     @classmethod

@@ -27,6 +27,7 @@ class SwitchingController:
         self.active = table.parse(initial)
         self.wanted = self.active
         self.switches: list[tuple[float, str]] = []
+        self._prefixes = table.COMMON_PREFIXES + tuple(r.prefix for r in table.TABLE)
         if params is not None and hasattr(params, "on_change"):
             params.on_change(self._param_changed)
 
@@ -55,7 +56,7 @@ class SwitchingController:
     def _param_changed(self, name: str, value: float) -> None:
         if name == "CTRL_TYPE":
             self.select(int(value))
-        elif name.startswith(("PID_", "ADRC_", "CTRL_", "ANGLE_MAX")):
+        elif name.startswith(self._prefixes):
             ch = {"max_tilt": math.radians(value / 100.0)} if name == "ANGLE_MAX" else {name: value}
             for c in self.ctrls.values():
                 c.configure(ch)

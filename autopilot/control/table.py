@@ -35,11 +35,13 @@ warnings.filterwarnings("ignore", message="First-class function type feature is 
 
 @dataclass(frozen=True)
 class ControllerType:
-    """One row: ``CTRL_TYPE`` value, name (as reported), accepted spellings, the module."""
+    """One row: ``CTRL_TYPE`` value, name (as reported), accepted spellings, the prefix of its
+    parameters in the table (applied live), the module."""
 
     type: int
     name: str
     aliases: tuple[str, ...]
+    prefix: str
     module: ModuleType
 
     @property
@@ -56,13 +58,17 @@ class ControllerType:
 
 
 TABLE: tuple[ControllerType, ...] = (
-    ControllerType(0, "PID", ("PID",), pid),
-    ControllerType(1, "ADRC", ("ADRC", "PDADRC", "PD-ADRC"), adrc),
+    ControllerType(0, "PID", ("PID",), "PID_", pid),
+    ControllerType(1, "ADRC", ("ADRC", "PDADRC", "PD-ADRC"), "ADRC_", adrc),
 )
 assert all(r.type == i for i, r in enumerate(TABLE)), "CTRL_TYPE values are the rows' positions"
 
 _STEPS = tuple(r.step for r in TABLE)
 _RESETS = tuple(r.reset for r in TABLE)
+
+
+#: parameters every controller reads (applied live to all of them)
+COMMON_PREFIXES = ("CTRL_", "ANGLE_MAX")
 
 
 def parse(kind) -> int:

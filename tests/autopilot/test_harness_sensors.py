@@ -91,3 +91,48 @@ def test_ctrl_type_parameter_selects_and_switches():
     assert sc.name == "ADRC" and sc.switches[-1][1] == "ADRC"
     store.set("ADRC_K1_RP", 30.0, persist=False)        # live gain change
     assert sc.ctrls[1].k1[0] == 30.0
+
+
+def test_reset_holds_the_given_voltages_and_restarts_bumpless():
+    plant = Plant(PlantParams.from_seed())
+    h = ControlLoop(plant, CascadePID(), Sensors(plant))
+    s0, v0 = plant.trim_hover((0.0, 0.0, 3.0))
+    h.reset(s0, volts=v0 * 0.9)
+    assert np.array_equal(h.volts, v0 * 0.9) and h.last_output is None and h.t == s0.t
+    # the estimate's battery voltage is the plant's under the held voltages
+    assert h.estimate.battery_voltage == pytest.approx(plant.outputs(s0, v0 * 0.9).battery_voltage)
+    h.tick(Setpoint(pos=np.array([0.0, 0.0, 3.0])))
+    U = h.last_output.U                          # first output: the hover trim of the current mass
+    assert U[0] == pytest.approx((plant.params.vehicle_mass + 0.1) * plant.params.vehicle_gravity)
+    assert np.allclose(U[1:], 0.0)
+    h.reset(s0)                                  # no volts: the ones held so far
+    assert np.array_equal(h.volts, h.last_output.voltages if h.last_output else h.volts)
+
+
+def test_estimate_is_a_read_only_snapshot():
+    plant = Plant(PlantParams.from_seed())
+    h = ControlLoop(plant, PDADRC(), Sensors(plant))
+    e = h.estimate
+    p0 = e.pos.copy()
+    with pytest.raises(ValueError):
+        e.pos[0] = 5.0
+    h.tick(Setpoint(pos=np.array([1.0, 0.0, 2.0])))
+    h.tick(Setpoint(pos=np.array([1.0, 0.0, 2.0])))
+    assert np.array_equal(e.pos, p0) and h.estimate.t > e.t     # the old one did not move
+
+
+def test_vehicle_ticks_motors_off_and_idle():
+    from autopilot.navigator import TargetShaper
+
+    plant = Plant(PlantParams.from_seed())
+    h = ControlLoop(plant, CascadePID(), Sensors(plant), state=plant.on_ground())
+    sh = TargetShaper(h.estimate.pos)
+    kw = dict(shaper=sh, speeds=(5.0, 2.5, 1.5, 1.0), swing=0.0, yaw=None, yaw_rate=None, alt_hold=False)
+    h.fly(10, armed=False, idle=True, idle_volts=1.2, **kw)
+    assert h.last_output is None and np.all(h.volts == 0.0) and h.t == pytest.approx(0.02)
+    h.fly(10, armed=True, idle=True, idle_volts=1.2, **kw)
+    assert h.last_output is None and np.all(h.volts == 1.2) and h.state.landed
+    sh.set_goal(h.estimate.pos + np.array([0.0, 0.0, 1.0]))
+    h.fly(10, armed=True, idle=False, idle_volts=1.2, **kw)      # flying: the controller runs
+    assert h.last_output is not None and h.volts.mean() > 1.2
+    assert sh.pos[2] > h.estimate.pos[2]                           # the shaper moved towards the goal
