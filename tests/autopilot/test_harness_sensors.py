@@ -105,8 +105,10 @@ def test_reset_holds_the_given_voltages_and_restarts_bumpless():
     U = h.last_output.U                          # first output: the hover trim of the current mass
     assert U[0] == pytest.approx((plant.params.vehicle_mass + 0.1) * plant.params.vehicle_gravity)
     assert np.allclose(U[1:], 0.0)
+    held = h.volts
+    assert not np.array_equal(held, v0 * 0.9)
     h.reset(s0)                                  # no volts: the ones held so far
-    assert np.array_equal(h.volts, h.last_output.voltages if h.last_output else h.volts)
+    assert np.array_equal(h.volts, held)
 
 
 def test_estimate_is_a_read_only_snapshot():
