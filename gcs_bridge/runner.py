@@ -68,7 +68,7 @@ class Runner:
             params.on_change(self._param_changed)
         self.dt = control_dt(vehicle)
         # advance in navigation periods where possible: the vehicle runs all control ticks of a period
-        # in one fused call (autopilot.fastloop)
+        # in one call of the control loop's kernel (autopilot.loop)
         nav = getattr(vehicle, "nav_dt", None)
         self.chunk_ticks = max(1, int(round(nav / self.dt))) if isinstance(nav, (int, float)) and nav > 0 else 1
         self._stop = threading.Event()

@@ -30,7 +30,7 @@ would go slack. Sim time only (no wall clock inside a run) and seeded generators
 read only for progress and timing output.
 
 Modules, in the order a run goes through them: ``scenarios`` (the table, set-points), ``simulate``
-(one run through ``autopilot.harness.Harness``), ``metrics`` (numbers of a run), ``jobs`` (run specs,
+(one run through ``autopilot.loop.ControlLoop``), ``metrics`` (numbers of a run), ``jobs`` (run specs,
 the process pool), ``tables`` (CSV and Markdown), ``figures`` (matplotlib), ``claims`` (the thesis'
 claims and their verdicts), ``cli`` (the command), ``bench`` (its wall time), ``tuning`` (the gain
 tuner that produced the controllers' defaults).

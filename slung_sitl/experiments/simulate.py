@@ -1,5 +1,5 @@
 """One experiment run: the plant, ideal sensors and one controller of a scenario, flown through
-``autopilot.harness.Harness`` against the scenario's set-points, watched for ditching and divergence.
+``autopilot.loop.ControlLoop`` against the scenario's set-points, watched for ditching and divergence.
 
 Sim time only (no wall clock), seeded generators: the same (scenario, controller, seed) gives the
 same arrays bit for bit. SI units, ENU world frame.
@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 
 from autopilot.control import SensorConfig, Sensors, Setpoint, make_controller
-from autopilot.harness import Harness
+from autopilot.loop import ControlLoop
 from physics import Environment, Noise, Plant, PlantParams, box_water
 from physics.environment import THESIS_CURRENT, THESIS_WIND
 from slung_sitl.experiments.scenarios import Scenario, reference
@@ -60,10 +60,8 @@ def build(scn: Scenario, ctrl: str, seed: int = 1):
     s0, v0 = plant.trim_hover((0.0, 0.0, 0.0), yaw=0.0, fill_volume=fill)
     if scn.warmup > 0:
         s0 = s0.replace(t=-scn.warmup)
-    h = Harness(plant, make_controller(ctrl), sensors, physics_hz=round(1.0 / plant.dt), control_hz=CONTROL_HZ)
-    if hasattr(h, "_volts"):
-        h._volts = v0           # bumpless start from the trim voltages (as tests/autopilot/flight_util)
-    h.reset(s0)
+    h = ControlLoop(plant, make_controller(ctrl), sensors, physics_hz=round(1.0 / plant.dt), control_hz=CONTROL_HZ)
+    h.reset(s0, volts=v0)       # bumpless start from the trim voltages (as tests/autopilot/flight_util)
     return h, setpoint_fn(scn), params
 
 
