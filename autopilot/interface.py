@@ -8,7 +8,7 @@ The bridge only talks to a :class:`VehicleAPI`; it never touches the plant or th
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 from typing import Protocol, Sequence
 

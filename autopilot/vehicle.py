@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-import numpy as np
 
 from autopilot import snapshot
 from autopilot.arming import LANDED_DISARM_S, prearm_failure
@@ -32,13 +31,11 @@ from mission.nav import NavCommand
 from mission.items import Cmd, MissionItem
 from mission.status import Event, Result, Severity
 from physics.geo import LocalFrame
+from physics.geometry import wrap_pi
 from physics.lift import max_fill_ml
 
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class Vehicle:
@@ -439,7 +436,7 @@ class Vehicle:
             self.shaper.set_velocity(target.vel_enu)
         self.flight.phase = "fly"
         if target.yaw is not None and math.isfinite(target.yaw):
-            self.flight.yaw = _wrap(target.yaw)
+            self.flight.yaw = float(wrap_pi(target.yaw))
             self.flight.yaw_rate = None
         elif target.yaw_rate is not None and math.isfinite(target.yaw_rate):
             self.flight.yaw_rate = target.yaw_rate

@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from typing import Iterable, Sequence
 
+from physics.geometry import wrap_pi
+
 Vec3 = tuple[float, float, float]
 
 INT8_MAX, INT16_MIN, INT16_MAX = 127, -32768, 32767
@@ -46,11 +48,6 @@ def clamp_int(v: float, lo: int, hi: int, unknown: int | None = None) -> int:
     if not finite(v):
         return unknown if unknown is not None else 0
     return int(max(lo, min(hi, round(float(v)))))
-
-
-def wrap_pi(a: float) -> float:
-    """Wrap an angle (rad) into [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def wrap_2pi(a: float) -> float:

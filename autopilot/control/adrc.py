@@ -24,9 +24,10 @@ import math
 
 from autopilot.control.base import ControllerBase
 from autopilot.control.common import (actuate, clamp, euler_rates, finish, horizontal, reset_common,
-                                      wrap_pi, yaw_target, z_target)
+                                      yaw_target, z_target)
 from autopilot.control.eso import LESO, eso_reset, eso_set_b0, eso_step
 from autopilot.layout import ESO, E, GADRC, GC, SADRC, SC, SP, SPF
+from physics.geometry import wrap_pi
 from physics.jit import kernel
 
 _EZ = SADRC.ESO + 3 * ESO.SIZE      # the Z channel's observer

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.layout import E, GC, LG, LS, SC, SP, SPF
+from physics.geometry import wrap_pi
 from physics.jit import kernel
 from physics.params import PlantParams
 
@@ -89,12 +90,6 @@ class Frame:
 
 
 # ---- small pieces ----------------------------------------------------------------------------------
-
-@kernel
-def wrap_pi(a):
-    """Angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
 
 @kernel
 def euler_rates(phi, theta, p, q, r):

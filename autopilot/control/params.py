@@ -9,6 +9,8 @@ The defaults come from ``slung_sitl/experiments/tuning.py`` (docs/control.md, "T
 """
 from __future__ import annotations
 
+import math
+
 from mission.params import ParamDef
 
 P = ParamDef
@@ -96,8 +98,6 @@ def gains(src=None) -> dict[str, float]:
     """All controller values by parameter name (from ``src`` where given, else the defaults), plus
     ``ANGLE_MAX`` (cdeg, from the core table) as ``max_tilt`` in rad."""
     out = {d.name: _get(src, d.name) for d in CONTROL_PARAMS}
-    import math
-
     out["max_tilt"] = math.radians(_get(src, "ANGLE_MAX") / 100.0)
     return out
 

@@ -20,8 +20,9 @@ import math
 
 from autopilot.control.base import ControllerBase
 from autopilot.control.common import (actuate, clamp, euler_rates, finish, horizontal, position_loop,
-                                      reset_common, wrap_pi, yaw_target, z_target)
+                                      reset_common, yaw_target, z_target)
 from autopilot.layout import E, GC, GPID, LG, LS, SC, SP, SPF, SPID
+from physics.geometry import wrap_pi
 from physics.jit import kernel
 
 

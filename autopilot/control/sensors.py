@@ -24,6 +24,7 @@ from autopilot.control.base import Estimate
 from autopilot.control.params import gains
 from autopilot.layout import E, SN
 from physics import kernel as K
+from physics.geometry import wrap_pi
 from physics import layout as Lx
 from physics.jit import kernel
 
@@ -76,7 +77,7 @@ def sense_noisy(x, bias, scale, n, est):
         if i >= 9:
             v = v + bias[i - 9]
         est[E.POS + i] = v + scale[i] * n[i]
-    est[E.EUL + 2] = (est[E.EUL + 2] + math.pi) % (2 * math.pi) - math.pi
+    est[E.EUL + 2] = wrap_pi(est[E.EUL + 2])
 
 
 @kernel

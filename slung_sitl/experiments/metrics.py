@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from physics.geometry import wrap_pi
 from slung_sitl.experiments.scenarios import CONTROLLERS, SCENARIOS, Scenario, step_spec
 
 TILT_BOUND = 1.2            # rad: beyond it a run counts as unstable
@@ -92,7 +93,7 @@ def axis_metrics(scn: Scenario, rec, ax: str) -> dict:
     y, r = axis_signal(rec, ax)
     e = r - y
     if ax == "psi":
-        e = (e + math.pi) % (2 * math.pi) - math.pi
+        e = wrap_pi(e)
     a = np.abs(e)
     pre = t < scn.t_dist if scn.t_dist > 0 else np.zeros_like(t, bool)
     post = ~pre

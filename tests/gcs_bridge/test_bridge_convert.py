@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from gcs_bridge import convert as C
+from physics.geometry import wrap_pi
 
 P = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1]], float)
 B = np.diag([1.0, -1.0, -1.0])
@@ -54,7 +55,7 @@ def test_vector_frames_match_P_and_B():
 ])
 def test_yaw(psi, yaw):
     assert C.yaw_enu_to_ned(psi) == pytest.approx(yaw)
-    assert C.wrap_pi(C.yaw_ned_to_enu(yaw) - psi) == pytest.approx(0.0, abs=1e-12)
+    assert wrap_pi(C.yaw_ned_to_enu(yaw) - psi) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_heading_units():
@@ -78,7 +79,7 @@ def test_euler_matches_rotation_matrix():
         assert np.allclose(R_enu, P @ R_ned @ B, atol=1e-12)
         back = C.euler_ned_to_enu((roll, pitch, yaw))
         assert back[0] == pytest.approx(phi) and back[1] == pytest.approx(theta)
-        assert C.wrap_pi(back[2] - psi) == pytest.approx(0.0, abs=1e-12)
+        assert wrap_pi(back[2] - psi) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_quaternion_matches_rotation_matrix_and_euler():
@@ -185,7 +186,7 @@ def test_strings():
 def test_clamp_and_wrap():
     assert C.clamp_int(1e20, 0, 10) == 10
     assert C.clamp_int(float("inf"), 0, 10, unknown=7) == 7
-    assert C.wrap_pi(3 * math.pi) == pytest.approx(-math.pi)
+    assert wrap_pi(3 * math.pi) == pytest.approx(-math.pi)
     assert 0 <= C.wrap_2pi(-0.1) < 2 * math.pi
     assert not C.finite("x") and C.finite(1, 2.0)
 

@@ -1,7 +1,6 @@
 """Sampling-mission YAML: validation with field-named errors, conversion, the plan command."""
 from __future__ import annotations
 
-import copy
 
 import pytest
 import yaml
@@ -11,7 +10,6 @@ from mission.formats import read_mission_file, read_wpl, write_wpl
 from mission.items import Cmd
 from mission.plan import parse_plan
 from physics.schema import ConfigError, parse_yaml
-from slung_sitl.plan_cmd import run as plan_run
 from slung_sitl.cli import main as cli_main
 
 LIFT = lambda v: 430.0 if v <= 11.1 else 480.0  # noqa: E731 - an injected lift function

@@ -1,7 +1,7 @@
 """Shared helpers for the physics tests."""
 import numpy as np
 
-from physics import Environment, Plant, PlantParams, State
+from physics import Plant, PlantParams, State
 
 # Plant with every dissipative / external term off: the conservative rigid-body-plus-rod system.
 NO_DRAG = {"air": {"quad_drag": 0.0, "load_cd": 0.0}}

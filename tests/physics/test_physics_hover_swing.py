@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from physics import Environment, Plant, PlantParams
+from physics import Environment, Plant
 from physics_helpers import no_drag_params
 
 

@@ -10,7 +10,7 @@ moves the accelerations by >=1e-4 relative and fails.
 import numpy as np
 import pytest
 
-from physics import Environment, Plant, PlantParams, State, rotation_matrix
+from physics import Environment, Plant, State, rotation_matrix
 from physics_helpers import no_drag_params
 from physics_seed_ref import SeedReference
 
