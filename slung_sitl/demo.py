@@ -8,19 +8,16 @@ and the vehicle landed and disarmed within 1 m of home.
 """
 from __future__ import annotations
 
-import json
-import os
-import socket
-import subprocess
-import sys
+import shutil
 import tempfile
 import time
 from pathlib import Path
 
-from autopilot.config import load as load_config
 from mission.builtin import builtin_mission_items
-from slung_sitl.groundclient import GroundClient, GroundClientError, mavlink
 from slung_sitl.report import markdown
+from slung_sitl.testing import SitlError, SitlVehicle
+
+FLIGHT_LIMIT_SIM_S = 3600.0   # simulated s a demo flight may last (the wall-clock limit is --timeout)
 
 
 def configure(p) -> None:
@@ -33,133 +30,72 @@ def configure(p) -> None:
     p.add_argument("--quiet", action="store_true")
 
 
-def free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
-def start_vehicle(port: int, controller="adrc", speedup="max", seed=0, config=None, report_dir=None,
-                  state_dir=None, extra=(), log_path=None) -> subprocess.Popen:
-    """``slung-sitl run`` in a child process, sending to udp:127.0.0.1:``port``."""
-    cmd = [sys.executable, "-m", "slung_sitl.cli", "run", "--speedup", str(speedup), "--out",
-           f"udp:127.0.0.1:{port}", "--controller", controller, "--seed", str(seed)]
-    if config:
-        cmd += ["--config", str(config)]
-    if report_dir:
-        cmd += ["--report-dir", str(report_dir)]
-    if state_dir:
-        cmd += ["--state-dir", str(state_dir)]
-    cmd += list(extra)
-    out = open(log_path, "w") if log_path else subprocess.DEVNULL
-    return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
-
-
-def stop_vehicle(proc: subprocess.Popen, timeout: float = 10.0) -> None:
-    if proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
-
-
 def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=None, out_dir="demo-report",
                 timeout=600.0, quiet=False, params=None, on_text=None) -> dict:
     """Fly ``items`` (default: the built-in sampling mission) through a real UDP link. Returns
     ``ok``, ``summary`` (the vehicle's flight report), ``phases`` (sample phases seen in STATUSTEXT),
     ``texts``, ``wall_s``, ``sim_s``, ``report`` (paths). ``params`` are set by PARAM_SET before the
-    flight; ``on_text(client, text)`` is called for each STATUSTEXT (tests inject faults there)."""
-
-    load_config(config)  # a broken configuration is reported here, before any process starts
+    flight; ``on_text(client, text)`` is called for each STATUSTEXT (tests inject faults there).
+    ``timeout``: wall s for the flight. The vehicle keeps no state between calls (a fresh state
+    directory each time); its output is copied to ``out_dir/vehicle.log``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     for old in out_dir.glob("flight-*.json"):
         old.unlink()
-    port = free_udp_port()
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     t0 = time.monotonic()
-    proc = start_vehicle(port, controller, speedup, seed, config, report_dir=out_dir,
-                         log_path=out_dir / "vehicle.log")
-    client = GroundClient(f"udpin:127.0.0.1:{port}")
     phases: list[str] = []
     texts: list[str] = []
-    sim_s = 0.0
     t_flight0 = t_flight1 = None
-    try:
-        t_hb = time.monotonic()
-        while True:
-            try:
-                client.wait_heartbeat(timeout=1.0)
-                break
-            except GroundClientError:
-                if proc.poll() is not None or time.monotonic() - t_hb > 60:
-                    log = (out_dir / "vehicle.log").read_text(errors="replace").strip().splitlines()
-                    raise GroundClientError("the vehicle never answered"
-                                            + (f": {log[-1]}" if log else "")) from None
-        client.start_heartbeat()
-        for name, value in (params or {}).items():
-            client.set_param(name, value)
-        items = items if items is not None else builtin_mission_items()
-        ack = client.upload_mission(items)
-        if ack != mavlink.MAV_MISSION_ACCEPTED:
-            raise RuntimeError(f"mission upload refused (MAV_MISSION_RESULT {ack}): "
-                               f"{client.texts[-1][2] if client.texts else ''}")
-        say(f"mission uploaded: {len(items) - 1} items")
-        client.wait_armable(timeout=60)
-        client.set_mode("GUIDED")
-        client.arm()
-        if client.command(mavlink.MAV_CMD_MISSION_START, 0, 0) != mavlink.MAV_RESULT_ACCEPTED:
-            raise RuntimeError("MISSION_START refused")
-        t_flight0 = time.monotonic()
-        say("armed, mission started")
-        deadline = time.monotonic() + timeout
-        last = ""
-        report = None
-        t_flight1 = None
-        while time.monotonic() < deadline:
-            m = client.recv({"HEARTBEAT", "STATUSTEXT", "SYSTEM_TIME"}, 1.0)
-            if m is None:
-                pass
-            elif m.get_type() == "SYSTEM_TIME":
-                sim_s = m.time_boot_ms / 1000.0
-            elif m.get_type() == "STATUSTEXT":
-                text = m.text
+    report = None
+    with tempfile.TemporaryDirectory(prefix="slung-sitl-demo-") as state:
+        vehicle = SitlVehicle(state, controller=controller, speedup=speedup, seed=seed, config=config,
+                              params=params, report_dir=out_dir)
+        try:
+            vehicle.start()
+            client = vehicle.mavlink()
+
+            def text_seen(severity, text):
                 texts.append(text)
-                say(f"  [{sim_s:7.1f} s] {text}")
+                t = client.sim_time or 0.0
+                say(f"  [{t:7.1f} s] {text}")
                 if text.startswith("SAMPLE") and ":" in text:
                     ph = text.split(":")[1].strip().split(" ")[0].rstrip(",")
                     if ph and (not phases or phases[-1] != ph):
                         phases.append(ph)
                 if on_text is not None:
                     on_text(client, text)
-            elif m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1:
-                armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-                line = f"mode {m.custom_mode} armed={armed}"
-                if line != last and not quiet:
-                    print(f"phase: {line} (t = {sim_s:.1f} s)", flush=True)
-                last = line
-                if not armed:
-                    t_flight1 = time.monotonic() if t_flight1 is None else t_flight1
-                    files = sorted(out_dir.glob("flight-*.json"))
-                    if files:
-                        report = json.loads(files[-1].read_text())
-                        break
-        summary = report or {}
-        samples = summary.get("samples", [])
-        ok = bool(report) and summary.get("landed") and summary.get("disarmed") and \
-            summary.get("final_distance_from_home_m", 99.0) <= 1.0 and \
-            any(s["volume_ml"] > 0 for s in samples)
-        if report:
-            sim_s = max(sim_s, summary.get("phases", [{}])[-1].get("start_s", 0.0))
-    finally:
-        wall = time.monotonic() - t0
-        client.close()
-        stop_vehicle(proc)
+            client.on_text = text_seen
+            items = items if items is not None else builtin_mission_items()
+            client.upload_mission(items)
+            say(f"mission uploaded: {len(items) - 1} items")
+            client.start_mission()
+            t_flight0 = time.monotonic()
+            say("armed, mission started")
+            last = [""]
+
+            def flight_over(m):
+                line = f"mode {client.mode} armed={client.armed}"
+                if line != last[0] and not quiet:
+                    print(f"phase: {line} (t = {client.sim_time or 0.0:.1f} s)", flush=True)
+                last[0] = line
+                return client.armed is False
+            client.wait_for("the end of the flight (the vehicle disarmed)", {"HEARTBEAT"}, flight_over,
+                            timeout=FLIGHT_LIMIT_SIM_S, wall_limit=timeout)
+            t_flight1 = time.monotonic()
+            report = vehicle.report()
+            sim_s = client.sim_time or 0.0
+        finally:
+            vehicle.stop()
+            if vehicle.log_path.exists():
+                shutil.copyfile(vehicle.log_path, out_dir / "vehicle.log")
+    wall = time.monotonic() - t0
+    summary = report or {}
+    samples = summary.get("samples", [])
+    ok = bool(report) and summary.get("landed") and summary.get("disarmed") and \
+        summary.get("final_distance_from_home_m", 99.0) <= 1.0 and any(s["volume_ml"] > 0 for s in samples)
+    if report:
+        sim_s = max(sim_s, summary.get("phases", [{}])[-1].get("start_s", 0.0))
     stem = out_dir / "flight-1"
     flight_wall = (t_flight1 - t_flight0) if (t_flight0 is not None and t_flight1 is not None) else None
     return {"ok": bool(ok), "summary": summary, "phases": phases, "texts": texts, "wall_s": wall,
@@ -171,7 +107,7 @@ def run(args) -> int:
     try:
         res = fly_mission(None, args.controller, args.speedup, args.seed, args.config, args.out, args.timeout,
                           args.quiet)
-    except (GroundClientError, RuntimeError) as e:
+    except (SitlError, RuntimeError) as e:
         print(f"demo FAILED: {e}")
         return 1
 

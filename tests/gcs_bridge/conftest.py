@@ -8,6 +8,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from fakes import FakeVehicle
 from gcs_bridge.core import MavlinkCore
+from slung_sitl.testing import free_port  # the test kit's one port helper
 
 
 class _Buf:
@@ -94,15 +95,12 @@ def gcs(core, vehicle):
     return MemGcs(core, vehicle)
 
 
-from slung_sitl.demo import free_udp_port  # noqa: E402,F401  (one helper for the whole suite)
+def free_udp_port() -> int:
+    return free_port(socket.SOCK_DGRAM)
 
 
 def free_tcp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+    return free_port(socket.SOCK_STREAM)
 
 
 @pytest.fixture

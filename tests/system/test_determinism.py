@@ -7,7 +7,7 @@ from autopilot.modes import Mode
 from autopilot.interface import PositionTarget
 from autopilot.sitl import build_vehicle
 from gcs_bridge.runner import Runner
-from slung_sitl.demo import free_udp_port
+from slung_sitl.testing import free_port
 
 
 def _flight(speedup, seed=5):
@@ -16,7 +16,7 @@ def _flight(speedup, seed=5):
     assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(3.0).ok
     v.advance(3.0)
     v.set_position_target(PositionTarget(pos_enu=(4.0, 2.0, 3.0 + v.home[2])))
-    r = Runner(v, speedup=speedup, outs=[("127.0.0.1", free_udp_port())])
+    r = Runner(v, speedup=speedup, outs=[("127.0.0.1", free_port())])
     try:
         assert r.run_until(lambda: v.time_s >= 6.0, timeout_wall=60)   # paced (or not) and streaming
     finally:

@@ -9,8 +9,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from slung_sitl.demo import free_udp_port, start_vehicle, stop_vehicle
-from slung_sitl.groundclient import GroundClient, mavlink
+from slung_sitl.testing import mavlink
 
 
 def _seed_frames():
@@ -37,20 +36,12 @@ def _seed_frames():
     return [bytes(x.pack(m)) for x in msgs]
 
 
-def _fuzz_flying(seconds: float, tmp_path, seed: int):
-    port = free_udp_port()
-    proc = start_vehicle(port, speedup=1, log_path=tmp_path / "v.log")
-    c = GroundClient(f"udpin:127.0.0.1:{port}")
+def _fuzz_flying(seconds: float, sitl, seed: int):
+    c = sitl.mavlink()
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rng = random.Random(seed)
     try:
-        c.wait_heartbeat(60)
-        c.start_heartbeat()
-        c.wait_armable(30)
-        c.set_mode("GUIDED")
-        c.arm()
-        assert c.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 4) == mavlink.MAV_RESULT_ACCEPTED
-        assert c.recv({"GLOBAL_POSITION_INT"}, 20, cond=lambda m: m.relative_alt > 3500) is not None
+        c.takeoff(4, tolerance_m=0.5)
         target = next(iter(c.conn.clients))   # the vehicle's socket that talks to us
         frames = _seed_frames()
         sent = beats = 0
@@ -84,7 +75,7 @@ def _fuzz_flying(seconds: float, tmp_path, seed: int):
                     alts.append(m.relative_alt / 1000.0)
             time.sleep(0.01)
         elapsed = time.monotonic() - t0
-        assert proc.poll() is None, "the vehicle process died"
+        assert sitl.alive, "the vehicle process died"
         assert sent / elapsed >= 1000, sent / elapsed
         assert beats >= int(elapsed) - 2, (beats, elapsed)      # 1 Hz heartbeats kept coming
         assert alts and min(alts[-20:]) > 3.0, alts[-20:]         # still flying at its altitude
@@ -92,14 +83,14 @@ def _fuzz_flying(seconds: float, tmp_path, seed: int):
         c.set_mode("LAND")
     finally:
         sock.close()
-        c.close()
-        stop_vehicle(proc)
 
 
-def test_fuzz_while_flying_short(tmp_path):
-    _fuzz_flying(5.0, tmp_path, seed=11)
+@pytest.mark.sitl(speedup=1)
+def test_fuzz_while_flying_short(sitl):
+    _fuzz_flying(5.0, sitl, seed=11)
 
 
 @pytest.mark.slow
-def test_fuzz_while_flying_30s(tmp_path):
-    _fuzz_flying(30.0, tmp_path, seed=12)
+@pytest.mark.sitl(speedup=1)
+def test_fuzz_while_flying_30s(sitl):
+    _fuzz_flying(30.0, sitl, seed=12)

@@ -3,7 +3,6 @@ process at --speedup max, and a ground client (pymavlink, or real MAVProxy) uplo
 mission. Each flight ends with the vehicle's own report (JSON), which the assertions read."""
 from __future__ import annotations
 
-import json
 import os
 import queue
 import subprocess
@@ -17,8 +16,8 @@ import yaml
 
 from mission.builtin import builtin_mission_items, builtin_mission_yaml
 from mission.items import Cmd, MissionItem
-from slung_sitl.demo import fly_mission, free_udp_port, start_vehicle, stop_vehicle
-from slung_sitl.groundclient import GroundClient, mavlink
+from slung_sitl.demo import fly_mission
+from slung_sitl.testing import mavlink
 
 SLUNG = [sys.executable, "-m", "slung_sitl.cli"]
 
@@ -114,34 +113,30 @@ def test_gcs_loss_during_fill_rtl_and_safe_landing(tmp_path):
     assert 0 < s["samples"][0]["volume_ml"] < 400 if s["samples"] else True
 
 
-def test_sample_over_dry_land_refused_at_upload(tmp_path):
-    port = free_udp_port()
-    proc = start_vehicle(port, log_path=tmp_path / "v.log")
-    c = GroundClient(f"udpin:127.0.0.1:{port}")
-    try:
-        c.wait_heartbeat(60)
-        items = builtin_mission_items()
-        home = items[0]
-        dry = [MissionItem(**{**i.__dict__, "x": home.x, "y": home.y + 0.0003}) if i.command == Cmd.SAMPLE else i
-               for i in items]
-        ack = c.upload_mission(dry)
-        assert ack != mavlink.MAV_MISSION_ACCEPTED
-        assert any("not over water" in t for _, _, t in c.texts)
-        # the stored mission is unchanged (empty): download it
-        c.conn.mav.mission_request_list_send(1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
-        cnt = c.recv({"MISSION_COUNT"}, 5)
-        assert cnt is not None and cnt.count <= 1
-        assert c.upload_mission(items) == mavlink.MAV_MISSION_ACCEPTED
-    finally:
-        c.close()
-        stop_vehicle(proc)
+def test_sample_over_dry_land_refused_at_upload(sitl):
+    c = sitl.mavlink()
+    items = builtin_mission_items()
+    home = items[0]
+    dry = [MissionItem(**{**i.__dict__, "x": home.x, "y": home.y + 0.0003}) if i.command == Cmd.SAMPLE else i
+           for i in items]
+    ack = c.upload_mission(dry, check=False)
+    assert ack != mavlink.MAV_MISSION_ACCEPTED
+    assert any("not over water" in t for _, _, t in c.texts)
+    # the stored mission is unchanged (empty): download it
+    c.send("mission_request_list_send", c.target_system, 1, mavlink.MAV_MISSION_TYPE_MISSION)
+    cnt = c.recv({"MISSION_COUNT"}, 5)
+    assert cnt is not None and cnt.count <= 1
+    assert c.upload_mission(items) == mavlink.MAV_MISSION_ACCEPTED
 
 
 MAVPROXY = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
 
 
 @pytest.mark.skipif(not os.path.exists(MAVPROXY), reason="MAVProxy not installed")
-def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(tmp_path):
+# a person typing into MAVProxy works in wall time: at --speedup max the vehicle's 10 s auto-disarm
+# (sim time) would pass between `arm throttle` and `mode auto`, so this runs at 5x
+@pytest.mark.sitl(speedup=5)
+def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(sitl, tmp_path):
     """`slung-sitl plan` writes the built-in mission as QGC WPL 110; MAVProxy (default modules)
     loads it with `wp load`, then `mode guided`, `arm throttle`, `mode auto`."""
     src = tmp_path / "m.yaml"
@@ -152,13 +147,8 @@ def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(tmp_path):
     r = subprocess.run(SLUNG + ["plan", str(src), "-o", str(wpl)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stdout + r.stderr
     assert wpl.read_text().startswith("QGC WPL 110")
-    port = free_udp_port()
-    reports = tmp_path / "reports"
-    # a person typing into MAVProxy works in wall time: at --speedup max the vehicle's 10 s auto-disarm
-    # (sim time) would pass between `arm throttle` and `mode auto`, so this runs at 5x
-    proc = start_vehicle(port, speedup=5, report_dir=reports, log_path=tmp_path / "v.log")
     env = dict(os.environ, HOME=str(tmp_path), PYTHONUNBUFFERED="1")
-    mp = subprocess.Popen([sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}",
+    mp = subprocess.Popen([sys.executable, MAVPROXY, f"--master={sitl.url}",
                            f"--state-basedir={tmp_path}", "--source-system=255"], stdin=subprocess.PIPE,
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=str(tmp_path))
     lines: queue.Queue = queue.Queue()
@@ -197,9 +187,8 @@ def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(tmp_path):
         deadline = time.monotonic() + 120
         report = None
         while time.monotonic() < deadline:
-            files = sorted(reports.glob("flight-*.json")) if reports.exists() else []
-            if files:
-                report = json.loads(files[-1].read_text())
+            if sitl.report_paths():
+                report = sitl.report()
                 break
             try:
                 log.append(lines.get(timeout=0.5))
@@ -219,4 +208,3 @@ def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(tmp_path):
             mp.wait(timeout=5)
         except subprocess.TimeoutExpired:
             mp.kill()
-        stop_vehicle(proc)
