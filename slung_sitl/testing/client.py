@@ -96,7 +96,8 @@ class GroundClient:
     State seen on the wire, updated by every receive: :attr:`sim_time` (s), :attr:`mode` (name),
     :attr:`armed`, :attr:`landed_state`, :attr:`relative_alt` (m above home), :attr:`texts`
     (``(sim s, severity, text)`` of every STATUSTEXT, chunks joined), :attr:`last` (last message of each
-    type from the vehicle), :attr:`last_load` (idem from the canister's system)."""
+    type from the vehicle), :attr:`last_load` (idem from the canister's system). Callbacks:
+    :attr:`on_text` ``(severity, text)`` per STATUSTEXT, :attr:`on_message` ``(msg)`` per message."""
 
     def __init__(self, url: str, source_system: int = GCS_SYSID, heartbeat: bool = True,
                  alive: Callable[[], str | None] | None = None):
@@ -113,7 +114,8 @@ class GroundClient:
         self.texts: list[tuple[float, int, str]] = []
         self.last: dict[str, object] = {}
         self.last_load: dict[str, object] = {}
-        self.on_text: Callable[[int, str], None] | None = None
+        self.on_text: Callable[[int, str], None] | None = None      # (severity, text) of each STATUSTEXT
+        self.on_message: Callable[[object], None] | None = None     # every message received, any wait
         self._alive = alive                      # () -> None while the vehicle lives, else why not
         self._chunks: dict[int, list] = {}       # STATUSTEXT id -> [severity, parts]
         self._lock = threading.Lock()
@@ -133,7 +135,8 @@ class GroundClient:
 
     # ---- plumbing -----------------------------------------------------------------------------
     def start_heartbeat(self) -> None:
-        """Beat as a GCS at 1 Hz (wall clock) from a background thread."""
+        """Beat as a GCS at 1 Hz (wall clock) from a background thread, the first beat at once (the
+        vehicle arms its GCS failsafe only after it has heard a GCS)."""
         if self._hb_thread is None:
             self._hb_thread = threading.Thread(target=self._hb_loop, name="gcs-heartbeat", daemon=True)
             self._hb_thread.start()
@@ -147,12 +150,14 @@ class GroundClient:
             self.conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
     def _hb_loop(self) -> None:
-        while not self._stop.wait(1.0):
+        while True:
             if self._beat:
                 try:
                     self.heartbeat()
                 except (OSError, ValueError):
                     pass
+            if self._stop.wait(1.0):
+                return
 
     def close(self) -> None:
         self._stop.set()
@@ -175,6 +180,8 @@ class GroundClient:
             getattr(self.conn.mav, fn)(*args)
 
     def _record(self, m) -> None:
+        if self.on_message is not None:
+            self.on_message(m)
         t = m.get_type()
         src = m.get_srcSystem()
         if src == self.load_system:
@@ -502,6 +509,31 @@ class GroundClient:
             self.arm()
         self.command_ok(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, float(alt_m), what=f"take-off to {alt_m:g} m")
         return self.wait_altitude(alt_m - tolerance_m, alt_m + tolerance_m, timeout)
+
+    def position(self) -> tuple[float, float, float] | None:
+        """(north m, east m, up m) from the EKF origin, from the last LOCAL_POSITION_NED (None before one)."""
+        m = self.last.get("LOCAL_POSITION_NED")
+        return None if m is None else (float(m.x), float(m.y), -float(m.z))
+
+    def fly_to(self, north_m: float, east_m: float, alt_m: float, timeout: float = 60.0,
+               radius_m: float = 1.0) -> tuple[float, float, float]:
+        """In GUIDED: SET_POSITION_TARGET_LOCAL_NED to (north, east) m from the EKF origin at ``alt_m`` above
+        it; waits until LOCAL_POSITION_NED is within ``radius_m`` of it and returns that position."""
+        mask = (mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE
+                | mavlink.POSITION_TARGET_TYPEMASK_VZ_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE
+                | mavlink.POSITION_TARGET_TYPEMASK_AY_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+                | mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+        self.send("set_position_target_local_ned_send", 0, self.target_system, self.target_component,
+                  mavlink.MAV_FRAME_LOCAL_NED, mask, float(north_m), float(east_m), -float(alt_m),
+                  0, 0, 0, 0, 0, 0, 0, 0)
+
+        def near(m):
+            return math.dist((m.x, m.y, -m.z), (north_m, east_m, alt_m)) <= radius_m
+        m = self.wait_for(f"the vehicle within {radius_m:g} m of north {north_m:g}, east {east_m:g}, "
+                          f"up {alt_m:g} m", {"LOCAL_POSITION_NED"}, near, timeout,
+                          arrived=lambda: f"{self._state()}, at (north, east, up) "
+                                          f"{tuple(round(x, 2) for x in self.position() or ())}")
+        return float(m.x), float(m.y), -float(m.z)
 
     def start_mission(self) -> None:
         """Start the uploaded mission as QGC and MAVProxy do with ArduCopter on the ground: GUIDED, arm,

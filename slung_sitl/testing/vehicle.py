@@ -205,7 +205,6 @@ class SitlVehicle:
         1 Hz from now on. The same client on every call."""
         c = self.client()
         if not self._heartbeat_started:
-            c.heartbeat()
             c.start_heartbeat()
             self._heartbeat_started = True
         return c
