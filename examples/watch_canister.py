@@ -19,9 +19,9 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")  # no display needed: the figure goes to a file
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from slung_sitl.testing import GroundClient, SitlError  # noqa: E402
+from slung_sitl.testing import GroundClient, SitlError
 
 ALT_M = 6.0
 

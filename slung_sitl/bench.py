@@ -64,6 +64,7 @@ def _optional(name: str, modname: str, fn: str):
 _optional("controller", "autopilot.harness", "bench_controller")
 _optional("stack", "gcs_bridge.bench", "bench_stack")
 _optional("demo", "slung_sitl.demo", "bench_demo")
+_optional("kit", "slung_sitl.testing.bench", "bench_kit")
 _optional("experiments", "autopilot.experiments", "bench_experiments")
 
 

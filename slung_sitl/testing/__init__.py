@@ -8,7 +8,13 @@ scripts and tests (docs/testing.md).
 * the pytest plugin (:mod:`slung_sitl.testing.plugin`, registered as ``slung_sitl``): fixture ``sitl``
   and marker ``@pytest.mark.sitl(...)``; it needs no conftest.
 """
-from slung_sitl.testing.client import GroundClient, GroundClientError, SitlError, mavlink, read_mission
+from slung_sitl.testing.client import (
+           GroundClient,
+           GroundClientError,
+           SitlError,
+           mavlink,
+           read_mission,
+)
 from slung_sitl.testing.vehicle import SitlVehicle, VehicleStartError, free_port
 
 __all__ = ["GroundClient", "GroundClientError", "SitlError", "SitlVehicle", "VehicleStartError", "free_port",

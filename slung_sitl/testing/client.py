@@ -23,7 +23,7 @@ import math
 import re
 import threading
 import time
-from typing import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 
 from pymavlink import mavutil
 
@@ -257,9 +257,8 @@ class GroundClient:
             self._record(m)
             if m.get_srcSystem() != sysid:
                 continue
-            if types is None or m.get_type() in types:
-                if cond is None or cond(m):
-                    return m
+            if (types is None or m.get_type() in types) and (cond is None or cond(m)):
+                return m
 
     def drain(self) -> int:
         """Read (and record) whatever is waiting in the socket, without blocking; returns how many."""
@@ -575,7 +574,7 @@ class GroundClient:
             it = items[m.seq]
             self.send("mission_item_int_send", self.target_system, self.target_component, it.seq, int(it.frame),
                       int(it.command), 1 if it.seq == 0 else 0, int(it.autocontinue), it.param1, it.param2,
-                      it.param3, it.param4, int(round(it.x * 1e7)), int(round(it.y * 1e7)), float(it.z),
+                      it.param3, it.param4, round(it.x * 1e7), round(it.y * 1e7), float(it.z),
                       mavlink.MAV_MISSION_TYPE_MISSION)
         raise SitlError(f"mission upload of {n} items timed out: the vehicle asked for items {asked[-10:]} "
                         f"and sent no MISSION_ACK")

@@ -16,10 +16,8 @@ Ports, without races between parallel test processes (pytest-xdist):
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -28,10 +26,11 @@ from pathlib import Path
 
 import yaml
 
-from slung_sitl.testing.client import GroundClient, SitlError, mavlink
+from slung_sitl.testing.client import GroundClient, SitlError
 
 START_TIMEOUT_S = 120.0   # wall s to the first heartbeat (a cold numba cache compiles for about a minute)
 TCP_START_TRIES = 5
+SIM_SPEEDUP_MAX = 1000.0  # the SIM_SPEEDUP parameter's range (autopilot/params.py): (0, 1000]
 
 
 class VehicleStartError(SitlError):
@@ -47,13 +46,20 @@ def free_port(kind: int = socket.SOCK_DGRAM) -> int:
         return s.getsockname()[1]
 
 
-def _die_with_parent() -> None:
-    """In the child before exec (Linux): SIGTERM when the process that started it dies, so a killed
-    test run leaves no vehicle behind."""
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+# Run first in the child (no site, ~10 ms): on Linux ask for SIGTERM when the parent dies
+# (prctl PR_SET_PDEATHSIG, kept across exec), so a test run that is killed leaves no vehicle behind,
+# then exec the vehicle. (A preexec_fn would do it between fork and exec, which is unsafe in a
+# process with threads, as a test process with heartbeat threads is.)
+_EXEC_SHIM = """\
+import os, sys
+parent = int(sys.argv[1])
+if sys.platform.startswith("linux"):
+    import ctypes, signal
+    ctypes.CDLL(None).prctl(1, signal.SIGTERM)
+    if os.getppid() != parent:
+        sys.exit(1)
+os.execv(sys.argv[2], sys.argv[2:])
+"""
 
 
 class SitlVehicle:
@@ -90,7 +96,6 @@ class SitlVehicle:
         self._user_sock: socket.socket | None = None
         self._user_port: int | None = None
         self._heartbeat_started = False
-        self._log = None
 
     # ---- connection strings -------------------------------------------------------------------------
     @property
@@ -115,8 +120,21 @@ class SitlVehicle:
         return f"tcp:127.0.0.1:{self.tcp_port}"
 
     # ---- life -------------------------------------------------------------------------------------
+    def _paced_speedup(self) -> float | None:
+        """The requested speed-up when it is a number the SIM_SPEEDUP parameter can take, else None."""
+        try:
+            v = float(self.speedup)
+        except (TypeError, ValueError):
+            return None
+        return v if 0 < v <= SIM_SPEEDUP_MAX else None
+
+    def _boot_fast(self) -> bool:
+        """Boot at max speed and slow down to the requested pace once armable (see :meth:`start`)."""
+        return self.wait_armable and self._paced_speedup() is not None and "SIM_SPEEDUP" not in self.params
+
     def command_line(self, kit_port: int, user_port: int, tcp_port: int | None) -> list[str]:
-        cmd = [sys.executable, "-m", "slung_sitl.cli", "run", "--speedup", str(self.speedup),
+        speedup = "max" if self._boot_fast() else str(self.speedup)
+        cmd = [sys.executable, "-m", "slung_sitl.cli", "run", "--speedup", speedup,
                "--controller", str(self.controller), "--seed", str(self.seed),
                "--out", f"udp:127.0.0.1:{kit_port}", "--out", f"udp:127.0.0.1:{user_port}",
                "--state-dir", str(self.state_dir), "--report-dir", str(self.report_dir)]
@@ -136,9 +154,13 @@ class SitlVehicle:
             return path
         return Path(self.config)
 
-    def start(self) -> "SitlVehicle":
+    def start(self) -> SitlVehicle:
         """Start the vehicle; returns when it answers (params set, armable unless ``wait_armable=False``).
-        Raises :class:`VehicleStartError` with the CLI's message when it exits or never answers."""
+        Raises :class:`VehicleStartError` with the CLI's message when it exits or never answers.
+
+        With ``wait_armable`` and a numeric speed-up, the vehicle boots at max speed and is set to the
+        requested pace (PARAM_SET SIM_SPEEDUP) as soon as it is armable, so that the half second of
+        simulated boot does not cost half a second of wall time at speed-up 1."""
         t0 = time.monotonic()
         self.state_dir.mkdir(parents=True, exist_ok=True)
         try:
@@ -158,7 +180,9 @@ class SitlVehicle:
             for name, value in self.params.items():
                 c.set_param(name, value)
             if self.wait_armable:
-                self._wait_armable_fast()
+                c.wait_armable(timeout=30.0)
+            if self._boot_fast():
+                c.set_param("SIM_SPEEDUP", self._paced_speedup())
         except BaseException:
             self.stop()
             raise
@@ -171,11 +195,11 @@ class SitlVehicle:
         self._user_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._user_sock.bind(("127.0.0.1", 0))
         self._user_port = self._user_sock.getsockname()[1]
-        self._log = open(self.log_path, "w")
-        self.proc = subprocess.Popen(
-            self.command_line(kit_port, self._user_port, tcp_port), stdout=self._log, stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL, env=dict(os.environ, PYTHONUNBUFFERED="1"),
-            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
+        cmd = self.command_line(kit_port, self._user_port, tcp_port)
+        with open(self.log_path, "w") as log:   # the child keeps its own copy of the descriptor
+            self.proc = subprocess.Popen([sys.executable, "-S", "-c", _EXEC_SHIM, str(os.getpid()), *cmd],
+                                         stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                         env=dict(os.environ, PYTHONUNBUFFERED="1"))
         deadline = time.monotonic() + self.start_timeout
         while True:
             try:
@@ -188,17 +212,6 @@ class SitlVehicle:
                 if time.monotonic() > deadline:
                     raise VehicleStartError(f"slung-sitl run sent no HEARTBEAT within {self.start_timeout:g} s "
                                             f"(wall); its log {self.log_path} ends: {self.log_tail(3)}") from e
-
-    def _wait_armable_fast(self) -> None:
-        """Wait for the pre-arm checks with SYS_STATUS asked at 20 Hz (so at speed-up 1 the answer is not
-        up to 0.5 s late), then put its rate back to the vehicle's default."""
-        c = self._client
-        sys_status = mavlink.MAVLINK_MSG_ID_SYS_STATUS
-        c.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, sys_status, 50_000)
-        try:
-            c.wait_armable(timeout=30.0)
-        finally:
-            c.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, sys_status, 0)
 
     def mavlink(self) -> GroundClient:
         """The kit's connected client (:class:`slung_sitl.testing.GroundClient`), beating as a GCS at
@@ -264,12 +277,9 @@ class SitlVehicle:
                     proc.wait(10)
             rc = proc.returncode
             self.returncode = rc
-        if self._log is not None:
-            self._log.close()
-            self._log = None
         return rc
 
-    def __enter__(self) -> "SitlVehicle":
+    def __enter__(self):
         return self.start() if self.proc is None else self
 
     def __exit__(self, *exc) -> None:

@@ -4,9 +4,9 @@ from __future__ import annotations
 import socket
 
 import pytest
+from fakes import FakeVehicle
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from fakes import FakeVehicle
 from gcs_bridge.core import MavlinkCore
 from slung_sitl.testing import free_port  # the test kit's one port helper
 
