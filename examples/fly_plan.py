@@ -28,7 +28,11 @@ def main(argv=None) -> int:
     ap.add_argument("--limit", type=float, default=1800.0, help="simulated seconds the flight may take")
     args = ap.parse_args(argv)
 
-    items = read_mission(args.plan)            # a bad plan raises, naming each field
+    try:
+        items = read_mission(args.plan)
+    except ValueError as e:                    # physics.schema.ConfigError: names each bad field
+        print(f"fly_plan: {e}", file=sys.stderr)
+        return 2
     gcs = GroundClient(args.url)
     try:
         gcs.wait_heartbeat(timeout=30)

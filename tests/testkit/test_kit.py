@@ -1,0 +1,89 @@
+"""The kit's vehicle and client against real vehicles (`slung-sitl run` child processes)."""
+from __future__ import annotations
+
+import socket
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from mission.builtin import builtin_mission_items
+from mission.items import Cmd, MissionItem
+from slung_sitl.testing import SitlError, SitlVehicle
+from slung_sitl.testing import vehicle as kit_vehicle
+
+
+@pytest.mark.parametrize("speedup", [5, "max"])
+def test_a_wait_counts_simulated_seconds_whatever_the_speedup(speedup, sitl_factory):
+    v = sitl_factory(speedup=speedup)
+    c = v.client()
+    t0, w0 = c.sim_time, time.monotonic()
+    v.sleep(3.0)
+    waited_sim, waited_wall = c.sim_time - t0, time.monotonic() - w0
+    assert 3.0 <= waited_sim < 4.5
+    if speedup == 5:
+        assert waited_wall >= 3.0 / 5 * 0.9      # paced: 3 simulated s cannot pass sooner at 5x
+        assert c.get_param("SIM_SPEEDUP") == 5   # booted fast, then set to the pace asked for
+
+
+def test_the_users_url_and_the_kits_client_see_the_same_vehicle(sitl):
+    own = mavutil.mavlink_connection(sitl.url, source_system=254)
+    try:
+        hb = own.wait_heartbeat(timeout=10)
+        assert hb.get_srcSystem() == sitl.client().target_system == 1
+    finally:
+        own.close()
+    assert sitl.url == sitl.url            # reading it again gives the same port
+
+
+def test_a_refused_upload_raises_with_the_vehicles_reason(sitl):
+    c = sitl.mavlink()
+    items = builtin_mission_items()
+    dry = [MissionItem(**{**i.__dict__, "y": items[0].y + 0.0003}) if i.command == Cmd.SAMPLE else i for i in items]
+    with pytest.raises(SitlError, match="refused.*not over water"):
+        c.upload_mission(dry)
+
+
+def test_take_off_and_land_writes_a_report(sitl):
+    c = sitl.mavlink()
+    alt = c.takeoff(3.0)
+    assert 2.5 <= alt <= 3.5
+    c.set_mode("LAND")
+    c.wait_landed(timeout=60)
+    assert c.armed is False
+    assert any("Disarming" in t for _, _, t in c.texts)
+    report = sitl.report()
+    assert report["landed"] and report["disarmed"] and report["duration_s"] > 3
+
+
+def test_tcp_start_retries_on_a_port_taken_meanwhile(tmp_path, monkeypatch):
+    """Another process takes the TCP port between the kit's choice and the vehicle's bind: the vehicle
+    exits at once and the kit starts it again on another port."""
+    taken = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    taken.bind(("127.0.0.1", 0))
+    taken.listen(1)
+    ports = [taken.getsockname()[1]]
+    real = kit_vehicle.free_port
+    monkeypatch.setattr(kit_vehicle, "free_port", lambda kind=socket.SOCK_DGRAM: ports.pop(0) if ports else real(kind))
+    try:
+        with SitlVehicle(tmp_path, tcp=True) as v:
+            assert v.tcp_port != taken.getsockname()[1]
+            conn = mavutil.mavlink_connection(v.tcp_url, source_system=254)
+            try:
+                assert conn.wait_heartbeat(timeout=10) is not None
+            finally:
+                conn.close()
+    finally:
+        taken.close()
+
+
+def test_two_vehicles_at_once(sitl_factory):
+    a, b = sitl_factory(), sitl_factory(controller="pid")
+    assert a.url != b.url and a.state_dir != b.state_dir
+    assert a.client().sim_time is not None and b.client().sim_time is not None
+    assert a.alive and b.alive
+
+
+def test_tcp_url_without_tcp_says_how(sitl):
+    with pytest.raises(SitlError, match="tcp=True"):
+        sitl.tcp_url
