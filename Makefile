@@ -1,5 +1,6 @@
 # make run  : create/refresh .venv, install, start the emulator on its embedded default config
-# make test : create/refresh .venv, install, run the whole pytest suite
+# make test : create/refresh .venv, install, run the whole pytest suite: tests/ and examples/
+#             (pyproject testpaths; tests/testkit runs every examples/*.py script against a vehicle)
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
