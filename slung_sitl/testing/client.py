@@ -442,22 +442,22 @@ class GroundClient:
         """The first STATUSTEXT (chunks joined) matching the regular expression ``pattern`` that arrives
         from now on (``since``: also those received since that sim time, e.g. ``since=0`` for all)."""
         rx = re.compile(pattern)
-        start = self.sim_time if since is None else since
-        n0 = len(self.texts) if since is None else 0
-        for t, _sev, text in self.texts[n0:]:
-            if (start is None or t >= start) and rx.search(text):
-                return text
+        if since is None:
+            first = len(self.texts)
+        else:
+            first = next((i for i, x in enumerate(self.texts) if x[0] >= since), len(self.texts))
         found: list[str] = []
 
-        def cond(m):
-            for _t, _sev, text in self.texts[n0:]:
+        def match(_m=None) -> bool:
+            for _t, _sev, text in self.texts[first:]:
                 if rx.search(text):
                     found.append(text)
                     return True
             return False
-        self.wait_for(f"a STATUSTEXT matching {pattern!r}", {"STATUSTEXT"}, cond, timeout,
-                      arrived=lambda: "arrived instead: " + (" | ".join(repr(x[2]) for x in self.texts[n0:][-8:])
-                                                             or "no STATUSTEXT") + f"; {self._state()}")
+        if not match():
+            self.wait_for(f"a STATUSTEXT matching {pattern!r}", {"STATUSTEXT"}, match, timeout,
+                          arrived=lambda: "arrived instead: " + (" | ".join(repr(x[2]) for x in self.texts[first:][-8:])
+                                                                 or "no STATUSTEXT") + f"; {self._state()}")
         return found[0]
 
     # ---- commands ---------------------------------------------------------------------------------
