@@ -9,13 +9,14 @@ and the vehicle landed and disarmed within 1 m of home.
 from __future__ import annotations
 
 import shutil
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 from mission.builtin import builtin_mission_items
 from slung_sitl.report import markdown
-from slung_sitl.testing import SitlError, SitlVehicle
+from slung_sitl.testing import SitlError, SitlVehicle, VehicleStartError
 
 FLIGHT_LIMIT_SIM_S = 3600.0   # simulated s a demo flight may last (the wall-clock limit is --timeout)
 
@@ -107,6 +108,12 @@ def run(args) -> int:
     try:
         res = fly_mission(None, args.controller, args.speedup, args.seed, args.config, args.out, args.timeout,
                           args.quiet)
+    except VehicleStartError as e:
+        if e.status == 2:   # the vehicle refused the configuration: its one line, as `slung-sitl run` says it
+            print(f"slung-sitl demo: {e.line.removeprefix('slung-sitl run: ')}", file=sys.stderr)
+            return 2
+        print(f"demo FAILED: {e}")
+        return 1
     except (SitlError, RuntimeError) as e:
         print(f"demo FAILED: {e}")
         return 1

@@ -35,7 +35,13 @@ SIM_SPEEDUP_MAX = 1000.0  # the SIM_SPEEDUP parameter's range (autopilot/params.
 
 class VehicleStartError(SitlError):
     """The vehicle did not start: its command line or configuration was refused, or it never answered.
-    The message is the CLI's own one-line complaint."""
+    The message carries the CLI's own one-line complaint (:attr:`line`) and exit :attr:`status`
+    (2 = bad arguments or configuration; None = it never answered)."""
+
+    def __init__(self, message: str, status: int | None = None, line: str = ""):
+        super().__init__(message)
+        self.status = status
+        self.line = line
 
 
 def free_port(kind: int = socket.SOCK_DGRAM) -> int:
@@ -208,7 +214,7 @@ class SitlVehicle:
             except SitlError as e:
                 why = self._why_dead()
                 if why:
-                    raise VehicleStartError(why) from None
+                    raise VehicleStartError(why, self.proc.returncode, self.log_tail(1)) from None
                 if time.monotonic() > deadline:
                     raise VehicleStartError(f"slung-sitl run sent no HEARTBEAT within {self.start_timeout:g} s "
                                             f"(wall); its log {self.log_path} ends: {self.log_tail(3)}") from e

@@ -65,4 +65,6 @@ def test_gcs_loss_drill(sitl, action, mode):
     out = run_example("gcs_loss_drill.py", sitl, "--action", action)
     assert "'GCS failsafe: link lost'" in out and f"mode {mode}" in out
     assert "drill passed" in out
-    assert any(f["name"] == "gcs" for f in sitl.report()["failsafes"])
+    # (the report's failsafe list is sampled at 10 Hz and misses a loss shorter than that: the drill
+    # resumes its heartbeat at once; the message log has every STATUSTEXT)
+    assert any("GCS failsafe" in m["text"] for m in sitl.report()["messages"])
