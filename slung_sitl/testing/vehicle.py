@@ -107,6 +107,8 @@ class SitlVehicle:
     @property
     def port(self) -> int:
         """The UDP port the vehicle sends to for the user's own client (released on first read)."""
+        if self._user_port is None:
+            raise SitlError("the vehicle has not been started: no port yet (call start())")
         if self._user_sock is not None:
             self._user_sock.close()
             self._user_sock = None

@@ -44,6 +44,15 @@ def test_a_refused_upload_raises_with_the_vehicles_reason(sitl):
         c.upload_mission(dry)
 
 
+@pytest.mark.sitl(params={"BATT_ARM_VOLT": 12.9}, wait_armable=False)
+def test_a_refused_arming_says_why(sitl):
+    c = sitl.mavlink()
+    c.sleep(1.0)                                   # past the estimator's boot
+    with pytest.raises(SitlError, match=r"arming refused: MAV_RESULT_\w+ \(PreArm: battery .* below BATT_ARM_VOLT"):
+        c.arm()
+    assert c.armed is False
+
+
 def test_take_off_and_land_writes_a_report(sitl):
     c = sitl.mavlink()
     alt = c.takeoff(3.0)
