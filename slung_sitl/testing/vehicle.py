@@ -22,6 +22,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
 
 import yaml
@@ -156,9 +157,9 @@ class SitlVehicle:
         return cmd + [str(a) for a in self.args]
 
     def _config_path(self) -> Path:
-        if isinstance(self.config, dict):
+        if isinstance(self.config, Mapping):
             path = self.state_dir / "config.yaml"
-            path.write_text(yaml.safe_dump(self.config, sort_keys=False))
+            path.write_text(yaml.safe_dump(dict(self.config), sort_keys=False))
             return path
         return Path(self.config)
 

@@ -52,7 +52,7 @@ def test_watch_canister_plots_the_canister(sitl, tmp_path):
 
 def test_param_sweep_swings_more_with_a_harder_acceleration(sitl):
     out = run_example("param_sweep.py", sitl, "--param", "WPNAV_ACCEL", "--values", "50,500", "--leg", "15")
-    rows = re.findall(r"^\| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|$", out, re.M)
+    rows = re.findall(r"^\| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|$", out, re.MULTILINE)
     assert [r[0] for r in rows] == ["50", "500"], out
     (_, swing_soft, t_soft), (_, swing_hard, t_hard) = rows
     assert float(swing_hard) > float(swing_soft)

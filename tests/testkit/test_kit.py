@@ -95,4 +95,4 @@ def test_two_vehicles_at_once(sitl_factory):
 
 def test_tcp_url_without_tcp_says_how(sitl):
     with pytest.raises(SitlError, match="tcp=True"):
-        sitl.tcp_url
+        _ = sitl.tcp_url
