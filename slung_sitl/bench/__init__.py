@@ -19,6 +19,7 @@ FIGURES: dict[str, tuple[str, str]] = {
     "controller": ("slung_sitl.bench.controller", "bench_controller"),
     "stack": ("slung_sitl.bench.stack", "bench_stack"),
     "demo": ("slung_sitl.bench.demo", "bench_demo"),
+    "kit": ("slung_sitl.testing.bench", "bench_kit"),
     "experiments": ("slung_sitl.experiments.bench", "bench_experiments"),
 }
 

@@ -6,16 +6,16 @@ from __future__ import annotations
 import socket
 
 import pytest
+from fakes import FakeVehicle
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from fakes import FakeVehicle
 from gcs_bridge.core import MavlinkCore
 from gcs_bridge.identity import LOAD_COMPID, load_sysid_for
 from gcs_bridge.outbox import Outbox
 from gcs_bridge.runner import Runner
 from gcs_bridge.snapshot import TelemetrySnapshot
 from gcs_bridge.tlog import TlogWriter
-from slung_sitl.demo import free_udp_port  # noqa: F401  (one helper for the whole suite)
+from slung_sitl.testing import free_port  # the test kit's one port helper
 
 
 class _Buf:
@@ -140,12 +140,12 @@ def gcs(core, vehicle):
     return MemGcs(core, vehicle)
 
 
+def free_udp_port() -> int:
+    return free_port(socket.SOCK_DGRAM)
+
+
 def free_tcp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+    return free_port(socket.SOCK_STREAM)
 
 
 @pytest.fixture
