@@ -58,7 +58,7 @@ def main(argv=None) -> int:
             gcs.set_param("SIM_SPEEDUP", args.drill_speedup)
         gcs.pause_heartbeat(True)
         silent_from = time.monotonic()
-        text = gcs.wait_statustext(r"GCS failsafe", timeout=10 * args.timeout * args.drill_speedup + 30)
+        text = gcs.wait_statustext(r"Failsafe: GCS link lost", timeout=10 * args.timeout * args.drill_speedup + 30)
         say(f"vehicle: {text!r} after {time.monotonic() - silent_from:.1f} s of wall-clock silence")
         gcs.wait_mode(mode, timeout=10)
         say(f"mode {mode}")

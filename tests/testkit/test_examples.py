@@ -63,8 +63,8 @@ def test_param_sweep_swings_more_with_a_harder_acceleration(sitl):
 @pytest.mark.parametrize("action, mode", [("rtl", "RTL"), ("land", "LAND")])
 def test_gcs_loss_drill(sitl, action, mode):
     out = run_example("gcs_loss_drill.py", sitl, "--action", action)
-    assert "'GCS failsafe: link lost'" in out and f"mode {mode}" in out
+    assert "'Failsafe: GCS link lost: " in out and f"mode {mode}" in out
     assert "drill passed" in out
     # (the report's failsafe list is sampled at 10 Hz and misses a loss shorter than that: the drill
     # resumes its heartbeat at once; the message log has every STATUSTEXT)
-    assert any("GCS failsafe" in m["text"] for m in sitl.report()["messages"])
+    assert any("Failsafe: GCS link lost" in m["text"] for m in sitl.report()["messages"])
