@@ -108,7 +108,9 @@ class ParamStore:
 
     ``path`` (optional) is a JSON file ``{name: value}``; it is loaded at construction (unknown or
     out-of-range entries are reported in ``load_warnings`` and ignored, never fatal) and rewritten
-    atomically after every successful :meth:`set`.
+    atomically after a successful :meth:`set` (at once, or with ``defer=True`` at the next
+    :meth:`flush`: the MAVLink server coalesces a burst of sets into one write). A write that fails
+    leaves the reason in :attr:`save_error` (None once a write succeeds).
     """
 
     def __init__(self, defs: Iterable[ParamDef] | None = None, path: str | Path | None = None,
@@ -120,6 +122,8 @@ class ParamStore:
         self.path = Path(path) if path else None
         self.load_warnings: list[str] = []
         self._listeners: list = []
+        self.dirty = False                    # a deferred change not yet written
+        self.save_error: str | None = None    # why the last write failed
         if self.path and self.path.exists():
             self._load()
         for k, v in (overrides or {}).items():
@@ -168,6 +172,10 @@ class ParamStore:
             return float(int(round(v)))
         return v
 
+    @staticmethod
+    def _is_whole(v: float) -> bool:
+        return float(v) == float(int(v))
+
     def check(self, name: str, value) -> float:
         """Return the value that would be stored, or raise :class:`ParamError`."""
         d = self._by_name.get(name)
@@ -179,33 +187,59 @@ class ParamStore:
             raise ParamError(f"{name}: value {value!r} is not a number") from None
         if not math.isfinite(v):
             raise ParamError(f"{name}: value {value!r} is not finite")
+        # an integer parameter takes whole numbers only (3.7 is not a FS_GCS_ENABLE action); the
+        # float32 of the wire carries every integer up to 2^24 exactly
+        if d.type == "int" and not self._is_whole(v):
+            raise ParamError(f"{name}: {v:g} is not a whole number (integer parameter)")
         v = self._coerce(d, v)
         if not (d.min <= v <= d.max):
             raise ParamError(f"{name}: {v:g} outside [{d.min:g}, {d.max:g}] {d.units}".rstrip())
         return v
 
-    def set(self, name: str, value, persist: bool = True) -> float:
+    def set(self, name: str, value, persist: bool = True, defer: bool = False) -> float:
+        """Check and store ``value``; ``persist``: write the file (``defer``: at the next :meth:`flush`).
+        Raises :class:`ParamError` (nothing changed), or OSError from an immediate write (the value
+        is then in force and :attr:`dirty`, so a later flush retries)."""
         v = self.check(name, value)
         self._values[name] = v
         if persist and self.path:
-            self.save()
+            self.dirty = True
+            if not defer:
+                self.save()
         for fn in self._listeners:
             fn(name, v)
         return v
 
     # -- persistence ------------------------------------------------------------------------
     def save(self) -> None:
+        """Write every value now (atomically); OSError if it cannot be (also kept in save_error)."""
         if not self.path:
             return
         changed = {d.name: self._values[d.name] for d in self.defs}
-        atomic_write_text(self.path, json.dumps(changed, indent=1, sort_keys=True) + "\n")
+        try:
+            atomic_write_text(self.path, json.dumps(changed, indent=1, sort_keys=True) + "\n")
+        except OSError as e:
+            self.save_error = f"{self.path}: {e.strerror or e}"
+            raise
+        self.dirty = False
+        self.save_error = None
+
+    def flush(self) -> str | None:
+        """Write deferred changes; the reason it failed, or None (nothing to write, or written)."""
+        if not self.dirty:
+            return None
+        try:
+            self.save()
+        except OSError:
+            return self.save_error
+        return None
 
     def _load(self) -> None:
         try:
             data = json.loads(self.path.read_text(encoding="utf-8"))
             if not isinstance(data, dict):
                 raise ValueError("top level is not an object")
-        except (OSError, ValueError) as e:
+        except (OSError, ValueError, RecursionError) as e:   # RecursionError: absurdly nested JSON
             self.load_warnings.append(f"{self.path}: unreadable parameter file ignored ({e})")
             return
         for k, v in data.items():

@@ -70,6 +70,7 @@ class Vehicle:
         self._mission_items: list[MissionItem] = []
         self.executor: MissionExecutor | None = None
         self.speed_override: float | None = None
+        self.storage_faults: dict[str, str] = {}   # what could not be saved ("parameters", "mission") -> why
         self._landed_since: float | None = 0.0
         self._armed_at = 0.0
         self._tel: Telemetry | None = None

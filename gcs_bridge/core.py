@@ -46,26 +46,26 @@ from gcs_bridge.mission_server import MissionServer
 from gcs_bridge.outbox import Outbox
 from gcs_bridge.params_server import ParamServer
 from gcs_bridge.position_targets import PositionTargetService
+from gcs_bridge.signing import SigningState
 from gcs_bridge.snapshot import TelemetrySnapshot
 from gcs_bridge.streams import TelemetryStreams
 
 log = logging.getLogger(__name__)
 
 MAX_PEERS = 64
-# the only frames a GCS may send unsigned while signing is on (as ArduPilot)
-UNSIGNED_OK = frozenset({mav.MAVLINK_MSG_ID_RADIO_STATUS})
 
 
 class _Peer:
-    """One link partner: its own parser (a frame may span TCP reads; signing streams are per link)."""
+    """One link partner: its own parser (a frame may span TCP reads). Signature checks go to the
+    vehicle's one :class:`gcs_bridge.signing.SigningState`: replay protection is per signing stream
+    (link id, system, component), whatever socket or source port a frame comes from."""
 
-    def __init__(self, key, signing_key):
+    def __init__(self, key, signing: SigningState | None):
         self.key = key
         self.parser = mav.MAVLink(None, 0, 0)
         self.parser.robust_parsing = True
-        if signing_key is not None:
-            self.parser.signing.secret_key = signing_key
-            self.parser.signing.allow_unsigned_callback = lambda _m, msg_id: msg_id in UNSIGNED_OK
+        if signing is not None:
+            signing.install(self.parser)
         self.last_wall = 0.0
 
 
@@ -74,13 +74,14 @@ class MavlinkCore:
     sysid + 100; ``load_compid``). ``vehicle``: an :class:`autopilot.interface.VehicleAPI` (plus
     ``params`` and ``origin``, the geodetic frame of ENU); ``signing_key``: 32 bytes or None;
     ``frame_sink(wall_time, frame)``: sees every frame sent and received (the .tlog writer);
-    ``param_rate_hz``: PARAM_VALUEs per wall second of a list download; ``default_rates_hz``: stream
+    ``signing_path``: where the signing timestamp persists (the restart rule of
+    :mod:`gcs_bridge.signing`; None = not persisted); ``param_rate_hz``: PARAM_VALUEs per wall second of a list download; ``default_rates_hz``: stream
     name -> Hz when nobody asked; ``load_position_hz``: the canister's GLOBAL_POSITION_INT rate."""
 
     def __init__(self, vehicle, sysid: int, compid: int = 1, origin=None, signing_key: bytes | None = None,
                  load_compid: int = LOAD_COMPID, frame_sink=None, param_rate_hz: float = 1000.0,
                  default_rates_hz: dict | None = None, load_position_hz: float = 5.0,
-                 load_sysid: int | None = None):
+                 load_sysid: int | None = None, signing_path=None, wall_time: float | None = None):
         if origin is None:
             origin = vehicle.origin
         self.vehicle = vehicle
@@ -91,8 +92,10 @@ class MavlinkCore:
         self.origin = origin
         self.stats = {"rx_frames": 0, "rx_bad": 0, "rx_unknown": 0, "rx_rejected_signature": 0,
                       "handler_errors": 0, "tx_frames": 0, "parse_errors": 0}
+        # the signing state starts from the wall clock the adapter passes (restart rule); 0 = unknown
+        self.signing = SigningState(signing_key, signing_path, wall_time or 0.0) if signing_key is not None else None
         self.outbox = Outbox(self.sysid, self.compid, self.load_sysid, self.load_compid,
-                             signing_key=signing_key, frame_sink=frame_sink, stats=self.stats)
+                             frame_sink=frame_sink, stats=self.stats, signing=self.signing)
         self.signing_key = self.outbox.signing_key
         self.frame_sink = frame_sink
         self.peers: OrderedDict = OrderedDict()
@@ -111,7 +114,11 @@ class MavlinkCore:
             self.commands.register(command, handler)
         self.targets = PositionTargetService(vehicle, out, self.telemetry, origin)
         self.gcs_link = GcsLinkWatchdog(vehicle, out)
-        self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz)
+        # the vehicle's storage faults (what -> reason): a failed save, reported in SYS_STATUS
+        self.health = getattr(vehicle, "storage_faults", None)
+        if not isinstance(self.health, dict):
+            self.health = {}
+        self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz, health=self.health)
         self.missions = MissionServer(vehicle, out)
         self.ftp = FtpServer(vehicle.params, out)
         ours, ftp = self._for_us, self._for_us_ftp
@@ -147,7 +154,7 @@ class MavlinkCore:
     def _peer(self, key) -> _Peer:
         p = self.peers.get(key)
         if p is None:
-            p = _Peer(key, self.signing_key)
+            p = _Peer(key, self.signing)
             self.peers[key] = p
             while len(self.peers) > MAX_PEERS:
                 old, _ = self.peers.popitem(last=False)
@@ -245,7 +252,17 @@ class MavlinkCore:
             except Exception as e:
                 self.stats["handler_errors"] += 1
                 log.warning("poll of %s failed: %s", type(service).__name__, e, exc_info=True)
+        if self.signing is not None:
+            self.signing.poll(self.wall_time)
         return self.outbox.drain()
+
+    def close(self) -> None:
+        """Flush what persists (the signing timestamp, debounced parameter saves). Never raises."""
+        for flush in ([self.signing.flush] if self.signing is not None else []) + [self.params.flush]:
+            try:
+                flush()
+            except Exception as e:
+                log.error("flush at exit failed: %s", e)
 
     @property
     def gcs_link_lost(self) -> bool:

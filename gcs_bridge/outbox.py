@@ -12,21 +12,14 @@ raised: one bad value must not break the link.
 """
 from __future__ import annotations
 
-import hashlib
 import logging
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
+from gcs_bridge.signing import SIGNING_EPOCH, SigningState, signing_key_from_passphrase  # noqa: F401 (re-exported)
 
 log = logging.getLogger(__name__)
-
-SIGNING_EPOCH = 1420070400  # 2015-01-01 in Unix seconds (MAVLink 2 signing timestamps count from it)
-
-
-def signing_key_from_passphrase(text: str) -> bytes:
-    """The 32-byte signing key of a passphrase: sha256(text), as MAVProxy's ``signing setup TEXT``."""
-    return hashlib.sha256(text.encode("utf-8")).digest()
 
 
 class _Sink:
@@ -43,14 +36,17 @@ class Outbox:
     """Encoders, signing clock and send queue of one vehicle (and its canister).
 
     ``enc`` encodes as (``sysid``, ``compid``), ``load_enc`` as (``load_sysid``, ``load_compid``); with
-    a ``signing_key`` (32 bytes) both sign every frame. ``stats`` is the router's counter dict
-    (``tx_frames`` and ``handler_errors`` are counted here)."""
+    a ``signing_key`` (32 bytes) both sign every frame, stamped by the vehicle's one
+    :class:`gcs_bridge.signing.SigningState` (``signing``; made from the key when not given).
+    ``stats`` is the router's counter dict (``tx_frames`` and ``handler_errors`` are counted here)."""
 
     def __init__(self, sysid: int, compid: int, load_sysid: int, load_compid: int,
-                 signing_key: bytes | None = None, frame_sink=None, stats: dict | None = None):
-        self.signing_key = bytes(signing_key) if signing_key is not None else None
-        if self.signing_key is not None and len(self.signing_key) != 32:
-            raise ValueError("signing key must be 32 bytes")
+                 signing_key: bytes | None = None, frame_sink=None, stats: dict | None = None,
+                 signing: SigningState | None = None):
+        if signing is None and signing_key is not None:
+            signing = SigningState(signing_key)
+        self.signing = signing
+        self.signing_key = signing.key if signing is not None else None
         self.frame_sink = frame_sink
         self.stats = stats if stats is not None else {"tx_frames": 0, "handler_errors": 0}
         self._sink = _Sink()
@@ -65,19 +61,15 @@ class Outbox:
         self._statustext_id = 0
         self.wall_time = 0.0
 
-    def _sign_clock(self) -> None:
-        """Signing timestamps follow the wall clock and never go backwards."""
-        if self.signing_key is None:
-            return
-        ts = int((self.wall_time - SIGNING_EPOCH) * 1e5)
-        for e in (self.enc, self.load_enc):
-            if ts > e.signing.timestamp:
-                e.signing.timestamp = ts
+    def _sign_clock(self, enc) -> None:
+        """Signing timestamps follow the wall clock and never go backwards (the shared state's)."""
+        if self.signing is not None:
+            enc.signing.timestamp = self.signing.next_timestamp(self.wall_time)
 
     def send(self, msg, peer=None, enc=None) -> None:
         """Pack ``msg`` with ``enc`` (default: the vehicle's encoder) and queue it for ``peer``."""
         enc = enc or self.enc
-        self._sign_clock()
+        self._sign_clock(enc)
         try:
             enc.send(msg)
         except Exception as e:  # a value that does not fit its field: drop the message, not the link
@@ -85,6 +77,8 @@ class Outbox:
             log.warning("could not encode %s: %s", msg.get_type(), e)
             self._sink.frames.clear()
             return
+        if self.signing is not None:   # pymavlink counted on by one per frame it signed
+            self.signing.timestamp = max(self.signing.timestamp, enc.signing.timestamp)
         for f in self._sink.frames:
             self._out.append((peer, f))
             self.stats["tx_frames"] += 1

@@ -6,6 +6,11 @@
 * PARAM_SET: range checked by ``ParamStore.set``; always answered by PARAM_VALUE carrying the value
   in force (the new one, or the old one with a STATUSTEXT saying why the set was refused).
   Unknown names get only the STATUSTEXT (there is no value to report).
+* Saving: sets are coalesced; the file is written (atomically) at most every :data:`SAVE_PERIOD_S`
+  wall seconds while something changed, and at :meth:`ParamServer.flush` (exit). A flood of sets is
+  one write per period, not one fsync per set. A write that fails is said at once
+  (STATUSTEXT at ERROR, "Parameters not saved: ..."), marks ``health["parameters"]`` (the vehicle's
+  storage health, SYS_STATUS) and is retried every period; a later success clears it and says so.
 
 Values go on the wire "C-cast" as ArduPilot does: a float whose value is the parameter's value;
 ``param_type`` is MAV_PARAM_TYPE_INT32 for integer parameters and REAL32 for the rest.
@@ -19,12 +24,17 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from autopilot.params import ParamError
 from gcs_bridge import convert as C
 
+SAVE_PERIOD_S = 1.0   # wall seconds between two writes of the parameter file
+
 
 class ParamServer:
-    def __init__(self, store, outbox, rate_hz: float = 1000.0, burst: int = 40):
+    def __init__(self, store, outbox, rate_hz: float = 1000.0, burst: int = 40, health: dict | None = None):
         """``outbox``: the shared :class:`gcs_bridge.outbox.Outbox`; ``rate_hz``: PARAM_VALUEs per wall
-        second of a list download, at most ``burst`` per poll."""
+        second of a list download, at most ``burst`` per poll; ``health``: the vehicle's storage
+        faults (what -> reason), where a failed save is recorded."""
         self.store = store
+        self.health = health if health is not None else {}
+        self._last_save_wall: float | None = None
         self.out = outbox
         self.rate_hz = float(rate_hz)
         self.burst = int(burst)
@@ -62,16 +72,31 @@ class ParamServer:
             self.out.statustext(f"Unknown parameter {name}", mav.MAV_SEVERITY_WARNING, peer)
             return
         try:
-            self.store.set(name, float(msg.param_value))
-        except (ParamError, OSError, ValueError, TypeError) as e:
+            self.store.set(name, float(msg.param_value), defer=True)
+        except (ParamError, ValueError, TypeError) as e:
             self.out.statustext(f"Param set refused: {e}", mav.MAV_SEVERITY_WARNING, peer)
             self.out.send(self.value_msg(self.store.index(name)), peer)
             return
         # an accepted change is announced to every GCS (as ArduPilot does)
         self.out.send(self.value_msg(self.store.index(name)), None)
 
+    # -- saving ---------------------------------------------------------------------------------
+    def flush(self) -> None:
+        """Write deferred changes now; a failure is reported (STATUSTEXT at ERROR, health)."""
+        err = self.store.flush()
+        if err:
+            if self.health.get("parameters") != err:
+                self.out.statustext(f"Parameters not saved: {err}", mav.MAV_SEVERITY_ERROR)
+            self.health["parameters"] = err
+        elif "parameters" in self.health and not self.store.dirty:
+            del self.health["parameters"]
+            self.out.statustext("Parameters saved", mav.MAV_SEVERITY_INFO)
+
     # -- pacing ---------------------------------------------------------------------------------
     def poll(self, wall_time: float, sim_time: float) -> None:
+        if self.store.dirty and (self._last_save_wall is None or wall_time - self._last_save_wall >= SAVE_PERIOD_S):
+            self._last_save_wall = wall_time
+            self.flush()
         if self._last_wall is None:
             self._last_wall = wall_time
         dt = max(0.0, wall_time - self._last_wall)

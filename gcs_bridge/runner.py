@@ -50,12 +50,12 @@ class Runner:
     or :meth:`start` / :meth:`stop` for a background thread (tests)."""
 
     def __init__(self, vehicle, core=None, adapter=None, speedup=1.0, outs=None, tcp_port=None,
-                 sysid: int = 1, tlog=None, signing_key=None):
+                 sysid: int = 1, tlog=None, signing_key=None, signing_path=None):
         self.vehicle = vehicle
         self.tlog = tlog
         if core is None:
             core = MavlinkCore(vehicle, sysid=sysid, origin=vehicle.origin, signing_key=signing_key,
-                               frame_sink=tlog)
+                               frame_sink=tlog, signing_path=signing_path, wall_time=time.time())
         self.core = core
         if adapter is None:
             adapter = Adapter(core, outs=DEFAULT_OUTS if outs is None else outs, tcp_port=tcp_port)
@@ -164,6 +164,7 @@ class Runner:
 
     def close(self) -> None:
         self.stop()
+        self.core.close()      # deferred parameter saves, the signing timestamp
         self.adapter.close()
         if self.tlog is not None:
             self.tlog.close()

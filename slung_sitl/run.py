@@ -13,7 +13,7 @@ import signal
 
 from autopilot.sitl import build_vehicle as _build_vehicle
 from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_out
-from gcs_bridge.outbox import signing_key_from_passphrase
+from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
 from gcs_bridge.tlog import TlogWriter
 from slung_sitl.report import write_report
@@ -95,7 +95,9 @@ def run(args) -> int:
     vehicle = build_vehicle(args)
     tlog = TlogWriter(args.tlog) if args.tlog else None
     key = signing_key_from_passphrase(args.signing_passphrase) if args.signing_passphrase else None
-    runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog, signing_key=key)
+    signing_path = f"{args.state_dir}/signing.json" if (key is not None and args.state_dir) else None
+    runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog, signing_key=key,
+                    signing_path=signing_path)
     report_dir = args.report_dir or (f"{args.state_dir}/reports" if args.state_dir else "reports")
     vehicle.flight_end_hooks.append(flight_report_writer(report_dir))
 
