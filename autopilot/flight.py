@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.navigator import TargetShaper
+from mission.bounds import ceiling
 
 RTL_PHASES = ("rtl_climb", "rtl_return", "rtl_loiter")
 TAKEOFF_TARGET_TOL = 0.05     # m, the take-off target has reached its altitude
@@ -87,6 +88,7 @@ class FlightPhases:
         rtl_alt = self.params.si("RTL_ALT")
         z0 = float(self.shaper.pos[2])
         z = max(z0, home[2] + rtl_alt) if rtl_alt > 0 else z0
+        z = min(z, home[2] + ceiling(self.params))     # never above the envelope (mission.bounds)
         self.shaper.set_goal((self.shaper.pos[0], self.shaper.pos[1], z))
         self.flight = Flight("rtl_climb", t, yaw=self._yaw(est))
 

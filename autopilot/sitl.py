@@ -17,7 +17,8 @@ from autopilot.control.sensors import SensorConfig, Sensors
 from autopilot.control.switching import SwitchingController
 from autopilot.harness import Harness
 from autopilot.params import ParamStore
-from mission.fileio import atomic_write_text
+from mission.fileio import atomic_write_text, remove_stale_temporaries
+from mission.status import Result, Severity
 from autopilot.vehicle import Vehicle
 from mission.items import MissionItem
 from physics import Plant
@@ -59,15 +60,29 @@ class VehicleLoop(Harness):
 
 
 class SimVehicle(Vehicle):
-    """A :class:`Vehicle` that persists its mission in the state dir."""
+    """A :class:`Vehicle` that persists its mission in the state dir.
+
+    Memory and disk agree: an accepted mission is written (atomically) *before* it replaces the one
+    in force; if it cannot be written it is refused (MAV_MISSION_ERROR, a STATUSTEXT at ERROR, the
+    storage fault in ``storage_faults``) and the previous mission stays in force."""
 
     mission_path: Path | None = None
 
     def set_mission(self, items):
-        r = super().set_mission(items)
-        if r.ok and self.mission_path is not None:
+        if self.mission_path is None:
+            return super().set_mission(items)
+        r = self.check_mission(items)
+        if not r.ok:
+            return r
+        try:
             atomic_write_text(self.mission_path, json.dumps([asdict(i) for i in items], indent=1) + "\n")
-        return r
+        except OSError as e:
+            why = f"{self.mission_path}: {e.strerror or e}"
+            self.storage_faults["mission"] = why
+            self._say(f"Mission not saved, previous mission kept: {why}", Severity.ERROR)
+            return Result.failed(f"mission could not be saved ({why})")
+        self.storage_faults.pop("mission", None)
+        return super().set_mission(items)
 
 
 def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, home=None, state_dir=None,
@@ -86,6 +101,7 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     rng_plant, rng_sensors = (np.random.default_rng(s) for s in ss.spawn(2))
     plant = Plant(cfg.plant, cfg.environment, rng=rng_plant)
     state_dir = Path(state_dir) if state_dir else None
+    removed = remove_stale_temporaries(state_dir) if state_dir else []
     params = ParamStore(path=(state_dir / "params.json") if state_dir else None)
     for k, v in cfg.params.items():
         params.set(k, v, persist=False)
@@ -122,12 +138,17 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
         v.mission_path = state_dir / "mission.json"
         for w in params.load_warnings:
             v._say(w, 4)
+        if removed:
+            v._say(f"Removed {len(removed)} stale temporary file(s) from {state_dir}", 6)
         if v.mission_path.exists():
             try:
-                items = [MissionItem(**d) for d in json.loads(v.mission_path.read_text())]
-                r = v.set_mission(items)
+                data = json.loads(v.mission_path.read_text(encoding="utf-8"))
+                if not isinstance(data, list) or not all(isinstance(d, dict) for d in data):
+                    raise ValueError("not a list of items")
+                items = [MissionItem(**d) for d in data]
+                r = Vehicle.set_mission(v, items)     # already on disk: do not rewrite it
                 if not r.ok:
                     v._say(f"Stored mission refused: {r.reason}", 4)
-            except (OSError, ValueError, TypeError) as e:
+            except (OSError, ValueError, TypeError, RecursionError) as e:
                 v._say(f"Stored mission unreadable, ignored: {e}", 4)
     return v

@@ -27,10 +27,10 @@ from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
 from autopilot.recorder import FlightRecorder
 from autopilot.summary import flight_summary
-from mission import validate
+from mission import bounds, validate
 from mission.executor import MissionExecutor
 from mission.nav import NavCommand
-from mission.items import Cmd, MissionItem
+from mission.items import NAV_COMMANDS, POSITION_FRAMES, Cmd, MissionItem, command_name
 from mission.status import Event, Result, Severity
 from physics.geo import LocalFrame
 from physics.lift import max_fill_ml
@@ -218,6 +218,7 @@ class Vehicle:
             self.recorder.sample(self)
         if self.armed:
             self.nav.step(est, landed, t, self.home, self._range_down)
+            self._keep_in_envelope()
             if self.mode == Mode.AUTO and self.executor is not None:
                 self._auto_step(est, landed, t)
             # auto-disarm
@@ -229,6 +230,17 @@ class Vehicle:
                 elif self.flight.phase == "idle" and lt > delay > 0 and t - self._armed_at > delay:
                     self._disarm("auto-disarm: no take-off")
         self._tel = None
+
+    def _keep_in_envelope(self) -> None:
+        """A velocity target flies only inside the envelope (mission.bounds): at its edge the target
+        stops there and the vehicle holds (no sequence of accepted commands flies it away)."""
+        if self.shaper.vel_goal is None:
+            return
+        pos = tuple(float(v) for v in self.shaper.pos)
+        if not bounds.target_problem(pos, self.home, self.params):
+            return
+        self.shaper.set_goal(bounds.clip_to_envelope(pos, self.home, self.params))
+        self._say("Velocity target stopped at the flight envelope's limit", Severity.WARNING)
 
     # ------------------------------------------------------------------ navigation phases
     def _begin_takeoff(self, alt: float) -> None:
@@ -441,8 +453,9 @@ class Vehicle:
         if not self.landed or self.flight.phase != "idle":
             return Result.denied("already flying")
         alt = max(float(alt_m), self.params.si("PILOT_TKOFF_ALT"), 0.5)
-        if alt > 500:
-            return Result.denied("take-off altitude out of range")
+        problem = bounds.altitude_problem(alt, self.params)
+        if problem:
+            return Result.denied(f"take-off refused: {problem}")
         self._begin_takeoff(alt)
         self._say(f"Takeoff to {alt:.1f} m")
         return Result.accepted()
@@ -464,6 +477,13 @@ class Vehicle:
         vals = [v for v in (target.pos_enu or ()) + (target.vel_enu or ())]
         if any(not math.isfinite(v) for v in vals):
             return Result.denied("target has NaN or infinite values")
+        problem = ""
+        if target.pos_enu is not None:
+            problem = bounds.target_problem(target.pos_enu, self.home, self.params)
+        elif target.vel_enu is not None:
+            problem = bounds.velocity_problem(target.vel_enu)
+        if problem:
+            return Result.denied(f"target refused: {problem}")
         if target.pos_enu is not None:
             self.shaper.set_goal(target.pos_enu)
         elif target.vel_enu is not None:
@@ -485,16 +505,17 @@ class Vehicle:
         return self.set_position_target(PositionTarget(pos_enu=tuple(pos_enu), yaw=yaw))
 
     def set_speed(self, speed_mps: float) -> Result:
-        if not math.isfinite(speed_mps) or not (0.1 <= speed_mps <= 20.0):
-            return Result.denied("speed out of range 0.1..20 m/s")
+        if not bounds.finite(speed_mps) or not (bounds.SPEED_MIN_MPS <= speed_mps <= bounds.SPEED_MAX_MPS):
+            return Result.denied(f"speed {speed_mps:g} m/s outside {bounds.SPEED_MIN_MPS:g}..{bounds.SPEED_MAX_MPS:g} m/s")
         self.speed_override = float(speed_mps)
         return Result.accepted()
 
     def set_home(self, pos_enu=None) -> Result:
         if pos_enu is None:
             pos_enu = tuple(map(float, self.loop.estimate.pos))
-        if any(not math.isfinite(v) for v in pos_enu):
-            return Result.denied("home has NaN values")
+        problem = bounds.home_problem(tuple(pos_enu))
+        if problem:
+            return Result.denied(f"home refused: {problem}")
         self.home = tuple(map(float, pos_enu))
         self._say("Home set")
         return Result.accepted()
@@ -509,6 +530,13 @@ class Vehicle:
         if not r.ok:
             return r
         for it in items[1:]:
+            if int(it.command) in NAV_COMMANDS and int(it.command) not in (Cmd.NAV_DELAY, Cmd.NAV_RETURN_TO_LAUNCH) \
+                    and int(it.frame) in POSITION_FRAMES and (it.x != 0.0 or it.y != 0.0):
+                e, n, _ = self.origin.to_enu(it.x, it.y, self.origin.alt0)
+                problem = bounds.range_problem(e, n)
+                if problem:
+                    return Result(False, f"item {it.seq} ({command_name(int(it.command))}) x: "
+                                         f"position {problem}", "invalid_param5_x")
             if int(it.command) == Cmd.SAMPLE:
                 e, n, _ = self.origin.to_enu(it.x, it.y, self.origin.alt0)
                 if not self._over_water((e, n)):

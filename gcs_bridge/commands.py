@@ -247,7 +247,7 @@ class CommandService:
             return self.vehicle.set_home(None)
         enu = self._position(cmd, long_frame=mav.MAV_FRAME_GLOBAL)  # spec: altitude AMSL
         if enu is None:
-            return Result.denied("Invalid home position")
+            return Result.denied("DO_SET_HOME: position is not a finite latitude/longitude/altitude")
         return self.vehicle.set_home(enu)
 
     def _change_speed(self, cmd: Command) -> Result:
@@ -258,12 +258,14 @@ class CommandService:
             return self.vehicle.set_speed(float(speed))
         if speed == -2:
             return self.vehicle.set_speed(C.cm_to_m(self.vehicle.params.get("WPNAV_SPEED", 300)))
-        return Result.accepted()
+        if speed == -1:
+            return Result.accepted()   # MAVLink: -1 = no change
+        return Result.denied(f"DO_CHANGE_SPEED: speed {speed:g} m/s must be > 0, -1 (no change) or -2 (default)")
 
     def _reposition(self, cmd: Command) -> Result:
         enu = self._position(cmd, long_frame=mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, allow_current=True)
         if enu is None:
-            return Result.denied("Invalid reposition target")
+            return Result.denied("DO_REPOSITION: target is not a finite latitude/longitude/altitude")
         yaw = None
         if C.finite(cmd.p[3]):
             yaw = C.yaw_ned_to_enu(C.deg_to_rad(cmd.p[3]))
@@ -279,6 +281,8 @@ class CommandService:
         frame = C.INT_FRAME_TO_PLAIN.get(frame, frame)
         if frame not in (mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT):
             return None
+        if any(math.isinf(v) for v in (lat, lon, alt)):
+            return None   # NaN means "current" (MAVLink); infinity means nothing
         have_ll = C.finite(lat, lon)
         if have_ll and not C.valid_lat_lon(lat, lon):
             return None

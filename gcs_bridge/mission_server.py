@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
+from mission.bounds import MISSION_CAPACITY
 from mission.items import (RAW_LATLON_COMMANDS, RAW_LATLON_SCALE, MissionItem, deg_to_raw_latlon,
                            raw_latlon_to_deg)
 
-MAX_ITEMS = 724  # ArduCopter's mission capacity on common boards; beyond it MAV_MISSION_NO_SPACE
+MAX_ITEMS = MISSION_CAPACITY  # the vehicle's (mission.bounds); beyond it MAV_MISSION_NO_SPACE
 
 # Result.code -> MAV_MISSION_RESULT. Besides the generic codes, a vehicle may use the lower-case
 # name of any MAV_MISSION_RESULT (e.g. "invalid_param5_x") as Result.code.
@@ -110,6 +111,16 @@ class MissionServer:
         self.legacy_peers: set = set()
 
     # -- helpers --------------------------------------------------------------------------------
+    def _preempt(self, peer, sysid, compid) -> None:
+        """A new upload (or a clear) replaces one in progress: the GCS of the old one is told
+        (MAV_MISSION_OPERATION_CANCELLED and a STATUSTEXT) unless it is the same GCS starting over."""
+        up = self.upload
+        self.upload = None
+        if up is not None and (up.peer, up.sysid, up.compid) != (peer, sysid, compid):
+            self._ack(up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED)
+            self.out.statustext("Mission upload cancelled: another upload began", mav.MAV_SEVERITY_WARNING,
+                                up.peer)
+
     def _ack(self, peer, sysid, compid, result, mission_type=0):
         self.out.send(self.out.enc.mission_ack_encode(sysid, compid, result, mission_type), peer)
 
@@ -135,7 +146,7 @@ class MissionServer:
             self.out.statustext(f"Mission of {count} items exceeds {MAX_ITEMS}", mav.MAV_SEVERITY_WARNING, peer)
             self._ack(peer, sysid, compid, mav.MAV_MISSION_NO_SPACE, mtype)
             return
-        self.upload = None
+        self._preempt(peer, sysid, compid)
         if count == 0:
             self._finish([], peer, sysid, compid)
             return
@@ -218,7 +229,7 @@ class MissionServer:
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
         if mtype in (mav.MAV_MISSION_TYPE_MISSION, mav.MAV_MISSION_TYPE_ALL):
-            self.upload = None
+            self._preempt(peer, sysid, compid)
             self._finish([], peer, sysid, compid)
         else:  # there is no fence or rally list: clearing it is trivially done
             self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
+from mission import bounds as B
 from mission.params import MISSION_PARAMS
 from mission.status import Result
 from mission.items import (MIN_TRANSIT_ALT_M, NAV_COMMANDS, POSITION_FRAMES, RELATIVE_FRAMES, Cmd,
@@ -86,12 +87,20 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
     def err(it: MissionItem, field: str, reason: str) -> None:
         errs.append(ItemError(it.seq, int(it.command), field, reason))
 
+    if n > B.MISSION_CAPACITY:
+        err(items[0], "mission", f"{n} items (home included) exceed the vehicle's capacity of "
+                                 f"{B.MISSION_CAPACITY}")
+        return errs
     for i, it in enumerate(items):
         if it.seq != i:
             err(it, "seq", f"sequence number {it.seq} at position {i}")
             continue
-        if i == 0:
-            continue  # home: stored, never executed
+        if i == 0:  # home: stored, never executed; but a NaN or absurd home is no home
+            for f, lo, hi in (("x", -90.0, 90.0), ("y", -180.0, 180.0), ("z", -1e5, 1e5)):
+                v = getattr(it, f)
+                if not (_finite(v) and lo <= v <= hi):
+                    err(it, f, f"home {f} = {v!r} is not a finite value in [{lo:g}, {hi:g}]")
+            continue
         if it.mission_type != 0:
             err(it, "mission", f"mission_type {it.mission_type} item in a mission (fence/rally go separately)")
             continue
@@ -130,6 +139,13 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
                              f"(canister hangs 0.35 m below the quad + 1 m clearance)")
             if fence_on and rel is not None and rel > fence_alt:
                 err(it, "z", f"altitude {rel:g} m above home exceeds FENCE_ALT_MAX {fence_alt:g} m")
+            elif rel is not None and B.altitude_problem(rel, None):
+                err(it, "z", B.altitude_problem(rel, None))
+            if home_known and (it.x != 0.0 or it.y != 0.0) and _finite(it.x) and _finite(it.y) \
+                    and _finite(home.x) and _finite(home.y):
+                d = _ground_distance(home.x, home.y, it.x, it.y)
+                if d > B.MAX_RANGE_M:
+                    err(it, "x", f"position {d / 1000:.1f} km from home exceeds {B.MAX_RANGE_M / 1000:g} km")
             if fence_on and home_known and (it.x != 0.0 or it.y != 0.0) and _finite(it.x) and _finite(it.y):
                 d = _ground_distance(home.x, home.y, it.x, it.y)
                 if d > fence_r:
@@ -189,14 +205,17 @@ def validate_items(items: Sequence[MissionItem], params: Mapping[str, float] | N
 def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
                   liftable_ml: float | None = None, battery_voltage: float | None = None):
     """A :class:`autopilot.interface.Result` for ``VehicleAPI.check_mission``: accepted, or refused with
-    the first problem as the reason (code ``"unsupported"`` for an unknown command or frame, else
-    ``"denied"``)."""
+    the first problem as the reason (code ``"unsupported"`` for an unknown command or frame, else the
+    lower-case MAV_MISSION_RESULT name of the field, e.g. ``"invalid_param7"``)."""
     errs = mission_errors(items, params, liftable_ml, battery_voltage)
     if not errs:
         return Result.accepted()
     e = errs[0]
     more = f" (+{len(errs) - 1} more)" if len(errs) > 1 else ""
-    return Result.unsupported(str(e) + more) if e.unsupported else Result.denied(str(e) + more)
+    if e.unsupported:
+        return Result.unsupported(str(e) + more)
+    # the MISSION_ACK names the field: MAV_MISSION_INVALID_PARAM7 for a bad altitude, ...
+    return Result(False, str(e) + more, e.mav_result.lower().removeprefix("mav_mission_"))
 
 
 def _ground_distance(lat1: float, lon1: float, lat2: float, lon2: float) -> float:

@@ -35,7 +35,28 @@ def test_set_checks_range_type_and_finiteness(tmp_path):
     with pytest.raises(ParamError, match="unknown"):
         s.set("NO_SUCH_PARAM", 1)
     assert s["RTL_ALT"] == 1000                      # unchanged after the refusals
-    assert s.set("SYSID_THISMAV", 3.6) == 4          # ints are rounded
+    # issue 10, hole 7: an integer parameter refuses a non-integer (FS_GCS_ENABLE 3.7 was taken as 4)
+    with pytest.raises(ParamError, match="whole number"):
+        s.set("FS_GCS_ENABLE", 3.7)
+    assert s["FS_GCS_ENABLE"] == 1 and s.set("FS_GCS_ENABLE", 4.0) == 4
+
+
+def test_deferred_sets_are_one_write_at_flush_and_a_failed_write_says_why(tmp_path):
+    path = tmp_path / "state" / "params.json"
+    s = ParamStore(path=path)
+    for v in range(100, 200):
+        s.set("WPNAV_SPEED", v, defer=True)
+    assert not path.exists() and s.dirty                 # nothing written yet
+    assert s.flush() is None and json.loads(path.read_text())["WPNAV_SPEED"] == 199 and not s.dirty
+    path.unlink()
+    path.mkdir()                                         # the file cannot be replaced (even by root)
+    s.set("WPNAV_SPEED", 250, defer=True)
+    err = s.flush()
+    assert err and "params.json" in err and s.dirty and s.save_error == err
+    assert s["WPNAV_SPEED"] == 250                       # in force; retried at the next flush
+    assert not [p for p in path.parent.iterdir() if p.name != "params.json"]   # no temporary left
+    path.rmdir()
+    assert s.flush() is None and json.loads(path.read_text())["WPNAV_SPEED"] == 250 and s.save_error is None
 
 
 def test_persisted_atomically_and_reloaded(tmp_path):
