@@ -219,7 +219,7 @@ class ParamStore:
         try:
             atomic_write_text(self.path, json.dumps(changed, indent=1, sort_keys=True) + "\n")
         except OSError as e:
-            self.save_error = f"{self.path}: {e.strerror or e}"
+            self.save_error = f"{self.path.name}: {e.strerror or e}"   # short: it goes into a STATUSTEXT
             raise
         self.dirty = False
         self.save_error = None

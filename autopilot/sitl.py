@@ -77,7 +77,7 @@ class SimVehicle(Vehicle):
         try:
             atomic_write_text(self.mission_path, json.dumps([asdict(i) for i in items], indent=1) + "\n")
         except OSError as e:
-            why = f"{self.mission_path}: {e.strerror or e}"
+            why = f"{self.mission_path.name}: {e.strerror or e}"
             self.storage_faults["mission"] = why
             self._say(f"Mission not saved, previous mission kept: {why}", Severity.ERROR)
             return Result.failed(f"mission could not be saved ({why})")

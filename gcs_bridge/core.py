@@ -53,6 +53,11 @@ from gcs_bridge.streams import TelemetryStreams
 log = logging.getLogger(__name__)
 
 MAX_PEERS = 64
+# per-peer budget of UDP datagrams (wall time): a flood from one peer is dropped unparsed beyond it,
+# so it cannot starve another peer's heartbeats and commands (a GCS sends far less: heartbeats,
+# commands, one request per mission item / FTP chunk)
+PEER_RATE_HZ = 400.0
+PEER_BURST = 400.0
 
 
 class _Peer:
@@ -67,6 +72,20 @@ class _Peer:
         if signing is not None:
             signing.install(self.parser)
         self.last_wall = 0.0
+        self.tokens = PEER_BURST
+        self.refilled: float | None = None
+        self.limited = 0      # datagrams dropped by the rate limit since the last report
+
+    def admit(self, wall_time: float) -> bool:
+        """Take one datagram from this peer's budget (token bucket, PEER_RATE_HZ, PEER_BURST)."""
+        if self.refilled is not None:
+            self.tokens = min(PEER_BURST, self.tokens + max(0.0, wall_time - self.refilled) * PEER_RATE_HZ)
+        self.refilled = wall_time
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        self.limited += 1
+        return False
 
 
 class MavlinkCore:
@@ -91,7 +110,7 @@ class MavlinkCore:
         self.load_sysid = int(load_sysid) if load_sysid is not None else load_sysid_for(self.sysid)
         self.origin = origin
         self.stats = {"rx_frames": 0, "rx_bad": 0, "rx_unknown": 0, "rx_rejected_signature": 0,
-                      "handler_errors": 0, "tx_frames": 0, "parse_errors": 0}
+                      "handler_errors": 0, "tx_frames": 0, "parse_errors": 0, "rx_rate_limited": 0}
         # the signing state starts from the wall clock the adapter passes (restart rule); 0 = unknown
         self.signing = SigningState(signing_key, signing_path, wall_time or 0.0) if signing_key is not None else None
         self.outbox = Outbox(self.sysid, self.compid, self.load_sysid, self.load_compid,
@@ -102,10 +121,15 @@ class MavlinkCore:
         self.wall_time = 0.0
         self.sim_time = 0.0
         self.telemetry = TelemetrySnapshot(vehicle, self.stats)
+        # the vehicle's storage faults (what -> reason): a failed save, reported in SYS_STATUS
+        self.health = getattr(vehicle, "storage_faults", None)
+        if not isinstance(self.health, dict):
+            self.health = {}
         # the microservices
         out = self.outbox
         self.streams = TelemetryStreams(vehicle, out, self.telemetry, origin, self.sysid,
-                                        default_rates_hz=default_rates_hz, load_position_hz=load_position_hz)
+                                        default_rates_hz=default_rates_hz, load_position_hz=load_position_hz,
+                                        health=self.health)
         self.commands = CommandService(vehicle, out, self.telemetry, origin, self.sysid, self.compid,
                                        self.load_sysid, self.load_compid,
                                        send_mission_current=self.streams.send_mission_current,
@@ -114,10 +138,6 @@ class MavlinkCore:
             self.commands.register(command, handler)
         self.targets = PositionTargetService(vehicle, out, self.telemetry, origin)
         self.gcs_link = GcsLinkWatchdog(vehicle, out)
-        # the vehicle's storage faults (what -> reason): a failed save, reported in SYS_STATUS
-        self.health = getattr(vehicle, "storage_faults", None)
-        if not isinstance(self.health, dict):
-            self.health = {}
         self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz, health=self.health)
         self.missions = MissionServer(vehicle, out)
         self.ftp = FtpServer(vehicle.params, out)
@@ -168,7 +188,8 @@ class MavlinkCore:
         self.gcs_link.forget(key)
 
     def receive(self, data: bytes, peer, wall_time: float, sim_time: float, stream: bool = False) -> None:
-        """Feed bytes received from ``peer``. Never raises.
+        """Feed bytes received from ``peer``. Never raises. A UDP peer beyond its datagram budget
+        (:data:`PEER_RATE_HZ`) is dropped unparsed (``stats["rx_rate_limited"]``).
 
         ``stream=False`` (UDP): ``data`` is one datagram, which holds whole frames only, so an
         incomplete frame left from an earlier datagram is discarded first (garbage cannot swallow
@@ -179,6 +200,11 @@ class MavlinkCore:
         try:
             p = self._peer(peer)
             p.last_wall = self.wall_time
+            if not stream and not p.admit(self.wall_time):
+                self.stats["rx_rate_limited"] += 1
+                if p.limited == 1:
+                    log.warning("peer %r exceeds %g datagrams/s: dropping the excess", peer, PEER_RATE_HZ)
+                return
             if not stream and p.parser.buf_len() > 0:
                 p.parser.buf = bytearray()
                 p.parser.buf_index = 0

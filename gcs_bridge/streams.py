@@ -38,10 +38,12 @@ MIN_INTERVAL_S = 0.001     # the fastest interval a SET_MESSAGE_INTERVAL may ask
 
 class TelemetryStreams:
     def __init__(self, vehicle, outbox, telemetry, origin, sysid: int, default_rates_hz: dict | None = None,
-                 load_position_hz: float = 5.0, max_stream_wall_hz: float = 50.0):
+                 load_position_hz: float = 5.0, max_stream_wall_hz: float = 50.0, health: dict | None = None):
         """``telemetry``: the shared :class:`gcs_bridge.snapshot.TelemetrySnapshot`; ``origin``: the
-        geodetic frame of ENU; ``default_rates_hz``: stream name -> Hz (0 off) when nobody asked."""
+        geodetic frame of ENU; ``default_rates_hz``: stream name -> Hz (0 off) when nobody asked;
+        ``health``: the vehicle's storage faults (what -> reason; SYS_STATUS's LOGGING bit)."""
         self.vehicle = vehicle
+        self.health = health if health is not None else {}
         self.out = outbox
         self.telemetry = telemetry
         self.origin = origin
@@ -165,6 +167,9 @@ class TelemetryStreams:
     def send_stream(self, name: str, peer) -> None:
         tel = self.telemetry.get()
         if tel is None:
+            return
+        if name == "SYS_STATUS":   # the storage health is the bridge's to report, not in Telemetry
+            self.out.send(T.sys_status(self.out.enc, tel, storage_ok=not self.health), peer)
             return
         builder, _ = T.BUILDERS[name]
         self.out.send(builder(self.out.enc, tel, self.origin, self.vehicle.params, self.out.wall_time), peer)

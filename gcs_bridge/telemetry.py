@@ -91,8 +91,14 @@ def sensor_bits(tel: Telemetry) -> tuple[int, int, int]:
     return present, enabled, healthy
 
 
-def sys_status(enc, tel: Telemetry):
+def sys_status(enc, tel: Telemetry, storage_ok: bool = True):
+    """SYS_STATUS; ``storage_ok`` False (a parameter or mission save failed) clears the health of
+    MAV_SYS_STATUS_LOGGING, the bit ArduPilot uses for its storage/logging."""
     present, enabled, healthy = sensor_bits(tel)
+    present |= mav.MAV_SYS_STATUS_LOGGING
+    enabled |= mav.MAV_SYS_STATUS_LOGGING
+    if storage_ok:
+        healthy |= mav.MAV_SYS_STATUS_LOGGING
     return enc.sys_status_encode(present, enabled, healthy, 100, C.volts_to_mv(tel.battery_voltage),
                                  C.amps_to_ca(tel.battery_current), C.fraction_to_percent(tel.battery_remaining),
                                  0, 0, 0, 0, 0, 0)

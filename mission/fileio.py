@@ -4,10 +4,13 @@ file (``.NAME.XXXXXXXX.tmp``) behind: :func:`remove_stale_temporaries` clears th
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
 TMP_SUFFIX = ".tmp"
+# what mkstemp(prefix=".NAME.", suffix=".tmp") makes (8 random characters); older versions wrote no suffix
+_TMP_NAME = re.compile(r"^\..+\.[A-Za-z0-9_]{8}(\.tmp)?$")
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
@@ -43,7 +46,7 @@ def remove_stale_temporaries(folder: str | Path) -> list[Path]:
     except OSError:
         return removed
     for p in entries:
-        if p.name.startswith(".") and p.name.endswith(TMP_SUFFIX) and p.is_file():
+        if _TMP_NAME.match(p.name) and p.is_file():
             try:
                 p.unlink()
                 removed.append(p)
