@@ -1,16 +1,20 @@
 """Socket adapter around :class:`gcs_bridge.core.MavlinkCore`: UDP outputs and a TCP server.
 
-* Each ``--out udp:HOST:PORT`` gets its own UDP socket bound to an ephemeral port on the loopback
-  (or on the out's interface when HOST is not loopback); broadcasts go to HOST:PORT, and each GCS
-  is answered on the socket its frames came in on, at the address they came from.
-  Defaults: 127.0.0.1:14550 (MAVProxy, QGroundControl) and 127.0.0.1:14540 (MAVSDK).
+* Each ``--out udp:HOST:PORT`` gets its own UDP socket bound to an ephemeral port on the address of
+  the interface that reaches HOST (the loopback for a loopback HOST; never 0.0.0.0); broadcasts go
+  to HOST:PORT, and each GCS is answered on the socket its frames came in on, at the address they
+  came from. Defaults: 127.0.0.1:14550 (MAVProxy, QGroundControl) and 127.0.0.1:14540 (MAVSDK).
 * ``--tcp PORT``: a TCP server on 127.0.0.1:PORT like ArduPilot SITL's 5760; every client is a peer.
+* **Who is heard**: a datagram is handed to the core only if it comes from the host its output
+  talks to (HOST; any port) or from an address of ``allow`` (``--allow HOST[/PREFIX]``); a TCP client
+  only from the loopback or ``allow``. Everything else is dropped unread (``refused`` counts it).
 
 Non-blocking and select-based; the wall clock is read here (and in the runner), never in the core.
 """
 from __future__ import annotations
 
 import errno
+import ipaddress
 import logging
 import select
 import socket
@@ -36,6 +40,35 @@ def parse_out(spec: str) -> tuple[str, int]:
     return host, int(port)
 
 
+def parse_allow(spec: str):
+    """``HOST`` or ``HOST/PREFIX`` (``--allow``) -> an ip_network; ValueError naming the spec."""
+    try:
+        return ipaddress.ip_network(socket.gethostbyname(spec) if "/" not in spec else spec, strict=False)
+    except (ValueError, OSError) as e:
+        raise ValueError(f"bad --allow {spec!r}: expected an IPv4 address or network ({e})") from None
+
+
+def is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(socket.gethostbyname(host)).is_loopback
+    except (ValueError, OSError):
+        return False
+
+
+def local_address_for(host: str, port: int) -> str:
+    """The address of the interface that routes to ``host`` (what a connected UDP socket picks)."""
+    if is_loopback(host):
+        return "127.0.0.1"
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        probe.connect((host, int(port)))     # no packet is sent: this only asks the routing table
+        return probe.getsockname()[0]
+    except OSError as e:
+        raise ValueError(f"output {host}:{port}: no interface reaches it ({e.strerror or e})") from None
+    finally:
+        probe.close()
+
+
 def instance_ports(outs, tcp_port, instance: int):
     """ArduPilot's ``-I N``: every port + 10*N."""
     off = 10 * int(instance)
@@ -43,15 +76,31 @@ def instance_ports(outs, tcp_port, instance: int):
 
 
 class _UdpOut:
-    def __init__(self, index: int, target: tuple[str, int]):
+    def __init__(self, index: int, target: tuple[str, int], allow=()):
         self.index = index
-        self.target = target
+        self.target = (target[0], int(target[1]))
+        try:
+            resolved = socket.gethostbyname(target[0])
+        except OSError as e:
+            raise ValueError(f"output {target[0]}:{target[1]}: unknown host ({e.strerror or e})") from None
+        self.bind_host = local_address_for(resolved, target[1])
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        host = target[0]
-        bind_host = "127.0.0.1" if host in ("127.0.0.1", "localhost") or host.startswith("127.") else "0.0.0.0"
-        self.sock.bind((bind_host, 0))
+        self.sock.bind((self.bind_host, 0))
         self.sock.setblocking(False)
         self.learned: list[tuple[str, int]] = []
+        self.allow = tuple(allow)
+        self._peer_host = ipaddress.ip_address(resolved)
+        self._loopback = self._peer_host.is_loopback
+
+    def hears(self, addr) -> bool:
+        """A datagram from ``addr`` is taken: the host this output talks to, or an allowed address."""
+        try:
+            a = ipaddress.ip_address(addr[0])
+        except ValueError:
+            return False
+        if a == self._peer_host or (self._loopback and a.is_loopback):
+            return True
+        return any(a in net for net in self.allow)
 
     def learn(self, addr) -> None:
         if addr != self.target and addr not in self.learned:
@@ -76,23 +125,47 @@ class _TcpClient:
 
 class Adapter:
     def __init__(self, core, outs=DEFAULT_OUTS, tcp_port: int | None = None, tcp_host: str = "127.0.0.1",
-                 clock=time.time):
+                 clock=time.time, allow=()):
+        """``allow``: ip_networks (see :func:`parse_allow`) heard besides each output's own host.
+        A TCP port in use, or an output no interface reaches, is a ValueError naming it."""
         self.core = core
         self.clock = clock
-        self.outs = [_UdpOut(i, (h, int(p))) for i, (h, p) in enumerate(outs)]
+        self.allow = tuple(allow)
+        self.refused = 0
+        self.outs = []
+        try:
+            self.outs = [_UdpOut(i, (h, int(p)), self.allow) for i, (h, p) in enumerate(outs)]
+        except OSError as e:
+            self.close()
+            raise ValueError(f"cannot open the UDP outputs: {e.strerror or e}") from None
+        except ValueError:
+            self.close()
+            raise
         self.tcp_server: socket.socket | None = None
         self.tcp_clients: dict[int, _TcpClient] = {}
         self._next_cid = 0
         if tcp_port:
             srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            srv.bind((tcp_host, int(tcp_port)))
-            srv.listen(8)
+            try:
+                srv.bind((tcp_host, int(tcp_port)))
+                srv.listen(8)
+            except OSError as e:
+                srv.close()
+                self.close()
+                raise ValueError(f"--tcp {tcp_port}: cannot listen on {tcp_host}:{tcp_port} "
+                                 f"({e.strerror or e})") from None
             srv.setblocking(False)
             self.tcp_server = srv
         self.rx_datagrams = 0
 
     # ------------------------------------------------------------------------- info
+    def exposure(self) -> list[str]:
+        """The non-loopback addresses this vehicle can be reached from (its outputs' hosts and the
+        allowed networks); empty when only the loopback hears it."""
+        hosts = [str(o._peer_host) for o in self.outs if not o._loopback]
+        return hosts + [str(n) for n in self.allow if not n.is_loopback]
+
     @property
     def local_ports(self) -> list[int]:
         return [o.sock.getsockname()[1] for o in self.outs]
@@ -182,6 +255,11 @@ class Adapter:
                 break
             except OSError:
                 break  # e.g. ECONNREFUSED reported by the kernel: ignore
+            if not o.hears(addr):
+                self.refused += 1
+                if self.refused == 1:
+                    log.warning("datagrams from %s:%d ignored: not a host this vehicle talks to (--allow)", *addr[:2])
+                continue
             o.learn(addr)
             self.rx_datagrams += 1
             self.core.receive(data, ("udp", o.index, addr), self.clock(), sim_time)
@@ -192,6 +270,14 @@ class Adapter:
         try:
             sock, addr = self.tcp_server.accept()
         except OSError:
+            return
+        try:
+            a = ipaddress.ip_address(addr[0])
+        except ValueError:
+            a = None
+        if a is None or not (a.is_loopback or any(a in net for net in self.allow)):
+            self.refused += 1
+            sock.close()
             return
         sock.setblocking(False)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)

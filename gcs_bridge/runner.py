@@ -50,7 +50,7 @@ class Runner:
     or :meth:`start` / :meth:`stop` for a background thread (tests)."""
 
     def __init__(self, vehicle, core=None, adapter=None, speedup=1.0, outs=None, tcp_port=None,
-                 sysid: int = 1, tlog=None, signing_key=None, signing_path=None):
+                 sysid: int = 1, tlog=None, signing_key=None, signing_path=None, allow=()):
         self.vehicle = vehicle
         self.tlog = tlog
         if core is None:
@@ -58,7 +58,7 @@ class Runner:
                                frame_sink=tlog, signing_path=signing_path, wall_time=time.time())
         self.core = core
         if adapter is None:
-            adapter = Adapter(core, outs=DEFAULT_OUTS if outs is None else outs, tcp_port=tcp_port)
+            adapter = Adapter(core, outs=DEFAULT_OUTS if outs is None else outs, tcp_port=tcp_port, allow=allow)
         self.adapter = adapter
         self.speedup = parse_speedup(speedup)
         # SIM_SPEEDUP mirrors the pace and a PARAM_SET of it changes the pace live (0 = max)

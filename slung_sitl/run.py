@@ -10,9 +10,10 @@ from __future__ import annotations
 import logging
 import math
 import signal
+import sys
 
 from autopilot.sitl import build_vehicle as _build_vehicle
-from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_out
+from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_allow, parse_out
 from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
 from gcs_bridge.tlog import TlogWriter
@@ -35,6 +36,9 @@ def configure(p) -> None:
     p.add_argument("--state-dir", metavar="DIR", default=None, help="where parameters (and state) persist")
     p.add_argument("--signing-passphrase", metavar="TEXT", default=None,
                    help="enable MAVLink 2 signing with key sha256(TEXT) (as MAVProxy 'signing setup TEXT')")
+    p.add_argument("--allow", action="append", metavar="HOST[/PREFIX]", default=[],
+                   help="also accept MAVLink from this address or network (repeatable; by default only the "
+                        "hosts of the --out outputs and, for TCP, the loopback are heard)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S wall seconds")
     p.add_argument("--report-dir", metavar="DIR", default=None,
                    help="where each flight's report goes (JSON, Markdown, PNG; default STATE_DIR/reports "
@@ -87,17 +91,31 @@ def run(args) -> int:
         outs = [parse_out(o) for o in args.out] if args.out else list(DEFAULT_OUTS)
         speedup = parse_speedup(args.speedup)
         parse_home(args.home)
+        allow = [parse_allow(a) for a in args.allow]
     except ValueError as e:
         print(f"slung-sitl run: {e}")
         return 2
     outs, tcp = instance_ports(outs, args.tcp, args.instance)
     sysid = args.instance + 1
-    vehicle = build_vehicle(args)
-    tlog = TlogWriter(args.tlog) if args.tlog else None
+    vehicle = build_vehicle(args)   # a bad --config is a ConfigError: one line, exit 2 (slung_sitl.cli)
     key = signing_key_from_passphrase(args.signing_passphrase) if args.signing_passphrase else None
     signing_path = f"{args.state_dir}/signing.json" if (key is not None and args.state_dir) else None
-    runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog, signing_key=key,
-                    signing_path=signing_path)
+    tlog = None
+    try:
+        tlog = TlogWriter(args.tlog) if args.tlog else None
+        runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog,
+                        signing_key=key, signing_path=signing_path, allow=allow)
+    except (ValueError, OSError) as e:   # a busy --tcp port, an output no interface reaches, a bad --tlog
+        if tlog is not None:
+            tlog.close()
+        print(f"slung-sitl run: {getattr(e, 'strerror', None) or e}", file=sys.stderr)
+        return 2
+    exposed = runner.adapter.exposure()
+    if exposed and key is None:
+        print(f"slung-sitl: WARNING: reachable from other hosts ({', '.join(exposed)}) WITHOUT SIGNING: "
+              f"anyone there can arm the vehicle and change its parameters; use --signing-passphrase",
+              flush=True)
+        log.warning("reachable from %s without signing", ", ".join(exposed))
     report_dir = args.report_dir or (f"{args.state_dir}/reports" if args.state_dir else "reports")
     vehicle.flight_end_hooks.append(flight_report_writer(report_dir))
 
