@@ -55,8 +55,8 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
     if path is not None:
         src = str(path)
         user = read_yaml_file(path)
-        if user is None:
-            user = {}
+        if user is None:   # an empty file is a mistake (a wrong file, a truncated copy), not "defaults"
+            raise ConfigError(f"{src}: the file is empty (give at least one section, or leave out --config)")
         if not isinstance(user, dict):
             raise ConfigError(f"{src}: top level must be a mapping")
         for k in user:

@@ -30,7 +30,7 @@ from mission.items import (
     deg_to_raw_latlon,
     raw_latlon_to_deg,
 )
-from physics.schema import ConfigError
+from physics.schema import MAX_DEPTH, ConfigError, check_nesting, read_text_file
 
 WPL_HEADER = "QGC WPL 110"
 
@@ -86,6 +86,9 @@ def read_wpl(text: str, source: str = "<wpl>") -> list[MissionItem]:
     lines = text.splitlines()
     if not lines or lines[0].strip() != WPL_HEADER:
         first = lines[0].strip() if lines else ""
+        if first.startswith("QGC WPL"):
+            raise MissionFormatError(f"{source}: line 1: WPL version {first[7:].strip()[:10]!r} is not supported "
+                                     f"(only {WPL_HEADER!r})")
         raise MissionFormatError(f"{source}: line 1: expected {WPL_HEADER!r}, found {first[:40]!r}")
     items: list[MissionItem] = []
     for n, line in enumerate(lines[1:], start=2):
@@ -100,6 +103,9 @@ def read_wpl(text: str, source: str = "<wpl>") -> list[MissionItem]:
             auto = int(float(a[11]))
         except ValueError as e:
             raise MissionFormatError(f"{source}: line {n}: {e}") from None
+        bad = next((k for k, v in enumerate(p) if not math.isfinite(v)), None)
+        if bad is not None:
+            raise MissionFormatError(f"{source}: line {n}: column {bad + 5} = {a[4 + bad]!r} is not a finite number")
         if seq == 0 and cmd == 0:
             cmd = int(Cmd.NAV_WAYPOINT)  # Mission Planner writes home as command 0
         x, y = raw_latlon_to_deg(cmd, p[4], p[5])
@@ -108,6 +114,8 @@ def read_wpl(text: str, source: str = "<wpl>") -> list[MissionItem]:
     for i, it in enumerate(items):
         if it.seq != i:
             raise MissionFormatError(f"{source}: row {i + 1} has seq {it.seq}, expected {i}")
+    if not items:
+        raise MissionFormatError(f"{source}: no items, not even home (row 0)")
     return items
 
 
@@ -175,20 +183,35 @@ def _f(v, where: str) -> float:
     return float(v)
 
 
+PLAN_VERSION = 1          # the .plan file's "version" QGroundControl writes and reads
+PLAN_MISSION_VERSION = 2  # its "mission": {"version": 2}
+
+
 def read_plan(text: str, source: str = "<plan>") -> MissionFile:
+    check_nesting(text, source)
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as e:
         raise MissionFormatError(f"{source}: line {e.lineno} column {e.colno}: invalid JSON ({e.msg})") from None
+    except RecursionError:
+        raise MissionFormatError(f"{source}: nested deeper than {MAX_DEPTH} levels") from None
+    except MissionFormatError as e:   # NaN / Infinity
+        raise MissionFormatError(f"{source}: {e}") from None
     if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
         raise MissionFormatError(f"{source}: not a QGroundControl plan (fileType must be 'Plan')")
+    if doc.get("version", PLAN_VERSION) != PLAN_VERSION:
+        raise MissionFormatError(f"{source}: version {doc.get('version')!r} is not supported "
+                                 f"(QGroundControl .plan version {PLAN_VERSION})")
     m = doc.get("mission")
     if not isinstance(m, dict):
         raise MissionFormatError(f"{source}: mission: missing")
+    if m.get("version", PLAN_MISSION_VERSION) != PLAN_MISSION_VERSION:
+        raise MissionFormatError(f"{source}: mission.version {m.get('version')!r} is not supported "
+                                 f"(version {PLAN_MISSION_VERSION})")
     hp = m.get("plannedHomePosition")
     if not (isinstance(hp, list) and len(hp) == 3):
         raise MissionFormatError(f"{source}: mission.plannedHomePosition: expected [lat, lon, alt]")
-    hp = [_f(v, f"{source}: mission.plannedHomePosition") for v in hp]
+    hp = [_finite(v, f"{source}: mission.plannedHomePosition[{k}]") for k, v in enumerate(hp)]
     items = [MissionItem(0, int(Cmd.NAV_WAYPOINT), int(Frame.GLOBAL), x=hp[0], y=hp[1], z=hp[2])]
     raw = m.get("items", [])
     if not isinstance(raw, list):
@@ -212,28 +235,69 @@ def read_plan(text: str, source: str = "<plan>") -> MissionFile:
         items.append(MissionItem(len(items), cmd, frame, p[0], p[1], p[2], p[3], x, y, p[6],
                                  autocontinue=bool(d.get("autoContinue", True))))
     gf = doc.get("geoFence") or {}
+    if not isinstance(gf, dict):
+        raise MissionFormatError(f"{source}: geoFence: expected an object")
     circles, polys = [], []
-    for k, c in enumerate(gf.get("circles", []) or []):
+    for k, c in enumerate(_list(gf.get("circles"), f"{source}: geoFence.circles")):
+        where = f"{source}: geoFence.circles[{k}]"
+        if not isinstance(c, dict) or not isinstance(c.get("circle", {}), dict):
+            raise MissionFormatError(f"{where}: expected {{\"circle\": {{\"center\": [lat, lon], \"radius\": m}}}}")
         if not c.get("inclusion", True):
-            raise MissionFormatError(f"{source}: geoFence.circles[{k}]: exclusion zones are not supported")
+            raise MissionFormatError(f"{where}: exclusion zones are not supported")
         cc = c.get("circle", {})
-        la, lo = cc.get("center", [None, None])
-        circles.append((_f(la, "geoFence"), _f(lo, "geoFence"), _f(cc.get("radius"), "geoFence")))
-    for k, pg in enumerate(gf.get("polygons", []) or []):
+        center = cc.get("center")
+        if not (isinstance(center, list) and len(center) == 2):
+            raise MissionFormatError(f"{where}.circle.center: expected [lat, lon], got {center!r}")
+        la, lo, r = _finite(center[0], f"{where}.circle.center[0]"), _finite(center[1], f"{where}.circle.center[1]"), \
+            _finite(cc.get("radius"), f"{where}.circle.radius")
+        if not (-90 <= la <= 90 and -180 <= lo <= 180) or r <= 0:
+            raise MissionFormatError(f"{where}: center ({la:g}, {lo:g}) or radius {r:g} m out of range")
+        circles.append((la, lo, r))
+    for k, pg in enumerate(_list(gf.get("polygons"), f"{source}: geoFence.polygons")):
+        where = f"{source}: geoFence.polygons[{k}]"
+        if not isinstance(pg, dict):
+            raise MissionFormatError(f"{where}: expected an object")
         if not pg.get("inclusion", True):
-            raise MissionFormatError(f"{source}: geoFence.polygons[{k}]: exclusion zones are not supported")
-        polys.append(tuple((_f(a, "geoFence"), _f(b, "geoFence")) for a, b in pg.get("polygon", [])))
+            raise MissionFormatError(f"{where}: exclusion zones are not supported")
+        pts = []
+        for j, v in enumerate(_list(pg.get("polygon"), f"{where}.polygon")):
+            if not (isinstance(v, list) and len(v) == 2):
+                raise MissionFormatError(f"{where}.polygon[{j}]: expected [lat, lon], got {v!r}")
+            pts.append((_finite(v[0], f"{where}.polygon[{j}][0]"), _finite(v[1], f"{where}.polygon[{j}][1]")))
+        polys.append(tuple(pts))
     alt = gf.get("slungSitlAltMax")
-    fence = Fence(None if alt is None else _f(alt, "geoFence.slungSitlAltMax"), tuple(circles), tuple(polys))
+    fence = Fence(None if alt is None else _finite(alt, "geoFence.slungSitlAltMax"), tuple(circles), tuple(polys))
     cs, hs = m.get("cruiseSpeed"), m.get("hoverSpeed")
-    return MissionFile(items, fence, None if cs is None else float(cs), None if hs is None else float(hs))
+    return MissionFile(items, fence, None if cs is None else _finite(cs, f"{source}: mission.cruiseSpeed"),
+                       None if hs is None else _finite(hs, f"{source}: mission.hoverSpeed"))
+
+
+def _no_constant(name: str):
+    """json.loads accepts NaN/Infinity, which are not JSON (QGroundControl writes null)."""
+    raise MissionFormatError(f"{name} is not a JSON value (use null for an unused parameter)")
+
+
+def _list(v, where: str) -> list:
+    if v is None:
+        return []
+    if not isinstance(v, list):
+        raise MissionFormatError(f"{where}: expected a list, got {type(v).__name__}")
+    return v
+
+
+def _finite(v, where: str) -> float:
+    """A finite number, or :class:`MissionFormatError` naming ``where``."""
+    x = _f(v, where)
+    if not math.isfinite(x):
+        raise MissionFormatError(f"{where}: {v!r} is not a finite number")
+    return x
 
 
 # -- files ---------------------------------------------------------------------------------------
 def sniff(text: str) -> str:
     """"wpl" | "plan" | "yaml" from the content."""
     head = text.lstrip()
-    if head.startswith(WPL_HEADER):
+    if head.startswith("QGC WPL"):   # any version: read_wpl names the unsupported ones
         return "wpl"
     if head.startswith("{"):
         return "plan"
@@ -244,9 +308,9 @@ def read_mission_file(path: str | Path) -> MissionFile:
     """Read a ``.waypoints`` or ``.plan`` file (by content). Raises :class:`MissionFormatError`."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise MissionFormatError(f"{path}: cannot read ({e})") from None
+        text = read_text_file(path)
+    except ConfigError as e:
+        raise MissionFormatError(str(e)) from None
     kind = sniff(text)
     if kind == "wpl":
         return MissionFile(read_wpl(text, str(path)))

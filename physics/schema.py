@@ -7,7 +7,11 @@ parameter table (``mission.params.ParamDef`` is a Field) all check their values 
 :meth:`Field.check`, so a refusal always reads the same way: where, the value, the range, the units.
 
 :func:`read_yaml_file` / :func:`parse_yaml` read YAML with errors that name the file and the line,
-never a traceback. :func:`to_si` converts a value in a Field's units (cm, cm/s, cdeg, ms, deg, %) to SI.
+never a traceback, within limits: at most :data:`MAX_YAML_BYTES` and :data:`MAX_DEPTH` levels of
+nesting (a hostile file is refused at once instead of parsed for minutes or recursing until Python
+gives up). :func:`read_text_file` is the one way a user's text file is read (size limit, UTF-8 with
+or without BOM, no binary). :func:`to_si` converts a value in a Field's units (cm, cm/s, cdeg, ms,
+deg, %) to SI.
 """
 from __future__ import annotations
 
@@ -19,6 +23,11 @@ from typing import Any
 import yaml
 
 FIELD_TYPES = ("float", "int")
+MAX_YAML_BYTES = 64 * 1024      # configs and sampling plans are a few KB; YAML parsing is slow
+MAX_TEXT_BYTES = 4 * 1024 * 1024  # mission files (.waypoints, .plan): 724 items are ~300 KB
+MAX_DEPTH = 32                  # nesting of lists/mappings ([ and {) in any file we read
+# libyaml's parser when present (several times faster; same YAML 1.1 resolver as SafeLoader)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 class ConfigError(ValueError):
@@ -101,22 +110,67 @@ def to_si(value: float, units: str) -> float:
     return v * factor if factor != 1.0 else v
 
 
+def nesting_depth(text: str) -> int:
+    """The deepest nesting of ``[``/``{`` in ``text`` (brackets inside quotes count too: an upper
+    bound, which is what a limit needs)."""
+    depth = top = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            if depth > top:
+                top = depth
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+    return top
+
+
+def check_nesting(text: str, source: str) -> None:
+    """:class:`ConfigError` if ``text`` nests deeper than :data:`MAX_DEPTH`."""
+    if "[" in text or "{" in text:
+        d = nesting_depth(text)
+        if d > MAX_DEPTH:
+            raise ConfigError(f"{source}: nested {d} levels deep (limit {MAX_DEPTH})")
+
+
 def parse_yaml(text: str, source: str = "<yaml>") -> Any:
-    """YAML text -> Python data; bad syntax is a :class:`ConfigError` naming ``source`` and the line."""
+    """YAML text -> Python data; bad syntax, a file over :data:`MAX_YAML_BYTES` or nested deeper
+    than :data:`MAX_DEPTH` is a :class:`ConfigError` naming ``source`` (and the line)."""
+    n = len(text.encode("utf-8", "surrogatepass"))
+    if n > MAX_YAML_BYTES:
+        raise ConfigError(f"{source}: {n} bytes is too large for a YAML file (limit {MAX_YAML_BYTES // 1024} KiB)")
+    check_nesting(text, source)
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_LOADER)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
         raise ConfigError(f"{source}: not valid YAML{where}: {problem}") from None
+    except RecursionError:   # deep block nesting (indentation) passes the bracket count
+        raise ConfigError(f"{source}: nested too deeply") from None
+
+
+def read_text_file(path: str | Path, limit: int = MAX_TEXT_BYTES) -> str:
+    """A user's text file (UTF-8, a BOM allowed), or a :class:`ConfigError` naming it and why:
+    missing or unreadable, larger than ``limit`` bytes, binary (NUL bytes) or not UTF-8."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > limit:
+            raise ConfigError(f"{path}: {size} bytes is too large (limit {limit // 1024} KiB)")
+        data = path.read_bytes()
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read ({e.strerror or e})") from None
+    if b"\x00" in data:
+        hint = " (UTF-16? save it as UTF-8)" if data[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
+        raise ConfigError(f"{path}: not a text file (NUL bytes){hint}")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})") from None
 
 
 def read_yaml_file(path: str | Path) -> Any:
-    """Read and parse a YAML file; an unreadable file is a :class:`ConfigError` naming it."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read ({getattr(e, 'strerror', None) or e})") from None
-    return parse_yaml(text, str(path))
+    """Read and parse a YAML file; an unreadable, oversized, binary or bad file is a
+    :class:`ConfigError` naming it."""
+    return parse_yaml(read_text_file(path, MAX_YAML_BYTES), str(path))

@@ -12,7 +12,7 @@ from mission.builtin import builtin_mission_yaml
 from mission.formats import Fence, read_mission_file, sniff, write_mission_file
 from mission.items import Cmd, command_name
 from mission.plan import check_items_over_water, parse_plan
-from physics.schema import ConfigError, parse_yaml, read_yaml_file
+from physics.schema import ConfigError, parse_yaml, read_text_file, read_yaml_file
 from physics.site import Site
 
 
@@ -61,11 +61,7 @@ def run(args) -> int:
         return 2
     try:
         site = load_site(args.site) if args.site else None
-        try:
-            with open(args.file, encoding="utf-8") as f:
-                text = f.read()
-        except (OSError, UnicodeDecodeError) as e:
-            raise ConfigError(f"{args.file}: cannot read ({e.strerror if isinstance(e, OSError) else e})") from None
+        text = read_text_file(args.file)
         kind = sniff(text)
         warnings: list[str] = []
         fence, speed = Fence(), 3.0

@@ -86,8 +86,10 @@ def test_plan_nan_is_null():
 
 
 def test_broken_files_clear_errors(tmp_path):
-    with pytest.raises(MissionFormatError, match="line 1: expected 'QGC WPL 110'"):
+    with pytest.raises(MissionFormatError, match="line 1: WPL version '100' is not supported"):
         read_wpl("QGC WPL 100\n")
+    with pytest.raises(MissionFormatError, match="line 1: expected 'QGC WPL 110'"):
+        read_wpl("WPL 110\n")
     with pytest.raises(MissionFormatError, match="line 3: 11 columns"):
         read_wpl("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\t3\t1\n1\t0\t3\t16\t0\t0\t0\t0\t1\t2\t3\n")
     with pytest.raises(MissionFormatError, match="invalid JSON"):
