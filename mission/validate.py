@@ -65,6 +65,10 @@ def _finite(v: float) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v)
 
 
+def _lat_lon(lat: float, lon: float) -> bool:
+    return _finite(lat) and _finite(lon) and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0
+
+
 def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
                    liftable_ml: float | None = None, battery_voltage: float | None = None) -> list[ItemError]:
     """All problems of ``items`` (empty list = acceptable).
@@ -141,12 +145,12 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
                 err(it, "z", f"altitude {rel:g} m above home exceeds FENCE_ALT_MAX {fence_alt:g} m")
             elif rel is not None and B.altitude_problem(rel, None):
                 err(it, "z", B.altitude_problem(rel, None))
-            if home_known and (it.x != 0.0 or it.y != 0.0) and _finite(it.x) and _finite(it.y) \
-                    and _finite(home.x) and _finite(home.y):
+            if home_known and (it.x != 0.0 or it.y != 0.0) and _lat_lon(it.x, it.y) and _lat_lon(home.x, home.y):
                 d = _ground_distance(home.x, home.y, it.x, it.y)
                 if d > B.MAX_RANGE_M:
                     err(it, "x", f"position {d / 1000:.1f} km from home exceeds {B.MAX_RANGE_M / 1000:g} km")
-            if fence_on and home_known and (it.x != 0.0 or it.y != 0.0) and _finite(it.x) and _finite(it.y):
+            if fence_on and home_known and (it.x != 0.0 or it.y != 0.0) and _lat_lon(it.x, it.y) \
+                    and _lat_lon(home.x, home.y):
                 d = _ground_distance(home.x, home.y, it.x, it.y)
                 if d > fence_r:
                     err(it, "x", f"position {d:.0f} m from home is outside FENCE_RADIUS {fence_r:g} m")
