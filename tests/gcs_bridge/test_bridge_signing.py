@@ -17,7 +17,7 @@ from autopilot.modes import Mode
 from gcs_bridge.core import MavlinkCore
 from gcs_bridge.signing import (NEW_STREAM_WINDOW, RESTART_LEAP, SIGNING_EPOCH, SigningState,
                                 signing_key_from_passphrase, wall_to_timestamp)
-from slung_sitl.demo import free_udp_port
+from slung_sitl.testing import free_port
 
 KEY = signing_key_from_passphrase("hardening")
 WALL = 1.75e9
@@ -167,7 +167,7 @@ def test_unreadable_timestamp_file_starts_from_the_clock_and_says_so(tmp_path):
 
 def test_signed_link_over_udp_refuses_a_replay_from_another_socket(live):
     """The same, for real: pymavlink sockets, the frame re-sent from a second source port."""
-    port = free_udp_port()
+    port = free_port()
     r = live(outs=[("127.0.0.1", port)], signing_key=KEY)
     gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     gcs.bind(("127.0.0.1", port))

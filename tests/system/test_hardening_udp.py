@@ -14,8 +14,7 @@ import sys
 import textwrap
 import time
 
-from slung_sitl.demo import free_udp_port, start_vehicle, stop_vehicle
-from slung_sitl.groundclient import GroundClient, mavlink
+from slung_sitl.testing import SitlVehicle, mavlink
 
 FLOOD = textwrap.dedent("""
     import socket, sys, time
@@ -48,10 +47,9 @@ def _hover(client):
 
 
 def test_a_param_set_flood_from_a_second_peer_trips_no_failsafe_and_the_last_value_persists(tmp_path):
-    port = free_udp_port()
     state = tmp_path / "state"
-    proc = start_vehicle(port, speedup=1, state_dir=state, log_path=tmp_path / "vehicle.log")
-    client = GroundClient(f"udpin:127.0.0.1:{port}")
+    vehicle = SitlVehicle(state, speedup=1, wait_armable=False).start()
+    client = vehicle.client()
     flood = None
     try:
         _hover(client)
@@ -74,19 +72,17 @@ def test_a_param_set_flood_from_a_second_peer_trips_no_failsafe_and_the_last_val
     finally:
         if flood is not None and flood.poll() is None:
             flood.kill()
-        client.close()
-        stop_vehicle(proc)                                     # SIGTERM: the saves are flushed
+        vehicle.stop()                                         # SIGTERM: the saves are flushed
     assert json.loads((state / "params.json").read_text())["WPNAV_SPEED"] == 777.0
     assert not [p.name for p in state.iterdir() if p.name.endswith(".tmp")]
 
 
 def test_a_param_set_that_cannot_be_saved_says_so_and_marks_storage_unhealthy(tmp_path):
-    port = free_udp_port()
     state = tmp_path / "state"
     state.mkdir()
     (state / "params.json").mkdir()            # cannot be replaced by a file, even by root
-    proc = start_vehicle(port, speedup=1, state_dir=state, log_path=tmp_path / "vehicle.log")
-    client = GroundClient(f"udpin:127.0.0.1:{port}")
+    vehicle = SitlVehicle(state, speedup=1, wait_armable=False).start()
+    client = vehicle.client()
     try:
         client.wait_heartbeat(20)
         client.start_heartbeat()
@@ -97,5 +93,4 @@ def test_a_param_set_that_cannot_be_saved_says_so_and_marks_storage_unhealthy(tm
         ss = client.recv({"SYS_STATUS"}, 5.0)
         assert ss.onboard_control_sensors_present & bit and not ss.onboard_control_sensors_health & bit
     finally:
-        client.close()
-        stop_vehicle(proc)
+        vehicle.stop()
