@@ -19,7 +19,7 @@ from autopilot.harness import Harness
 from autopilot.params import ParamStore
 from mission.fileio import atomic_write_text
 from autopilot.vehicle import Vehicle
-from mission.items import MissionItem
+from mission.items import MissionItem, upgrade_legacy_samples
 from physics import Plant
 
 
@@ -125,6 +125,9 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
         if v.mission_path.exists():
             try:
                 items = [MissionItem(**d) for d in json.loads(v.mission_path.read_text())]
+                items, notes = upgrade_legacy_samples(items)   # stored by a version before 0.2
+                for note in notes:
+                    v._say(f"Stored mission: {note}", 5)
                 r = v.set_mission(items)
                 if not r.ok:
                     v._say(f"Stored mission refused: {r.reason}", 4)

@@ -30,7 +30,7 @@ from autopilot.summary import flight_summary
 from mission import validate
 from mission.executor import MissionExecutor
 from mission.nav import NavCommand
-from mission.items import Cmd, MissionItem
+from mission.items import Cmd, MissionItem, command_name, sample_anchor
 from mission.status import Event, Result, Severity
 from physics.geo import LocalFrame
 from physics.lift import max_fill_ml
@@ -507,12 +507,15 @@ class Vehicle:
         r = validate.check_mission(list(items), self.params, self._max_fill(v), v)
         if not r.ok:
             return r
+        items = list(items)
         for it in items[1:]:
-            if int(it.command) == Cmd.SAMPLE:
-                e, n, _ = self.origin.to_enu(it.x, it.y, self.origin.alt0)
+            at = sample_anchor(items, it.seq) if int(it.command) == Cmd.SAMPLE else None
+            if at is not None:
+                e, n, _ = self.origin.to_enu(at.x, at.y, self.origin.alt0)
                 if not self._over_water((e, n)):
-                    return Result.denied(f"item {it.seq} (SAMPLE): sample point {e:.1f} m E, {n:.1f} m N "
-                                         f"of the origin is not over water")
+                    return Result(False, f"item {at.seq} ({command_name(at.command)}) x: the SAMPLE "
+                                  f"at item {it.seq} dips here, {e:.1f} m E, {n:.1f} m N of the origin, "
+                                  f"which is not over water", "invalid_param5_x")
         return Result.accepted()
 
     def set_mission(self, items: Sequence[MissionItem]) -> Result:

@@ -19,8 +19,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
-from mission.items import (RAW_LATLON_COMMANDS, RAW_LATLON_SCALE, MissionItem, deg_to_raw_latlon,
-                           raw_latlon_to_deg)
+from mission.items import MissionItem, command_name
 
 MAX_ITEMS = 724  # ArduCopter's mission capacity on common boards; beyond it MAV_MISSION_NO_SPACE
 
@@ -33,8 +32,8 @@ _GENERIC = {
     "temporarily_rejected": mav.MAV_MISSION_DENIED,
 }
 
-# commands whose x/y/z are a position (checked here before the vehicle sees them)
-_POSITION_COMMANDS = frozenset({16, 17, 18, 19, 21, 22, 31010, 192})
+# commands whose x/y/z are a position (checked here, item by item, before the vehicle sees the list)
+_POSITION_COMMANDS = frozenset({16, 17, 18, 19, 21, 22, 31, 82, 192})
 
 
 def mission_result_for(code: str) -> int:
@@ -47,20 +46,10 @@ def mission_result_for(code: str) -> int:
 
 
 def item_from_msg(msg, is_int: bool) -> MissionItem:
+    """MISSION_ITEM_INT (x/y degE7 in global frames, 1e4 m in local ones, raw in MAV_FRAME_MISSION) or
+    MISSION_ITEM (floats as they are) -> a :class:`MissionItem` (degrees, metres)."""
     frame = int(msg.frame)
-    if int(msg.command) in RAW_LATLON_COMMANDS:
-        # MAV_CMD_USER_1 (SAMPLE) has no location in MAVLink's definitions: GCSs send params 5/6 raw,
-        # and we define them as lat/lon x 1e7 (docs/missions.md). A MISSION_ITEM_INT whose raw x/y
-        # look like whole degrees was truncated by the sender (degrees in a raw field): refused.
-        if is_int:
-            xi, yi = int(msg.x), int(msg.y)
-            if (xi, yi) != (0, 0) and abs(xi) <= 90 and abs(yi) <= 180:
-                x = y = float("nan")
-            else:
-                x, y = xi / RAW_LATLON_SCALE, yi / RAW_LATLON_SCALE
-        else:
-            x, y = raw_latlon_to_deg(int(msg.command), float(msg.x), float(msg.y))
-    elif is_int:
+    if is_int:
         x, y = C.mission_int_xy_to_float(frame, int(msg.x), int(msg.y))
     else:
         x, y = float(msg.x), float(msg.y)
@@ -72,18 +61,21 @@ def item_from_msg(msg, is_int: bool) -> MissionItem:
                        mission_type=int(getattr(msg, "mission_type", 0)))
 
 
-def check_item(item: MissionItem) -> int:
-    """Bridge-side sanity of one item; MAV_MISSION_ACCEPTED or the error to NACK with."""
+def check_item(item: MissionItem) -> tuple[int, str]:
+    """Bridge-side sanity of one item: ``(MAV_MISSION_ACCEPTED, "")`` or the MAV_MISSION_RESULT to NACK
+    with and the reason, naming the item, the field, the value and why. Item 0 (home) is stored, never
+    flown: an unknown home altitude (NaN, as a PX4 plan's ``null``) is accepted."""
+    where = f"item {item.seq} ({command_name(item.command)})"
+    if item.frame not in C.GLOBAL_FRAMES | C.LOCAL_FRAMES | {mav.MAV_FRAME_MISSION}:
+        return mav.MAV_MISSION_UNSUPPORTED_FRAME, f"{where} frame: {item.frame} is not a MAV_FRAME this vehicle knows"
     if item.command in _POSITION_COMMANDS and item.frame in C.GLOBAL_FRAMES:
         if not (C.finite(item.x) and -90.0 <= item.x <= 90.0):
-            return mav.MAV_MISSION_INVALID_PARAM5_X
+            return mav.MAV_MISSION_INVALID_PARAM5_X, f"{where} x: latitude {item.x:g} is outside [-90, 90]"
         if not (C.finite(item.y) and -180.0 <= item.y <= 180.0):
-            return mav.MAV_MISSION_INVALID_PARAM6_Y
-        if not C.finite(item.z):
-            return mav.MAV_MISSION_INVALID_PARAM7
-    if item.frame not in C.GLOBAL_FRAMES | C.LOCAL_FRAMES | {2}:
-        return mav.MAV_MISSION_UNSUPPORTED_FRAME
-    return mav.MAV_MISSION_ACCEPTED
+            return mav.MAV_MISSION_INVALID_PARAM6_Y, f"{where} y: longitude {item.y:g} is outside [-180, 180]"
+        if not C.finite(item.z) and item.seq != 0:
+            return mav.MAV_MISSION_INVALID_PARAM7, f"{where} z: altitude {item.z:g} is not a number"
+    return mav.MAV_MISSION_ACCEPTED, ""
 
 
 @dataclass
@@ -161,13 +153,14 @@ class MissionServer:
             return  # seq < expected: duplicate of one we have
         try:
             item = item_from_msg(msg, is_int)
-        except (TypeError, ValueError, OverflowError):
+        except (TypeError, ValueError, OverflowError) as e:
+            self.out.statustext(f"Mission refused: item {seq}: unreadable ({e})", mav.MAV_SEVERITY_WARNING, peer)
             self._ack(peer, up.sysid, up.compid, mav.MAV_MISSION_ERROR)
             self.upload = None
             return
-        err = check_item(item)
+        err, why = check_item(item)
         if err != mav.MAV_MISSION_ACCEPTED:
-            self.out.statustext(f"Mission item {seq} refused", mav.MAV_SEVERITY_WARNING, peer)
+            self.out.statustext(f"Mission refused: {why}", mav.MAV_SEVERITY_WARNING, peer)
             self._ack(peer, up.sysid, up.compid, err)
             self.upload = None
             return
@@ -261,6 +254,5 @@ class MissionServer:
             x, y = C.mission_float_xy_to_int(int(it.frame), it.x, it.y)
             m = enc.mission_item_int_encode(x=x, y=y, **common)
         else:
-            x, y = deg_to_raw_latlon(int(it.command), float(it.x), float(it.y))
-            m = enc.mission_item_encode(x=x, y=y, **common)
+            m = enc.mission_item_encode(x=float(it.x), y=float(it.y), **common)
         self.out.send(m, peer)

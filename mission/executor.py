@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from mission.items import NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name
+from mission.items import NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name, sample_anchor
 from mission.nav import NavCommand, NavState, Vec3
 from mission.sample import ALT_TOL_M, SAMPLE_PHASES, SampleContext, SampleResult, SampleRun
 from mission.status import Event, Result, Severity
@@ -100,6 +100,30 @@ class MissionExecutor:
     def has_samples(self) -> bool:
         """The mission has a SAMPLE item (a sampling mission: SAMPLE_FS_GCS applies)."""
         return any(int(it.command) == Cmd.SAMPLE for it in self.items[1:])
+
+    def start_seq(self, first: int | None = None) -> int:
+        """The item :meth:`start` would run first (``first`` > 0: that one)."""
+        if first:
+            return int(first)
+        if self.state == "complete" or int(self.params["MIS_RESTART"]) == 1:
+            return 1
+        return self.current_seq
+
+    def starts_with_takeoff(self, first: int | None = None) -> bool:
+        """ArduCopter's rule (AP_Mission::starts_with_takeoff_cmd) for entering AUTO on the ground: the
+        first navigation item from where the mission starts is a NAV_TAKEOFF (DO items and NAV_DELAY
+        before it skipped; at most 16 items looked at)."""
+        k = self.start_seq(first)
+        for _ in range(16):
+            if not (1 <= k < len(self.items)):
+                return False
+            cmd = int(self.items[k].command)
+            if cmd == Cmd.NAV_TAKEOFF:
+                return True
+            if cmd in NAV_COMMANDS and cmd != Cmd.NAV_DELAY:
+                return False
+            k += 1
+        return False
 
     def drain_events(self) -> list[Event]:
         out, self._events = self._events, []
@@ -364,15 +388,19 @@ class MissionExecutor:
 
     # -- SAMPLE ------------------------------------------------------------------------------------
     def _begin_sample(self, s: NavState, it: MissionItem) -> SampleRun:
-        """The item's params 1-4 (> 0) override SAMPLE_VOLUME, _DEPTH, _TIME_MAX and _RADIUS."""
+        """The item's params 1-4 (> 0) override SAMPLE_VOLUME, _DEPTH, _TIME_MAX and _RADIUS; the sample
+        point and transit altitude are its anchor's (the waypoint before it, :func:`sample_anchor`;
+        validated at upload: without one the dip is where the vehicle is, at its altitude)."""
         p = self.params
-        z = self._item_z(it, s)
+        at = sample_anchor(self.items, self._run.seq)
+        xy = self._item_xy(at, s) if at is not None else (float(s.pos_enu[0]), float(s.pos_enu[1]))
+        z = self._item_z(at, s) if at is not None else float(s.pos_enu[2])
         run = SampleRun(self._run.seq, self._sample_ctx,
                         volume=it.param1 if it.param1 > 0 else p.si("SAMPLE_VOLUME"),
                         depth=it.param2 if it.param2 > 0 else p.si("SAMPLE_DEPTH"),
                         time_max=it.param3 if it.param3 > 0 else p.si("SAMPLE_TIME_MAX"),
                         radius=it.param4 if it.param4 > 0 else p.si("SAMPLE_RADIUS"),
-                        target=(*self._item_xy(it, s), z))
+                        target=(*xy, z))
         run.begin(s)
         return run
 

@@ -9,7 +9,13 @@ exact decimal is written, so that a round trip is lossless.
 
 *.plan* is QGroundControl's JSON (``fileType: Plan``): home in ``mission.plannedHomePosition``, the
 other items as ``SimpleItem`` s with 7 params (NaN as ``null``), an optional inclusion geofence
-(circles and polygons) in ``geoFence``.
+(circles and polygons) in ``geoFence``. A home altitude of ``null`` (PX4 plans) reads as NaN: item 0 is
+never flown, so an unknown home altitude is no error.
+
+In both, every item's params 5/6 are latitude/longitude in degrees (x/y) and param 7 the altitude, as
+QGC, MAVSDK and MAVProxy read them; the location-less items (DO_*, RETURN_TO_LAUNCH, SAMPLE) have 0 there.
+A file in the pre-0.2 SAMPLE encoding (the sample point in the SAMPLE row's x/y, x 1e7) is converted on
+reading (:func:`mission.items.upgrade_legacy_samples`, noted in :attr:`MissionFile.notes`).
 """
 from __future__ import annotations
 
@@ -22,13 +28,13 @@ from typing import Sequence
 
 from mission.fileio import atomic_write_text
 from mission.items import (
-    NAV_COMMANDS,
+    LOCATION_COMMANDS,
     RELATIVE_FRAMES,
     Cmd,
     Frame,
     MissionItem,
-    deg_to_raw_latlon,
-    raw_latlon_to_deg,
+    legacy_sample_point,
+    upgrade_legacy_samples,
 )
 from physics.schema import ConfigError
 
@@ -58,6 +64,7 @@ class MissionFile:
     fence: Fence = field(default_factory=Fence)
     cruise_speed: float | None = None
     hover_speed: float | None = None
+    notes: list[str] = field(default_factory=list)   # what was converted on reading (old SAMPLE encoding)
 
 
 # -- WPL ---------------------------------------------------------------------------------------------
@@ -74,7 +81,7 @@ def _fmt(v: float) -> str:
 def write_wpl(items: Sequence[MissionItem]) -> str:
     lines = [WPL_HEADER]
     for it in items:
-        x, y = deg_to_raw_latlon(it.command, it.x, it.y)
+        x, y = it.x, it.y
         lines.append("\t".join([
             "%u" % it.seq, "%u" % int(bool(it.current)), "%u" % int(it.frame), "%u" % int(it.command),
             _fmt(it.param1), _fmt(it.param2), _fmt(it.param3), _fmt(it.param4),
@@ -83,6 +90,17 @@ def write_wpl(items: Sequence[MissionItem]) -> str:
 
 
 def read_wpl(text: str, source: str = "<wpl>") -> list[MissionItem]:
+    """The items of a WPL 110 text (a file in the old SAMPLE encoding is converted, see
+    :func:`mission.items.upgrade_legacy_samples`)."""
+    return _read_wpl(text, source)[0]
+
+
+def _legacy_xy(cmd: int, x: float, y: float) -> tuple[float, float]:
+    """x/y of a file row as degrees: a SAMPLE row's are the old encoding's lat/lon x 1e7."""
+    return legacy_sample_point(x, y) if cmd == Cmd.SAMPLE else (x, y)
+
+
+def _read_wpl(text: str, source: str) -> tuple[list[MissionItem], list[str]]:
     lines = text.splitlines()
     if not lines or lines[0].strip() != WPL_HEADER:
         first = lines[0].strip() if lines else ""
@@ -102,13 +120,13 @@ def read_wpl(text: str, source: str = "<wpl>") -> list[MissionItem]:
             raise MissionFormatError(f"{source}: line {n}: {e}") from None
         if seq == 0 and cmd == 0:
             cmd = int(Cmd.NAV_WAYPOINT)  # Mission Planner writes home as command 0
-        x, y = raw_latlon_to_deg(cmd, p[4], p[5])
+        x, y = _legacy_xy(cmd, p[4], p[5])
         items.append(MissionItem(seq, cmd, frame, p[0], p[1], p[2], p[3], x, y, p[6],
                                  autocontinue=bool(auto), current=bool(cur)))
     for i, it in enumerate(items):
         if it.seq != i:
             raise MissionFormatError(f"{source}: row {i + 1} has seq {it.seq}, expected {i}")
-    return items
+    return upgrade_legacy_samples(items)
 
 
 # -- .plan -------------------------------------------------------------------------------------------
@@ -129,11 +147,10 @@ def write_plan(items: Sequence[MissionItem], fence: Fence | None = None, cruise_
             "command": int(it.command),
             "doJumpId": it.seq,
             "frame": int(it.frame),
-            "params": [_num_or_null(v) for v in (it.param1, it.param2, it.param3, it.param4,
-                                                  *deg_to_raw_latlon(it.command, it.x, it.y), it.z)],
+            "params": [_num_or_null(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)],
             "type": "SimpleItem",
         }
-        if int(it.command) in NAV_COMMANDS and int(it.command) != Cmd.NAV_RETURN_TO_LAUNCH:
+        if int(it.command) in LOCATION_COMMANDS:   # as QGC: the altitude keys for items with a coordinate
             d["AMSLAltAboveTerrain"] = None
             d["Altitude"] = _num_or_null(it.z)
             d["AltitudeMode"] = 1 if int(it.frame) in RELATIVE_FRAMES else 2
@@ -155,7 +172,7 @@ def write_plan(items: Sequence[MissionItem], fence: Fence | None = None, cruise_
             "globalPlanAltitudeMode": 1,
             "hoverSpeed": hover_speed,
             "items": out_items,
-            "plannedHomePosition": [home.x, home.y, home.z],
+            "plannedHomePosition": [_num_or_null(v) for v in (home.x, home.y, home.z)],
             "vehicleType": 2,           # MAV_TYPE_QUADROTOR
             "version": 2,
         },
@@ -208,7 +225,7 @@ def read_plan(text: str, source: str = "<plan>") -> MissionFile:
         except (KeyError, TypeError, ValueError):
             raise MissionFormatError(f"{where}: command and frame must be integers") from None
         p = [_f(v, f"{where}.params[{k}]") for k, v in enumerate(params)]
-        x, y = raw_latlon_to_deg(cmd, p[4], p[5])
+        x, y = _legacy_xy(cmd, p[4], p[5])
         items.append(MissionItem(len(items), cmd, frame, p[0], p[1], p[2], p[3], x, y, p[6],
                                  autocontinue=bool(d.get("autoContinue", True))))
     gf = doc.get("geoFence") or {}
@@ -226,7 +243,9 @@ def read_plan(text: str, source: str = "<plan>") -> MissionFile:
     alt = gf.get("slungSitlAltMax")
     fence = Fence(None if alt is None else _f(alt, "geoFence.slungSitlAltMax"), tuple(circles), tuple(polys))
     cs, hs = m.get("cruiseSpeed"), m.get("hoverSpeed")
-    return MissionFile(items, fence, None if cs is None else float(cs), None if hs is None else float(hs))
+    items, notes = upgrade_legacy_samples(items)
+    return MissionFile(items, fence, None if cs is None else float(cs), None if hs is None else float(hs),
+                       notes)
 
 
 # -- files ---------------------------------------------------------------------------------------
@@ -249,7 +268,8 @@ def read_mission_file(path: str | Path) -> MissionFile:
         raise MissionFormatError(f"{path}: cannot read ({e})") from None
     kind = sniff(text)
     if kind == "wpl":
-        return MissionFile(read_wpl(text, str(path)))
+        items, notes = _read_wpl(text, str(path))
+        return MissionFile(items, notes=notes)
     if kind == "plan":
         return read_plan(text, str(path))
     raise MissionFormatError(f"{path}: neither a QGC WPL 110 file nor a .plan")

@@ -104,22 +104,78 @@ def command_name(command: int) -> str:
         return _OTHER_CMD_NAMES.get(int(command), f"MAV_CMD {int(command)}")
 
 
-# MAV_CMD_USER_1 has no location in MAVLink's command definitions, so ground stations (MAVProxy,
-# QGC, pymavlink's mavwp) pass its params 5/6 through *raw*: int() of them in MISSION_ITEM_INT.
-# A SAMPLE item therefore carries its sample point in files and on the wire as latitude/longitude
-# x 1e7 (like an int frame's degE7), while MissionItem.x/y hold degrees as for every other item.
-RAW_LATLON_COMMANDS = frozenset({int(Cmd.SAMPLE)})
-RAW_LATLON_SCALE = 1e7
+# -- the SAMPLE item's encoding -------------------------------------------------------------------
+# MAV_CMD_USER_1 has no location in MAVLink's command definitions, and every ground station encodes a
+# location-less item's params 5/6 its own way (QGC and MAVSDK scale them x 1e7 unless the frame is
+# MAV_FRAME_MISSION; MAVProxy/pymavlink send int() of them for a command without a location). So a SAMPLE
+# carries no position at all: it is a MISSION-frame item with x = y = z = 0 and dips at the location of
+# the navigation item before it (its *anchor*, a NAV_WAYPOINT the plan puts at the sample point at the
+# transit altitude), which every client encodes the same way and every map shows.
+
+#: Commands that carry a position the vehicle flies to (x = lat, y = lon, z = alt; 0,0 = here).
+LOCATION_COMMANDS: frozenset[int] = frozenset({
+    Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_UNLIM, Cmd.NAV_LOITER_TIME, Cmd.NAV_LAND, Cmd.NAV_TAKEOFF,
+})
+#: Items that may anchor a SAMPLE: it dips at their position (lat/lon given, not 0,0) and altitude.
+SAMPLE_ANCHORS: frozenset[int] = frozenset({Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM})
+#: The frames a SAMPLE item may be sent in (it has no position; MISSION is what the plan writes).
+SAMPLE_FRAMES: frozenset[int] = frozenset({Frame.MISSION}) | POSITION_FRAMES
+#: How the pre-0.2 encoding carried the sample point in the SAMPLE item's x/y: lat/lon x 1e7.
+LEGACY_LATLON_SCALE = 1e7
+CONVERT_HINT = "convert the file with `slung-sitl plan OLD -o NEW.plan` (or NEW.waypoints)"
 
 
-def raw_latlon_to_deg(command: int, x: float, y: float) -> tuple[float, float]:
-    """File/wire x, y of an item -> degrees (SAMPLE: lat/lon x 1e7; degrees accepted when small)."""
-    if int(command) in RAW_LATLON_COMMANDS and (abs(x) > 1000.0 or abs(y) > 1000.0):
-        return x / RAW_LATLON_SCALE, y / RAW_LATLON_SCALE
+def sample_anchor(items: "list[MissionItem]", index: int) -> "MissionItem | None":
+    """The item a SAMPLE at ``items[index]`` dips at: the nearest navigation item before it (in list
+    order) whose command is in :data:`SAMPLE_ANCHORS`, if that item has a position (lat/lon not 0,0).
+    DO items and other SAMPLEs may stand between (several samples at one point); any other navigation
+    item in between means there is none."""
+    for k in range(index - 1, 0, -1):
+        it = items[k]
+        if int(it.command) == Cmd.SAMPLE:
+            continue
+        if int(it.command) in SAMPLE_ANCHORS:
+            return it if (it.x != 0.0 or it.y != 0.0) else None
+        if int(it.command) in NAV_COMMANDS:
+            return None
+    return None
+
+
+def is_legacy_sample(it: MissionItem) -> bool:
+    """A SAMPLE item in the pre-0.2 encoding: its own sample point in x/y."""
+    return int(it.command) == Cmd.SAMPLE and (it.x != 0.0 or it.y != 0.0)
+
+
+def legacy_sample_point(x: float, y: float) -> tuple[float, float]:
+    """The pre-0.2 SAMPLE x/y (lat/lon x 1e7 in files and MISSION_ITEM_INT; plain degrees when small)
+    as degrees."""
+    if abs(x) > 1000.0 or abs(y) > 1000.0:
+        return x / LEGACY_LATLON_SCALE, y / LEGACY_LATLON_SCALE
     return x, y
 
 
-def deg_to_raw_latlon(command: int, x: float, y: float) -> tuple[float, float]:
-    if int(command) in RAW_LATLON_COMMANDS:
-        return float(round(x * RAW_LATLON_SCALE)), float(round(y * RAW_LATLON_SCALE))
-    return x, y
+def upgrade_legacy_samples(items: "list[MissionItem]") -> "tuple[list[MissionItem], list[str]]":
+    """Items in the pre-0.2 encoding (a SAMPLE with its point in x/y, degrees here) -> the present one:
+    each such SAMPLE becomes a NAV_WAYPOINT at the point at its transit altitude (its z and frame)
+    followed by a location-less SAMPLE with the same params 1-4; DO_JUMP targets are renumbered.
+    Returns the items and one note per converted SAMPLE (none: the items are returned unchanged)."""
+    if not any(is_legacy_sample(it) for it in items):
+        return list(items), []
+    new_seq: dict[int, int] = {}
+    out: list[MissionItem] = []
+    notes: list[str] = []
+    for it in items:
+        if is_legacy_sample(it):
+            out.append(MissionItem(len(out), int(Cmd.NAV_WAYPOINT), int(it.frame), x=it.x, y=it.y, z=it.z,
+                                   autocontinue=it.autocontinue, mission_type=it.mission_type))
+            new_seq[it.seq] = len(out) - 1        # a jump to the old SAMPLE flies to its point first
+            notes.append(f"item {it.seq} (SAMPLE): the old encoding (sample point in params 5/6) converted "
+                         f"to a NAV_WAYPOINT at {it.x:.7f}, {it.y:.7f}, {it.z:g} m (item {len(out) - 1}) "
+                         f"and a SAMPLE without a position (item {len(out)})")
+            out.append(replace(it, seq=len(out), frame=int(Frame.MISSION), x=0.0, y=0.0, z=0.0))
+        else:
+            new_seq[it.seq] = len(out)
+            out.append(it.with_seq(len(out)))
+    out = [replace(it, param1=float(new_seq.get(int(it.param1), it.param1)))
+           if int(it.command) == Cmd.DO_JUMP and float(it.param1).is_integer() else it for it in out]
+    return out, notes

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from mission.formats import Fence
-from mission.items import LOAD_CENTRE_M, MIN_TRANSIT_ALT_M, Cmd, Frame, MissionItem
+from mission.items import LOAD_CENTRE_M, MIN_TRANSIT_ALT_M, Cmd, Frame, MissionItem, sample_anchor
 from mission.params import MISSION_PARAMS
 from mission.validate import validate_items
 from physics.environment import WaterBody
@@ -291,8 +291,9 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
     add(Cmd.NAV_TAKEOFF, Frame.GLOBAL_RELATIVE_ALT, x=hlat, y=hlon, z=takeoff)
     add(Cmd.DO_CHANGE_SPEED, Frame.MISSION, param1=1.0, param2=speed, param3=-1.0)
     for lat, lon, vol, depth, tmax, rad in sample_items:
-        add(Cmd.SAMPLE, Frame.GLOBAL_RELATIVE_ALT, param1=vol, param2=depth, param3=tmax, param4=rad,
-            x=lat, y=lon, z=transit)
+        # the sample point as a waypoint (every GCS shows it on its map), then the dip there
+        add(Cmd.NAV_WAYPOINT, Frame.GLOBAL_RELATIVE_ALT, x=lat, y=lon, z=transit)
+        add(Cmd.SAMPLE, Frame.MISSION, param1=vol, param2=depth, param3=tmax, param4=rad)
     if ret == "rtl":
         add(Cmd.NAV_RETURN_TO_LAUNCH, Frame.MISSION)
     else:
@@ -337,7 +338,10 @@ def check_items_over_water(items: Sequence[MissionItem], *, site=None, max_fill_
     for it in items[1:]:
         if int(it.command) != Cmd.SAMPLE:
             continue
-        e, n, _ = frame.to_enu(it.x, it.y, frame.alt0)
+        at = sample_anchor(list(items), it.seq)
+        if at is None:
+            continue  # validate_items has said so
+        e, n, _ = frame.to_enu(at.x, at.y, frame.alt0)
         if not any(w.contains(e, n) for w in waters):
             errs.append(f"item {it.seq} (SAMPLE): sample point ({e:.1f} m east, {n:.1f} m north of the site's "
                         f"home) is not over water")

@@ -16,8 +16,8 @@ from typing import Mapping, Sequence
 
 from mission.params import MISSION_PARAMS
 from mission.status import Result
-from mission.items import (MIN_TRANSIT_ALT_M, NAV_COMMANDS, POSITION_FRAMES, RELATIVE_FRAMES, Cmd,
-                           MissionItem, command_name)
+from mission.items import (CONVERT_HINT, LOCATION_COMMANDS, MIN_TRANSIT_ALT_M, NAV_COMMANDS, POSITION_FRAMES,
+                           RELATIVE_FRAMES, SAMPLE_FRAMES, Cmd, MissionItem, command_name, sample_anchor)
 
 SUPPORTED_COMMANDS: frozenset[int] = frozenset(int(c) for c in Cmd)
 
@@ -103,8 +103,7 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
             v = getattr(it, f)
             if isinstance(v, float) and math.isinf(v):
                 err(it, f, "is infinite")
-        is_nav = cmd in NAV_COMMANDS and cmd not in (Cmd.NAV_DELAY, Cmd.NAV_RETURN_TO_LAUNCH)
-        if is_nav:
+        if cmd in LOCATION_COMMANDS:
             if int(it.frame) not in POSITION_FRAMES:
                 err(it, "frame", f"frame {int(it.frame)} is not supported (use 3 GLOBAL_RELATIVE_ALT or 0 GLOBAL)")
                 continue
@@ -125,9 +124,6 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
             if cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM) and rel is not None \
                     and rel < 0.0:
                 err(it, "z", f"altitude {rel:g} m is below home")
-            if cmd == Cmd.SAMPLE and rel is not None and rel < MIN_TRANSIT_ALT_M:
-                err(it, "z", f"transit altitude {rel:g} m is below {MIN_TRANSIT_ALT_M:g} m "
-                             f"(canister hangs 0.35 m below the quad + 1 m clearance)")
             if fence_on and rel is not None and rel > fence_alt:
                 err(it, "z", f"altitude {rel:g} m above home exceeds FENCE_ALT_MAX {fence_alt:g} m")
             if fence_on and home_known and (it.x != 0.0 or it.y != 0.0) and _finite(it.x) and _finite(it.y):
@@ -169,6 +165,7 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
                 if int(tgt) < i and not any(int(b.command) in NAV_COMMANDS for b in body):
                     err(it, "param1", f"loop {int(tgt)}..{i} contains no navigation item")
         elif cmd == Cmd.SAMPLE:
+            _sample_errors(items, it, home, home_known, err)
             for field, (pname, lo, hi, units) in bounds.items():
                 v = getattr(it, field)
                 if not _finite(v) or (v != 0.0 and not (lo <= v <= hi)):
@@ -180,6 +177,32 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
     return errs
 
 
+def _sample_errors(items, it: MissionItem, home, home_known: bool, err) -> None:
+    """A SAMPLE has no position of its own: x = y = 0, and a NAV_WAYPOINT (or LOITER) with a position
+    before it at a transit altitude the hanging canister clears the water from."""
+    if int(it.frame) not in SAMPLE_FRAMES:
+        err(it, "frame", f"frame {int(it.frame)} is not supported (a SAMPLE has no position: use 2 MISSION)")
+        return
+    for f in ("x", "y"):
+        v = getattr(it, f)
+        if v != 0.0:
+            err(it, f, f"{v:g}: a SAMPLE has no position of its own (params 5/6 must be 0); it dips at the "
+                       f"NAV_WAYPOINT before it. A file that keeps the sample point here (the old encoding): "
+                       f"{CONVERT_HINT}")
+            return
+    at = sample_anchor(list(items), it.seq)
+    if at is None:
+        err(it, "mission", "no NAV_WAYPOINT with a position before it: a SAMPLE dips at the position of the "
+                           "waypoint (or LOITER) just before it")
+        return
+    rel = at.z if int(at.frame) in RELATIVE_FRAMES else (at.z - home.z if home_known else None)
+    if rel is not None and _finite(rel) and rel < MIN_TRANSIT_ALT_M:
+        errs_item = MissionItem(at.seq, int(at.command), at.frame)
+        err(errs_item, "z", f"altitude {rel:g} m above home is below the {MIN_TRANSIT_ALT_M:g} m transit altitude "
+                            f"the SAMPLE at item {it.seq} needs (the canister hangs 0.35 m below the quad + 1 m "
+                            f"clearance)")
+
+
 def validate_items(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
                    liftable_ml: float | None = None, battery_voltage: float | None = None) -> list[str]:
     """The problems of :func:`mission_errors` as messages ("item 3 (DO_SET_SERVO) command: ...")."""
@@ -188,15 +211,15 @@ def validate_items(items: Sequence[MissionItem], params: Mapping[str, float] | N
 
 def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
                   liftable_ml: float | None = None, battery_voltage: float | None = None):
-    """A :class:`autopilot.interface.Result` for ``VehicleAPI.check_mission``: accepted, or refused with
-    the first problem as the reason (code ``"unsupported"`` for an unknown command or frame, else
-    ``"denied"``)."""
+    """A :class:`mission.status.Result` for ``VehicleAPI.check_mission``: accepted, or refused with the
+    first problem as the reason and its MAV_MISSION_RESULT as the code (lower case without the
+    ``MAV_MISSION_`` prefix: ``"invalid_param5_x"``, ``"unsupported_frame"``, ``"unsupported"`` ...)."""
     errs = mission_errors(items, params, liftable_ml, battery_voltage)
     if not errs:
         return Result.accepted()
     e = errs[0]
     more = f" (+{len(errs) - 1} more)" if len(errs) > 1 else ""
-    return Result.unsupported(str(e) + more) if e.unsupported else Result.denied(str(e) + more)
+    return Result(False, str(e) + more, e.mav_result[len("MAV_MISSION_"):].lower())
 
 
 def _ground_distance(lat1: float, lon1: float, lat2: float, lon2: float) -> float:

@@ -10,7 +10,7 @@ import sys
 
 from mission.builtin import builtin_mission_yaml
 from mission.formats import Fence, read_mission_file, sniff, write_mission_file
-from mission.items import Cmd, command_name
+from mission.items import Cmd, command_name, sample_anchor
 from mission.plan import check_items_over_water, parse_plan
 from physics.schema import ConfigError, parse_yaml, read_yaml_file
 from physics.site import Site
@@ -36,13 +36,15 @@ def load_site(path):
 
 def describe(items) -> list[str]:
     out = []
+    items = list(items)
     for it in items:
         if it.seq == 0:
             out.append(f"  0 HOME            {it.x:.7f} {it.y:.7f} {it.z:g} m AMSL")
             continue
         s = f"  {it.seq} {command_name(it.command):15s}"
         if it.command == Cmd.SAMPLE:
-            s += (f" {it.x:.7f} {it.y:.7f} transit {it.z:g} m: {it.param1:g} mL at {it.param2:g} m, "
+            at = sample_anchor(items, it.seq)
+            s += (f" at item {at.seq if at is not None else '?'}'s point: {it.param1:g} mL at {it.param2:g} m, "
                   f"<= {it.param3:g} s, radius {it.param4:g} m")
         elif it.command == Cmd.DO_CHANGE_SPEED:
             s += f" {it.param2:g} m/s"
@@ -79,6 +81,8 @@ def run(args) -> int:
         else:
             mf = read_mission_file(args.file)
             items, fence = mf.items, mf.fence
+            warnings = list(mf.notes) + ([f"{args.file} is in the old SAMPLE encoding: write it out with -o "
+                                          f"to upload it"] if mf.notes else [])
             speed = mf.cruise_speed or 3.0
             errors = check_items_over_water(items, site=site, battery_v=args.battery_v or 11.5)
     except ConfigError as e:

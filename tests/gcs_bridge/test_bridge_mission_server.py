@@ -141,38 +141,50 @@ def test_set_current_and_progress_events(gcs, vehicle):
     assert st.severity == 5
 
 
-def _sample_items(vehicle, x, y):
-    items = _items(None, vehicle, 2)
-    items.append(dict(seq=2, frame=mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=int(Cmd.SAMPLE), current=0,
-                      autocontinue=1, param1=250, param2=0.05, param3=120, param4=1, x=x, y=y, z=8.0))
+def _sample_items(vehicle, x=0, y=0, frame=mav.MAV_FRAME_MISSION):
+    """Home, take-off, the sample point's waypoint, the SAMPLE (params 5/6 ``x``/``y`` as sent)."""
+    items = _items(None, vehicle, 3)
+    items.append(dict(seq=3, frame=frame, command=int(Cmd.SAMPLE), current=0,
+                      autocontinue=1, param1=250, param2=0.05, param3=120, param4=1, x=x, y=y, z=0.0))
     return items
 
 
-def test_sample_point_travels_raw_as_lat_lon_e7(gcs, vehicle):
-    """MAV_CMD_USER_1 has no location in MAVLink, so GCSs pass its params 5/6 raw (MAVProxy: int());
-    SAMPLE defines them as lat/lon x 1e7, in MISSION_ITEM_INT and in legacy MISSION_ITEM alike."""
-    lat, lon = vehicle.origin.lat0 + 1e-4, vehicle.origin.lon0 - 6e-4
-    ack = _upload(gcs, _sample_items(vehicle, round(lat * 1e7), round(lon * 1e7)))
-    assert ack.type == mav.MAV_MISSION_ACCEPTED
-    assert abs(vehicle.mission[2].x - lat) < 1e-7 and abs(vehicle.mission[2].y - lon) < 1e-7
-    # legacy float MISSION_ITEM: the raw value as a float
-    items = _sample_items(vehicle, round(lat * 1e7), round(lon * 1e7))
-    items[2]["x"], items[2]["y"] = items[2]["x"] * 1e7, items[2]["y"] * 1e7  # _upload(legacy) scales by 1e-7
-    ack = _upload(gcs, items, legacy=True)
-    assert ack.type == mav.MAV_MISSION_ACCEPTED and abs(vehicle.mission[2].y - lon) < 1e-6
-    # download gives the same raw values back
-    gcs.send(gcs.mav.mission_request_int_encode(1, 1, 2, 0))
-    it = gcs.wait_type("MISSION_ITEM_INT", seq=2)
-    assert abs(it.x - lat * 1e7) <= 40 and abs(it.y - lon * 1e7) <= 40
+def test_sample_without_a_position_is_stored_as_sent(gcs, vehicle):
+    """The SAMPLE is a MISSION-frame item with x = y = 0 (every GCS sends those unchanged); it goes up
+    and comes back as it is, in MISSION_ITEM_INT and legacy MISSION_ITEM alike."""
+    assert _upload(gcs, _sample_items(vehicle)).type == mav.MAV_MISSION_ACCEPTED
+    s = vehicle.mission[3]
+    assert (s.command, s.frame, s.x, s.y, s.param1) == (Cmd.SAMPLE, mav.MAV_FRAME_MISSION, 0.0, 0.0, 250)
+    assert _upload(gcs, _sample_items(vehicle), legacy=True).type == mav.MAV_MISSION_ACCEPTED
+    assert vehicle.mission[3] == s
+    gcs.send(gcs.mav.mission_request_int_encode(1, 1, 3, 0))
+    it = gcs.wait_type("MISSION_ITEM_INT", seq=3)
+    assert (it.command, it.frame, it.x, it.y) == (Cmd.SAMPLE, mav.MAV_FRAME_MISSION, 0, 0)
 
 
-def test_sample_with_truncated_degrees_refused(gcs, vehicle):
-    """A sender that put degrees into the raw fields (int(51.5) = 51) lost the point: refused, and the
-    stored mission is unchanged."""
+def test_refused_item_names_item_field_value_and_why(gcs, vehicle):
+    """A bad item stops the upload with the precise MAV_MISSION_RESULT and a STATUSTEXT naming the
+    item, the field, the value and why; nothing is stored."""
     before = list(vehicle.mission)
-    ack = _upload(gcs, _sample_items(vehicle, 51, 0))
-    assert ack.type == mav.MAV_MISSION_INVALID_PARAM5_X
-    assert vehicle.mission == before
+    items = _items(None, vehicle, 3)
+    items[2]["x"] = -950000000                          # -95 degrees
+    n = len(gcs.received)
+    ack = _upload(gcs, items)
+    assert ack.type == mav.MAV_MISSION_INVALID_PARAM5_X and vehicle.mission == before
+    text = "".join(m.text for m in gcs.received[n:] if m.get_type() == "STATUSTEXT")
+    assert text == "Mission refused: item 2 (NAV_WAYPOINT) x: latitude -95 is outside [-90, 90]"
+    items = _items(None, vehicle, 3)
+    items[2]["frame"] = 33
+    assert _upload(gcs, items).type == mav.MAV_MISSION_UNSUPPORTED_FRAME and vehicle.mission == before
+
+
+def test_home_with_unknown_altitude_accepted(gcs, vehicle):
+    """Item 0 (home) is never flown: a NaN altitude (a PX4 plan's null) is no reason to refuse."""
+    items = _items(None, vehicle, 3)
+    items[0]["z"] = float("nan")
+    assert _upload(gcs, items).type == mav.MAV_MISSION_ACCEPTED
+    items[2]["z"] = float("nan")
+    assert _upload(gcs, items).type == mav.MAV_MISSION_INVALID_PARAM7
 
 
 # ------------------------------------------------------------------------------ the service alone

@@ -31,8 +31,10 @@ def mk(*specs) -> list[MissionItem]:
 
 
 def sampling_mission(volume=250.0, depth=0.0, tmax=0.0, radius=0.0, east=-45.0, transit=8.0):
+    """Take-off, a waypoint, the sample point's waypoint and the SAMPLE there (item 4), RTL."""
     return mk((Cmd.NAV_TAKEOFF, dict(z=transit)),
               (Cmd.NAV_WAYPOINT, dict(east=-10.0, z=transit)),
-              (Cmd.SAMPLE, dict(east=east, z=transit, param1=volume, param2=depth, param3=tmax, param4=radius)),
+              (Cmd.NAV_WAYPOINT, dict(east=east, z=transit)),
+              (Cmd.SAMPLE, dict(frame=Frame.MISSION, param1=volume, param2=depth, param3=tmax, param4=radius)),
               (Cmd.NAV_RETURN_TO_LAUNCH, dict()),
               )

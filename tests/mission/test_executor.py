@@ -26,7 +26,7 @@ def test_full_sampling_mission_in_order():
     assert math.hypot(toy.pos[0], toy.pos[1]) < 0.5          # landed at home
     assert phases(ev) == ["approach", "settle", "dip", "fill", "ascend", "done"]
     reached = [e.seq for e in ev if e.kind == "item_reached"]
-    assert reached == [1, 2, 3, 4]
+    assert reached == [1, 2, 3, 4, 5]
     assert ex.samples[0].outcome == "filled" and ex.samples[0].volume_ml >= 250
     kinds = [k for _t, k, _p, _s in toy.log]
     # the RETURN_TO_LAUNCH item asks the vehicle for its RTL, and is complete once landed
@@ -34,7 +34,7 @@ def test_full_sampling_mission_in_order():
     assert kinds.index("disarm") > max(i for i, k in enumerate(kinds) if k == "return")
     # the dip happened over the sample point, never lower than SAMPLE_MIN_RNG above the water
     dip = [row for row in toy.log if row[2] in ("dip", "fill")]
-    assert dip and all(row[3] == 3 for row in dip)
+    assert dip and all(row[3] == 4 for row in dip)
 
 
 def test_dip_uses_rangefinder_and_keeps_min_height():
@@ -51,8 +51,9 @@ def test_dip_uses_rangefinder_and_keeps_min_height():
 
 def test_phases_visible_while_running():
     seen = set()
-    ex, toy, _ = run(sampling_mission(), stop=lambda toy, ex, cmd: seen.add(ex.sample_phase) and False)
-    assert {"approach", "settle", "dip", "fill", "ascend"} <= seen
+    ex, toy, ev = run(sampling_mission(), stop=lambda toy, ex, cmd: seen.add(ex.sample_phase) and False)
+    # the waypoint before the SAMPLE brought the vehicle over the point: the approach ends in its first tick
+    assert {"settle", "dip", "fill", "ascend"} <= seen and phases(ev)[0] == "approach"
 
 
 def test_fill_timeout_reported():
@@ -66,7 +67,7 @@ def test_fill_timeout_reported():
 def test_fill_reached_reported():
     ex, toy, ev = run(sampling_mission(volume=100.0))
     assert ex.samples[0].outcome == "filled"
-    assert any(t.startswith("SAMPLE 3: ascend: filled") for t in texts(ev))
+    assert any(t.startswith("SAMPLE 4: ascend: filled") for t in texts(ev))
 
 
 def test_lift_limited_fill_cut_short_with_message():
@@ -114,7 +115,7 @@ def test_snag_aborts_dip_climbs_then_rtl():
     assert any("snag" in e.text for e in crit)
     assert toy.rtl is not None and toy.rtl.failsafe == "snag"
     assert toy.pos[2] >= 8.0 - 0.3                          # climbed to transit before handing over
-    assert ex.state == "paused" and ex.current_seq == 4     # the sample item is done
+    assert ex.state == "paused" and ex.current_seq == 5     # the sample item is done
 
 
 def test_snag_continue_when_configured():
@@ -154,7 +155,7 @@ def test_sampling_and_has_samples_tell_the_vehicle_about_the_water():
     seen = set()
     ex, toy, ev = run(sampling_mission(), stop=lambda toy, ex, cmd: seen.add((ex.current_seq, ex.sampling)) and False)
     assert ex.has_samples
-    assert (3, True) in seen and (2, False) in seen and (4, False) in seen
+    assert (4, True) in seen and (3, False) in seen and (5, False) in seen
     assert not MissionExecutor(mk((Cmd.NAV_TAKEOFF, dict(z=5.0))), ParamStore(), FRAME).has_samples
 
 
@@ -322,5 +323,5 @@ def test_events_carry_seq_and_phase_for_statustext():
     ex, toy, ev = run(sampling_mission())
     st = [e for e in ev if e.kind == "statustext"]
     assert all(len(e.text) <= 250 for e in st)
-    assert all(e.data.get("sample_phase") is None or e.seq == 3 for e in st)
-    assert [e.seq for e in ev if e.kind == "mission_current"] == [1, 2, 3, 4]
+    assert all(e.data.get("sample_phase") is None or e.seq == 4 for e in st)
+    assert [e.seq for e in ev if e.kind == "mission_current"] == [1, 2, 3, 4, 5]

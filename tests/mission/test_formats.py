@@ -16,7 +16,8 @@ def odd_items():
     items = mk((Cmd.NAV_TAKEOFF, dict(z=7.25)),
                (Cmd.NAV_WAYPOINT, dict(x=51.50551234, y=-0.18212345, z=8.123456789, param1=2.5, param2=0.7)),
                (Cmd.DO_JUMP, dict(param1=2, param2=3)),
-               (Cmd.SAMPLE, dict(x=51.5055, y=-0.1825, z=8, param1=250, param2=0.1, param3=120, param4=1)),
+               (Cmd.NAV_WAYPOINT, dict(x=51.5055, y=-0.1825, z=8)),
+               (Cmd.SAMPLE, dict(frame=Frame.MISSION, param1=250, param2=0.1, param3=120, param4=1)),
                (Cmd.NAV_RETURN_TO_LAUNCH, dict()))
     items[1] = MissionItem(1, Cmd.NAV_TAKEOFF, Frame.GLOBAL_RELATIVE_ALT, z=7.25, param3=1e-9, autocontinue=False)
     return items
@@ -33,7 +34,9 @@ def test_wpl_layout_as_mavproxy_writes_it():
         [float(c) for c in cols[4:11]]
     assert lines[1].split("\t")[2:4] == ["0", "16"]          # home: GLOBAL frame, NAV_WAYPOINT
     assert lines[1].split("\t")[4] == "0.000000"              # MAVProxy's %f
-    assert "31010" in lines[4].split("\t")[3]
+    # the sample point is a waypoint (x/y in degrees, as every GCS reads them); the SAMPLE has none
+    assert lines[4].split("\t")[2:4] == ["3", "16"] and float(lines[4].split("\t")[8]) == pytest.approx(51.5, abs=0.1)
+    assert lines[5].split("\t")[2:4] == ["2", "31010"] and lines[5].split("\t")[8:11] == ["0.000000"] * 3
     assert text.endswith("\n")
 
 
@@ -42,9 +45,11 @@ def test_wpl_readable_by_pymavlink(tmp_path):
     p = tmp_path / "m.waypoints"
     write_mission_file(p, builtin_mission_items())
     loader = mavwp.MAVWPLoader()
-    assert loader.load(str(p)) == 5
-    w = loader.wp(3)
-    assert w.command == 31010 and w.param1 == 250 and w.z == 8
+    assert loader.load(str(p)) == 6
+    w, s = loader.wp(3), loader.wp(4)
+    ref = builtin_mission_items()[3]
+    assert w.command == 16 and w.z == 8 and (w.x, w.y) == pytest.approx((ref.x, ref.y), abs=1e-7)
+    assert s.command == 31010 and s.param1 == 250 and (s.x, s.y, s.z) == (0, 0, 0)
 
 
 def test_wpl_round_trip_lossless():
@@ -104,3 +109,43 @@ def test_write_is_atomic_and_by_extension(tmp_path):
     assert write_mission_file(tmp_path / "x.waypoints", builtin_mission_items()) == "wpl"
     assert read_mission_file(tmp_path / "x.plan").items == read_mission_file(tmp_path / "x.waypoints").items
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.plan", "x.waypoints"]   # no temp files left
+
+
+OLD_WPL = """QGC WPL 110
+0\t0\t0\t16\t0\t0\t0\t0\t51.505550\t-0.1818817\t25.000000\t1
+1\t0\t3\t22\t0\t0\t0\t0\t51.505550\t-0.1818817\t8.000000\t1
+2\t0\t2\t178\t1\t3\t-1\t0\t0\t0\t0\t1
+3\t0\t3\t31010\t250\t0.05\t120\t1\t515055500\t-1825298\t8.000000\t1
+4\t0\t2\t177\t3\t1\t0\t0\t0\t0\t0\t1
+5\t0\t2\t20\t0\t0\t0\t0\t0\t0\t0\t1
+"""
+
+
+def test_old_sample_encoding_is_converted_on_reading(tmp_path):
+    """A file written before 0.2 (the sample point as lat/lon x 1e7 in the SAMPLE row) reads as a
+    waypoint at the point followed by a SAMPLE without a position; a jump to the old SAMPLE now flies
+    to its point first; the notes say what was converted."""
+    p = tmp_path / "old.waypoints"
+    p.write_text(OLD_WPL)
+    mf = read_mission_file(p)
+    cmds = [(i.seq, i.command, i.frame) for i in mf.items]
+    assert cmds == [(0, 16, 0), (1, 22, 3), (2, 178, 2), (3, 16, 3), (4, 31010, 2), (5, 177, 2), (6, 20, 2)]
+    w, s, j = mf.items[3], mf.items[4], mf.items[5]
+    assert (w.x, w.y, w.z) == (51.50555, -0.1825298, 8.0) and (s.x, s.y, s.z) == (0.0, 0.0, 0.0)
+    assert (s.param1, s.param2, s.param3, s.param4) == (250, 0.05, 120, 1)
+    assert j.param1 == 3                                     # DO_JUMP to the old item 3: its waypoint
+    assert len(mf.notes) == 1 and "item 3 (SAMPLE)" in mf.notes[0] and "NAV_WAYPOINT" in mf.notes[0]
+    # written back, it is in the present encoding and reads without notes
+    write_mission_file(tmp_path / "new.plan", mf.items)
+    again = read_mission_file(tmp_path / "new.plan")
+    assert again.items == mf.items and again.notes == []
+
+
+def test_plan_with_null_home_altitude_reads():
+    """A PX4 plan (QGC writes the home altitude as null when it does not know it)."""
+    doc = json.loads(write_plan(builtin_mission_items()))
+    doc["mission"]["plannedHomePosition"][2] = None
+    doc["mission"]["firmwareType"] = 12
+    home = read_plan(json.dumps(doc)).items[0]
+    assert home.z != home.z and json.loads(write_plan(read_plan(json.dumps(doc)).items))[
+        "mission"]["plannedHomePosition"][2] is None

@@ -8,7 +8,7 @@ import yaml
 
 from mission.builtin import builtin_mission_items, builtin_mission_yaml, builtin_plan
 from mission.formats import read_mission_file, read_wpl, write_wpl
-from mission.items import Cmd
+from mission.items import Cmd, Frame
 from mission.plan import parse_plan
 from physics.schema import ConfigError, parse_yaml
 from slung_sitl.plan_cmd import run as plan_run
@@ -29,11 +29,15 @@ def test_builtin_plan_valid_and_shape():
     plan = builtin_plan(max_fill_ml=LIFT)
     assert plan.ok, plan.errors
     cmds = [i.command for i in plan.items]
-    assert cmds == [Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.DO_CHANGE_SPEED, Cmd.SAMPLE, Cmd.NAV_RETURN_TO_LAUNCH]
-    s = plan.items[3]
-    assert (s.param1, s.param2, s.param3, s.param4, s.z) == (250, 0.05, 120, 1.0, 8)
+    assert cmds == [Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.DO_CHANGE_SPEED, Cmd.NAV_WAYPOINT, Cmd.SAMPLE,
+                    Cmd.NAV_RETURN_TO_LAUNCH]
+    w, s = plan.items[3], plan.items[4]
+    # the sample point is a waypoint at the transit altitude; the SAMPLE there has no position
+    assert (w.frame, w.z) == (Frame.GLOBAL_RELATIVE_ALT, 8)
+    assert (s.frame, s.param1, s.param2, s.param3, s.param4, s.x, s.y, s.z) == (Frame.MISSION, 250, 0.05, 120, 1.0,
+                                                                               0, 0, 0)
     from mission_helpers import FRAME
-    e, n, _ = FRAME.to_enu(s.x, s.y, FRAME.alt0)
+    e, n, _ = FRAME.to_enu(w.x, w.y, FRAME.alt0)
     assert e == pytest.approx(-45.0, abs=0.05) and abs(n) < 0.05
     assert builtin_mission_items() == plan.items
 

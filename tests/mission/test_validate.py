@@ -48,12 +48,16 @@ def test_bad_params_named():
                (Cmd.NAV_DELAY, dict(param1=-1.0)),
                (Cmd.DO_CHANGE_SPEED, dict(param1=7, param2=3)),
                (Cmd.DO_JUMP, dict(param1=40, param2=1)),
-               (Cmd.SAMPLE, dict(east=-45.0, z=0.5, param1=5000.0, param2=0.1)),
+               (Cmd.NAV_WAYPOINT, dict(east=-45.0, z=0.5)),
+               (Cmd.SAMPLE, dict(frame=Frame.MISSION, param1=5000.0, param2=0.1)),
                (Cmd.NAV_WAYPOINT, dict(x=math.nan, y=0.0, z=5.0)))
     errs = mission_errors(items)
     got = {(e.seq, e.field) for e in errs}
-    assert {(1, "z"), (2, "param1"), (3, "param1"), (4, "param1"), (5, "param1"), (6, "z"), (6, "param1"),
-            (7, "x")} <= got
+    # the SAMPLE's transit altitude is its waypoint's z: refused there (MAV_MISSION_INVALID_PARAM7)
+    assert {(1, "z"), (2, "param1"), (3, "param1"), (4, "param1"), (5, "param1"), (6, "z"), (7, "param1"),
+            (8, "x")} <= got
+    assert [e.mav_result for e in errs if e.seq == 6] == ["MAV_MISSION_INVALID_PARAM7"]
+    assert "the SAMPLE at item 7" in next(str(e) for e in errs if e.seq == 6)
     assert any("UTC" in str(e) for e in errs if e.seq == 3)
 
 
@@ -67,7 +71,7 @@ def test_jump_loop_without_navigation_refused():
 
 def test_lift_limit_at_upload():
     errs = validate_items(sampling_mission(volume=400.0), liftable_ml=300.0, battery_voltage=11.4)
-    assert errs == ["item 3 (SAMPLE) param1: volume 400 mL exceeds the 300 mL the vehicle can lift at 11.4 V"]
+    assert errs == ["item 4 (SAMPLE) param1: volume 400 mL exceeds the 300 mL the vehicle can lift at 11.4 V"]
 
 
 def test_fence_checks_when_enabled():
@@ -81,3 +85,31 @@ def test_sequence_checked():
     items = sampling_mission()
     items[2] = items[2].with_seq(7)
     assert mission_errors(items)[0].mav_result == "MAV_MISSION_INVALID_SEQUENCE"
+
+
+def test_sample_has_no_position_of_its_own():
+    """x/y of a SAMPLE must be 0 (a client would scale them differently); a SAMPLE that keeps its point
+    there (the old encoding) is refused with MAV_MISSION_INVALID_PARAM5_X and how to convert the file."""
+    items = sampling_mission()
+    old = [i if i.command != Cmd.SAMPLE else MissionItem(i.seq, Cmd.SAMPLE, Frame.GLOBAL_RELATIVE_ALT,
+                                                         250, 0, 0, 0, 515055500.0, -1825298.0, 8.0)
+           for i in items]
+    e = mission_errors(old)[0]
+    assert (e.seq, e.field, e.mav_result) == (4, "x", "MAV_MISSION_INVALID_PARAM5_X")
+    assert "5.15056e+08" in str(e) and "slung-sitl plan OLD -o NEW" in str(e)
+    r = check_mission(old)
+    assert not r.ok and r.code == "invalid_param5_x" and r.reason.startswith("item 4 (SAMPLE) x:")
+
+
+def test_sample_needs_a_waypoint_with_a_position_before_it():
+    no_anchor = mk((Cmd.NAV_TAKEOFF, dict(z=8.0)), (Cmd.SAMPLE, dict(frame=Frame.MISSION)))
+    e = mission_errors(no_anchor)[0]
+    assert (e.seq, e.field, e.mav_result) == (2, "mission", "MAV_MISSION_INVALID")
+    assert "no NAV_WAYPOINT with a position before it" in str(e)
+    # DO items and further SAMPLEs may stand between the waypoint and the SAMPLE
+    two = mk((Cmd.NAV_TAKEOFF, dict(z=8.0)), (Cmd.NAV_WAYPOINT, dict(east=-45.0, z=8.0)),
+             (Cmd.DO_CHANGE_SPEED, dict(param1=1, param2=2)), (Cmd.SAMPLE, dict(frame=Frame.MISSION)),
+             (Cmd.SAMPLE, dict(frame=Frame.MISSION)))
+    assert mission_errors(two) == []
+    assert mission_errors(mk((Cmd.NAV_TAKEOFF, dict(z=8.0)), (Cmd.NAV_WAYPOINT, dict(east=-45.0, z=8.0)),
+                             (Cmd.SAMPLE, dict(frame=Frame.LOCAL_NED))))[0].mav_result == "MAV_MISSION_UNSUPPORTED_FRAME"

@@ -122,8 +122,8 @@ def test_sample_over_dry_land_refused_at_upload(tmp_path):
         c.wait_heartbeat(60)
         items = builtin_mission_items()
         home = items[0]
-        dry = [MissionItem(**{**i.__dict__, "x": home.x, "y": home.y + 0.0003}) if i.command == Cmd.SAMPLE else i
-               for i in items]
+        dry = [MissionItem(**{**i.__dict__, "x": home.x, "y": home.y + 0.0003}) if i.seq == 3 else i
+               for i in items]                               # the SAMPLE's waypoint over dry land
         ack = c.upload_mission(dry)
         assert ack != mavlink.MAV_MISSION_ACCEPTED
         assert any("not over water" in t for _, _, t in c.texts)
@@ -209,7 +209,7 @@ def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(tmp_path):
         assert report.get("samples") and report["samples"][0]["outcome"] == "filled", (report, log[-40:])
         assert report["samples"][0]["volume_ml"] >= 245
         assert report["landed"] and report["disarmed"] and report["final_distance_from_home_m"] < 1.0
-        assert any("SAMPLE 3: fill" in x for x in log), "MAVProxy did not show the phase messages"
+        assert any("SAMPLE 4: fill" in x for x in log), "MAVProxy did not show the phase messages"
     finally:
         try:
             send("exit")

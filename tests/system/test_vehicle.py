@@ -147,10 +147,13 @@ def test_mission_refused_over_dry_land_and_unsupported(tmp_path):
     v.advance(1.0)
     items = builtin_mission_items()
     home = items[0]
-    dry = [it if it.command != Cmd.SAMPLE else MissionItem(it.seq, it.command, it.frame, *[it.param1, it.param2,
-           it.param3, it.param4], x=home.x, y=home.y + 0.0005, z=it.z) for it in items]
+    # the SAMPLE dips at the waypoint before it: move that one over dry land
+    dry = [it if it.seq != 3 else MissionItem(it.seq, it.command, it.frame, x=home.x, y=home.y + 0.0005, z=it.z)
+           for it in items]
+    assert items[4].command == Cmd.SAMPLE
     r = v.check_mission(dry)
-    assert not r.ok and "not over water" in r.reason
+    assert not r.ok and "not over water" in r.reason and r.code == "invalid_param5_x"
+    assert r.reason.startswith("item 3 (NAV_WAYPOINT) x: the SAMPLE at item 4 dips here")
     bad = items[:2] + [MissionItem(2, 183, Frame.MISSION)]  # DO_SET_SERVO: not supported
     r = v.set_mission(bad)
     assert not r.ok and r.code == "unsupported"
