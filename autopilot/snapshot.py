@@ -12,11 +12,14 @@ import math
 
 import numpy as np
 
+from autopilot.arming import BOOT_READY_S
 from autopilot.interface import LandedState, SystemStatus, Telemetry
 from mission.nav import NavState
 
 RANGEFINDER_MAX = 20.0    # m, downward rangefinder range
-GPS_READY_S = 0.5         # s of simulation time until the GPS reports healthy
+# s of simulation time until the GPS reports healthy: the instant the estimator counts as converged (the
+# pre-arm check; the bridge's EKF_STATUS_REPORT reports convergence from the GPS health)
+GPS_READY_S = BOOT_READY_S
 
 
 def range_down(quad_z: float, ground_z: float, phi: float, theta: float) -> float:

@@ -26,7 +26,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
 from gcs_bridge import telemetry as T
-from gcs_bridge.identity import CAPABILITIES, FLIGHT_SW_VERSION
+from gcs_bridge.identity import CAPABILITIES, FIRMWARE_HASH, FLIGHT_SW_VERSION
 from mission.status import Result
 
 log = logging.getLogger(__name__)
@@ -59,6 +59,7 @@ class TelemetryStreams:
         self._next_load_nv = None
         self.load_gpi_interval = 1.0 / load_position_hz if load_position_hz > 0 else 0.0
         self.load_nv_interval = LOAD_NAMED_VALUE_INTERVAL_S
+        self.vibration = T.Vibration()     # filtered from every poll's snapshot
 
     def command_handlers(self) -> dict:
         """MAV_CMD id -> handler(cmd) -> Result, for the command receiver."""
@@ -151,9 +152,12 @@ class TelemetryStreams:
 
     # ----------------------------------------------------------------------------- sending
     def send_autopilot_version(self, peer) -> None:
+        """As ArduPilot SITL: capabilities, flight_sw_version 4.5.7 official, the firmware hash as 8 ASCII
+        characters in flight_custom_version, no middleware/OS versions, board/vendor/product 0."""
         uid = (0x534C554E470000 << 8) | self.sysid  # "SLUNG" + sysid
         self.out.send(self.out.enc.autopilot_version_encode(
-            CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, list(b"slungsit"), [0] * 8, [0] * 8, 0, 0, uid), peer)
+            CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, list(FIRMWARE_HASH.encode("ascii")), [0] * 8, [0] * 8,
+            0, 0, uid), peer)
 
     def send_heartbeats(self, peer) -> None:
         """The vehicle's HEARTBEAT (if its telemetry is available) and the canister's."""
@@ -165,6 +169,9 @@ class TelemetryStreams:
     def send_stream(self, name: str, peer) -> None:
         tel = self.telemetry.get()
         if tel is None:
+            return
+        if name == "VIBRATION":
+            self.out.send(T.vibration(self.out.enc, tel, self.vibration), peer)
             return
         builder, _ = T.BUILDERS[name]
         self.out.send(builder(self.out.enc, tel, self.origin, self.vehicle.params, self.out.wall_time), peer)
@@ -221,6 +228,7 @@ class TelemetryStreams:
             self.send_heartbeats(None)
         if tel is None:
             return
+        self.vibration.update(tel)
         for name, iv in self.intervals.items():
             if iv <= 0:
                 continue

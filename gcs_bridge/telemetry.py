@@ -219,6 +219,85 @@ def scaled_pressure(enc, tel: Telemetry, origin):
                                       C.celsius_to_cdeg(20.0))
 
 
+# ---- estimator, power, vibration, rangefinder (what ArduCopter streams and clients wait for) ----
+EKF_OK_FLAGS = (mav.EKF_ATTITUDE | mav.EKF_VELOCITY_HORIZ | mav.EKF_VELOCITY_VERT | mav.EKF_POS_HORIZ_REL
+                | mav.EKF_POS_HORIZ_ABS | mav.EKF_POS_VERT_ABS | mav.EKF_POS_VERT_AGL | mav.EKF_PRED_POS_HORIZ_REL
+                | mav.EKF_PRED_POS_HORIZ_ABS)
+#: before convergence ArduPilot's EKF holds a constant position and knows only its attitude
+EKF_INIT_FLAGS = mav.EKF_ATTITUDE | mav.EKF_CONST_POS_MODE
+EKF_VARIANCES_OK = (0.02, 0.02, 0.02, 0.02, 0.0)    # velocity, pos horiz, pos vert, compass, terrain (test ratios)
+EKF_VARIANCES_INIT = (1.0, 1.0, 1.0, 1.0, 0.0)
+
+
+def ekf_converged(tel: Telemetry) -> bool:
+    """The estimator has converged: the GPS is healthy, the same instant the pre-arm check "waiting for
+    the estimator" clears (``autopilot.arming.BOOT_READY_S``)."""
+    return bool(tel.sensors_healthy.get("gps", False))
+
+
+def ekf_status_report(enc, tel: Telemetry):
+    """ArduPilot's EKF_STATUS_REPORT: flags and normalised test ratios (< 0.5 is good). dronekit's
+    ``ekf_ok``/``is_armable`` read EKF_POS_HORIZ_ABS / EKF_PRED_POS_HORIZ_ABS; QGC's EKF indicator the ratios."""
+    ok = ekf_converged(tel)
+    return enc.ekf_status_report_encode(EKF_OK_FLAGS if ok else EKF_INIT_FLAGS,
+                                        *(EKF_VARIANCES_OK if ok else EKF_VARIANCES_INIT), 0.0)
+
+
+def rangefinder(enc, tel: Telemetry):
+    """ArduPilot's RANGEFINDER (m, V) of the downward rangefinder: out of range reads its maximum."""
+    d = tel.range_down if C.finite(tel.range_down) and tel.range_down <= tel.rangefinder_max else tel.rangefinder_max
+    return enc.rangefinder_encode(float(d), 0.0)
+
+
+POWER_VCC_MV = 5000   # board supply as ArduPilot SITL reports it; no servo rail
+POWER_FLAGS = mav.MAV_POWER_STATUS_BRICK_VALID
+
+
+def power_status(enc, tel: Telemetry):
+    return enc.power_status_encode(POWER_VCC_MV, 0, POWER_FLAGS)
+
+
+class Vibration:
+    """ArduPilot's vibration estimate (AP_InertialSensor::calc_vibration_and_clipping): the IMU's
+    specific force ``a`` (m/s², FLU) against a 5 Hz low-passed floor, the RMS of the difference
+    low-passed at 2 Hz. Updated from each telemetry snapshot with its sim-time step."""
+
+    FLOOR_HZ = 5.0
+    VIBE_HZ = 2.0
+
+    def __init__(self):
+        self.floor = None
+        self.sq = [0.0, 0.0, 0.0]
+        self.t = None
+
+    def update(self, tel: Telemetry) -> None:
+        a = tel.accel_body
+        if not C.finite(*a):
+            return
+        if self.floor is None or self.t is None or tel.time_s < self.t:
+            self.floor, self.t = list(map(float, a)), float(tel.time_s)
+            return
+        dt = float(tel.time_s) - self.t
+        if dt <= 0.0:
+            return
+        self.t = float(tel.time_s)
+        kf = 1.0 - math.exp(-2.0 * math.pi * self.FLOOR_HZ * dt)
+        kv = 1.0 - math.exp(-2.0 * math.pi * self.VIBE_HZ * dt)
+        for i in range(3):
+            self.floor[i] += (float(a[i]) - self.floor[i]) * kf
+            d = float(a[i]) - self.floor[i]
+            self.sq[i] += (d * d - self.sq[i]) * kv
+
+    def levels(self) -> tuple[float, float, float]:
+        """m/s² per axis (FRD, as ArduPilot reports: the magnitudes are the same in FLU)."""
+        return tuple(math.sqrt(max(0.0, v)) for v in self.sq)
+
+
+def vibration(enc, tel: Telemetry, vibe: Vibration):
+    x, y, z = vibe.levels()
+    return enc.vibration_encode(C.s_to_us(tel.time_s), x, y, z, 0, 0, 0)
+
+
 # ---- canister component ---------------------------------------------------------------------
 def load_global_position_int(enc, tel: Telemetry, origin):
     return global_position_int(enc, tel, origin, pos=tel.load_pos_enu, vel=tel.load_vel_enu,
@@ -256,25 +335,35 @@ BUILDERS = {
     "DISTANCE_SENSOR": (lambda e, t, o, p, w: distance_sensor(e, t), mav.MAVLINK_MSG_ID_DISTANCE_SENSOR),
     "RAW_IMU": (lambda e, t, o, p, w: raw_imu(e, t), mav.MAVLINK_MSG_ID_RAW_IMU),
     "SCALED_PRESSURE": (lambda e, t, o, p, w: scaled_pressure(e, t, o), mav.MAVLINK_MSG_ID_SCALED_PRESSURE),
+    "EKF_STATUS_REPORT": (lambda e, t, o, p, w: ekf_status_report(e, t), mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT),
+    "RANGEFINDER": (lambda e, t, o, p, w: rangefinder(e, t), mav.MAVLINK_MSG_ID_RANGEFINDER),
+    "POWER_STATUS": (lambda e, t, o, p, w: power_status(e, t), mav.MAVLINK_MSG_ID_POWER_STATUS),
+    # VIBRATION needs the filter state of the streams service: built there (streams.TelemetryStreams)
+    "VIBRATION": (None, mav.MAVLINK_MSG_ID_VIBRATION),
 }
 NAME_BY_ID = {mid: name for name, (_, mid) in BUILDERS.items()}
 
-# Default rates (Hz) streamed without any request, so QGC and MAVSDK work out of the box.
+# Default rates (Hz) streamed without any request, so QGC, MAVSDK and dronekit work out of the box.
+# (ArduCopter's SRn_* default to 0 on a SITL port: it streams nothing until a GCS asks; MAVProxy then
+# asks 4 Hz for every group, QGC its own rates.)
 DEFAULT_RATES_HZ = {
     "SYS_STATUS": 2.0, "GPS_RAW_INT": 2.0, "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 5.0,
     "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 4.0, "HOME_POSITION": 0.5,
     "EXTENDED_SYS_STATE": 2.0, "BATTERY_STATUS": 1.0, "SYSTEM_TIME": 1.0, "MISSION_CURRENT": 1.0,
     "SERVO_OUTPUT_RAW": 2.0, "DISTANCE_SENSOR": 2.0, "RAW_IMU": 2.0, "SCALED_PRESSURE": 1.0,
+    "EKF_STATUS_REPORT": 2.0, "RANGEFINDER": 2.0, "POWER_STATUS": 1.0, "VIBRATION": 1.0,
 }
 
-# REQUEST_DATA_STREAM groups, as ArduCopter assigns its messages to them.
+# REQUEST_DATA_STREAM groups, as ArduCopter assigns its messages to them (GCS_Mavlink.cpp, STREAM_*_msgs).
+# HOME_POSITION, EXTENDED_SYS_STATE and ATTITUDE_QUATERNION belong to none there either: they are
+# streamed by default and by SET_MESSAGE_INTERVAL only.
 STREAM_GROUPS = {
     mav.MAV_DATA_STREAM_RAW_SENSORS: ("RAW_IMU", "SCALED_PRESSURE"),
-    mav.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "GPS_RAW_INT", "MISSION_CURRENT"),
+    mav.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "POWER_STATUS", "MISSION_CURRENT", "GPS_RAW_INT"),
     mav.MAV_DATA_STREAM_RC_CHANNELS: ("SERVO_OUTPUT_RAW",),
     mav.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
-    mav.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE", "ATTITUDE_QUATERNION"),
+    mav.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mav.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
-    mav.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "DISTANCE_SENSOR", "BATTERY_STATUS", "EXTENDED_SYS_STATE",
-                                 "HOME_POSITION"),
+    mav.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "RANGEFINDER", "DISTANCE_SENSOR", "BATTERY_STATUS",
+                                 "EKF_STATUS_REPORT", "VIBRATION"),
 }

@@ -141,6 +141,10 @@ def test_request_message_autopilot_version(gcs):
     assert not av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
     assert not av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     assert av.flight_sw_version >> 24 == 4
+    # ArduPilot's git hash: 8 ASCII hex characters (QGC shows them as the firmware's git hash)
+    custom = bytes(av.flight_custom_version).decode("ascii")
+    assert len(custom) == 8 and int(custom, 16) >= 0 and custom == identity.FIRMWARE_HASH
+    assert custom in identity.VERSION_TEXT and identity.VERSION_TEXT.startswith("ArduCopter V4.5.7 (")
     ack = gcs.command(mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and gcs.wait_type("AUTOPILOT_VERSION")
     ack = gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, 435)  # AVAILABLE_MODES: not in our dialect
@@ -224,7 +228,10 @@ def test_request_data_stream_groups(streams, snapshot, outbox, gcs_enc):
     streams.on_request_data_stream(as_received(gcs_enc.request_data_stream_encode(
         1, 1, mav.MAV_DATA_STREAM_POSITION, 2, 1)), "gcs", 1000.0, 0.0)       # position at 2 Hz
     got = types(_run(streams, snapshot, outbox, polls=100, dt_wall=0.02, dt_sim=0.02))   # 2 s
-    assert set(got) - {"HEARTBEAT", "NAMED_VALUE_FLOAT", "GLOBAL_POSITION_INT"} == {"LOCAL_POSITION_NED"}
+    # as ArduCopter: HOME_POSITION, EXTENDED_SYS_STATE and ATTITUDE_QUATERNION are in no stream group,
+    # so MAV_DATA_STREAM_ALL leaves them at their rate (SET_MESSAGE_INTERVAL changes them)
+    assert set(got) - {"HEARTBEAT", "NAMED_VALUE_FLOAT", "GLOBAL_POSITION_INT"} == {
+        "LOCAL_POSITION_NED", "HOME_POSITION", "EXTENDED_SYS_STATE", "ATTITUDE_QUATERNION"}
     assert 4 <= got.count("LOCAL_POSITION_NED") <= 5
 
 
