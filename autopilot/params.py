@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Iterable
 
@@ -31,10 +32,10 @@ class ParamError(ConfigError):
 
 # ArduPilot-named vehicle parameters (those a GCS looks for, and those whose concept we have).
 CORE_PARAMS: list[ParamDef] = [
-    P("SYSID_THISMAV", "int", 1, 1, 255, "", "MAVLink system id of this vehicle"),
+    P("SYSID_THISMAV", "int", 1, 1, 255, "", "MAVLink system id of this vehicle (at its default, `run --instance N` uses N+1)", reboot=True),
     P("SYSID_MYGCS", "int", 255, 1, 255, "", "Ground station system id (informational: a heartbeat from any GCS keeps the link, so that MAVSDK (245) and QGC/MAVProxy (255) both do)"),
-    P("FRAME_CLASS", "int", 1, 0, 15, "", "ArduCopter frame class (1 = quad)"),
-    P("FRAME_TYPE", "int", 0, 0, 18, "", "ArduCopter frame type (0 = plus)"),
+    P("FRAME_CLASS", "int", 1, 0, 15, "", "ArduCopter frame class (1 = quad; informational: the frame is the plant's)", reboot=True),
+    P("FRAME_TYPE", "int", 0, 0, 18, "", "ArduCopter frame type (0 = plus; informational)", reboot=True),
     P("WPNAV_SPEED", "float", 300, 20, 2000, "cm/s", "Horizontal speed in AUTO/GUIDED legs"),
     P("WPNAV_SPEED_UP", "float", 150, 10, 1000, "cm/s", "Climb speed in AUTO/GUIDED"),
     P("WPNAV_SPEED_DN", "float", 80, 10, 500, "cm/s", "Descent speed in AUTO/GUIDED"),
@@ -46,13 +47,13 @@ CORE_PARAMS: list[ParamDef] = [
     P("RTL_ALT", "float", 1000, 200, 8000, "cm", "Return altitude above home (0 = current)"),
     P("RTL_LOIT_TIME", "float", 2000, 0, 60000, "ms", "Time to loiter over home before landing in RTL"),
     P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED), in RTL mode and for a mission's RETURN_TO_LAUNCH"),
-    P("PILOT_TKOFF_ALT", "float", 250, 0, 1000, "cm", "Default take-off altitude"),
+    P("PILOT_TKOFF_ALT", "float", 250, 0, 1000, "cm", "Pilot take-off altitude (ArduCopter: what a throttle take-off climbs to; no RC here, so informational: a GCS's NAV_TAKEOFF flies its param7, as in ArduCopter; QGC offers this as its take-off default)"),
     P("PILOT_SPEED_UP", "float", 150, 50, 500, "cm/s", "Pilot climb rate (informational: no RC; take-off climbs at WPNAV_SPEED_UP)"),
     P("ANGLE_MAX", "float", 3000, 1000, 8000, "cdeg", "Maximum lean angle"),
     P("FS_GCS_ENABLE", "int", 1, 0, 5, "", "GCS failsafe (ArduPilot numbering): 0 off, 1 RTL, 2 continue the mission in AUTO else RTL, 3 RTL (SmartRTL or RTL: no SmartRTL here), 4 LAND (SmartRTL or LAND), 5 LAND; an AUTO sampling mission follows SAMPLE_FS_GCS instead"),
     P("FS_GCS_TIMEOUT", "float", 5, 2, 120, "s", "GCS heartbeat timeout (wall-clock seconds of the GCS)"),
     P("FS_THR_ENABLE", "int", 0, 0, 7, "", "Throttle (RC) failsafe (no RC in SITL: kept 0)"),
-    P("BATT_MONITOR", "int", 4, 0, 30, "", "Battery monitor type (4 = analog voltage and current)"),
+    P("BATT_MONITOR", "int", 4, 0, 30, "", "Battery monitor type (4 = analog voltage and current)", reboot=True),
     P("BATT_CAPACITY", "float", 2200, 0, 100000, "mAh", "Battery capacity"),
     P("BATT_LOW_VOLT", "float", 10.5, 0, 100, "V", "Low-battery voltage (0 = off)"),
     P("BATT_CRT_VOLT", "float", 10.0, 0, 100, "V", "Critical battery voltage (0 = off)"),
@@ -90,9 +91,16 @@ CORE_PARAMS: list[ParamDef] = [
 ]
 
 
+#: Rows of the controllers' section (``autopilot.control.params``) that are read when the vehicle is
+#: built (the loop rate and the sensor model): flagged ``reboot`` here, where the table is assembled.
+READ_AT_START = frozenset({"SCHED_LOOP_RATE", "SENS_GYRO_NOISE", "SENS_GYRO_BIAS", "SENS_ATT_NOISE",
+                           "SENS_POS_NOISE", "SENS_VEL_NOISE", "SENS_BATT_NOISE", "SENS_LATENCY"})
+
+
 def all_params() -> list[ParamDef]:
     """The whole table in its fixed order (core, controllers, sampling)."""
-    defs = list(CORE_PARAMS) + CONTROL_PARAMS + MISSION_PARAMS
+    defs = list(CORE_PARAMS) + [replace(d, reboot=True) if d.name in READ_AT_START else d
+                                for d in CONTROL_PARAMS] + MISSION_PARAMS
     seen: set[str] = set()
     for d in defs:
         if d.name in seen:

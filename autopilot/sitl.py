@@ -71,9 +71,13 @@ class SimVehicle(Vehicle):
 
 
 def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, home=None, state_dir=None,
-                  sysid: int = 1, config: cfgmod.SimConfig | None = None, sensors: str = "realistic") -> SimVehicle:
+                  sysid: int | None = None, config: cfgmod.SimConfig | None = None,
+                  sensors: str = "realistic") -> SimVehicle:
     """The emulated vehicle, landed at home with the canister beside it, motors off.
 
+    Parameters come from the table's defaults, then the state dir's stored values, then the config
+    file's ``params``; ``controller`` ("adrc" | "pid") and ``sysid`` override CTRL_TYPE and
+    SYSID_THISMAV when given (None: the parameter's value stands), ``seed`` the config's ``sim.seed``.
     ``home`` = (lat, lon, alt_amsl, heading_deg) overrides the site's home; the water bodies keep
     their geodetic place. ``sensors`` "realistic" (parameter defaults) or "ideal" (truth)."""
     cfg = config or cfgmod.load(config_path)
@@ -89,7 +93,8 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     params = ParamStore(path=(state_dir / "params.json") if state_dir else None)
     for k, v in cfg.params.items():
         params.set(k, v, persist=False)
-    params.set("SYSID_THISMAV", sysid, persist=False)
+    if sysid is not None:
+        params.set("SYSID_THISMAV", sysid, persist=False)
     if controller is not None:
         params.set("CTRL_TYPE", SwitchingController._index(controller), persist=False)
     scfg = SensorConfig.from_params(params) if sensors == "realistic" else SensorConfig.ideal()

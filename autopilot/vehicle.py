@@ -36,6 +36,7 @@ from physics.geo import LocalFrame
 from physics.lift import max_fill_ml
 
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
+AUTO_NO_TAKEOFF = "Auto: Missing Takeoff Cmd"   # ArduCopter's refusal of AUTO on the ground (mode_auto.cpp)
 
 
 def _wrap(a: float) -> float:
@@ -394,8 +395,9 @@ class Vehicle:
             # without RC there is no pilot throttle: refuse rather than fall
             return Result.unsupported("STABILIZE needs RC input; not offered (use ALT_HOLD)")
         if mode == Mode.AUTO and len(self._mission_items) <= 1:
-            self._say("AUTO: no mission", Severity.WARNING)
-            return Result.failed("no mission loaded")
+            return Result.failed("Mode change to AUTO failed: no mission loaded")
+        if mode == Mode.AUTO and not self._auto_can_start():
+            return Result.failed(AUTO_NO_TAKEOFF)
         self.mode = mode
         self._events.append(Event("mode", data={"mode": mode.value}))
         if not self.armed:
@@ -434,14 +436,19 @@ class Vehicle:
         if not math.isfinite(alt_m):
             return Result.denied("take-off altitude is not a number")
         if self.mode != Mode.GUIDED:
-            return Result.denied("take-off needs GUIDED mode")
+            return Result.denied(f"Takeoff needs GUIDED mode (now {self.mode.value})")
         if not self.armed:
-            return Result.denied("not armed")
+            return Result.denied("Takeoff: not armed")
         if not self.landed or self.flight.phase != "idle":
-            return Result.denied("already flying")
-        alt = max(float(alt_m), self.params.si("PILOT_TKOFF_ALT"), 0.5)
+            return Result.denied("Takeoff: already flying")
+        # ArduCopter (Mode::do_user_takeoff): param7 is the altitude above home, flown as given; one at or
+        # below the vehicle is refused (PILOT_TKOFF_ALT is the pilot's throttle take-off, not this)
+        alt = float(alt_m)
+        here = float(self.loop.estimate.pos[2]) - self.home[2]
+        if alt <= here:
+            return Result.failed(f"Takeoff: altitude {alt:g} m is not above the vehicle ({here:.1f} m above home)")
         if alt > 500:
-            return Result.denied("take-off altitude out of range")
+            return Result.denied("Takeoff: altitude out of range")
         self._begin_takeoff(alt)
         self._say(f"Takeoff to {alt:.1f} m")
         return Result.accepted()
@@ -457,9 +464,9 @@ class Vehicle:
 
     def set_position_target(self, target: PositionTarget) -> Result:
         if self.mode != Mode.GUIDED:
-            return Result.denied("position targets need GUIDED mode")
+            return Result.denied(f"Position target ignored: needs GUIDED mode (now {self.mode.value})")
         if not self._flying():
-            return Result.temporarily_rejected("not flying")
+            return Result.temporarily_rejected("Position target ignored: not flying (take off first)")
         vals = [v for v in (target.pos_enu or ()) + (target.vel_enu or ())]
         if any(not math.isfinite(v) for v in vals):
             return Result.denied("target has NaN or infinite values")
@@ -536,11 +543,22 @@ class Vehicle:
             return self.executor.resume()
         return self.executor.start(first)   # on the ground, the mission's take-off item lifts off
 
+    def _auto_can_start(self, first: int | None = None) -> bool:
+        """ArduCopter's rule for entering AUTO: armed on the ground, the mission must start with a
+        NAV_TAKEOFF (else it would disarm there); disarmed or flying, any mission may start."""
+        if not (self.armed and self.landed) or self.executor is None:
+            return True
+        if self.executor.state == "paused" and first is None:
+            return self.executor.starts_with_takeoff(self.executor.current_seq)
+        return self.executor.starts_with_takeoff(first)
+
     def mission_start(self, first: int = 0, last: int = 0) -> Result:
         if self.executor is None:
-            return Result.failed("no mission loaded")
+            return Result.failed("MISSION_START: no mission loaded")
         if not self.armed:
-            return Result.denied("not armed")
+            return Result.denied("MISSION_START: not armed")
+        if not self._auto_can_start(first or None):
+            return Result.failed(AUTO_NO_TAKEOFF)
         self.mode = Mode.AUTO
         self._events.append(Event("mode", data={"mode": Mode.AUTO.value}))
         return self.executor.start(first or None)

@@ -25,8 +25,9 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.modes import MODES_BY_NUMBER
+from autopilot.modes import MODES_BY_NUMBER, mode_name
 from gcs_bridge import convert as C
+from gcs_bridge.outbox import REPEAT_S
 from mission.status import Result
 
 log = logging.getLogger(__name__)
@@ -197,8 +198,8 @@ class CommandService:
 
     def _ack_result(self, command: int, res: Result, m, peer) -> int:
         code = result_code(res)
-        if not res.ok and res.reason:
-            self.out.statustext(res.reason, mav.MAV_SEVERITY_WARNING, peer)
+        if not res.ok and res.reason:   # every refusal ACKed; the same reason said once per REPEAT_S
+            self.out.statustext(res.reason, mav.MAV_SEVERITY_WARNING, peer, repeat_s=REPEAT_S)
         self._ack(command, code, m, peer)
         return code
 
@@ -211,7 +212,8 @@ class CommandService:
         number = int(custom_mode)
         mode = MODES_BY_NUMBER.get(number)
         if mode is None:
-            return Result.denied(f"Mode {number} not available")
+            return Result.denied(f"Mode change to {mode_name(number)} ({number}) failed: not available on "
+                                 f"this vehicle")
         return self.vehicle.set_mode(mode)
 
     def _arm_disarm(self, cmd: Command) -> Result:
@@ -224,10 +226,9 @@ class CommandService:
         return Result.unsupported("param1 must be 0 or 1")
 
     def _takeoff(self, cmd: Command) -> Result:
-        alt = cmd.p[6]
-        if not C.finite(alt) or alt <= 0:
-            alt = C.cm_to_m(self.vehicle.params.get("PILOT_TKOFF_ALT", 250))
-        return self.vehicle.takeoff(float(alt))
+        """NAV_TAKEOFF: param7 is the altitude above home, as ArduCopter flies it (no default: 0 or less
+        is refused by the vehicle, as ArduCopter refuses a take-off "downwards")."""
+        return self.vehicle.takeoff(float(cmd.p[6]))
 
     def _mission_start(self, cmd: Command) -> Result:
         p = cmd.p

@@ -22,6 +22,10 @@ from gcs_bridge import convert as C
 log = logging.getLogger(__name__)
 
 SIGNING_EPOCH = 1420070400  # 2015-01-01 in Unix seconds (MAVLink 2 signing timestamps count from it)
+#: wall seconds an identical STATUSTEXT to the same peer is held back (ArduPilot throttles the texts a
+#: stream of external inputs triggers the same way: first at once, repeats suppressed for 5 s)
+REPEAT_S = 5.0
+MAX_REMEMBERED_TEXTS = 256
 
 
 def signing_key_from_passphrase(text: str) -> bytes:
@@ -63,6 +67,7 @@ class Outbox:
                 e.signing.link_id = 0
         self._out: list[tuple[object, bytes]] = []
         self._statustext_id = 0
+        self._recent: dict = {}    # (peer, severity, text) -> [wall time sent, repeats held back since]
         self.wall_time = 0.0
 
     def _sign_clock(self) -> None:
@@ -95,9 +100,27 @@ class Outbox:
                     pass
         self._sink.frames.clear()
 
-    def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO, peer=None, enc=None) -> None:
-        """Queue ``text`` as STATUSTEXT: 50-character chunks, a chunked text numbered by one id."""
-        chunks = C.split_statustext(str(text))
+    def statustext(self, text: str, severity: int = mav.MAV_SEVERITY_INFO, peer=None, enc=None,
+                   repeat_s: float = 0.0) -> None:
+        """Queue ``text`` as STATUSTEXT: 50-character chunks, a chunked text numbered by one id.
+
+        ``repeat_s`` > 0 (texts a stream of GCS input can trigger, e.g. refused position targets): the
+        same text to the same peer goes out at most once per ``repeat_s`` wall seconds; the next one
+        after that says how many were held back ("... (12 repeats suppressed)")."""
+        text = str(text)
+        if repeat_s > 0.0:
+            key = (peer, int(severity), text)
+            seen = self._recent.get(key)
+            if seen is not None and self.wall_time - seen[0] < repeat_s:
+                seen[1] += 1
+                return
+            if seen is not None and seen[1]:
+                text = f"{text} ({seen[1]} repeats suppressed)"
+            self._recent.pop(key, None)
+            self._recent[key] = [self.wall_time, 0]
+            while len(self._recent) > MAX_REMEMBERED_TEXTS:
+                self._recent.pop(next(iter(self._recent)))
+        chunks = C.split_statustext(text)
         sid = 0
         if len(chunks) > 1:
             self._statustext_id = (self._statustext_id % 65535) + 1

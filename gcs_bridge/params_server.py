@@ -5,7 +5,8 @@
 * PARAM_REQUEST_READ: by index (``param_index >= 0``) or by name (``param_index == -1``).
 * PARAM_SET: range checked by ``ParamStore.set``; always answered by PARAM_VALUE carrying the value
   in force (the new one, or the old one with a STATUSTEXT saying why the set was refused).
-  Unknown names get only the STATUSTEXT (there is no value to report).
+  Unknown names get only the STATUSTEXT (there is no value to report). A parameter read at start
+  (``ParamDef.reboot``) is stored, and a STATUSTEXT says that it takes effect at the next start.
 
 Values go on the wire "C-cast" as ArduPilot does: a float whose value is the parameter's value;
 ``param_type`` is MAV_PARAM_TYPE_INT32 for integer parameters and REAL32 for the rest.
@@ -69,6 +70,10 @@ class ParamServer:
             return
         # an accepted change is announced to every GCS (as ArduPilot does)
         self.out.send(self.value_msg(self.store.index(name)), None)
+        d = self.store.definition(name)
+        if getattr(d, "reboot", False):
+            self.out.statustext(f"{name} set to {self.store[name]:g}: takes effect at the next start "
+                                f"(read at start, like ArduPilot's RebootRequired)", mav.MAV_SEVERITY_NOTICE, peer)
 
     # -- pacing ---------------------------------------------------------------------------------
     def poll(self, wall_time: float, sim_time: float) -> None:

@@ -7,7 +7,8 @@
   BODY_OFFSET_NED and BODY_FRD (x forward / y right rotated by the current heading, from the
   vehicle). GLOBAL_INT frames: GLOBAL (AMSL) and GLOBAL_RELATIVE_ALT (above home), and their *_INT.
 * NaN or out-of-range values, unknown frames and targets with nothing to fly are dropped silently
-  (a stream of targets needs no ACK); a target the vehicle refuses gets a STATUSTEXT with its reason.
+  (a stream of targets needs no ACK); a target the vehicle refuses gets a STATUSTEXT with its reason,
+  at most once per :data:`gcs_bridge.outbox.REPEAT_S` wall seconds for the same reason.
 """
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.interface import PositionTarget
 from gcs_bridge import convert as C
+from gcs_bridge.outbox import REPEAT_S
 
 POS_IGNORE = mav.POSITION_TARGET_TYPEMASK_X_IGNORE | mav.POSITION_TARGET_TYPEMASK_Y_IGNORE \
     | mav.POSITION_TARGET_TYPEMASK_Z_IGNORE
@@ -101,5 +103,5 @@ class PositionTargetService:
         if pos is None and vel is None and psi is None and rate is None:
             return
         res = self.vehicle.set_position_target(PositionTarget(pos_enu=pos, vel_enu=vel, yaw=psi, yaw_rate=rate))
-        if not res.ok and res.reason:
-            self.out.statustext(res.reason, mav.MAV_SEVERITY_WARNING, peer)
+        if not res.ok and res.reason:   # a GCS streams targets: the reason once per REPEAT_S, not per target
+            self.out.statustext(res.reason, mav.MAV_SEVERITY_WARNING, peer, repeat_s=REPEAT_S)

@@ -17,7 +17,12 @@ from physics.schema import Field
 @dataclass(frozen=True)
 class ParamDef(Field):
     """One row of the parameter table (``autopilot.params`` assembles it): a :class:`Field` whose name
-    fits MAVLink's 16-character param_id. Defined here, the lowest layer with parameters."""
+    fits MAVLink's 16-character param_id. Defined here, the lowest layer with parameters.
+
+    ``reboot``: the value is read when the vehicle starts (ArduPilot's ``@RebootRequired: True``): a
+    change is stored and takes effect at the next start; every other parameter acts at once."""
+
+    reboot: bool = False
 
     def __post_init__(self) -> None:
         if not (1 <= len(self.name) <= 16):

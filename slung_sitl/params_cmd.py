@@ -19,11 +19,17 @@ def markdown() -> str:
         "(`autopilot/params.py` and the sections it assembles). The PARAM protocol serves the same table;",
         "a set outside [min, max] is refused and answered with the value in force.",
         "",
-        "| name | type | default | min | max | units | description |",
-        "|---|---|---|---|---|---|---|",
+        "*applies*: **live** = a change acts at once; **at restart** = the value is read when the vehicle starts",
+        "(ArduPilot's RebootRequired): a change is stored (with `--state-dir`) and a STATUSTEXT says it takes",
+        "effect at the next start.",
+        "",
+        "| name | type | default | min | max | units | applies | description |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for d in all_params():
-        lines.append(f"| `{d.name}` | {d.type} | {d.default:g} | {d.min:g} | {d.max:g} | {d.units} | {d.description} |")
+        applies = "at restart" if d.reboot else "live"
+        lines.append(f"| `{d.name}` | {d.type} | {d.default:g} | {d.min:g} | {d.max:g} | {d.units} | {applies} "
+                     f"| {d.description} |")
     return "\n".join(lines) + "\n"
 
 
@@ -36,5 +42,6 @@ def run(args) -> int:
             atomic_write_text(args.markdown, text)
         return 0
     for d in all_params():
-        print(f"{d.name:16s} {d.default:>12g}  [{d.min:g}, {d.max:g}] {d.units:8s} {d.description}")
+        applies = "restart" if d.reboot else "live"
+        print(f"{d.name:16s} {d.default:>12g}  [{d.min:g}, {d.max:g}] {d.units:8s} {applies:7s} {d.description}")
     return 0

@@ -23,14 +23,18 @@ log = logging.getLogger(__name__)
 
 def configure(p) -> None:
     p.add_argument("--config", metavar="FILE", help="emulator configuration YAML (default: embedded)")
-    p.add_argument("--controller", choices=("adrc", "pid"), default="adrc", help="attitude/altitude controller")
-    p.add_argument("--speedup", default="1", metavar="X|max", help="simulation speed / wall clock (default 1)")
+    p.add_argument("--controller", choices=("adrc", "pid"), default=None,
+                   help="attitude/altitude controller (default: CTRL_TYPE of the state dir / --config, else adrc)")
+    p.add_argument("--speedup", default=None, metavar="X|max",
+                   help="simulation speed / wall clock (default: SIM_SPEEDUP of the state dir / --config, else 1)")
     p.add_argument("--out", action="append", metavar="udp:HOST:PORT", default=None,
                    help="UDP output (repeatable; replaces the defaults 127.0.0.1:14550 and :14540)")
     p.add_argument("--tcp", type=int, metavar="PORT", default=None, help="also serve MAVLink on TCP PORT (like SITL 5760)")
-    p.add_argument("--instance", "-I", type=int, default=0, metavar="N", help="add 10*N to every port, sysid N+1")
+    p.add_argument("--instance", "-I", type=int, default=0, metavar="N",
+                   help="add 10*N to every port; sysid N+1 unless SYSID_THISMAV is set (state dir / --config)")
     p.add_argument("--home", metavar="LAT,LON,ALT,HDG", default=None, help="home / EKF origin (deg, deg, m AMSL, deg)")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the sensor noise and environment")
+    p.add_argument("--seed", type=int, default=None,
+                   help="random seed of the sensor noise and environment (default: the config's sim.seed, else 0)")
     p.add_argument("--tlog", metavar="PATH", default=None, help="write every frame sent and received to PATH (.tlog)")
     p.add_argument("--state-dir", metavar="DIR", default=None, help="where parameters (and state) persist")
     p.add_argument("--signing-passphrase", metavar="TEXT", default=None,
@@ -57,9 +61,24 @@ def parse_home(s: str | None):
 
 
 def build_vehicle(args):
-    """The flying vehicle of the ``run`` arguments (configuration, controller, seed, home, state, sysid)."""
-    return _build_vehicle(config_path=args.config, controller=args.controller, seed=args.seed,
-                          home=parse_home(args.home), state_dir=args.state_dir, sysid=args.instance + 1)
+    """The flying vehicle of the ``run`` arguments (configuration, controller, seed, home, state). A
+    command-line option overrides the configuration only when it is given; the system id is
+    SYSID_THISMAV as stored (state dir) or configured, at its default ``--instance`` + 1 (ArduPilot's
+    ``-I N``); a SYSID_THISMAV set over MAVLink is stored and used from the next start."""
+    v = _build_vehicle(config_path=args.config, controller=args.controller, seed=args.seed,
+                       home=parse_home(args.home), state_dir=args.state_dir)
+    d = v.params.definition("SYSID_THISMAV")
+    if int(v.params["SYSID_THISMAV"]) == int(d.default) and args.instance:
+        v.params.set("SYSID_THISMAV", args.instance + 1, persist=False)
+    return v
+
+
+def speedup_of(args, vehicle) -> float:
+    """``--speedup`` if given, else the vehicle's SIM_SPEEDUP (0 = as fast as possible)."""
+    if args.speedup is not None:
+        return parse_speedup(args.speedup)
+    v = float(vehicle.params["SIM_SPEEDUP"])
+    return parse_speedup("max" if v <= 0 else v)
 
 
 def flight_report_writer(report_dir):
@@ -85,14 +104,16 @@ def run(args) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         outs = [parse_out(o) for o in args.out] if args.out else list(DEFAULT_OUTS)
-        speedup = parse_speedup(args.speedup)
+        if args.speedup is not None:
+            parse_speedup(args.speedup)
         parse_home(args.home)
     except ValueError as e:
         print(f"slung-sitl run: {e}")
         return 2
     outs, tcp = instance_ports(outs, args.tcp, args.instance)
-    sysid = args.instance + 1
     vehicle = build_vehicle(args)
+    sysid = int(vehicle.params["SYSID_THISMAV"])
+    speedup = speedup_of(args, vehicle)
     tlog = TlogWriter(args.tlog) if args.tlog else None
     key = signing_key_from_passphrase(args.signing_passphrase) if args.signing_passphrase else None
     runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog, signing_key=key)
@@ -106,7 +127,8 @@ def run(args) -> int:
     except ValueError:  # not in the main thread
         pass
     print(f"slung-sitl: sysid {sysid}, UDP out {', '.join(f'{h}:{p}' for h, p in outs)}"
-          + (f", TCP 127.0.0.1:{tcp}" if tcp else "") + f", speedup {args.speedup}", flush=True)
+          + (f", TCP 127.0.0.1:{tcp}" if tcp else "") + f", speedup {'max' if math.isinf(speedup) else f'{speedup:g}'}",
+          flush=True)
     try:
         runner.run_until(timeout_wall=args.duration)
     except KeyboardInterrupt:

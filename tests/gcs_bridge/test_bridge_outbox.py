@@ -61,3 +61,28 @@ def test_frame_sink_sees_every_frame_and_cannot_break_the_link():
     out.statustext("x" * 60)                          # two frames
     frames = [f for _, f in out.drain()]
     assert len(frames) == 2 and seen == [(1234.5, frames[0]), (1234.5, frames[1])]
+
+
+def test_repeated_text_held_back_for_repeat_s_then_counted(outbox):
+    """A text a stream of GCS input triggers (a refused position target at 20 Hz) goes out once per
+    REPEAT_S wall seconds per peer; the next one says how many were held back."""
+    from gcs_bridge.outbox import REPEAT_S
+
+    for k in range(100):                              # 5 s of targets at 20 Hz
+        outbox.wall_time = 1000.0 + 0.05 * k
+        outbox.statustext("Position target ignored: not flying", mav.MAV_SEVERITY_WARNING, "gcs", repeat_s=REPEAT_S)
+    outbox.statustext("Position target ignored: not flying", mav.MAV_SEVERITY_WARNING, "other", repeat_s=REPEAT_S)
+    outbox.wall_time = 1000.0 + REPEAT_S + 0.01
+    outbox.statustext("Position target ignored: not flying", mav.MAV_SEVERITY_WARNING, "gcs", repeat_s=REPEAT_S)
+    outbox.statustext("unrelated", mav.MAV_SEVERITY_INFO, "gcs")
+    msgs = drained(outbox)
+    texts = []
+    for p, m in msgs:                                  # join the chunks of each text
+        if m.chunk_seq == 0:
+            texts.append([p, m.text])
+        else:
+            texts[-1][1] += m.text
+    assert texts == [["gcs", "Position target ignored: not flying"],
+                     ["other", "Position target ignored: not flying"],            # each peer hears it once
+                     ["gcs", "Position target ignored: not flying (99 repeats suppressed)"],
+                     ["gcs", "unrelated"]]

@@ -11,3 +11,35 @@ def test_parse_home():
     assert parse_home("47.1,8.2,400,90") == (47.1, 8.2, 400.0, 90.0)
     with pytest.raises(ValueError):
         parse_home("99,8,0,0")
+
+
+def _run_args(*argv):
+    from slung_sitl.cli import build_parser
+
+    return build_parser("run").parse_args(["run", *argv])
+
+
+def test_config_parameters_are_not_overridden_by_command_line_defaults(tmp_path):
+    """--controller / --seed / --speedup override the --config file only when they are given."""
+    from slung_sitl.run import build_vehicle, speedup_of
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("sim: {seed: 7}\nparams: {CTRL_TYPE: 0, SIM_SPEEDUP: 4}\n")
+    v = build_vehicle(_run_args("--config", str(cfg)))
+    assert int(v.params["CTRL_TYPE"]) == 0 and v.loop.controller.name == "PID" and v.seed == 7
+    assert speedup_of(_run_args("--config", str(cfg)), v) == 4.0
+    v = build_vehicle(_run_args("--config", str(cfg), "--controller", "adrc", "--seed", "3"))
+    assert int(v.params["CTRL_TYPE"]) == 1 and v.seed == 3
+    assert speedup_of(_run_args("--config", str(cfg), "--speedup", "max"), v) == float("inf")
+
+
+def test_sysid_thismav_set_over_mavlink_is_used_at_the_next_start(tmp_path):
+    from slung_sitl.run import build_vehicle
+
+    state = str(tmp_path / "state")
+    v = build_vehicle(_run_args("--state-dir", state))
+    assert int(v.params["SYSID_THISMAV"]) == 1
+    assert int(build_vehicle(_run_args("--state-dir", state, "--instance", "2")).params["SYSID_THISMAV"]) == 3
+    v.params.set("SYSID_THISMAV", 42)                        # a GCS's PARAM_SET: stored
+    again = build_vehicle(_run_args("--state-dir", state, "--instance", "2"))
+    assert int(again.params["SYSID_THISMAV"]) == 42           # the stored value wins over --instance
