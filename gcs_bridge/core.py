@@ -9,7 +9,8 @@ drops our own frames echoed back, and hands every message to the microservice th
 (:data:`MavlinkCore.routes`, a table), each a class of its own with time passed in:
 
 * :mod:`gcs_bridge.commands`: COMMAND_LONG / COMMAND_INT / SET_MODE / MISSION_SET_CURRENT, the ACKs;
-* :mod:`gcs_bridge.position_targets`: SET_POSITION_TARGET_LOCAL_NED / _GLOBAL_INT;
+* :mod:`gcs_bridge.position_targets`: SET_POSITION_TARGET_LOCAL_NED / _GLOBAL_INT, and the guided "go to"
+  (MISSION_ITEM with current = 2, ArduPilot's convention: dronekit's simple_goto);
 * :mod:`gcs_bridge.streams`: HEARTBEAT, telemetry streams and their rates, AUTOPILOT_VERSION, the
   canister, the vehicle's events, TIMESYNC;
 * :mod:`gcs_bridge.gcs_link`: GCS heartbeats, FS_GCS_TIMEOUT in wall time;
@@ -131,8 +132,8 @@ class MavlinkCore:
             "PARAM_REQUEST_READ": (ours, self.params.on_request_read),
             "PARAM_SET": (ours, self.params.on_set),
             "MISSION_COUNT": (ours, self.missions.on_count),
-            "MISSION_ITEM_INT": (ours, self.missions.on_item),
-            "MISSION_ITEM": (ours, self.missions.on_item),
+            "MISSION_ITEM_INT": (ours, self._on_mission_item),
+            "MISSION_ITEM": (ours, self._on_mission_item),
             "MISSION_REQUEST_LIST": (ours, self.missions.on_request_list),
             "MISSION_REQUEST_INT": (ours, self.missions.on_request),
             "MISSION_REQUEST": (ours, self.missions.on_request),
@@ -215,6 +216,13 @@ class MavlinkCore:
                 self.stats["handler_errors"] += 1
                 log.warning("error handling %s from %r: %s", getattr(m, "get_type", lambda: "?")(), peer, e,
                             exc_info=log.isEnabledFor(logging.DEBUG))
+
+    def _on_mission_item(self, m, peer, wall_time: float, sim_time: float) -> None:
+        """An item of an upload, or (``current`` 2 or 3, ArduPilot's convention) a guided "go to"."""
+        if int(m.current) in (2, 3) and int(getattr(m, "mission_type", 0)) == mav.MAV_MISSION_TYPE_MISSION:
+            self.targets.on_guided_item(m, peer, wall_time, sim_time)
+        else:
+            self.missions.on_item(m, peer, wall_time, sim_time)
 
     def _for_us(self, msg) -> bool:
         """Addressed to our system and component (0 = broadcast)."""

@@ -6,6 +6,8 @@
 * LOCAL_NED frames: LOCAL_NED (from the origin), LOCAL_OFFSET_NED (from the vehicle), BODY_NED,
   BODY_OFFSET_NED and BODY_FRD (x forward / y right rotated by the current heading, from the
   vehicle). GLOBAL_INT frames: GLOBAL (AMSL) and GLOBAL_RELATIVE_ALT (above home), and their *_INT.
+* MISSION_ITEM(_INT) with ``current`` 2 / 3 outside an upload: ArduPilot's guided "go to" / change of
+  altitude (dronekit's ``simple_goto``), answered by MISSION_ACK.
 * NaN or out-of-range values, unknown frames and targets with nothing to fly are dropped silently
   (a stream of targets needs no ACK); a target the vehicle refuses gets a STATUSTEXT with its reason,
   at most once per :data:`gcs_bridge.outbox.REPEAT_S` wall seconds for the same reason.
@@ -92,6 +94,39 @@ class PositionTargetService:
         elif (mask & VEL_IGNORE) != VEL_IGNORE:
             return
         self._apply(pos, vel, mask, m.yaw, m.yaw_rate, peer)
+
+    def on_guided_item(self, m, peer, wall_time: float, sim_time: float) -> None:
+        """MISSION_ITEM / MISSION_ITEM_INT sent outside an upload with ``current`` = 2 (fly there) or 3
+        (change altitude): ArduPilot's guided "go to" (dronekit's ``simple_goto``, QGC's "Go to location"
+        for ArduPilot). Flown as a GUIDED position target and answered by MISSION_ACK: ACCEPTED, or
+        MAV_MISSION_ERROR with the vehicle's reason as STATUSTEXT (as ArduPilot: GUIDED mode needed)."""
+        tel = self.telemetry.get()
+        frame = C.INT_FRAME_TO_PLAIN.get(int(m.frame), int(m.frame))
+        if m.get_type() == "MISSION_ITEM_INT":
+            lat, lon = C.e7_to_deg(m.x), C.e7_to_deg(m.y)
+        else:
+            lat, lon = float(m.x), float(m.y)
+        alt = float(m.z)
+        if tel is None:
+            result = mav.MAV_MISSION_ERROR
+        elif frame not in (mav.MAV_FRAME_GLOBAL, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT):
+            result = mav.MAV_MISSION_UNSUPPORTED_FRAME
+        elif not C.finite(alt):
+            result = mav.MAV_MISSION_INVALID_PARAM7
+        elif int(m.current) == 2 and not C.valid_lat_lon(lat, lon):
+            result = mav.MAV_MISSION_INVALID_PARAM5_X
+        else:
+            if int(m.current) == 2:
+                e, n, _ = self.origin.to_enu(lat, lon, self.origin.alt0)
+            else:
+                e, n = tel.pos_enu[0], tel.pos_enu[1]
+            u = alt - self.origin.alt0 if frame == mav.MAV_FRAME_GLOBAL else tel.home_enu[2] + alt
+            res = self.vehicle.set_position_target(PositionTarget(pos_enu=(float(e), float(n), float(u))))
+            result = mav.MAV_MISSION_ACCEPTED if res.ok else mav.MAV_MISSION_ERROR
+            if not res.ok and res.reason:
+                self.out.statustext(res.reason, mav.MAV_SEVERITY_WARNING, peer, repeat_s=REPEAT_S)
+        self.out.send(self.out.enc.mission_ack_encode(m.get_srcSystem(), m.get_srcComponent(), result,
+                                                      int(getattr(m, "mission_type", 0))), peer)
 
     def _apply(self, pos, vel, mask, yaw, yaw_rate, peer) -> None:
         psi = None

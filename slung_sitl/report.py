@@ -113,9 +113,11 @@ def figure_png(rec, water_polys=(), water_surface=None, title: str = "") -> byte
 
 def write_report(rec, out_dir: str | Path, summary: dict, stem: str = "flight", water_polys=(),
                  water_surface=None, title: str = "") -> dict[str, Path]:
+    """Write ``stem.png``, ``stem.md`` and, last, ``stem.json`` (each atomically): once the JSON exists
+    the report is complete."""
     out = Path(out_dir)
     paths = {"json": out / f"{stem}.json", "md": out / f"{stem}.md", "png": out / f"{stem}.png"}
-    atomic_write_text(paths["json"], json.dumps(summary, indent=1, default=float) + "\n")
-    atomic_write_text(paths["md"], markdown(summary, title or "Flight report"))
     atomic_write_bytes(paths["png"], figure_png(rec, water_polys, water_surface, title))
+    atomic_write_text(paths["md"], markdown(summary, title or "Flight report"))
+    atomic_write_text(paths["json"], json.dumps(summary, indent=1, default=float) + "\n")
     return paths

@@ -1,15 +1,19 @@
 """``slung-sitl run``: the emulated vehicle on the network (the application's composition root).
 
-Builds the vehicle (:func:`autopilot.sitl.build_vehicle`), puts it behind the MAVLink bridge
+Builds the vehicle (:func:`autopilot.sitl.build_vehicle`), loads every numerical kernel (compiling them
+on a first start) *before* the link opens, puts the vehicle behind the MAVLink bridge
 (:class:`gcs_bridge.runner.Runner`: protocol core, UDP outputs / TCP server, pacing to the wall clock)
-and hooks a flight-report writer (:mod:`slung_sitl.report`) to the end of every flight. Runs until
-``--duration`` wall seconds have passed, Ctrl-C or SIGTERM.
+and hooks a flight-report writer (:mod:`slung_sitl.report`, in a worker process, off the flight loop)
+to the end of every flight. Runs until ``--duration`` wall seconds have passed, Ctrl-C or SIGTERM.
 """
 from __future__ import annotations
 
 import logging
 import math
+import multiprocessing
 import signal
+import time
+from concurrent.futures import ProcessPoolExecutor, wait
 
 from autopilot.sitl import build_vehicle as _build_vehicle
 from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_out
@@ -17,6 +21,7 @@ from gcs_bridge.outbox import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
 from gcs_bridge.tlog import TlogWriter
 from slung_sitl.report import write_report
+from slung_sitl.warmup import warm_up
 
 log = logging.getLogger(__name__)
 
@@ -81,23 +86,50 @@ def speedup_of(args, vehicle) -> float:
     return parse_speedup("max" if v <= 0 else v)
 
 
-def flight_report_writer(report_dir):
-    """A vehicle flight-end hook writing ``flight-N.{json,md,png}`` (atomically) into ``report_dir``."""
-    count = [0]
+class FlightReportWriter:
+    """A vehicle flight-end hook writing ``flight-N.{png,md,json}`` (atomically, the JSON last) into
+    ``report_dir`` **off the flight loop**: in a worker process (rendering the figure takes 0.5-3 s, which
+    in the loop paused telemetry), one report after the other. :meth:`close` waits for the pending ones."""
 
-    def hook(vehicle, rec, summary):
-        count[0] += 1
+    def __init__(self, report_dir):
+        self.report_dir = report_dir
+        self.count = 0
+        self._pool: ProcessPoolExecutor | None = None
+        self.pending: list = []
+
+    def __call__(self, vehicle, rec, summary) -> None:
+        self.count += 1
         env = vehicle.config.environment
+        kwargs = dict(stem=f"flight-{self.count}", water_polys=[tuple(map(tuple, w.polygon)) for w in env.water],
+                      water_surface=env.water[0].surface_z if env.water else None,
+                      title=f"slung-sitl flight {self.count} ({summary.get('controller')})")
+        if self._pool is None:   # spawned, not forked: the flight loop's threads stay out of the worker
+            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        fut = self._pool.submit(write_report, rec, self.report_dir, summary, **kwargs)
+        fut.add_done_callback(self._done)
+        self.pending.append(fut)
+
+    @staticmethod
+    def _done(fut) -> None:
         try:
-            paths = write_report(rec, report_dir, summary, stem=f"flight-{count[0]}",
-                                 water_polys=[w.polygon for w in env.water],
-                                 water_surface=env.water[0].surface_z if env.water else None,
-                                 title=f"slung-sitl flight {count[0]} ({summary.get('controller')})")
-            log.info("flight report: %s", paths["md"])
-            print(f"slung-sitl: flight report {paths['json']}", flush=True)
-        except OSError as e:  # a report that cannot be written must not stop the vehicle
+            paths = fut.result()
+        except Exception as e:  # a report that cannot be written must not stop the vehicle
             log.warning("could not write the flight report: %s", e)
-    return hook
+            return
+        log.info("flight report: %s", paths["md"])
+        print(f"slung-sitl: flight report {paths['json']}", flush=True)
+
+    def close(self, timeout: float = 60.0) -> None:
+        """Wait (at most ``timeout`` s) for the reports still being written, then stop the worker."""
+        if self._pool is None:
+            return
+        wait(self.pending, timeout=timeout)
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = None
+
+
+def flight_report_writer(report_dir) -> FlightReportWriter:
+    return FlightReportWriter(report_dir)
 
 
 def run(args) -> int:
@@ -114,11 +146,19 @@ def run(args) -> int:
     vehicle = build_vehicle(args)
     sysid = int(vehicle.params["SYSID_THISMAV"])
     speedup = speedup_of(args, vehicle)
+    # every kernel compiled (or loaded from the cache) before the link opens: a first start after an
+    # install compiles for up to a minute, and mid-flight that silenced the link
+    print("slung-sitl: loading the numerical kernels (compiled once after an install: up to a minute)",
+          flush=True)
+    t0 = time.perf_counter()
+    warm_up()
+    print(f"slung-sitl: kernels ready ({time.perf_counter() - t0:.1f} s)", flush=True)
     tlog = TlogWriter(args.tlog) if args.tlog else None
     key = signing_key_from_passphrase(args.signing_passphrase) if args.signing_passphrase else None
     runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog, signing_key=key)
     report_dir = args.report_dir or (f"{args.state_dir}/reports" if args.state_dir else "reports")
-    vehicle.flight_end_hooks.append(flight_report_writer(report_dir))
+    reports = flight_report_writer(report_dir)
+    vehicle.flight_end_hooks.append(reports)
 
     def _terminate(signum, frame):
         raise KeyboardInterrupt
@@ -135,4 +175,5 @@ def run(args) -> int:
         pass
     finally:
         runner.close()
+        reports.close()
     return 0

@@ -105,3 +105,24 @@ def test_a_refused_target_says_why_to_its_sender(targets, vehicle, outbox, gcs_e
     (peer, st), = drained(outbox)
     assert peer == "gcs" and st.get_type() == "STATUSTEXT" and "not GUIDED" in st.text
     assert st.severity == mav.MAV_SEVERITY_WARNING
+
+
+def test_guided_goto_mission_item_current_2(gcs, vehicle):
+    """ArduPilot's guided "go to" (dronekit's simple_goto): a MISSION_ITEM with current = 2 outside an
+    upload flies there in GUIDED and is answered by MISSION_ACK; the stored mission is not touched."""
+    gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4)
+    before = list(vehicle.mission)
+    lat, lon, _ = vehicle.origin.to_geodetic(6.0, -4.0, 0.0)
+    gcs.send(gcs.mav.mission_item_encode(0, 0, 0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_CMD_NAV_WAYPOINT,
+                                         2, 0, 0, 0, 0, 0, lat, lon, 3.0))
+    assert gcs.wait_type("MISSION_ACK").type == mav.MAV_MISSION_ACCEPTED
+    t = vehicle.calls[-1][1]
+    # float32 degrees (MISSION_ITEM) resolve about 0.5 m here
+    assert t.pos_enu == pytest.approx((6.0, -4.0, 3.0), abs=0.5) and vehicle.mission == before
+    gcs.send(gcs.mav.mission_item_int_encode(0, 0, 0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_CMD_NAV_WAYPOINT,
+                                             3, 0, 0, 0, 0, 0, 0, 0, 7.5))      # current 3: altitude only
+    assert gcs.wait_type("MISSION_ACK").type == mav.MAV_MISSION_ACCEPTED
+    assert vehicle.calls[-1][1].pos_enu[2] == pytest.approx(7.5)
+    gcs.send(gcs.mav.mission_item_encode(0, 0, 0, mav.MAV_FRAME_LOCAL_NED, mav.MAV_CMD_NAV_WAYPOINT,
+                                         2, 0, 0, 0, 0, 0, 1.0, 1.0, 3.0))
+    assert gcs.wait_type("MISSION_ACK").type == mav.MAV_MISSION_UNSUPPORTED_FRAME
