@@ -43,3 +43,33 @@ def test_sysid_thismav_set_over_mavlink_is_used_at_the_next_start(tmp_path):
     v.params.set("SYSID_THISMAV", 42)                        # a GCS's PARAM_SET: stored
     again = build_vehicle(_run_args("--state-dir", state, "--instance", "2"))
     assert int(again.params["SYSID_THISMAV"]) == 42           # the stored value wins over --instance
+
+
+def test_flight_report_written_off_the_flight_loop(tmp_path):
+    """At disarm the report goes to a worker process (the hook returns a pending job, the loop goes on);
+    closing waits for it: PNG, Markdown, and the JSON last."""
+    from concurrent.futures import Future
+
+    from autopilot.modes import Mode
+    from autopilot.sitl import build_vehicle as build
+    from slung_sitl.run import flight_report_writer
+
+    v = build(controller="adrc")
+    writer = flight_report_writer(tmp_path / "reports")
+    v.flight_end_hooks.append(writer)
+    v.advance(1.0)
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(2.0).ok
+    v.advance(4.0)
+    assert v.land().ok
+    for _ in range(200):
+        v.advance(0.1)
+        if not v.armed:
+            break
+    assert not v.armed and writer.count == 1
+    assert isinstance(writer.pending[0], Future)
+    writer.close()
+    names = sorted(p.name for p in (tmp_path / "reports").iterdir())
+    assert names == ["flight-1.json", "flight-1.md", "flight-1.png"]
+    import json
+    assert json.loads((tmp_path / "reports" / "flight-1.json").read_text())["disarmed"]
+    assert (tmp_path / "reports" / "flight-1.png").stat().st_size > 1000
