@@ -347,8 +347,7 @@ class Vehicle:
         if self.armed:
             return Result.accepted()
         why = "" if force else self._prearm()
-        if why:
-            self._say(why, Severity.CRITICAL)
+        if why:   # the GCS hears the reason with the refusal (one STATUSTEXT, not two)
             return Result.failed(why)
         self.armed = True
         self._armed_at = self.time_s
@@ -384,8 +383,7 @@ class Vehicle:
         if not self.armed:
             return Result.accepted()
         if not force and not self.landed:
-            self._say("Disarm: vehicle is flying (use force)", Severity.WARNING)
-            return Result.denied("vehicle is flying")
+            return Result.denied("Disarm: vehicle is flying (use force)")
         self._disarm("forced" if force and not self.landed else "commanded")
         return Result.accepted()
 
