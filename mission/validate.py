@@ -42,10 +42,6 @@ class ItemError:
         """MAV_MISSION_RESULT enum name for the MISSION_ACK."""
         return _PARAM_RESULT.get(self.field, "MAV_MISSION_INVALID")
 
-    @property
-    def unsupported(self) -> bool:
-        return self.field in ("command", "frame")
-
     def __str__(self) -> str:
         return f"item {self.seq} ({command_name(self.command)}) {self.field}: {self.reason}"
 

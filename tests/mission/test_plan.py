@@ -206,3 +206,23 @@ def test_cli_site_file(tmp_path, capsys, lift):
     y.write_text(builtin_mission_yaml())
     assert cli_main(["plan", str(y), "--site", str(site)]) == 1
     assert "no water bodies" in capsys.readouterr().err
+
+
+def test_cli_converts_a_file_in_the_old_sample_encoding(tmp_path, capsys, lift):
+    """`slung-sitl plan OLD.waypoints -o NEW.plan`: the old SAMPLE (its point in x/y) is converted, said
+    so on stderr, and the written file uploads as every client sends it."""
+    import textwrap
+    old = tmp_path / "old.waypoints"
+    old.write_text(textwrap.dedent("""\
+        QGC WPL 110
+        0\t0\t0\t16\t0\t0\t0\t0\t51.505550\t-0.1818817\t25.000000\t1
+        1\t0\t3\t22\t0\t0\t0\t0\t51.505550\t-0.1818817\t8.000000\t1
+        2\t0\t3\t31010\t250\t0.05\t120\t1\t515055500\t-1825298\t8.000000\t1
+        3\t0\t2\t20\t0\t0\t0\t0\t0\t0\t0\t1
+        """))
+    new = tmp_path / "new.plan"
+    assert cli_main(["plan", str(old), "-o", str(new)]) == 0
+    err = capsys.readouterr().err
+    assert "item 2 (SAMPLE): the old encoding" in err and "write it out with -o" in err
+    items = read_mission_file(new).items
+    assert [i.command for i in items] == [16, 22, 16, 31010, 20] and read_mission_file(new).notes == []

@@ -184,7 +184,8 @@ def test_builtin_sampling_mission_direct(controller, tmp_path):
         return not v.armed
 
     assert fly_until(v, watch, 300, step=0.2), "mission did not end disarmed"
-    assert phases[:5] == ["approach", "settle", "dip", "fill", "ascend"]
+    # the waypoint before the SAMPLE brought the vehicle over the point: its approach ends in its first tick
+    assert phases[:4] == ["settle", "dip", "fill", "ascend"]
     s = v.flights[-1]
     assert s["samples"][0]["outcome"] == "filled" and s["samples"][0]["volume_ml"] >= 245
     assert s["final_distance_from_home_m"] < 1.0 and s["landed"] and s["disarmed"]
