@@ -19,7 +19,7 @@ from autopilot.params import ParamStore
 from mission.fileio import atomic_write_text, remove_stale_temporaries
 from mission.status import Result, Severity
 from autopilot.vehicle import Vehicle
-from mission.items import MissionItem
+from mission.items import MissionItem, upgrade_legacy_samples
 from physics import Plant
 
 
@@ -50,9 +50,13 @@ class SimVehicle(Vehicle):
 
 
 def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, home=None, state_dir=None,
-                  sysid: int = 1, config: cfgmod.SimConfig | None = None, sensors: str = "realistic") -> SimVehicle:
+                  sysid: int | None = None, config: cfgmod.SimConfig | None = None,
+                  sensors: str = "realistic") -> SimVehicle:
     """The emulated vehicle, landed at home with the canister beside it, motors off.
 
+    Parameters come from the table's defaults, then the state dir's stored values, then the config
+    file's ``params``; ``controller`` ("adrc" | "pid") and ``sysid`` override CTRL_TYPE and
+    SYSID_THISMAV when given (None: the parameter's value stands), ``seed`` the config's ``sim.seed``.
     ``home`` = (lat, lon, alt_amsl, heading_deg) overrides the site's home; the water bodies keep
     their geodetic place. ``sensors`` "realistic" (parameter defaults) or "ideal" (truth)."""
     cfg = config or cfgmod.load(config_path)
@@ -69,7 +73,8 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     params = ParamStore(path=(state_dir / "params.json") if state_dir else None)
     for k, v in cfg.params.items():
         params.set(k, v, persist=False)
-    params.set("SYSID_THISMAV", sysid, persist=False)
+    if sysid is not None:
+        params.set("SYSID_THISMAV", sysid, persist=False)
     if controller is not None:
         params.set("CTRL_TYPE", table.parse(controller), persist=False)
     scfg = SensorConfig.from_params(params) if sensors == "realistic" else SensorConfig.ideal()
@@ -109,7 +114,9 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
                 data = json.loads(v.mission_path.read_text(encoding="utf-8"))
                 if not isinstance(data, list) or not all(isinstance(d, dict) for d in data):
                     raise ValueError("not a list of items")
-                items = [MissionItem(**d) for d in data]
+                items, notes = upgrade_legacy_samples([MissionItem(**d) for d in data])  # stored before 0.2
+                for note in notes:
+                    v._say(f"Stored mission: {note}", 5)
                 r = Vehicle.set_mission(v, items)     # already on disk: do not rewrite it
                 if not r.ok:
                     v._say(f"Stored mission refused: {r.reason}", 4)

@@ -28,13 +28,14 @@ from autopilot.summary import flight_summary
 from mission import bounds, validate
 from mission.executor import MissionExecutor
 from mission.nav import NavCommand
-from mission.items import NAV_COMMANDS, POSITION_FRAMES, Cmd, MissionItem, command_name
+from mission.items import NAV_COMMANDS, POSITION_FRAMES, Cmd, MissionItem, command_name, sample_anchor
 from mission.status import Event, Result, Severity
 from physics.geo import LocalFrame
 from physics.geometry import wrap_pi
 from physics.lift import max_fill_ml
 
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
+AUTO_NO_TAKEOFF = "Auto: Missing Takeoff Cmd"   # ArduCopter's refusal of AUTO on the ground (mode_auto.cpp)
 
 
 
@@ -326,8 +327,7 @@ class Vehicle:
         if self.armed:
             return Result.accepted()
         why = "" if force else self._prearm()
-        if why:
-            self._say(why, Severity.CRITICAL)
+        if why:   # the GCS hears the reason with the refusal (one STATUSTEXT, not two)
             return Result.failed(why)
         self.armed = True
         self._armed_at = self.time_s
@@ -363,8 +363,7 @@ class Vehicle:
         if not self.armed:
             return Result.accepted()
         if not force and not self.landed:
-            self._say("Disarm: vehicle is flying (use force)", Severity.WARNING)
-            return Result.denied("vehicle is flying")
+            return Result.denied("Disarm: vehicle is flying (use force)")
         self._disarm("forced" if force and not self.landed else "commanded")
         return Result.accepted()
 
@@ -374,8 +373,9 @@ class Vehicle:
             # without RC there is no pilot throttle: refuse rather than fall
             return Result.unsupported("STABILIZE needs RC input; not offered (use ALT_HOLD)")
         if mode == Mode.AUTO and len(self._mission_items) <= 1:
-            self._say("AUTO: no mission", Severity.WARNING)
-            return Result.failed("no mission loaded")
+            return Result.failed("Mode change to AUTO failed: no mission loaded")
+        if mode == Mode.AUTO and not self._auto_can_start():
+            return Result.failed(AUTO_NO_TAKEOFF)
         self.mode = mode
         self._events.append(Event("mode", data={"mode": mode.value}))
         if not self.armed:
@@ -414,15 +414,20 @@ class Vehicle:
         if not math.isfinite(alt_m):
             return Result.denied("take-off altitude is not a number")
         if self.mode != Mode.GUIDED:
-            return Result.denied("take-off needs GUIDED mode")
+            return Result.denied(f"Takeoff needs GUIDED mode (now {self.mode.value})")
         if not self.armed:
-            return Result.denied("not armed")
+            return Result.denied("Takeoff: not armed")
         if not self.landed or self.flight.phase != "idle":
-            return Result.denied("already flying")
-        alt = max(float(alt_m), self.params.si("PILOT_TKOFF_ALT"), 0.5)
+            return Result.denied("Takeoff: already flying")
+        # ArduCopter (Mode::do_user_takeoff): param7 is the altitude above home, flown as given; one at or
+        # below the vehicle is refused (PILOT_TKOFF_ALT is the pilot's throttle take-off, not this)
+        alt = float(alt_m)
+        here = float(self.loop.estimate.pos[2]) - self.home[2]
+        if alt <= here:
+            return Result.failed(f"Takeoff: altitude {alt:g} m is not above the vehicle ({here:.1f} m above home)")
         problem = bounds.altitude_problem(alt, self.params)
         if problem:
-            return Result.denied(f"take-off refused: {problem}")
+            return Result.denied(f"Takeoff refused: {problem}")
         self._begin_takeoff(alt)
         self._say(f"Takeoff to {alt:.1f} m")
         return Result.accepted()
@@ -438,9 +443,9 @@ class Vehicle:
 
     def set_position_target(self, target: PositionTarget) -> Result:
         if self.mode != Mode.GUIDED:
-            return Result.denied("position targets need GUIDED mode")
+            return Result.denied(f"Position target ignored: needs GUIDED mode (now {self.mode.value})")
         if not self._flying():
-            return Result.temporarily_rejected("not flying")
+            return Result.temporarily_rejected("Position target ignored: not flying (take off first)")
         vals = [v for v in (target.pos_enu or ()) + (target.vel_enu or ())]
         if any(not math.isfinite(v) for v in vals):
             return Result.denied("target has NaN or infinite values")
@@ -496,6 +501,7 @@ class Vehicle:
         r = validate.check_mission(list(items), self.params, self._max_fill(v), v)
         if not r.ok:
             return r
+        items = list(items)
         for it in items[1:]:
             if int(it.command) in NAV_COMMANDS and int(it.command) not in (Cmd.NAV_DELAY, Cmd.NAV_RETURN_TO_LAUNCH) \
                     and int(it.frame) in POSITION_FRAMES and (it.x != 0.0 or it.y != 0.0):
@@ -504,11 +510,13 @@ class Vehicle:
                 if problem:
                     return Result(False, f"item {it.seq} ({command_name(int(it.command))}) x: "
                                          f"position {problem}", "invalid_param5_x")
-            if int(it.command) == Cmd.SAMPLE:
-                e, n, _ = self.origin.to_enu(it.x, it.y, self.origin.alt0)
+            at = sample_anchor(items, it.seq) if int(it.command) == Cmd.SAMPLE else None
+            if at is not None:
+                e, n, _ = self.origin.to_enu(at.x, at.y, self.origin.alt0)
                 if not self._over_water((e, n)):
-                    return Result.denied(f"item {it.seq} (SAMPLE): sample point {e:.1f} m E, {n:.1f} m N "
-                                         f"of the origin is not over water")
+                    return Result(False, f"item {at.seq} ({command_name(at.command)}) x: the SAMPLE "
+                                  f"at item {it.seq} dips here, {e:.1f} m E, {n:.1f} m N of the origin, "
+                                  f"which is not over water", "invalid_param5_x")
         return Result.accepted()
 
     def set_mission(self, items: Sequence[MissionItem]) -> Result:
@@ -529,11 +537,22 @@ class Vehicle:
             return self.executor.resume()
         return self.executor.start(first)   # on the ground, the mission's take-off item lifts off
 
+    def _auto_can_start(self, first: int | None = None) -> bool:
+        """ArduCopter's rule for entering AUTO: armed on the ground, the mission must start with a
+        NAV_TAKEOFF (else it would disarm there); disarmed or flying, any mission may start."""
+        if not (self.armed and self.landed) or self.executor is None:
+            return True
+        if self.executor.state == "paused" and first is None:
+            return self.executor.starts_with_takeoff(self.executor.current_seq)
+        return self.executor.starts_with_takeoff(first)
+
     def mission_start(self, first: int = 0, last: int = 0) -> Result:
         if self.executor is None:
-            return Result.failed("no mission loaded")
+            return Result.failed("MISSION_START: no mission loaded")
         if not self.armed:
-            return Result.denied("not armed")
+            return Result.denied("MISSION_START: not armed")
+        if not self._auto_can_start(first or None):
+            return Result.failed(AUTO_NO_TAKEOFF)
         self.mode = Mode.AUTO
         self._events.append(Event("mode", data={"mode": Mode.AUTO.value}))
         return self.executor.start(first or None)

@@ -5,7 +5,8 @@
 * PARAM_REQUEST_READ: by index (``param_index >= 0``) or by name (``param_index == -1``).
 * PARAM_SET: range checked by ``ParamStore.set``; always answered by PARAM_VALUE carrying the value
   in force (the new one, or the old one with a STATUSTEXT saying why the set was refused).
-  Unknown names get only the STATUSTEXT (there is no value to report).
+  Unknown names get only the STATUSTEXT (there is no value to report). A parameter read at start
+  (``ParamDef.reboot``) is stored, and a STATUSTEXT says that it takes effect at the next start.
 * Saving: sets are coalesced; the file is written (atomically) at most every :data:`SAVE_PERIOD_S`
   wall seconds while something changed, and at :meth:`ParamServer.flush` (exit). A flood of sets is
   one write per period, not one fsync per set. A write that fails is said at once
@@ -79,6 +80,10 @@ class ParamServer:
             return
         # an accepted change is announced to every GCS (as ArduPilot does)
         self.out.send(self.value_msg(self.store.index(name)), None)
+        d = self.store.definition(name)
+        if getattr(d, "reboot", False):
+            self.out.statustext(f"{name} set to {self.store[name]:g}: takes effect at the next start "
+                                f"(read at start, like ArduPilot's RebootRequired)", mav.MAV_SEVERITY_NOTICE, peer)
 
     # -- saving ---------------------------------------------------------------------------------
     def flush(self) -> None:

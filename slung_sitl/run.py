@@ -1,16 +1,20 @@
 """``slung-sitl run``: the emulated vehicle on the network (the application's composition root).
 
-Builds the vehicle (:func:`autopilot.sitl.build_vehicle`), puts it behind the MAVLink bridge
+Builds the vehicle (:func:`autopilot.sitl.build_vehicle`), loads every numerical kernel (compiling them
+on a first start) *before* the link opens, puts the vehicle behind the MAVLink bridge
 (:class:`gcs_bridge.runner.Runner`: protocol core, UDP outputs / TCP server, pacing to the wall clock)
-and hooks a flight-report writer (:mod:`slung_sitl.report`) to the end of every flight. Runs until
-``--duration`` wall seconds have passed, Ctrl-C or SIGTERM.
+and hooks a flight-report writer (:mod:`slung_sitl.report`, in a worker process, off the flight loop)
+to the end of every flight. Runs until ``--duration`` wall seconds have passed, Ctrl-C or SIGTERM.
 """
 from __future__ import annotations
 
 import logging
 import math
+import multiprocessing
 import signal
 import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, wait
 
 from autopilot.sitl import build_vehicle as _build_vehicle
 from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_allow, parse_out
@@ -18,20 +22,25 @@ from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
 from gcs_bridge.tlog import TlogWriter
 from slung_sitl.report import write_report
+from slung_sitl.warmup import warm_up
 
 log = logging.getLogger(__name__)
 
 
 def configure(p) -> None:
     p.add_argument("--config", metavar="FILE", help="emulator configuration YAML (default: embedded)")
-    p.add_argument("--controller", choices=("adrc", "pid"), default="adrc", help="attitude/altitude controller")
-    p.add_argument("--speedup", default="1", metavar="X|max", help="simulation speed / wall clock (default 1)")
+    p.add_argument("--controller", choices=("adrc", "pid"), default=None,
+                   help="attitude/altitude controller (default: CTRL_TYPE of the state dir / --config, else adrc)")
+    p.add_argument("--speedup", default=None, metavar="X|max",
+                   help="simulation speed / wall clock (default: SIM_SPEEDUP of the state dir / --config, else 1)")
     p.add_argument("--out", action="append", metavar="udp:HOST:PORT", default=None,
                    help="UDP output (repeatable; replaces the defaults 127.0.0.1:14550 and :14540)")
     p.add_argument("--tcp", type=int, metavar="PORT", default=None, help="also serve MAVLink on TCP PORT (like SITL 5760)")
-    p.add_argument("--instance", "-I", type=int, default=0, metavar="N", help="add 10*N to every port, sysid N+1")
+    p.add_argument("--instance", "-I", type=int, default=0, metavar="N",
+                   help="add 10*N to every port; sysid N+1 unless SYSID_THISMAV is set (state dir / --config)")
     p.add_argument("--home", metavar="LAT,LON,ALT,HDG", default=None, help="home / EKF origin (deg, deg, m AMSL, deg)")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the sensor noise and environment")
+    p.add_argument("--seed", type=int, default=None,
+                   help="random seed of the sensor noise and environment (default: the config's sim.seed, else 0)")
     p.add_argument("--tlog", metavar="PATH", default=None, help="write every frame sent and received to PATH (.tlog)")
     p.add_argument("--state-dir", metavar="DIR", default=None, help="where parameters (and state) persist")
     p.add_argument("--signing-passphrase", metavar="TEXT", default=None,
@@ -61,43 +70,94 @@ def parse_home(s: str | None):
 
 
 def build_vehicle(args):
-    """The flying vehicle of the ``run`` arguments (configuration, controller, seed, home, state, sysid)."""
-    return _build_vehicle(config_path=args.config, controller=args.controller, seed=args.seed,
-                          home=parse_home(args.home), state_dir=args.state_dir, sysid=args.instance + 1)
+    """The flying vehicle of the ``run`` arguments (configuration, controller, seed, home, state). A
+    command-line option overrides the configuration only when it is given; the system id is
+    SYSID_THISMAV as stored (state dir) or configured, at its default ``--instance`` + 1 (ArduPilot's
+    ``-I N``); a SYSID_THISMAV set over MAVLink is stored and used from the next start."""
+    v = _build_vehicle(config_path=args.config, controller=args.controller, seed=args.seed,
+                       home=parse_home(args.home), state_dir=args.state_dir)
+    d = v.params.definition("SYSID_THISMAV")
+    if int(v.params["SYSID_THISMAV"]) == int(d.default) and args.instance:
+        v.params.set("SYSID_THISMAV", args.instance + 1, persist=False)
+    return v
 
 
-def flight_report_writer(report_dir):
-    """A vehicle flight-end hook writing ``flight-N.{json,md,png}`` (atomically) into ``report_dir``."""
-    count = [0]
+def speedup_of(args, vehicle) -> float:
+    """``--speedup`` if given, else the vehicle's SIM_SPEEDUP (0 = as fast as possible)."""
+    if args.speedup is not None:
+        return parse_speedup(args.speedup)
+    v = float(vehicle.params["SIM_SPEEDUP"])
+    return parse_speedup("max" if v <= 0 else v)
 
-    def hook(vehicle, rec, summary):
-        count[0] += 1
+
+class FlightReportWriter:
+    """A vehicle flight-end hook writing ``flight-N.{png,md,json}`` (atomically, the JSON last) into
+    ``report_dir`` **off the flight loop**: in a worker process (rendering the figure takes 0.5-3 s, which
+    in the loop paused telemetry), one report after the other. :meth:`close` waits for the pending ones."""
+
+    def __init__(self, report_dir):
+        self.report_dir = report_dir
+        self.count = 0
+        self._pool: ProcessPoolExecutor | None = None
+        self.pending: list = []
+
+    def __call__(self, vehicle, rec, summary) -> None:
+        self.count += 1
         env = vehicle.config.environment
+        kwargs = dict(stem=f"flight-{self.count}", water_polys=[tuple(map(tuple, w.polygon)) for w in env.water],
+                      water_surface=env.water[0].surface_z if env.water else None,
+                      title=f"slung-sitl flight {self.count} ({summary.get('controller')})")
+        if self._pool is None:   # spawned, not forked: the flight loop's threads stay out of the worker
+            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        fut = self._pool.submit(write_report, rec, self.report_dir, summary, **kwargs)
+        fut.add_done_callback(self._done)
+        self.pending.append(fut)
+
+    @staticmethod
+    def _done(fut) -> None:
         try:
-            paths = write_report(rec, report_dir, summary, stem=f"flight-{count[0]}",
-                                 water_polys=[w.polygon for w in env.water],
-                                 water_surface=env.water[0].surface_z if env.water else None,
-                                 title=f"slung-sitl flight {count[0]} ({summary.get('controller')})")
-            log.info("flight report: %s", paths["md"])
-            print(f"slung-sitl: flight report {paths['json']}", flush=True)
-        except OSError as e:  # a report that cannot be written must not stop the vehicle
+            paths = fut.result()
+        except Exception as e:  # a report that cannot be written must not stop the vehicle
             log.warning("could not write the flight report: %s", e)
-    return hook
+            return
+        log.info("flight report: %s", paths["md"])
+        print(f"slung-sitl: flight report {paths['json']}", flush=True)
+
+    def close(self, timeout: float = 60.0) -> None:
+        """Wait (at most ``timeout`` s) for the reports still being written, then stop the worker."""
+        if self._pool is None:
+            return
+        wait(self.pending, timeout=timeout)
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = None
+
+
+def flight_report_writer(report_dir) -> FlightReportWriter:
+    return FlightReportWriter(report_dir)
 
 
 def run(args) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         outs = [parse_out(o) for o in args.out] if args.out else list(DEFAULT_OUTS)
-        speedup = parse_speedup(args.speedup)
+        if args.speedup is not None:
+            parse_speedup(args.speedup)
         parse_home(args.home)
         allow = [parse_allow(a) for a in args.allow]
     except ValueError as e:
         print(f"slung-sitl run: {e}")
         return 2
     outs, tcp = instance_ports(outs, args.tcp, args.instance)
-    sysid = args.instance + 1
     vehicle = build_vehicle(args)   # a bad --config is a ConfigError: one line, exit 2 (slung_sitl.cli)
+    sysid = int(vehicle.params["SYSID_THISMAV"])
+    speedup = speedup_of(args, vehicle)
+    # every kernel compiled (or loaded from the cache) before the link opens: a first start after an
+    # install compiles for up to a minute, and mid-flight that silenced the link
+    print("slung-sitl: loading the numerical kernels (compiled once after an install: up to a minute)",
+          flush=True)
+    t0 = time.perf_counter()
+    warm_up()
+    print(f"slung-sitl: kernels ready ({time.perf_counter() - t0:.1f} s)", flush=True)
     key = signing_key_from_passphrase(args.signing_passphrase) if args.signing_passphrase else None
     signing_path = f"{args.state_dir}/signing.json" if (key is not None and args.state_dir) else None
     tlog = None
@@ -117,7 +177,8 @@ def run(args) -> int:
               flush=True)
         log.warning("reachable from %s without signing", ", ".join(exposed))
     report_dir = args.report_dir or (f"{args.state_dir}/reports" if args.state_dir else "reports")
-    vehicle.flight_end_hooks.append(flight_report_writer(report_dir))
+    reports = flight_report_writer(report_dir)
+    vehicle.flight_end_hooks.append(reports)
 
     def _terminate(signum, frame):
         raise KeyboardInterrupt
@@ -126,11 +187,13 @@ def run(args) -> int:
     except ValueError:  # not in the main thread
         pass
     print(f"slung-sitl: sysid {sysid}, UDP out {', '.join(f'{h}:{p}' for h, p in outs)}"
-          + (f", TCP 127.0.0.1:{tcp}" if tcp else "") + f", speedup {args.speedup}", flush=True)
+          + (f", TCP 127.0.0.1:{tcp}" if tcp else "") + f", speedup {'max' if math.isinf(speedup) else f'{speedup:g}'}",
+          flush=True)
     try:
         runner.run_until(timeout_wall=args.duration)
     except KeyboardInterrupt:
         pass
     finally:
         runner.close()
+        reports.close()
     return 0

@@ -6,7 +6,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.modes import Mode
 from gcs_bridge.core import MAX_PEERS, MavlinkCore
-from gcs_bridge.outbox import SIGNING_EPOCH
+from gcs_bridge.signing import SIGNING_EPOCH
 from conftest import MemGcs
 
 

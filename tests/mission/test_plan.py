@@ -7,7 +7,7 @@ import yaml
 
 from mission.builtin import builtin_mission_items, builtin_mission_yaml, builtin_plan
 from mission.formats import read_mission_file, read_wpl, write_wpl
-from mission.items import Cmd
+from mission.items import Cmd, Frame
 from mission.plan import parse_plan
 from physics.schema import ConfigError, parse_yaml
 from slung_sitl.cli import main as cli_main
@@ -27,11 +27,15 @@ def test_builtin_plan_valid_and_shape():
     plan = builtin_plan(max_fill_ml=LIFT)
     assert plan.ok, plan.errors
     cmds = [i.command for i in plan.items]
-    assert cmds == [Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.DO_CHANGE_SPEED, Cmd.SAMPLE, Cmd.NAV_RETURN_TO_LAUNCH]
-    s = plan.items[3]
-    assert (s.param1, s.param2, s.param3, s.param4, s.z) == (250, 0.05, 120, 1.0, 8)
+    assert cmds == [Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.DO_CHANGE_SPEED, Cmd.NAV_WAYPOINT, Cmd.SAMPLE,
+                    Cmd.NAV_RETURN_TO_LAUNCH]
+    w, s = plan.items[3], plan.items[4]
+    # the sample point is a waypoint at the transit altitude; the SAMPLE there has no position
+    assert (w.frame, w.z) == (Frame.GLOBAL_RELATIVE_ALT, 8)
+    assert (s.frame, s.param1, s.param2, s.param3, s.param4, s.x, s.y, s.z) == (Frame.MISSION, 250, 0.05, 120, 1.0,
+                                                                               0, 0, 0)
     from mission_helpers import FRAME
-    e, n, _ = FRAME.to_enu(s.x, s.y, FRAME.alt0)
+    e, n, _ = FRAME.to_enu(w.x, w.y, FRAME.alt0)
     assert e == pytest.approx(-45.0, abs=0.05) and abs(n) < 0.05
     assert builtin_mission_items() == plan.items
 
@@ -200,3 +204,23 @@ def test_cli_site_file(tmp_path, capsys, lift):
     y.write_text(builtin_mission_yaml())
     assert cli_main(["plan", str(y), "--site", str(site)]) == 1
     assert "no water bodies" in capsys.readouterr().err
+
+
+def test_cli_converts_a_file_in_the_old_sample_encoding(tmp_path, capsys, lift):
+    """`slung-sitl plan OLD.waypoints -o NEW.plan`: the old SAMPLE (its point in x/y) is converted, said
+    so on stderr, and the written file uploads as every client sends it."""
+    import textwrap
+    old = tmp_path / "old.waypoints"
+    old.write_text(textwrap.dedent("""\
+        QGC WPL 110
+        0\t0\t0\t16\t0\t0\t0\t0\t51.505550\t-0.1818817\t25.000000\t1
+        1\t0\t3\t22\t0\t0\t0\t0\t51.505550\t-0.1818817\t8.000000\t1
+        2\t0\t3\t31010\t250\t0.05\t120\t1\t515055500\t-1825298\t8.000000\t1
+        3\t0\t2\t20\t0\t0\t0\t0\t0\t0\t0\t1
+        """))
+    new = tmp_path / "new.plan"
+    assert cli_main(["plan", str(old), "-o", str(new)]) == 0
+    err = capsys.readouterr().err
+    assert "item 2 (SAMPLE): the old encoding" in err and "write it out with -o" in err
+    items = read_mission_file(new).items
+    assert [i.command for i in items] == [16, 22, 16, 31010, 20] and read_mission_file(new).notes == []
