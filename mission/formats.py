@@ -228,7 +228,9 @@ def read_plan(text: str, source: str = "<plan>") -> MissionFile:
     hp = m.get("plannedHomePosition")
     if not (isinstance(hp, list) and len(hp) == 3):
         raise MissionFormatError(f"{source}: mission.plannedHomePosition: expected [lat, lon, alt]")
-    hp = [_finite(v, f"{source}: mission.plannedHomePosition[{k}]") for k, v in enumerate(hp)]
+    # lat/lon finite; a null altitude (PX4 plans) reads as NaN: item 0 is never flown
+    hp = [_finite(v, f"{source}: mission.plannedHomePosition[{k}]") for k, v in enumerate(hp[:2])] + \
+        [math.nan if hp[2] is None else _finite(hp[2], f"{source}: mission.plannedHomePosition[2]")]
     items = [MissionItem(0, int(Cmd.NAV_WAYPOINT), int(Frame.GLOBAL), x=hp[0], y=hp[1], z=hp[2])]
     raw = m.get("items", [])
     if not isinstance(raw, list):

@@ -235,8 +235,6 @@ def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | No
         return Result.accepted()
     e = errs[0]
     more = f" (+{len(errs) - 1} more)" if len(errs) > 1 else ""
-    if e.unsupported:
-        return Result.unsupported(str(e) + more)
     # the MISSION_ACK names the field: MAV_MISSION_INVALID_PARAM7 for a bad altitude, ...
     return Result(False, str(e) + more, e.mav_result.lower().removeprefix("mav_mission_"))
 

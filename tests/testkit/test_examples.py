@@ -25,8 +25,8 @@ def test_fly_plan_flies_the_sampling_plan_and_prints_progress(sitl, tmp_path):
     plan = tmp_path / "plan.yaml"
     plan.write_text(builtin_mission_yaml())
     out = run_example("fly_plan.py", sitl, str(plan))
-    assert "uploaded 4 items" in out
-    assert re.search(r"SAMPLE 3: fill", out) and re.search(r"reached item 3", out)
+    assert "uploaded 5 items" in out
+    assert re.search(r"SAMPLE 4: fill", out) and re.search(r"reached item 4", out)
     assert "1 of 1 samples filled" in out
     assert sitl.report()["samples"][0]["outcome"] == "filled"
 

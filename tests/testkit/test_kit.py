@@ -39,7 +39,9 @@ def test_the_users_url_and_the_kits_client_see_the_same_vehicle(sitl):
 def test_a_refused_upload_raises_with_the_vehicles_reason(sitl):
     c = sitl.mavlink()
     items = builtin_mission_items()
-    dry = [MissionItem(**{**i.__dict__, "y": items[0].y + 0.0003}) if i.command == Cmd.SAMPLE else i for i in items]
+    anchor = next(i.seq - 1 for i in items if i.command == Cmd.SAMPLE)      # the SAMPLE's waypoint
+    dry = [MissionItem(**{**i.__dict__, "x": items[0].x, "y": items[0].y + 0.0003}) if i.seq == anchor else i
+           for i in items]
     with pytest.raises(SitlError, match="refused.*not over water"):
         c.upload_mission(dry)
 
