@@ -20,7 +20,10 @@ def test_a_wait_counts_simulated_seconds_whatever_the_speedup(speedup, sitl_fact
     t0, w0 = c.sim_time, time.monotonic()
     v.sleep(3.0)
     waited_sim, waited_wall = c.sim_time - t0, time.monotonic() - w0
-    assert 3.0 <= waited_sim < 4.5
+    assert waited_sim >= 3.0
+    # at max speed-up a wall millisecond is ~0.1 simulated s: the wait ends at the first message past
+    # 3 s, a little later on a loaded machine, never the 3 wall seconds (~300 simulated s) a wall wait takes
+    assert waited_sim < (4.5 if speedup == 5 else 15.0)
     if speedup == 5:
         assert waited_wall >= 3.0 / 5 * 0.9      # paced: 3 simulated s cannot pass sooner at 5x
         assert c.get_param("SIM_SPEEDUP") == 5   # booted fast, then set to the pace asked for
