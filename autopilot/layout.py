@@ -36,6 +36,8 @@ E = layout(
     ("HAS_MASS", 1),
     ("ROT", 4),        # rad/s, rotor speeds 1..4 (ESC telemetry, if HAS_ROT)
     ("HAS_ROT", 1),
+    ("LOAD_W", 1),     # N, apparent weight of the hanging load: its weight minus the buoyancy the
+    ("HAS_LOAD_W", 1), #    canister's depth (pressure) sensor implies (if HAS_LOAD_W)
 )
 
 # ---- the set-point: values, and the flags word saying which are given -----------------------------
@@ -82,6 +84,7 @@ GPID = layout(
     ("COMMON", GC.SIZE),
     ("LZ", LG.SIZE),   # altitude loop
     ("KP", 3), ("KI", 3), ("KD", 3), ("IMAX", 3),   # attitude PIDs (roll, pitch, yaw)
+    ("RMAX", 3),       # rad/s, limits on the implied rate demand (kp/kd) e (CTRL_RATE_*_MAX)
 )
 GADRC = layout(
     "GADRC",
@@ -90,6 +93,7 @@ GADRC = layout(
     ("RMAX", 4),       # rate-demand limits (x2d)
     ("ESO_IN", 1),     # ADRC_ESO_IN
     ("B0Z", 1),        # ADRC_B0_Z parameter (0: 1/M_tot)
+    ("VFF", 1),        # ADRC_VFF: reference-velocity feed-forward fraction in the PDs
 )
 
 # ---- one LESO channel (autopilot.control.eso) ---------------------------------------------------
@@ -165,6 +169,7 @@ SN = layout(
     ("K", 1),          # ticks measured since the reset
     ("VBAT", 1), ("HAS_VBAT", 1),   # V, the battery voltage last refreshed
     ("QN", 1),         # estimates pushed into the latency queue since the reset
+    ("BUOY", 1),       # N, the canister's buoyancy at the last refresh (its depth sensor)
 )
 
 # ---- the control loop's kernel (autopilot.loop): what the caller commands, and its in/out slots ------

@@ -2,11 +2,13 @@
 
 Per channel (x1 the coordinate, x2 = x1_dot measured; Euler rates from T_Theta omega):
 
-    PD    x2d = k2 [(x1d - x1) + Td (x1d_dot - x2)]            (limited to the rate limits)
+    PD    x2d = k2 [(x1d - x1) + Td (x1d_dot - x2)] + VFF x1d_dot   (limited to the rate limits)
     LESO  x2^' = x3^ + beta1 (x2 - x2^) + b0 u,  x3^' = beta2 (x2 - x2^),  beta = (2 w0, w0^2)
     LSEF  u = (k1 (x2d - x2^) - x3^) / b0
 
-Inputs: u = U2, U3, U4 (N m) with b0 = 1/I (123, 123, 70.4); for Z the LESO input is the vertical
+The reference-rate feed-forward VFF x1d_dot (ADRC_VFF, default 1: the climb rate of the altitude
+reference, the yaw rate) and, in Z, the reference acceleration added to u0 make a moving reference
+followed without the lag k2 alone leaves (x1d_dot/k2). Inputs: u = U2, U3, U4 (N m) with b0 = 1/I (123, 123, 70.4); for Z the LESO input is the vertical
 force U1 c_phi c_theta with b0 = 1/M_tot (ERRATA: b0 = c_phi c_theta / M_tot with u = U1), so x3^
 absorbs -g and U1 = u / (c_phi c_theta). The LESO is fed the *achieved* input: either what the mixer
 and battery allowed (ADRC_ESO_IN = 0) or the output of the controller's motor model, which also has
@@ -34,10 +36,11 @@ _EZ = SADRC.ESO + 3 * ESO.SIZE      # the Z channel's observer
 
 
 @kernel
-def _x2d(S, G, k, e, de):
-    """Channel k's PD: the (rate-limited) demand x2d = k2 (e + Td de)."""
+def _x2d(S, G, k, e, de, rate_d):
+    """Channel k's PD with the reference-rate feed-forward: the (rate-limited) demand
+    x2d = k2 (e + Td de) + VFF rate_d (``rate_d``: the reference's own rate, climb rate or yaw rate)."""
     m = G[GADRC.RMAX + k]
-    x2d = clamp(G[GADRC.K2 + k] * (e + G[GADRC.TD + k] * de), -m, m)
+    x2d = clamp(G[GADRC.K2 + k] * (e + G[GADRC.TD + k] * de) + G[GADRC.VFF] * rate_d, -m, m)
     S[SADRC.X2D + k] = x2d
     return x2d
 
@@ -78,7 +81,7 @@ def step(S, G, est, sp, flags, dt, out):
     S[SADRC.CC] = cc
     eso_step(S, _EZ, vz, S[SADRC.UZP])
     zt, vt = z_target(S, z, has_pos, sp[SP.POS + 2], has_vel, sp[SP.VEL + 2], dt, G[GC.LEASH])
-    x2d = _x2d(S, G, 3, zt - z, vt - vz)
+    x2d = _x2d(S, G, 3, zt - z, vt - vz, vt)
     u0 = G[GADRC.K1 + 3] * (x2d - S[_EZ + ESO.X2]) + azd
     fz = (u0 - S[_EZ + ESO.X3]) / b0
     fz = 0.0 if 0.0 > fz else fz    # max(fz, 0.0)
@@ -96,7 +99,7 @@ def step(S, G, est, sp, flags, dt, out):
         ek = e0 if k == 0 else (e1 if k == 1 else e2)
         dek = -dphi if k == 0 else (-dth if k == 1 else yaw_rate - dpsi)
         eso_step(S, o, x2k, S[SADRC.UPREV + k])
-        x2d = _x2d(S, G, k, ek, dek)
+        x2d = _x2d(S, G, k, ek, dek, yaw_rate if k == 2 else 0.0)
         uk = (G[GADRC.K1 + k] * (x2d - S[o + ESO.X2]) - S[o + ESO.X3]) / S[o + ESO.B0]
         if k == 0:
             U2 = uk
@@ -182,6 +185,7 @@ class PDADRC(ControllerBase):
                 self.S[SC.PREP_DT] = 0.0      # discretised again before the next step
         G[GADRC.RMAX:GADRC.RMAX + 4] = (g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_Y_MAX"], 1e9)
         G[GADRC.ESO_IN] = int(g["ADRC_ESO_IN"])
+        G[GADRC.VFF] = g["ADRC_VFF"]
 
     def prepare(self, dt: float) -> None:
         """Discretise the observers for the control period ``dt`` (s) with their present b0."""

@@ -30,7 +30,7 @@ class Estimate:
 
     @classmethod
     def of(cls, t: float, pos, vel, euler, omega, battery_voltage: float, payload_mass: float | None = None,
-           rotor_speeds=None) -> "Estimate":
+           rotor_speeds=None, load_weight: float | None = None) -> "Estimate":
         """An estimate from named values (SI; ``None``: not known)."""
         v = np.zeros(E.SIZE)
         v[E.T] = t
@@ -44,6 +44,8 @@ class Estimate:
         if rotor_speeds is not None:
             v[E.ROT:E.ROT + 4] = rotor_speeds
             v[E.HAS_ROT] = 1.0
+        if load_weight is not None:
+            v[E.LOAD_W], v[E.HAS_LOAD_W] = load_weight, 1.0
         return cls(v)
 
     def vector(self) -> np.ndarray:
@@ -84,6 +86,12 @@ class Estimate:
     def payload_mass(self) -> float | None:
         """kg hanging on the cable if known (None: the controller uses CTRL_LOAD_MASS)."""
         return float(self._v[E.MASS]) if self._v[E.HAS_MASS] != 0.0 else None
+
+    @property
+    def load_weight(self) -> float | None:
+        """N, the hanging load's apparent weight (weight - buoyancy from the canister's depth sensor)
+        if known (None: the controllers use payload_mass * g)."""
+        return float(self._v[E.LOAD_W]) if self._v[E.HAS_LOAD_W] != 0.0 else None
 
     @property
     def rotor_speeds(self) -> np.ndarray | None:

@@ -103,6 +103,16 @@ def euler_rates(phi, theta, p, q, r):
 
 
 @kernel
+def payload_weight(G, est):
+    """N, the weight the feed-forward holds besides the quad's own: the estimate's apparent load
+    weight (weight - buoyancy, canister depth sensor) if it has one, else its payload mass (or
+    CTRL_LOAD_MASS) times g."""
+    if est[E.HAS_LOAD_W] != 0.0:
+        return est[E.LOAD_W]
+    return (est[E.MASS] if est[E.HAS_MASS] != 0.0 else G[GC.LOAD_MASS]) * G[GC.G]
+
+
+@kernel
 def clamp(x, lo, hi):
     """``lo if x < lo else (hi if x > hi else x)``."""
     return lo if x < lo else (hi if x > hi else x)
@@ -406,19 +416,18 @@ def _copy_optional(D, d, Src, s):
 @kernel
 def reset_common(S, G, est, U0, has_u0, So, outer):
     """Start from the estimate ``est`` so that the first step's output equals ``U0`` (U1..U4; without
-    ``has_u0`` the hover trim of the current mass at the current tilt, zero torques): the pending
+    ``has_u0`` the hover trim of the current weight at the current tilt, zero torques): the pending
     command, the last commands. ``outer`` (a controller switch): the position loops' integrators
     (clamped to this controller's limits) and virtual targets, the yaw and altitude targets and the
     motor model are taken over from the outgoing controller's state ``So`` (its common part).
     Otherwise the loops and targets start afresh, the yaw target at the present heading and the motor
     model at the estimate's rotor speeds (or the speeds of the pending command)."""
-    m_tot = G[GC.MASS] + (est[E.MASS] if est[E.HAS_MASS] != 0.0 else G[GC.LOAD_MASS])
     if has_u0:
         u0, u1, u2, u3 = U0[0], U0[1], U0[2], U0[3]
     else:
         c = math.cos(est[E.EUL]) * math.cos(est[E.EUL + 1])
         c = 0.5 if 0.5 > c else c
-        u0, u1, u2, u3 = m_tot * G[GC.G] / c, 0.0, 0.0, 0.0
+        u0, u1, u2, u3 = (G[GC.MASS] * G[GC.G] + payload_weight(G, est)) / c, 0.0, 0.0, 0.0
     S[SC.PEND], S[SC.PEND + 1], S[SC.PEND + 2], S[SC.PEND + 3] = u0, u1, u2, u3
     S[SC.HAS_PEND] = 1.0
     if outer:

@@ -21,8 +21,8 @@ CONTROL_PARAMS: list[ParamDef] = [
     P("CTRL_LOAD_MASS", "float", 0.1, 0.0, 5.0, "kg", "Hanging load mass assumed when the estimate does not report it"),
     P("CTRL_ACC_MAX", "float", 6.0, 0.5, 20.0, "m/s/s", "Limit on the position loop's acceleration command (each axis)"),
     P("CTRL_LEASH", "float", 1.0, 0.1, 20.0, "m", "Velocity mode: the virtual target stays within this of the vehicle"),
-    P("CTRL_RATE_RP_MAX", "float", 4.0, 0.5, 20.0, "rad/s", "Limit on the roll/pitch rate demand (ADRC x2d, PID rate)"),
-    P("CTRL_RATE_Y_MAX", "float", 2.0, 0.2, 10.0, "rad/s", "Limit on the yaw rate demand"),
+    P("CTRL_RATE_RP_MAX", "float", 4.0, 0.5, 20.0, "rad/s", "Limit on the roll/pitch rate demand (ADRC x2d; PID: its implied (kp/kd) e)"),
+    P("CTRL_RATE_Y_MAX", "float", 2.0, 0.2, 10.0, "rad/s", "Limit on the yaw rate demand (both controllers, as roll/pitch)"),
     P("CTRL_MOT_FF", "float", 0.0, 0.0, 1.0, "", "Fraction of the rotor-acceleration term J_TP R/(K_M eta N) dOmega/dt in the motor inverse"),
     # cascade PID: attitude (torque out), altitude and position (acceleration out)
     P("PID_P_ROLL", "float", 0.852, 0.0, 20.0, "N m/rad", "PID roll proportional gain"),
@@ -61,6 +61,7 @@ CONTROL_PARAMS: list[ParamDef] = [
     P("ADRC_TD_Z", "float", 0.0, 0.0, 5.0, "s", "PD-ADRC altitude derivative time Td"),
     P("ADRC_W0_Z", "float", 13.3, 0.5, 2000.0, "rad/s", "PD-ADRC altitude observer bandwidth omega_0"),
     P("ADRC_B0_Z", "float", 0.0, 0.0, 100.0, "1/kg", "PD-ADRC altitude b0 (0 = 1/M_tot from the masses, i.e. c_phi c_theta/M_tot with tilt compensation)"),
+    P("ADRC_VFF", "float", 1.0, 0.0, 1.0, "", "PD-ADRC reference-rate feed-forward: x2d += ADRC_VFF * (reference climb rate / yaw rate)"),
     P("ADRC_DISC", "int", 1, 0, 1, "", "LESO discretisation: 0 forward Euler, 1 zero-order-hold exact"),
     P("ADRC_ESO_IN", "int", 1, 0, 1, "", "What the LESO is fed: 0 the saturated command, 1 the torque of the motor model (what the rotors deliver)"),
     P("ADRC_P_XY", "float", 4.12, 0.0, 50.0, "1/s/s", "PD-ADRC scheme's PIDx/PIDy proportional gain (Fig. 3.2)"),

@@ -5,9 +5,15 @@ Outer: PIDx, PIDy, PIDz on desired-minus-actual with derivative on the measured 
 f (ERRATA §2). With the X/Y loops off (attitude mode) U1 = M_tot (g + u_z)/(c_phi c_theta) (ERRATA 11).
 
 Inner: one PID per Euler angle, errors desired - actual, derivative on the measured Euler rate
-(T_Theta omega), output torque U2..U4 (N m):  U = kp e + I - kd x1_dot  (yaw: kd (psi_rate_d - psi_dot)).
+(T_Theta omega), output torque U2..U4 (N m):  U = kp e + I - kd x1_dot  (yaw: kd (psi_rate_d - psi_dot)),
+written as U = kd (r_d - x1_dot) + I with the implied rate demand r_d = (kp/kd) e (+ psi_rate_d)
+limited to CTRL_RATE_RP_MAX / CTRL_RATE_Y_MAX: the same rate limit the PD-ADRC's x2d has (identical
+to the plain form while the demand is inside it). The altitude loop's weight feed-forward is the
+quad's weight plus the load's apparent weight (``payload_weight``: buoyancy from the canister's depth
+sensor): f_z = M_q g + W_load + M_tot u_z.
 Anti-windup: integrators clamped to +-IMAX and frozen while the mixer/battery could not deliver the
-command in the direction the error pushes (conditional integration on the achieved command).
+command in the direction the error pushes (conditional integration on the achieved command) or the
+rate demand is at its limit in that direction.
 
 :func:`step` and :func:`reset` are the numba kernels (the signature every controller shares, see
 :mod:`autopilot.control.table`) over the state ``S`` (layout ``SPID``) and gains ``G`` (``GPID``);
@@ -19,8 +25,8 @@ from __future__ import annotations
 import math
 
 from autopilot.control.base import ControllerBase
-from autopilot.control.common import (actuate, clamp, euler_rates, finish, horizontal, position_loop,
-                                      reset_common, yaw_target, z_target)
+from autopilot.control.common import (actuate, clamp, euler_rates, finish, horizontal, payload_weight,
+                                      position_loop, reset_common, yaw_target, z_target)
 from autopilot.layout import E, GC, GPID, LG, LS, SC, SP, SPF, SPID
 from physics.geometry import wrap_pi
 from physics.jit import kernel
@@ -49,7 +55,7 @@ def step(S, G, est, sp, flags, dt, out):
     lim = -0.8 * g
     uz = lim if lim > uz else uz
     S[SPID.MTOT] = m_tot
-    fz = m_tot * (g + uz)
+    fz = G[GC.MASS] * g + payload_weight(G, est) + m_tot * uz
 
     # ---- horizontal / attitude set-point
     phi_d, th_d, U1 = horizontal(S, G, x, y, vx, vy, m_tot, fz, psi_d, max_tilt, sp, flags, dt)
@@ -62,12 +68,23 @@ def step(S, G, est, sp, flags, dt, out):
     e0, e1, e2 = phi_d - phi, th_d - th, wrap_pi(psi_d - psi)
     for k in range(3):
         ek = e0 if k == 0 else (e1 if k == 1 else e2)
-        rk = -dphi if k == 0 else (-dth if k == 1 else yaw_rate - dpsi)
+        kd = G[GPID.KD + k]
+        rd, limited = 0.0, False
+        if kd > 0.0:      # kp e + kd (rate_d - rate) = kd ((kp/kd) e + rate_d - rate), demand limited
+            m = G[GPID.RMAX + k]
+            r0 = G[GPID.KP + k] / kd * ek + (yaw_rate if k == 2 else 0.0)
+            rd = clamp(r0, -m, m)
+            # frozen only while integrating would push further into the limit (an integrator that
+            # holds the output back, e.g. after a bumpless start, keeps unwinding)
+            limited = ((r0 > m and ek > 0.0) or (r0 < -m and ek < 0.0)) and S[SPID.IATT + k] * ek >= 0.0
         s = S[SPID.SATATT + k]
-        if not (s != 0.0 and (ek > 0.0) == (s > 0.0)):
+        if not limited and not (s != 0.0 and (ek > 0.0) == (s > 0.0)):
             m = G[GPID.IMAX + k]
             S[SPID.IATT + k] = clamp(S[SPID.IATT + k] + G[GPID.KI + k] * ek * dt, -m, m)
-        uk = G[GPID.KP + k] * ek + S[SPID.IATT + k] + G[GPID.KD + k] * rk
+        if kd > 0.0:
+            uk = kd * (rd - (dphi if k == 0 else (dth if k == 1 else dpsi))) + S[SPID.IATT + k]
+        else:
+            uk = G[GPID.KP + k] * ek + S[SPID.IATT + k]
         if k == 0:
             U2 = uk
         elif k == 1:
@@ -134,6 +151,7 @@ class CascadePID(ControllerBase):
         G[GPID.KD:GPID.KD + 3] = (g["PID_D_ROLL"], g["PID_D_PITCH"], g["PID_D_YAW"])
         G[GPID.IMAX:GPID.IMAX + 3] = (g["PID_IMAX_RP"], g["PID_IMAX_RP"], g["PID_IMAX_YAW"])
         self._set_loop(GPID.LZ, g["PID_P_Z"], g["PID_I_Z"], g["PID_D_Z"], g["PID_IMAX_Z"])
+        G[GPID.RMAX:GPID.RMAX + 3] = (g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_Y_MAX"])
 
     # ---- read-only views ------------------------------------------------------------------------
     @property

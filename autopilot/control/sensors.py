@@ -7,7 +7,10 @@ of control ticks. Every random number comes from the injected ``numpy.random.Gen
 reads the ``SENS_*`` parameters (realistic defaults for the emulator).
 
 The battery voltage is the plant's terminal voltage under load (one evaluation of the plant's
-derivatives), refreshed every ``battery_every`` ticks (a real monitor samples at 10-50 Hz).
+derivatives), refreshed every ``battery_every`` ticks (a real monitor samples at 10-50 Hz). The same
+evaluation gives the canister's buoyancy, which its depth (pressure) sensor and its known shape imply:
+the estimate's ``LOAD_W`` is the load's apparent weight (canister + water) g - buoyancy, in N, what
+the controllers' weight feed-forward uses (submerged, the full canister weighs ~1 N, not 6 N).
 
 :func:`sense` (numba) is the step; the control loop's kernel calls it every tick, and
 :meth:`Sensors.measure` calls it for one measurement from Python.
@@ -90,6 +93,7 @@ def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux
     if sn[SN.HAS_VBAT] == 0.0 or int(sn[SN.K]) % int(sn[SN.BATT_EVERY]) == 0:
         K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux)
         sn[SN.VBAT] = aux[Lx.AUX.VBUS]
+        sn[SN.BUOY] = aux[Lx.AUX.BUOY]
         sn[SN.HAS_VBAT] = 1.0
     sn[SN.K] += 1.0
     rows = int(sn[SN.LATENCY]) + 1
@@ -105,11 +109,16 @@ def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux
     row[E.T] = t
     row[E.VBUS] = vb
     if sn[SN.PAYLOAD] != 0.0:
-        row[E.MASS] = sn[SN.M_SHELL] + sn[SN.RHO] * x[Lx.X.FILL]
+        m = sn[SN.M_SHELL] + sn[SN.RHO] * x[Lx.X.FILL]
+        row[E.MASS] = m
         row[E.HAS_MASS] = 1.0
+        row[E.LOAD_W] = m * p[Lx.P.G] - sn[SN.BUOY]
+        row[E.HAS_LOAD_W] = 1.0
     else:
         row[E.MASS] = 0.0
         row[E.HAS_MASS] = 0.0
+        row[E.LOAD_W] = 0.0
+        row[E.HAS_LOAD_W] = 0.0
     if sn[SN.ROTORS] != 0.0:
         for j in range(4):
             row[E.ROT + j] = x[Lx.X.ROT + j]
