@@ -6,7 +6,7 @@ to a fixed index. Python code (views for tests and reports, the loop) reads the 
 
 Controller state ``S`` and gains ``G`` are a common part (:data:`SC`, :data:`GC`: what every controller
 has, used by the shared pieces in :mod:`autopilot.control.common`) followed by the controller's own part
-(:data:`SPID`/:data:`GPID`, :data:`SADRC`/:data:`GADRC`; their first field ``COMMON`` spans the common
+(:data:`SPID`/:data:`GPID`, :data:`SADRC`/:data:`GADRC`, :data:`SLQR`/:data:`GLQR`; their first field ``COMMON`` spans the common
 part, so their offsets are absolute). Units and frames as everywhere inside: SI, ENU world, FLU body,
 ZYX Euler angles; "has" fields are 1.0/0.0 flags saying whether the value before them is set.
 """
@@ -38,6 +38,9 @@ E = layout(
     ("HAS_ROT", 1),
     ("LOAD_W", 1),     # N, apparent weight of the hanging load: its weight minus the buoyancy the
     ("HAS_LOAD_W", 1), #    canister's depth (pressure) sensor implies (if HAS_LOAD_W)
+    ("LREL", 3),       # m, ENU: the load's position relative to the cable's attachment point (the
+    ("LVREL", 3),      # m/s   canister's own GPS/IMU against the quad's), and its rate
+    ("HAS_LREL", 1),
 )
 
 # ---- the set-point: values, and the flags word saying which are given -----------------------------
@@ -95,6 +98,14 @@ GADRC = layout(
     ("B0Z", 1),        # ADRC_B0_Z parameter (0: 1/M_tot)
     ("VFF", 1),        # ADRC_VFF: reference-velocity feed-forward fraction in the PDs
 )
+GLQR = layout(
+    "GLQR",
+    ("COMMON", GC.SIZE),
+    ("KH", 8),         # horizontal axes' LQR gain row (autopilot.control.lqr)
+    ("KZ", 4),         # Z row
+    ("KPSI", 4),       # yaw row
+    ("IMAX", 1),       # integrator limit (m s, rad s)
+)
 
 # ---- one LESO channel (autopilot.control.eso) ---------------------------------------------------
 ESO = layout(
@@ -142,6 +153,11 @@ SADRC = layout(
     ("UPREV", 3),      # N m, torques fed to the attitude LESOs
     ("UZP", 1),        # N, vertical force fed to the Z LESO
     ("TS", 1),         # s, sample time of the discretisation
+)
+SLQR = layout(
+    "SLQR",
+    ("COMMON", SC.SIZE),
+    ("IX", 1), ("IY", 1), ("IZ", 1), ("IPSI", 1),   # integrals of the position / yaw errors (world)
 )
 
 # ---- the target shaper (autopilot.navigator) ------------------------------------------------------

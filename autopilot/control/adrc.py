@@ -187,6 +187,10 @@ class PDADRC(ControllerBase):
         G[GADRC.ESO_IN] = int(g["ADRC_ESO_IN"])
         G[GADRC.VFF] = g["ADRC_VFF"]
 
+    def linear_state(self) -> list[int]:
+        eso = [SADRC.ESO + k * ESO.SIZE + f for k in range(4) for f in (ESO.X2, ESO.X3, ESO.YP)]
+        return super().linear_state() + eso + list(range(SADRC.UPREV, SADRC.UPREV + 3)) + [SADRC.UZP]
+
     def prepare(self, dt: float) -> None:
         """Discretise the observers for the control period ``dt`` (s) with their present b0."""
         for es in self.eso:

@@ -189,6 +189,11 @@ class ControllerBase:
     def _init_state(self) -> None:
         pass
 
+    def linear_state(self) -> list[int]:
+        """Indices of ``S`` that are dynamic states of the step (what a linearisation perturbs:
+        integrators, observers, the motor model, held samples), not flags, targets or bookkeeping."""
+        return [SC.LX + LS.I, SC.LY + LS.I] + list(range(SC.OM, SC.OM + 4)) + list(range(SC.OMP, SC.OMP + 4))
+
     # ---- parameters ----------------------------------------------------------------------------
     def configure(self, changes: dict) -> None:
         """Apply parameter changes (names as in CONTROL_PARAMS; ``max_tilt`` in rad) in flight."""

@@ -52,6 +52,8 @@ class Frame:
     cells: int
     canister_mass: float
     water_density: float
+    cable_length: float = 0.25   # m (the LQR's design model)
+    r_pen: float = 0.05          # m, attachment below the CM
 
     @classmethod
     def from_plant(cls, p: PlantParams | None = None) -> "Frame":
@@ -59,7 +61,8 @@ class Frame:
         return cls(p.vehicle_mass, p.vehicle_gravity, p.vehicle_arm_length, p.vehicle_ixx,
                    p.vehicle_iyy, p.vehicle_izz, p.vehicle_thrust_factor, p.vehicle_drag_factor,
                    p.motor_ke, p.motor_km, p.motor_efficiency, p.motor_gear_ratio,
-                   p.motor_resistance, p.j_tp, p.battery_cells, p.canister_mass, p.water_density)
+                   p.motor_resistance, p.j_tp, p.battery_cells, p.canister_mass, p.water_density,
+                   p.cable_length, p.cable_r_pen)
 
     # motor (1.13): J dOm = -kw Om - d Om^2 + kv V
     @property

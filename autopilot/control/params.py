@@ -16,7 +16,7 @@ from mission.params import ParamDef
 P = ParamDef
 
 CONTROL_PARAMS: list[ParamDef] = [
-    P("CTRL_TYPE", "int", 1, 0, 1, "", "Flight controller: 0 cascade PID (thesis ch. 1), 1 PD-ADRC (ch. 3); switchable in flight (bumpless)"),
+    P("CTRL_TYPE", "int", 1, 0, 2, "", "Flight controller: 0 cascade PID (thesis ch. 1), 1 PD-ADRC (ch. 3), 2 LQR (slung-load model); switchable in flight (bumpless)"),
     P("SCHED_LOOP_RATE", "int", 500, 50, 1000, "Hz", "Controller rate, read at start (like ArduCopter); must divide the physics rate (1000 Hz) and be a multiple of 50 Hz"),
     P("CTRL_LOAD_MASS", "float", 0.1, 0.0, 5.0, "kg", "Hanging load mass assumed when the estimate does not report it"),
     P("CTRL_ACC_MAX", "float", 6.0, 0.5, 20.0, "m/s/s", "Limit on the position loop's acceleration command (each axis)"),
@@ -68,6 +68,20 @@ CONTROL_PARAMS: list[ParamDef] = [
     P("ADRC_I_XY", "float", 0.15, 0.0, 50.0, "1/s/s/s", "PD-ADRC scheme's PIDx/PIDy integral gain"),
     P("ADRC_D_XY", "float", 3.4, 0.0, 50.0, "1/s", "PD-ADRC scheme's PIDx/PIDy derivative gain"),
     P("ADRC_IMAX_XY", "float", 3.0, 0.0, 20.0, "m/s/s", "PD-ADRC scheme's horizontal integrator limit"),
+    # LQR (autopilot/control/lqr.py): diagonal weights of the discrete LQR on the linearised slung-load model
+    P("LQR_Q_POS", "float", 100.0, 0.0, 1e5, "1/m^2", "LQR weight on the horizontal position error"),
+    P("LQR_Q_VEL", "float", 10.0, 0.0, 1e5, "s^2/m^2", "LQR weight on the horizontal velocity error"),
+    P("LQR_Q_ANG", "float", 25.0, 0.0, 1e5, "1/rad^2", "LQR weight on the roll/pitch error (1 % of it on their rates)"),
+    P("LQR_Q_SWING", "float", 10.0, 0.0, 1e5, "1/m^2", "LQR weight on the load's offset from the attachment point (a quarter on its rate)"),
+    P("LQR_Q_INT", "float", 10.0, 0.0, 1e5, "1/(m s)^2", "LQR weight on the integral of the horizontal position error"),
+    P("LQR_R_TORQUE", "float", 25.0, 1e-3, 1e5, "1/(N m)^2", "LQR weight on the roll/pitch/yaw torque"),
+    P("LQR_Q_Z", "float", 100.0, 0.0, 1e5, "1/m^2", "LQR weight on the altitude error (input: vertical acceleration, weight 1)"),
+    P("LQR_Q_VZ", "float", 10.0, 0.0, 1e5, "s^2/m^2", "LQR weight on the climb-rate error"),
+    P("LQR_Q_IZ", "float", 10.0, 0.0, 1e5, "1/(m s)^2", "LQR weight on the integral of the altitude error"),
+    P("LQR_Q_YAW", "float", 25.0, 0.0, 1e5, "1/rad^2", "LQR weight on the yaw error (1 % on its rate)"),
+    P("LQR_Q_IYAW", "float", 5.0, 0.0, 1e5, "1/(rad s)^2", "LQR weight on the integral of the yaw error"),
+    P("LQR_LOAD_MASS", "float", 0.617, 0.0, 5.0, "kg", "LQR design model's load mass (default: the full canister)"),
+    P("LQR_IMAX", "float", 2.0, 0.0, 100.0, "m s", "LQR integrator limit (each)"),
     # sensors step (what the estimate differs from the truth by)
     P("SENS_GYRO_NOISE", "float", 0.005, 0.0, 1.0, "rad/s", "Gyro (body rate) white noise, standard deviation per tick"),
     P("SENS_GYRO_BIAS", "float", 0.002, 0.0, 0.5, "rad/s", "Gyro bias: standard deviation of a constant per-axis bias drawn at start"),

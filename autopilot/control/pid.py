@@ -153,6 +153,9 @@ class CascadePID(ControllerBase):
         self._set_loop(GPID.LZ, g["PID_P_Z"], g["PID_I_Z"], g["PID_D_Z"], g["PID_IMAX_Z"])
         G[GPID.RMAX:GPID.RMAX + 3] = (g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_RP_MAX"], g["CTRL_RATE_Y_MAX"])
 
+    def linear_state(self) -> list[int]:
+        return super().linear_state() + [SPID.LZ + LS.I] + list(range(SPID.IATT, SPID.IATT + 3))
+
     # ---- read-only views ------------------------------------------------------------------------
     @property
     def kp(self) -> tuple:

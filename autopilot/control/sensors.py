@@ -119,6 +119,19 @@ def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux
         row[E.HAS_MASS] = 0.0
         row[E.LOAD_W] = 0.0
         row[E.HAS_LOAD_W] = 0.0
+    # the load relative to the attachment point s_B = (0, 0, -r_pen) (body), and its rate
+    r = p[Lx.P.R_PEN]
+    cf, sf = math.cos(x[Lx.X.EUL]), math.sin(x[Lx.X.EUL])
+    ct, st = math.cos(x[Lx.X.EUL + 1]), math.sin(x[Lx.X.EUL + 1])
+    cp, sp = math.cos(x[Lx.X.EUL + 2]), math.sin(x[Lx.X.EUL + 2])
+    r0 = (cp * ct, sp * ct, -st)                                  # R e1, R e2, R e3
+    r1 = (cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf)
+    r2 = (cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf)
+    pq, qq = x[Lx.X.OMG], x[Lx.X.OMG + 1]
+    for j in range(3):
+        row[E.LREL + j] = x[Lx.X.LPOS + j] - x[Lx.X.POS + j] + r * r2[j]
+        row[E.LVREL + j] = x[Lx.X.LVEL + j] - x[Lx.X.VEL + j] - r * (-qq * r0[j] + pq * r1[j])
+    row[E.HAS_LREL] = 1.0
     if sn[SN.ROTORS] != 0.0:
         for j in range(4):
             row[E.ROT + j] = x[Lx.X.ROT + j]

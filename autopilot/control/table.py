@@ -24,7 +24,7 @@ from types import ModuleType
 from numba import literal_unroll
 from numba.core.errors import NumbaExperimentalFeatureWarning
 
-from autopilot.control import adrc, pid
+from autopilot.control import adrc, lqr, pid
 from physics.jit import kernel
 
 # the dispatchers below call the table's kernels as first-class function values (numba marks the
@@ -60,6 +60,7 @@ class ControllerType:
 TABLE: tuple[ControllerType, ...] = (
     ControllerType(0, "PID", ("PID",), "PID_", pid),
     ControllerType(1, "ADRC", ("ADRC", "PDADRC", "PD-ADRC"), "ADRC_", adrc),
+    ControllerType(2, "LQR", ("LQR",), "LQR_", lqr),
 )
 assert all(r.type == i for i, r in enumerate(TABLE)), "CTRL_TYPE values are the rows' positions"
 

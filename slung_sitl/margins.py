@@ -1,0 +1,366 @@
+"""``slung-sitl margins``: gain, phase and delay margins of every loop of every controller, from the
+linearised closed loop (python-control).
+
+The linear models are taken from the code that flies, not from a model of it:
+
+* the **plant** is the physics' RK4 step (``physics.kernel.rk4_steps``, the control period's physics
+  steps under held voltages) linearised by central differences about the hover trim, in calm air:
+  quad position, velocity, Euler angles, body rates, the four rotor speeds (so the 44 ms motor lag is
+  in the loop) and the hanging load's horizontal offset from the attachment point and its rate (the
+  cable's constraint keeps the vertical one); input the four motor voltages;
+* the **sensors** are ideal plus a latency of ``latency`` control ticks (a pure delay on the whole
+  estimate, as ``autopilot.control.sensors`` does it);
+* the **controller** is its own numba step kernel (``autopilot.control.table``) linearised the same
+  way about its steady state at the trim: the states it declares dynamic (``LINEAR_STATE``), the
+  estimate's position, velocity, angles and rates in, the voltages out. Its observers, motor model,
+  integrators, rate limits (inactive at hover) and feed-forward paths are all in it.
+
+Loops are broken one at a time with all the others closed (loop-at-a-time margins): at the plant's
+input in the channels U1 (``Z``), U2 (``roll``), U3 (``pitch``), U4 (``yaw``) -- the voltages mapped
+by the linearised mixer and motor inverse -- and at the position measurements (``X``, ``Y``: the
+outer loops). For each: the gain margin (dB; the smallest factor that destabilises), the phase margin
+(deg, at the gain crossover with the smallest delay margin) and the **delay margin** (ms: the
+extra pure delay the loop tolerates, the minimum of PM_i / w_i over all gain crossovers). Discrete
+time at the control rate (500 Hz), so the zero-order hold and the sampling are in.
+
+    slung-sitl margins [--controller pid,adrc,lqr] [--latency 0,1,5] [--fill empty|full] [--markdown FILE]
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from autopilot.control import Sensors, SensorConfig, Setpoint, make_controller, table
+from autopilot.control.common import mixer_inverse, motor_voltage
+from autopilot.layout import E, SP
+from mission.fileio import atomic_write_text
+from physics import Environment, Plant, PlantParams
+from physics import kernel as K
+from physics import layout as Lx
+
+CONTROL_HZ = 500.0
+LOOPS = ("Z", "roll", "pitch", "yaw", "X", "Y")
+_U_LOOPS = {"Z": 0, "roll": 1, "pitch": 2, "yaw": 3}
+_Y_LOOPS = {"X": 0, "Y": 1}
+N_Y = 18                       # measured: pos, vel, euler, omega, the load's offset and its rate
+REQUIRED_PM = 30.0             # deg, every loop of every default tuning (docs/control.md)
+REQUIRED_DM = 0.020            # s
+HOME = (0.0, 0.0, 2.0)
+
+
+def _rot(phi, th, psi):
+    """R = Rz(psi) Ry(theta) Rx(phi) (ERRATA §2): body FLU -> world ENU."""
+    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(psi), math.sin(psi)
+    return np.array([[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+                     [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+                     [-st, ct * sf, ct * cf]])
+
+
+@dataclass
+class OperatingPoint:
+    """The hover trim the models are linearised about."""
+    params: PlantParams
+    plant: Plant
+    x0: np.ndarray           # full plant state (physics.layout.X)
+    v0: np.ndarray           # trim voltages
+    fill: float              # m^3 of water in the canister
+
+
+def operating_point(fill: str = "empty") -> OperatingPoint:
+    """Calm-air hover at 2 m with the canister ``empty`` (0.1 kg) or ``full`` (0.617 kg)."""
+    if fill not in ("empty", "full"):
+        raise ValueError(f"fill {fill!r}: 'empty' or 'full'")
+    p = PlantParams.from_seed()
+    plant = Plant(p, Environment())
+    vol = p.canister_volume if fill == "full" else 0.0
+    s0, v0 = plant.trim_hover(HOME, fill_volume=vol)
+    return OperatingPoint(p, plant, s0.as_array().copy(), np.asarray(v0, dtype=float), vol)
+
+
+# ---- the plant ----------------------------------------------------------------------------------
+# reduced state: quad pos, vel, euler, omega (12), rotor speeds (4), load offset a, b and rates (4)
+N_X = 20
+
+
+def _attach(x, r_pen):
+    R = _rot(*x[Lx.X.EUL:Lx.X.EUL + 3])
+    sB = np.array([0.0, 0.0, -r_pen])
+    w = x[Lx.X.OMG:Lx.X.OMG + 3]
+    return x[Lx.X.POS:Lx.X.POS + 3] + R @ sB, x[Lx.X.VEL:Lx.X.VEL + 3] + R @ np.cross(w, sB)
+
+
+def _embed(z, op: OperatingPoint):
+    """Full plant state of the reduced state ``z`` (the load on the taut cable)."""
+    x = op.x0.copy()
+    x[0:16] = z[0:16]
+    L, r_pen = op.params.cable_length, op.params.cable_r_pen
+    ap, av = _attach(x, r_pen)
+    a, b, da, db = z[16:20]
+    zeta = -math.sqrt(L * L - a * a - b * b)
+    x[Lx.X.LPOS:Lx.X.LPOS + 3] = ap + np.array([a, b, zeta])
+    x[Lx.X.LVEL:Lx.X.LVEL + 3] = av + np.array([da, db, -(a * da + b * db) / zeta])
+    return x
+
+
+def _reduce(x, op: OperatingPoint):
+    z = np.empty(N_X)
+    z[0:16] = x[0:16]
+    ap, av = _attach(x, op.params.cable_r_pen)
+    rel, vrel = x[Lx.X.LPOS:Lx.X.LPOS + 3] - ap, x[Lx.X.LVEL:Lx.X.LVEL + 3] - av
+    z[16:20] = rel[0], rel[1], vrel[0], vrel[1]
+    return z
+
+
+def linear_plant(op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ):
+    """(A, B, C) of one control period of the plant about ``op``: z+ = A z + B dV, y = C z (y: the
+    estimate's pos, vel, euler, omega and the load's offset from the attachment point and its rate
+    (``LREL``, ``LVREL``; vertical parts 0 to first order); z the reduced state above)."""
+    plant = op.plant
+    n = int(round(dt / plant.dt))
+    pv = plant.kernel_vectors
+    xb, aux = np.zeros(Lx.X.SIZE), np.zeros(Lx.AUX.SIZE)
+    noise = np.zeros(3)
+    z0 = _reduce(op.x0, op)
+
+    def f(z, V):
+        K.rk4_steps(0.0, _embed(z, op), V, plant.dt, n, *pv, noise, xb, aux)
+        return _reduce(xb, op)
+    A, B = np.zeros((N_X, N_X)), np.zeros((N_X, 4))
+    for j in range(N_X):
+        h = 1e-6 * (1.0 + abs(z0[j]))
+        e = np.zeros(N_X)
+        e[j] = h
+        A[:, j] = (f(z0 + e, op.v0) - f(z0 - e, op.v0)) / (2 * h)
+    for j in range(4):
+        e = np.zeros(4)
+        e[j] = 1e-5
+        B[:, j] = (f(z0, op.v0 + e) - f(z0, op.v0 - e)) / 2e-5
+    C = np.zeros((N_Y, N_X))
+    C[0:12, 0:12] = np.eye(12)
+    C[12, 16], C[13, 17], C[15, 18], C[16, 19] = 1.0, 1.0, 1.0, 1.0     # LREL x, y; LVREL x, y
+    return A, B, C
+
+
+def voltage_map(op: OperatingPoint, ctrl) -> np.ndarray:
+    """dV/dU (4 x 4) of the controllers' output stage (mixer (1.21) and steady-state motor inverse)
+    at the trim: the map between the channels U1..U4 and the motor voltages."""
+    G = ctrl.G
+    m_tot = op.params.vehicle_mass + op.params.canister_mass + op.params.water_density * op.fill
+    U0 = np.array([m_tot * op.params.vehicle_gravity, 0.0, 0.0, 0.0])
+
+    def volts(U):
+        w2 = mixer_inverse(G, *U)
+        return np.array([motor_voltage(G, math.sqrt(w), 0.0) for w in w2])
+    J = np.zeros((4, 4))
+    for j in range(4):
+        h = 1e-4 * (1.0 if j else 10.0)
+        e = np.zeros(4)
+        e[j] = h
+        J[:, j] = (volts(U0 + e) - volts(U0 - e)) / (2 * h)
+    return J
+
+
+# ---- the controller -----------------------------------------------------------------------------
+def linear_controller(kind, op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ, **gains):
+    """(A, B, C, D, ctrl) of controller ``kind``'s step kernel about its steady state at the trim
+    (holding the trim position, yaw 0): s+ = A s + B dy, dV = C s + D dy over its ``LINEAR_STATE``."""
+    ctrl = make_controller(kind, **gains)
+    sens = Sensors(op.plant, SensorConfig.ideal())
+    from physics.state import State
+    est0 = sens.measure(State(0.0, op.x0), op.v0).vector()
+    sp = np.zeros(SP.SIZE)
+    flags = Setpoint(pos=np.array(HOME), vel=np.zeros(3), acc=np.zeros(3), yaw=0.0).pack(sp)
+    ctrl.prepare(dt)
+    step = ctrl.step_kernel
+    ctrl.reset_kernel(ctrl.S, ctrl.G, est0, np.zeros(4), False, ctrl.S, False)
+    out = np.zeros(16)
+    for _ in range(2000):                 # to its steady state at the fixed trim measurement
+        step(ctrl.S, ctrl.G, est0, sp, flags, dt, out)
+    S0 = ctrl.S.copy()
+    idx = np.asarray(ctrl.linear_state(), dtype=np.int64)
+    ns = len(idx)
+    inp = np.r_[np.arange(E.POS, E.POS + 12), np.arange(E.LREL, E.LREL + 3), np.arange(E.LVREL, E.LVREL + 3)]
+
+    def f(S, est):
+        S = S.copy()
+        o = np.zeros(16)
+        step(S, ctrl.G, est, sp, flags, dt, o)
+        return S[idx], o[0:4].copy()
+    A, B = np.zeros((ns, ns)), np.zeros((ns, N_Y))
+    C, D = np.zeros((4, ns)), np.zeros((4, N_Y))
+    for j in range(ns):
+        h = 1e-6 * (1.0 + abs(S0[idx[j]]))
+        Sp, Sm = S0.copy(), S0.copy()
+        Sp[idx[j]] += h
+        Sm[idx[j]] -= h
+        (sp_, vp), (sm_, vm) = f(Sp, est0), f(Sm, est0)
+        A[:, j], C[:, j] = (sp_ - sm_) / (2 * h), (vp - vm) / (2 * h)
+    for j in range(N_Y):
+        h = 1e-7
+        ep, em = est0.copy(), est0.copy()
+        ep[inp[j]] += h
+        em[inp[j]] -= h
+        (sp_, vp), (sm_, vm) = f(S0, ep), f(S0, em)
+        B[:, j], D[:, j] = (sp_ - sm_) / (2 * h), (vp - vm) / (2 * h)
+    return A, B, C, D, ctrl
+
+
+# ---- the loop -----------------------------------------------------------------------------------
+@dataclass
+class LinearLoop:
+    """The linear closed loop of one controller at one operating point and latency: ``G_u`` maps the
+    plant's input channels U1..U4 to the controller's output channels (the loop's signal flow, sign
+    included: connected, plant input = controller output), ``G_y`` the controller's measurements to
+    the sensors' output (ditto)."""
+    kind: str
+    latency: int
+    G_u: control.StateSpace
+    G_y: control.StateSpace
+
+    def closed_loop_poles(self) -> np.ndarray:
+        cl = control.feedback(self.G_u, np.eye(4), sign=1)
+        return np.linalg.eigvals(cl.A)
+
+    def stable(self) -> bool:
+        return bool(np.max(np.abs(self.closed_loop_poles())) < 1.0 - 1e-9)
+
+    def loop_gain(self, loop: str) -> control.StateSpace:
+        """L(z) of ``loop`` broken (negative-feedback convention: the loop is 1 + L = 0), the others closed."""
+        if loop in _U_LOOPS:
+            G, k, n = self.G_u, _U_LOOPS[loop], 4
+        elif loop in _Y_LOOPS:
+            G, k, n = self.G_y, _Y_LOOPS[loop], N_Y
+        else:
+            raise ValueError(f"unknown loop {loop!r} (known: {', '.join(LOOPS)})")
+        mask = np.eye(n)
+        mask[k, k] = 0.0
+        H = control.feedback(G, mask, sign=1)
+        h = H[k, k]
+        return control.ss(h.A, h.B, -h.C, -h.D, h.dt)
+
+
+def build_loop(kind, op: OperatingPoint, latency: int = 1, plant_model=None, **gains) -> LinearLoop:
+    """The linear loop of controller ``kind`` (gains: parameter overrides) at ``op`` with ``latency``
+    ticks of sensor delay (``plant_model``: a precomputed :func:`linear_plant`)."""
+    dt = 1.0 / CONTROL_HZ
+    A, B, C = plant_model if plant_model is not None else linear_plant(op, dt)
+    Ac, Bc, Cc, Dc, ctrl = linear_controller(kind, op, dt, **gains)
+    Jv = voltage_map(op, ctrl)
+    Jinv = np.linalg.inv(Jv)
+    # plant + latency: the estimate delayed by `latency` ticks (a shift register on the 12 outputs)
+    L = int(latency)
+    n, m = A.shape[0], N_Y * L
+    Ad = np.zeros((n + m, n + m))
+    Ad[:n, :n] = A
+    Bd = np.zeros((n + m, 4))
+    Bd[:n] = B
+    Cd = np.zeros((N_Y, n + m))
+    if L == 0:
+        Cd[:, :n] = C
+    else:
+        Ad[n:n + N_Y, :n] = C
+        for i in range(1, L):
+            Ad[n + i * N_Y:n + (i + 1) * N_Y, n + (i - 1) * N_Y:n + i * N_Y] = np.eye(N_Y)
+        Cd[:, n + (L - 1) * N_Y:] = np.eye(N_Y)
+    P = control.ss(Ad, Bd, Cd, np.zeros((N_Y, 4)), dt)          # V -> y
+    Cs = control.ss(Ac, Bc, Cc, Dc, dt)                          # y -> V
+    G_u = control.series(control.ss([], [], [], Jv, dt), P, Cs, control.ss([], [], [], Jinv, dt))
+    G_y = control.series(Cs, P)
+    return LinearLoop(table.TABLE[table.parse(kind)].name, L, G_u, G_y)
+
+
+def frequency_grid(dt: float = 1.0 / CONTROL_HZ, n: int = 1000) -> np.ndarray:
+    """rad/s: a log grid from 0.01 rad/s to just below the Nyquist frequency pi/dt."""
+    return np.logspace(-2, math.log10(0.999 * math.pi / dt), n)
+
+
+def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict:
+    """{gm_db, pm_deg, dm_s, wc} of a loop gain, from its frequency response (python-control's
+    ``frequency_response`` on the state-space model, then ``stability_margins`` of that FRD): the gain
+    margin (the smallest destabilising gain factor > 1, dB; inf if none), the phase margin at the gain
+    crossover with the smallest delay margin, that delay margin (s; the phase lag left there / its
+    frequency, minimised over every crossover) and that crossover frequency (rad/s)."""
+    w = frequency_grid(L.dt) if omega is None else omega
+    resp = control.frequency_response(L, w)
+    frd = control.frd(resp.complex.reshape(-1), w, dt=L.dt)
+    gm, pm, _sm, _wpc, wgc, _ws = control.stability_margins(frd, returnall=True)
+    gm = np.atleast_1d(gm)
+    gm_up = [g for g in gm if np.isfinite(g) and g > 1.0]
+    gm_db = 20 * math.log10(min(gm_up)) if gm_up else math.inf
+    best = (math.inf, math.nan, math.nan)
+    for p_i, w_i in zip(np.atleast_1d(pm), np.atleast_1d(wgc)):
+        if not (np.isfinite(p_i) and w_i > 0):
+            continue
+        dm = math.radians(p_i % 360.0) / w_i
+        if dm < best[0]:
+            best = (dm, float((p_i + 180.0) % 360.0 - 180.0), float(w_i))
+    return {"gm_db": gm_db, "pm_deg": best[1], "dm_s": best[0], "wc": best[2]}
+
+
+def table_rows(kinds=None, latencies=(0, 1, 5), fill: str = "empty", **gains) -> list[dict]:
+    """One row per (controller, latency, loop): closed loop stable, and the margins."""
+    op = operating_point(fill)
+    pm_ = linear_plant(op)
+    rows = []
+    for kind in kinds or table.names():
+        for lat in latencies:
+            ll = build_loop(kind, op, lat, plant_model=pm_, **gains)
+            st = ll.stable()
+            for loop in LOOPS:
+                m = margins(ll.loop_gain(loop)) if st else {"gm_db": math.nan, "pm_deg": math.nan,
+                                                            "dm_s": math.nan, "wc": math.nan}
+                rows.append({"controller": ll.kind, "latency_ticks": lat, "latency_ms": lat * 1000 / CONTROL_HZ,
+                             "fill": fill, "loop": loop, "stable": st, **m})
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    L = ["| controller | canister | latency (ms) | loop | closed loop | GM (dB) | PM (deg) | DM (ms) | crossover (rad/s) |",
+         "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        L.append(f"| {r['controller']} | {r['fill']} | {r['latency_ms']:g} | {r['loop']} | "
+                 f"{'stable' if r['stable'] else 'UNSTABLE'} | {_f(r['gm_db'], 1)} | {_f(r['pm_deg'], 1)} | "
+                 f"{_f(r['dm_s'] * 1000, 1)} | {_f(r['wc'], 1)} |")
+    return "\n".join(L) + "\n"
+
+
+def _f(v, nd):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "—"
+    if math.isinf(v):
+        return "∞"
+    return f"{v:.{nd}f}"
+
+
+def configure(p) -> None:
+    p.add_argument("--controller", default=None, help=f"comma-separated ({', '.join(table.names())}; default all)")
+    p.add_argument("--latency", default="0,1,5", help="sensor latencies in control ticks of 2 ms (default 0,1,5)")
+    p.add_argument("--fill", default="empty,full", help="canister empty and/or full (default both)")
+    p.add_argument("--markdown", default=None, metavar="FILE", help="also write the table there (atomically)")
+
+
+def run(args) -> int:
+    try:
+        kinds = [table.TABLE[table.parse(k)].name for k in args.controller.split(",")] if args.controller else None
+        lats = [int(x) for x in str(args.latency).split(",") if x.strip()]
+        if any(x < 0 or x > 50 for x in lats):
+            raise ValueError(f"--latency {args.latency!r}: whole ticks from 0 to 50")
+        fills = [f.strip() for f in args.fill.split(",") if f.strip()]
+        for f in fills:
+            if f not in ("empty", "full"):
+                raise ValueError(f"--fill {f!r}: 'empty' or 'full'")
+    except ValueError as e:
+        print(f"margins: {e}", file=sys.stderr)
+        return 2
+    rows = []
+    for f in fills:
+        rows += table_rows(kinds, lats, f)
+    md = markdown(rows)
+    print(md, end="")
+    if args.markdown:
+        atomic_write_text(args.markdown, md)
+    return 0
