@@ -17,6 +17,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("demo", "slung_sitl.demo", "fly the built-in sampling mission over real UDP and report"),
     ("plan", "slung_sitl.plan_cmd", "validate a sampling-mission YAML and write .waypoints/.plan"),
     ("experiments", "slung_sitl.experiments.cli", "reproduce the thesis' chapter 4 (PID vs PD-ADRC)"),
+    ("margins", "slung_sitl.margins", "gain, phase and delay margins of every control loop (linearised, python-control)"),
     ("bench", "slung_sitl.bench", "measure speed (plant, controller, stack, demo)"),
     ("params", "slung_sitl.params_cmd", "list the parameter table (or write it as Markdown)"),
     ("plant-demo", "slung_sitl.plant_demo", "hover trim then a load swing, printing plant state"),

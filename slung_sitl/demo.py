@@ -17,13 +17,14 @@ import time
 from pathlib import Path
 
 from autopilot.config import load as load_config
+from autopilot.control import table
 from mission.builtin import builtin_mission_items
 from slung_sitl.groundclient import GroundClient, GroundClientError, mavlink
 from slung_sitl.report import markdown
 
 
 def configure(p) -> None:
-    p.add_argument("--controller", choices=("adrc", "pid"), default="adrc")
+    p.add_argument("--controller", choices=table.names(), default="adrc")
     p.add_argument("--speedup", default="max", metavar="max|X", help="simulation speed (default max)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--config", metavar="FILE", default=None)

@@ -11,6 +11,7 @@ import logging
 import math
 import signal
 
+from autopilot.control import table
 from autopilot.sitl import build_vehicle as _build_vehicle
 from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_out
 from gcs_bridge.outbox import signing_key_from_passphrase
@@ -23,7 +24,7 @@ log = logging.getLogger(__name__)
 
 def configure(p) -> None:
     p.add_argument("--config", metavar="FILE", help="emulator configuration YAML (default: embedded)")
-    p.add_argument("--controller", choices=("adrc", "pid"), default="adrc", help="attitude/altitude controller")
+    p.add_argument("--controller", choices=table.names(), default="adrc", help="attitude/altitude controller")
     p.add_argument("--speedup", default="1", metavar="X|max", help="simulation speed / wall clock (default 1)")
     p.add_argument("--out", action="append", metavar="udp:HOST:PORT", default=None,
                    help="UDP output (repeatable; replaces the defaults 127.0.0.1:14550 and :14540)")

@@ -43,7 +43,8 @@ FIGURES_W = [(f"4.{n}w", n, name.replace("4.1-", "4.1w-"), ax, title + " (canist
 HOLDS = ("hold-full", "hold-empty")
 # the runs whose recorded arrays (seed 1) some figure draws
 PLOTTED = {f[1] for f in FIGURES} | {f[2] for f in FIGURES_W} | set(HOLDS)
-PLOT_KEYS = ("t", "pos", "euler", "ref_pos", "ref_att", "cable_angle", "tension")   # the arrays they draw
+PLOT_KEYS = ("t", "pos", "euler", "ref_pos", "ref_att", "cable_angle", "tension",   # the arrays they draw
+             "_ditched", "_diverged", "_reason")                                  # and the run's fate
 
 UNIT = {"phi": "rad", "theta": "rad", "psi": "rad", "X": "m", "Y": "m", "Z": "m"}
 FRAME = {"phi": "", "theta": "", "psi": "", "X": " in E-frame", "Y": " in E-frame", "Z": " in E-frame"}
@@ -94,12 +95,17 @@ def plot_figure(num, scn_name, axis, title, recs: dict, path: Path) -> None:
     scn = SCENARIOS[scn_name]
     fig, ax = plt.subplots(figsize=(6.0, 3.3))
     ref_drawn = False
+    notes = []
     for ctrl in CONTROLLERS:
         rec = recs.get(ctrl)
         if rec is None:
             continue
         y, r = axis_signal(rec, axis)
-        ax.plot(rec["t"], y, color=COLOR[ctrl], lw=1.1, label=LABEL[ctrl])
+        if rec.get("_ditched") or rec.get("_diverged"):
+            # a run that ditched or diverged is flagged, not drawn as data
+            notes.append(f"{LABEL[ctrl]}: {rec.get('_reason', 'stopped')} (not plotted)")
+        else:
+            ax.plot(rec["t"], y, color=COLOR[ctrl], lw=1.1, label=LABEL[ctrl])
         if not ref_drawn and np.any(np.isfinite(r)):
             ax.plot(rec["t"], r, "k--", lw=0.8, label="set-point")
             ref_drawn = True
@@ -107,6 +113,8 @@ def plot_figure(num, scn_name, axis, title, recs: dict, path: Path) -> None:
         ax.axvline(scn.t_dist, color="0.5", lw=0.7, ls=":")
         ax.text(scn.t_dist, ax.get_ylim()[1], " " + DIST_LABEL.get(scn.group, ""), fontsize=7, va="top",
                 color="0.35")
+    for i, note in enumerate(notes):
+        ax.text(0.02, 0.06 + 0.09 * i, note, transform=ax.transAxes, fontsize=7, color="tab:red")
     ax.set_title(f"Fig. 4.{num}: {title}" if isinstance(num, int) else f"Fig. {num}: {title}", fontsize=10)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(f"{axis}{FRAME[axis]} ({UNIT[axis]})")

@@ -17,7 +17,7 @@ WARMUP = 5.0                # s of settling before t = 0 where a scenario starts
 
 SWEEP_X = (0.1, 0.25, 0.4, 0.6, 0.8, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)     # m
 SWEEP_PHI = (0.04, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1)        # rad
-GROUPS = ("4.1", "4.1w", "4.2", "4.3", "hold", "sweep-x", "sweep-phi")
+GROUPS = ("4.1", "4.1w", "4.2", "4.3", "4.4", "hold", "sweep-x", "sweep-phi")
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,8 @@ class Scenario:
     warmup: float = 0.0         # s of settling at t < 0
     max_tilt: float | None = None
     noisy: bool = False         # Monte Carlo over seeds applies
+    noise_power: float = 0.005  # of the band-limited white noise (thesis: 0.005)
+    xy_gain: float = 1.0        # x the position loops' P (and sqrt of it on D): 4.4's "too fast PIDx/PIDy"
 
 
 def _scenarios() -> dict[str, Scenario]:
@@ -51,6 +53,14 @@ def _scenarios() -> dict[str, Scenario]:
         S.append(Scenario(f"4.3-ts{ts:g}", "4.3", "trajectory", 30.0, noise_ts=ts, surface=-0.75,
                           t_dist=10.0, noisy=True))
     S.append(Scenario("4.3-clean", "4.3", "trajectory", 30.0, surface=-0.75, t_dist=10.0))
+    # the thesis' "increasing the noise power further favours the PD-ADRC": 100x the power at 0.005 s
+    S.append(Scenario("4.3-loud", "4.3", "trajectory", 30.0, noise_ts=0.005, surface=-0.75, t_dist=10.0,
+                      noisy=True, noise_power=0.5))
+    # 4.4: "making PIDx/PIDy very fast ... can result in a faulty behaviour": 4.2's 0.4 m step with the
+    # position loops 4x and 16x faster in P (D x2, x4: the same damping ratio)
+    for k in (4.0, 16.0):
+        S.append(Scenario(f"4.4-fastxy{k:g}", "4.4", "step", 30.0, size=0.4, surface=-0.25, t_dist=12.0,
+                          warmup=WARMUP, xy_gain=k))
     S.append(Scenario("hold-full", "hold", "hold", 60.0, surface=-0.25, fill="full", warmup=WARMUP))
     S.append(Scenario("hold-empty", "hold", "hold", 60.0, surface=-0.25, fill="empty", warmup=WARMUP))
     for x in SWEEP_X:
@@ -89,7 +99,7 @@ def _matching(tok: str) -> list[Scenario]:
     if tok == "all":
         return list(SCENARIOS.values())
     if tok == "thesis":
-        return [s for s in SCENARIOS.values() if s.group in ("4.1", "4.1w", "4.2", "4.3")]
+        return [s for s in SCENARIOS.values() if s.group in ("4.1", "4.1w", "4.2", "4.3", "4.4")]
     if tok == "sweep":
         return [s for s in SCENARIOS.values() if s.group.startswith("sweep")]
     if tok.endswith("*"):

@@ -26,11 +26,11 @@ def environment(scn: Scenario) -> Environment:
     """The thesis' wind and current (switched on at ``t_dist`` in 4.2 / 4.1w conditions), the
     scenario's noise and a pool wide enough to be a lake, surface at ``scn.surface``."""
     wind, current = THESIS_WIND, THESIS_CURRENT
-    if scn.group in ("4.2", "sweep-x"):
+    if scn.group in ("4.2", "4.4", "sweep-x"):
         wind, current = replace(wind, t_on=scn.t_dist), replace(current, t_on=scn.t_dist)
     elif scn.group in ("4.1w", "sweep-phi"):
         current = replace(current, t_on=scn.t_dist)
-    noise = Noise(0.005, scn.noise_ts) if scn.noise_ts > 0 else Noise()
+    noise = Noise(scn.noise_power, scn.noise_ts) if scn.noise_ts > 0 else Noise()
     pool = box_water(-5000.0, 5000.0, -5000.0, 5000.0, surface_z=scn.surface, bottom_z=scn.surface - 20.0)
     return Environment(wind=wind, current=current, water=(pool,), noise=noise)
 
@@ -60,7 +60,13 @@ def build(scn: Scenario, ctrl: str, seed: int = 1):
     s0, v0 = plant.trim_hover((0.0, 0.0, 0.0), yaw=0.0, fill_volume=fill)
     if scn.warmup > 0:
         s0 = s0.replace(t=-scn.warmup)
-    h = ControlLoop(plant, make_controller(ctrl), sensors, physics_hz=round(1.0 / plant.dt), control_hz=CONTROL_HZ)
+    over = {}
+    if scn.xy_gain != 1.0:
+        g = make_controller(ctrl).g
+        pre = "PID" if ctrl == "PID" else "ADRC"
+        over = {f"{pre}_P_XY": g[f"{pre}_P_XY"] * scn.xy_gain, f"{pre}_D_XY": g[f"{pre}_D_XY"] * scn.xy_gain ** 0.5}
+    h = ControlLoop(plant, make_controller(ctrl, **over), sensors, physics_hz=round(1.0 / plant.dt),
+                    control_hz=CONTROL_HZ)
     h.reset(s0, volts=v0)       # bumpless start from the trim voltages (as tests/autopilot/flight_util)
     return h, setpoint_fn(scn), params
 

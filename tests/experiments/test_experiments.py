@@ -35,7 +35,7 @@ def test_step_metrics_on_a_known_response():
 
 def test_select_groups_and_errors():
     assert {s.name for s in scenarios.select(["4.2"])} == {"4.2-x0.1", "4.2-x0.3", "4.2-x0.4"}
-    assert len(scenarios.select(["thesis"])) == 10
+    assert len(scenarios.select(["thesis"])) == 13      # + 4.3-loud, 4.4-fastxy4/16
     assert [s.name for s in scenarios.select(["4.3-ts0.1"])] == ["4.3-ts0.1"]
     with pytest.raises(KeyError):
         scenarios.select(["4.9"])
@@ -86,6 +86,42 @@ def test_claims_decide_on_synthetic_results():
     assert cl["4.1b"]["verdict"] == "not reproduced"
 
 
+def _step_result(name, ctrl, *, ditched=False, diverged=False, max_post=0.001):
+    axes = {ax: {k: 0.5 for k in tables.METRIC_COLS + ("max_pre",)} for ax in metrics.AXES["step"]}
+    for ax in axes:
+        axes[ax]["max_post"] = max_post
+    return {"name": name, "ctrl": ctrl, "seed": 1,
+            "metrics": {"axes": axes, "ditched": ditched, "diverged": diverged,
+                        "stable": not (ditched or diverged), "reason": "quad on the water" if ditched else ""}}
+
+
+def test_a_ditching_pid_is_not_a_control_failure():
+    """4.2b "beyond 0.4 m the PID fails": a PID that ditches (legs on the water) does not reproduce it;
+    one that diverges where the PD-ADRC is stable does."""
+    base = [_step_result(f"4.2-x{x:g}", c) for x in (0.1, 0.3) for c in scenarios.CONTROLLERS]
+    ditch = base + [_step_result("4.2-x0.4", "PID", ditched=True), _step_result("4.2-x0.4", "ADRC")]
+    div = base + [_step_result("4.2-x0.4", "PID", diverged=True), _step_result("4.2-x0.4", "ADRC")]
+    assert {c["id"]: c for c in claims.claims(ditch)}["4.2b"]["verdict"] == "not reproduced"
+    assert {c["id"]: c for c in claims.claims(div)}["4.2b"]["verdict"] == "reproduced"
+
+
+def test_visible_disturbance_contradicts_not_visible():
+    calm = [_step_result(f"4.2-x{x:g}", c, max_post=0.001) for x in (0.1, 0.3, 0.4) for c in scenarios.CONTROLLERS]
+    pushed = [_step_result(f"4.2-x{x:g}", c, max_post=0.07) for x in (0.1, 0.3, 0.4) for c in scenarios.CONTROLLERS]
+    assert {c["id"]: c for c in claims.claims(calm)}["4.2c"]["verdict"] == "reproduced"
+    assert {c["id"]: c for c in claims.claims(pushed)}["4.2c"]["verdict"].startswith(("not", "partly"))
+
+
+def test_docs_claims_are_the_generated_claims():
+    """docs/experiments.md carries docs/experiments/claims.md (what the command wrote) verbatim."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "experiments.md").read_text(encoding="utf-8")
+    gen = (root / "docs" / "experiments" / "claims.md").read_text(encoding="utf-8")
+    block = doc.split(cli.CLAIMS_BEGIN, 1)[1].split(cli.CLAIMS_END, 1)[0]
+    assert block.strip() == cli.claims_body(gen).strip()
+
+
 @pytest.mark.slow
 def test_full_set_two_workers(tmp_path):
     """The whole set (all thesis figures, the hold, the sweeps), one seed, two workers: < 10 min."""
@@ -101,5 +137,6 @@ def test_full_set_two_workers(tmp_path):
     for name in ("4.2-x0.1", "4.2-x0.3", "4.2-x0.4", "4.3-ts0.1", "4.3-ts0.005", "hold-full"):
         assert stable[(name, "PID")] and stable[(name, "ADRC")], name
     text = (tmp_path / "claims.md").read_text()
-    for cid in ("4.1a", "4.1b", "4.1c", "4.2a", "4.2b", "4.3a", "4.3b"):
+    for cid in ("4.1a", "4.1b", "4.1c", "4.2a", "4.2b", "4.2c", "4.3a", "4.3b", "4.3c", "4.3d", "4.4",
+                "G1", "G2", "G3"):
         assert f"**{cid}**" in text

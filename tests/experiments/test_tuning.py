@@ -1,47 +1,56 @@
-"""slung_sitl.experiments.tuning: the cost it minimises and the --start file it continues from (the
-optimisation itself takes minutes and is not run here)."""
-import json
-
+"""slung_sitl.experiments.tuning: the cost it minimises, the margin constraint, the search space (the
+optimisation itself takes minutes of CPU and is not run here)."""
 import pytest
 
+from autopilot.control import table
 from autopilot.control.params import defaults
 from slung_sitl.experiments import tuning as T
 
+KINDS = table.names()
 
-@pytest.mark.parametrize("kind", ["PID", "ADRC"])
+
+@pytest.mark.parametrize("kind", KINDS)
 def test_default_gains_fly_every_tuning_scenario_without_the_divergence_penalty(kind):
     for sc in T.SCENARIOS:
         cost = T.scenario_cost(kind, {}, sc)
-        assert 0.0 < cost < 1e3, (sc[0], cost)
+        assert 0.0 < cost < 1e3, (sc.name, cost)
 
 
 def test_diverging_gains_pay_the_penalty():
-    wild = {"PID_P_ROLL": 50.0, "PID_P_PITCH": 50.0}       # ~60x the tuned attitude gain
-    attitude = next(sc for sc in T.SCENARIOS if sc[0] == "attitude")
-    assert T.scenario_cost("PID", wild, attitude) > 1e3 > T.scenario_cost("PID", {}, attitude)
+    wild = {"PID_P_ROLL": 50.0, "PID_P_PITCH": 50.0, "PID_D_ROLL": 0.01, "PID_D_PITCH": 0.01}
+    sc = T.SCENARIOS[0]
+    assert T.scenario_cost("PID", wild, sc) > 1e3 > T.scenario_cost("PID", {}, sc)
 
 
-@pytest.mark.parametrize("kind", ["PID", "ADRC"])
-def test_the_search_starts_from_the_given_gains(kind):
+@pytest.mark.parametrize("kind", KINDS)
+def test_default_gains_meet_the_margin_constraint(kind):
+    pen, seen = T.margin_penalty(kind, {})
+    assert pen == 0.0, seen
+
+
+def test_the_former_adrc_gains_violate_it():
+    old = {k: v for k, v in {"ADRC_K1_RP": 120.0, "ADRC_W0_RP": 73.0, "ADRC_K1_YAW": 15.0,
+                             "ADRC_W0_YAW": 40.0}.items()}
+    pen, _ = T.margin_penalty("ADRC", old)
+    assert pen > 100.0
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_search_space_round_trips_and_covers_the_tuned_gains(kind):
     base = defaults()
-    g = T._vector_to_gains(kind, T._gains_to_vector(kind, base))
+    g = T.to_gains(kind, T.to_vector(kind, base))
     assert g and all(g[k] == pytest.approx(base[k], rel=1e-9, abs=1e-12) for k in g)
+    assert set(g) <= set(base)
 
 
-def test_start_file_merges_the_gains_of_a_previous_run(tmp_path):
-    f = tmp_path / "round1.json"
-    f.write_text(json.dumps([{"controller": "PID", "gains": {"PID_P_Z": 12.0}},
-                             {"controller": "ADRC", "gains": {"ADRC_K1_Z": 5.0}}]))
-    assert T.load_start(str(f)) == {"PID_P_Z": 12.0, "ADRC_K1_Z": 5.0}
+def test_shipped_defaults_are_3_significant_digits():
+    base = defaults()
+    for kind in KINDS:
+        for k in T.to_gains(kind, T.to_vector(kind, base)):
+            assert T.rounded({k: base[k]})[k] == base[k], k
 
 
-@pytest.mark.parametrize("text, expect", [(None, "cannot read it"), ("[{", "not valid JSON"),
-                                          ('{"gains": {}}', "expected a list of results")])
-def test_bad_start_file_is_one_clear_line(tmp_path, capsys, text, expect):
-    f = tmp_path / "start.json"
-    if text is not None:
-        f.write_text(text)
-    assert T.main(["--start", str(f), "--out", str(tmp_path / "out.json")]) == 2
+def test_unknown_controller_is_one_clear_line(capsys, tmp_path):
+    assert T.main(["--controller", "fuzzy", "--out", str(tmp_path / "o.json")]) == 2
     err = capsys.readouterr().err
-    assert expect in err and str(f) in err and err.count("\n") == 1
-    assert not (tmp_path / "out.json").exists()
+    assert "fuzzy" in err and err.count("\n") == 1
