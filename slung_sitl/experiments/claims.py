@@ -308,19 +308,31 @@ def _claim_43d(results) -> dict:
 
 
 def _claim_44(results) -> dict:
-    """Too fast PIDx/PIDy destabilise the system: with the position loops 4x / 16x faster in P (D
-    2x / 4x) on 4.2's 0.4 m step, a controller diverges (a ditching is not counted)."""
-    nums, flags = [], []
+    """Too fast PIDx/PIDy "can result in a faulty behaviour": with the position loops 4x / 16x faster in
+    P (D 2x / 4x) on 4.2's 0.4 m step. Destabilised = diverged (a ditching is not counted as such);
+    faulty = the X oscillation RMS 3x or the overshoot 2x the nominal gains', or a ditching."""
+    nums, unstable, faulty = [], [], []
     for c in CONTROLLERS:
         base = _get(results, "4.2-x0.4", c)
         for k in (4, 16):
             m = _get(results, f"4.4-fastxy{k:g}", c)
-            flags.append(bool(m["diverged"] or (not m["stable"] and not m["ditched"])))
-            nums.append(f"{LABEL[c]}, position loops x{k:g}: {_fate(m)}; X osc. RMS {m['axes']['X']['hf_rms'] * 1000:.3g} "
-                        f"vs {base['axes']['X']['hf_rms'] * 1000:.3g} mm nominal, overshoot "
-                        f"{m['axes']['X']['overshoot'] * 100:.1f} vs {base['axes']['X']['overshoot'] * 100:.1f} %, "
+            div = bool(m["diverged"] or (not m["stable"] and not m["ditched"]))
+            hf, hf0 = m["axes"]["X"]["hf_rms"], base["axes"]["X"]["hf_rms"]
+            ov, ov0 = m["axes"]["X"]["overshoot"], base["axes"]["X"]["overshoot"]
+            unstable.append(div)
+            faulty.append(div or m["ditched"] or (math.isfinite(hf) and hf > 3 * hf0)
+                          or (math.isfinite(ov) and ov > 2 * ov0))
+            nums.append(f"{LABEL[c]}, position loops x{k:g}: {_fate(m)}; X osc. RMS {hf * 1000:.3g} "
+                        f"vs {hf0 * 1000:.3g} mm nominal, overshoot {ov * 100:.1f} vs {ov0 * 100:.1f} %, "
                         f"max swing {m['max_swing']:.2f} vs {base['max_swing']:.2f} rad")
-    return _claim("4.4", "too fast PIDx/PIDy destabilise the system", _verdict(flags), nums)
+    if any(unstable):
+        verdict = "reproduced (destabilised: " + _verdict(unstable) + ")"
+    elif any(faulty):
+        verdict = "partly reproduced: faulty (large oscillations, overshoot or ditching) but not unstable, " + \
+                  f"{sum(faulty)}/{len(faulty)} comparisons"
+    else:
+        verdict = "not reproduced"
+    return _claim("4.4", "too fast PIDx/PIDy destabilise the system (faulty behaviour)", verdict, nums)
 
 
 # ---- beyond the thesis: the goals, from the robustness matrix -------------------------------------

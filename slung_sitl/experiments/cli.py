@@ -28,7 +28,7 @@ def configure(p) -> None:
                    help="scenario or group: 4.1, 4.2, 4.3, hold, sweep-x, sweep-phi, thesis, sweep, all, "
                         "a name such as 4.2-x0.3, or a prefix ending in * (repeatable, comma-separated)")
     p.add_argument("--seeds", type=int, default=1, help="noise seeds for the 4.3 scenarios (Monte Carlo)")
-    p.add_argument("--matrix-seeds", type=int, default=4,
+    p.add_argument("--matrix-seeds", type=int, default=6,
                    help="seeds (each with its parameter draws) per cell of the robustness matrix (--only matrix, all)")
     p.add_argument("--workers", type=int, default=1, help="parallel processes (spawn)")
     p.add_argument("--duration", type=float, default=None, help="cap every run's duration (s of sim time)")

@@ -1,18 +1,20 @@
 """Tune every controller the same way: one cost over the same realistic scenarios, the same loop-margin
 constraints, the same optimiser and evaluation budget from the same kind of starts, a fixed seed.
 
-    .venv/bin/python -m slung_sitl.experiments.tuning --controller all --starts 3 --maxfev 40 --seed 11 --workers 2
+    .venv/bin/python -m slung_sitl.experiments.tuning --controller all --starts 2 --maxfev 40 --seed 11
 
 reproduces the shipped defaults of ``autopilot/control/params.py`` (docs/control.md, "Tuning"): the
 command prints them rounded to 3 significant digits, as they are written there. No hand edits after.
 
-Scenarios (sim time only, 500 Hz control, 1 kHz RK4 plant, **full canister** 0.617 kg, the emulator's
-sensor noise and bias with **10 ms latency** (5 ticks), seeded):
+Scenarios (sim time only, 500 Hz control, 1 kHz RK4 plant, the emulator's sensor noise and bias with
+**10 ms latency** (5 ticks), seeded; the **full canister** 0.617 kg except in ``step``):
 
 * ``transit``: thesis wind, from hover at 2 m; a minimum-jerk move (2, -1) m over 0-3 s with its velocity/acceleration as
   feed-forward, then a 0.3 m minimum-jerk descent over 5-7 s; 10 s.
 * ``dipped``: from hover at 0 m with the canister dipped in the pool (surface 0.25 m below the CM), thesis wind and current
   (0.7 m/s), hold over the sample point with a 0.5 rad yaw step at 2 s; 10 s.
+* ``step``: the empty canister (0.1 kg), thesis wind, from hover at 2 m a bare step to (1, 0, 2.5) m
+  and 0.8 rad of yaw (no feed-forward: what a "go to" without the target shaper asks); 8 s.
 
 Cost per scenario: sum over X, Y, Z of IAE/0.1 m + IAE(yaw)/0.1 rad + 5 integral tan^2(swing)
 + 1e-3 integral sum_i (V_i - mean V)^2 (differential effort), + 1e3 (+ 100 per s left) if it diverges
@@ -95,10 +97,13 @@ class TuneScenario:
     water: bool
 
 
-SCENARIOS = (TuneScenario("transit", 10.0, False), TuneScenario("dipped", 10.0, True))
+SCENARIOS = (TuneScenario("transit", 10.0, False), TuneScenario("dipped", 10.0, True),
+             TuneScenario("step", 8.0, False))
 
 
 def _reference(name: str, t: float):
+    if name == "step":
+        return np.array([1.0, 0.0, 2.5]), np.zeros(3), np.zeros(3), 0.8
     if name == "transit":
         x, vx, ax = min_jerk(t, 0.0, 3.0, 0.0, 2.0)
         y, vy, ay = min_jerk(t, 0.0, 3.0, 0.0, -1.0)
@@ -119,7 +124,8 @@ def scenario_cost(kind: str, gains: dict, scn: TuneScenario, seed: int = 1) -> f
     cfg = SensorConfig.from_params({"SENS_LATENCY": LATENCY_TICKS})
     sens = Sensors(plant, cfg, rng=np.random.default_rng(seed + 1000))
     h = ControlLoop(plant, make_controller(kind, **gains), sens)
-    s0, v0 = plant.trim_hover((0.0, 0.0, 0.0 if scn.water else 2.0), fill_volume=p.canister_volume)
+    s0, v0 = plant.trim_hover((0.0, 0.0, 0.0 if scn.water else 2.0),
+                              fill_volume=0.0 if scn.name == "step" else p.canister_volume)
     h.reset(s0, volts=v0)
     dt = h.dt
     n = int(round(scn.duration / dt))

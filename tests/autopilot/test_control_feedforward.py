@@ -42,15 +42,15 @@ def test_adrc_without_rate_feed_forward_lags_by_vz_over_k2():
 
 @pytest.mark.parametrize("kind", ["PID", "ADRC"])
 def test_rate_limit_bounds_the_attitude_rate(kind):
-    """A 0.4 rad attitude step in attitude mode: with CTRL_RATE_RP_MAX = 1 rad/s the roll rate peaks
-    well below its unlimited peak, and the step is still reached."""
+    """A 0.4 rad attitude step in attitude mode: with CTRL_RATE_RP_MAX = 0.4 rad/s the roll rate peaks
+    near the limit, well below its unlimited peak, and the step is still reached."""
     peaks = []
-    for lim in (1.0, 20.0):
+    for lim in (0.4, 20.0):
         h = make(kind, CTRL_RATE_RP_MAX=lim)
-        r = h.run(lambda t: Setpoint(pos=HOME, attitude=(0.4, 0.0)), 1.5, record=1)
+        r = h.run(lambda t: Setpoint(pos=HOME, attitude=(0.4, 0.0)), 4.0, record=1)
         peaks.append(np.abs(r["omega"][:, 0]).max())
         assert abs(r["euler"][-1, 0] - 0.4) < 0.02
-    assert peaks[0] < 1.6 and peaks[0] < 0.75 * peaks[1]
+    assert peaks[0] < 0.6 and peaks[0] < 0.75 * peaks[1]
 
 
 def test_depth_sensor_gives_the_apparent_weight_of_a_submerged_canister():
