@@ -56,7 +56,9 @@ def test_smoke_run_writes_files_and_both_are_stable(tmp_path, capsys):
         assert r["stable"] == "1"
         if r["axis"] == "X":
             assert 0.2 < float(r["rise"]) < 3.0            # 10 -> 90 % of a 0.1 m step
-            assert float(r["overshoot"]) < 0.5
+            # the tuned PD-ADRC (slow attitude loop, the rotor lag's margins) overshoots the 0.1 m step
+            # of the submerged canister by ~70 % (PID ~25 %), docs/experiments.md
+            assert float(r["overshoot"]) < 0.8
             assert float(r["max"]) == pytest.approx(0.1, abs=0.02)   # the step itself, then the current
         assert 0.0 <= float(r["rms"]) < 0.1
         assert 0.0 < float(r["max_tension"]) < 20.0 and 0.0 <= float(r["max_swing"]) < 1.2
