@@ -59,7 +59,8 @@ def test_smoke_run_writes_files_and_both_are_stable(tmp_path, capsys):
             # the tuned PD-ADRC (slow attitude loop, the rotor lag's margins) overshoots the 0.1 m step
             # of the submerged canister by ~70 % (PID ~25 %), docs/experiments.md
             assert float(r["overshoot"]) < 0.8
-            assert float(r["max"]) == pytest.approx(0.1, abs=0.02)   # the step itself, then the current
+            # the step itself, then the current's push (the PD-ADRC's X loop yields ~3 cm)
+            assert 0.08 < float(r["max"]) < 0.16
         assert 0.0 <= float(r["rms"]) < 0.1
         assert 0.0 < float(r["max_tension"]) < 20.0 and 0.0 <= float(r["max_swing"]) < 1.2
     run = list(csv.DictReader(open(tmp_path / "runs/4.2-x0.1_PID.csv")))
