@@ -215,11 +215,14 @@ class LinearLoop:
     """The linear closed loop of one controller at one operating point and latency: ``G_u`` maps the
     plant's input channels U1..U4 to the controller's output channels (the loop's signal flow, sign
     included: connected, plant input = controller output), ``G_y`` the controller's measurements to
-    the sensors' output (ditto)."""
+    the sensors' output (ditto); ``G_u0``, ``G_y0`` the same without the latency (which, a delay on
+    every measurement, is the scalar factor z^-latency on both)."""
     kind: str
     latency: int
     G_u: control.StateSpace
     G_y: control.StateSpace
+    G_u0: control.StateSpace
+    G_y0: control.StateSpace
 
     def closed_loop_poles(self) -> np.ndarray:
         cl = control.feedback(self.G_u, np.eye(4), sign=1)
@@ -228,19 +231,28 @@ class LinearLoop:
     def stable(self) -> bool:
         return bool(np.max(np.abs(self.closed_loop_poles())) < 1.0 - 1e-9)
 
-    def loop_gain(self, loop: str) -> control.StateSpace:
-        """L(z) of ``loop`` broken (negative-feedback convention: the loop is 1 + L = 0), the others closed."""
+    def loop_gain(self, loop: str, omega: np.ndarray | None = None) -> control.FrequencyResponseData:
+        """L(e^{jwT}) of ``loop`` broken (negative-feedback convention: the loop is 1 + L = 0) with the
+        others closed, as frequency-response data on ``omega`` (default :func:`frequency_grid`):
+        L = -(G_kk + G_ko (I - G_oo)^-1 G_ok) of the delayed MIMO response G = z^-latency G0."""
         if loop in _U_LOOPS:
-            G, k, n = self.G_u, _U_LOOPS[loop], 4
+            G0, k = self.G_u0, _U_LOOPS[loop]
         elif loop in _Y_LOOPS:
-            G, k, n = self.G_y, _Y_LOOPS[loop], N_Y
+            G0, k = self.G_y0, _Y_LOOPS[loop]
         else:
             raise ValueError(f"unknown loop {loop!r} (known: {', '.join(LOOPS)})")
-        mask = np.eye(n)
-        mask[k, k] = 0.0
-        H = control.feedback(G, mask, sign=1)
-        h = H[k, k]
-        return control.ss(h.A, h.B, -h.C, -h.D, h.dt)
+        dt = G0.dt
+        w = frequency_grid(dt) if omega is None else omega
+        R = np.asarray(control.frequency_response(G0, w).complex)          # (n, n, nw)
+        R = R * np.exp(-1j * w * dt * self.latency)[None, None, :]
+        n = R.shape[0]
+        o = [i for i in range(n) if i != k]
+        Lw = np.empty(len(w), dtype=complex)
+        I = np.eye(n - 1)
+        for i in range(len(w)):
+            M = R[:, :, i]
+            Lw[i] = -(M[k, k] + M[k, o] @ np.linalg.solve(I - M[np.ix_(o, o)], M[o, k]))
+        return control.frd(Lw, w, dt=dt)
 
 
 def build_loop(kind, op: OperatingPoint, latency: int = 1, plant_model=None, **gains) -> LinearLoop:
@@ -251,26 +263,29 @@ def build_loop(kind, op: OperatingPoint, latency: int = 1, plant_model=None, **g
     Ac, Bc, Cc, Dc, ctrl = linear_controller(kind, op, dt, **gains)
     Jv = voltage_map(op, ctrl)
     Jinv = np.linalg.inv(Jv)
-    # plant + latency: the estimate delayed by `latency` ticks (a shift register on the 12 outputs)
-    L = int(latency)
-    n, m = A.shape[0], N_Y * L
-    Ad = np.zeros((n + m, n + m))
-    Ad[:n, :n] = A
-    Bd = np.zeros((n + m, 4))
-    Bd[:n] = B
-    Cd = np.zeros((N_Y, n + m))
-    if L == 0:
-        Cd[:, :n] = C
-    else:
-        Ad[n:n + N_Y, :n] = C
-        for i in range(1, L):
-            Ad[n + i * N_Y:n + (i + 1) * N_Y, n + (i - 1) * N_Y:n + i * N_Y] = np.eye(N_Y)
-        Cd[:, n + (L - 1) * N_Y:] = np.eye(N_Y)
-    P = control.ss(Ad, Bd, Cd, np.zeros((N_Y, 4)), dt)          # V -> y
     Cs = control.ss(Ac, Bc, Cc, Dc, dt)                          # y -> V
-    G_u = control.series(control.ss([], [], [], Jv, dt), P, Cs, control.ss([], [], [], Jinv, dt))
-    G_y = control.series(Cs, P)
-    return LinearLoop(table.TABLE[table.parse(kind)].name, L, G_u, G_y)
+    Ju, Ji = control.ss([], [], [], Jv, dt), control.ss([], [], [], Jinv, dt)
+
+    def loops(L):
+        # plant + latency: the estimate delayed by L ticks (a shift register on the measured outputs)
+        n, m = A.shape[0], N_Y * L
+        Ad = np.zeros((n + m, n + m))
+        Ad[:n, :n] = A
+        Bd = np.zeros((n + m, 4))
+        Bd[:n] = B
+        Cd = np.zeros((N_Y, n + m))
+        if L == 0:
+            Cd[:, :n] = C
+        else:
+            Ad[n:n + N_Y, :n] = C
+            for i in range(1, L):
+                Ad[n + i * N_Y:n + (i + 1) * N_Y, n + (i - 1) * N_Y:n + i * N_Y] = np.eye(N_Y)
+            Cd[:, n + (L - 1) * N_Y:] = np.eye(N_Y)
+        P = control.ss(Ad, Bd, Cd, np.zeros((N_Y, 4)), dt)          # V -> y
+        return control.series(Ju, P, Cs, Ji), control.series(Cs, P)
+    G_u, G_y = loops(int(latency))
+    G_u0, G_y0 = (G_u, G_y) if int(latency) == 0 else loops(0)
+    return LinearLoop(table.TABLE[table.parse(kind)].name, int(latency), G_u, G_y, G_u0, G_y0)
 
 
 def frequency_grid(dt: float = 1.0 / CONTROL_HZ, n: int = 1000) -> np.ndarray:
@@ -278,15 +293,18 @@ def frequency_grid(dt: float = 1.0 / CONTROL_HZ, n: int = 1000) -> np.ndarray:
     return np.logspace(-2, math.log10(0.999 * math.pi / dt), n)
 
 
-def margins(L: control.StateSpace, omega: np.ndarray | None = None) -> dict:
-    """{gm_db, pm_deg, dm_s, wc} of a loop gain, from its frequency response (python-control's
-    ``frequency_response`` on the state-space model, then ``stability_margins`` of that FRD): the gain
-    margin (the smallest destabilising gain factor > 1, dB; inf if none), the phase margin at the gain
-    crossover with the smallest delay margin, that delay margin (s; the phase lag left there / its
-    frequency, minimised over every crossover) and that crossover frequency (rad/s)."""
-    w = frequency_grid(L.dt) if omega is None else omega
-    resp = control.frequency_response(L, w)
-    frd = control.frd(resp.complex.reshape(-1), w, dt=L.dt)
+def margins(L) -> dict:
+    """{gm_db, pm_deg, dm_s, wc} of a loop gain (frequency-response data, or a state-space model whose
+    response python-control computes on :func:`frequency_grid`), by python-control's
+    ``stability_margins``: the gain margin (the smallest destabilising gain factor > 1, dB; inf if
+    none), the phase margin at the gain crossover with the smallest delay margin, that delay margin (s;
+    the phase lag left there / its frequency, minimised over every crossover) and that crossover
+    frequency (rad/s)."""
+    if isinstance(L, control.FrequencyResponseData):
+        frd = L
+    else:
+        w = frequency_grid(L.dt)
+        frd = control.frd(np.asarray(control.frequency_response(L, w).complex).reshape(-1), w, dt=L.dt)
     gm, pm, _sm, _wpc, wgc, _ws = control.stability_margins(frd, returnall=True)
     gm = np.atleast_1d(gm)
     gm_up = [g for g in gm if np.isfinite(g) and g > 1.0]

@@ -381,7 +381,7 @@ def _claims_matrix(matrix: list[dict]) -> list[dict]:
                           nums + [f"best: {best[1] or '-'} ({math.degrees(best[0]):.1f} deg)"]))
         pairs, nums = s["pairs"], []
         for (c, a, b, m), q in pairs.items():
-            if m == "swing_late" and q["better"]:
+            if m == "swing_late" and q["better"] and c != "dipped":     # (dipped: no transit)
                 nums.append(f"{c}: {a if q['better'] == 'a' else b} swings less than {b if q['better'] == 'a' else a} "
                             f"(difference {math.degrees(q['diff']):+.1f} deg [{math.degrees(q['lo']):+.1f}, "
                             f"{math.degrees(q['hi']):+.1f}], Wilcoxon p {q['p']:.3f})")
