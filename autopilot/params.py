@@ -68,7 +68,7 @@ CORE_PARAMS: list[ParamDef] = [
     P("FENCE_ALT_MAX", "float", 60, 10, 1000, "m", "Fence maximum altitude above home"),
     P("FENCE_RADIUS", "float", 300, 30, 10000, "m", "Fence circle radius around home"),
     P("FENCE_ACTION", "int", 1, 0, 5, "", "Fence breach action (ArduPilot numbering): 0 report, 1 RTL, 2 LAND, 3 RTL (SmartRTL or RTL), 4 BRAKE, 5 LAND (SmartRTL or LAND); a LAND over water flies RTL"),
-    P("SWING_DAMP", "float", 1.0, 0, 5, "", "Anti-swing gain: the position target moves with the canister's velocity relative to the quad times this (0 = off)"),
+    P("SWING_DAMP", "float", 0.0, 0, 5, "", "Anti-swing gain: the position target moves with the canister's velocity relative to the quad times this (0 = off, the default: with the margin-tuned controllers it destabilises the pendulum, docs/control.md)"),
     P("SIM_SPEEDUP", "float", 1, 0, 1000, "", "Simulation speed-up (0 = as fast as possible); starts at --speedup, a PARAM_SET changes it live"),
     # Calibration values QGroundControl checks before calling the vehicle set up (SITL values).
     P("COMPASS_OFS_X", "float", 5, -400, 400, "mGauss", "Compass offset X (SITL calibration value)"),

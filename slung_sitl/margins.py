@@ -23,7 +23,11 @@ outer loops). For each: the gain margin (dB; the smallest factor that destabilis
 extra pure delay the loop tolerates, the minimum of PM_i / w_i over all gain crossovers). Discrete
 time at the control rate (500 Hz), so the zero-order hold and the sampling are in.
 
-    slung-sitl margins [--controller pid,adrc,lqr] [--latency 0,1,5] [--fill empty|full] [--markdown FILE]
+    slung-sitl margins [--controller pid,adrc,lqr] [--latency 0,1,5] [--fill empty,full] [--swing 0,1]
+                       [--markdown FILE]
+
+``--swing``: the vehicle's anti-swing term (``SWING_DAMP``, 1/s) in the loop: a slow attitude loop
+turns it into positive feedback at the pendulum frequency, so it is part of what is checked.
 """
 from __future__ import annotations
 
@@ -49,6 +53,8 @@ _Y_LOOPS = {"X": 0, "Y": 1}
 N_Y = 18                       # measured: pos, vel, euler, omega, the load's offset and its rate
 REQUIRED_PM = 30.0             # deg, every loop of every default tuning (docs/control.md)
 REQUIRED_DM = 0.020            # s
+SWINGS = (0.0,)                # 1/s: the anti-swing gains every default tuning is checked with (SWING_DAMP's
+                               # default 0; with 1/s the PID and PD-ADRC loops are unstable, docs/control.md)
 HOME = (0.0, 0.0, 2.0)
 
 
@@ -165,9 +171,11 @@ def voltage_map(op: OperatingPoint, ctrl) -> np.ndarray:
 
 
 # ---- the controller -----------------------------------------------------------------------------
-def linear_controller(kind, op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ, **gains):
+def linear_controller(kind, op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ, swing: float = 0.0, **gains):
     """(A, B, C, D, ctrl) of controller ``kind``'s step kernel about its steady state at the trim
-    (holding the trim position, yaw 0): s+ = A s + B dy, dV = C s + D dy over its ``LINEAR_STATE``."""
+    (holding the trim position, yaw 0): s+ = A s + B dy, dV = C s + D dy over its ``LINEAR_STATE``.
+    ``swing`` (1/s): the vehicle's anti-swing term in the loop (``SWING_DAMP``: the velocity set-point
+    moves with the canister's velocity relative to the quad, as ``autopilot.loop`` does it)."""
     ctrl = make_controller(kind, **gains)
     sens = Sensors(op.plant, SensorConfig.ideal())
     from physics.state import State
@@ -185,10 +193,19 @@ def linear_controller(kind, op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ, **
     ns = len(idx)
     inp = np.r_[np.arange(E.POS, E.POS + 12), np.arange(E.LREL, E.LREL + 3), np.arange(E.LVREL, E.LVREL + 3)]
 
+    r = op.params.cable_r_pen
+
     def f(S, est):
         S = S.copy()
         o = np.zeros(16)
-        step(S, ctrl.G, est, sp, flags, dt, o)
+        spv = sp
+        if swing:
+            # the load's velocity relative to the quad's CM (what the vehicle's anti-swing uses):
+            # LVREL + the attachment point's own velocity R (w x s_B) ~ (-r q, r p)
+            spv = sp.copy()
+            spv[SP.VEL] = swing * (est[E.LVREL] - r * est[E.OMG + 1])
+            spv[SP.VEL + 1] = swing * (est[E.LVREL + 1] + r * est[E.OMG])
+        step(S, ctrl.G, est, spv, flags, dt, o)
         return S[idx], o[0:4].copy()
     A, B = np.zeros((ns, ns)), np.zeros((ns, N_Y))
     C, D = np.zeros((4, ns)), np.zeros((4, N_Y))
@@ -255,12 +272,14 @@ class LinearLoop:
         return control.frd(Lw, w, dt=dt)
 
 
-def build_loop(kind, op: OperatingPoint, latency: int = 1, plant_model=None, **gains) -> LinearLoop:
+def build_loop(kind, op: OperatingPoint, latency: int = 1, plant_model=None, swing: float = 0.0,
+               **gains) -> LinearLoop:
     """The linear loop of controller ``kind`` (gains: parameter overrides) at ``op`` with ``latency``
-    ticks of sensor delay (``plant_model``: a precomputed :func:`linear_plant`)."""
+    ticks of sensor delay (``plant_model``: a precomputed :func:`linear_plant`) and the vehicle's
+    anti-swing gain ``swing`` (1/s; 0: set-points as the experiments give them)."""
     dt = 1.0 / CONTROL_HZ
     A, B, C = plant_model if plant_model is not None else linear_plant(op, dt)
-    Ac, Bc, Cc, Dc, ctrl = linear_controller(kind, op, dt, **gains)
+    Ac, Bc, Cc, Dc, ctrl = linear_controller(kind, op, dt, swing, **gains)
     Jv = voltage_map(op, ctrl)
     Jinv = np.linalg.inv(Jv)
     Cs = control.ss(Ac, Bc, Cc, Dc, dt)                          # y -> V
@@ -319,28 +338,28 @@ def margins(L) -> dict:
     return {"gm_db": gm_db, "pm_deg": best[1], "dm_s": best[0], "wc": best[2]}
 
 
-def table_rows(kinds=None, latencies=(0, 1, 5), fill: str = "empty", **gains) -> list[dict]:
+def table_rows(kinds=None, latencies=(0, 1, 5), fill: str = "empty", swing: float = 0.0, **gains) -> list[dict]:
     """One row per (controller, latency, loop): closed loop stable, and the margins."""
     op = operating_point(fill)
     pm_ = linear_plant(op)
     rows = []
     for kind in kinds or table.names():
         for lat in latencies:
-            ll = build_loop(kind, op, lat, plant_model=pm_, **gains)
+            ll = build_loop(kind, op, lat, plant_model=pm_, swing=swing, **gains)
             st = ll.stable()
             for loop in LOOPS:
                 m = margins(ll.loop_gain(loop)) if st else {"gm_db": math.nan, "pm_deg": math.nan,
                                                             "dm_s": math.nan, "wc": math.nan}
                 rows.append({"controller": ll.kind, "latency_ticks": lat, "latency_ms": lat * 1000 / CONTROL_HZ,
-                             "fill": fill, "loop": loop, "stable": st, **m})
+                             "fill": fill, "swing": swing, "loop": loop, "stable": st, **m})
     return rows
 
 
 def markdown(rows: list[dict]) -> str:
-    L = ["| controller | canister | latency (ms) | loop | closed loop | GM (dB) | PM (deg) | DM (ms) | crossover (rad/s) |",
-         "|---|---|---|---|---|---|---|---|---|"]
+    L = ["| controller | canister | anti-swing (1/s) | latency (ms) | loop | closed loop | GM (dB) | PM (deg) | DM (ms) | crossover (rad/s) |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        L.append(f"| {r['controller']} | {r['fill']} | {r['latency_ms']:g} | {r['loop']} | "
+        L.append(f"| {r['controller']} | {r['fill']} | {r['swing']:g} | {r['latency_ms']:g} | {r['loop']} | "
                  f"{'stable' if r['stable'] else 'UNSTABLE'} | {_f(r['gm_db'], 1)} | {_f(r['pm_deg'], 1)} | "
                  f"{_f(r['dm_s'] * 1000, 1)} | {_f(r['wc'], 1)} |")
     return "\n".join(L) + "\n"
@@ -358,6 +377,8 @@ def configure(p) -> None:
     p.add_argument("--controller", default=None, help=f"comma-separated ({', '.join(table.names())}; default all)")
     p.add_argument("--latency", default="0,1,5", help="sensor latencies in control ticks of 2 ms (default 0,1,5)")
     p.add_argument("--fill", default="empty,full", help="canister empty and/or full (default both)")
+    p.add_argument("--swing", default="0", help="anti-swing gains in the loop, 1/s (default 0: the vehicle's "
+                   "SWING_DAMP default; e.g. 0,1 to see what the anti-swing term does)")
     p.add_argument("--markdown", default=None, metavar="FILE", help="also write the table there (atomically)")
 
 
@@ -368,6 +389,9 @@ def run(args) -> int:
         if any(x < 0 or x > 50 for x in lats):
             raise ValueError(f"--latency {args.latency!r}: whole ticks from 0 to 50")
         fills = [f.strip() for f in args.fill.split(",") if f.strip()]
+        swings = [float(x) for x in str(args.swing).split(",") if x.strip()]
+        if any(not (0.0 <= x <= 5.0) for x in swings):
+            raise ValueError(f"--swing {args.swing!r}: gains from 0 to 5 1/s")
         for f in fills:
             if f not in ("empty", "full"):
                 raise ValueError(f"--fill {f!r}: 'empty' or 'full'")
@@ -375,8 +399,9 @@ def run(args) -> int:
         print(f"margins: {e}", file=sys.stderr)
         return 2
     rows = []
-    for f in fills:
-        rows += table_rows(kinds, lats, f)
+    for sw in swings:
+        for f in fills:
+            rows += table_rows(kinds, lats, f, sw)
     md = markdown(rows)
     print(md, end="")
     if args.markdown:

@@ -13,7 +13,7 @@ canister (0.617 kg), and ``dipped``: hold over the sample point with the full ca
 canister mass +-10 %, cable length +-10 %, inertia +-10 %, wind speed +-20 % (uniform), and the
 sensor noise and plant seeds. Beyond the matrix (:data:`SHAPING`): the full-canister transit with
 the anti-swing option (the velocity set-point moves with the canister's velocity relative to the quad,
-gain 1/s as ``SWING_DAMP``) against ZV and ZVD input shapers at the pendulum frequency (which make the
+gain 1/s, the vehicle's ``SWING_DAMP`` former default) against ZV and ZVD input shapers at the pendulum frequency (which make the
 transit longer by half / one pendulum period, 0.55 / 1.1 s).
 
 Metrics per run: stable (no divergence: tilt < 1.2 rad, position error < 2 m, not on the ground or
@@ -66,7 +66,7 @@ CELLS = (Cell("nominal"), Cell("latency 0 ms", latency=0), Cell("latency 10 ms",
 #: the anti-swing option against input shaping, on the full-canister transit
 SHAPING = (Cell("full, anti-swing", full=True, shaping="antiswing"), Cell("full, ZV shaper", full=True, shaping="zv"),
            Cell("full, ZVD shaper", full=True, shaping="zvd"))
-ANTISWING = 1.0             # 1/s, as the vehicle's SWING_DAMP default
+ANTISWING = 1.0             # 1/s, the vehicle's SWING_DAMP as it was by default (now 0: see docs/control.md)
 
 
 def draws(seed: int) -> dict:

@@ -20,8 +20,8 @@ Cost per scenario: sum over X, Y, Z of IAE/0.1 m + IAE(yaw)/0.1 rad + 5 integral
 + 1e-3 integral sum_i (V_i - mean V)^2 (differential effort), + 1e3 (+ 100 per s left) if it diverges
 (error > 3 m, tilt > 1.2 rad, on the water). **Constraint** (penalty 20 per degree / per ms short):
 every loop's phase margin >= 32 deg and delay margin >= 22 ms (the 30 deg / 20 ms of the requirement
-plus a little) at 1 tick of latency, canister empty and full (``slung_sitl.margins``); an unstable
-linearised loop costs 1e4.
+plus a little) at 1 tick of latency, canister empty and full, with the anti-swing gains of
+``slung_sitl.margins.SWINGS`` (the vehicle's default, 0); an unstable linearised loop costs 1e4.
 
 Optimiser: Nelder-Mead over the logarithms of the gains (T_d as log(T_d + 0.02)), ``--starts`` starts
 (the first from ``START``, a physics-based design per controller, the others drawn around it, sigma 0.5 in
@@ -159,16 +159,17 @@ def margin_penalty(kind: str, gains: dict) -> tuple[float, dict]:
             op = M.operating_point(fill)
             _PLANTS[fill] = (op, M.linear_plant(op))
         op, pm_ = _PLANTS[fill]
-        ll = M.build_loop(kind, op, 1, plant_model=pm_, **gains)
-        if not ll.stable():
-            return 1e4, {fill: "unstable"}
-        for loop in MARGIN_LOOPS:
-            m = M.margins(ll.loop_gain(loop))
-            pm, dm = m["pm_deg"], m["dm_s"]
-            if not np.isfinite(pm):
-                pm, dm = 90.0, 1.0          # no gain crossover: nothing to lose
-            seen[f"{fill}/{loop}"] = (round(pm, 1), round(dm * 1000, 1))
-            pen += 20.0 * max(0.0, PM_MIN - pm) + 20.0 * max(0.0, (DM_MIN - dm) * 1000.0)
+        for sw in M.SWINGS:
+            ll = M.build_loop(kind, op, 1, plant_model=pm_, swing=sw, **gains)
+            if not ll.stable():
+                return 1e4, {f"{fill}/swing {sw:g}": "unstable"}
+            for loop in MARGIN_LOOPS:
+                m = M.margins(ll.loop_gain(loop))
+                pm, dm = m["pm_deg"], m["dm_s"]
+                if not np.isfinite(pm):
+                    pm, dm = 90.0, 1.0          # no gain crossover: nothing to lose
+                seen[f"{fill}/swing {sw:g}/{loop}"] = (round(pm, 1), round(dm * 1000, 1))
+                pen += 20.0 * max(0.0, PM_MIN - pm) + 20.0 * max(0.0, (DM_MIN - dm) * 1000.0)
     return pen, seen
 
 

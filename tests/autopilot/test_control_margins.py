@@ -58,3 +58,14 @@ def test_delay_margin_shrinks_by_the_added_latency(plants):
     op, pm = plants["empty"]
     d = [M.margins(M.build_loop("PID", op, lat, plant_model=pm).loop_gain("roll"))["dm_s"] for lat in (0, 2)]
     assert d[0] - d[1] == pytest.approx(0.004, abs=0.0015)
+
+
+def test_the_anti_swing_term_destabilises_the_slow_attitude_loops(plants):
+    """Why SWING_DAMP is 0 by default: moving the velocity set-point with the canister's relative
+    velocity (1/s) is positive feedback at the pendulum frequency once the attitude loop lags it, as
+    the margin-tuned PD-ADRC's does (a 50 deg limit cycle in the mission); the LQR, which has the
+    load's swing in its own state, stays stable."""
+    op, pm = plants["empty"]
+    assert not M.build_loop("ADRC", op, 1, plant_model=pm, swing=1.0).stable()
+    assert M.build_loop("ADRC", op, 1, plant_model=pm, swing=0.0).stable()
+    assert M.build_loop("LQR", op, 1, plant_model=pm, swing=1.0).stable()
