@@ -38,13 +38,14 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from autopilot.control import Sensors, SensorConfig, Setpoint, make_controller, table
+from autopilot.control import SensorConfig, Sensors, Setpoint, make_controller, table
 from autopilot.control.common import mixer_inverse, motor_voltage
-from autopilot.layout import E, SP
+from autopilot.layout import SP, E
 from mission.fileio import atomic_write_text
 from physics import Environment, Plant, PlantParams
 from physics import kernel as K
 from physics import layout as Lx
+from physics.state import State
 
 CONTROL_HZ = 500.0
 LOOPS = ("Z", "roll", "pitch", "yaw", "X", "Y")
@@ -178,7 +179,6 @@ def linear_controller(kind, op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ, sw
     moves with the canister's velocity relative to the quad, as ``autopilot.loop`` does it)."""
     ctrl = make_controller(kind, **gains)
     sens = Sensors(op.plant, SensorConfig.ideal())
-    from physics.state import State
     est0 = sens.measure(State(0.0, op.x0), op.v0).vector()
     sp = np.zeros(SP.SIZE)
     flags = Setpoint(pos=np.array(HOME), vel=np.zeros(3), acc=np.zeros(3), yaw=0.0).pack(sp)

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from scipy import stats
 
 from slung_sitl.experiments.matrix import summarise

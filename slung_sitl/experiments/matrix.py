@@ -26,10 +26,10 @@ flew stably. "A better than B" = p < 0.05 and the CI of the difference excludes 
 from __future__ import annotations
 
 import math
+import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from itertools import combinations
-import multiprocessing as mp
 
 import numpy as np
 from scipy import stats
