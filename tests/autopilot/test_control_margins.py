@@ -69,3 +69,14 @@ def test_the_anti_swing_term_destabilises_the_slow_attitude_loops(plants):
     assert not M.build_loop("ADRC", op, 1, plant_model=pm, swing=1.0).stable()
     assert M.build_loop("ADRC", op, 1, plant_model=pm, swing=0.0).stable()
     assert M.build_loop("LQR", op, 1, plant_model=pm, swing=1.0).stable()
+
+
+@pytest.mark.parametrize("argv, expect", [(["--latency", "99"], "--latency"), (["--controller", "fuzzy"], "fuzzy"),
+                                          (["--fill", "half"], "half"), (["--swing", "9"], "--swing")])
+def test_margins_command_rejects_bad_input_in_one_line(capsys, argv, expect):
+    import argparse
+    p = argparse.ArgumentParser()
+    M.configure(p)
+    assert M.run(p.parse_args(argv)) == 2
+    err = capsys.readouterr().err
+    assert expect in err and err.count("\n") == 1

@@ -145,3 +145,31 @@ def test_switch_in_flight_does_not_jump(first):
     dp = np.linalg.norm(np.diff(np.array(pos), axis=0), axis=1)
     assert dp.max() < 0.01
     assert np.abs(np.array(pos)[-1] - sp.pos).max() < 0.1
+
+
+@pytest.mark.parametrize("order", [(0, 2, 1), (1, 2, 0)])
+def test_switch_to_and_from_the_lqr_in_flight_does_not_jump(order):
+    """CTRL_TYPE 2 (LQR) is switchable in flight like the others: PID/ADRC -> LQR -> the third,
+    mid-manoeuvre, without a voltage jump, and the set-point is still reached."""
+    h0 = make("PID")
+    sc = SwitchingController(Frame.from_plant(), initial=order[0])
+    h = ControlLoop(h0.plant, sc, h0.sensors)
+    h.reset(h0.state, volts=h0.volts)
+    sp = Setpoint(pos=HOME + [0.5, -0.3, 0.3], yaw=0.3)
+    volts = []
+
+    def on_tick(hh):
+        volts.append(hh.last_output.voltages.copy())
+        if len(volts) == 600:
+            sc.select(order[1])
+        elif len(volts) == 1200:
+            sc.select(order[2])
+
+    h.run(lambda t: sp, 8.0, record=False, on_tick=on_tick)
+    names = {0: "PID", 1: "ADRC", 2: "LQR"}
+    assert [n for _, n in sc.switches] == [names[order[1]], names[order[2]]]
+    dv = np.abs(np.diff(np.array(volts), axis=0)).max(axis=1)
+    typical = np.percentile(dv[100:], 99)
+    for k in (600, 1200):
+        assert dv[k - 1] < max(3 * typical, 0.05), (k, dv[k - 3:k + 2], typical)
+    assert np.abs(h.state.pos - sp.pos).max() < 0.1
