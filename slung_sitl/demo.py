@@ -14,6 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from autopilot.control import table
 from mission.builtin import builtin_mission_items
 from slung_sitl.report import markdown
 from slung_sitl.testing import SitlError, SitlVehicle, VehicleStartError
@@ -22,7 +23,7 @@ FLIGHT_LIMIT_SIM_S = 3600.0   # simulated s a demo flight may last (the wall-clo
 
 
 def configure(p) -> None:
-    p.add_argument("--controller", choices=("adrc", "pid"), default="adrc")
+    p.add_argument("--controller", choices=table.names(), default="adrc")
     p.add_argument("--speedup", default="max", metavar="max|X", help="simulation speed (default max)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--config", metavar="FILE", default=None)

@@ -16,6 +16,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, wait
 
+from autopilot.control import table
 from autopilot.sitl import build_vehicle as _build_vehicle
 from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_allow, parse_out
 from gcs_bridge.signing import signing_key_from_passphrase
@@ -29,7 +30,7 @@ log = logging.getLogger(__name__)
 
 def configure(p) -> None:
     p.add_argument("--config", metavar="FILE", help="emulator configuration YAML (default: embedded)")
-    p.add_argument("--controller", choices=("adrc", "pid"), default=None,
+    p.add_argument("--controller", choices=table.names(), default=None,
                    help="attitude/altitude controller (default: CTRL_TYPE of the state dir / --config, else adrc)")
     p.add_argument("--speedup", default=None, metavar="X|max",
                    help="simulation speed / wall clock (default: SIM_SPEEDUP of the state dir / --config, else 1)")
