@@ -60,12 +60,22 @@ THESIS_CURRENT = FluidLaw(speed=0.7, speed_sines=((0.01, 3.0, 0.0), (0.08, 0.1, 
 
 @dataclass(frozen=True)
 class WaterBody:
-    """A region (polygon in local ENU x/y, m) filled with water up to ``surface_z`` (m, ENU)."""
+    """A region (polygon in local ENU x/y, m: the waterline) filled with water up to ``surface_z``
+    (m, ENU) over a flat bottom at ``bottom_z``. The bank is a plane through the waterline at
+    ``bank_deg`` from the horizontal (90 = a vertical wall): it descends into the water to the bottom
+    and rises on land to the ground height (``contact.ground_z``); see docs/physics.md, Shores."""
 
     name: str
     polygon: tuple[tuple[float, float], ...]
     surface_z: float
     bottom_z: float
+    bank_deg: float = 90.0
+
+    def __post_init__(self) -> None:
+        BANK_DEG.check(self.bank_deg, f"water body {self.name!r}: bank_deg")
+        if not self.bottom_z < self.surface_z:
+            raise ConfigError(f"water body {self.name!r}: bottom_z {self.bottom_z:g} m must be below "
+                              f"surface_z {self.surface_z:g} m")
 
     def contains(self, x: float, y: float) -> bool:
         """(x, y) over this body's water (the kernel's test)."""
@@ -111,9 +121,11 @@ class Environment:
     def with_water(self, water: Sequence[WaterBody]) -> "Environment":
         return replace(self, water=tuple(water))
 
-    def pack(self):
+    def pack(self, ground_z: float = 0.0):
+        """The kernel's vectors: (env, polygon points, polygon starts, surface heights, water-body
+        table (layout.WB rows)); ``ground_z`` (m) is the ground beside the water (the banks' top)."""
         env = np.concatenate([self.wind.pack(), self.current.pack()])
-        return (env,) + _pack_water(self.water)
+        return (env,) + _pack_water(self.water, ground_z)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None, source: str = "<dict>",
@@ -173,17 +185,36 @@ def _law(d, base: FluidLaw, where: str) -> FluidLaw:
     return replace(base, **kw)
 
 
-def _pack_water(water: Sequence[WaterBody]):
+# beyond the land-side end of a bank, plus this margin (m, >= the largest canister radius), the ground is flat
+BANK_MARGIN = 1.0
+BANK_DEG = Field("bank_deg", "float", 90.0, 1.0, 90.0, "deg", "bank angle from the horizontal (90 = vertical)")
+
+
+def bank_cot(bank_deg: float) -> float:
+    """Run per rise of a bank (cot of its angle; exactly 0 for a vertical wall)."""
+    return 0.0 if bank_deg >= 90.0 else 1.0 / math.tan(math.radians(bank_deg))
+
+
+def _pack_water(water: Sequence[WaterBody], ground_z: float = 0.0):
     pts = [pt for w in water for pt in w.polygon]
     poly = np.array(pts, dtype=np.float64).reshape(-1, 2) if pts else np.zeros((0, 2))
     start = np.zeros(len(water) + 1, dtype=np.int64)
     for i, w in enumerate(water):
         start[i + 1] = start[i] + len(w.polygon)
     surf = np.array([w.surface_z for w in water], dtype=np.float64)
-    bot = np.array([w.bottom_z for w in water], dtype=np.float64)
-    return poly, start, surf, bot
+    tab = np.zeros((len(water), Lx.WB.SIZE))
+    for i, w in enumerate(water):
+        cot = bank_cot(w.bank_deg)
+        xs, ys = [q[0] for q in w.polygon], [q[1] for q in w.polygon]
+        grow = max(0.0, ground_z - w.surface_z) * cot + BANK_MARGIN
+        tab[i, Lx.WB.BOT] = w.bottom_z
+        tab[i, Lx.WB.COT] = cot
+        tab[i, Lx.WB.X0], tab[i, Lx.WB.X1] = min(xs) - grow, max(xs) + grow
+        tab[i, Lx.WB.Y0], tab[i, Lx.WB.Y1] = min(ys) - grow, max(ys) + grow
+    return poly, start, surf, tab
 
 
 def box_water(x0: float, x1: float, y0: float, y1: float, surface_z: float, bottom_z: float,
-              name: str = "pool") -> WaterBody:
-    return WaterBody(name, ((x0, y0), (x1, y0), (x1, y1), (x0, y1)), surface_z, bottom_z)
+              name: str = "pool", bank_deg: float = 90.0) -> WaterBody:
+    """A rectangular water body (waterline x0..x1, y0..y1 in local ENU, m)."""
+    return WaterBody(name, ((x0, y0), (x1, y0), (x1, y1), (x0, y1)), surface_z, bottom_z, bank_deg)

@@ -54,6 +54,28 @@ def edge_distance(x, y, poly, i0, i1):
     return best
 
 
+@kernel
+def closest_on_edge(x, y, poly, i0, i1):
+    """The point of the boundary of ``poly[i0:i1]`` closest to (x, y): (distance m, qx, qy)."""
+    best = math.inf
+    bx_, by_ = x, y
+    j = i1 - 1
+    for i in range(i0, i1):
+        ax, ay = poly[j, 0], poly[j, 1]
+        ex, ey = poly[i, 0] - ax, poly[i, 1] - ay
+        L2 = ex * ex + ey * ey
+        t = 0.0
+        if L2 > 0.0:
+            t = min(1.0, max(0.0, ((x - ax) * ex + (y - ay) * ey) / L2))
+        qx, qy = ax + t * ex, ay + t * ey
+        d2 = (x - qx) * (x - qx) + (y - qy) * (y - qy)
+        if d2 < best:
+            best = d2
+            bx_, by_ = qx, qy
+        j = i
+    return math.sqrt(best), bx_, by_
+
+
 def as_polygon(points) -> np.ndarray:
     """A polygon given as (x, y) pairs -> the (n, 2) float array the kernels take."""
     return np.asarray(points, dtype=np.float64).reshape(-1, 2)

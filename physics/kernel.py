@@ -2,7 +2,14 @@
 
 Compiled with numba (``cache=True``): pure functions of flat arrays. The layouts are in
 ``physics.layout``; the public, named API is ``physics.plant.Plant``. Equations: ERRATA §2
-(Newton-Euler form of the seed's (1.7)-(1.13) and chapter 2, with the closed-form cable tension).
+(Newton-Euler form of the seed's (1.7)-(1.13) and chapter 2, with the closed-form cable tension),
+and the terms beyond the seed in ``physics.rotor`` (rotor aerodynamics), ``physics.terrain`` (shores)
+and ``physics.hull`` (contact points, the frame in water), each behind a switch (docs/physics.md).
+
+Performance note (measured, docs/physics.md "Kernel structure"): helpers inlined into ``derivatives``
+take scalars (and at most the parameter vector) and return tuples; passing arrays to an inlined
+helper costs ~20 % of the step (reference counting at every call), so the array-reading helpers
+(terrain, contacts, frame) are ordinary calls made only when they are needed.
 """
 # slung-sitl: kernel source
 from __future__ import annotations
@@ -11,9 +18,37 @@ import math
 
 import numpy as np
 
-from physics.geometry import inside
+from physics.hull import contact_force, frame_hydro, quad_contacts
 from physics.jit import kernel
 from physics.layout import AUX, ENV, LAW, P, X
+from physics.rotor import ground_effect, inflow_factor
+from physics.terrain import OFF_WATER, terrain, water_index
+
+# the terrain under the quad's CM is resolved (banks) while the CM is less than this above the bank top, m
+REACH_QUAD = 2.0
+# a quad resting on its contact points latches as landed below these speeds and accelerations
+REST_V, REST_W, REST_A, REST_WD = 2e-3, 2e-2, 0.05, 0.5
+# a touchdown less than this after the last ground contact is a bounce of the same landing, s
+BOUNCE_T = 1.0
+
+
+@kernel(inline="always")
+def _record_touchdown(aux, t, v_td, peak, p, was_landed):
+    """Event registers of a ground contact at time t with vertical speed v_td (m/s, down positive) and
+    ground force ``peak`` (N): a new landing after BOUNCE_T airborne, else a bounce of the last one
+    (a quad that starts the step latched on the ground has not touched down)."""
+    if aux[AUX.TD_ON] < 0.5 and not was_landed:
+        if aux[AUX.TD_N] < 0.5 or t - aux[AUX.TD_LAST] > BOUNCE_T:
+            aux[AUX.TD_N] += 1.0
+            aux[AUX.TD_V] = v_td
+            aux[AUX.TD_F] = peak
+        else:
+            aux[AUX.TD_V] = max(aux[AUX.TD_V], v_td)
+    aux[AUX.TD_ON] = 1.0
+    aux[AUX.TD_F] = max(aux[AUX.TD_F], peak)
+    aux[AUX.TD_LAST] = t
+    if aux[AUX.TD_V] > p[P.HARD_V] or aux[AUX.TD_F] > p[P.HARD_F]:
+        aux[AUX.TD_HARD] = 1.0
 
 # LiPo open-circuit voltage per cell against state of charge (typical discharge curve).
 _SOC = np.array([0.0, 0.05, 0.10, 0.20, 0.40, 0.60, 0.80, 0.90, 1.00])
@@ -74,15 +109,6 @@ def fluid_velocity(env, off, t, out):
 
 
 @kernel
-def water_at(x, y, wpoly, wstart, wsurf, wbot):
-    """Index of the water body containing (x, y), or -1."""
-    for b in range(wsurf.shape[0]):
-        if inside(x, y, wpoly, wstart[b], wstart[b + 1]):
-            return b
-    return -1
-
-
-@kernel
 def cap_volume(h, r):
     """Volume of a spherical cap of height h (0..2r) of a sphere of radius r."""
     if h <= 0.0:
@@ -100,11 +126,42 @@ def cap_height(v, r):
     return r * (1.0 - 2.0 * math.cos((math.acos(1.0 - 2.0 * f) + math.pi) / 3.0))
 
 
-@kernel
-def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
-    """dx = f(t, x, V). ``aux`` receives tension, bus voltage, currents, ... (layout.A_*).
+@kernel(inline="always")
+def _motor(p, om, vi):
+    """Motor (1.13) with ERRATA 13-15 at rotor speed ``om`` and applied voltage ``vi``:
+    (J_TP dOmega/dt without the rotor's water torque, motor current A)."""
+    ke, km, eta, ng, rm = p[P.KE], p[P.KM], p[P.ETA], p[P.NG], p[P.RM]
+    im = (vi - ke * ng * om) / rm
+    torque = -(ke * km * eta * ng * ng / rm) * om - p[P.D] * om * om + (km * eta * ng / rm) * vi
+    return torque, im
 
-    Written with scalars only (no temporary arrays): this function runs four to five times per step."""
+
+@kernel(inline="always")
+def _wetted_areas(h, r):
+    """Projected areas (m^2) of the wetted part of a sphere of radius r immersed to the depth h of its
+    bottom: horizontally the circular segment, vertically the waterline disc (pi r^2 past the equator)."""
+    hh = min(h, 2.0 * r)
+    c = (r - hh) / r
+    c = min(max(c, -1.0), 1.0)
+    a_side = r * r * math.acos(c) - (r - hh) * math.sqrt(max(2.0 * r * hh - hh * hh, 0.0))
+    a_top = math.pi * r * r if hh >= r else math.pi * (2.0 * r * hh - hh * hh)
+    return a_side, a_top
+
+
+@kernel(inline="always")
+def gyro_term(p, jg, omr, w):
+    """One component of the rotors' gyroscopic torque J Omega_r [-q, p, 0] (ERRATA §2 / 9), switchable."""
+    return p[P.GYRO] * jg * omr * w
+
+
+@kernel
+def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
+    """dx = f(t, x, V). ``aux`` receives tension, bus voltage, currents, ... (layout.AUX; never the event
+    registers). ``wtab`` is the water-body table (layout.WB rows).
+
+    Written with scalars only (no temporary arrays): this function runs four to five times per step.
+    Sections: rotation; terrain and water under the quad; frame in water; battery and motors; rotor
+    forces; quad forces and torques; contact points; load; cable; assembly; fill."""
     for i in range(X.SIZE):
         dx[i] = 0.0
     g = p[P.G]
@@ -112,6 +169,7 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     Ixx, Iyy, Izz = p[P.IXX], p[P.IYY], p[P.IZZ]
     b, d, l = p[P.B], p[P.D], p[P.L_ARM]
     jtp = p[P.JTP]
+    jg = p[P.JGYRO]
     rpen = p[P.R_PEN]
     r = p[P.R_LOAD]
     rho_w = p[P.RHO_W]
@@ -133,12 +191,39 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     R20 = -st
     R21 = ct * sf
     R22 = ct * cf
+    qx0, qx1, qx2 = x[X.POS], x[X.POS + 1], x[X.POS + 2]
 
-    # ---- battery and motors (1.13) ----------------------------------------------------------
+    # ---- terrain and water under the quad -------------------------------------------------------
+    _pen, _nx, _ny, _nz, ztq, zsq, clear = terrain(qx0, qx1, qx2, 0.0, REACH_QUAD, wpoly, wstart, wsurf, wtab,
+                                                   p[P.GROUND_Z])
+    over_water = zsq > OFF_WATER
+    zsurf_q = zsq if over_water else ztq       # what is below the rotors (and a rangefinder)
+    aux[AUX.GROUND] = zsurf_q
+    aux[AUX.TERRAIN] = ztq
+    aux[AUX.QSURF] = zsq if over_water else np.nan
+
+    # ---- the frame in water (ditching; off while the water counts as ground) ----------------------
+    fw1 = fw2 = fw3 = fw4 = 0.0
+    HF0 = HF1 = HF2 = HT0 = HT1 = HT2 = 0.0
+    cx = cy = cz = 0.0
+    have_cur = False
+    wet = 0.0
+    fbuoy = 0.0
+    frame = (p[P.WATER_GROUND] < 0.5 and over_water and not hold_quad
+             and qx2 - l - p[P.FRAME_H] < zsq)
+    if frame:
+        cx, cy, cz = fluid_xyz(env, ENV.CUR, t)
+        have_cur = True
+        HF0, HF1, HF2, HT0, HT1, HT2, fw1, fw2, fw3, fw4, wet, fbuoy = frame_hydro(
+            x, p, R00, R01, R02, R10, R11, R12, R20, R21, R22, zsq, cx, cy, cz)
+    aux[AUX.FRAME_SUB] = wet
+    aux[AUX.FRAME_BUOY] = fbuoy
+
+    # ---- battery and motors (1.13) --------------------------------------------------------------
     cells = p[P.CELLS]
     soc = 1.0 - x[X.CHG] / p[P.CAP_C]
     e0 = ocv(soc, cells)
-    ke, km, eta, ng, rm = p[P.KE], p[P.KM], p[P.ETA], p[P.NG], p[P.RM]
+    ke, ng, rm = p[P.KE], p[P.NG], p[P.RM]
     pwr = 0.0
     for i in range(4):
         vi = min(max(V[i], 0.0), e0)
@@ -150,19 +235,26 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     vbus = 0.5 * (e0 + math.sqrt(disc)) if disc > 0.0 else 0.5 * e0
     pwr = 0.0
     domr = 0.0
+    tq_water = 0.0
     for i in range(4):
         vi = min(max(V[i], 0.0), vbus)
         om = x[X.ROT + i]
-        im = (vi - ke * ng * om) / rm
+        torque, im = _motor(p, om, vi)
         aux[AUX.VM + i] = vi
         aux[AUX.IMOT + i] = im
         if im > 0.0:
             pwr += vi * im
-        dom = (-(ke * km * eta * ng * ng / rm) * om - d * om * om + (km * eta * ng / rm) * vi) / jtp
+        sgn = 1.0 if (i % 2 == 0) else -1.0
+        if frame:   # a submerged propeller: viscous water torque (its reaction yaws the body)
+            fw = fw1 if i == 0 else (fw2 if i == 1 else (fw3 if i == 2 else fw4))
+            if fw > 0.0:
+                tw = p[P.ROTOR_WATER] * fw * om
+                torque -= tw
+                tq_water -= sgn * tw
+        dom = torque / jtp
         if om <= 0.0 and dom < 0.0:
             dom = 0.0
         dx[X.ROT + i] = dom
-        sgn = 1.0 if (i % 2 == 0) else -1.0
         domr += sgn * dom
     ibat = pwr / vbus if vbus > 0.0 else 0.0
     dx[X.CHG] = ibat
@@ -173,14 +265,54 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     omr = om1 - om2_ + om3 - om4
     s1, s2, s3, s4 = om1 * om1, om2_ * om2_, om3 * om3, om4 * om4
 
-    U1 = b * (s1 + s2 + s3 + s4)
-    U2 = l * b * (s4 - s2)
-    U3 = l * b * (s3 - s1)
+    # ---- rotor forces: the seed's mixer, or per-rotor thrust with ground effect, inflow, submersion --
+    wx, wy, wz = fluid_xyz(env, ENV.WIND, t)
+    ge_on = p[P.GROUND_EFFECT] > 0.5
+    in_on = p[P.INFLOW] > 0.5
+    if ge_on or in_on or frame:
+        # air velocity relative to the body, body frame: R^T (v - w)
+        ra0, ra1, ra2 = x[X.VEL] - wx, x[X.VEL + 1] - wy, x[X.VEL + 2] - wz
+        vbz = R02 * ra0 + R12 * ra1 + R22 * ra2
+        T1_ = b * s1
+        T2_ = b * s2
+        T3_ = b * s3
+        T4_ = b * s4
+        Rr = p[P.ROTOR_R]
+        if ge_on:   # rotor k at l (c_k, s_k, 0): height above the surface under the CM
+            T1_ *= ground_effect(qx2 + R20 * l - zsurf_q, Rr)
+            T2_ *= ground_effect(qx2 - R21 * l - zsurf_q, Rr)
+            T3_ *= ground_effect(qx2 - R20 * l - zsurf_q, Rr)
+            T4_ *= ground_effect(qx2 + R21 * l - zsurf_q, Rr)
+        if in_on:   # axial velocity of rotor k: v_bz + (w x r_k)_z = v_bz + p r_y - q r_x
+            ik, ith, ict0 = p[P.INFLOW_K], p[P.INFLOW_TH], p[P.INFLOW_CT0]
+            T1_ *= inflow_factor(vbz - qr * l, om1, Rr, ik, ith, ict0)
+            T2_ *= inflow_factor(vbz - pr * l, om2_, Rr, ik, ith, ict0)
+            T3_ *= inflow_factor(vbz + qr * l, om3, Rr, ik, ith, ict0)
+            T4_ *= inflow_factor(vbz + pr * l, om4, Rr, ik, ith, ict0)
+        if frame:
+            T1_ *= 1.0 - fw1
+            T2_ *= 1.0 - fw2
+            T3_ *= 1.0 - fw3
+            T4_ *= 1.0 - fw4
+        U1 = T1_ + T2_ + T3_ + T4_
+        U2 = l * (T4_ - T2_)
+        U3 = l * (T3_ - T1_)
+    else:
+        T1_ = b * s1
+        T2_ = b * s2
+        T3_ = b * s3
+        T4_ = b * s4
+        U1 = b * (s1 + s2 + s3 + s4)
+        U2 = l * b * (s4 - s2)
+        U3 = l * b * (s3 - s1)
     U4 = d * (-s1 + s2 - s3 + s4)
     aux[AUX.U1] = U1
+    aux[AUX.THRUST] = T1_
+    aux[AUX.THRUST + 1] = T2_
+    aux[AUX.THRUST + 2] = T3_
+    aux[AUX.THRUST + 3] = T4_
 
-    # ---- quad forces (world) and torques (body) without the cable ---------------------------
-    wx, wy, wz = fluid_xyz(env, ENV.WIND, t)
+    # ---- quad forces (world) and torques (body) without the cable and the ground -----------------
     Fq0 = U1 * R02
     Fq1 = U1 * R12
     Fq2 = U1 * R22
@@ -191,12 +323,50 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     Fq0 += kair * rn * rx
     Fq1 += kair * rn * ry
     Fq2 += kair * rn * rz
+    krd = p[P.ROTOR_DRAG]
+    if krd > 0.0:   # rotor drag / blade flapping: -k_rd sum(Omega) times the in-plane air velocity
+        k_sum = krd * (om1 + om2_ + om3 + om4)
+        vb0 = -(R00 * rx + R10 * ry + R20 * rz)
+        vb1 = -(R01 * rx + R11 * ry + R21 * rz)
+        Fq0 -= k_sum * (R00 * vb0 + R01 * vb1)
+        Fq1 -= k_sum * (R10 * vb0 + R11 * vb1)
+        Fq2 -= k_sum * (R20 * vb0 + R21 * vb1)
+    if frame:
+        Fq0 += HF0
+        Fq1 += HF1
+        Fq2 += HF2
     aux[AUX.LIFT] = Fq2 + M * g  # upward force besides gravity and the ground (cable added below)
 
-    gyro = p[P.GYRO]
-    tq0 = (Iyy - Izz) * qr * rr + gyro * jtp * omr * (-qr) + U2
-    tq1 = (Izz - Ixx) * pr * rr + gyro * jtp * omr * pr + U3
-    tq2 = (Ixx - Iyy) * pr * qr + U4 - p[P.ROTOR_REACTION] * jtp * domr
+    tq0 = (Iyy - Izz) * qr * rr + gyro_term(p, jg, omr, -qr) + U2
+    tq1 = (Izz - Ixx) * pr * rr + gyro_term(p, jg, omr, pr) + U3
+    tq2 = (Ixx - Iyy) * pr * qr + U4 - p[P.ROTOR_REACTION] * jg * domr
+    if frame:
+        tq0 += HT0
+        tq1 += HT1
+        tq2 += HT2 + tq_water
+
+    # ---- the quad's contact points on the ground (compliant legs) ---------------------------------
+    leg_load = 0.0
+    n_contact = 0
+    if p[P.LEGS] > 0.5 and not hold_quad:
+        reach = max(math.sqrt(p[P.R_FOOT] ** 2 + p[P.H_LEG] ** 2), l, p[P.H_TOP])   # farthest contact point
+        near = qx2 - reach < (ztq if clear > reach else max(ztq, p[P.GROUND_Z]))
+    else:
+        near = False
+    if near:
+        CF0, CF1, CF2, CT0, CT1, CT2, leg_load, n_contact = quad_contacts(
+            x, p, R00, R01, R02, R10, R11, R12, R20, R21, R22, wpoly, wstart, wsurf, wtab)
+        if n_contact > 0:
+            Fq0 += CF0
+            Fq1 += CF1
+            Fq2 += CF2
+            tq0 += CT0
+            tq1 += CT1
+            tq2 += CT2
+    if x[X.LANDED] > 0.5:
+        leg_load = max(M * g - aux[AUX.LIFT], 0.0)   # while latched: the support
+    aux[AUX.LEGLOAD] = leg_load
+    aux[AUX.NCONTACT] = n_contact
 
     # accelerations with T = 0
     if hold_quad:
@@ -218,19 +388,12 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
             wd1 = 0.0
             wd2 = 0.0
 
-    # ---- load -------------------------------------------------------------------------------
+    # ---- load: buoyancy, water drag (4.1), air drag, ground ------------------------------------
     mass = p[P.M_SHELL] + rho_w * x[X.FILL]
     xp0, xp1, xp2 = x[X.LPOS], x[X.LPOS + 1], x[X.LPOS + 2]
     vp0, vp1, vp2 = x[X.LVEL], x[X.LVEL + 1], x[X.LVEL + 2]
-    wb = water_at(xp0, xp1, wpoly, wstart, wsurf, wbot)
-    if wb >= 0:
-        zs = wsurf[wb]
-        zg_load = wbot[wb]
-        aux[AUX.SURF] = zs
-    else:
-        zs = -1e30
-        zg_load = p[P.GROUND_Z]
-        aux[AUX.SURF] = np.nan
+    pen, nlx, nly, nlz, _ztl, zs, _clear = terrain(xp0, xp1, xp2, r, 0.0, wpoly, wstart, wsurf, wtab, p[P.GROUND_Z])
+    aux[AUX.SURF] = zs if zs > OFF_WATER else np.nan
     h = min(max(zs - (xp2 - r), 0.0), 2.0 * r)
     vsub = cap_volume(h, r)
     vtot = 4.0 / 3.0 * math.pi * r ** 3
@@ -245,14 +408,11 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     Fp2 = buoy - mass * g
     # water drag (4.1) on the wetted part, relative to the current
     if h > 0.0:
-        cx, cy, cz = fluid_xyz(env, ENV.CUR, t)
+        if not have_cur:
+            cx, cy, cz = fluid_xyz(env, ENV.CUR, t)
         ux, uy, uz = cx - vp0, cy - vp1, cz - vp2
         un = math.sqrt(ux * ux + uy * uy + uz * uz)
-        hh = min(h, 2.0 * r)
-        c = (r - hh) / r
-        c = min(max(c, -1.0), 1.0)
-        a_side = r * r * math.acos(c) - (r - hh) * math.sqrt(max(2.0 * r * hh - hh * hh, 0.0))
-        a_top = math.pi * r * r if hh >= r else math.pi * (2.0 * r * hh - hh * hh)
+        a_side, a_top = _wetted_areas(h, r)
         kw = 0.5 * p[P.CD_LOAD] * rho_w * un
         Fp0 += kw * a_side * ux
         Fp1 += kw * a_side * uy
@@ -264,22 +424,22 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     Fp0 += ka * ax_
     Fp1 += ka * ay_
     Fp2 += ka * az_
-    aux[AUX.LOADFH] = math.sqrt(Fp0 * Fp0 + Fp1 * Fp1)
-    # ground under the canister: stiff penalty spring-damper, Coulomb friction (viscous regularised)
-    pen = zg_load - (xp2 - r)
+    # the ground (a bank, a wall, the bottom): stiff penalty spring, critically damped, with friction
     fn = 0.0
+    fh = math.sqrt(Fp0 * Fp0 + Fp1 * Fp1)
     if pen > 0.0:
         kg = p[P.K_GND]
-        fn = kg * pen - 2.0 * math.sqrt(kg * meff) * vp2
-        if fn < 0.0:
-            fn = 0.0
-        Fp2 += fn
-        mu = p[P.MU_GND]
-        vh = math.sqrt(vp0 * vp0 + vp1 * vp1)
-        if vh > 1e-12:
-            ff = min(mu * fn, 20.0 * mass * vh)
-            Fp0 -= ff * vp0 / vh
-            Fp1 -= ff * vp1 / vh
+        gf0, gf1, gf2, fn = contact_force(pen, nlx, nly, nlz, vp0, vp1, vp2, kg, 2.0 * math.sqrt(kg * meff),
+                                          p[P.MU_GND], 20.0 * mass)
+        if fn > 0.0 and nlz != 1.0:   # force along the ground besides friction (for the static latch)
+            fa0, fa1, fa2 = Fp0 + fn * nlx, Fp1 + fn * nly, Fp2 + fn * nlz
+            fdn = fa0 * nlx + fa1 * nly + fa2 * nlz
+            t0_, t1_, t2_ = fa0 - fdn * nlx, fa1 - fdn * nly, fa2 - fdn * nlz
+            fh = math.sqrt(t0_ * t0_ + t1_ * t1_ + t2_ * t2_)
+        Fp0 += gf0
+        Fp1 += gf1
+        Fp2 += gf2
+    aux[AUX.LOADFH] = fh
     aux[AUX.LOADGND] = fn
     ap0 = Fp0 / meff
     ap1 = Fp1 / meff
@@ -288,11 +448,11 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
         ap0 = 0.0
         ap1 = 0.0
 
-    # ---- cable: closed-form tension (ERRATA §2) ---------------------------------------------
+    # ---- cable: closed-form tension of the rigid rod (ERRATA §2), or the elastic cable -----------
     sB2 = -rpen  # s_B = [0, 0, -r_pen]
-    att0 = x[X.POS] + R02 * sB2
-    att1 = x[X.POS + 1] + R12 * sB2
-    att2 = x[X.POS + 2] + R22 * sB2
+    att0 = qx0 + R02 * sB2
+    att1 = qx1 + R12 * sB2
+    att2 = qx2 + R22 * sB2
     dv0 = xp0 - att0
     dv1 = xp1 - att1
     dv2 = xp2 - att2
@@ -305,42 +465,53 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
     dd1 = vp1 - (x[X.VEL + 1] + R10 * wxs0 + R11 * wxs1 + R12 * wxs2)
     dd2 = vp2 - (x[X.VEL + 2] + R20 * wxs0 + R21 * wxs1 + R22 * wxs2)
     T = 0.0
-    if x[X.TAUT] > 0.5 and dist > 1e-9:
+    elastic = p[P.CABLE_ELASTIC] > 0.5
+    if (x[X.TAUT] > 0.5 or elastic) and dist > 1e-9:
         n0 = dv0 / dist
         n1 = dv1 / dist
         n2 = dv2 / dist
-        # attachment acceleration with T = 0: aq + R (wd x s_B + w x (w x s_B))
-        c0 = wd1 * sB2 + (qr * wxs2 - rr * wxs1)
-        c1 = -wd0 * sB2 + (rr * wxs0 - pr * wxs2)
-        c2 = 0.0 + (pr * wxs1 - qr * wxs0)
-        nd0 = 0.0
-        nd0 += n0 * (ap0 - (aq0 + R00 * c0 + R01 * c1 + R02 * c2))
-        nd0 += n1 * (ap1 - (aq1 + R10 * c0 + R11 * c1 + R12 * c2))
-        nd0 += n2 * (ap2 - (aq2 + R20 * c0 + R21 * c1 + R22 * c2))
-        vd2 = dd0 ** 2 + dd1 ** 2 + dd2 ** 2
         # body-frame n and s_B x n_B
         nb0 = R00 * n0 + R10 * n1 + R20 * n2
         nb1 = R01 * n0 + R11 * n1 + R21 * n2
         sxn0 = -sB2 * nb1
         sxn1 = sB2 * nb0
-        denom = 1.0 / meff
-        if not hold_quad:
-            denom += 1.0 / M
-            if not hold_att:
-                denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
-        T = (nd0 + vd2 / dist) / denom
-        ap0 -= T * n0 / meff
-        ap1 -= T * n1 / meff
-        ap2 -= T * n2 / meff
-        if not hold_quad:
-            aq0 += T * n0 / M
-            aq1 += T * n1 / M
-            aq2 += T * n2 / M
-            if not hold_att:
-                wd0 += T * sxn0 / Ixx
-                wd1 += T * sxn1 / Iyy
-        aux[AUX.LIFT] += T * n2
+        if elastic:   # tension-only spring-damper: EA/L stretch + damping on the stretch rate
+            if dist > p[P.L_CABLE]:
+                T = p[P.K_CABLE] * (dist - p[P.L_CABLE]) + p[P.C_CABLE] * (n0 * dd0 + n1 * dd1 + n2 * dd2)
+                if T < 0.0:
+                    T = 0.0
+        else:
+            # attachment acceleration with T = 0: aq + R (wd x s_B + w x (w x s_B))
+            c0 = wd1 * sB2 + (qr * wxs2 - rr * wxs1)
+            c1 = -wd0 * sB2 + (rr * wxs0 - pr * wxs2)
+            c2 = 0.0 + (pr * wxs1 - qr * wxs0)
+            nd0 = 0.0
+            nd0 += n0 * (ap0 - (aq0 + R00 * c0 + R01 * c1 + R02 * c2))
+            nd0 += n1 * (ap1 - (aq1 + R10 * c0 + R11 * c1 + R12 * c2))
+            nd0 += n2 * (ap2 - (aq2 + R20 * c0 + R21 * c1 + R22 * c2))
+            vd2 = dd0 ** 2 + dd1 ** 2 + dd2 ** 2
+            denom = 1.0 / meff
+            if not hold_quad:
+                denom += 1.0 / M
+                if not hold_att:
+                    denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
+            T = (nd0 + vd2 / dist) / denom
+        if T != 0.0:
+            ap0 -= T * n0 / meff
+            ap1 -= T * n1 / meff
+            ap2 -= T * n2 / meff
+            if not hold_quad:
+                aq0 += T * n0 / M
+                aq1 += T * n1 / M
+                aq2 += T * n2 / M
+                if not hold_att:
+                    wd0 += T * sxn0 / Ixx
+                    wd1 += T * sxn1 / Iyy
+            aux[AUX.LIFT] += T * n2
+            Fq0 += T * n0
+            Fq1 += T * n1
     aux[AUX.TENSION] = T
+    aux[AUX.QFH] = math.sqrt(Fq0 * Fq0 + Fq1 * Fq1)
 
     # ---- assemble ---------------------------------------------------------------------------
     if not hold_quad:
@@ -388,16 +559,14 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wbot, noise, dx, aux):
         dh = head_out - h_in
         if dh > 0.0:
             dx[X.FILL] = p[P.CD_INLET] * p[P.A_INLET] * math.sqrt(2.0 * g * dh)
-    # ground height under the quad
-    wq = water_at(x[X.POS], x[X.POS + 1], wpoly, wstart, wsurf, wbot)
-    aux[AUX.GROUND] = wsurf[wq] if wq >= 0 else p[P.GROUND_Z]
 
 
 @kernel
-def _impulse_taut(x, p, R, wpoly, wstart, wsurf):
+def _impulse_taut(x, p, R, wpoly, wstart, wsurf, wtab):
     """Make the relative velocity along the cable zero with an impulse along it (momentum-conserving),
     after projecting the load onto |d| = L. The load's inertia includes the added mass of its wetted
-    part, as in :func:`derivatives`. Returns the impulse (>= 0 pulls the pair together)."""
+    part, as in :func:`derivatives`. Returns (impulse N s (>= 0 pulls the pair together), 1 / reduced
+    mass of the pair along the cable, 1/kg)."""
     rpen = p[P.R_PEN]
     L = p[P.L_CABLE]
     M = p[P.M]
@@ -413,7 +582,7 @@ def _impulse_taut(x, p, R, wpoly, wstart, wsurf):
     dv2 = x[X.LPOS + 2] - att2
     dist = math.sqrt(dv0 ** 2 + dv1 ** 2 + dv2 ** 2)
     if dist < 1e-12:
-        return 0.0
+        return 0.0, 0.0
     n0 = dv0 / dist
     n1 = dv1 / dist
     n2 = dv2 / dist
@@ -429,7 +598,7 @@ def _impulse_taut(x, p, R, wpoly, wstart, wsurf):
     vrel += n1 * (x[X.LVEL + 1] - (x[X.VEL + 1] + R[1, 0] * wxs0 + R[1, 1] * wxs1))
     vrel += n2 * (x[X.LVEL + 2] - (x[X.VEL + 2] + R[2, 0] * wxs0 + R[2, 1] * wxs1))
     mass = p[P.M_SHELL] + p[P.RHO_W] * x[X.FILL]
-    wb = water_at(x[X.LPOS], x[X.LPOS + 1], wpoly, wstart, wsurf, wsurf) if wsurf.shape[0] > 0 else -1
+    wb = water_index(x[X.LPOS], x[X.LPOS + 1], wpoly, wstart, wtab)
     if wb >= 0:
         r = p[P.R_LOAD]
         h = min(max(wsurf[wb] - (x[X.LPOS + 2] - r), 0.0), 2.0 * r)
@@ -454,11 +623,11 @@ def _impulse_taut(x, p, R, wpoly, wstart, wsurf):
         if not hold_att:
             x[X.OMG] += J * sxn0 / Ixx
             x[X.OMG + 1] += J * sxn1 / Iyy
-    return J
+    return J, denom
 
 
 @kernel(inline="always")
-def _rk4_plain(t, x0, k1, h, V, p, env, wpoly, wstart, wsurf, wbot, noise, out, aux, buf):
+def _rk4_plain(t, x0, k1, h, V, p, env, wpoly, wstart, wsurf, wtab, noise, out, aux, buf):
     """Classical RK4 step of size h from x0 (k1 = f(t, x0) given) into ``out``; buf[0:4] scratch."""
     k2 = buf[0]
     k3 = buf[1]
@@ -466,13 +635,13 @@ def _rk4_plain(t, x0, k1, h, V, p, env, wpoly, wstart, wsurf, wbot, noise, out, 
     xs = buf[3]
     for i in range(X.SIZE):
         xs[i] = x0[i] + 0.5 * h * k1[i]
-    derivatives(t + 0.5 * h, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k2, aux)
+    derivatives(t + 0.5 * h, xs, V, p, env, wpoly, wstart, wsurf, wtab, noise, k2, aux)
     for i in range(X.SIZE):
         xs[i] = x0[i] + 0.5 * h * k2[i]
-    derivatives(t + 0.5 * h, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k3, aux)
+    derivatives(t + 0.5 * h, xs, V, p, env, wpoly, wstart, wsurf, wtab, noise, k3, aux)
     for i in range(X.SIZE):
         xs[i] = x0[i] + h * k3[i]
-    derivatives(t + h, xs, V, p, env, wpoly, wstart, wsurf, wbot, noise, k4, aux)
+    derivatives(t + h, xs, V, p, env, wpoly, wstart, wsurf, wtab, noise, k4, aux)
     for i in range(X.SIZE):
         out[i] = x0[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -500,42 +669,62 @@ def _cable_dist(x, p, R):
     return math.sqrt(dist2)
 
 
+@kernel(inline="always")
+def _record_snatch(aux, J, denom, p):
+    """Event registers of a rigid-cable snap: the impulse and its equivalent peak force, the catch of
+    a cable of stiffness EA/L acting on the pair's reduced mass, J sqrt(k denom), on top of the tension
+    just after the snap (``aux`` then holds the derivatives there)."""
+    aux[AUX.SN_N] += 1.0
+    aux[AUX.SN_J] = J
+    aux[AUX.SN_F] = J * math.sqrt(p[P.K_CABLE] * denom) + max(aux[AUX.TENSION], 0.0)
+
+
 @kernel
-def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, have_k1, buf, R):
+def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1, have_k1, buf, R):
     """One fixed step in place on ``xout`` (the state at ``t``).
 
     ``k1`` holds f(t, xout) (and ``aux`` its outputs) when ``have_k1``; on return it holds
     f(t + dt, xout) for the new state, so consecutive steps evaluate the derivatives four times,
-    not six. ``buf`` is (7, X.SIZE) scratch, ``R`` (3, 3) scratch."""
+    not six. ``buf`` is (7, X.SIZE) scratch, ``R`` (3, 3) scratch. Updates the event registers."""
     x0 = buf[4]
     k10 = buf[5]
     xe = buf[6]
+    M, g = p[P.M], p[P.G]
+    rigid = p[P.CABLE_ELASTIC] < 0.5
+    legs = p[P.LEGS] > 0.5
+    vz_start = xout[X.VEL + 2]
+    was_landed = xout[X.LANDED] > 0.5
     # mode switches decided on the state at the start of the step
     if not have_k1:
-        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
-    if xout[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
+        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
+    if rigid and xout[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
         xout[X.TAUT] = 0.0  # the cable goes slack
-        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
-    if xout[X.LANDED] > 0.5 and aux[AUX.LIFT] > p[P.M] * p[P.G]:
-        xout[X.LANDED] = 0.0  # take-off: thrust (and cable) lift more than the weight
-        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
+    if xout[X.LANDED] > 0.5 and (aux[AUX.LIFT] > M * g or (
+            legs and aux[AUX.QFH] > p[P.MU_GND] * (M * g - aux[AUX.LIFT]))):
+        xout[X.LANDED] = 0.0  # take-off: thrust (and cable) lift more than the weight (or drag it)
+        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
     if xout[X.LREST] > 0.5 and (aux[AUX.LOADGND] <= 0.0 or aux[AUX.LOADFH] > p[P.MU_GND] * aux[AUX.LOADGND]
                               or aux[AUX.TENSION] > 0.0):
         xout[X.LREST] = 0.0
-        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
-    if xout[X.TAUT] > 0.5:
-        _rk4_plain(t, xout, k1, dt, V, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, buf)
+        derivatives(t, xout, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
+    if not rigid:
+        _rk4_plain(t, xout, k1, dt, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf)
+    elif xout[X.TAUT] > 0.5:
+        _rk4_plain(t, xout, k1, dt, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf)
     else:  # keep the start of the step for locating a slack -> taut event
         for i in range(X.SIZE):
             x0[i] = xout[i]
             k10[i] = k1[i]
-        _rk4_plain(t, x0, k10, dt, V, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, buf)
+        _rk4_plain(t, x0, k10, dt, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf)
     _clamp(xout, p)
-    # ---- events -----------------------------------------------------------------------------
+    # ---- cable events -----------------------------------------------------------------------
     L = p[P.L_CABLE]
     d1 = _cable_dist(xout, p, R)
-    if xout[X.TAUT] > 0.5:
-        _impulse_taut(xout, p, R, wpoly, wstart, wsurf)  # constraint projection (removes integration drift)
+    if not rigid:
+        xout[X.TAUT] = 1.0 if d1 > L else 0.0      # (a flag only: the elastic cable's force is continuous)
+    elif xout[X.TAUT] > 0.5:
+        _impulse_taut(xout, p, R, wpoly, wstart, wsurf, wtab)  # constraint projection (removes integration drift)
     elif d1 > L:
         # slack -> taut: the cable snaps taut, an inelastic jerk conserving the pair's momentum.
         # Locate the instant |d| = L inside the step (Illinois regula falsi on RK4 sub-steps from the
@@ -544,9 +733,10 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1
         if d0 < L:
             lo, flo, hi, fhi = 0.0, d0 - L, dt, d1 - L
             side = 0
+            fe = flo
             for _ in range(40):
                 tau = lo - flo * (hi - lo) / (fhi - flo)
-                _rk4_plain(t, x0, k10, tau, V, p, env, wpoly, wstart, wsurf, wbot, noise, xe, aux, buf)
+                _rk4_plain(t, x0, k10, tau, V, p, env, wpoly, wstart, wsurf, wtab, noise, xe, aux, buf)
                 fe = _cable_dist(xe, p, R) - L
                 if abs(fe) < 1e-13 or hi - lo < 1e-15:
                     break
@@ -560,39 +750,96 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1
                     if side == -1:
                         fhi *= 0.5
                     side = -1
+            if fe >= 1e-13:
+                # not converged (rounding far from the origin) and the last iterate is past |d| = L:
+                # take the bracket's near end instead, so that the projection never moves the load far
+                tau = lo
+                if lo > 0.0:
+                    _rk4_plain(t, x0, k10, lo, V, p, env, wpoly, wstart, wsurf, wtab, noise, xe, aux, buf)
+                else:
+                    for i in range(X.SIZE):
+                        xe[i] = x0[i]
             _clamp(xe, p)
             rotation(xe[X.EUL], xe[X.EUL + 1], xe[X.EUL + 2], R)
-            J = _impulse_taut(xe, p, R, wpoly, wstart, wsurf)
+            J, den = _impulse_taut(xe, p, R, wpoly, wstart, wsurf, wtab)
             if J >= 0.0:
                 xe[X.TAUT] = 1.0
-            derivatives(t + tau, xe, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
-            _rk4_plain(t + tau, xe, k1, dt - tau, V, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, buf)
+            derivatives(t + tau, xe, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
+            if J > 0.0:
+                _record_snatch(aux, J, den, p)
+            _rk4_plain(t + tau, xe, k1, dt - tau, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf)
             _clamp(xout, p)
             rotation(xout[X.EUL], xout[X.EUL + 1], xout[X.EUL + 2], R)
             if xout[X.TAUT] > 0.5:
-                _impulse_taut(xout, p, R, wpoly, wstart, wsurf)
-        else:  # already beyond L at the start (a state set by hand): jerk at the end of the step
-            J = _impulse_taut(xout, p, R, wpoly, wstart, wsurf)
+                _impulse_taut(xout, p, R, wpoly, wstart, wsurf, wtab)
+        else:
+            # already at |d| >= L at the start of the step (a snap exactly on the step boundary, or a
+            # state set by hand): the jerk happens at the start, the whole step is taut
+            for i in range(X.SIZE):
+                xe[i] = x0[i]
+            rotation(xe[X.EUL], xe[X.EUL + 1], xe[X.EUL + 2], R)
+            J, den = _impulse_taut(xe, p, R, wpoly, wstart, wsurf, wtab)
             if J >= 0.0:
-                xout[X.TAUT] = 1.0
-    # quad touchdown: legs reach the ground (or the water surface)
-    derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+                xe[X.TAUT] = 1.0
+            derivatives(t, xe, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
+            if J > 0.0:
+                _record_snatch(aux, J, den, p)
+            _rk4_plain(t, xe, k1, dt, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf)
+            _clamp(xout, p)
+            rotation(xout[X.EUL], xout[X.EUL + 1], xout[X.EUL + 2], R)
+            if xout[X.TAUT] > 0.5:
+                _impulse_taut(xout, p, R, wpoly, wstart, wsurf, wtab)
+    # ---- quad touchdown ---------------------------------------------------------------------
+    derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
     changed = False
-    zg = aux[AUX.GROUND]
     hleg = p[P.H_LEG]
-    if xout[X.LANDED] < 0.5 and p[P.HOLD_QUAD] < 0.5 and xout[X.POS + 2] - hleg <= zg and xout[X.VEL + 2] <= 0.0:
-        changed = True
-        xout[X.POS + 2] = zg + hleg
-        for k in range(3):
-            xout[X.VEL + k] = 0.0
-            xout[X.OMG + k] = 0.0
-        xout[X.EUL] = 0.0
-        xout[X.EUL + 1] = 0.0
-        if aux[AUX.LIFT] <= p[P.M] * p[P.G]:
-            xout[X.LANDED] = 1.0
-        if xout[X.TAUT] > 0.5:
-            rotation(0.0, 0.0, xout[X.EUL + 2], R)
-            _impulse_taut(xout, p, R, wpoly, wstart, wsurf)
+    touched = False
+    if not legs:
+        # seed contact: the legs reach the ground (or the water surface, if it counts as ground):
+        # the quad is snapped level onto it and latched landed
+        zg = aux[AUX.GROUND] if p[P.WATER_GROUND] > 0.5 else aux[AUX.TERRAIN]
+        if xout[X.LANDED] < 0.5 and p[P.HOLD_QUAD] < 0.5 and xout[X.POS + 2] - hleg <= zg and xout[X.VEL + 2] <= 0.0:
+            changed = True
+            touched = True
+            v_td = -xout[X.VEL + 2]   # event registers: the impact's speed, equivalent peak on the legs
+            _record_touchdown(aux, t + dt, v_td, v_td * math.sqrt(4.0 * p[P.K_LEG] * M), p, False)
+            if p[P.WATER_GROUND] > 0.5 and aux[AUX.QSURF] == aux[AUX.QSURF] and aux[AUX.DITCHED] < 0.5:
+                aux[AUX.DITCHED] = 1.0      # "landed" on water
+                aux[AUX.DITCH_T] = t + dt
+            xout[X.POS + 2] = zg + hleg
+            for k in range(3):
+                xout[X.VEL + k] = 0.0
+                xout[X.OMG + k] = 0.0
+            xout[X.EUL] = 0.0
+            xout[X.EUL + 1] = 0.0
+            if aux[AUX.LIFT] <= M * g:
+                xout[X.LANDED] = 1.0
+            if xout[X.TAUT] > 0.5 and rigid:
+                rotation(0.0, 0.0, xout[X.EUL + 2], R)
+                _impulse_taut(xout, p, R, wpoly, wstart, wsurf, wtab)
+        if xout[X.LANDED] > 0.5 or xout[X.POS + 2] - hleg - zg < 0.01:
+            touched = True
+            aux[AUX.TD_LAST] = t + dt
+    else:
+        # compliant legs: contact forces act in the derivatives; a quad that has come to rest on two
+        # or more points latches as landed (held exactly, no creep) until it is lifted or dragged
+        touched = xout[X.LANDED] > 0.5 or aux[AUX.LEGLOAD] > 0.0
+        if touched:
+            _record_touchdown(aux, t + dt, -vz_start, aux[AUX.LEGLOAD], p, was_landed)
+        if (xout[X.LANDED] < 0.5 and p[P.HOLD_QUAD] < 0.5 and aux[AUX.NCONTACT] >= 2
+                and aux[AUX.LIFT] <= M * g):
+            vq = math.sqrt(xout[X.VEL] ** 2 + xout[X.VEL + 1] ** 2 + xout[X.VEL + 2] ** 2)
+            wq = math.sqrt(xout[X.OMG] ** 2 + xout[X.OMG + 1] ** 2 + xout[X.OMG + 2] ** 2)
+            aq = math.sqrt(k1[X.VEL] ** 2 + k1[X.VEL + 1] ** 2 + k1[X.VEL + 2] ** 2)
+            wdq = math.sqrt(k1[X.OMG] ** 2 + k1[X.OMG + 1] ** 2 + k1[X.OMG + 2] ** 2)
+            if vq < REST_V and wq < REST_W and aq < REST_A and wdq < REST_WD:
+                changed = True
+                xout[X.LANDED] = 1.0
+                for k in range(3):
+                    xout[X.VEL + k] = 0.0
+                    xout[X.OMG + k] = 0.0
+    if not touched:
+        aux[AUX.TD_ON] = 0.0
     # canister static friction latch
     if xout[X.LREST] < 0.5 and aux[AUX.LOADGND] > 0.0:
         vh = math.sqrt(xout[X.LVEL] ** 2 + xout[X.LVEL + 1] ** 2)
@@ -607,17 +854,35 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1
         changed = True
         xout[X.EUL + 2] = psi - 2.0 * math.pi * math.floor((psi + math.pi) / (2.0 * math.pi))
     if changed:  # otherwise k1/aux already describe the final state
-        derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+        derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
     # a taut cable whose tension has turned negative goes slack now, so that every returned state
     # satisfies "taut => tension >= 0" (the next step would switch it at its start anyway: the
     # trajectory is the same)
-    if xout[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
+    if rigid and xout[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
         xout[X.TAUT] = 0.0
-        derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wbot, noise, k1, aux)
+        derivatives(t + dt, xout, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
+    # ---- event registers that follow the state --------------------------------------------------
+    if not rigid:   # elastic cable: a snatch is a taut episode; its peak is the largest tension in it
+        T = aux[AUX.TENSION]
+        if T > 0.0:
+            if aux[AUX.SN_ON] < 0.5:
+                aux[AUX.SN_N] += 1.0
+                aux[AUX.SN_F] = T
+                aux[AUX.SN_J] = 0.0
+                aux[AUX.SN_ON] = 1.0
+            elif T > aux[AUX.SN_F]:
+                aux[AUX.SN_F] = T
+        else:
+            aux[AUX.SN_ON] = 0.0
+    else:
+        aux[AUX.SN_ON] = xout[X.TAUT]
+    if aux[AUX.FRAME_SUB] > 0.0 and aux[AUX.DITCHED] < 0.5:
+        aux[AUX.DITCHED] = 1.0
+        aux[AUX.DITCH_T] = t + dt
 
 
 @kernel
-def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
+def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux):
     """One fixed step: mode switches at the start, RK4, then the hybrid events at the end.
     ``xout`` receives the new state, ``aux`` the outputs at it."""
     for i in range(X.SIZE):
@@ -625,11 +890,11 @@ def rk4_step(t, x, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
     k1 = np.empty(X.SIZE)
     buf = np.empty((7, X.SIZE))
     R = np.empty((3, 3))
-    _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, False, buf, R)
+    _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1, False, buf, R)
 
 
 @kernel
-def rk4_steps(t, x, V, dt, n, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux):
+def rk4_steps(t, x, V, dt, n, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux):
     """``n`` steps with constant voltages (the physics steps between two control ticks)."""
     for i in range(X.SIZE):
         xout[i] = x[i]
@@ -637,7 +902,7 @@ def rk4_steps(t, x, V, dt, n, p, env, wpoly, wstart, wsurf, wbot, noise, xout, a
     buf = np.empty((7, X.SIZE))
     R = np.empty((3, 3))
     for j in range(n):
-        _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wbot, noise, xout, aux, k1, j > 0, buf, R)
+        _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1, j > 0, buf, R)
         t += dt
     return t
 

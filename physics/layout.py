@@ -68,7 +68,30 @@ AUX = layout(
     ("GROUND", 1),   # ground height under the quad, m
     ("VM", 4),       # applied motor voltages, V
     ("IMOT", 4),     # motor currents, A
+    ("THRUST", 4),   # thrust of each rotor, N (ground effect, inflow and submersion included)
+    ("QSURF", 1),    # water surface height under the quad (nan if not over water), m
+    ("TERRAIN", 1),  # solid ground height under the quad (the pool bottom over water), m
+    ("QFH", 1),      # horizontal force on the quad besides the ground, N (magnitude)
+    ("FRAME_SUB", 1),   # submerged fraction of the frame's volume (0..1)
+    ("FRAME_BUOY", 1),  # buoyancy of the frame, N
+    ("LEGLOAD", 1),  # total normal force of the ground on the quad's contact points, N
+    ("NCONTACT", 1), # number of the quad's contact points touching the ground
+    # ---- event registers: written only by the integrator (kernel._rk4_core), never by derivatives;
+    # they persist across calls in the plant's aux vector (Plant.events / Plant.clear_events)
+    ("TD_N", 1),     # landings so far (ground contact after > kernel.BOUNCE_T s airborne; bounces belong to it)
+    ("TD_V", 1),     # the last landing's largest touchdown speed, m/s (vertical, downwards positive)
+    ("TD_F", 1),     # the last landing's peak total leg load, N
+    ("TD_HARD", 1),  # 1 once a touchdown exceeded contact.hard_landing_speed or _load
+    ("TD_ON", 1),    # 1 while the quad touches the ground (episode flag)
+    ("TD_LAST", 1),  # simulation time the quad last touched the ground, s
+    ("SN_N", 1),     # snatches so far (slack -> taut)
+    ("SN_F", 1),     # the last snatch's peak tension, N (rigid cable: equivalent peak)
+    ("SN_J", 1),     # the last snatch's impulse, N s (rigid cable; 0 for the elastic one)
+    ("SN_ON", 1),    # 1 while the cable is taut (episode flag)
+    ("DITCHED", 1),  # 1 once the quad's frame touched the water (or, seed contact, landed on it)
+    ("DITCH_T", 1),  # simulation time of that, s
 )
+EV_FIRST = AUX.TD_N  # the event registers are AUX[EV_FIRST:]
 
 # --- parameter vector (PlantParams.vector) -------------------------------------------------------
 P = layout(
@@ -82,9 +105,21 @@ P = layout(
     ("CELLS", 1), ("CAP_C", 1), ("R_INT", 1),
     ("H_LEG", 1), ("K_GND", 1), ("MU_GND", 1), ("GROUND_Z", 1),
     ("HOLD_QUAD", 1), ("HOLD_ATT", 1), ("ADDED_MASS", 1), ("ROTOR_REACTION", 1), ("GYRO", 1),
+    ("JGYRO", 1),                    # inertia of the gyroscopic and rotor-reaction torques, kg m^2
+    ("ROTOR_R", 1), ("GROUND_EFFECT", 1),                      # rotor radius, switch
+    ("INFLOW", 1), ("INFLOW_K", 1), ("INFLOW_TH", 1), ("INFLOW_CT0", 1),  # switch, sigma a/4, 2 theta0/3, C_T0
+    ("ROTOR_DRAG", 1),               # rotor drag coefficient k_rd, N s/(m rad)
+    ("WATER_GROUND", 1),             # 1: a water surface is ground for the quad (seed contact)
+    ("FRAME_V", 1), ("FRAME_H", 1), ("FRAME_CDA", 1), ("ROTOR_WATER", 1),
+    ("LEGS", 1), ("K_LEG", 1), ("C_LEG", 1), ("R_FOOT", 1), ("H_TOP", 1), ("C_SLIP", 1),
+    ("HARD_V", 1), ("HARD_F", 1),
+    ("CABLE_ELASTIC", 1), ("K_CABLE", 1), ("C_CABLE", 1),
 )
 
 # --- one fluid law (FluidLaw.pack): t_on, speed0, (A, w, phase) x3, az0, (A, w, phase) x3, polar ----
 LAW = layout("LAW", ("T_ON", 1), ("SPEED", 1), ("SPEED_SINES", 9), ("AZ", 1), ("AZ_SINES", 9), ("POLAR", 1))
 # --- environment vector: the wind law, then the current law ----------------------------------------
 ENV = layout("ENV", ("WIND", LAW.SIZE), ("CUR", LAW.SIZE))
+# --- one row of the water-body table (environment._pack_water): bottom height, bank run per rise
+# (cot of the bank angle, 0 = vertical), the box outside which the ground is flat ------------------
+WB = layout("WB", ("BOT", 1), ("COT", 1), ("X0", 1), ("X1", 1), ("Y0", 1), ("Y1", 1))

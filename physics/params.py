@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from physics import layout as Lx
+from physics.rotor import inflow_ct
 from physics.schema import ConfigError, Field, read_yaml_file
 
 
@@ -61,8 +62,38 @@ _ROWS: list[tuple[str, str, float, float, float, str, str]] = [
     ("contact", "friction", 0.6, 0.0, 2.0, "", "Coulomb friction coefficient on the ground"),
     ("contact", "ground_z", 0.0, -1e4, 1e4, "m", "ground height (local ENU) outside water bodies"),
     ("integration", "dt", 0.001, 1e-5, 0.01, "s", "fixed RK4 step"),
+    # ---- beyond the seed (docs/physics.md, "Realistic terms"): every switch defaults to the seed's model
+    ("motor", "gyro_inertia", 0, 0, 1, "",
+     "gyroscopic and rotor-reaction inertia: 0 = J_TP (seed), 1 = J_P + gear_sign N J_M (physical)"),
+    ("motor", "gear_sign", -1, -1, 1, "", "+1: the motor turns with the propeller, -1: against it (spur gear)"),
+    ("rotor", "radius", 0.15, 0.01, 2.0, "m", "propeller radius R (OS4's 0.3 m propellers; assumed)"),
+    ("rotor", "ground_effect", 0, 0, 1, "", "1: ground and water-surface effect on each rotor (Cheeseman-Bennett)"),
+    ("rotor", "inflow", 0, 0, 1, "", "1: thrust against axial inflow (blade-element momentum theory)"),
+    ("rotor", "solidity", 0.1, 0.01, 0.5, "", "blade solidity sigma of the inflow model (lift slope 5.73 /rad)"),
+    ("rotor", "drag", 0.0, 0.0, 0.01, "N s/(m rad)",
+     "rotor drag / blade flapping k_rd: F = -k_rd sum(Omega) v_air in the rotor plane (0 = off)"),
+    ("rotor", "water_drag", 0.005, 0.0, 1.0, "N m s", "viscous torque on a submerged propeller (ditching)"),
+    ("cable", "elastic", 0, 0, 1, "", "1: axial stiffness EA/L and damping (tension-only); 0: rigid rod, jerks (seed)"),
+    ("cable", "ea", 2000.0, 10.0, 1e7, "N",
+     "axial rigidity E A (1 mm nylon: 2 kN): the elastic cable, and the rigid one's equivalent snatch peak"),
+    ("cable", "damping", 2.5, 0.0, 1000.0, "N s/m", "axial damping of the elastic cable"),
+    ("contact", "legs", 0, 0, 1, "", "1: compliant legs with friction (bounce, tip-over); 0: touchdown snaps level (seed)"),
+    ("contact", "water_is_ground", 1, 0, 1, "", "1: a water surface holds the quad like ground (seed); 0: it ditches"),
+    ("contact", "leg_stiffness", 2000.0, 10.0, 1e6, "N/m", "stiffness of each foot (and of the arm and top points)"),
+    ("contact", "leg_damping", 13.0, 0.0, 1e4, "N s/m", "damping of each foot (0.3 of critical for 1 kg on four)"),
+    ("contact", "leg_spread", 0.2, 0.01, 2.0, "m", "distance of the feet (one under each arm) from the body's z axis"),
+    ("contact", "top_height", 0.05, 0.0, 1.0, "m", "height of the top contact point above the CM"),
+    ("contact", "hard_landing_speed", 1.5, 0.05, 20.0, "m/s", "touchdown speed above which a landing is hard"),
+    ("contact", "hard_landing_load", 150.0, 1.0, 1e5, "N", "peak leg load above which a landing is hard"),
+    ("frame", "volume", 4e-4, 0.0, 0.1, "m^3", "closed volume of frame, battery and motors (buoyancy when ditched)"),
+    ("frame", "height", 0.06, 0.005, 1.0, "m", "vertical extent of that volume, about the CM and the motor pods"),
+    ("frame", "water_cda", 0.04, 0.0, 1.0, "m^2", "drag area C_d A of the frame in water"),
 ]
-_INT_KEYS = {("battery", "cells")}
+_INT_KEYS = {("battery", "cells"), ("motor", "gyro_inertia"), ("motor", "gear_sign"), ("rotor", "ground_effect"),
+             ("rotor", "inflow"), ("cable", "elastic"), ("contact", "legs"), ("contact", "water_is_ground")}
+# lift-curve slope of the blade sections (thin aerofoil 2 pi, less 9 % for real sections; Leishman 2006)
+LIFT_SLOPE = 5.73
+
 SPEC: list[Field] = [Field(f"{s}.{k}", "int" if (s, k) in _INT_KEYS else "float", d, lo, hi, u, doc)
                      for s, k, d, lo, hi, u, doc in _ROWS]
 _SPEC_BY_NAME = {f.name: f for f in SPEC}
@@ -114,6 +145,54 @@ class PlantParams:
     contact_friction: float
     contact_ground_z: float
     integration_dt: float
+    motor_gyro_inertia: int
+    motor_gear_sign: int
+    rotor_radius: float
+    rotor_ground_effect: int
+    rotor_inflow: int
+    rotor_solidity: float
+    rotor_drag: float
+    rotor_water_drag: float
+    cable_elastic: int
+    cable_ea: float
+    cable_damping: float
+    contact_legs: int
+    contact_water_is_ground: int
+    contact_leg_stiffness: float
+    contact_leg_damping: float
+    contact_leg_spread: float
+    contact_top_height: float
+    contact_hard_landing_speed: float
+    contact_hard_landing_load: float
+    frame_volume: float
+    frame_height: float
+    frame_water_cda: float
+
+    def __post_init__(self) -> None:
+        """Cross-checks of values that are each in range but do not fit together."""
+        if self.motor_gear_sign not in (-1, 1):
+            raise ConfigError(f"'motor.gear_sign' = {self.motor_gear_sign!r} must be +1 or -1")
+        dt = self.integration_dt
+        if self.cable_elastic:
+            w = math.sqrt(self.cable_stiffness * (1.0 / self.canister_mass + 1.0 / self.vehicle_mass))
+            if w * dt > 0.6:
+                raise ConfigError(
+                    f"'cable.ea' = {self.cable_ea:g} N on 'cable.length' {self.cable_length:g} m with "
+                    f"'canister.mass' {self.canister_mass:g} kg: axial frequency {w:.0f} rad/s needs "
+                    f"'integration.dt' <= {0.6 / w:.2e} s (is {dt:g} s) or a softer elastic cable")
+        if self.contact_legs:
+            w = math.sqrt(self.contact_leg_stiffness * self._contact_mobility())
+            if w * dt > 0.6:
+                raise ConfigError(
+                    f"'contact.leg_stiffness' = {self.contact_leg_stiffness:g} N/m: leg frequency "
+                    f"{w:.0f} rad/s needs 'integration.dt' <= {0.6 / w:.2e} s (is {dt:g} s)")
+
+    def _contact_mobility(self) -> float:
+        """Largest 1/mass (1/kg) a contact point of the quad sees, four points acting together:
+        translation 4/M and rotation 4 r^2/I with r the largest point radius."""
+        r2 = max(self.contact_leg_spread ** 2 + self.vehicle_leg_height ** 2, self.vehicle_arm_length ** 2,
+                 self.contact_top_height ** 2)
+        return max(4.0 / self.vehicle_mass, 4.0 * r2 / min(self.vehicle_ixx, self.vehicle_iyy, self.vehicle_izz))
 
     # ---- construction -------------------------------------------------------------------------
     @classmethod
@@ -141,7 +220,10 @@ class PlantParams:
                     keys = sorted(g.name.split(".")[1] for g in SPEC if g.name.startswith(section + "."))
                     raise ConfigError(f"{source}: unknown key '{section}.{key}' (known: {', '.join(keys)})")
                 changes[_attr(f)] = f.check(value, f"{source}: '{f.name}'")
-        return replace(base, **changes)
+        try:
+            return replace(base, **changes)
+        except ConfigError as e:
+            raise ConfigError(f"{source}: {e}") from None
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> "PlantParams":
@@ -172,6 +254,55 @@ class PlantParams:
     @property
     def total_mass_empty(self) -> float:
         return self.vehicle_mass + self.canister_mass
+
+    @property
+    def j_gyro(self) -> float:
+        """Inertia of the rotors' gyroscopic and reaction torques, kg m^2. Seed (``motor.gyro_inertia``
+        0): J_TP, the inertia reflected into the motor equation. Physical (1): the spinning parts'
+        angular momentum per rad/s of propeller speed, J_P + s N J_M (motor at N Omega, s = gear_sign):
+        6.66e-5 for the seed's spur gear (s = -1), J_TP is 56 % larger."""
+        if self.motor_gyro_inertia:
+            return self.motor_jp + self.motor_gear_sign * self.motor_gear_ratio * self.motor_jm
+        return self.j_tp
+
+    @property
+    def cable_stiffness(self) -> float:
+        """Axial stiffness of the cable, EA / L (N/m): 8000 N/m for the defaults."""
+        return self.cable_ea / self.cable_length
+
+    @property
+    def rotor_area(self) -> float:
+        return math.pi * self.rotor_radius ** 2
+
+    @property
+    def rotor_hover_ct(self) -> float:
+        """Static thrust coefficient C_T0 = b / (rho A R^2) (T = C_T rho A (Omega R)^2): 0.0284 for the seed."""
+        return self.vehicle_thrust_factor / (self.air_density * self.rotor_area * self.rotor_radius ** 2)
+
+    @property
+    def rotor_inflow_constants(self) -> tuple[float, float]:
+        """(k, th) of the blade-element thrust C_T = k (th - lambda): k = sigma a / 4 and th = 2 theta_0 / 3
+        chosen so that the static C_T0 (hover inflow lambda_h = sqrt(C_T0 / 2)) is the seed's b."""
+        k = self.rotor_solidity * LIFT_SLOPE / 4.0
+        ct0 = self.rotor_hover_ct
+        return k, ct0 / k + math.sqrt(ct0 / 2.0)
+
+    @property
+    def leg_rest_sag(self) -> float:
+        """Static compression of the four feet under the quad's weight, m (compliant legs)."""
+        return self.vehicle_mass * self.vehicle_gravity / (4.0 * self.contact_leg_stiffness)
+
+    @property
+    def tip_angle(self) -> float:
+        """Tilt (rad) beyond which the quad standing on its feet falls over: the CM passes over the
+        edge between two neighbouring feet (plus layout: r/sqrt(2) from the centre): 43 deg."""
+        return math.atan2(self.contact_leg_spread / math.sqrt(2.0), self.vehicle_leg_height)
+
+    @property
+    def contact_slip_damping(self) -> float:
+        """Viscous regularisation of the feet's Coulomb friction, N s/m per point: the largest that
+        the fixed RK4 step integrates stably (rate <= 1/dt with four points acting), 88 for the seed."""
+        return 1.0 / (self.integration_dt * self._contact_mobility())
 
     def motor_steady_voltage(self, omega: float) -> float:
         """Steady-state inverse of (1.13): V = K_E N Omega + R d Omega^2 / (K_M eta N) (ERRATA §2)."""
@@ -225,6 +356,31 @@ class PlantParams:
         p[Lx.P.ADDED_MASS] = self.canister_added_mass
         p[Lx.P.ROTOR_REACTION] = 1.0
         p[Lx.P.GYRO] = 1.0
+        p[Lx.P.JGYRO] = self.j_gyro
+        p[Lx.P.ROTOR_R] = self.rotor_radius
+        p[Lx.P.GROUND_EFFECT] = float(self.rotor_ground_effect)
+        p[Lx.P.INFLOW] = float(self.rotor_inflow)
+        k, th = self.rotor_inflow_constants
+        p[Lx.P.INFLOW_K] = k
+        p[Lx.P.INFLOW_TH] = th
+        p[Lx.P.INFLOW_CT0] = inflow_ct(0.0, k, th)   # the kernel's own C_T(0): the factor is exactly 1 at hover
+        p[Lx.P.ROTOR_DRAG] = self.rotor_drag
+        p[Lx.P.WATER_GROUND] = float(self.contact_water_is_ground)
+        p[Lx.P.FRAME_V] = self.frame_volume
+        p[Lx.P.FRAME_H] = self.frame_height
+        p[Lx.P.FRAME_CDA] = self.frame_water_cda
+        p[Lx.P.ROTOR_WATER] = self.rotor_water_drag
+        p[Lx.P.LEGS] = float(self.contact_legs)
+        p[Lx.P.K_LEG] = self.contact_leg_stiffness
+        p[Lx.P.C_LEG] = self.contact_leg_damping
+        p[Lx.P.R_FOOT] = self.contact_leg_spread
+        p[Lx.P.H_TOP] = self.contact_top_height
+        p[Lx.P.C_SLIP] = self.contact_slip_damping
+        p[Lx.P.HARD_V] = self.contact_hard_landing_speed
+        p[Lx.P.HARD_F] = self.contact_hard_landing_load
+        p[Lx.P.CABLE_ELASTIC] = float(self.cable_elastic)
+        p[Lx.P.K_CABLE] = self.cable_stiffness
+        p[Lx.P.C_CABLE] = self.cable_damping
         return p
 
 

@@ -17,7 +17,9 @@ from physics import kernel as K
 from physics import layout as Lx
 from physics.environment import Environment
 from physics.params import PlantParams
+from physics.rotor import ground_effect
 from physics.state import State
+from physics.terrain import OFF_WATER, terrain
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,36 @@ class Outputs:
     ground_z: float           # m, surface height under the quad (ground or water)
     wind: np.ndarray          # m/s, air velocity
     current: np.ndarray       # m/s, water velocity
+    # ---- beyond the seed (docs/physics.md, "Outputs for the vehicle") ----
+    rotor_thrusts: np.ndarray  # N, each rotor (ground effect, inflow, submersion included)
+    terrain_z: float          # m, solid ground under the quad (the pool bottom over water)
+    quad_water_surface: float  # m, water surface under the quad (nan if not over water)
+    frame_submerged_fraction: float  # 0..1 of frame.volume under water
+    frame_buoyancy: float     # N
+    frame_in_water: bool      # the frame touches the water now
+    leg_load: float           # N, ground's normal force on the quad (the weight less the lift while landed)
+    contact_points: int       # contact points touching the ground (compliant legs)
+    tilt: float               # rad, body z axis from the vertical
+    tipped_over: bool         # on the ground and tilted beyond params.tip_angle
+    events: "PlantEvents"     # the integrator's event registers (Plant.events)
+
+
+@dataclass(frozen=True)
+class PlantEvents:
+    """What happened since the plant was made (or :meth:`Plant.clear_events`): counters and the latest
+    event's numbers, recorded by the integrator inside every step (also inside the fused loop).
+
+    A new event shows as a counter that went up; the vehicle compares counters between its ticks."""
+
+    touchdowns: int           # first ground contacts after being airborne (a bounce counts again)
+    touchdown_speed: float    # m/s, vertical speed at the last touchdown (downwards positive)
+    peak_leg_load: float      # N, largest ground force since the last touchdown (seed contact: equivalent)
+    hard_landing: bool        # a touchdown exceeded contact.hard_landing_speed or contact.hard_landing_load
+    snatches: int             # slack -> taut cable events
+    snatch_peak_tension: float  # N, the last snatch's peak (rigid cable: the equivalent peak)
+    snatch_impulse: float     # N s, the last snatch's impulse (rigid cable; 0 for the elastic one)
+    ditched: bool             # the frame touched the water (seed contact: the quad "landed" on it)
+    ditched_at: float         # s, when (nan if not)
 
 
 class Plant:
@@ -76,7 +108,9 @@ class Plant:
         self._p = self.params.vector()
         self._p[Lx.P.HOLD_QUAD] = 1.0 if hold_quad else 0.0
         self._p[Lx.P.HOLD_ATT] = 1.0 if hold_attitude else 0.0
-        self._env, self._wpoly, self._wstart, self._wsurf, self._wbot = environment.pack()
+        (self._env, self._wpoly, self._wstart, self._wsurf,
+         self._wtab) = environment.pack(self.params.contact_ground_z)
+        self._wbot = self._wtab          # (the name autopilot.fastloop passes on: the water-body table)
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._noise_samples: list[np.ndarray] = []
         self._aux = np.zeros(Lx.AUX.SIZE)
@@ -91,6 +125,21 @@ class Plant:
         yaw reaction), "added_mass". Used by the seed-reference comparison."""
         idx = {"gyro": Lx.P.GYRO, "rotor_reaction": Lx.P.ROTOR_REACTION, "added_mass": Lx.P.ADDED_MASS}[name]
         self._p[idx] = (self.params.canister_added_mass if name == "added_mass" else 1.0) if enabled else 0.0
+
+    # ---- event registers ------------------------------------------------------------------------
+    def events(self) -> PlantEvents:
+        """The integrator's event registers (touchdowns, snatches, ditching); see :class:`PlantEvents`."""
+        a = self._aux
+        return PlantEvents(
+            touchdowns=int(a[Lx.AUX.TD_N]), touchdown_speed=float(a[Lx.AUX.TD_V]),
+            peak_leg_load=float(a[Lx.AUX.TD_F]), hard_landing=bool(a[Lx.AUX.TD_HARD] > 0.5),
+            snatches=int(a[Lx.AUX.SN_N]), snatch_peak_tension=float(a[Lx.AUX.SN_F]),
+            snatch_impulse=float(a[Lx.AUX.SN_J]), ditched=bool(a[Lx.AUX.DITCHED] > 0.5),
+            ditched_at=float(a[Lx.AUX.DITCH_T]) if a[Lx.AUX.DITCHED] > 0.5 else math.nan)
+
+    def clear_events(self) -> None:
+        """Reset the event registers (counters to 0, no ditching)."""
+        self._aux[Lx.EV_FIRST:] = 0.0
 
     # ---- noise ----------------------------------------------------------------------------------
     def noise_at(self, t: float) -> np.ndarray:
@@ -162,6 +211,7 @@ class Plant:
         d = load_pos - att
         dist = float(np.linalg.norm(d))
         angle = math.acos(max(-1.0, min(1.0, -d[2] / dist))) if dist > 1e-12 else 0.0
+        tilt = math.acos(max(-1.0, min(1.0, float(R[2, 2]))))
         p = self.params
         cap_c = p.battery_capacity_mah * 3.6
         fill = float(xc[Lx.X.FILL])
@@ -188,6 +238,13 @@ class Plant:
             thrust=float(a[Lx.AUX.U1]), specific_force=a[Lx.AUX.SF:Lx.AUX.SF + 3],
             water_surface=float(a[Lx.AUX.SURF]), ground_z=float(a[Lx.AUX.GROUND]),
             wind=wind, current=cur,
+            rotor_thrusts=a[Lx.AUX.THRUST:Lx.AUX.THRUST + 4], terrain_z=float(a[Lx.AUX.TERRAIN]),
+            quad_water_surface=float(a[Lx.AUX.QSURF]),
+            frame_submerged_fraction=float(a[Lx.AUX.FRAME_SUB]), frame_buoyancy=float(a[Lx.AUX.FRAME_BUOY]),
+            frame_in_water=bool(a[Lx.AUX.FRAME_SUB] > 0.0), leg_load=float(a[Lx.AUX.LEGLOAD]),
+            contact_points=int(a[Lx.AUX.NCONTACT]), tilt=tilt,
+            tipped_over=bool(tilt > p.tip_angle and (xc[Lx.X.LANDED] > 0.5 or a[Lx.AUX.LEGLOAD] > 0.0)),
+            events=self.events(),
         )
         return o
 
@@ -209,27 +266,42 @@ class Plant:
         m = p.vehicle_mass + (p.canister_mass if load_mass is None else load_mass)
         return math.sqrt(m * p.vehicle_gravity / (4.0 * p.vehicle_thrust_factor))
 
+    def surface_below(self, x: float, y: float, z: float) -> float:
+        """Height (m) of what is below (x, y): the water surface over water, else the ground (banks
+        resolved within 2 m of their top); what the rotors' ground effect and a rangefinder see."""
+        _pen, _nx, _ny, _nz, zt, zs, _c = terrain(float(x), float(y), float(z), 0.0, K.REACH_QUAD, self._wpoly,
+                                                  self._wstart, self._wsurf, self._wtab, self.params.contact_ground_z)
+        return zs if zs > OFF_WATER else zt
+
     def trim_hover(self, pos=(0.0, 0.0, 2.0), yaw: float = 0.0, fill_volume: float = 0.0):
         """Hover equilibrium in calm air with the load hanging still below the attachment point.
 
         Returns ``(state, voltages)``: the four motor voltages of the steady-state motor inverse that
-        hold the rotors at Omega_H, where 4 b Omega_H^2 = (M_q + m_load) g.
+        hold the rotors at Omega_H, where 4 b Omega_H^2 G = (M_q + m_load) g, G the ground-effect factor
+        at the rotors' height (1 with ``rotor.ground_effect`` off). An elastic cable hangs stretched by
+        m_load g / (EA / L).
         """
         p = self.params
         m_load = p.canister_mass + p.water_density * fill_volume
         om = self.hover_speed(m_load)
-        v = p.motor_steady_voltage(om)
         pos = np.asarray(pos, dtype=np.float64)
-        load = pos + np.array([0.0, 0.0, -p.cable_r_pen - p.cable_length])
+        if p.rotor_ground_effect:
+            om /= math.sqrt(ground_effect(float(pos[2]) - self.surface_below(*pos), p.rotor_radius))
+        v = p.motor_steady_voltage(om)
+        hang = p.cable_length
+        if p.cable_elastic:
+            hang += m_load * p.vehicle_gravity / p.cable_stiffness
+        load = pos + np.array([0.0, 0.0, -p.cable_r_pen - hang])
         state = State.make(pos=pos, euler=(0.0, 0.0, yaw), rotor_speeds=(om,) * 4, load_pos=load,
                            fill_volume=fill_volume, taut=True)
         return state, np.full(4, v)
 
     def on_ground(self, xy=(0.0, 0.0), yaw: float = 0.0, load_offset=(-0.2, 0.0)) -> State:
-        """Quad landed at ``xy`` (motors stopped), canister resting on the ground beside it."""
+        """Quad landed at ``xy`` (motors stopped), canister resting on the ground beside it. With
+        compliant legs the feet are compressed by their static sag (params.leg_rest_sag)."""
         p = self.params
         gz = p.contact_ground_z
-        pos = np.array([xy[0], xy[1], gz + p.vehicle_leg_height])
+        pos = np.array([xy[0], xy[1], gz + p.vehicle_leg_height - (p.leg_rest_sag if p.contact_legs else 0.0)])
         load = np.array([xy[0] + load_offset[0], xy[1] + load_offset[1],
                          gz + p.canister_radius - p.canister_mass * p.vehicle_gravity / p.contact_load_stiffness])
         s = State.make(pos=pos, euler=(0.0, 0.0, yaw), load_pos=load, landed=True, load_resting=True,
