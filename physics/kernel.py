@@ -767,6 +767,11 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1
             derivatives(t + tau, xe, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
             if J > 0.0:
                 _record_snatch(aux, J, den, p)
+            if xe[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
+                # the pair moves apart no more but its accelerations pull it together: the cable is
+                # slack again at once (rather than a rod pushing for the rest of the step)
+                xe[X.TAUT] = 0.0
+                derivatives(t + tau, xe, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
             _rk4_plain(t + tau, xe, k1, dt - tau, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf)
             _clamp(xout, p)
             rotation(xout[X.EUL], xout[X.EUL + 1], xout[X.EUL + 2], R)
@@ -784,6 +789,9 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1
             derivatives(t, xe, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
             if J > 0.0:
                 _record_snatch(aux, J, den, p)
+            if xe[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
+                xe[X.TAUT] = 0.0
+                derivatives(t, xe, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
             _rk4_plain(t, xe, k1, dt, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf)
             _clamp(xout, p)
             rotation(xout[X.EUL], xout[X.EUL + 1], xout[X.EUL + 2], R)
