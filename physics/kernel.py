@@ -424,23 +424,34 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
     Fp0 += ka * ax_
     Fp1 += ka * ay_
     Fp2 += ka * az_
-    # the ground (a bank, a wall, the bottom): stiff penalty spring, critically damped, with friction
+    # the ground (a bank, a wall, the bottom): stiff penalty spring, critically damped, with Coulomb
+    # friction regularised by a viscous slope c_slip: on flat ground the seed project's 20 m (creeps
+    # under a side force, so the static latch takes over below 1 mm/s), on a bank the stiffest the
+    # step integrates (m / dt), so gravity along the bank cannot make it creep
     fn = 0.0
     fh = math.sqrt(Fp0 * Fp0 + Fp1 * Fp1)
+    vt = math.sqrt(vp0 * vp0 + vp1 * vp1)
+    flat = nlz == 1.0
     if pen > 0.0:
         kg = p[P.K_GND]
+        c_slip = 20.0 * mass if flat else mass / p[P.DT]
         gf0, gf1, gf2, fn = contact_force(pen, nlx, nly, nlz, vp0, vp1, vp2, kg, 2.0 * math.sqrt(kg * meff),
-                                          p[P.MU_GND], 20.0 * mass)
-        if fn > 0.0 and nlz != 1.0:   # force along the ground besides friction (for the static latch)
+                                          p[P.MU_GND], c_slip)
+        if fn > 0.0 and not flat:   # force and speed along the ground besides friction (static latch)
             fa0, fa1, fa2 = Fp0 + fn * nlx, Fp1 + fn * nly, Fp2 + fn * nlz
             fdn = fa0 * nlx + fa1 * nly + fa2 * nlz
             t0_, t1_, t2_ = fa0 - fdn * nlx, fa1 - fdn * nly, fa2 - fdn * nlz
             fh = math.sqrt(t0_ * t0_ + t1_ * t1_ + t2_ * t2_)
+            vdn = vp0 * nlx + vp1 * nly + vp2 * nlz
+            u0_, u1_, u2_ = vp0 - vdn * nlx, vp1 - vdn * nly, vp2 - vdn * nlz
+            vt = math.sqrt(u0_ * u0_ + u1_ * u1_ + u2_ * u2_)
         Fp0 += gf0
         Fp1 += gf1
         Fp2 += gf2
     aux[AUX.LOADFH] = fh
     aux[AUX.LOADGND] = fn
+    aux[AUX.LOADVT] = vt
+    aux[AUX.LOADFLAT] = 1.0 if flat else 0.0
     ap0 = Fp0 / meff
     ap1 = Fp1 / meff
     ap2 = Fp2 / meff
@@ -848,10 +859,15 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1
                     xout[X.OMG + k] = 0.0
     if not touched:
         aux[AUX.TD_ON] = 0.0
-    # canister static friction latch
+    # canister static friction latch: inside the friction cone and slow (flat ground: below 1 mm/s; on
+    # a bank: slow enough for the friction to stop it within two steps)
     if xout[X.LREST] < 0.5 and aux[AUX.LOADGND] > 0.0:
         vh = math.sqrt(xout[X.LVEL] ** 2 + xout[X.LVEL + 1] ** 2)
-        if vh < 1e-3 and aux[AUX.LOADFH] <= p[P.MU_GND] * aux[AUX.LOADGND] and xout[X.TAUT] < 0.5:
+        if aux[AUX.LOADFLAT] > 0.5:
+            slow = vh < 1e-3
+        else:
+            slow = (p[P.M_SHELL] + p[P.RHO_W] * xout[X.FILL]) * aux[AUX.LOADVT] <= 2.0 * p[P.MU_GND] * aux[AUX.LOADGND] * dt
+        if slow and aux[AUX.LOADFH] <= p[P.MU_GND] * aux[AUX.LOADGND] and xout[X.TAUT] < 0.5:
             changed = True
             xout[X.LREST] = 1.0
             xout[X.LVEL] = 0.0

@@ -63,7 +63,9 @@ AUX = layout(
     ("SF", 3),       # quad specific force in body frame: what an accelerometer reads, m/s^2
     ("LIFT", 1),     # net upward force on the (landed) quad besides the ground, N
     ("LOADGND", 1),  # normal force of the ground on the load, N
-    ("LOADFH", 1),   # horizontal force on the load besides ground friction, N (magnitude)
+    ("LOADFH", 1),   # force on the load along the ground besides friction, N (magnitude; flat: horizontal)
+    ("LOADVT", 1),   # speed of the load along the ground, m/s (flat ground: horizontal)
+    ("LOADFLAT", 1), # 1 if the load touches flat ground (or nothing), 0 on a bank or a wall
     ("SURF", 1),     # water surface height under the load (nan if not over water), m
     ("GROUND", 1),   # ground height under the quad, m
     ("VM", 4),       # applied motor voltages, V
@@ -114,6 +116,7 @@ P = layout(
     ("LEGS", 1), ("K_LEG", 1), ("C_LEG", 1), ("R_FOOT", 1), ("H_TOP", 1), ("C_SLIP", 1),
     ("HARD_V", 1), ("HARD_F", 1),
     ("CABLE_ELASTIC", 1), ("K_CABLE", 1), ("C_CABLE", 1),
+    ("DT", 1),                       # the fixed integration step, s
 )
 
 # --- one fluid law (FluidLaw.pack): t_on, speed0, (A, w, phase) x3, az0, (A, w, phase) x3, polar ----

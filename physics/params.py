@@ -381,6 +381,7 @@ class PlantParams:
         p[Lx.P.CABLE_ELASTIC] = float(self.cable_elastic)
         p[Lx.P.K_CABLE] = self.cable_stiffness
         p[Lx.P.C_CABLE] = self.cable_damping
+        p[Lx.P.DT] = self.integration_dt
         return p
 
 
