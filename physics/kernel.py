@@ -844,7 +844,7 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1
         # or more points latches as landed (held exactly, no creep) until it is lifted or dragged
         touched = xout[X.LANDED] > 0.5 or aux[AUX.LEGLOAD] > 0.0
         if touched:
-            _record_touchdown(aux, t + dt, -vz_start, aux[AUX.LEGLOAD], p, was_landed)
+            _record_touchdown(aux, t + dt, -vz_start, aux[AUX.LEGLOAD], p, was_landed or aux[AUX.EV_INIT] < 0.5)
         if (xout[X.LANDED] < 0.5 and p[P.HOLD_QUAD] < 0.5 and aux[AUX.NCONTACT] >= 2
                 and aux[AUX.LIFT] <= M * g):
             vq = math.sqrt(xout[X.VEL] ** 2 + xout[X.VEL + 1] ** 2 + xout[X.VEL + 2] ** 2)
@@ -889,7 +889,9 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1
     if not rigid:   # elastic cable: a snatch is a taut episode; its peak is the largest tension in it
         T = aux[AUX.TENSION]
         if T > 0.0:
-            if aux[AUX.SN_ON] < 0.5:
+            if aux[AUX.EV_INIT] < 0.5:
+                aux[AUX.SN_ON] = 1.0          # taut from the start: no snatch
+            elif aux[AUX.SN_ON] < 0.5:
                 aux[AUX.SN_N] += 1.0
                 aux[AUX.SN_F] = T
                 aux[AUX.SN_J] = 0.0
@@ -903,6 +905,7 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1
     if aux[AUX.FRAME_SUB] > 0.0 and aux[AUX.DITCHED] < 0.5:
         aux[AUX.DITCHED] = 1.0
         aux[AUX.DITCH_T] = t + dt
+    aux[AUX.EV_INIT] = 1.0
 
 
 @kernel

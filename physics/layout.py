@@ -92,6 +92,7 @@ AUX = layout(
     ("SN_ON", 1),    # 1 while the cable is taut (episode flag)
     ("DITCHED", 1),  # 1 once the quad's frame touched the water (or, seed contact, landed on it)
     ("DITCH_T", 1),  # simulation time of that, s
+    ("EV_INIT", 1),  # 1 after the first step: the episode flags know the state (the first step counts nothing)
 )
 EV_FIRST = AUX.TD_N  # the event registers are AUX[EV_FIRST:]
 

@@ -216,7 +216,8 @@ class Plant:
         cap_c = p.battery_capacity_mah * 3.6
         fill = float(xc[Lx.X.FILL])
         chg = xc[Lx.X.CHG]
-        taut = bool(xc[Lx.X.TAUT] > 0.5)
+        # rigid cable: the mode flag; elastic: stretched (its tension is the spring's, >= 0)
+        taut = bool(xc[Lx.X.TAUT] > 0.5) if not p.cable_elastic else dist > p.cable_length
         env = self.environment
         if env is self._env_src:
             wind, cur = np.empty(3), np.empty(3)
@@ -228,7 +229,8 @@ class Plant:
         o.__dict__.update(
             t=t, pos=pos, vel=xc[Lx.X.VEL:Lx.X.VEL + 3], euler=xc[Lx.X.EUL:Lx.X.EUL + 3], omega=xc[Lx.X.OMG:Lx.X.OMG + 3],
             rotor_speeds=xc[Lx.X.ROT:Lx.X.ROT + 4], load_pos=load_pos, load_vel=xc[Lx.X.LVEL:Lx.X.LVEL + 3],
-            cable_angle=angle, cable_length=dist, tension=max(0.0, float(a[Lx.AUX.TENSION])) if taut else 0.0,
+            cable_angle=angle, cable_length=dist,
+            tension=(max(0.0, float(a[Lx.AUX.TENSION])) if taut else 0.0) if not p.cable_elastic else float(a[Lx.AUX.TENSION]),
             taut=taut, landed=bool(xc[Lx.X.LANDED] > 0.5), load_on_ground=bool(a[Lx.AUX.LOADGND] > 0.0),
             submerged_fraction=float(a[Lx.AUX.SUBFRAC]), buoyancy=float(a[Lx.AUX.BUOY]),
             fill_volume=fill, fill_ml=fill * 1e6, load_mass=p.canister_mass + p.water_density * fill,
