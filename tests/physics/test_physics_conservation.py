@@ -249,3 +249,29 @@ def test_canister_dropped_on_ground_settles(seed_params):
     z_rest = P.contact_ground_z + P.canister_radius - P.canister_mass * P.vehicle_gravity / P.contact_load_stiffness
     assert abs(s.load_pos[2] - z_rest) < 1e-4
     assert p.energy(s) < E0
+
+
+def test_snap_on_a_step_boundary_far_from_the_origin_is_located():
+    """A slack cable reaching its length exactly at a step's start (|d| = L within +-3e-13 m, where
+    rounding decides the side) 0, 1 and 3 km from the origin, the canister 1.4 m/s away from the quad:
+    after the step the canister is where a 100 times finer step puts it (1e-9 m: no teleport) and the
+    energy lost is the inelastic jerk's (1e-9 relative). Before, the jerk fell to the end of the step
+    there: 0.13 mm off and 1.4 % too little energy lost at 1 km."""
+    P = no_drag_params()
+    fine = no_drag_params(integration={"dt": 1e-5})
+    p, pf = Plant(P, environment=Environment()), Plant(fine, environment=Environment())
+    eul = (0.05, -0.03, 0.2)
+    n = np.array([0.3, -0.2, -0.93])
+    n /= np.linalg.norm(n)
+    for x0 in (0.0, 1000.0, 3000.0):
+        pos = np.array([x0, 0.7 * x0, 20.0])
+        att = pos + rotation_matrix(*eul) @ [0, 0, -P.cable_r_pen]
+        for eps in np.linspace(-3e-13, 3e-13, 7):
+            s = State.make(pos=pos, vel=(0.1, 0.0, 0.2), euler=eul, omega=(0.1, 0.05, 0.0),
+                           load_pos=att + (P.cable_length + eps) * n, load_vel=np.array([0.1, 0.0, 0.2]) + 1.4 * n,
+                           taut=False)
+            a, ref = p.step(s, np.zeros(4)), pf.steps(s, np.zeros(4), 100)
+            assert a.taut and ref.taut
+            assert np.linalg.norm(a.load_pos - ref.load_pos) < 1e-9, (x0, eps)
+            lost, lost_ref = p.energy(s) - p.energy(a), pf.energy(s) - pf.energy(ref)
+            assert lost > 0.08 and lost == pytest.approx(lost_ref, rel=1e-9), (x0, eps)
