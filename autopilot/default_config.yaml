@@ -10,7 +10,14 @@ environment:
     azimuth_deg: 30.0
     azimuth_sines: [[5.0, 0.05, 0.0], [3.0, 0.1, 0.0]]
     polar_deg: 90.0
-# plant: {}            # physics.PlantParams sections (vehicle, motor, cable, canister, ...) to override
+# The plant (physics.PlantParams sections: vehicle, motor, rotor, cable, canister, contact, frame, ...): the
+# seed's constants with the realistic terms beyond the seed switched on (docs/physics.md, "Realistic terms").
+# A --config file's own `plant:` section replaces this one: `plant: {}` flies the seed's model.
+plant:
+  motor: {gyro_inertia: 1}                 # gyroscopic inertia J_P - N J_M (the seed's J_TP is 56 % larger)
+  rotor: {ground_effect: 1, inflow: 1, drag: 3.4e-4}   # ground/water-surface effect, thrust vs inflow, rotor drag
+  cable: {elastic: 1}                      # a 2 kN nylon cord: snatch peaks show in the tension telemetry
+  contact: {legs: 1, water_is_ground: 0}   # compliant legs (bounce, tip-over); the water holds nothing up
 sim:
   physics_hz: 1000
   control_hz: 500

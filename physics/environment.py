@@ -16,8 +16,9 @@ import numpy as np
 
 from physics import layout as Lx
 from physics.kernel import fluid_velocity
-from physics.geometry import distance_to_polygon_edge, point_in_polygon
+from physics.geometry import as_polygon, distance_to_polygon_edge, point_in_polygon
 from physics.schema import ConfigError, Field
+from physics.terrain import BANK_MARGIN
 
 
 @dataclass(frozen=True)
@@ -185,8 +186,6 @@ def _law(d, base: FluidLaw, where: str) -> FluidLaw:
     return replace(base, **kw)
 
 
-# beyond the land-side end of a bank, plus this margin (m, >= the largest canister radius), the ground is flat
-BANK_MARGIN = 1.0
 BANK_DEG = Field("bank_deg", "float", 90.0, 1.0, 90.0, "deg", "bank angle from the horizontal (90 = vertical)")
 
 
@@ -211,7 +210,40 @@ def _pack_water(water: Sequence[WaterBody], ground_z: float = 0.0):
         tab[i, Lx.WB.COT] = cot
         tab[i, Lx.WB.X0], tab[i, Lx.WB.X1] = min(xs) - grow, max(xs) + grow
         tab[i, Lx.WB.Y0], tab[i, Lx.WB.Y1] = min(ys) - grow, max(ys) + grow
+        reach = max(0.0, w.surface_z - w.bottom_z) * cot + BANK_MARGIN
+        tab[i, Lx.WB.IX0:Lx.WB.IY1 + 1] = _inner_box(w.polygon, reach)
     return poly, start, surf, tab
+
+
+def _inner_box(polygon, margin: float) -> tuple[float, float, float, float]:
+    """(x0, x1, y0, y1): a box about the polygon's bounding-box centre, inside it and at least ``margin``
+    (m) from its edges, as large as a bisection on its scale finds (an empty box, x0 > x1, if none)."""
+    poly = as_polygon(polygon)
+    xs, ys = poly[:, 0], poly[:, 1]
+    cx, cy = 0.5 * (xs.min() + xs.max()), 0.5 * (ys.min() + ys.max())
+    hx, hy = 0.5 * (xs.max() - xs.min()), 0.5 * (ys.max() - ys.min())
+
+    def fits(f: float) -> bool:
+        x0, x1, y0, y1 = cx - f * hx, cx + f * hx, cy - f * hy, cy + f * hy
+        if not point_in_polygon(cx, cy, polygon):
+            return False
+        corners = ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+        if any(not point_in_polygon(x, y, polygon) for x, y in corners):
+            return False
+        # every edge stays margin away from the box: no vertex within it (grown) and no box corner near an edge
+        if any(x0 - margin < x < x1 + margin and y0 - margin < y < y1 + margin for x, y in poly):
+            return False
+        return all(distance_to_polygon_edge(x, y, polygon) >= margin for x, y in corners) and \
+            all(distance_to_polygon_edge(x, y, polygon) >= margin for x, y in
+                ((cx, y0), (cx, y1), (x0, cy), (x1, cy)))
+
+    lo, hi = 0.0, 1.0
+    if not fits(0.0):
+        return 1.0, -1.0, 1.0, -1.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    return cx - lo * hx, cx + lo * hx, cy - lo * hy, cy + lo * hy
 
 
 def box_water(x0: float, x1: float, y0: float, y1: float, surface_z: float, bottom_z: float,

@@ -76,6 +76,34 @@ def closest_on_edge(x, y, poly, i0, i1):
     return math.sqrt(best), bx_, by_
 
 
+@kernel
+def inside_closest(x, y, poly, i0, i1):
+    """:func:`inside` and :func:`closest_on_edge` in one pass: (inside, distance m, qx, qy)."""
+    result = False
+    best = math.inf
+    bx_, by_ = x, y
+    j = i1 - 1
+    for i in range(i0, i1):
+        xi, yi = poly[i, 0], poly[i, 1]
+        xj, yj = poly[j, 0], poly[j, 1]
+        if (yi > y) != (yj > y):
+            xc = xi + (y - yi) * (xj - xi) / (yj - yi)
+            if x < xc:
+                result = not result
+        ex, ey = xi - xj, yi - yj
+        L2 = ex * ex + ey * ey
+        t = 0.0
+        if L2 > 0.0:
+            t = min(1.0, max(0.0, ((x - xj) * ex + (y - yj) * ey) / L2))
+        qx, qy = xj + t * ex, yj + t * ey
+        d2 = (x - qx) * (x - qx) + (y - qy) * (y - qy)
+        if d2 < best:
+            best = d2
+            bx_, by_ = qx, qy
+        j = i
+    return result, math.sqrt(best), bx_, by_
+
+
 def as_polygon(points) -> np.ndarray:
     """A polygon given as (x, y) pairs -> the (n, 2) float array the kernels take."""
     return np.asarray(points, dtype=np.float64).reshape(-1, 2)

@@ -20,9 +20,9 @@ import numpy as np
 
 from physics.hull import contact_force, frame_hydro, quad_contacts
 from physics.jit import kernel
-from physics.layout import AUX, ENV, LAW, P, X
+from physics.layout import AUX, ENV, LAW, WB, P, X
 from physics.rotor import ground_effect, inflow_factor
-from physics.terrain import OFF_WATER, terrain, water_index
+from physics.terrain import BANK_MARGIN, FAR, OFF_WATER, terrain, water_index
 
 # the terrain under the quad's CM is resolved (banks) while the CM is less than this above the bank top, m
 REACH_QUAD = 2.0
@@ -193,9 +193,19 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
     R22 = ct * cf
     qx0, qx1, qx2 = x[X.POS], x[X.POS + 1], x[X.POS + 2]
 
-    # ---- terrain and water under the quad -------------------------------------------------------
-    _pen, _nx, _ny, _nz, ztq, zsq, clear = terrain(qx0, qx1, qx2, 0.0, REACH_QUAD, wpoly, wstart, wsurf, wtab,
-                                                   p[P.GROUND_Z])
+    # ---- terrain and water under the quad (flat ground unless within a water body's box) -----------
+    ztq, zsq, clear = p[P.GROUND_Z], OFF_WATER, FAR
+    for wb in range(wtab.shape[0]):
+        if wtab[wb, WB.X0] <= qx0 <= wtab[wb, WB.X1] and wtab[wb, WB.Y0] <= qx1 <= wtab[wb, WB.Y1]:
+            if wtab[wb, WB.IX0] <= qx0 <= wtab[wb, WB.IX1] and wtab[wb, WB.IY0] <= qx1 <= wtab[wb, WB.IY1]:
+                # over open water (terrain.terrain's shortcut, here without the call)
+                ztq, zsq = wtab[wb, WB.BOT], wsurf[wb]
+                clear = BANK_MARGIN + min(qx0 - wtab[wb, WB.IX0], wtab[wb, WB.IX1] - qx0,
+                                          qx1 - wtab[wb, WB.IY0], wtab[wb, WB.IY1] - qx1)
+            else:
+                _pen, _nx, _ny, _nz, ztq, zsq, clear = terrain(qx0, qx1, qx2, 0.0, REACH_QUAD, wpoly, wstart,
+                                                               wsurf, wtab, p[P.GROUND_Z])
+            break
     over_water = zsq > OFF_WATER
     zsurf_q = zsq if over_water else ztq       # what is below the rotors (and a rangefinder)
     aux[AUX.GROUND] = zsurf_q
@@ -392,7 +402,15 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
     mass = p[P.M_SHELL] + rho_w * x[X.FILL]
     xp0, xp1, xp2 = x[X.LPOS], x[X.LPOS + 1], x[X.LPOS + 2]
     vp0, vp1, vp2 = x[X.LVEL], x[X.LVEL + 1], x[X.LVEL + 2]
-    pen, nlx, nly, nlz, _ztl, zs, _clear = terrain(xp0, xp1, xp2, r, 0.0, wpoly, wstart, wsurf, wtab, p[P.GROUND_Z])
+    pen, nlx, nly, nlz, zs = p[P.GROUND_Z] - (xp2 - r), 0.0, 0.0, 1.0, OFF_WATER
+    for wb in range(wtab.shape[0]):
+        if wtab[wb, WB.X0] <= xp0 <= wtab[wb, WB.X1] and wtab[wb, WB.Y0] <= xp1 <= wtab[wb, WB.Y1]:
+            if wtab[wb, WB.IX0] <= xp0 <= wtab[wb, WB.IX1] and wtab[wb, WB.IY0] <= xp1 <= wtab[wb, WB.IY1]:
+                pen, zs = wtab[wb, WB.BOT] - (xp2 - r), wsurf[wb]       # open water: the flat bottom
+            else:
+                pen, nlx, nly, nlz, _ztl, zs, _clear = terrain(xp0, xp1, xp2, r, 0.0, wpoly, wstart, wsurf, wtab,
+                                                               p[P.GROUND_Z])
+            break
     aux[AUX.SURF] = zs if zs > OFF_WATER else np.nan
     h = min(max(zs - (xp2 - r), 0.0), 2.0 * r)
     vsub = cap_volume(h, r)

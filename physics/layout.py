@@ -126,4 +126,7 @@ LAW = layout("LAW", ("T_ON", 1), ("SPEED", 1), ("SPEED_SINES", 9), ("AZ", 1), ("
 ENV = layout("ENV", ("WIND", LAW.SIZE), ("CUR", LAW.SIZE))
 # --- one row of the water-body table (environment._pack_water): bottom height, bank run per rise
 # (cot of the bank angle, 0 = vertical), the box outside which the ground is flat ------------------
-WB = layout("WB", ("BOT", 1), ("COT", 1), ("X0", 1), ("X1", 1), ("Y0", 1), ("Y1", 1))
+# (the ground_z side)
+# and a box inside the waterline farther than the bank's reach from it, where the ground is the flat bottom)
+WB = layout("WB", ("BOT", 1), ("COT", 1), ("X0", 1), ("X1", 1), ("Y0", 1), ("Y1", 1),
+            ("IX0", 1), ("IX1", 1), ("IY0", 1), ("IY1", 1))

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from typing import Any
 
-from physics.environment import WaterBody
+from physics.environment import BANK_DEG, WaterBody
 from physics.geo import LocalFrame
 from physics.schema import ConfigError, Field
 
@@ -25,9 +25,10 @@ DEPTH = Field("depth", "float", 1.0, 0.01, 11000.0, "m", "depth below the surfac
 @dataclass(frozen=True)
 class WaterBodyGeo:
     name: str
-    polygon_latlon: tuple[tuple[float, float], ...]  # (lat, lon) degrees, closed implicitly
+    polygon_latlon: tuple[tuple[float, float], ...]  # (lat, lon) degrees, closed implicitly (the waterline)
     surface_alt: float  # m AMSL
     depth: float        # m below the surface
+    bank_deg: float = 90.0  # bank angle from the horizontal (90: a vertical wall or kerb)
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,8 @@ class Site:
         """The water bodies in the local ENU frame ``frame`` (default: the site's, origin at home)."""
         f = frame or self.frame
         return tuple(WaterBody(w.name, tuple(f.to_enu(lat, lon, f.alt0)[:2] for lat, lon in w.polygon_latlon),
-                               w.surface_alt - f.alt0, w.surface_alt - f.alt0 - w.depth) for w in self.water)
+                               w.surface_alt - f.alt0, w.surface_alt - f.alt0 - w.depth, w.bank_deg)
+                     for w in self.water)
 
     def with_home(self, home) -> "Site":
         """The same site (water in its geodetic place) with another home."""
@@ -53,7 +55,8 @@ class Site:
     @classmethod
     def from_dict(cls, d: Any, source: str = "<site>", key: str = "site") -> "Site":
         """``{name, home: [lat, lon, alt_m(, heading_deg)], water: [{name, polygon: [[lat, lon], ...],
-        surface_alt, depth}]}`` (``surface_alt_m``/``depth_m`` accepted too); every value checked."""
+        surface_alt, depth, bank_deg}]}`` (``surface_alt_m``/``depth_m`` accepted too; ``bank_deg`` 90 =
+        vertical by default); every value checked."""
         where = f"{source}: {key}"
         if not isinstance(d, dict):
             raise ConfigError(f"{where} must be a mapping (name, home, water)")
@@ -75,10 +78,10 @@ class Site:
             wh = f"{where}.water[{i}]"
             if not isinstance(w, dict):
                 raise ConfigError(f"{wh} must be a mapping (name, polygon, surface_alt, depth)")
-            unknown = set(w) - {"name", "polygon", "surface_alt", "surface_alt_m", "depth", "depth_m"}
+            unknown = set(w) - {"name", "polygon", "surface_alt", "surface_alt_m", "depth", "depth_m", "bank_deg"}
             if unknown:
                 raise ConfigError(f"{wh}.{sorted(map(str, unknown))[0]}: unknown key "
-                                  f"(known: depth, name, polygon, surface_alt)")
+                                  f"(known: bank_deg, depth, name, polygon, surface_alt)")
             poly = w.get("polygon")
             if not isinstance(poly, list) or len(poly) < 3:
                 raise ConfigError(f"{wh}.polygon needs at least 3 [lat, lon] points")
@@ -91,7 +94,8 @@ class Site:
             surf = w.get("surface_alt", w.get("surface_alt_m", h[2]))
             depth = w.get("depth", w.get("depth_m", 1.0))
             bodies.append(WaterBodyGeo(str(w.get("name", f"water{i}")), tuple(pts),
-                                       ALT.check(surf, f"{wh}.surface_alt"), DEPTH.check(depth, f"{wh}.depth")))
+                                       ALT.check(surf, f"{wh}.surface_alt"), DEPTH.check(depth, f"{wh}.depth"),
+                                       BANK_DEG.check(w.get("bank_deg", 90.0), f"{wh}.bank_deg")))
         return cls(str(d.get("name", "custom site")), tuple(h), tuple(bodies))
 
 
@@ -112,6 +116,7 @@ _POND = WaterBodyGeo(
     polygon_latlon=_ellipse_latlon(*ROUND_POND_CENTER, a_east=105.0, b_north=75.0),
     surface_alt=_GROUND_ALT - 0.4,
     depth=1.2,
+    bank_deg=90.0,      # the pond's stone kerb: a vertical edge 0.4 m above the water
 )
 # home: 15 m east of the pond's east shore (105 m + 15 m east of its centre)
 _home_lat, _home_lon, _ = LocalFrame(*ROUND_POND_CENTER, 0.0).to_geodetic(120.0, 0.0, 0.0)

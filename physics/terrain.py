@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import math
 
-from physics.geometry import closest_on_edge, inside
+from physics.geometry import inside, inside_closest
 from physics.jit import kernel
 from physics.layout import WB
 
 OFF_WATER = -1e30   # "surface height" where there is no water
+BANK_MARGIN = 1.0   # m beyond a bank (>= the largest canister radius) where its water body's boxes end
 FAR = 1e30          # "distance to the nearest shore" far from every water body
 
 
@@ -45,15 +46,27 @@ def terrain(px, py, pz, rad, reach, wpoly, wstart, wsurf, wtab, ground_z):
     the side it is on (the pool bottom over water, the ground beside it)."""
     body = -1
     ins = False
+    resolved = False
+    d = qx = qy = 0.0
     for b in range(wtab.shape[0]):
         if px < wtab[b, WB.X0] or px > wtab[b, WB.X1] or py < wtab[b, WB.Y0] or py > wtab[b, WB.Y1]:
             continue
-        if inside(px, py, wpoly, wstart[b], wstart[b + 1]):
-            body = b
-            ins = True
+        if wtab[b, WB.IX0] <= px <= wtab[b, WB.IX1] and wtab[b, WB.IY0] <= py <= wtab[b, WB.IY1]:
+            zb = wtab[b, WB.BOT]   # over open water, far from the banks: the flat bottom
+            return zb - (pz - rad), 0.0, 0.0, 1.0, zb, wsurf[b], 0.0
+        if pz - rad - reach >= max(ground_z, wtab[b, WB.BOT], wsurf[b]):   # above the bank's top
+            if inside(px, py, wpoly, wstart[b], wstart[b + 1]):
+                body, ins, resolved = b, True, False
+                break
+            if body < 0:
+                body = b          # near this body's shore, on land
+            continue
+        i_b, d_b, qx_b, qy_b = inside_closest(px, py, wpoly, wstart[b], wstart[b + 1])
+        if i_b:
+            body, ins, resolved, d, qx, qy = b, True, True, d_b, qx_b, qy_b
             break
         if body < 0:
-            body = b          # near this body's shore, on land
+            body, resolved, d, qx, qy = b, True, d_b, qx_b, qy_b
     if body < 0:
         return ground_z - (pz - rad), 0.0, 0.0, 1.0, ground_z, OFF_WATER, FAR
     zsb = wsurf[body]
@@ -62,10 +75,9 @@ def terrain(px, py, pz, rad, reach, wpoly, wstart, wsurf, wtab, ground_z):
     ztop = max(ground_z, zb)
     zs = zsb if ins else OFF_WATER
     zflat = zb if ins else ztop
-    if pz - rad - reach >= max(ztop, zsb):
+    if not resolved:
         return zflat - (pz - rad), 0.0, 0.0, 1.0, zflat, zs, 0.0
     # signed distance s to the waterline (negative inside) and its gradient (outward, horizontal)
-    d, qx, qy = closest_on_edge(px, py, wpoly, wstart[body], wstart[body + 1])
     gx, gy = 1.0, 0.0
     if d > 1e-12:
         gx, gy = (px - qx) / d, (py - qy) / d

@@ -17,19 +17,27 @@ def configure(p) -> None:
     p.add_argument("--quick", action="store_true", help="shorter runs (less precise)")
 
 
-def bench_plant(quick: bool = False) -> dict:
-    import numpy as np
-
-    from physics import Plant
-
-    plant = Plant()
+def _plant_rtf(plant, n: int) -> float:
     state, volts = plant.trim_hover((0.0, 0.0, 5.0))
     plant.steps(state, volts, 10)
-    n = 20000 if quick else 100000
     t0 = time.perf_counter()
     plant.steps(state, volts, n)
-    wall = time.perf_counter() - t0
-    rtf = n * plant.dt / wall
+    return n * plant.dt / (time.perf_counter() - t0)
+
+
+def bench_plant(quick: bool = False) -> dict:
+    """``plant_rtf``: the emulator's plant (the default configuration's, realistic terms on) at hover;
+    ``plant_rtf_seed``: the seed's model (PlantParams.from_seed())."""
+    import numpy as np
+
+    from autopilot.config import load as load_config
+    from physics import Plant, PlantParams
+
+    n = 20000 if quick else 100000
+    plant = Plant(load_config().plant)
+    rtf = _plant_rtf(plant, n)
+    rtf_seed = _plant_rtf(Plant(PlantParams.from_seed()), n)
+    state, volts = plant.trim_hover((0.0, 0.0, 5.0))
     from physics import kernel as K, layout as Lx
 
     x = state.as_array()
@@ -41,7 +49,7 @@ def bench_plant(quick: bool = False) -> dict:
     t0 = time.perf_counter()
     _loop_derivs(K.derivatives, x, volts, args, m)
     dps = m / (time.perf_counter() - t0)
-    return {"plant_rtf": round(rtf, 1), "plant_derivatives_per_s": round(dps)}
+    return {"plant_rtf": round(rtf, 1), "plant_rtf_seed": round(rtf_seed, 1), "plant_derivatives_per_s": round(dps)}
 
 
 def _loop_derivs(fn, x, volts, args, m):
