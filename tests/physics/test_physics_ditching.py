@@ -95,3 +95,20 @@ def test_water_is_not_ground_for_a_landing_quad():
     ev = seed.events()
     t_touch = (-0.5 + math.sqrt(0.25 + 2 * G * 0.15)) / G          # legs reach the surface after 0.131 s
     assert ev.ditched and ev.touchdowns == 1 and ev.ditched_at == pytest.approx(t_touch, abs=3e-3)
+
+
+def test_floating_frame_rights_itself_through_its_motor_pods():
+    """Floating level and rolled by 0.05 rad, the pods on the two sides sink and rise by l sin(phi): with
+    each pod holding 1/10 of the volume in a 6 cm slab the righting moment is 2 rho g (V/10) l^2 sin(phi)
+    cos(phi) / H = 0.185 N m (the hub, at the CM, adds none)."""
+    p = _plant({"frame": {"volume": 2e-3}, "air": {"quad_drag": 0.0}})
+    P = p.params
+    f = P.vehicle_mass / (RHO * P.frame_volume)
+    z = P.frame_height / 2 - f * P.frame_height
+    phi = 0.05
+    s = State.make(pos=(0, 0, z), euler=(phi, 0, 0), load_pos=_canister_floating_beside(), taut=False)
+    l, H, Vp = P.vehicle_arm_length, P.frame_height, 0.1 * P.frame_volume
+    expect = -2 * RHO * G * Vp * l * math.sin(phi) / H * l * math.cos(phi)
+    assert expect == pytest.approx(-0.185, abs=1e-3)
+    torque = p.derivatives(0.0, s, np.zeros(4)).omega[0] * P.vehicle_ixx
+    assert torque == pytest.approx(expect, rel=1e-9)

@@ -101,6 +101,16 @@ def test_bounces_belong_to_one_landing_and_hard_landings_are_flagged():
     assert stiff.events().peak_leg_load > 150.0 and stiff.events().hard_landing
 
 
+@pytest.mark.parametrize("v_td, hard", [(1.4, False), (1.6, True)])
+def test_hard_landing_speed_threshold(v_td, hard):
+    """A landing is hard above contact.hard_landing_speed = 1.5 m/s: 1.4 m/s is not, 1.6 m/s is (the
+    peak load, ~130 N, stays below the 150 N limit)."""
+    p = _legs()
+    p.steps(_falling(v_td), np.zeros(4), 1000)
+    ev = p.events()
+    assert ev.peak_leg_load < 150.0 and ev.hard_landing == hard
+
+
 def test_seed_contact_records_the_snap():
     """The seed's contact snaps the quad level onto the ground; the registers keep the impact speed and
     the peak the documented legs would have felt, v sqrt(4 k M) (126 N at 1.41 m/s)."""
