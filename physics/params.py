@@ -301,7 +301,7 @@ class PlantParams:
     @property
     def contact_slip_damping(self) -> float:
         """Viscous regularisation of the feet's Coulomb friction, N s/m per point: the largest that
-        the fixed RK4 step integrates stably (rate <= 1/dt with four points acting), 88 for the seed."""
+        the fixed RK4 step integrates stably (rate <= 1/dt with four points acting): 32.4 for the seed."""
         return 1.0 / (self.integration_dt * self._contact_mobility())
 
     def motor_steady_voltage(self, omega: float) -> float:

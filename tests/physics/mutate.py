@@ -1,0 +1,129 @@
+"""Mutation check of the physics tests: each coefficient of the plant changed by +-20 % (or its sign flipped)
+must make its test fail. Not a test itself (pytest does not collect it): a tool that prints the table kept in
+docs/physics.md ("Mutation check").
+
+    python tests/physics/mutate.py [NAME ...]        # all mutations, or those whose name contains NAME
+
+Each mutation is applied to a copy of ``physics/`` and ``tests/physics/`` in a temporary directory (the
+working tree is never touched), which runs the named tests with its own numba cache; a mutation "is
+killed" when they fail. About a minute per mutation (numba recompiles the mutated kernel).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# (name, file, old text, new text, tests)
+WATER = "tests/physics/test_physics_water_terms.py"
+WATER0 = "tests/physics/test_physics_water.py"
+ROT = "tests/physics/test_physics_rotors.py"
+CAB = "tests/physics/test_physics_cable.py"
+LAND = "tests/physics/test_physics_landing.py"
+DITCH = "tests/physics/test_physics_ditching.py"
+SHORE = "tests/physics/test_physics_shores.py"
+K, R_, H_, T_, P_ = "physics/kernel.py", "physics/rotor.py", "physics/hull.py", "physics/terrain.py", "physics/params.py"
+MUTATIONS = [
+    ("water drag x1.2", K, "kw = 0.5 * p[P.CD_LOAD] * rho_w * un", "kw = 0.6 * p[P.CD_LOAD] * rho_w * un", WATER),
+    ("water drag x0.8", K, "kw = 0.5 * p[P.CD_LOAD] * rho_w * un", "kw = 0.4 * p[P.CD_LOAD] * rho_w * un", WATER),
+    ("water drag sign", K, "ux, uy, uz = cx - vp0, cy - vp1, cz - vp2", "ux, uy, uz = vp0 - cx, vp1 - cy, vp2 - cz", WATER),
+    ("wetted side area x1.2", K, "    return a_side, a_top", "    return 1.2 * a_side, a_top", WATER),
+    ("wetted top area x1.2", K, "    return a_side, a_top", "    return a_side, 1.2 * a_top", WATER),
+    ("added mass x1.2", K, "madd = p[P.ADDED_MASS] * 0.5 * rho_w * vsub", "madd = p[P.ADDED_MASS] * 0.6 * rho_w * vsub", WATER),
+    ("added mass x0.8", K, "madd = p[P.ADDED_MASS] * 0.5 * rho_w * vsub", "madd = p[P.ADDED_MASS] * 0.4 * rho_w * vsub", WATER),
+    ("added mass sign", K, "madd = p[P.ADDED_MASS] * 0.5 * rho_w * vsub", "madd = -p[P.ADDED_MASS] * 0.5 * rho_w * vsub", WATER),
+    ("added mass in the jerk x1.2", K, "mass += p[P.ADDED_MASS] * 0.5 * p[P.RHO_W] * cap_volume(h, r)",
+     "mass += p[P.ADDED_MASS] * 0.6 * p[P.RHO_W] * cap_volume(h, r)", WATER),
+    ("current azimuth (sin/cos swapped)", K, "return u * sp * math.cos(az), u * sp * math.sin(az), u * math.cos(pol)",
+     "return u * sp * math.sin(az), u * sp * math.cos(az), u * math.cos(pol)", WATER),
+    ("current speed x1.2", K, "    u = env[off + LAW.SPEED]\n", "    u = 1.2 * env[off + LAW.SPEED]\n", WATER),
+    ("current direction sign", K, "return u * sp * math.cos(az), u * sp * math.sin(az), u * math.cos(pol)",
+     "return -u * sp * math.cos(az), -u * sp * math.sin(az), u * math.cos(pol)", WATER),
+    ("buoyancy x1.2", K, "    buoy = rho_w * g * vsub\n", "    buoy = 1.2 * rho_w * g * vsub\n", WATER0),
+    ("cap volume x1.2", K, "    return math.pi * h * h * (3.0 * r - h) / 3.0", "    return 1.2 * math.pi * h * h * (3.0 * r - h) / 3.0",
+     WATER0),
+    ("fill rate x1.2", K, "dx[X.FILL] = p[P.CD_INLET] * p[P.A_INLET] * math.sqrt(2.0 * g * dh)",
+     "dx[X.FILL] = 1.2 * p[P.CD_INLET] * p[P.A_INLET] * math.sqrt(2.0 * g * dh)", WATER0),
+    ("ground effect R/4z -> R/4.8z", R_, "q = radius / (4.0 * zz)", "q = radius / (4.8 * zz)", ROT),
+    ("ground effect sign", R_, "return 1.0 / (1.0 - q * q)", "return 1.0 / (1.0 + q * q)", ROT),
+    ("inflow momentum 2 lam_c x1.2", R_, "bq = 2.0 * lam_c + k", "bq = 2.4 * lam_c + k", ROT),
+    ("inflow lift slope x1.2", P_, "LIFT_SLOPE = 5.73", "LIFT_SLOPE = 6.876", ROT),
+    ("inflow axial velocity sign", K, "vbz = R02 * ra0 + R12 * ra1 + R22 * ra2", "vbz = -(R02 * ra0 + R12 * ra1 + R22 * ra2)", ROT),
+    ("rotor drag x1.2", K, "k_sum = krd * (om1 + om2_ + om3 + om4)", "k_sum = 1.2 * krd * (om1 + om2_ + om3 + om4)", ROT),
+    ("rotor drag sign", K, "k_sum = krd * (om1 + om2_ + om3 + om4)", "k_sum = -krd * (om1 + om2_ + om3 + om4)", ROT),
+    ("gyro inertia x1.2", P_, "return self.motor_jp + self.motor_gear_sign * self.motor_gear_ratio * self.motor_jm",
+     "return 1.2 * (self.motor_jp + self.motor_gear_sign * self.motor_gear_ratio * self.motor_jm)", ROT),
+    ("gyro gear sign", P_, "return self.motor_jp + self.motor_gear_sign * self.motor_gear_ratio * self.motor_jm",
+     "return self.motor_jp - self.motor_gear_sign * self.motor_gear_ratio * self.motor_jm", ROT),
+    ("cable stiffness x1.2", K, "T = p[P.K_CABLE] * (dist - p[P.L_CABLE])", "T = 1.2 * p[P.K_CABLE] * (dist - p[P.L_CABLE])", CAB),
+    ("cable damping x1.2", K, "+ p[P.C_CABLE] * (n0 * dd0", "+ 1.2 * p[P.C_CABLE] * (n0 * dd0", CAB),
+    ("rigid snatch equivalent x1.2", K, "aux[AUX.SN_F] = J * math.sqrt(p[P.K_CABLE] * denom)",
+     "aux[AUX.SN_F] = 1.2 * J * math.sqrt(p[P.K_CABLE] * denom)", CAB),
+    ("leg stiffness x1.2", H_, "k, c, mu, cs = p[P.K_LEG], p[P.C_LEG]", "k, c, mu, cs = 1.2 * p[P.K_LEG], p[P.C_LEG]", LAND),
+    ("leg stiffness x0.8", H_, "k, c, mu, cs = p[P.K_LEG], p[P.C_LEG]", "k, c, mu, cs = 0.8 * p[P.K_LEG], p[P.C_LEG]", LAND),
+    ("leg damping x1.2", H_, "k, c, mu, cs = p[P.K_LEG], p[P.C_LEG]", "k, c, mu, cs = p[P.K_LEG], 1.2 * p[P.C_LEG]", LAND),
+    ("leg damping x0.8", H_, "k, c, mu, cs = p[P.K_LEG], p[P.C_LEG]", "k, c, mu, cs = p[P.K_LEG], 0.8 * p[P.C_LEG]", LAND),
+    ("foot spread x1.2", H_, "bx, by, bz = p[P.R_FOOT] * ca, p[P.R_FOOT] * sa, -p[P.H_LEG]",
+     "bx, by, bz = 1.2 * p[P.R_FOOT] * ca, 1.2 * p[P.R_FOOT] * sa, -p[P.H_LEG]", LAND),
+    ("foot spread x0.8", H_, "bx, by, bz = p[P.R_FOOT] * ca, p[P.R_FOOT] * sa, -p[P.H_LEG]",
+     "bx, by, bz = 0.8 * p[P.R_FOOT] * ca, 0.8 * p[P.R_FOOT] * sa, -p[P.H_LEG]", LAND),
+    ("friction x1.2", H_, "ff = min(mu * fn, c_slip * tn)", "ff = min(1.2 * mu * fn, c_slip * tn)", SHORE),
+    ("friction x0.8", H_, "ff = min(mu * fn, c_slip * tn)", "ff = min(0.8 * mu * fn, c_slip * tn)", SHORE),
+    ("hard landing speed limit x1.2", K, "if aux[AUX.TD_V] > p[P.HARD_V]", "if aux[AUX.TD_V] > 1.2 * p[P.HARD_V]", LAND),
+    ("hard landing speed limit x0.8", K, "if aux[AUX.TD_V] > p[P.HARD_V]", "if aux[AUX.TD_V] > 0.8 * p[P.HARD_V]", LAND),
+    ("seed snap equivalent peak x1.2", K, "v_td * math.sqrt(4.0 * p[P.K_LEG] * M)", "v_td * math.sqrt(4.8 * p[P.K_LEG] * M)", LAND),
+    ("frame buoyancy x1.2", H_, "b = rho * g * p[P.FRAME_V] * share * f", "b = 1.2 * rho * g * p[P.FRAME_V] * share * f", DITCH),
+    ("frame drag x1.2", H_, "kd = 0.5 * rho * p[P.FRAME_CDA]", "kd = 0.6 * rho * p[P.FRAME_CDA]", DITCH),
+    ("frame hub share x1.2", H_, "FRAME_HUB_SHARE = 0.6", "FRAME_HUB_SHARE = 0.72", DITCH),
+    ("propeller water torque x1.2", K, "tw = p[P.ROTOR_WATER] * fw * om", "tw = 1.2 * p[P.ROTOR_WATER] * fw * om", DITCH),
+    ("bank slope x1.2 (run per rise)", T_, "    sa = -(zsb - zb) * cot        # the bank meets the bottom\n"
+     "    sb = (ztop - zsb) * cot       # the bank meets the ground",
+     "    sa = -(zsb - zb) * 1.2 * cot        # the bank meets the bottom\n"
+     "    sb = (ztop - zsb) * 1.2 * cot       # the bank meets the ground", SHORE),
+    ("bank normal sign", T_, "        ns, nz = (s - qs) / dist, (pz - qz) / dist", "        ns, nz = -(s - qs) / dist, (pz - qz) / dist",
+     SHORE),
+]
+
+
+def run(names: list[str]) -> int:
+    todo = [m for m in MUTATIONS if not names or any(n in m[0] for n in names)]
+    base = Path(tempfile.mkdtemp(prefix="slung-mutate-"))
+    work = base / "repo"
+    env = dict(os.environ, PYTHONPATH=str(work), NUMBA_CACHE_DIR=str(base / "cache"), PYTHONDONTWRITEBYTECODE="1")
+    rows = []
+    try:
+        for name, rel, old, new, tests in todo:
+            if work.exists():
+                shutil.rmtree(work)
+            shutil.copytree(ROOT / "physics", work / "physics", ignore=shutil.ignore_patterns("__pycache__"))
+            shutil.copytree(ROOT / "tests" / "physics", work / "tests" / "physics",
+                            ignore=shutil.ignore_patterns("__pycache__"))
+            path = work / rel
+            text = path.read_text()
+            if text.count(old) < 1:
+                rows.append((name, rel, "NOT APPLIED (text not found)"))
+                continue
+            path.write_text(text.replace(old, new))
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "--rootdir",
+                                str(work), str(work / tests)], cwd=work, env=env, capture_output=True, text=True)
+            last = (r.stdout.strip().splitlines() or [""])[-1]
+            verdict = "killed" if r.returncode != 0 else "SURVIVED"
+            rows.append((name, rel, f"{verdict}: {last} ({time.perf_counter() - t0:.0f} s)"))
+            print(f"{name:36s} {rel:20s} {rows[-1][2]}", flush=True)
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
+    print("\n| mutation | file | result |\n|---|---|---|")
+    for name, rel, res in rows:
+        print(f"| {name} | `{rel}` | {res} |")
+    return 0 if all("killed" in r[2] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(run(sys.argv[1:]))
