@@ -2,8 +2,8 @@
 from physics.environment import Environment, FluidLaw, Noise, WaterBody, box_water
 from physics.params import PlantParams
 from physics.schema import ConfigError
-from physics.plant import Outputs, Plant, rotation_matrix
+from physics.plant import Outputs, Plant, PlantEvents, rotation_matrix
 from physics.state import State
 
 __all__ = ["Environment", "FluidLaw", "Noise", "WaterBody", "box_water", "ConfigError",
-           "PlantParams", "Outputs", "Plant", "rotation_matrix", "State"]
+           "PlantParams", "Outputs", "Plant", "PlantEvents", "rotation_matrix", "State"]

@@ -31,25 +31,6 @@ REST_V, REST_W, REST_A, REST_WD = 2e-3, 2e-2, 0.05, 0.5
 # a touchdown less than this after the last ground contact is a bounce of the same landing, s
 BOUNCE_T = 1.0
 
-
-@kernel(inline="always")
-def _record_touchdown(aux, t, v_td, peak, p, was_landed):
-    """Event registers of a ground contact at time t with vertical speed v_td (m/s, down positive) and
-    ground force ``peak`` (N): a new landing after BOUNCE_T airborne, else a bounce of the last one
-    (a quad that starts the step latched on the ground has not touched down)."""
-    if aux[AUX.TD_ON] < 0.5 and not was_landed:
-        if aux[AUX.TD_N] < 0.5 or t - aux[AUX.TD_LAST] > BOUNCE_T:
-            aux[AUX.TD_N] += 1.0
-            aux[AUX.TD_V] = v_td
-            aux[AUX.TD_F] = peak
-        else:
-            aux[AUX.TD_V] = max(aux[AUX.TD_V], v_td)
-    aux[AUX.TD_ON] = 1.0
-    aux[AUX.TD_F] = max(aux[AUX.TD_F], peak)
-    aux[AUX.TD_LAST] = t
-    if aux[AUX.TD_V] > p[P.HARD_V] or aux[AUX.TD_F] > p[P.HARD_F]:
-        aux[AUX.TD_HARD] = 1.0
-
 # LiPo open-circuit voltage per cell against state of charge (typical discharge curve).
 _SOC = np.array([0.0, 0.05, 0.10, 0.20, 0.40, 0.60, 0.80, 0.90, 1.00])
 _OCV = np.array([3.27, 3.61, 3.69, 3.73, 3.80, 3.87, 3.99, 4.07, 4.20])
@@ -706,6 +687,25 @@ def _record_snatch(aux, J, denom, p):
     aux[AUX.SN_N] += 1.0
     aux[AUX.SN_J] = J
     aux[AUX.SN_F] = J * math.sqrt(p[P.K_CABLE] * denom) + max(aux[AUX.TENSION], 0.0)
+
+
+@kernel(inline="always")
+def _record_touchdown(aux, t, v_td, peak, p, was_landed):
+    """Event registers of a ground contact at time t with vertical speed v_td (m/s, down positive) and
+    ground force ``peak`` (N): a new landing after BOUNCE_T airborne, else a bounce of the last one
+    (a quad that starts the step latched on the ground has not touched down)."""
+    if aux[AUX.TD_ON] < 0.5 and not was_landed:
+        if aux[AUX.TD_N] < 0.5 or t - aux[AUX.TD_LAST] > BOUNCE_T:
+            aux[AUX.TD_N] += 1.0
+            aux[AUX.TD_V] = v_td
+            aux[AUX.TD_F] = peak
+        else:
+            aux[AUX.TD_V] = max(aux[AUX.TD_V], v_td)
+    aux[AUX.TD_ON] = 1.0
+    aux[AUX.TD_F] = max(aux[AUX.TD_F], peak)
+    aux[AUX.TD_LAST] = t
+    if aux[AUX.TD_V] > p[P.HARD_V] or aux[AUX.TD_F] > p[P.HARD_F]:
+        aux[AUX.TD_HARD] = 1.0
 
 
 @kernel

@@ -121,8 +121,8 @@ class Plant:
 
     # ---- options --------------------------------------------------------------------------------
     def set_option(self, name: str, enabled: bool) -> None:
-        """Switch modelling terms: "gyro" (rotor gyroscopic torque), "rotor_reaction" (-J_TP dOmega_r/dt
-        yaw reaction), "added_mass". Used by the seed-reference comparison."""
+        """Switch modelling terms: "gyro" (rotor gyroscopic torque), "rotor_reaction" (-J dOmega_r/dt
+        yaw reaction, J = params.j_gyro), "added_mass". Used by the seed-reference comparison."""
         idx = {"gyro": Lx.P.GYRO, "rotor_reaction": Lx.P.ROTOR_REACTION, "added_mass": Lx.P.ADDED_MASS}[name]
         self._p[idx] = (self.params.canister_added_mass if name == "added_mass" else 1.0) if enabled else 0.0
 
