@@ -106,7 +106,7 @@ def _vehicle_setpoint(cmd, sh, sp, x, dt):
 
 
 @kernel
-def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wbot,
+def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
           NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out):
     """Control ticks ``i0`` .. ``k - 1`` (see the module doc). In/out: the plant state ``x`` at
     ``io[IO.T]`` and the held voltages ``V``; the controllers' state vectors ``Ss`` (gains ``Gs``,
@@ -130,7 +130,7 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
             else:
                 mode = MODE_FLY
                 flags = _vehicle_setpoint(cmd, sh, sp, x, cdt)
-            sense(t, x, V, sn, Q, N[13 * i:13 * i + 13], p, env, wpoly, wstart, wsurf, wbot,
+            sense(t, x, V, sn, Q, N[13 * i:13 * i + 13], p, env, wpoly, wstart, wsurf, wtab,
                   _held_noise(t, NZ, k0, nz_ts), dx, aux, est)
             if mode == MODE_FLY:
                 a, w = int(io[IO.ACTIVE]), int(io[IO.WANT])
@@ -162,13 +162,13 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
                 V[j] = vv
         if noisy_plant:             # as Plant.steps with noise: each step with its held sample
             for _ in range(n):
-                K.rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wbot, _held_noise(t, NZ, k0, nz_ts),
+                K.rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts),
                            xb, aux)
                 for j in range(Lx.X.SIZE):
                     x[j] = xb[j]
                 t = t + pdt
         else:
-            K.rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wbot, NZ[0], xb, aux)
+            K.rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wtab, NZ[0], xb, aux)
             for j in range(Lx.X.SIZE):
                 x[j] = xb[j]
             t = t + n * pdt
