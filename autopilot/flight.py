@@ -4,14 +4,18 @@
 :class:`Flight` is the present phase (what the mode is doing); :class:`FlightPhases` starts phases and
 steps them once per navigation tick with ArduCopter's rules:
 
-- **take-off**: climb vertically to the requested height above home; complete within 0.05 m (target)
-  and 0.3 m (vehicle).
+- **take-off**: climb vertically to the requested height above home; complete within 0.05 m (target
+  and its shaped reference) and 0.3 m (vehicle).
 - **land**: descend at ``LAND_SPEED_HIGH`` (0 = ``WPNAV_SPEED_DN``) above ``LAND_ALT_LOW`` (downward
   rangefinder), ``LAND_SPEED`` below, holding x/y; the vehicle disarms after touch-down.
 - **RTL**: climb to max(present target altitude, home + ``RTL_ALT``) (``RTL_ALT`` 0: stay at the
   present altitude), return over home at ``RTL_SPEED`` (0 = ``WPNAV_SPEED``), each leg "reached" when
-  the target has arrived and the vehicle is within ``WPNAV_RADIUS`` of it, loiter ``RTL_LOIT_TIME``,
-  then land at home.
+  the target and its shaped reference have arrived and the vehicle is within ``WPNAV_RADIUS`` of it,
+  loiter ``RTL_LOIT_TIME``, then land at home.
+
+The target the phases move is the shaper's (``pos``, ``goal``); the controller tracks its input-shaped
+reference (``ref``, :mod:`autopilot.navigator`), which follows within one pendulum period: the phase
+logic judges both (take-off, RTL legs), the mission judges the vehicle itself.
 
 ENU metres of the local frame, radians, simulation seconds; parameters read in SI (``ParamStore.si``).
 ``est`` is the vehicle's estimate (``pos``, ``euler``).
@@ -98,7 +102,8 @@ class FlightPhases:
         f = self.flight
         if f.phase == "takeoff":
             goal_z = self.shaper.goal[2]
-            if abs(self.shaper.pos[2] - goal_z) < TAKEOFF_TARGET_TOL and abs(est.pos[2] - goal_z) < TAKEOFF_VEHICLE_TOL:
+            if (abs(self.shaper.pos[2] - goal_z) < TAKEOFF_TARGET_TOL and abs(self.shaper.ref[2] - goal_z) < TAKEOFF_TARGET_TOL
+                    and abs(est.pos[2] - goal_z) < TAKEOFF_VEHICLE_TOL):
                 self.say(f"Takeoff complete at {f.takeoff_alt:.1f} m")
                 self.flight = Flight("hold", t, yaw=f.yaw)
         elif f.phase == "land":
@@ -117,7 +122,8 @@ class FlightPhases:
                 self.land(est, landed, t, (home[0], home[1]))
 
     def _leg_done(self, est) -> bool:
-        """An RTL leg is reached: its target has arrived and the vehicle is within WPNAV_RADIUS."""
+        """An RTL leg is reached: its target and shaped reference have arrived and the vehicle is
+        within WPNAV_RADIUS."""
         return (self.shaper.at_goal(RTL_TARGET_TOL)
                 and math.dist(est.pos, self.shaper.goal) <= self.params.si("WPNAV_RADIUS"))
 

@@ -161,12 +161,27 @@ SLQR = layout(
 )
 
 # ---- the target shaper (autopilot.navigator) ------------------------------------------------------
+# The speed/acceleration-limited target, then the input shaper (ZV / ZVD at the pendulum frequency) over
+# the target's horizontal motion: its configuration, its output (the reference the controller tracks)
+# and a ring buffer of the target's recent horizontal history, which runs from HIST to the vector's end
+# (HCAP samples of 4: x, y, vx, vy; the vector's length is SH.SIZE + 4 (HCAP - 1)).
 SH = layout(
     "SH",
-    ("POS", 3), ("VEL", 3),    # m, m/s: the shaped target
+    ("POS", 3), ("VEL", 3),    # m, m/s: the target (speed- and acceleration-limited)
     ("GOAL", 3),               # m, position goal
     ("VGOAL", 3),              # m/s, velocity goal
     ("MODE", 1),               # 0 go to the goal, 1 velocity goal
+    ("REF", 3), ("REF_VEL", 3),  # m, m/s: the input-shaped target (x, y shaped; z = the target's)
+    ("WANT", 1),               # the shaper asked for: 0 off, 1 ZV, 2 ZVD (SWING_SHAPE)
+    ("KIND", 1),               # the shaper in force (WANT is adopted while the history is still)
+    ("LEN", 1),                # m, the pendulum length the autopilot knows (cable + attachment offset)
+    ("ZETA", 1),               # damping ratio of the pendulum the impulses are designed for
+    ("PERIOD", 1),             # s, the damped pendulum period of the last tick's impulses
+    ("HEAD", 1),               # ring: slot of the newest sample
+    ("FILLED", 1),             # ring: samples held (<= HCAP; 1 after a reset)
+    ("STILL", 1),              # ring: samples since the target last moved horizontally
+    ("HCAP", 1),               # ring: capacity, samples
+    ("HIST", 4),               # ring: slot 0 (x, y, vx, vy); slot i at HIST + 4 i
 )
 
 # ---- the sensors step (autopilot.control.sensors): its configuration, then its state -----------------

@@ -9,8 +9,8 @@ plant, the sensors and the controller(s) and is the only caller of it:
 * :meth:`ControlLoop.tick` / :meth:`ControlLoop.run`: a given set-point every tick (the harness of the
   experiments, tuning and tests);
 * :meth:`ControlLoop.fly`: k ticks as the vehicle commands them (motors off while disarmed, idle voltage
-  while armed on the ground before take-off, else the target shaper's set-point with the anti-swing
-  term, or ALT_HOLD's level attitude).
+  while armed on the ground before take-off, else the target shaper's input-shaped reference with the
+  anti-swing term, or ALT_HOLD's level attitude).
 
     loop = ControlLoop(plant, controller, sensors, physics_hz=1000, control_hz=500)
     loop.reset(state, volts)                 # default: plant.trim_hover()
@@ -34,8 +34,8 @@ from autopilot.control import table
 from autopilot.control.base import ControlOutput, Estimate, Setpoint
 from autopilot.control.sensors import sense
 from autopilot.control.switching import SwitchingController
-from autopilot.layout import CMD, E, IO, OUT, SC, SH, SP, SPF
-from autopilot.navigator import shaper_step
+from autopilot.layout import CMD, E, GC, IO, OUT, SC, SH, SP, SPF
+from autopilot.navigator import input_shape, shaper_step
 from physics import kernel as K
 from physics import layout as Lx
 from physics.jit import kernel
@@ -75,20 +75,24 @@ def _held_noise(t, NZ, k0, ts):
 
 
 @kernel
-def _vehicle_setpoint(cmd, sh, sp, x, dt):
-    """The vehicle's set-point for this tick into ``sp`` (the shaper ``sh`` advanced one period
-    first, from the state ``x`` before the tick); returns its flags."""
+def _vehicle_setpoint(cmd, sh, sp, x, est, G, dt):
+    """The vehicle's set-point for this tick into ``sp``: the target shaper ``sh`` advanced one period
+    and its input shaper at the pendulum frequency of the frame (gains ``G``: mass, g) with the hanging
+    mass of the estimate ``est`` (else ``CTRL_LOAD_MASS``), from the state ``x`` and the estimate
+    before the tick; the shaped reference is the set-point. Returns its flags."""
     shaper_step(sh, dt, cmd[CMD.V_XY], cmd[CMD.V_UP], cmd[CMD.V_DN], cmd[CMD.A_XY], 2.0)
+    m_load = est[E.MASS] if est[E.HAS_MASS] != 0.0 else G[GC.LOAD_MASS]
+    input_shape(sh, dt, G[GC.G], G[GC.MASS], m_load)
     flags = SPF.POS | SPF.VEL
     for j in range(3):
-        sp[SP.POS + j] = sh[SH.POS + j]
+        sp[SP.POS + j] = sh[SH.REF + j]
     if cmd[CMD.ALT_HOLD] != 0.0:
         # ALT_HOLD with centred sticks (no RC): level attitude, altitude held; it drifts with the wind
-        sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = 0.0, 0.0, sh[SH.VEL + 2]
+        sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = 0.0, 0.0, sh[SH.REF_VEL + 2]
         sp[SP.ATT], sp[SP.ATT + 1] = 0.0, 0.0
         flags |= SPF.ATT
     else:
-        vx, vy, vz = sh[SH.VEL], sh[SH.VEL + 1], sh[SH.VEL + 2]
+        vx, vy, vz = sh[SH.REF_VEL], sh[SH.REF_VEL + 1], sh[SH.REF_VEL + 2]
         k = cmd[CMD.SWING]
         if k > 0.0 and x[Lx.X.TAUT] > 0.5:
             # anti-swing: move the pivot with the canister's velocity relative to the quad (from the
@@ -129,7 +133,7 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
                 mode = MODE_IDLE
             else:
                 mode = MODE_FLY
-                flags = _vehicle_setpoint(cmd, sh, sp, x, cdt)
+                flags = _vehicle_setpoint(cmd, sh, sp, x, est, Gs[int(io[IO.ACTIVE])], cdt)
             sense(t, x, V, sn, Q, N[13 * i:13 * i + 13], p, env, wpoly, wstart, wsurf, wtab,
                   _held_noise(t, NZ, k0, nz_ts), dx, aux, est)
             if mode == MODE_FLY:
@@ -276,7 +280,8 @@ class ControlLoop:
         """``k`` control periods as the vehicle commands them: motors off unless ``armed``; the idle
         voltage ``idle_volts`` (V) while ``idle`` and landed; else the target ``shaper``
         (:class:`autopilot.navigator.TargetShaper`, advanced every tick with ``speeds`` = (v_xy, v_up,
-        v_dn, a_xy), m/s and m/s^2) as the set-point with the anti-swing gain ``swing`` (1/s), the yaw
+        v_dn, a_xy), m/s and m/s^2, and input-shaped at the pendulum frequency) as the set-point with the
+        anti-swing gain ``swing`` (1/s), the yaw
         ``yaw`` (rad) or ``yaw_rate`` (rad/s) or holding it; ``alt_hold``: level attitude instead."""
         cmd = self._cmd
         cmd[CMD.GIVEN] = 0.0

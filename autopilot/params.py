@@ -69,6 +69,7 @@ CORE_PARAMS: list[ParamDef] = [
     P("FENCE_ALT_MAX", "float", 60, 10, 1000, "m", "Fence maximum altitude above home"),
     P("FENCE_RADIUS", "float", 300, 30, 10000, "m", "Fence circle radius around home"),
     P("FENCE_ACTION", "int", 1, 0, 5, "", "Fence breach action (ArduPilot numbering): 0 report, 1 RTL, 2 LAND, 3 RTL (SmartRTL or RTL), 4 BRAKE, 5 LAND (SmartRTL or LAND); a LAND over water flies RTL"),
+    P("SWING_SHAPE", "int", 2, 0, 2, "", "Input shaping of the navigation target against the canister's swing: 0 off, 1 ZV, 2 ZVD (Singer & Seering impulses at the pendulum frequency, from the cable length and the estimated load mass: a leg takes half / one pendulum period, about 0.5 / 1 s, longer; docs/control.md). A change takes effect when the target is at rest"),
     P("SWING_DAMP", "float", 0.0, 0, 5, "", "Anti-swing gain: the position target moves with the canister's velocity relative to the quad times this (0 = off, the default: with the margin-tuned controllers it destabilises the pendulum, docs/control.md)"),
     P("SIM_SPEEDUP", "float", 1, 0, 1000, "", "Simulation speed-up (0 = as fast as possible); starts at --speedup, a PARAM_SET changes it live"),
     # Calibration values QGroundControl checks before calling the vehicle set up (SITL values).

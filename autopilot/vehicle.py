@@ -60,7 +60,9 @@ class Vehicle:
         self.mode = Mode.LOITER  # no RC: boot in a mode that holds position
         self._events: list[Event] = []
         self.recorder: FlightRecorder | None = None
-        self.shaper = TargetShaper(self.loop.estimate.pos)
+        frame = loop.controller.frame       # what the autopilot knows of the pendulum (cable, masses)
+        self.shaper = TargetShaper(self.loop.estimate.pos, length=frame.cable_length + frame.r_pen,
+                                   g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]))
         self.nav = FlightPhases(self.shaper, params, self._say)
         self.fs = Failsafes(params)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
@@ -155,8 +157,8 @@ class Vehicle:
     def _control_tick(self, ticks: int = 1) -> None:
         """``ticks`` control ticks (no navigation between them) in one call of the loop: motors off
         while disarmed, the idle voltage while armed on the ground before take-off, else the target
-        shaper's set-point (ALT_HOLD: level attitude, altitude held; otherwise with the anti-swing
-        term SWING_DAMP)."""
+        shaper's input-shaped reference (SWING_SHAPE; ALT_HOLD: level attitude, altitude held; otherwise
+        with the anti-swing term SWING_DAMP)."""
         self.loop.fly(ticks, armed=self.armed, idle=self.flight.phase == "idle", idle_volts=IDLE_VOLTS,
                       shaper=self.shaper, speeds=self._speeds() if self.armed else (0.0,) * 4,
                       swing=self._swing_gain, yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate,
@@ -169,6 +171,7 @@ class Vehicle:
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
         self._swing_gain = float(self.params.get("SWING_DAMP", 0.0) or 0.0)
+        self.shaper.request(int(self.params["SWING_SHAPE"]))
 
     def _navigate(self) -> None:
         self._refresh()
