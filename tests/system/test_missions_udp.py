@@ -31,7 +31,7 @@ def assert_sampled_and_home(res, min_ml=245.0):
     assert s["samples"] and all(x["volume_ml"] >= min_ml for x in s["samples"]), s["samples"]
 
 
-@pytest.mark.parametrize("controller", ["adrc", "pid"])
+@pytest.mark.parametrize("controller", ["adrc", "pid", "lqr"])
 def test_builtin_mission_over_udp(controller, tmp_path):
     res = fly_mission(controller=controller, out_dir=tmp_path, quiet=True, timeout=240)
     assert res["ok"], res["texts"][-10:]

@@ -1,0 +1,83 @@
+"""The vehicle's input shaping (SWING_SHAPE, autopilot.navigator) in flight: a GUIDED 10 m leg with the
+empty canister, flown by each controller, swings far less with the ZVD shaper (the default) than
+without it, stops where asked, and lands there.
+
+Measured (default config, seed 0; 10 s hover after take-off; swing = cable angle from the vertical,
+sampled every 20 ms; "stop" = the reference the vehicle tracks has arrived, TargetShaper.at_goal):
+
+=========  =========================  ====================  ==================  =========
+ SHAPE      max swing during the leg   first 3 s after stop  from 3 s after stop  leg time
+=========  =========================  ====================  ==================  =========
+ ZVD (2)    PID 12.8, ADRC 14.4,       3.2, 2.8, 3.0         1.0, 1.1, 0.5       6.26 s
+            LQR 11.3 deg
+ ZV (1)     14.5, 13.8, 11.8           8.1, 4.1, 5.8         1.2, 2.0, 0.6       5.82 s
+ off (0)    25.4, 22.7, 19.8           14.8, 7.9, 9.2        4.4, 4.3, 1.9       5.32 s
+=========  =========================  ====================  ==================  =========
+
+The bounds below sit between the two with margin (the brief's "<= 10 deg within 3 s" and "< 15 deg
+during the leg" hold for every controller; the leg bound is 16 deg because ADRC's 14.4 deg would leave
+no margin at 15)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.interface import PositionTarget
+from autopilot.modes import Mode
+from autopilot.sitl import build_vehicle
+
+LEG_MAX_DEG = 16.0          # during the leg, shaped
+FIRST3_MAX_DEG = 5.0        # the first 3 s after the stop, shaped (unshaped: >= 7.9)
+SETTLED_MAX_DEG = 3.0       # from 3 s after the stop on, shaped (the brief: <= 10)
+
+
+def fly_leg(controller: str, shape: int, leg: float = 10.0, alt: float = 5.0) -> dict:
+    """Take off to ``alt``, hover 10 s, fly ``leg`` m East in GUIDED, hold 10 s, land; the swing (deg)
+    during the leg, in the 3 s after the stop and after them, and where it stopped and landed."""
+    v = build_vehicle(controller=controller)
+    v.params.set("SWING_SHAPE", shape)
+    v.advance(1.3)
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok
+    v.advance(0.3)
+    assert v.takeoff(alt).ok
+    while v.flight.phase != "hold":
+        v.advance(0.02)
+        assert v.time_s < 20.0
+    v.advance(10.0)
+    goal = (v.home[0] + leg, v.home[1], v.home[2] + alt)
+    assert v.set_position_target(PositionTarget(pos_enu=goal)).ok
+    t0, t_stop, rows = v.time_s, None, []
+    while t_stop is None or v.time_s < t_stop + 10.0:
+        v.advance(0.02)
+        rows.append((v.time_s, math.degrees(v.loop.outputs().cable_angle)))
+        if t_stop is None and v.shaper.at_goal():
+            t_stop = v.time_s
+        assert v.time_s - t0 < 30.0, "the leg did not end"
+    t, swing = np.array(rows).T
+    stopped = math.dist(v.loop.state.pos, goal)
+    ref_at_goal = tuple(v.shaper.ref) == goal
+    assert v.land().ok
+    while v.armed:
+        v.advance(0.1)
+        assert v.time_s - t0 < 60.0, "did not land"
+    return {"leg": swing[t <= t_stop].max(), "first3": swing[(t > t_stop) & (t < t_stop + 3.0)].max(),
+            "settled": swing[t >= t_stop + 3.0].max(), "leg_s": t_stop - t0, "stopped_m": stopped,
+            "ref_at_goal": ref_at_goal, "landed_m": math.hypot(v.loop.state.pos[0] - goal[0],
+                                                               v.loop.state.pos[1] - goal[1]),
+            "period": v.shaper.period}
+
+
+@pytest.mark.parametrize("controller", ["pid", "adrc", "lqr"])
+def test_a_shaped_leg_swings_far_less_and_stops_where_asked(controller):
+    on, off = fly_leg(controller, 2), fly_leg(controller, 0)
+    assert on["leg"] < LEG_MAX_DEG and on["first3"] < FIRST3_MAX_DEG and on["settled"] < SETTLED_MAX_DEG, on
+    # without shaping the same leg swings much more (this fails if the shaper is disconnected)
+    assert off["first3"] > FIRST3_MAX_DEG and off["leg"] > 1.4 * on["leg"], (on, off)
+    # the shaped reference converges to the very goal; the vehicle stops and lands there
+    for r in (on, off):
+        assert r["ref_at_goal"] and r["stopped_m"] < 0.05 and r["landed_m"] < 0.1, r
+    # ZVD costs one damped pendulum period at most (1.05 s with the empty canister: 0.3 m, 0.1 kg)
+    assert on["period"] == pytest.approx(2 * math.pi / math.sqrt(9.8 / 0.3 * 1.1), rel=1e-9)
+    assert 0.5 * on["period"] < on["leg_s"] - off["leg_s"] <= on["period"]
