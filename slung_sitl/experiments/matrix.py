@@ -37,6 +37,7 @@ from scipy import stats
 from autopilot.control import SensorConfig, Sensors, Setpoint, make_controller, table
 from autopilot.layout import E
 from autopilot.loop import ControlLoop
+from autopilot.navigator import impulses
 from physics import Environment, Plant, PlantParams, box_water
 from physics.environment import THESIS_CURRENT, THESIS_WIND
 from slung_sitl.experiments.scenarios import min_jerk
@@ -77,15 +78,13 @@ def draws(seed: int) -> dict:
 
 
 def shaper(kind: str, params: PlantParams) -> tuple[tuple[float, float], ...]:
-    """((time s, amplitude), ...) of the ZV / ZVD input shaper at the pendulum's frequency
-    w = sqrt(g / (L + r_pen)) (undamped: the cable in air), or the identity."""
+    """((time s, amplitude), ...) of the ZV / ZVD input shaper (the vehicle's impulses,
+    :func:`autopilot.navigator.impulses`) at the pendulum's frequency w = sqrt(g / (L + r_pen))
+    (undamped: the cable in air; the vehicle adds the load's share, 1 + m/M), or the identity."""
     w = math.sqrt(params.vehicle_gravity / (params.cable_length + params.cable_r_pen))
-    half = math.pi / w
-    if kind == "zv":
-        return ((0.0, 0.5), (half, 0.5))
-    if kind == "zvd":
-        return ((0.0, 0.25), (half, 0.5), (2 * half, 0.25))
-    return ((0.0, 1.0),)
+    n = {"zv": 2, "zvd": 3}.get(kind, 1)
+    period, *amps = impulses({"zv": 1, "zvd": 2}.get(kind, 0), w, 0.0)
+    return tuple((0.5 * period * i, amps[i]) for i in range(n))
 
 
 def reference(cell: Cell, t: float, shape=((0.0, 1.0),)):
