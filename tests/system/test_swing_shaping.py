@@ -27,6 +27,7 @@ import pytest
 from autopilot.interface import PositionTarget
 from autopilot.modes import Mode
 from autopilot.sitl import build_vehicle
+from mission.builtin import builtin_mission_items
 
 LEG_MAX_DEG = 16.0          # during the leg, shaped
 FIRST3_MAX_DEG = 5.0        # the first 3 s after the stop, shaped (unshaped: >= 7.9)
@@ -81,3 +82,24 @@ def test_a_shaped_leg_swings_far_less_and_stops_where_asked(controller):
     # ZVD costs one damped pendulum period at most (1.05 s with the empty canister: 0.3 m, 0.1 kg)
     assert on["period"] == pytest.approx(2 * math.pi / math.sqrt(9.8 / 0.3 * 1.1), rel=1e-9)
     assert 0.5 * on["period"] < on["leg_s"] - off["leg_s"] <= on["period"]
+
+
+def test_the_shaper_retunes_as_the_canister_fills():
+    """The built-in mission (PID): the period the shaper uses is the cart-pendulum's with the estimated
+    hanging mass, 1.05 s outbound with the empty canister (0.1 kg) and 0.95 s on the way home with the
+    250 mL sample (0.35 kg)."""
+    v = build_vehicle(controller="pid")
+    v.advance(1.5)
+    assert v.set_mission(builtin_mission_items()).ok
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.mission_start().ok
+    seen = {}
+    while v.armed:
+        v.advance(0.1)
+        if v.flight.phase in ("fly", "rtl_return"):
+            m = v.loop.estimate.payload_mass
+            seen.setdefault(v.flight.phase, (v.shaper.period, 2 * math.pi / math.sqrt(9.8 / 0.3 * (1.0 + m))))
+        assert v.time_s < 300.0
+    (out, out_want), (back, back_want) = seen["fly"], seen["rtl_return"]
+    assert out == pytest.approx(out_want, rel=1e-6) and out == pytest.approx(1.048, abs=0.001)
+    assert back == pytest.approx(back_want, rel=1e-3) and back == pytest.approx(0.947, abs=0.002)
+    assert v.flights[-1]["samples"][0]["outcome"] == "filled"
