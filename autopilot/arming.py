@@ -14,8 +14,10 @@ LANDED_DISARM_S = 1.0     # s after touch-down in a landing before the motors ar
 
 
 def prearm_failure(t: float, landed: bool, mode: Mode, params, battery_voltage: float,
-                   battery_failsafe: bool) -> str:
-    """Why the vehicle may not arm at time ``t`` (s), or "" if it may."""
+                   battery_failsafe: bool, crashed: str = "") -> str:
+    """Why the vehicle may not arm at time ``t`` (s), or "" if it may (``crashed``: why it crashed)."""
+    if crashed:
+        return f"PreArm: the vehicle has crashed ({crashed})"
     if t < BOOT_READY_S:
         return "PreArm: waiting for the estimator to converge"
     if not landed:

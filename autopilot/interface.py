@@ -29,6 +29,7 @@ class SystemStatus(str, Enum):
     STANDBY = "STANDBY"   # on the ground, disarmed or idle
     ACTIVE = "ACTIVE"     # flying
     CRITICAL = "CRITICAL"  # a failsafe is active
+    EMERGENCY = "EMERGENCY"  # crashed (ditched, tipped over): motors stopped
 
 
 

@@ -216,7 +216,7 @@ class ControlLoop:
         self._u0 = np.zeros(4)
         self._xb = np.zeros(Lx.X.SIZE)
         self._dx = np.zeros(Lx.X.SIZE)
-        self._aux = np.zeros(Lx.AUX.SIZE)
+        self._aux = plant.registers()    # the plant's: the events recorded in the kernel are the plant's
         self._no_shaper = np.zeros(SH.SIZE)
         self._no_noise = np.zeros((1, 3))
         self._cache: dict = {}

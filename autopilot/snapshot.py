@@ -39,8 +39,10 @@ def landed_state(landed: bool, armed: bool, phase: str) -> LandedState:
     return LandedState.IN_AIR
 
 
-def system_status(armed: bool, landed: bool, phase: str, failsafes) -> SystemStatus:
-    """CRITICAL while a failsafe is active (a lost GCS link only counts in flight)."""
+def system_status(armed: bool, landed: bool, phase: str, failsafes, crashed: bool = False) -> SystemStatus:
+    """EMERGENCY once crashed; CRITICAL while a failsafe is active (a lost GCS link only counts in flight)."""
+    if crashed:
+        return SystemStatus.EMERGENCY
     if set(failsafes) - {"gcs"} or ("gcs" in failsafes and armed and not landed):
         return SystemStatus.CRITICAL if armed else SystemStatus.STANDBY
     if armed and not (landed and phase == "idle"):
@@ -49,7 +51,8 @@ def system_status(armed: bool, landed: bool, phase: str, failsafes) -> SystemSta
 
 
 def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, landed: bool, failsafes,
-              home, range_m: float, prearm: bool, fence_enabled: bool, executor, mission_count: int) -> Telemetry:
+              home, range_m: float, prearm: bool, fence_enabled: bool, executor, mission_count: int,
+              crashed: bool = False) -> Telemetry:
     """The GCS's snapshot: estimated state, battery, motors, canister sensors, mission progress."""
     tr = truth
     vbus = float(tr.battery_voltage)
@@ -58,7 +61,7 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     v_air = np.asarray(est.vel) - np.asarray(tr.wind)
     return Telemetry(
         time_s=t, armed=armed, mode=mode, landed_state=landed_state(landed, armed, phase),
-        system_status=system_status(armed, landed, phase, failsafes),
+        system_status=system_status(armed, landed, phase, failsafes, crashed),
         pos_enu=tuple(map(float, est.pos)), vel_enu=tuple(map(float, est.vel)),
         euler=tuple(map(float, est.euler)), omega_body=tuple(map(float, est.omega)),
         accel_body=tuple(map(float, sf)), home_enu=home,

@@ -17,6 +17,7 @@ from typing import Sequence
 
 from autopilot import snapshot
 from autopilot.arming import LANDED_DISARM_S, prearm_failure
+from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, respond
 from autopilot.flight import RTL_PHASES, Flight, FlightPhases
 from autopilot.interface import PositionTarget, Telemetry
@@ -63,6 +64,7 @@ class Vehicle:
         self.shaper = TargetShaper(self.loop.estimate.pos)
         self.nav = FlightPhases(self.shaper, params, self._say)
         self.fs = Failsafes(params)
+        self.crash = CrashMonitor()
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
         self._mission_items: list[MissionItem] = []
         self.executor: MissionExecutor | None = None
@@ -182,6 +184,7 @@ class Vehicle:
         else:
             self._landed_since = None
         self._check_failsafes()
+        self._check_crash(t)
         if self.recorder is not None and self.armed:
             self.recorder.sample(self)
         if self.armed:
@@ -285,6 +288,15 @@ class Vehicle:
             self._max_fill_cache = (key, max_fill_ml(v, params=self.plant_params))
         return self._max_fill_cache[1]
 
+    def _check_crash(self, t: float) -> None:
+        """The plant's events since the last tick (autopilot.crash): a crash stops the motors."""
+        tr = self._truth
+        for f in self.crash.check(t, self.loop.plant.events(), tr, float(tr.load_mass) * self.loop.plant.params.vehicle_gravity
+                                  - float(tr.buoyancy)):
+            self._say(f.text, f.severity)
+            if f.crash and self.armed:
+                self._disarm(f"crash: {f.kind.replace('_', ' ')}")
+
     # ------------------------------------------------------------------ failsafes
     def _check_failsafes(self) -> None:
         tr = self._truth
@@ -318,7 +330,7 @@ class Vehicle:
     # ------------------------------------------------------------------ VehicleAPI: arming and modes
     def _prearm(self) -> str:
         return prearm_failure(self.time_s, self.landed, self.mode, self.params,
-                              float(self._truth.battery_voltage), self.fs.battery_failsafe)
+                              float(self._truth.battery_voltage), self.fs.battery_failsafe, self.crash.crashed)
 
     def prearm_ok(self) -> bool:
         return self._prearm() == ""
@@ -332,6 +344,7 @@ class Vehicle:
         self.armed = True
         self._armed_at = self.time_s
         self.recorder = FlightRecorder()
+        self.crash.start_flight()
         self.recorder.sample(self)
         self.flight = Flight("idle", self.time_s, yaw=float(self.loop.estimate.euler[2]))
         self.shaper.reset(self.loop.estimate.pos)
@@ -355,9 +368,11 @@ class Vehicle:
                 hook(self, rec, summary)
 
     def flight_summary(self, rec: FlightRecorder | None = None) -> dict:
-        return flight_summary(rec or self.recorder, home=self.home,
-                              controller=getattr(self.loop.controller, "name", "?"), seed=getattr(self, "seed", 0),
-                              samples=self.executor.samples if self.executor is not None else None)
+        s = flight_summary(rec or self.recorder, home=self.home,
+                           controller=getattr(self.loop.controller, "name", "?"), seed=getattr(self, "seed", 0),
+                           samples=self.executor.samples if self.executor is not None else None)
+        s.update(self.crash.summary())
+        return s
 
     def disarm(self, force: bool = False) -> Result:
         if not self.armed:
@@ -571,7 +586,7 @@ class Vehicle:
             mode=self.mode, phase=self.flight.phase, landed=self.landed, failsafes=self.fs.active,
             home=self.home, range_m=self._range_down(), prearm=self.prearm_ok() or self.armed,
             fence_enabled=int(self.params["FENCE_ENABLE"]) >= 1, executor=self.executor,
-            mission_count=len(self._mission_items))
+            mission_count=len(self._mission_items), crashed=bool(self.crash.crashed))
         return self._tel
 
     @property

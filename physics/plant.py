@@ -136,6 +136,12 @@ class Plant:
             snatch_impulse=float(a[Lx.AUX.SN_J]), ditched=bool(a[Lx.AUX.DITCHED] > 0.5),
             ditched_at=float(a[Lx.AUX.DITCH_T]) if a[Lx.AUX.DITCHED] > 0.5 else math.nan)
 
+    def registers(self) -> np.ndarray:
+        """The plant's output vector (``layout.AUX``: the derivative's outputs and, from ``EV_FIRST`` on,
+        the event registers), for a caller that steps the plant inside its own kernel and passes this
+        array as the kernels' ``aux``, so that :meth:`events` sees what happened there."""
+        return self._aux
+
     def clear_events(self) -> None:
         """Reset the event registers (counters to 0, no ditching)."""
         self._aux[Lx.EV_FIRST:] = 0.0

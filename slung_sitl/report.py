@@ -30,6 +30,8 @@ def markdown(summary: dict, title: str = "Flight report") -> str:
         ("max_swing_transit_deg", "max swing in transit", "{:.1f} deg"),
         ("max_swing_after_dip_deg", "max swing after the dip", "{:.1f} deg"),
         ("max_tension_n", "max cable tension", "{:.2f} N"),
+        ("max_snatch_tension_n", "max snatch tension (slack -> taut)", "{:.2f} N"),
+        ("hard_landings", "hard landings", "{}"),
         ("energy_wh", "energy used", "{:.2f} Wh"),
         ("charge_mah", "charge used", "{:.0f} mAh"),
         ("min_battery_v", "minimum battery voltage", "{:.2f} V"),
@@ -41,6 +43,13 @@ def markdown(summary: dict, title: str = "Flight report") -> str:
         if k in s:
             lines.append(f"| {label} | {fmt.format(s[k])} |")
     lines.append(f"| failsafes | {', '.join(f['name'] for f in s.get('failsafes', [])) or 'none'} |")
+    if s.get("crash"):
+        lines.append(f"| **crash** | **{s['crash']}** |")
+    if s.get("touchdowns"):
+        lines += ["", "## Touchdowns", "", "| t s | speed m/s | peak leg load N | hard |", "|---|---|---|---|"]
+        for td in s["touchdowns"]:
+            lines.append(f"| {td['t']:.1f} | {td['speed_mps']:.2f} | {td['peak_load_n']:.0f} | "
+                         f"{'yes' if td['hard'] else 'no'} |")
     if s.get("samples"):
         lines += ["", "## Samples", "", "| item | target mL | volume mL | outcome |", "|---|---|---|---|"]
         for smp in s["samples"]:

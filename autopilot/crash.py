@@ -1,0 +1,90 @@
+"""Crash and landing checks: what the plant's event registers and outputs say happened since the last
+navigation tick, as the vehicle must react to it (ArduCopter's crash check, with the water's own case).
+
+* **Ditched** — the frame touched the water (``PlantEvents.ditched``): a crash. The motors stop (the
+  vehicle disarms as ArduCopter's crash check does), HEARTBEAT reports MAV_STATE_EMERGENCY, a
+  STATUSTEXT at CRITICAL says so, the flight report marks the crash, and arming is refused from then on.
+  A LAND over water has no ground to detect (the water is not ground for the realistic plant), so it
+  descends until the frame is wet and ends here, as ArduCopter's would.
+* **Tipped over** — on the ground and tilted beyond the plant's tip angle: a crash, the same reaction.
+* **Hard landing** — a touchdown above ``contact.hard_landing_speed`` / ``contact.hard_landing_load``:
+  a STATUSTEXT at WARNING and a line in the report (every touchdown is recorded with its speed and load).
+* **Snatch** — the cable went taut with a jerk whose peak tension exceeds five times the load's weight:
+  a STATUSTEXT at WARNING; the largest peak goes in the report.  (A lift-off jerks the load to about three
+  times its weight; the elastic cable records many small slack -> taut events in a mission.)
+
+Pure: it compares :class:`physics.plant.PlantEvents` between ticks; simulation time is passed in.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from mission.status import Severity
+
+SNATCH_WARN_FACTOR = 5.0   # a snatch above this many times the load's weight is announced (a lift-off jerks ~3x)
+
+
+@dataclass(frozen=True)
+class Finding:
+    kind: str            # "ditched" | "tipped_over" | "hard_landing" | "touchdown" | "snatch"
+    text: str
+    severity: int
+    crash: bool = False
+
+
+@dataclass
+class CrashMonitor:
+    """Watches the plant; :meth:`check` returns what is new since the last call."""
+
+    crashed: str = ""                                   # "" or why ("ditched", "tipped over")
+    touchdowns: list = field(default_factory=list)      # (t, speed m/s, peak load N, hard)
+    snatch_peak_n: float = 0.0
+    _seen_touchdowns: int = 0
+    _seen_snatches: int = 0
+    _pending_touchdown: float | None = None
+
+    def check(self, t: float, events, outputs, load_weight_n: float) -> list[Finding]:
+        out: list[Finding] = []
+        if events.ditched and self.crashed == "":
+            self.crashed = "ditched"
+            out.append(Finding("ditched", f"Crash: ditched: the frame is in the water (t = {events.ditched_at:.1f} s); "
+                                          f"motors stopped", Severity.CRITICAL, crash=True))
+        if getattr(outputs, "tipped_over", False) and self.crashed == "":
+            self.crashed = "tipped over"
+            out.append(Finding("tipped_over", f"Crash: tipped over ({outputs.tilt * 57.29578:.0f} deg); motors stopped",
+                               Severity.CRITICAL, crash=True))
+        # a touchdown's peak load grows after the first contact: report it one tick later
+        if self._pending_touchdown is not None:
+            self._touchdown(self._pending_touchdown, events, out)
+            self._pending_touchdown = None
+        if events.touchdowns > self._seen_touchdowns:
+            self._seen_touchdowns = events.touchdowns
+            self._pending_touchdown = t
+        if events.snatches > self._seen_snatches:
+            self._seen_snatches = events.snatches
+            peak = float(events.snatch_peak_tension)
+            self.snatch_peak_n = max(self.snatch_peak_n, peak)
+            if load_weight_n > 0 and peak > SNATCH_WARN_FACTOR * load_weight_n:
+                out.append(Finding("snatch", f"Cable snatch: {peak:.1f} N peak ({peak / load_weight_n:.1f} x the "
+                                             f"load's weight)", Severity.WARNING))
+        return out
+
+    def _touchdown(self, t: float, events, out: list[Finding]) -> None:
+        speed, load, hard = float(events.touchdown_speed), float(events.peak_leg_load), bool(events.hard_landing)
+        self.touchdowns.append((round(t, 2), round(speed, 3), round(load, 1), hard))
+        if hard:
+            out.append(Finding("hard_landing", f"Hard landing: {speed:.2f} m/s, {load:.0f} N peak leg load",
+                               Severity.WARNING))
+
+    def start_flight(self) -> None:
+        """A new flight (arming): the report counts its own touchdowns and snatches."""
+        self.touchdowns = []
+        self.snatch_peak_n = 0.0
+
+    def summary(self) -> dict:
+        """What goes into the flight report."""
+        return {"crash": self.crashed or None,
+                "touchdowns": [{"t": t, "speed_mps": v, "peak_load_n": f, "hard": h}
+                               for t, v, f, h in self.touchdowns],
+                "hard_landings": sum(1 for *_, h in self.touchdowns if h),
+                "max_snatch_tension_n": round(self.snatch_peak_n, 2)}

@@ -1,0 +1,73 @@
+"""The vehicle's reaction to what the plant says happened (autopilot.crash): a LAND over the pond ends
+in a ditching (no ground to detect, as ArduCopter's would), which stops the motors, reports
+MAV_STATE_EMERGENCY, says so at CRITICAL, marks the flight report and refuses to arm again; a fast
+touchdown is a hard landing in the messages and the report."""
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from autopilot.interface import PositionTarget, SystemStatus
+from autopilot.modes import Mode
+from autopilot.sitl import build_vehicle
+from gcs_bridge import telemetry as T
+from mission.status import Severity
+
+
+def _fly(v, dx: float, alt: float = 4.0):
+    v.advance(1.0)
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(alt).ok
+    v.advance(8.0)
+    h = v.home
+    assert v.set_position_target(PositionTarget(pos_enu=(h[0] + dx, h[1], h[2] + alt))).ok
+    v.advance(25.0)
+
+
+def _until_disarmed(v, limit_s: float = 60.0):
+    for _ in range(int(limit_s)):
+        v.advance(1.0)
+        if not v.armed:
+            return
+
+
+def test_land_over_water_ditches_stops_the_motors_and_reports_emergency():
+    v = build_vehicle(controller="pid")
+    _fly(v, -40.0)                                   # 40 m west of home: over the Round Pond
+    assert v._over_water(v.loop.estimate.pos)
+    assert v.land().ok
+    _until_disarmed(v)
+    assert not v.armed and v.crash.crashed == "ditched"
+    tel = v.telemetry()
+    assert tel.system_status == SystemStatus.EMERGENCY
+    assert T.SYSTEM_STATUS[tel.system_status] == mav.MAV_STATE_EMERGENCY
+    msgs = v.flights[-1]["messages"]
+    assert any(m["severity"] == Severity.CRITICAL and m["text"].startswith("Crash: ditched") for m in msgs)
+    assert v.flights[-1]["crash"] == "ditched"
+    assert v.truth.frame_in_water
+    r = v.arm()
+    assert not r.ok and "crashed (ditched)" in r.reason
+
+
+def test_land_on_the_shore_is_no_crash():
+    v = build_vehicle(controller="pid")
+    _fly(v, 8.0)                                     # east of home: grass
+    assert v.land().ok
+    _until_disarmed(v)
+    assert not v.armed and v.crash.crashed == "" and v.telemetry().system_status == SystemStatus.STANDBY
+    s = v.flights[-1]
+    assert s["crash"] is None and s["hard_landings"] == 0 and len(s["touchdowns"]) >= 1
+    assert s["touchdowns"][0]["speed_mps"] < 1.0
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok
+
+
+def test_a_fast_touchdown_is_a_hard_landing():
+    v = build_vehicle(controller="pid")
+    v.params.set("LAND_SPEED", 200, persist=False)       # 2 m/s: above contact.hard_landing_speed
+    v.params.set("LAND_SPEED_HIGH", 200, persist=False)
+    v.params.set("WPNAV_SPEED_DN", 500, persist=False)
+    _fly(v, 8.0)
+    assert v.land().ok
+    _until_disarmed(v)
+    s = v.flights[-1]
+    assert s["hard_landings"] >= 1, s["touchdowns"]
+    assert any(m["severity"] == Severity.WARNING and m["text"].startswith("Hard landing") for m in s["messages"])
+    assert v.crash.crashed == ""
