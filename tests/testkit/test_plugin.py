@@ -45,7 +45,7 @@ import pytest
 def test_bad_config(sitl):
     pass
 
-@pytest.mark.sitl(controller="lqr")
+@pytest.mark.sitl(controller="mpc")
 def test_bad_controller(sitl):
     pass
 
@@ -87,7 +87,7 @@ def test_bad_use_fails_at_once_with_a_clear_message(tmp_path):
         assert "Traceback" not in problems[name].splitlines()[0], problems[name]
     # the CLI's own one-line messages, from a vehicle that exited at once (not a start timeout)
     assert "slung-sitl run: " in problems["test_bad_config"] and "'bogus'" in problems["test_bad_config"]
-    assert "invalid choice: 'lqr'" in problems["test_bad_controller"]
+    assert "invalid choice: 'mpc'" in problems["test_bad_controller"]
     assert all("sent no HEARTBEAT" not in m for m in problems.values())
     assert "Unknown parameter NO_SUCH_PARAM" in problems["test_unknown_param"]
     assert "WPNAV_SPEED" in problems["test_refused_param"] and "stays 300" in problems["test_refused_param"]
