@@ -62,12 +62,12 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
         for k in user:
             if k not in KNOWN:
                 raise ConfigError(f"{src}: unknown section '{k}' (known: {', '.join(sorted(KNOWN))})")
-        base.update(user)
+        _merge(base, user)
     if overrides:
-        base.update(overrides)
+        _merge(base, overrides)
     site = _site(base.get("site"), src)
     env = Environment.from_dict(base.get("environment"), src, site.water_bodies())
-    plant = PlantParams.from_dict(base.get("plant"), src)
+    plant = PlantParams.from_dict(base.get("plant"), src)   # (``plant: seed`` left None: the seed's model)
     sim = base.get("sim") or {}
     if not isinstance(sim, dict):
         raise ConfigError(f"{src}: 'sim' must be a mapping")
@@ -95,3 +95,23 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
     return SimConfig(site, env, plant, vals["physics_hz"], vals["control_hz"], vals["nav_hz"], vals["seed"],
                      dict(params), src)
 
+
+def _merge(base: dict, user: dict) -> None:
+    """A user's sections over the embedded default's: ``plant`` key by key within each of its sections,
+    ``sim`` and ``params`` key by key, ``site`` and ``environment`` as a whole (each describes a whole
+    world). ``plant: seed`` flies the seed's model (no realistic term of the default)."""
+    for k, v in user.items():
+        if k == "plant" and v == "seed":
+            base[k] = None
+        elif k == "plant" and isinstance(v, dict) and isinstance(base.get(k), dict):
+            merged = {s: dict(b) if isinstance(b, dict) else b for s, b in base[k].items()}
+            for sec, body in v.items():
+                if isinstance(body, dict) and isinstance(merged.get(sec), dict):
+                    merged[sec].update(body)
+                else:
+                    merged[sec] = body
+            base[k] = merged
+        elif k in ("sim", "params") and isinstance(v, dict) and isinstance(base.get(k), dict):
+            base[k] = {**base[k], **v}
+        else:
+            base[k] = v

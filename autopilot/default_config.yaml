@@ -12,7 +12,7 @@ environment:
     polar_deg: 90.0
 # The plant (physics.PlantParams sections: vehicle, motor, rotor, cable, canister, contact, frame, ...): the
 # seed's constants with the realistic terms beyond the seed switched on (docs/physics.md, "Realistic terms").
-# A --config file's own `plant:` section replaces this one: `plant: {}` flies the seed's model.
+# A --config file's `plant:` keys override these one by one; `plant: seed` flies the seed's model.
 plant:
   motor: {gyro_inertia: 1}                 # gyroscopic inertia J_P - N J_M (the seed's J_TP is 56 % larger)
   rotor: {ground_effect: 1, inflow: 1, drag: 3.4e-4}   # ground/water-surface effect, thrust vs inflow, rotor drag

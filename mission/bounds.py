@@ -22,7 +22,7 @@ from typing import Mapping, Sequence
 MAX_RANGE_M = 10_000.0      # horizontal distance from the EKF origin, m
 ALT_LIMIT_M = 500.0         # highest target above home with the fence off, m
 ALT_FLOOR_M = 100.0         # lowest target below home, m
-HOME_ALT_RANGE_M = 1_000.0  # |home altitude - origin altitude|, m
+HOME_ALT_RANGE_M = ALT_FLOOR_M  # |home altitude - origin altitude|, m (so the ground stays inside the envelope)
 SPEED_MIN_MPS = 0.1
 SPEED_MAX_MPS = 20.0
 MISSION_CAPACITY = 724      # mission items the vehicle holds (home included); more: MAV_MISSION_NO_SPACE

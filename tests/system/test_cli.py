@@ -31,3 +31,20 @@ def test_bad_config_is_one_clear_line(tmp_path, text, expect, cmd):
     assert r.returncode == 2, r.stdout + r.stderr
     assert expect in r.stderr and str(cfg) in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_a_config_plant_key_overrides_one_default_and_keeps_the_rest(tmp_path):
+    """A user's `plant:` keys override the embedded default's one by one (the realistic terms stay on);
+    `plant: seed` is the seed's model."""
+    from autopilot.config import load
+    from physics import PlantParams
+
+    default = load().plant
+    f = tmp_path / "c.yaml"
+    f.write_text("plant:\n  cable: {length: 0.5}\n")
+    p = load(f).plant
+    assert p.cable_length == 0.5 and p.cable_elastic == default.cable_elastic == 1
+    assert p.contact_legs == default.contact_legs == 1
+    f.write_text("plant: seed\n")
+    seed = load(f).plant
+    assert seed.cable_elastic == seed.contact_legs == PlantParams.from_seed().cable_elastic == 0
