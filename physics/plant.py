@@ -193,7 +193,7 @@ class Plant:
         K.rk4_step(state.t, state._x, np.asarray(voltages, dtype=np.float64), dt, self._p, self._env,
                    self._wpoly, self._wstart, self._wsurf, self._wtab, self.noise_at(state.t),
                    xout, self._aux)
-        return _state(state.t + dt, xout)
+        return State(state.t + dt, xout)
 
     def steps(self, state: State, voltages, n: int, dt: float | None = None) -> State:
         """``n`` steps with constant voltages (noise held per step as in :meth:`step`)."""
@@ -207,7 +207,7 @@ class Plant:
         # (the kernel copies x into xout first and never writes x: the state's own vector is passed)
         K.rk4_steps(state.t, state._x, V, dt, int(n), self._p, self._env, self._wpoly,
                     self._wstart, self._wsurf, self._wtab, _ZERO3, xout, self._aux)
-        return _state(state.t + n * dt, xout)
+        return State(state.t + n * dt, xout)
 
     # ---- cheap views for the sensors step ----------------------------------------------------------
     def kinematics(self, state: State) -> np.ndarray:
@@ -252,8 +252,7 @@ class Plant:
             K.fluid_velocity(self._env, Lx.ENV.CUR, float(t), cur)
         else:
             wind, cur = env.wind.velocity(t), env.current.velocity(t)
-        o = object.__new__(Outputs)          # (frozen dataclass: fill its fields directly)
-        o.__dict__.update(
+        return Outputs(
             t=t, pos=pos, vel=xc[Lx.X.VEL:Lx.X.VEL + 3], euler=xc[Lx.X.EUL:Lx.X.EUL + 3], omega=xc[Lx.X.OMG:Lx.X.OMG + 3],
             rotor_speeds=xc[Lx.X.ROT:Lx.X.ROT + 4], load_pos=load_pos, load_vel=xc[Lx.X.LVEL:Lx.X.LVEL + 3],
             cable_angle=angle, cable_length=dist,
@@ -275,7 +274,6 @@ class Plant:
             tipped_over=bool(tilt > p.tip_angle and (xc[Lx.X.LANDED] > 0.5 or a[Lx.AUX.LEGLOAD] > 0.0)),
             events=self.events(),
         )
-        return o
 
     def energy(self, state: State) -> float:
         """Total mechanical energy of quad and canister (J): kinetic + gravitational potential.
@@ -344,12 +342,6 @@ _ZERO3 = np.zeros(3)
 _ZERO4 = np.zeros(4)
 
 
-def _state(t: float, x: np.ndarray) -> State:
-    """State(t, x) for a fresh float64 vector of the right shape (skips the checks)."""
-    s = object.__new__(State)
-    s.t = t
-    s._x = x
-    return s
 
 
 def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
