@@ -6,13 +6,15 @@
   Defaults: 127.0.0.1:14550 (MAVProxy, QGroundControl) and 127.0.0.1:14540 (MAVSDK).
 * ``--tcp PORT``: a TCP server on 127.0.0.1:PORT like ArduPilot SITL's 5760; every client is a peer.
 
-Non-blocking and select-based; the wall clock is read here (and in the runner), never in the core.
+Non-blocking; :meth:`Adapter.service` sleeps in one ``selectors`` wait (epoll where there is one) on
+every socket, registered once (TCP clients as they come and go), until input arrives or its timeout
+passes. The wall clock is read here (and in the runner), never in the core.
 """
 from __future__ import annotations
 
 import errno
 import logging
-import select
+import selectors
 import socket
 import time
 
@@ -72,6 +74,7 @@ class _TcpClient:
         self.sock = sock
         self.addr = addr
         self.out = bytearray()
+        self.events = 0     # the selector events registered for it
 
 
 class Adapter:
@@ -83,6 +86,11 @@ class Adapter:
         self.tcp_server: socket.socket | None = None
         self.tcp_clients: dict[int, _TcpClient] = {}
         self._next_cid = 0
+        # every socket registered once; the key's data says what it is: ("udp", out), ("tcp", client)
+        # or ("srv", None)
+        self._sel = selectors.DefaultSelector()
+        for o in self.outs:
+            self._sel.register(o.sock, selectors.EVENT_READ, ("udp", o))
         if tcp_port:
             srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -90,6 +98,7 @@ class Adapter:
             srv.listen(8)
             srv.setblocking(False)
             self.tcp_server = srv
+            self._sel.register(srv, selectors.EVENT_READ, ("srv", None))
         self.rx_datagrams = 0
 
     # ------------------------------------------------------------------------- info
@@ -138,9 +147,22 @@ class Adapter:
             pass
         except OSError:
             self._tcp_close(c)
+            return
+        self._tcp_interest(c)
+
+    def _tcp_interest(self, c: _TcpClient) -> None:
+        """Wait for writability only while bytes are queued for ``c``."""
+        want = selectors.EVENT_READ | (selectors.EVENT_WRITE if c.out else 0)
+        if want != c.events and c.cid in self.tcp_clients:
+            self._sel.modify(c.sock, want, ("tcp", c))
+            c.events = want
 
     def _tcp_close(self, c: _TcpClient) -> None:
-        self.tcp_clients.pop(c.cid, None)
+        if self.tcp_clients.pop(c.cid, None) is not None:
+            try:
+                self._sel.unregister(c.sock)
+            except (KeyError, ValueError, OSError):
+                pass
         try:
             c.sock.close()
         except OSError:
@@ -148,29 +170,24 @@ class Adapter:
 
     # ---------------------------------------------------------------------- receive
     def service(self, timeout: float, sim_time: float) -> int:
-        """Wait up to ``timeout`` s for input and feed all of it to the core. Returns frames read."""
-        rlist = [o.sock for o in self.outs] + [c.sock for c in self.tcp_clients.values()]
-        if self.tcp_server is not None:
-            rlist.append(self.tcp_server)
-        wlist = [c.sock for c in self.tcp_clients.values() if c.out]
+        """Sleep up to ``timeout`` s until input arrives and feed all of it to the core (queued TCP
+        output is written as its socket takes it). Returns the number of frames read."""
         try:
-            readable, writable, _ = select.select(rlist, wlist, [], max(0.0, timeout))
+            events = self._sel.select(max(0.0, timeout))
         except (OSError, ValueError):
             return 0
         n = 0
-        by_sock = {o.sock: o for o in self.outs}
-        tcp_by_sock = {c.sock: c for c in self.tcp_clients.values()}
-        for s in readable:
-            if s is self.tcp_server:
+        for key, mask in events:
+            kind, obj = key.data
+            if kind == "udp":
+                n += self._read_udp(obj, sim_time)
+            elif kind == "tcp":
+                if mask & selectors.EVENT_READ:
+                    n += self._read_tcp(obj, sim_time)
+                if mask & selectors.EVENT_WRITE and obj.cid in self.tcp_clients:
+                    self._tcp_flush(obj)
+            else:
                 self._accept()
-            elif s in by_sock:
-                n += self._read_udp(by_sock[s], sim_time)
-            elif s in tcp_by_sock:
-                n += self._read_tcp(tcp_by_sock[s], sim_time)
-        for s in writable:
-            c = tcp_by_sock.get(s)
-            if c is not None and c.cid in self.tcp_clients:
-                self._tcp_flush(c)
         return n
 
     def _read_udp(self, o: _UdpOut, sim_time: float) -> int:
@@ -196,7 +213,10 @@ class Adapter:
         sock.setblocking(False)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._next_cid += 1
-        self.tcp_clients[self._next_cid] = _TcpClient(self._next_cid, sock, addr)
+        c = _TcpClient(self._next_cid, sock, addr)
+        self.tcp_clients[c.cid] = c
+        c.events = selectors.EVENT_READ
+        self._sel.register(sock, c.events, ("tcp", c))
         log.info("TCP client %s connected", addr)
 
     def _read_tcp(self, c: _TcpClient, sim_time: float) -> int:
@@ -215,6 +235,10 @@ class Adapter:
     def close(self) -> None:
         for o in self.outs:
             try:
+                self._sel.unregister(o.sock)
+            except (KeyError, ValueError, OSError):
+                pass
+            try:
                 o.sock.close()
             except OSError:
                 pass
@@ -222,7 +246,12 @@ class Adapter:
             self._tcp_close(c)
         if self.tcp_server is not None:
             try:
+                self._sel.unregister(self.tcp_server)
+            except (KeyError, ValueError, OSError):
+                pass
+            try:
                 self.tcp_server.close()
             except OSError:
                 pass
             self.tcp_server = None
+        self._sel.close()

@@ -1,9 +1,13 @@
 """The pacing loop: a vehicle behind the MAVLink protocol core and its socket adapter.
 
-The simulation advances in whole control ticks (``vehicle.advance(dt)``) paced to the wall clock
-times ``speedup``; with ``--speedup max`` it runs as fast as it can, still servicing the sockets
-every few milliseconds. When it cannot keep pace it says so (log and STATUSTEXT, at most every 10 s)
-and re-bases its schedule instead of trying to catch up with a burst.
+The simulation advances in whole navigation periods (``vehicle.advance``: the control ticks of one
+period in one call of the control loop's kernel) paced to the wall clock times ``speedup``. Between
+two advances the loop **sleeps** in the adapter's ``select`` until the next period is due (or a
+frame arrives, which is handled and answered at once); it never polls. The protocol core is polled
+once per wake: after the vehicle moved on, or after input. With ``--speedup max`` it advances as
+fast as it can, servicing the sockets every ``SERVICE_PERIOD_S`` of wall time. When it cannot keep
+pace it says so (log and STATUSTEXT, at most every 10 s) and re-bases its schedule instead of trying
+to catch up with a burst.
 """
 from __future__ import annotations
 
@@ -20,6 +24,9 @@ from gcs_bridge.core import MavlinkCore
 log = logging.getLogger(__name__)
 
 SERVICE_PERIOD_S = 0.005   # wall time between socket services when running flat out
+MAX_HOLD_S = 0.05          # never hold the sockets longer than this while catching up
+MAX_SLEEP_S = 0.05         # the longest sleep (a stop request is seen within it)
+MIN_SLEEP_S = 0.001        # after an advance at a high speed-up: at most ~1000 wakes per wall second
 LAG_WARN_S = 0.25          # sim seconds behind schedule before we call it "cannot keep pace"
 
 
@@ -90,35 +97,36 @@ class Runner:
         self._base_sim = self.vehicle.time_s
 
     def step(self) -> None:
-        """One iteration: advance the sim to its schedule, exchange frames, wait for input."""
+        """One wake: advance the sim to its schedule (whole navigation periods), send what is due,
+        then sleep until the next period is due or input arrives (handled and answered at once)."""
         now = time.monotonic()
         if self._base_wall is None:
             self._rebase(now)
         v = self.vehicle
+        chunk = self.chunk_ticks * self.dt
         if math.isinf(self.speedup):
             deadline = now + SERVICE_PERIOD_S
-            chunk = self.chunk_ticks * self.dt
             while time.monotonic() < deadline:
                 v.advance(chunk)
             timeout = 0.0
         else:
             target = self._base_sim + (now - self._base_wall) * self.speedup
-            n = int((target - v.time_s) / self.dt + 1e-9)
-            deadline = now + 0.05  # never hold the sockets longer than 50 ms
+            # whole periods only: the vehicle stays aligned to its navigation ticks
+            due = int((target - v.time_s) / chunk + 1e-9)
+            deadline = now + MAX_HOLD_S
             done = 0
-            while done < n and time.monotonic() < deadline:
-                k = min(n - done, self.chunk_ticks)
-                v.advance(k * self.dt)
-                done += k
+            while done < due and time.monotonic() < deadline:
+                v.advance(chunk)
+                done += 1
             lag = target - v.time_s
-            if lag > max(LAG_WARN_S, 4 * self.dt):
+            if lag > max(LAG_WARN_S, 4 * chunk):
                 self._warn_lag(now, lag)
                 self._rebase(time.monotonic())
-            next_tick_wall = self._base_wall + (v.time_s + self.dt - self._base_sim) / self.speedup
-            timeout = max(0.0, min(0.02, next_tick_wall - time.monotonic()))
+            next_wall = self._base_wall + (v.time_s + chunk - self._base_sim) / self.speedup
+            timeout = min(MAX_SLEEP_S, max(next_wall - time.monotonic(), MIN_SLEEP_S if done else 0.0))
         self.adapter.send(self.core.poll(time.time(), v.time_s))
-        self.adapter.service(timeout, v.time_s)
-        self.adapter.send(self.core.poll(time.time(), v.time_s))
+        if self.adapter.service(timeout, v.time_s):
+            self.adapter.send(self.core.poll(time.time(), v.time_s))   # answers go out at once
 
     def _warn_lag(self, now: float, lag: float) -> None:
         if now - self._last_lag_warn < 10.0:

@@ -1,0 +1,110 @@
+"""Cost of real time (``slung-sitl bench --only realtime``; docs/performance.md).
+
+The vehicle (``build_vehicle()``, PD-ADRC) behind :class:`gcs_bridge.runner.Runner` at speed-up 1 in
+this process, streaming at its default rates to one pymavlink ground station in its own process
+(:mod:`slung_sitl.bench.gcs`: it beats at 1 Hz and parses everything). The figures are this
+process's **CPU time** (``time.process_time``: every thread of the process, user + system) per wall
+second, in percent of one core:
+
+* ``realtime_cpu_pct_ground``: landed, disarmed, the GCS connected;
+* ``realtime_cpu_pct``: hovering at 5 m in GUIDED after the GCS's take-off.
+
+Each is the median of ``runs`` consecutive windows of ``seconds`` wall seconds (``_min``/``_max``
+beside it); ``realtime_sim_wall`` is the lowest sim/wall ratio of the hover windows.
+"""
+from __future__ import annotations
+
+import queue
+import statistics
+import subprocess
+import sys
+import threading
+import time
+
+from autopilot.sitl import build_vehicle
+from gcs_bridge.runner import Runner
+from slung_sitl.demo import free_udp_port
+
+
+class GcsProcess:
+    """:mod:`slung_sitl.bench.gcs` in a child process; its output lines arrive in :attr:`lines`."""
+
+    def __init__(self, port: int):
+        self.proc = subprocess.Popen([sys.executable, "-m", "slung_sitl.bench.gcs", "--port", str(port)],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        self.lines: queue.Queue = queue.Queue()
+        self.seen: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.put(line.strip())
+
+    def saw(self, word: str) -> bool:
+        """True once the GCS has printed a line starting with ``word`` (or an ``error`` line)."""
+        while True:
+            try:
+                self.seen.append(self.lines.get_nowait())
+            except queue.Empty:
+                break
+        return any(s.startswith(word) or s.startswith("error") for s in self.seen)
+
+    def send(self, line: str) -> None:
+        self.seen.clear()
+        self.proc.stdin.write(line + "\n")
+        self.proc.stdin.flush()
+
+    def close(self) -> None:
+        try:
+            self.send("quit")
+            self.proc.wait(5)
+        except (OSError, ValueError, subprocess.TimeoutExpired):
+            self.proc.kill()
+            self.proc.wait(5)
+
+
+def _window(runner, v, seconds: float) -> tuple[float, float]:
+    """(CPU % of one core, sim/wall) over ``seconds`` wall seconds of the runner."""
+    c0, w0, s0 = time.process_time(), time.monotonic(), v.time_s
+    runner.run_until(timeout_wall=seconds)
+    wall = time.monotonic() - w0
+    return 100.0 * (time.process_time() - c0) / wall, (v.time_s - s0) / wall
+
+
+def measure(seconds: float = 20.0, runs: int = 3, ground_s: float = 10.0, ground_runs: int = 3,
+            controller: str = "adrc") -> dict:
+    """The figures of the module doc; raises RuntimeError if the GCS could not fly the vehicle."""
+    port = free_udp_port()
+    v = build_vehicle(controller=controller)
+    runner = Runner(v, speedup=1.0, outs=[("127.0.0.1", port)])
+    gcs = GcsProcess(port)
+    try:
+        if not runner.run_until(lambda: gcs.saw("ready"), timeout_wall=60.0) or gcs.saw("error"):
+            raise RuntimeError(f"the GCS did not connect: {gcs.seen}")
+        runner.run_until(timeout_wall=2.0)                       # the GCS's first requests settle
+        ground = [_window(runner, v, ground_s)[0] for _ in range(ground_runs)]
+        gcs.send("fly 5")
+        if not runner.run_until(lambda: gcs.saw("ok"), timeout_wall=60.0) or gcs.saw("error"):
+            raise RuntimeError(f"the GCS could not take off: {gcs.seen}")
+        runner.run_until(lambda: v.flight.phase == "hold" and not v.landed, timeout_wall=60.0)
+        runner.run_until(timeout_wall=3.0)                       # settle in the hover
+        hover = [_window(runner, v, seconds) for _ in range(runs)]
+        hovering = v.armed and not v.landed and v.flight.phase == "hold"
+    finally:
+        gcs.close()
+        runner.close()
+    cpu = [h[0] for h in hover]
+    return {"realtime_cpu_pct": round(statistics.median(cpu), 2), "realtime_cpu_pct_min": round(min(cpu), 2),
+            "realtime_cpu_pct_max": round(max(cpu), 2),
+            "realtime_cpu_pct_ground": round(statistics.median(ground), 2),
+            "realtime_cpu_pct_ground_min": round(min(ground), 2),
+            "realtime_cpu_pct_ground_max": round(max(ground), 2),
+            "realtime_sim_wall": round(min(h[1] for h in hover), 4), "realtime_hovering": bool(hovering),
+            "realtime_lag_warnings": runner.lag_warnings}
+
+
+def bench_realtime(quick: bool = False) -> dict:
+    """``slung-sitl bench --only realtime``: 3 hover windows of 20 s (quick: 1 of 10 s)."""
+    if quick:
+        return measure(seconds=10.0, runs=1, ground_s=5.0, ground_runs=1)
+    return measure()
