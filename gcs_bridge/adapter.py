@@ -23,6 +23,7 @@ log = logging.getLogger(__name__)
 DEFAULT_OUTS = (("127.0.0.1", 14550), ("127.0.0.1", 14540))
 MAX_TCP_BACKLOG = 1 << 20  # bytes queued for a slow TCP client before it is dropped
 MAX_LEARNED = 8
+MAX_DATAGRAM = 1400        # bytes of frames per UDP datagram (under a 1500-byte Ethernet MTU)
 
 
 def parse_out(spec: str) -> tuple[str, int]:
@@ -112,23 +113,42 @@ class Adapter:
 
     # ------------------------------------------------------------------------- send
     def send(self, outputs) -> None:
+        """Send ``[(peer | None, frame)]`` (None: every output, the GCSs learned on it and every TCP
+        client). The frames of one call for one UDP address go out together, packed into as few
+        datagrams of at most ``MAX_DATAGRAM`` bytes as they fit in, in order (MAVLink over UDP
+        allows several frames per datagram, as ArduPilot sends them): one system call per address
+        per poll instead of one per frame."""
+        if not outputs:
+            return
+        batches: dict = {}          # (out index, address) -> frames, in order
+        tcp = self.tcp_clients
         for peer, frame in outputs:
             if peer is None:
                 for o in self.outs:
-                    o.sendto(frame, o.target)
+                    batches.setdefault((o.index, o.target), []).append(frame)
                     for a in o.learned:
-                        o.sendto(frame, a)
-                for c in list(self.tcp_clients.values()):
+                        batches.setdefault((o.index, a), []).append(frame)
+                for c in list(tcp.values()):
                     self._tcp_queue(c, frame)
             elif peer[0] == "udp":
                 _, idx, addr = peer
                 if 0 <= idx < len(self.outs):
-                    self.outs[idx].sendto(frame, addr)
+                    batches.setdefault((idx, addr), []).append(frame)
             elif peer[0] == "tcp":
-                c = self.tcp_clients.get(peer[1])
+                c = tcp.get(peer[1])
                 if c is not None:
                     self._tcp_queue(c, frame)
-        for c in list(self.tcp_clients.values()):
+        for (idx, addr), frames in batches.items():
+            o = self.outs[idx]
+            buf = b""
+            for f in frames:
+                if buf and len(buf) + len(f) > MAX_DATAGRAM:
+                    o.sendto(buf, addr)
+                    buf = f
+                else:
+                    buf += f
+            o.sendto(buf, addr)
+        for c in list(tcp.values()):
             self._tcp_flush(c)
 
     def _tcp_queue(self, c: _TcpClient, frame: bytes) -> None:

@@ -21,6 +21,7 @@
 from __future__ import annotations
 
 import logging
+import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
@@ -45,6 +46,7 @@ class TelemetryStreams:
         self.out = outbox
         self.telemetry = telemetry
         self.origin = origin
+        self.frame = T.SnapshotFrame(origin)   # the builders' origin: one conversion per position per snapshot
         self.sysid = int(sysid)
         rates = dict(T.DEFAULT_RATES_HZ if default_rates_hz is None else default_rates_hz)
         self.default_intervals = {n: (1.0 / r if r > 0 else 0.0) for n, r in rates.items()}
@@ -59,6 +61,7 @@ class TelemetryStreams:
         self._next_load_nv = None
         self.load_gpi_interval = 1.0 / load_position_hz if load_position_hz > 0 else 0.0
         self.load_nv_interval = LOAD_NAMED_VALUE_INTERVAL_S
+        self._wake = -math.inf    # sim time of the earliest timer (nothing is due before it)
 
     def command_handlers(self) -> dict:
         """MAV_CMD id -> handler(cmd) -> Result, for the command receiver."""
@@ -139,6 +142,7 @@ class TelemetryStreams:
             iv = C.interval_us_to_s(cmd.p[1])
             self.load_gpi_interval = 0.0 if iv is None else (max(iv, MIN_INTERVAL_S) if iv > 0 else 0.0)
             self._next_load = None
+            self._wake = -math.inf
             return Result.accepted()
         return Result.unsupported("")
 
@@ -148,6 +152,7 @@ class TelemetryStreams:
             self._next_due[name] = float(sim_time)  # start now
         else:
             self._next_due.pop(name, None)
+        self._wake = -math.inf
 
     # ----------------------------------------------------------------------------- sending
     def send_autopilot_version(self, peer) -> None:
@@ -167,7 +172,7 @@ class TelemetryStreams:
         if tel is None:
             return
         builder, _ = T.BUILDERS[name]
-        self.out.send(builder(self.out.enc, tel, self.origin, self.vehicle.params, self.out.wall_time), peer)
+        self.out.send(builder(self.out.enc, tel, self.frame.at(tel), self.vehicle.params, self.out.wall_time), peer)
 
     def send_mission_current(self, peer) -> None:
         """MISSION_CURRENT from a fresh snapshot (the item in force has just changed)."""
@@ -202,6 +207,7 @@ class TelemetryStreams:
         """The sim clock went backwards (a restart): every schedule starts again."""
         self._next_due.clear()
         self._next_hb = self._next_load = self._next_load_nv = None
+        self._wake = -math.inf
 
     def _due(self, attr: str, interval: float, now: float) -> bool:
         """True (and the next time scheduled) when the timer ``attr`` is due at sim time ``now``; a
@@ -214,13 +220,22 @@ class TelemetryStreams:
         return False
 
     def poll(self, wall_time: float, sim_time: float) -> None:
+        """The vehicle's events, then every timer due at ``sim_time`` (nothing at all, not even a
+        telemetry snapshot, while none is due)."""
         now = float(sim_time)
         self._events()
-        tel = self.telemetry.get()
+        if now < self._wake:
+            return
         if self._due("_next_hb", HEARTBEAT_INTERVAL_S, now):
             self.send_heartbeats(None)
+        self._wake = self._timers(wall_time, now)
+
+    def _timers(self, wall_time: float, now: float) -> float:
+        """Send the streams due at sim time ``now``; the sim time of the next timer."""
+        tel = self.telemetry.get()
         if tel is None:
-            return
+            return -math.inf
+        wake = self._next_hb
         for name, iv in self.intervals.items():
             if iv <= 0:
                 continue
@@ -228,13 +243,20 @@ class TelemetryStreams:
             if nxt is None or now >= nxt:
                 min_gap = 0.9 * min(1.0 / self.max_stream_wall_hz, iv)  # never below the asked rate
                 if wall_time - self._last_emit_wall.get(name, -1e18) < min_gap:
+                    wake = -math.inf                   # still due: look again at the next poll
                     continue
                 base = now if nxt is None or now - nxt > iv else nxt
-                self._next_due[name] = base + iv
+                nxt = self._next_due[name] = base + iv
                 self._last_emit_wall[name] = wall_time
                 self.send_stream(name, None)
-        if self.load_gpi_interval > 0 and self._due("_next_load", self.load_gpi_interval, now):
-            self.out.send(T.load_global_position_int(self.out.load_enc, tel, self.origin), None, self.out.load_enc)
+            if nxt < wake:
+                wake = nxt
+        if self.load_gpi_interval > 0:
+            if self._due("_next_load", self.load_gpi_interval, now):
+                self.out.send(T.load_global_position_int(self.out.load_enc, tel, self.frame.at(tel)), None,
+                              self.out.load_enc)
+            wake = min(wake, self._next_load)
         if self._due("_next_load_nv", self.load_nv_interval, now):
             for msg in T.load_named_values(self.out.enc, tel):
                 self.out.send(msg, None, self.out.enc)
+        return min(wake, self._next_load_nv)

@@ -99,16 +99,38 @@ def sys_status(enc, tel: Telemetry):
 
 
 # ---- position -------------------------------------------------------------------------------
-_GEO_LAST: list = [None, None]
+class SnapshotFrame:
+    """The geodetic frame as the builders of one telemetry snapshot see it: ``to_geodetic`` of each
+    position converted once per snapshot (a navigation tick), however many messages carry it
+    (GLOBAL_POSITION_INT, GPS_RAW_INT, VFR_HUD, SCALED_PRESSURE, ...). :meth:`at` starts a new
+    snapshot; every other attribute is the wrapped frame's (:class:`physics.geo.LocalFrame`)."""
+
+    def __init__(self, origin):
+        self.origin = origin
+        self._tel = None
+        self._memo: dict = {}
+
+    def at(self, tel) -> "SnapshotFrame":
+        """This frame for the snapshot ``tel`` (the memo is emptied when the snapshot changes)."""
+        if tel is not self._tel:
+            self._tel = tel
+            self._memo.clear()
+        return self
+
+    def to_geodetic(self, e: float, n: float, u: float) -> tuple[float, float, float]:
+        key = (e, n, u)
+        r = self._memo.get(key)
+        if r is None:
+            r = self._memo[key] = self.origin.to_geodetic(e, n, u)
+        return r
+
+    def __getattr__(self, name):
+        return getattr(self.origin, name)
 
 
 def _geo(origin, enu):
-    """origin.to_geodetic, remembering the last answer (GLOBAL_POSITION_INT and GPS_RAW_INT convert
-    the same position in the same poll)."""
-    key = (origin, float(enu[0]), float(enu[1]), float(enu[2]))
-    if _GEO_LAST[0] != key:
-        _GEO_LAST[0], _GEO_LAST[1] = key, origin.to_geodetic(*enu)
-    return _GEO_LAST[1]
+    """(lat deg, lon deg, alt m AMSL) of the ENU position ``enu`` (m) in ``origin``'s frame."""
+    return origin.to_geodetic(float(enu[0]), float(enu[1]), float(enu[2]))
 
 
 def global_position_int(enc, tel: Telemetry, origin, pos=None, vel=None, psi=None):
