@@ -34,6 +34,7 @@ signing is on, NaN or out-of-range fields are dropped or NACKed and counted in :
 from __future__ import annotations
 
 import logging
+import math
 from collections import OrderedDict
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
@@ -246,6 +247,18 @@ class MavlinkCore:
                 self.stats["handler_errors"] += 1
                 log.warning("poll of %s failed: %s", type(service).__name__, e, exc_info=True)
         return self.outbox.drain()
+
+    def next_due(self) -> tuple[float, float]:
+        """(sim s, wall s): before both, :meth:`poll` has nothing to send (no stream, heartbeat,
+        retry, parameter or link timer is due), so the caller may sleep until then (or until input).
+        A service without ``next_due`` constrains neither."""
+        sim = wall = math.inf
+        for service in self.pollers:
+            nd = getattr(service, "next_due", None)
+            if nd is not None:
+                s, w = nd()
+                sim, wall = min(sim, s), min(wall, w)
+        return sim, wall
 
     @property
     def gcs_link_lost(self) -> bool:

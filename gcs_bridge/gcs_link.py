@@ -10,6 +10,7 @@ decides the action (FS_GCS_ENABLE). Heartbeats of other vehicles and components 
 from __future__ import annotations
 
 import logging
+import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
@@ -50,6 +51,12 @@ class GcsLinkWatchdog:
             self._lost = True
             log.info("GCS heartbeat lost for %.1f s (wall)", wall_time - self._last_wall)
             self.vehicle.gcs_link_lost()
+
+    def next_due(self) -> tuple[float, float]:
+        """(sim s, wall s) of the next poll with work: the heartbeat timeout of a GCS seen."""
+        if self._last_wall is None or self._lost:
+            return math.inf, math.inf
+        return math.inf, self._last_wall + float(self.vehicle.params.get("FS_GCS_TIMEOUT", 5.0))
 
     @property
     def lost(self) -> bool:

@@ -14,6 +14,7 @@ Fence and rally: not supported. Uploads are refused with MAV_MISSION_UNSUPPORTED
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
@@ -212,6 +213,11 @@ class MissionServer:
             return
         up.retries += 1
         self._request(up, wall_time)
+
+    def next_due(self) -> tuple[float, float]:
+        """(sim s, wall s) of the next poll with work: the re-request of an upload in progress."""
+        up = self.upload
+        return math.inf, (math.inf if up is None else up.last_request_wall + self.retry_s)
 
     # -- clear ----------------------------------------------------------------------------------
     def on_clear_all(self, msg, peer, wall_time: float, sim_time: float) -> None:

@@ -12,6 +12,7 @@ Values go on the wire "C-cast" as ArduPilot does: a float whose value is the par
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
@@ -85,6 +86,14 @@ class ParamServer:
             if idx < len(self.store):
                 self.out.send(self.value_msg(idx), peer)
             self._tokens -= 1.0
+
+    def next_due(self) -> tuple[float, float]:
+        """(sim s, wall s) of the next poll with work: while a list download streams, when about
+        half a burst of tokens has accrued (at most 20 ms of wall time away)."""
+        if not self._queue:
+            return math.inf, math.inf
+        wait = max(1.0 / self.rate_hz, min(0.5 * self.burst / self.rate_hz, 0.02))
+        return math.inf, (self._last_wall or 0.0) + wait
 
     @property
     def pending(self) -> int:

@@ -1,10 +1,14 @@
 """The pacing loop: a vehicle behind the MAVLink protocol core and its socket adapter.
 
 The simulation advances in whole navigation periods (``vehicle.advance``: the control ticks of one
-period in one call of the control loop's kernel) paced to the wall clock times ``speedup``. Between
-two advances the loop **sleeps** in the adapter's ``select`` until the next period is due (or a
-frame arrives, which is handled and answered at once); it never polls. The protocol core is polled
-once per wake: after the vehicle moved on, or after input. With ``--speedup max`` it advances as
+period in one call of the control loop's kernel) paced to the wall clock times ``speedup``. The
+loop **sleeps** in the adapter's ``select`` until the protocol core has something due
+(:meth:`MavlinkCore.next_due`: a telemetry stream or heartbeat in sim time, a retry, parameter or
+link timer in wall time; at most ``MAX_SLEEP_S``) or a frame arrives; it never polls. On waking it
+advances the vehicle by the whole periods due (the sim never runs ahead of the wall clock, and
+trails it by less than a wake), then polls the core once; input is handled at the present sim time
+and answered at once. The vehicle flies the same whatever the wakes: only the sim times of inputs
+matter. With ``--speedup max`` it advances as
 fast as it can, servicing the sockets every ``SERVICE_PERIOD_S`` of wall time. When it cannot keep
 pace it says so (log and STATUSTEXT, at most every 10 s) and re-bases its schedule instead of trying
 to catch up with a burst.
@@ -25,8 +29,8 @@ log = logging.getLogger(__name__)
 
 SERVICE_PERIOD_S = 0.005   # wall time between socket services when running flat out
 MAX_HOLD_S = 0.05          # never hold the sockets longer than this while catching up
-MAX_SLEEP_S = 0.05         # the longest sleep (a stop request is seen within it)
-MIN_SLEEP_S = 0.001        # after an advance at a high speed-up: at most ~1000 wakes per wall second
+MAX_SLEEP_S = 0.1          # the longest sleep (a stop request is seen within it)
+MIN_SLEEP_S = 0.001        # the shortest: at most ~1000 wakes per wall second at a high speed-up
 LAG_WARN_S = 0.25          # sim seconds behind schedule before we call it "cannot keep pace"
 
 
@@ -82,6 +86,7 @@ class Runner:
         self._thread: threading.Thread | None = None
         self._base_wall = None
         self._base_sim = None
+        self._want_rebase = False
         self._last_lag_warn = -math.inf
         self.lag_warnings = 0
         self.error: BaseException | None = None
@@ -89,7 +94,7 @@ class Runner:
     def _param_changed(self, name: str, value: float) -> None:
         if name == "SIM_SPEEDUP":
             self.speedup = math.inf if value <= 0 else float(value)
-            self._base_wall = None   # re-base the schedule at the next step
+            self._want_rebase = True   # re-base the schedule at the next step (in the loop's thread)
 
     # ------------------------------------------------------------------------ loop
     def _rebase(self, wall: float) -> None:
@@ -97,36 +102,57 @@ class Runner:
         self._base_sim = self.vehicle.time_s
 
     def step(self) -> None:
-        """One wake: advance the sim to its schedule (whole navigation periods), send what is due,
-        then sleep until the next period is due or input arrives (handled and answered at once)."""
+        """One wake: advance the sim to its schedule (whole navigation periods), poll the core, then
+        sleep until the core has something due or input arrives (handled and answered at once)."""
         now = time.monotonic()
-        if self._base_wall is None:
+        if self._base_wall is None or self._want_rebase:
+            self._want_rebase = False
             self._rebase(now)
         v = self.vehicle
         chunk = self.chunk_ticks * self.dt
-        if math.isinf(self.speedup):
+        speedup = self.speedup            # (a PARAM_SET of SIM_SPEEDUP may change it meanwhile)
+        if math.isinf(speedup):
             deadline = now + SERVICE_PERIOD_S
             while time.monotonic() < deadline:
                 v.advance(chunk)
+            self.adapter.send(self.core.poll(time.time(), v.time_s))
             timeout = 0.0
         else:
-            target = self._base_sim + (now - self._base_wall) * self.speedup
-            # whole periods only: the vehicle stays aligned to its navigation ticks
-            due = int((target - v.time_s) / chunk + 1e-9)
-            deadline = now + MAX_HOLD_S
-            done = 0
-            while done < due and time.monotonic() < deadline:
-                v.advance(chunk)
-                done += 1
-            lag = target - v.time_s
-            if lag > max(LAG_WARN_S, 4 * chunk):
-                self._warn_lag(now, lag)
-                self._rebase(time.monotonic())
-            next_wall = self._base_wall + (v.time_s + chunk - self._base_sim) / self.speedup
-            timeout = min(MAX_SLEEP_S, max(next_wall - time.monotonic(), MIN_SLEEP_S if done else 0.0))
-        self.adapter.send(self.core.poll(time.time(), v.time_s))
+            self._catch_up(now, chunk, speedup)
+            self.adapter.send(self.core.poll(time.time(), v.time_s))
+            timeout = self._sleep_s(chunk, speedup)
         if self.adapter.service(timeout, v.time_s):
+            if not math.isinf(speedup):
+                self._catch_up(time.monotonic(), chunk, speedup)   # the input acts at the present sim time
             self.adapter.send(self.core.poll(time.time(), v.time_s))   # answers go out at once
+
+    def _catch_up(self, now: float, chunk: float, speedup: float) -> None:
+        """Advance the whole periods due at wall time ``now`` (at most MAX_HOLD_S of wall time)."""
+        v = self.vehicle
+        target = self._base_sim + (now - self._base_wall) * speedup
+        due = int((target - v.time_s) / chunk + 1e-9)   # whole periods: aligned to navigation ticks
+        deadline = now + MAX_HOLD_S
+        done = 0
+        while done < due and time.monotonic() < deadline:
+            v.advance(chunk)
+            done += 1
+        lag = target - v.time_s
+        if lag > max(LAG_WARN_S, 4 * chunk):
+            self._warn_lag(now, lag)
+            self._rebase(time.monotonic())
+
+    def _sleep_s(self, chunk: float, speedup: float) -> float:
+        """Wall seconds until the core's next timer: the first navigation period at or after its
+        sim time, or its wall time; at most MAX_SLEEP_S, at least MIN_SLEEP_S after an advance."""
+        v = self.vehicle
+        sim_due, wall_due = self.core.next_due()
+        t = v.time_s
+        periods = 1 if not sim_due > t else max(1, math.ceil((sim_due - t) / chunk - 1e-9))
+        mono = time.monotonic()
+        at = self._base_wall + (t + periods * chunk - self._base_sim) / speedup
+        if wall_due < math.inf:
+            at = min(at, mono + (wall_due - time.time()))
+        return min(MAX_SLEEP_S, max(MIN_SLEEP_S, at - mono))
 
     def _warn_lag(self, now: float, lag: float) -> None:
         if now - self._last_lag_warn < 10.0:

@@ -35,6 +35,7 @@ log = logging.getLogger(__name__)
 HEARTBEAT_INTERVAL_S = 1.0
 LOAD_NAMED_VALUE_INTERVAL_S = 0.5
 MIN_INTERVAL_S = 0.001     # the fastest interval a SET_MESSAGE_INTERVAL may ask for
+DUE_EPS_S = 1e-6           # a timer is due this close before its time (sums of intervals drift by ulps)
 
 
 class TelemetryStreams:
@@ -62,6 +63,7 @@ class TelemetryStreams:
         self.load_gpi_interval = 1.0 / load_position_hz if load_position_hz > 0 else 0.0
         self.load_nv_interval = LOAD_NAMED_VALUE_INTERVAL_S
         self._wake = -math.inf    # sim time of the earliest timer (nothing is due before it)
+        self._wake_wall = math.inf  # wall time a stream held back by max_stream_wall_hz may go
 
     def command_handlers(self) -> dict:
         """MAV_CMD id -> handler(cmd) -> Result, for the command receiver."""
@@ -213,7 +215,7 @@ class TelemetryStreams:
         """True (and the next time scheduled) when the timer ``attr`` is due at sim time ``now``; a
         timer more than one interval late restarts from ``now`` instead of bursting to catch up."""
         nxt = getattr(self, attr)
-        if nxt is None or now >= nxt:
+        if nxt is None or now >= nxt - DUE_EPS_S:
             base = now if nxt is None or now - nxt > interval else nxt
             setattr(self, attr, base + interval)
             return True
@@ -224,11 +226,18 @@ class TelemetryStreams:
         telemetry snapshot, while none is due)."""
         now = float(sim_time)
         self._events()
-        if now < self._wake:
+        if now < self._wake - DUE_EPS_S and wall_time < self._wake_wall:
             return
         if self._due("_next_hb", HEARTBEAT_INTERVAL_S, now):
             self.send_heartbeats(None)
+        self._wake_wall = math.inf
         self._wake = self._timers(wall_time, now)
+
+    def next_due(self) -> tuple[float, float]:
+        """(sim s, wall s) of the next poll with work: the earliest stream or heartbeat timer (sim),
+        a stream held back by the wall-rate limit (wall). The vehicle's events are sent at the next
+        poll whenever it is."""
+        return self._wake, self._wake_wall
 
     def _timers(self, wall_time: float, now: float) -> float:
         """Send the streams due at sim time ``now``; the sim time of the next timer."""
@@ -240,10 +249,13 @@ class TelemetryStreams:
             if iv <= 0:
                 continue
             nxt = self._next_due.get(name)
-            if nxt is None or now >= nxt:
+            if nxt is None or now >= nxt - DUE_EPS_S:
                 min_gap = 0.9 * min(1.0 / self.max_stream_wall_hz, iv)  # never below the asked rate
-                if wall_time - self._last_emit_wall.get(name, -1e18) < min_gap:
-                    wake = -math.inf                   # still due: look again at the next poll
+                last = self._last_emit_wall.get(name, -1e18)
+                if wall_time - last < min_gap:
+                    # still due: at the next poll after the gap (wall)
+                    self._wake_wall = min(self._wake_wall, last + min_gap)
+                    wake = min(wake, now)
                     continue
                 base = now if nxt is None or now - nxt > iv else nxt
                 nxt = self._next_due[name] = base + iv
