@@ -80,18 +80,23 @@ class _TcpClient:
 
 class Adapter:
     def __init__(self, core, outs=DEFAULT_OUTS, tcp_port: int | None = None, tcp_host: str = "127.0.0.1",
-                 clock=time.time):
+                 clock=time.time, selector: selectors.BaseSelector | None = None):
+        """``selector``: wait in this one (shared by several adapters: a fleet in one loop, see
+        :class:`gcs_bridge.runner.FleetRunner`) instead of one of its own; each of its keys' data is
+        ``(adapter, kind, object)`` and goes to :meth:`handle`."""
         self.core = core
         self.clock = clock
         self.outs = [_UdpOut(i, (h, int(p))) for i, (h, p) in enumerate(outs)]
         self.tcp_server: socket.socket | None = None
         self.tcp_clients: dict[int, _TcpClient] = {}
         self._next_cid = 0
-        # every socket registered once; the key's data says what it is: ("udp", out), ("tcp", client)
-        # or ("srv", None)
-        self._sel = selectors.DefaultSelector()
+        # every socket registered once; the key's data says whose and what it is: (self, "udp", out),
+        # (self, "tcp", client) or (self, "srv", None)
+        self._own_sel = selector is None
+        self._sel = selectors.DefaultSelector() if selector is None else selector
+        self._closed = False
         for o in self.outs:
-            self._sel.register(o.sock, selectors.EVENT_READ, ("udp", o))
+            self._sel.register(o.sock, selectors.EVENT_READ, (self, "udp", o))
         if tcp_port:
             srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -99,7 +104,7 @@ class Adapter:
             srv.listen(8)
             srv.setblocking(False)
             self.tcp_server = srv
-            self._sel.register(srv, selectors.EVENT_READ, ("srv", None))
+            self._sel.register(srv, selectors.EVENT_READ, (self, "srv", None))
         self.rx_datagrams = 0
 
     # ------------------------------------------------------------------------- info
@@ -174,7 +179,7 @@ class Adapter:
         """Wait for writability only while bytes are queued for ``c``."""
         want = selectors.EVENT_READ | (selectors.EVENT_WRITE if c.out else 0)
         if want != c.events and c.cid in self.tcp_clients:
-            self._sel.modify(c.sock, want, ("tcp", c))
+            self._sel.modify(c.sock, want, (self, "tcp", c))
             c.events = want
 
     def _tcp_close(self, c: _TcpClient) -> None:
@@ -196,18 +201,22 @@ class Adapter:
             events = self._sel.select(max(0.0, timeout))
         except (OSError, ValueError):
             return 0
+        return sum(key.data[0].handle(key, mask, sim_time) for key, mask in events)
+
+    def handle(self, key, mask: int, sim_time: float) -> int:
+        """One ready socket of this adapter (a key of its selector): read, accept or write.
+        Returns the number of frames read."""
+        _, kind, obj = key.data
+        if kind == "udp":
+            return self._read_udp(obj, sim_time)
         n = 0
-        for key, mask in events:
-            kind, obj = key.data
-            if kind == "udp":
-                n += self._read_udp(obj, sim_time)
-            elif kind == "tcp":
-                if mask & selectors.EVENT_READ:
-                    n += self._read_tcp(obj, sim_time)
-                if mask & selectors.EVENT_WRITE and obj.cid in self.tcp_clients:
-                    self._tcp_flush(obj)
-            else:
-                self._accept()
+        if kind == "tcp":
+            if mask & selectors.EVENT_READ:
+                n = self._read_tcp(obj, sim_time)
+            if mask & selectors.EVENT_WRITE and obj.cid in self.tcp_clients:
+                self._tcp_flush(obj)
+        else:
+            self._accept()
         return n
 
     def _read_udp(self, o: _UdpOut, sim_time: float) -> int:
@@ -236,7 +245,7 @@ class Adapter:
         c = _TcpClient(self._next_cid, sock, addr)
         self.tcp_clients[c.cid] = c
         c.events = selectors.EVENT_READ
-        self._sel.register(sock, c.events, ("tcp", c))
+        self._sel.register(sock, c.events, (self, "tcp", c))
         log.info("TCP client %s connected", addr)
 
     def _read_tcp(self, c: _TcpClient, sim_time: float) -> int:
@@ -253,6 +262,10 @@ class Adapter:
         return 1
 
     def close(self) -> None:
+        """Close every socket (and the selector if it is this adapter's own). Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
         for o in self.outs:
             try:
                 self._sel.unregister(o.sock)
@@ -274,4 +287,5 @@ class Adapter:
             except OSError:
                 pass
             self.tcp_server = None
-        self._sel.close()
+        if self._own_sel:
+            self._sel.close()

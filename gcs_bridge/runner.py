@@ -104,7 +104,13 @@ class Runner:
     def step(self) -> None:
         """One wake: advance the sim to its schedule (whole navigation periods), poll the core, then
         sleep until the core has something due or input arrives (handled and answered at once)."""
-        now = time.monotonic()
+        timeout = self.wake(time.monotonic())
+        if self.adapter.service(timeout, self.vehicle.time_s):
+            self.answer()
+
+    def wake(self, now: float) -> float:
+        """The work of one wake at monotonic time ``now``: advance the vehicle to its schedule (flat
+        out: for SERVICE_PERIOD_S), poll the core and send; returns the seconds to sleep."""
         if self._base_wall is None or self._want_rebase:
             self._want_rebase = False
             self._rebase(now)
@@ -116,15 +122,23 @@ class Runner:
             while time.monotonic() < deadline:
                 v.advance(chunk)
             self.adapter.send(self.core.poll(time.time(), v.time_s))
-            timeout = 0.0
-        else:
-            self._catch_up(now, chunk, speedup)
+            return 0.0
+        self._catch_up(now, chunk, speedup)
+        self.adapter.send(self.core.poll(time.time(), v.time_s))
+        return self._sleep_s(chunk, speedup)
+
+    def answer(self) -> float:
+        """After input was fed to the core: catch the vehicle up to the present (the input acts at
+        the present sim time), poll and send the answers at once; returns the seconds to sleep."""
+        v = self.vehicle
+        chunk = self.chunk_ticks * self.dt
+        speedup = self.speedup
+        if math.isinf(speedup) or self._base_wall is None:
             self.adapter.send(self.core.poll(time.time(), v.time_s))
-            timeout = self._sleep_s(chunk, speedup)
-        if self.adapter.service(timeout, v.time_s):
-            if not math.isinf(speedup):
-                self._catch_up(time.monotonic(), chunk, speedup)   # the input acts at the present sim time
-            self.adapter.send(self.core.poll(time.time(), v.time_s))   # answers go out at once
+            return 0.0
+        self._catch_up(time.monotonic(), chunk, speedup)
+        self.adapter.send(self.core.poll(time.time(), v.time_s))
+        return self._sleep_s(chunk, speedup)
 
     def _catch_up(self, now: float, chunk: float, speedup: float) -> None:
         """Advance the whole periods due at wall time ``now`` (at most MAX_HOLD_S of wall time)."""
@@ -207,3 +221,96 @@ class Runner:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class FanOut:
+    """A protocol core in front of several: what one shared adapter receives goes to every vehicle's
+    core, each at its own vehicle's sim time (every core keeps the frames addressed to it, or
+    broadcast). All the vehicles of a fleet behind one UDP port, as separate MAVLink systems."""
+
+    def __init__(self, cores):
+        self.cores = list(cores)
+
+    def receive(self, data: bytes, peer, wall_time: float, sim_time: float, stream: bool = False) -> None:
+        for core in self.cores:
+            core.receive(data, peer, wall_time, core.vehicle.time_s, stream=stream)
+
+
+class FleetRunner:
+    """The pacing loop of several vehicles in one thread: each :class:`Runner` keeps its own schedule
+    (wakes when its core has something due); all their adapters wait in one ``selector`` (build them
+    with ``Adapter(..., selector=fleet_selector)``), so the thread sleeps until the earliest of them
+    is due or input arrives for any. Input to a shared adapter (:class:`FanOut`) is answered by every
+    vehicle behind it."""
+
+    def __init__(self, runners, selector):
+        self.runners = list(runners)
+        self.selector = selector
+        self._by_adapter: dict = {}
+        for r in self.runners:
+            self._by_adapter.setdefault(id(r.adapter), []).append(r)
+        self._next = [0.0] * len(self.runners)
+        self._index = {id(r): i for i, r in enumerate(self.runners)}
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.error: BaseException | None = None
+
+    def step(self) -> None:
+        """Wake every runner that is due, then sleep until the next is due or input arrives."""
+        now = time.monotonic()
+        nxt = self._next
+        for i, r in enumerate(self.runners):
+            if nxt[i] <= now:
+                nxt[i] = time.monotonic() + r.wake(time.monotonic())
+        timeout = max(0.0, min(nxt) - time.monotonic()) if nxt else MAX_SLEEP_S
+        try:
+            events = self.selector.select(min(MAX_SLEEP_S, timeout))
+        except (OSError, ValueError):
+            return
+        touched = {}
+        for key, mask in events:
+            adapter = key.data[0]
+            group = self._by_adapter.get(id(adapter), ())
+            if adapter.handle(key, mask, group[0].vehicle.time_s if group else 0.0):
+                for r in group:
+                    touched[id(r)] = r
+        for r in touched.values():
+            self._next[self._index[id(r)]] = time.monotonic() + r.answer()
+
+    def run_until(self, predicate=None, timeout_wall: float | None = None) -> bool:
+        """Run in this thread until ``predicate()`` (-> True), the timeout or :meth:`stop` (-> False)."""
+        t0 = time.monotonic()
+        while not self._stop.is_set():
+            if predicate is not None and predicate():
+                return True
+            if timeout_wall is not None and time.monotonic() - t0 > timeout_wall:
+                return False
+            self.step()
+        return False
+
+    def start(self) -> "FleetRunner":
+        """Run the loop in a background (daemon) thread."""
+        self._stop.clear()
+
+        def _main():
+            try:
+                self.run_until()
+            except BaseException as e:  # surfaced to the caller through .error
+                self.error = e
+                log.exception("fleet runner stopped by an error")
+
+        self._thread = threading.Thread(target=_main, name="slung-sitl-fleet", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 5.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    def close(self) -> None:
+        self.stop()
+        for r in self.runners:
+            r.close()
+        self.selector.close()

@@ -14,6 +14,7 @@ from physics.schema import ConfigError
 
 COMMANDS: list[tuple[str, str, str]] = [
     ("run", "slung_sitl.run", "start the emulated vehicle (MAVLink 2 over UDP/TCP)"),
+    ("fleet", "slung_sitl.fleet", "start N emulated vehicles (ArduPilot's instance convention)"),
     ("demo", "slung_sitl.demo", "fly the built-in sampling mission over real UDP and report"),
     ("plan", "slung_sitl.plan_cmd", "validate a sampling-mission YAML and write .waypoints/.plan"),
     ("experiments", "slung_sitl.experiments.cli", "reproduce the thesis' chapter 4 (PID vs PD-ADRC)"),

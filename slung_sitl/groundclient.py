@@ -82,15 +82,18 @@ class GroundClient:
             if m.get_type() == "BAD_DATA":
                 continue
             self._record(m)
-            if m.get_srcSystem() != self.target_system:
+            if self.target_system is not None and m.get_srcSystem() != self.target_system:
                 continue
             if types is None or m.get_type() in types:
                 if cond is None or cond(m):
                     return m
 
     def wait_heartbeat(self, timeout: float = 10.0):
+        """The first autopilot HEARTBEAT (component 1) of any system: that system is flown from now on."""
+        prev, self.target_system = self.target_system, None
         m = self.recv({"HEARTBEAT"}, timeout, cond=lambda m: m.get_srcComponent() == 1)
         if m is None:
+            self.target_system = prev
             raise GroundClientError("no heartbeat from the vehicle")
         self.target_system = m.get_srcSystem()
         self.conn.target_system = self.target_system

@@ -29,10 +29,10 @@ def short_mission(home_lat: float, home_lon: float, east_m: float = 10.0, alt_m:
     dlon = east_m / (111_320.0 * max(0.1, math.cos(math.radians(home_lat))))
     rel = int(Frame.GLOBAL_RELATIVE_ALT)
     return [
-        MissionItem(0, int(Frame.GLOBAL), int(Cmd.NAV_WAYPOINT), x=home_lat, y=home_lon, z=0.0),
-        MissionItem(1, rel, int(Cmd.NAV_TAKEOFF), x=home_lat, y=home_lon, z=alt_m),
-        MissionItem(2, rel, int(Cmd.NAV_WAYPOINT), x=home_lat, y=home_lon + dlon, z=alt_m),
-        MissionItem(3, rel, int(Cmd.NAV_LAND), x=home_lat, y=home_lon + dlon, z=0.0),
+        MissionItem(0, int(Cmd.NAV_WAYPOINT), frame=int(Frame.GLOBAL), x=home_lat, y=home_lon, z=0.0),
+        MissionItem(1, int(Cmd.NAV_TAKEOFF), frame=rel, x=home_lat, y=home_lon, z=alt_m),
+        MissionItem(2, int(Cmd.NAV_WAYPOINT), frame=rel, x=home_lat, y=home_lon + dlon, z=alt_m),
+        MissionItem(3, int(Cmd.NAV_LAND), frame=rel, x=home_lat, y=home_lon + dlon, z=0.0),
     ]
 
 
@@ -85,16 +85,18 @@ def main(argv=None) -> int:
                         c.arm()
                         if c.command(mavlink.MAV_CMD_MISSION_START, 0, 0) != mavlink.MAV_RESULT_ACCEPTED:
                             raise GroundClientError("MISSION_START refused")
-                        flying_mission = True
+                        flying_mission, seen_armed = True, False
                     print("ok", flush=True)
                 except GroundClientError as e:
                     print(f"error {e}", flush=True)
                 continue
             m = c.recv(None, 0.2)
-            if (flying_mission and m is not None and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1
-                    and not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED):
-                flying_mission = False
-                print("done", flush=True)
+            if flying_mission and m is not None and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1:
+                armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+                seen_armed = seen_armed or armed
+                if seen_armed and not armed:      # (a heartbeat from before the arming may still come)
+                    flying_mission = False
+                    print("done", flush=True)
         return 1
     except GroundClientError as e:
         print(f"error {e}", flush=True)
