@@ -2,7 +2,7 @@
 CSVs (``<out>/runs/``), the figures, the tables and the claims (``<out>``, and ``--docs`` too).
 
     slung-sitl experiments --out build/experiments --workers 2 [--only 4.2] [--seeds 5]
-                           [--docs docs/experiments] [--duration S]
+                           [--docs docs/experiments] [--duration S] [--scheduler tcp://HOST:8786]
 
 The wall clock is read only for the progress lines and the timing output.
 """
@@ -28,6 +28,9 @@ def configure(p) -> None:
                         "a name such as 4.2-x0.3, or a prefix ending in * (repeatable, comma-separated)")
     p.add_argument("--seeds", type=int, default=1, help="noise seeds for the 4.3 scenarios (Monte Carlo)")
     p.add_argument("--workers", type=int, default=1, help="parallel processes (spawn)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786|local",
+                   help="run on this Dask cluster ('local': a Dask cluster of --workers processes here); "
+                        "needs slung-sitl[dask]; results are the same whatever the cluster")
     p.add_argument("--duration", type=float, default=None, help="cap every run's duration (s of sim time)")
     p.add_argument("--docs", default=None, metavar="DIR",
                    help="also write the figures and tables there (e.g. docs/experiments)")
@@ -45,19 +48,21 @@ def run(args) -> int:
         return 2
     out = Path(args.out)
     res = execute(scns, out, seeds=args.seeds, workers=args.workers, duration=args.duration,
-                  docs=Path(args.docs) if args.docs else None, quiet=args.quiet)
+                  docs=Path(args.docs) if args.docs else None, quiet=args.quiet, scheduler=args.scheduler)
     bad = [r for r in res["results"] if not r["metrics"]["stable"]]
     if not args.quiet:
         print(f"experiments: {len(res['results'])} runs in {res['wall_s']:.1f} s wall "
-              f"({args.workers} worker{'s' if args.workers > 1 else ''}); {len(bad)} unstable; "
+              f"({args.scheduler or str(args.workers) + ' worker' + ('s' if args.workers > 1 else '')}); "
+              f"{len(bad)} unstable; "
               f"tables in {out}/metrics.md, claims in {out}/claims.md")
     return 0
 
 
 def execute(scns: list[Scenario], out: Path, seeds: int = 1, workers: int = 1, duration: float | None = None,
-            docs: Path | None = None, quiet: bool = False) -> dict:
-    """Run scenarios (both controllers; noisy ones over ``seeds`` seeds), write CSVs, figures, tables
-    into ``out`` (and ``docs``); ``{"results": [...], "wall_s": wall time of the runs}``."""
+            docs: Path | None = None, quiet: bool = False, scheduler=None) -> dict:
+    """Run scenarios (both controllers; noisy ones over ``seeds`` seeds) here, in ``workers`` processes
+    or on a Dask ``scheduler`` (:func:`slung_sitl.experiments.jobs.run_jobs`), write CSVs, figures,
+    tables into ``out`` (and ``docs``); ``{"results": [...], "wall_s": wall time of the runs}``."""
     t0 = time.perf_counter()
 
     def progress(r, i, n):
@@ -68,7 +73,7 @@ def execute(scns: list[Scenario], out: Path, seeds: int = 1, workers: int = 1, d
               f"{r['sim_s']:5.1f} s sim in {r['wall_s']:5.1f} s  "
               f"{'stable' if m['stable'] else 'UNSTABLE (' + m['reason'] + ')'}   "
               f"[elapsed {time.perf_counter() - t0:6.1f} s]", flush=True)
-    results = run_jobs(jobs_for(scns, out, seeds, duration), workers, progress)
+    results = run_jobs(jobs_for(scns, out, seeds, duration), workers, progress, scheduler=scheduler, bar=not quiet)
     for r in results:
         if SCENARIOS[r["name"]].group == "hold":
             r["metrics"]["rms_h_err_late"] = late_hold_rms(r.get("rec"))
