@@ -1,8 +1,11 @@
 """``slung-sitl bench [--json] [--only NAME ...]``: the speed figures of docs/performance.md, all measured here.
 
 One module per figure group: :mod:`slung_sitl.bench.plant`, :mod:`~slung_sitl.bench.controller`,
-:mod:`~slung_sitl.bench.stack` and :mod:`~slung_sitl.bench.demo`; the experiments figure is provided
-by the experiments package. Each figure is measured in this process on this machine (numba compile
+:mod:`~slung_sitl.bench.stack`, :mod:`~slung_sitl.bench.demo`, :mod:`~slung_sitl.bench.realtime` (CPU
+per real-time vehicle) and :mod:`~slung_sitl.bench.fleet` (vehicles holding real time); the
+experiments figure is provided by the experiments package. A speed figure of the stack, demo,
+real-time and fleet groups is the median of >= 3 runs of >= 10 s of wall time (``_min``/``_max``
+beside it; ``--quick``: one short run). Each figure is measured in this process on this machine (numba compile
 time excluded: every kernel is run once before timing). The JSON object has one key per figure; a
 figure whose module cannot be loaded is reported as ``NAME_error: "not available: ..."``.
 """
@@ -19,6 +22,8 @@ FIGURES: dict[str, tuple[str, str]] = {
     "controller": ("slung_sitl.bench.controller", "bench_controller"),
     "stack": ("slung_sitl.bench.stack", "bench_stack"),
     "demo": ("slung_sitl.bench.demo", "bench_demo"),
+    "realtime": ("slung_sitl.bench.realtime", "bench_realtime"),
+    "fleet": ("slung_sitl.bench.fleet", "bench_fleet"),
     "experiments": ("slung_sitl.experiments.bench", "bench_experiments"),
 }
 

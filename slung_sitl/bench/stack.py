@@ -2,15 +2,18 @@
 
 ``bench_stack``: the emulated vehicle (physics 1 kHz, control 500 Hz, navigation 50 Hz) behind the
 MAVLink bridge in :class:`gcs_bridge.runner.Runner` at ``--speedup max``, streaming its telemetry to
-one UDP peer (a socket here that reads and discards), flying a fixed GUIDED pattern: arm, take off to
-5 m, a square of 10 m legs, land. ``stack_rtf`` = simulated seconds / wall seconds of that flight
-(boot to armable, which loads the numba caches, is not timed).
+one UDP peer (a socket in its own process that reads and discards), flying a fixed GUIDED pattern:
+arm, take off to 5 m, a square of 10 m legs, land, again and again for >= 10 s of wall time (a run).
+``stack_rtf`` = simulated seconds / wall seconds of those flights, ``stack_rtf_cpu`` = per CPU second
+of this process; each the median of 3 runs with ``_min`` / ``_max`` (boot to armable, which loads the
+numba caches, is not timed).
 
 ``armable_wall_s``: wall time from the start of ``build_vehicle`` (imports and numba cache loads
 included, in a fresh interpreter) until the vehicle reports ready to arm, at speed-up 1.
 """
 from __future__ import annotations
 
+import statistics
 import subprocess
 import sys
 import time
@@ -31,7 +34,7 @@ class _Sink:
     _CODE = ("import socket,sys\n"
              "s=socket.socket(socket.AF_INET,socket.SOCK_DGRAM);s.bind(('127.0.0.1',0))\n"
              "print(s.getsockname()[1],flush=True)\n"
-             "s.settimeout(5.0)\n"
+             "s.settimeout(120.0)\n"
              "n=0\n"
              "while True:\n"
              "    try:\n"
@@ -80,24 +83,49 @@ def _dist(p, q) -> float:
     return sum((float(a) - float(b)) ** 2 for a, b in zip(p, q)) ** 0.5
 
 
+def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4, port: int = 0) -> dict:
+    """One run: the pattern flown again and again (arm, take off, square, land) by one vehicle until
+    ``min_wall_s`` of wall time have passed; sim s per wall s and per CPU s of the flights."""
+    v = build_vehicle(controller=controller)
+    runner = Runner(v, speedup="max", outs=[("127.0.0.1", port)])
+    sim = wall = cpu = 0.0
+    flights = 0
+    try:
+        runner.run_until(lambda: v.prearm_ok() or v.time_s > 10.0)   # boot (+ numba cache loads)
+        while wall < min_wall_s or flights == 0:
+            runner.run_until(lambda: v.prearm_ok(), timeout_wall=30.0)
+            sim0, w0, c0 = v.time_s, time.perf_counter(), time.process_time()
+            fly_pattern(runner, v, legs=legs)
+            wall += time.perf_counter() - w0
+            cpu += time.process_time() - c0
+            sim += v.time_s - sim0
+            flights += 1
+        landed = bool(not v.armed and v.landed)
+    finally:
+        runner.close()
+    return {"rtf": sim / wall, "rtf_cpu": sim / cpu, "sim_s": sim, "wall_s": wall, "flights": flights,
+            "landed": landed}
+
+
 def bench_stack(quick: bool = False, controller: str = "adrc", armable: bool = True) -> dict:
+    """``stack_rtf`` / ``stack_rtf_cpu``: the median of 3 runs of >= 10 s of wall time each (quick: one
+    run of one 2-leg pattern), with ``_min`` / ``_max``."""
     sink = _Sink()
     try:
-        v = build_vehicle(controller=controller)
-        runner = Runner(v, speedup="max", outs=[("127.0.0.1", sink.port)])
-        try:
-            runner.run_until(lambda: v.prearm_ok() or v.time_s > 10.0)   # boot (+ numba cache loads)
-            sim0, w0, c0 = v.time_s, time.perf_counter(), time.process_time()
-            fly_pattern(runner, v, legs=2 if quick else 4)
-            wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-            sim = v.time_s - sim0
-        finally:
-            runner.close()
+        runs = ([stack_run(0.0, controller, legs=2, port=sink.port)] if quick else
+                [stack_run(10.0, controller, port=sink.port) for _ in range(3)])
     finally:
         sink.close()
-    res = {"stack_rtf": round(sim / wall, 1), "stack_rtf_cpu": round(sim / cpu, 1),
-           "stack_sim_s": round(sim, 1), "stack_wall_s": round(wall, 2),
-           "stack_landed": bool(not v.armed and v.landed), "stack_udp_packets": sink.packets}
+    res = {}
+    for key in ("rtf", "rtf_cpu"):
+        vals = [r[key] for r in runs]
+        res[f"stack_{key}"] = round(statistics.median(vals), 1)
+        res[f"stack_{key}_min"] = round(min(vals), 1)
+        res[f"stack_{key}_max"] = round(max(vals), 1)
+    res.update({"stack_sim_s": round(sum(r["sim_s"] for r in runs), 1),
+                "stack_wall_s": round(sum(r["wall_s"] for r in runs), 2),
+                "stack_runs": len(runs), "stack_flights": sum(r["flights"] for r in runs),
+                "stack_landed": all(r["landed"] for r in runs)})
     if armable:
         res["armable_wall_s"] = bench_armable()
     return res
