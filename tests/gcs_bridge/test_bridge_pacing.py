@@ -1,0 +1,108 @@
+"""The cheap real-time path: the runner sleeps until something is due (no polling), the streams do
+nothing while no timer is due and keep their rates exactly, each position is converted to geodetic
+once per snapshot, and one poll's frames to one address go out in as few datagrams as fit."""
+from __future__ import annotations
+
+import socket
+import time
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from conftest import free_udp_port
+from fakes import FakeVehicle
+from gcs_bridge.adapter import MAX_DATAGRAM, Adapter
+from gcs_bridge.core import MavlinkCore
+from gcs_bridge.runner import Runner
+from gcs_bridge.telemetry import DEFAULT_RATES_HZ
+
+
+def test_a_10_hz_stream_polled_at_50_hz_keeps_its_period_exactly(gcs):
+    """Sums of intervals drift by ulps; a due time 1e-16 s late must not slip a whole poll."""
+    got = []
+    for k in range(1000):                         # 20 s of 50 Hz polls (a navigation period each)
+        got += [(k, m) for m in gcs.step(0.02) if m.get_type() == "ATTITUDE"]
+    ticks = [k for k, _ in got]
+    assert len(ticks) == 200
+    assert {b - a for a, b in zip(ticks, ticks[1:])} == {5}
+
+
+def test_streams_take_no_snapshot_while_nothing_is_due(core, vehicle):
+    calls = []
+    real = vehicle.telemetry
+    vehicle.telemetry = lambda: calls.append(vehicle.time_s) or real()
+    core.poll(1000.0, 0.0)                        # everything starts at once
+    sim_due, wall_due = core.next_due()
+    assert 0.0 < sim_due <= 1.0 / max(DEFAULT_RATES_HZ.values()) + 1e-9
+    calls.clear()
+    t = 0.0
+    while t + 0.01 < sim_due - 1e-6:              # polls before the next timer: nothing at all
+        t += 0.01
+        assert core.poll(1000.0 + t, t) == []
+    assert calls == []
+    assert core.poll(1000.0 + sim_due, sim_due)   # and at it, the streams due
+    assert calls
+
+
+def test_each_position_is_converted_once_per_snapshot(core, vehicle):
+    conversions = []
+    real = vehicle.origin.to_geodetic
+
+    class Counting:
+        def __getattr__(self, name):
+            return getattr(vehicle.origin, name)
+
+        def to_geodetic(self, e, n, u):
+            conversions.append((e, n, u))
+            return real(e, n, u)
+
+    core.streams.frame.origin = Counting()
+    vehicle.pos = [3.0, 4.0, 5.0]                 # (the fake's canister hangs 2 m below it, home at 0)
+    out = core.poll(1000.0, 0.0)                  # GLOBAL_POSITION_INT, GPS_RAW_INT, VFR_HUD, ... at once
+    names = [mav.MAVLink(None).decode(bytearray(f)).get_type() for _, f in out]
+    assert {"GLOBAL_POSITION_INT", "GPS_RAW_INT", "VFR_HUD", "SCALED_PRESSURE", "HOME_POSITION"} <= set(names)
+    # the vehicle, its home and the canister: three positions, three conversions
+    assert len(conversions) == len(set(conversions)) == 3
+
+
+def test_frames_of_one_poll_share_datagrams_in_order(vehicle):
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.settimeout(2.0)
+    core = MavlinkCore(vehicle, sysid=1, origin=vehicle.origin)
+    a = Adapter(core, outs=[("127.0.0.1", rx.getsockname()[1])])
+    try:
+        frames = [f for _, f in core.poll(1000.0, 0.0)]
+        frames += [bytes(core.outbox.enc.statustext_encode(6, b"x" * 50).pack(core.outbox.enc)) for _ in range(20)]
+        a.send([(None, f) for f in frames])
+        data, sizes = b"", []
+        while len(data) < sum(map(len, frames)):
+            d = rx.recv(65536)
+            sizes.append(len(d))
+            data += d
+        assert data == b"".join(frames)                     # every frame, in order
+        assert max(sizes) <= MAX_DATAGRAM and len(sizes) < len(frames) / 5
+        parser = mav.MAVLink(None)
+        assert len(parser.parse_buffer(data)) == len(frames)
+    finally:
+        a.close()
+        rx.close()
+
+
+def test_the_runner_sleeps_until_something_is_due(tmp_path):
+    """At speed-up 1 with the default streams the loop wakes a few tens of times per second (when a
+    stream, the heartbeat or input is due), not once per control tick; the sim keeps the wall's pace."""
+    v = FakeVehicle(state_dir=tmp_path)
+    r = Runner(v, speedup=1.0, outs=[("127.0.0.1", free_udp_port())])
+    polls = []
+    real = r.core.poll
+    r.core.poll = lambda w, s: polls.append(s) or real(w, s)
+    try:
+        r.run_until(timeout_wall=0.5)
+        polls.clear()
+        s0, w0 = v.time_s, time.monotonic()
+        r.run_until(timeout_wall=2.0)
+        wall = time.monotonic() - w0
+    finally:
+        r.close()
+    assert len(polls) / wall < 40                  # (the control loop runs at 100 Hz here)
+    assert 0.9 < (v.time_s - s0) / wall < 1.1
