@@ -2,7 +2,10 @@
 
 * HEARTBEAT at 1 Hz of **sim** time (and at once after a mode or arming change), the canister's own
   heartbeat with it; every stream of :data:`gcs_bridge.telemetry.BUILDERS` at its interval in sim time
-  (defaults :data:`~gcs_bridge.telemetry.DEFAULT_RATES_HZ`), as a SITL autopilot's scheduler does.
+  (defaults :data:`~gcs_bridge.telemetry.DEFAULT_RATES_HZ`), as a SITL autopilot's scheduler does,
+  each on the grid of its interval (:func:`next_slot`), so that streams of related rates fall due in
+  the same poll. Nothing is done (no telemetry snapshot is taken) while no timer is due; the earliest
+  one is :meth:`TelemetryStreams.next_due`, which the pacing loop sleeps until.
   At a high speed-up no stream is sent more than once per poll nor more than ``max_stream_wall_hz``
   times per **wall** second (above its requested rate), so a GCS keeps up with ``--speedup max``.
 * REQUEST_DATA_STREAM (ArduCopter's groups, :data:`~gcs_bridge.telemetry.STREAM_GROUPS`),
@@ -36,6 +39,14 @@ HEARTBEAT_INTERVAL_S = 1.0
 LOAD_NAMED_VALUE_INTERVAL_S = 0.5
 MIN_INTERVAL_S = 0.001     # the fastest interval a SET_MESSAGE_INTERVAL may ask for
 DUE_EPS_S = 1e-6           # a timer is due this close before its time (sums of intervals drift by ulps)
+
+
+def next_slot(now: float, interval: float) -> float:
+    """The first multiple of ``interval`` after sim time ``now`` (s): every timer runs on the grid of
+    its interval, so streams of related rates fall due at the same instants (one poll, one datagram)
+    whenever they were started, sums of intervals never drift, and a late timer skips the slots it
+    missed instead of bursting to catch up."""
+    return (math.floor(now / interval + DUE_EPS_S / interval) + 1) * interval
 
 
 class TelemetryStreams:
@@ -212,12 +223,10 @@ class TelemetryStreams:
         self._wake = -math.inf
 
     def _due(self, attr: str, interval: float, now: float) -> bool:
-        """True (and the next time scheduled) when the timer ``attr`` is due at sim time ``now``; a
-        timer more than one interval late restarts from ``now`` instead of bursting to catch up."""
+        """True (and the next time scheduled) when the timer ``attr`` is due at sim time ``now``."""
         nxt = getattr(self, attr)
         if nxt is None or now >= nxt - DUE_EPS_S:
-            base = now if nxt is None or now - nxt > interval else nxt
-            setattr(self, attr, base + interval)
+            setattr(self, attr, next_slot(now, interval))
             return True
         return False
 
@@ -257,8 +266,7 @@ class TelemetryStreams:
                     self._wake_wall = min(self._wake_wall, last + min_gap)
                     wake = min(wake, now)
                     continue
-                base = now if nxt is None or now - nxt > iv else nxt
-                nxt = self._next_due[name] = base + iv
+                nxt = self._next_due[name] = next_slot(now, iv)
                 self._last_emit_wall[name] = wall_time
                 self.send_stream(name, None)
             if nxt < wake:

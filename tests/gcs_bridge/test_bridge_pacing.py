@@ -17,13 +17,17 @@ from gcs_bridge.telemetry import DEFAULT_RATES_HZ
 
 
 def test_a_10_hz_stream_polled_at_50_hz_keeps_its_period_exactly(gcs):
-    """Sums of intervals drift by ulps; a due time 1e-16 s late must not slip a whole poll."""
+    """Every stream runs on the grid of its interval: a due time 1e-16 s late (sums of intervals
+    drift by ulps) must not slip a whole poll, and streams of related rates go out together."""
     got = []
-    for k in range(1000):                         # 20 s of 50 Hz polls (a navigation period each)
-        got += [(k, m) for m in gcs.step(0.02) if m.get_type() == "ATTITUDE"]
-    ticks = [k for k, _ in got]
-    assert len(ticks) == 200
-    assert {b - a for a, b in zip(ticks, ticks[1:])} == {5}
+    for k in range(1, 1001):                      # 20 s of 50 Hz polls (a navigation period each)
+        got += [(k, m.get_type()) for m in gcs.step(0.02) if m.get_type() in ("ATTITUDE", "GLOBAL_POSITION_INT")
+                and m.get_srcSystem() == 1]
+    att = [k for k, t in got if t == "ATTITUDE"]
+    gpi = [k for k, t in got if t == "GLOBAL_POSITION_INT"]
+    assert len(att) == 201 and len(gpi) == 101     # at once on start, then on the grid
+    assert {b - a for a, b in zip(att[1:], att[2:])} == {5} and all(k % 5 == 0 for k in att[1:])
+    assert set(gpi[1:]) <= set(att[1:])            # 5 Hz with the 10 Hz stream: the same polls
 
 
 def test_streams_take_no_snapshot_while_nothing_is_due(core, vehicle):
