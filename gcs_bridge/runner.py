@@ -27,7 +27,8 @@ from gcs_bridge.core import MavlinkCore
 
 log = logging.getLogger(__name__)
 
-SERVICE_PERIOD_S = 0.005   # wall time between socket services when running flat out
+SERVICE_PERIOD_S = 0.02    # wall time between socket services (and polls) when running flat out:
+                           # every stream still goes out at its wall-rate cap (50 Hz), 4x fewer snapshots
 MAX_HOLD_S = 0.05          # never hold the sockets longer than this while catching up
 MAX_SLEEP_S = 0.1          # the longest sleep (a stop request is seen within it)
 MIN_SLEEP_S = 0.001        # the shortest: at most ~1000 wakes per wall second at a high speed-up
