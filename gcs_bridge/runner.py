@@ -158,7 +158,7 @@ class Runner:
 
     def _sleep_s(self, chunk: float, speedup: float) -> float:
         """Wall seconds until the core's next timer: the first navigation period at or after its
-        sim time, or its wall time; at most MAX_SLEEP_S, at least MIN_SLEEP_S after an advance."""
+        sim time, or its wall time; between MIN_SLEEP_S and MAX_SLEEP_S."""
         v = self.vehicle
         sim_due, wall_due = self.core.next_due()
         t = v.time_s

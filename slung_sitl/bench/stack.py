@@ -93,6 +93,10 @@ def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4,
     try:
         runner.run_until(lambda: v.prearm_ok() or v.time_s > 10.0)   # boot (+ numba cache loads)
         while wall < min_wall_s or flights == 0:
+            # (a landing that outlasted the pattern's bound finishes first; untimed)
+            runner.run_until(lambda: not v.armed, timeout_wall=30.0)
+            v.set_mode(Mode.GUIDED)
+            runner.run_until(v.prearm_ok, timeout_wall=30.0)
             sim0, w0, c0 = v.time_s, time.perf_counter(), time.process_time()
             fly_pattern(runner, v, legs=legs)
             wall += time.perf_counter() - w0
