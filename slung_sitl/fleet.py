@@ -229,7 +229,7 @@ def run(args) -> int:
         print(f"slung-sitl fleet: instance {i}: sysid {i + 1}, UDP out {', '.join(f'{h}:{p}' for h, p in o)}"
               + (f", TCP 127.0.0.1:{t}" if t else "") + f", state {Path(args.state_dir) / f'instance-{i}'}",
               flush=True)
-    print(f"slung-sitl fleet: {args.count} vehicles, speedup {args.speedup}"
+    print(f"slung-sitl fleet: {args.count} vehicle{'s' if args.count != 1 else ''}, speedup {args.speedup}"
           + (", one shared UDP port" if args.shared_port else ""), flush=True)
     try:
         fleet.run_until(timeout_wall=args.duration)

@@ -3,6 +3,8 @@ and (slow) ten vehicles holding real time while a pymavlink GCS flies each a sho
 from __future__ import annotations
 
 import socket
+import subprocess
+import sys
 import time
 
 import pytest
@@ -137,3 +139,23 @@ def test_ten_vehicles_hold_real_time_while_a_gcs_flies_each_a_mission(tmp_path):
         fleet.close()
     for k in range(n):
         assert list((tmp_path / f"instance-{k}" / "reports").glob("flight-1.json")), k
+
+
+def test_processes_split_the_instances(tmp_path):
+    """--processes 2: two child processes, each its share of the instances, ports and state dirs as
+    in one process."""
+    base = _free_port_block(3)
+    conns = [_conn(base + 10 * k) for k in range(3)]
+    proc = subprocess.Popen([sys.executable, "-m", "slung_sitl.cli", "fleet", "--count", "3", "--processes", "2",
+                             "--out", f"udp:127.0.0.1:{base}", "--state-dir", str(tmp_path), "--duration", "20"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        for k, m in enumerate(conns):
+            assert _heartbeats(m, 15.0 if k == 0 else 3.0) == {k + 1}
+    finally:
+        proc.terminate()
+        out = proc.communicate(timeout=30)[0]
+        for m in conns:
+            m.close()
+    assert "slung-sitl fleet: 2 vehicles" in out and "slung-sitl fleet: 1 vehicle," in out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["instance-0", "instance-1", "instance-2"]
