@@ -78,8 +78,11 @@ def test_qgc_connect_sequence_then_takeoff(live, which, tmp_path):
         for msg_id in (L.MAVLINK_MSG_ID_HOME_POSITION, L.MAVLINK_MSG_ID_EXTENDED_SYS_STATE):
             assert cmd(L.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1000000).result == L.MAV_RESULT_ACCEPTED
         assert _wait(m, "HOME_POSITION", beat=beat) is not None
-        ss = _wait(m, "SYS_STATUS", beat=beat)
-        assert ss.onboard_control_sensors_health & L.MAV_SYS_STATUS_PREARM_CHECK  # "Ready to fly"
+        # "Ready to fly" once the estimator has converged (0.5 s of sim time after boot: on a quiet
+        # machine the sequence above can be done before that, and QGC waits for the bit as well)
+        ss = _wait(m, "SYS_STATUS", beat=beat,
+                   cond=lambda s: s.onboard_control_sensors_health & L.MAV_SYS_STATUS_PREARM_CHECK)
+        assert ss is not None
         # takeoff as the ArduCopter plugin does it
         assert cmd(L.MAV_CMD_DO_SET_MODE, L.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4).result == 0
         assert _wait(m, "HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1 and h.custom_mode == 4, beat=beat)
