@@ -2,7 +2,10 @@
 
 * HEARTBEAT at 1 Hz of **sim** time (and at once after a mode or arming change), the canister's own
   heartbeat with it; every stream of :data:`gcs_bridge.telemetry.BUILDERS` at its interval in sim time
-  (defaults :data:`~gcs_bridge.telemetry.DEFAULT_RATES_HZ`), as a SITL autopilot's scheduler does.
+  (defaults :data:`~gcs_bridge.telemetry.DEFAULT_RATES_HZ`), as a SITL autopilot's scheduler does,
+  each on the grid of its interval (:func:`next_slot`), so that streams of related rates fall due in
+  the same poll. Nothing is done (no telemetry snapshot is taken) while no timer is due; the earliest
+  one is :meth:`TelemetryStreams.next_due`, which the pacing loop sleeps until.
   At a high speed-up no stream is sent more than once per poll nor more than ``max_stream_wall_hz``
   times per **wall** second (above its requested rate), so a GCS keeps up with ``--speedup max``.
 * REQUEST_DATA_STREAM (ArduCopter's groups, :data:`~gcs_bridge.telemetry.STREAM_GROUPS`),
@@ -21,6 +24,7 @@
 from __future__ import annotations
 
 import logging
+import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
@@ -34,6 +38,15 @@ log = logging.getLogger(__name__)
 HEARTBEAT_INTERVAL_S = 1.0
 LOAD_NAMED_VALUE_INTERVAL_S = 0.5
 MIN_INTERVAL_S = 0.001     # the fastest interval a SET_MESSAGE_INTERVAL may ask for
+DUE_EPS_S = 1e-6           # a timer is due this close before its time (sums of intervals drift by ulps)
+
+
+def next_slot(now: float, interval: float) -> float:
+    """The first multiple of ``interval`` after sim time ``now`` (s): every timer runs on the grid of
+    its interval, so streams of related rates fall due at the same instants (one poll, one datagram)
+    whenever they were started, sums of intervals never drift, and a late timer skips the slots it
+    missed instead of bursting to catch up."""
+    return (math.floor(now / interval + DUE_EPS_S / interval) + 1) * interval
 
 
 class TelemetryStreams:
@@ -47,6 +60,7 @@ class TelemetryStreams:
         self.out = outbox
         self.telemetry = telemetry
         self.origin = origin
+        self.frame = T.SnapshotFrame(origin)   # the builders' origin: one conversion per position per snapshot
         self.sysid = int(sysid)
         rates = dict(T.DEFAULT_RATES_HZ if default_rates_hz is None else default_rates_hz)
         self.default_intervals = {n: (1.0 / r if r > 0 else 0.0) for n, r in rates.items()}
@@ -62,6 +76,8 @@ class TelemetryStreams:
         self.load_gpi_interval = 1.0 / load_position_hz if load_position_hz > 0 else 0.0
         self.load_nv_interval = LOAD_NAMED_VALUE_INTERVAL_S
         self.vibration = T.Vibration()     # filtered from every poll's snapshot
+        self._wake = -math.inf    # sim time of the earliest timer (nothing is due before it)
+        self._wake_wall = math.inf  # wall time a stream held back by max_stream_wall_hz may go
 
     def command_handlers(self) -> dict:
         """MAV_CMD id -> handler(cmd) -> Result, for the command receiver."""
@@ -142,6 +158,7 @@ class TelemetryStreams:
             iv = C.interval_us_to_s(cmd.p[1])
             self.load_gpi_interval = 0.0 if iv is None else (max(iv, MIN_INTERVAL_S) if iv > 0 else 0.0)
             self._next_load = None
+            self._wake = -math.inf
             return Result.accepted()
         return Result.unsupported("")
 
@@ -151,6 +168,7 @@ class TelemetryStreams:
             self._next_due[name] = float(sim_time)  # start now
         else:
             self._next_due.pop(name, None)
+        self._wake = -math.inf
 
     # ----------------------------------------------------------------------------- sending
     def send_autopilot_version(self, peer) -> None:
@@ -179,7 +197,7 @@ class TelemetryStreams:
             self.out.send(T.vibration(self.out.enc, tel, self.vibration), peer)
             return
         builder, _ = T.BUILDERS[name]
-        self.out.send(builder(self.out.enc, tel, self.origin, self.vehicle.params, self.out.wall_time), peer)
+        self.out.send(builder(self.out.enc, tel, self.frame.at(tel), self.vehicle.params, self.out.wall_time), peer)
 
     def send_mission_current(self, peer) -> None:
         """MISSION_CURRENT from a fresh snapshot (the item in force has just changed)."""
@@ -214,40 +232,64 @@ class TelemetryStreams:
         """The sim clock went backwards (a restart): every schedule starts again."""
         self._next_due.clear()
         self._next_hb = self._next_load = self._next_load_nv = None
+        self._wake = -math.inf
 
     def _due(self, attr: str, interval: float, now: float) -> bool:
-        """True (and the next time scheduled) when the timer ``attr`` is due at sim time ``now``; a
-        timer more than one interval late restarts from ``now`` instead of bursting to catch up."""
+        """True (and the next time scheduled) when the timer ``attr`` is due at sim time ``now``."""
         nxt = getattr(self, attr)
-        if nxt is None or now >= nxt:
-            base = now if nxt is None or now - nxt > interval else nxt
-            setattr(self, attr, base + interval)
+        if nxt is None or now >= nxt - DUE_EPS_S:
+            setattr(self, attr, next_slot(now, interval))
             return True
         return False
 
     def poll(self, wall_time: float, sim_time: float) -> None:
+        """The vehicle's events, then every timer due at ``sim_time`` (nothing at all, not even a
+        telemetry snapshot, while none is due)."""
         now = float(sim_time)
         self._events()
-        tel = self.telemetry.get()
+        if now < self._wake - DUE_EPS_S and wall_time < self._wake_wall:
+            return
         if self._due("_next_hb", HEARTBEAT_INTERVAL_S, now):
             self.send_heartbeats(None)
+        self._wake_wall = math.inf
+        self._wake = self._timers(wall_time, now)
+
+    def next_due(self) -> tuple[float, float]:
+        """(sim s, wall s) of the next poll with work: the earliest stream or heartbeat timer (sim),
+        a stream held back by the wall-rate limit (wall). The vehicle's events are sent at the next
+        poll whenever it is."""
+        return self._wake, self._wake_wall
+
+    def _timers(self, wall_time: float, now: float) -> float:
+        """Send the streams due at sim time ``now``; the sim time of the next timer."""
+        tel = self.telemetry.get()
         if tel is None:
-            return
+            return -math.inf
         self.vibration.update(tel)
+        wake = self._next_hb
         for name, iv in self.intervals.items():
             if iv <= 0:
                 continue
             nxt = self._next_due.get(name)
-            if nxt is None or now >= nxt:
+            if nxt is None or now >= nxt - DUE_EPS_S:
                 min_gap = 0.9 * min(1.0 / self.max_stream_wall_hz, iv)  # never below the asked rate
-                if wall_time - self._last_emit_wall.get(name, -1e18) < min_gap:
+                last = self._last_emit_wall.get(name, -1e18)
+                if wall_time - last < min_gap:
+                    # still due: at the next poll after the gap (wall)
+                    self._wake_wall = min(self._wake_wall, last + min_gap)
+                    wake = min(wake, now)
                     continue
-                base = now if nxt is None or now - nxt > iv else nxt
-                self._next_due[name] = base + iv
+                nxt = self._next_due[name] = next_slot(now, iv)
                 self._last_emit_wall[name] = wall_time
                 self.send_stream(name, None)
-        if self.load_gpi_interval > 0 and self._due("_next_load", self.load_gpi_interval, now):
-            self.out.send(T.load_global_position_int(self.out.load_enc, tel, self.origin), None, self.out.load_enc)
+            if nxt < wake:
+                wake = nxt
+        if self.load_gpi_interval > 0:
+            if self._due("_next_load", self.load_gpi_interval, now):
+                self.out.send(T.load_global_position_int(self.out.load_enc, tel, self.frame.at(tel)), None,
+                              self.out.load_enc)
+            wake = min(wake, self._next_load)
         if self._due("_next_load_nv", self.load_nv_interval, now):
             for msg in T.load_named_values(self.out.enc, tel):
                 self.out.send(msg, None, self.out.enc)
+        return min(wake, self._next_load_nv)
