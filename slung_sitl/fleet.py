@@ -28,7 +28,7 @@ from pathlib import Path
 from autopilot.sitl import build_vehicle
 from gcs_bridge.adapter import DEFAULT_OUTS, Adapter, instance_ports, parse_out
 from gcs_bridge.core import MavlinkCore
-from gcs_bridge.outbox import signing_key_from_passphrase
+from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import FanOut, FleetRunner, Runner, parse_speedup
 from slung_sitl.report import write_report
 from slung_sitl.run import parse_home
