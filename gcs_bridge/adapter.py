@@ -9,14 +9,16 @@
   talks to (HOST; any port) or from an address of ``allow`` (``--allow HOST[/PREFIX]``); a TCP client
   only from the loopback or ``allow``. Everything else is dropped unread (``refused`` counts it).
 
-Non-blocking and select-based; the wall clock is read here (and in the runner), never in the core.
+Non-blocking; :meth:`Adapter.service` sleeps in one ``selectors`` wait (epoll where there is one) on
+every socket, registered once (TCP clients as they come and go), until input arrives or its timeout
+passes. The wall clock is read here (and in the runner), never in the core.
 """
 from __future__ import annotations
 
 import errno
 import ipaddress
 import logging
-import select
+import selectors
 import socket
 import time
 
@@ -25,6 +27,7 @@ log = logging.getLogger(__name__)
 DEFAULT_OUTS = (("127.0.0.1", 14550), ("127.0.0.1", 14540))
 MAX_TCP_BACKLOG = 1 << 20  # bytes queued for a slow TCP client before it is dropped
 MAX_LEARNED = 8
+MAX_DATAGRAM = 1400        # bytes of frames per UDP datagram (under a 1500-byte Ethernet MTU)
 
 
 def parse_out(spec: str) -> tuple[str, int]:
@@ -121,13 +124,17 @@ class _TcpClient:
         self.sock = sock
         self.addr = addr
         self.out = bytearray()
+        self.events = 0     # the selector events registered for it
 
 
 class Adapter:
     def __init__(self, core, outs=DEFAULT_OUTS, tcp_port: int | None = None, tcp_host: str = "127.0.0.1",
-                 clock=time.time, allow=()):
+                 clock=time.time, allow=(), selector: selectors.BaseSelector | None = None):
         """``allow``: ip_networks (see :func:`parse_allow`) heard besides each output's own host.
-        A TCP port in use, or an output no interface reaches, is a ValueError naming it."""
+        A TCP port in use, or an output no interface reaches, is a ValueError naming it.
+        ``selector``: wait in this one (shared by several adapters: a fleet in one loop, see
+        :class:`gcs_bridge.runner.FleetRunner`) instead of one of its own; each of its keys' data is
+        ``(adapter, kind, object)`` and goes to :meth:`handle`."""
         self.core = core
         self.clock = clock
         self.allow = tuple(allow)
@@ -144,6 +151,13 @@ class Adapter:
         self.tcp_server: socket.socket | None = None
         self.tcp_clients: dict[int, _TcpClient] = {}
         self._next_cid = 0
+        # every socket registered once; the key's data says whose and what it is: (self, "udp", out),
+        # (self, "tcp", client) or (self, "srv", None)
+        self._own_sel = selector is None
+        self._sel = selectors.DefaultSelector() if selector is None else selector
+        self._closed = False
+        for o in self.outs:
+            self._sel.register(o.sock, selectors.EVENT_READ, (self, "udp", o))
         if tcp_port:
             srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -157,6 +171,7 @@ class Adapter:
                                  f"({e.strerror or e})") from None
             srv.setblocking(False)
             self.tcp_server = srv
+            self._sel.register(srv, selectors.EVENT_READ, (self, "srv", None))
         self.rx_datagrams = 0
 
     # ------------------------------------------------------------------------- info
@@ -176,23 +191,42 @@ class Adapter:
 
     # ------------------------------------------------------------------------- send
     def send(self, outputs) -> None:
+        """Send ``[(peer | None, frame)]`` (None: every output, the GCSs learned on it and every TCP
+        client). The frames of one call for one UDP address go out together, packed into as few
+        datagrams of at most ``MAX_DATAGRAM`` bytes as they fit in, in order (MAVLink over UDP
+        allows several frames per datagram, as ArduPilot sends them): one system call per address
+        per poll instead of one per frame."""
+        if not outputs:
+            return
+        batches: dict = {}          # (out index, address) -> frames, in order
+        tcp = self.tcp_clients
         for peer, frame in outputs:
             if peer is None:
                 for o in self.outs:
-                    o.sendto(frame, o.target)
+                    batches.setdefault((o.index, o.target), []).append(frame)
                     for a in o.learned:
-                        o.sendto(frame, a)
-                for c in list(self.tcp_clients.values()):
+                        batches.setdefault((o.index, a), []).append(frame)
+                for c in list(tcp.values()):
                     self._tcp_queue(c, frame)
             elif peer[0] == "udp":
                 _, idx, addr = peer
                 if 0 <= idx < len(self.outs):
-                    self.outs[idx].sendto(frame, addr)
+                    batches.setdefault((idx, addr), []).append(frame)
             elif peer[0] == "tcp":
-                c = self.tcp_clients.get(peer[1])
+                c = tcp.get(peer[1])
                 if c is not None:
                     self._tcp_queue(c, frame)
-        for c in list(self.tcp_clients.values()):
+        for (idx, addr), frames in batches.items():
+            o = self.outs[idx]
+            buf = b""
+            for f in frames:
+                if buf and len(buf) + len(f) > MAX_DATAGRAM:
+                    o.sendto(buf, addr)
+                    buf = f
+                else:
+                    buf += f
+            o.sendto(buf, addr)
+        for c in list(tcp.values()):
             self._tcp_flush(c)
 
     def _tcp_queue(self, c: _TcpClient, frame: bytes) -> None:
@@ -211,9 +245,22 @@ class Adapter:
             pass
         except OSError:
             self._tcp_close(c)
+            return
+        self._tcp_interest(c)
+
+    def _tcp_interest(self, c: _TcpClient) -> None:
+        """Wait for writability only while bytes are queued for ``c``."""
+        want = selectors.EVENT_READ | (selectors.EVENT_WRITE if c.out else 0)
+        if want != c.events and c.cid in self.tcp_clients:
+            self._sel.modify(c.sock, want, (self, "tcp", c))
+            c.events = want
 
     def _tcp_close(self, c: _TcpClient) -> None:
-        self.tcp_clients.pop(c.cid, None)
+        if self.tcp_clients.pop(c.cid, None) is not None:
+            try:
+                self._sel.unregister(c.sock)
+            except (KeyError, ValueError, OSError):
+                pass
         try:
             c.sock.close()
         except OSError:
@@ -221,29 +268,28 @@ class Adapter:
 
     # ---------------------------------------------------------------------- receive
     def service(self, timeout: float, sim_time: float) -> int:
-        """Wait up to ``timeout`` s for input and feed all of it to the core. Returns frames read."""
-        rlist = [o.sock for o in self.outs] + [c.sock for c in self.tcp_clients.values()]
-        if self.tcp_server is not None:
-            rlist.append(self.tcp_server)
-        wlist = [c.sock for c in self.tcp_clients.values() if c.out]
+        """Sleep up to ``timeout`` s until input arrives and feed all of it to the core (queued TCP
+        output is written as its socket takes it). Returns the number of frames read."""
         try:
-            readable, writable, _ = select.select(rlist, wlist, [], max(0.0, timeout))
+            events = self._sel.select(max(0.0, timeout))
         except (OSError, ValueError):
             return 0
+        return sum(key.data[0].handle(key, mask, sim_time) for key, mask in events)
+
+    def handle(self, key, mask: int, sim_time: float) -> int:
+        """One ready socket of this adapter (a key of its selector): read, accept or write.
+        Returns the number of frames read."""
+        _, kind, obj = key.data
+        if kind == "udp":
+            return self._read_udp(obj, sim_time)
         n = 0
-        by_sock = {o.sock: o for o in self.outs}
-        tcp_by_sock = {c.sock: c for c in self.tcp_clients.values()}
-        for s in readable:
-            if s is self.tcp_server:
-                self._accept()
-            elif s in by_sock:
-                n += self._read_udp(by_sock[s], sim_time)
-            elif s in tcp_by_sock:
-                n += self._read_tcp(tcp_by_sock[s], sim_time)
-        for s in writable:
-            c = tcp_by_sock.get(s)
-            if c is not None and c.cid in self.tcp_clients:
-                self._tcp_flush(c)
+        if kind == "tcp":
+            if mask & selectors.EVENT_READ:
+                n = self._read_tcp(obj, sim_time)
+            if mask & selectors.EVENT_WRITE and obj.cid in self.tcp_clients:
+                self._tcp_flush(obj)
+        else:
+            self._accept()
         return n
 
     def _read_udp(self, o: _UdpOut, sim_time: float) -> int:
@@ -282,7 +328,10 @@ class Adapter:
         sock.setblocking(False)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._next_cid += 1
-        self.tcp_clients[self._next_cid] = _TcpClient(self._next_cid, sock, addr)
+        c = _TcpClient(self._next_cid, sock, addr)
+        self.tcp_clients[c.cid] = c
+        c.events = selectors.EVENT_READ
+        self._sel.register(sock, c.events, (self, "tcp", c))
         log.info("TCP client %s connected", addr)
 
     def _read_tcp(self, c: _TcpClient, sim_time: float) -> int:
@@ -299,7 +348,15 @@ class Adapter:
         return 1
 
     def close(self) -> None:
+        """Close every socket (and the selector if it is this adapter's own). Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
         for o in self.outs:
+            try:
+                self._sel.unregister(o.sock)
+            except (KeyError, ValueError, OSError):
+                pass
             try:
                 o.sock.close()
             except OSError:
@@ -308,7 +365,13 @@ class Adapter:
             self._tcp_close(c)
         if self.tcp_server is not None:
             try:
+                self._sel.unregister(self.tcp_server)
+            except (KeyError, ValueError, OSError):
+                pass
+            try:
                 self.tcp_server.close()
             except OSError:
                 pass
             self.tcp_server = None
+        if self._own_sel:
+            self._sel.close()

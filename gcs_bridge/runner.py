@@ -1,9 +1,17 @@
 """The pacing loop: a vehicle behind the MAVLink protocol core and its socket adapter.
 
-The simulation advances in whole control ticks (``vehicle.advance(dt)``) paced to the wall clock
-times ``speedup``; with ``--speedup max`` it runs as fast as it can, still servicing the sockets
-every few milliseconds. When it cannot keep pace it says so (log and STATUSTEXT, at most every 10 s)
-and re-bases its schedule instead of trying to catch up with a burst.
+The simulation advances in whole navigation periods (``vehicle.advance``: the control ticks of one
+period in one call of the control loop's kernel) paced to the wall clock times ``speedup``. The
+loop **sleeps** in the adapter's ``select`` until the protocol core has something due
+(:meth:`MavlinkCore.next_due`: a telemetry stream or heartbeat in sim time, a retry, parameter or
+link timer in wall time; at most ``MAX_SLEEP_S``) or a frame arrives; it never polls. On waking it
+advances the vehicle by the whole periods due (the sim never runs ahead of the wall clock, and
+trails it by less than a wake), then polls the core once; input is handled at the present sim time
+and answered at once. The vehicle flies the same whatever the wakes: only the sim times of inputs
+matter. With ``--speedup max`` it advances as
+fast as it can, servicing the sockets every ``SERVICE_PERIOD_S`` of wall time. When it cannot keep
+pace it says so (log and STATUSTEXT, at most every 10 s) and re-bases its schedule instead of trying
+to catch up with a burst.
 """
 from __future__ import annotations
 
@@ -19,7 +27,11 @@ from gcs_bridge.core import MavlinkCore
 
 log = logging.getLogger(__name__)
 
-SERVICE_PERIOD_S = 0.005   # wall time between socket services when running flat out
+SERVICE_PERIOD_S = 0.02    # wall time between socket services (and polls) when running flat out:
+                           # every stream still goes out at its wall-rate cap (50 Hz), 4x fewer snapshots
+MAX_HOLD_S = 0.05          # never hold the sockets longer than this while catching up
+MAX_SLEEP_S = 0.1          # the longest sleep (a stop request is seen within it)
+MIN_SLEEP_S = 0.001        # the shortest: at most ~1000 wakes per wall second at a high speed-up
 LAG_WARN_S = 0.25          # sim seconds behind schedule before we call it "cannot keep pace"
 
 
@@ -75,6 +87,7 @@ class Runner:
         self._thread: threading.Thread | None = None
         self._base_wall = None
         self._base_sim = None
+        self._want_rebase = False
         self._last_lag_warn = -math.inf
         self.lag_warnings = 0
         self.error: BaseException | None = None
@@ -82,7 +95,7 @@ class Runner:
     def _param_changed(self, name: str, value: float) -> None:
         if name == "SIM_SPEEDUP":
             self.speedup = math.inf if value <= 0 else float(value)
-            self._base_wall = None   # re-base the schedule at the next step
+            self._want_rebase = True   # re-base the schedule at the next step (in the loop's thread)
 
     # ------------------------------------------------------------------------ loop
     def _rebase(self, wall: float) -> None:
@@ -90,35 +103,71 @@ class Runner:
         self._base_sim = self.vehicle.time_s
 
     def step(self) -> None:
-        """One iteration: advance the sim to its schedule, exchange frames, wait for input."""
-        now = time.monotonic()
-        if self._base_wall is None:
+        """One wake: advance the sim to its schedule (whole navigation periods), poll the core, then
+        sleep until the core has something due or input arrives (handled and answered at once)."""
+        timeout = self.wake(time.monotonic())
+        if self.adapter.service(timeout, self.vehicle.time_s):
+            self.answer()
+
+    def wake(self, now: float) -> float:
+        """The work of one wake at monotonic time ``now``: advance the vehicle to its schedule (flat
+        out: for SERVICE_PERIOD_S), poll the core and send; returns the seconds to sleep."""
+        if self._base_wall is None or self._want_rebase:
+            self._want_rebase = False
             self._rebase(now)
         v = self.vehicle
-        if math.isinf(self.speedup):
+        chunk = self.chunk_ticks * self.dt
+        speedup = self.speedup            # (a PARAM_SET of SIM_SPEEDUP may change it meanwhile)
+        if math.isinf(speedup):
             deadline = now + SERVICE_PERIOD_S
-            chunk = self.chunk_ticks * self.dt
             while time.monotonic() < deadline:
                 v.advance(chunk)
-            timeout = 0.0
-        else:
-            target = self._base_sim + (now - self._base_wall) * self.speedup
-            n = int((target - v.time_s) / self.dt + 1e-9)
-            deadline = now + 0.05  # never hold the sockets longer than 50 ms
-            done = 0
-            while done < n and time.monotonic() < deadline:
-                k = min(n - done, self.chunk_ticks)
-                v.advance(k * self.dt)
-                done += k
-            lag = target - v.time_s
-            if lag > max(LAG_WARN_S, 4 * self.dt):
-                self._warn_lag(now, lag)
-                self._rebase(time.monotonic())
-            next_tick_wall = self._base_wall + (v.time_s + self.dt - self._base_sim) / self.speedup
-            timeout = max(0.0, min(0.02, next_tick_wall - time.monotonic()))
+            self.adapter.send(self.core.poll(time.time(), v.time_s))
+            return 0.0
+        self._catch_up(now, chunk, speedup)
         self.adapter.send(self.core.poll(time.time(), v.time_s))
-        self.adapter.service(timeout, v.time_s)
+        return self._sleep_s(chunk, speedup)
+
+    def answer(self) -> float:
+        """After input was fed to the core: catch the vehicle up to the present (the input acts at
+        the present sim time), poll and send the answers at once; returns the seconds to sleep."""
+        v = self.vehicle
+        chunk = self.chunk_ticks * self.dt
+        speedup = self.speedup
+        if math.isinf(speedup) or self._base_wall is None:
+            self.adapter.send(self.core.poll(time.time(), v.time_s))
+            return 0.0
+        self._catch_up(time.monotonic(), chunk, speedup)
         self.adapter.send(self.core.poll(time.time(), v.time_s))
+        return self._sleep_s(chunk, speedup)
+
+    def _catch_up(self, now: float, chunk: float, speedup: float) -> None:
+        """Advance the whole periods due at wall time ``now`` (at most MAX_HOLD_S of wall time)."""
+        v = self.vehicle
+        target = self._base_sim + (now - self._base_wall) * speedup
+        due = int((target - v.time_s) / chunk + 1e-9)   # whole periods: aligned to navigation ticks
+        deadline = now + MAX_HOLD_S
+        done = 0
+        while done < due and time.monotonic() < deadline:
+            v.advance(chunk)
+            done += 1
+        lag = target - v.time_s
+        if lag > max(LAG_WARN_S, 4 * chunk):
+            self._warn_lag(now, lag)
+            self._rebase(time.monotonic())
+
+    def _sleep_s(self, chunk: float, speedup: float) -> float:
+        """Wall seconds until the core's next timer: the first navigation period at or after its
+        sim time, or its wall time; between MIN_SLEEP_S and MAX_SLEEP_S."""
+        v = self.vehicle
+        sim_due, wall_due = self.core.next_due()
+        t = v.time_s
+        periods = 1 if not sim_due > t else max(1, math.ceil((sim_due - t) / chunk - 1e-9))
+        mono = time.monotonic()
+        at = self._base_wall + (t + periods * chunk - self._base_sim) / speedup
+        if wall_due < math.inf:
+            at = min(at, mono + (wall_due - time.time()))
+        return min(MAX_SLEEP_S, max(MIN_SLEEP_S, at - mono))
 
     def _warn_lag(self, now: float, lag: float) -> None:
         if now - self._last_lag_warn < 10.0:
@@ -174,3 +223,96 @@ class Runner:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class FanOut:
+    """A protocol core in front of several: what one shared adapter receives goes to every vehicle's
+    core, each at its own vehicle's sim time (every core keeps the frames addressed to it, or
+    broadcast). All the vehicles of a fleet behind one UDP port, as separate MAVLink systems."""
+
+    def __init__(self, cores):
+        self.cores = list(cores)
+
+    def receive(self, data: bytes, peer, wall_time: float, sim_time: float, stream: bool = False) -> None:
+        for core in self.cores:
+            core.receive(data, peer, wall_time, core.vehicle.time_s, stream=stream)
+
+
+class FleetRunner:
+    """The pacing loop of several vehicles in one thread: each :class:`Runner` keeps its own schedule
+    (wakes when its core has something due); all their adapters wait in one ``selector`` (build them
+    with ``Adapter(..., selector=fleet_selector)``), so the thread sleeps until the earliest of them
+    is due or input arrives for any. Input to a shared adapter (:class:`FanOut`) is answered by every
+    vehicle behind it."""
+
+    def __init__(self, runners, selector):
+        self.runners = list(runners)
+        self.selector = selector
+        self._by_adapter: dict = {}
+        for r in self.runners:
+            self._by_adapter.setdefault(id(r.adapter), []).append(r)
+        self._next = [0.0] * len(self.runners)
+        self._index = {id(r): i for i, r in enumerate(self.runners)}
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.error: BaseException | None = None
+
+    def step(self) -> None:
+        """Wake every runner that is due, then sleep until the next is due or input arrives."""
+        now = time.monotonic()
+        nxt = self._next
+        for i, r in enumerate(self.runners):
+            if nxt[i] <= now:
+                nxt[i] = time.monotonic() + r.wake(time.monotonic())
+        timeout = max(0.0, min(nxt) - time.monotonic()) if nxt else MAX_SLEEP_S
+        try:
+            events = self.selector.select(min(MAX_SLEEP_S, timeout))
+        except (OSError, ValueError):
+            return
+        touched = {}
+        for key, mask in events:
+            adapter = key.data[0]
+            group = self._by_adapter.get(id(adapter), ())
+            if adapter.handle(key, mask, group[0].vehicle.time_s if group else 0.0):
+                for r in group:
+                    touched[id(r)] = r
+        for r in touched.values():
+            self._next[self._index[id(r)]] = time.monotonic() + r.answer()
+
+    def run_until(self, predicate=None, timeout_wall: float | None = None) -> bool:
+        """Run in this thread until ``predicate()`` (-> True), the timeout or :meth:`stop` (-> False)."""
+        t0 = time.monotonic()
+        while not self._stop.is_set():
+            if predicate is not None and predicate():
+                return True
+            if timeout_wall is not None and time.monotonic() - t0 > timeout_wall:
+                return False
+            self.step()
+        return False
+
+    def start(self) -> "FleetRunner":
+        """Run the loop in a background (daemon) thread."""
+        self._stop.clear()
+
+        def _main():
+            try:
+                self.run_until()
+            except BaseException as e:  # surfaced to the caller through .error
+                self.error = e
+                log.exception("fleet runner stopped by an error")
+
+        self._thread = threading.Thread(target=_main, name="slung-sitl-fleet", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 5.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    def close(self) -> None:
+        self.stop()
+        for r in self.runners:
+            r.close()
+        self.selector.close()
