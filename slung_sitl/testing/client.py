@@ -89,6 +89,12 @@ def read_mission(path) -> list:
     return list(plan.items)
 
 
+def _reasons(texts) -> list[str]:
+    """The STATUSTEXTs that can say why a request was refused: WARNING or more severe (the vehicle's
+    refusals are WARNING; an INFO text such as the firmware banner on first contact is not a reason)."""
+    return [text for _t, severity, text in texts if severity <= mavlink.MAV_SEVERITY_WARNING]
+
+
 class GroundClient:
     """One pymavlink connection to one vehicle (``url``: any ``mavutil`` connection string, e.g.
     ``udpin:127.0.0.1:14550`` or ``tcp:127.0.0.1:5760``).
@@ -298,7 +304,10 @@ class GroundClient:
         <arrived()>" (``arrived`` describes what came instead; default: the last message of each type)."""
         wall_limit = default_wall_limit(timeout) if wall_limit is None else wall_limit
         t_wall = time.monotonic()
-        start = self.sim_time
+        # the wait's clock starts at the first vehicle time that arrives during it: the last one known
+        # may be stale (the caller read the connection itself for a while), and counting from it would
+        # end the wait before the vehicle had a chance to answer
+        called_at, start = self.sim_time, None
         sysid = self.target_system if system is None else system
         while True:
             m = self.conn.recv_match(blocking=True, timeout=0.2)
@@ -309,7 +318,7 @@ class GroundClient:
                 if m.get_srcSystem() == sysid and (types is None or m.get_type() in types) and \
                         (cond is None or cond(m)):
                     return m
-            if start is None:
+            if start is None and self.sim_time is not None and self.sim_time != called_at:
                 start = self.sim_time
             sim_waited = (self.sim_time - start) if start is not None else 0.0
             wall_waited = time.monotonic() - t_wall
@@ -479,7 +488,7 @@ class GroundClient:
         res = self.command(cmd, *params)
         if res != mavlink.MAV_RESULT_ACCEPTED:
             self.drain()
-            why = [x[2] for x in self.texts[n:]]
+            why = _reasons(self.texts[n:])
             raise SitlError(f"{what or _cmd_name(cmd)} refused: {result_name(res)}"
                             + (f" ({' | '.join(why)})" if why else "") + f"; {self._state()}")
 
@@ -564,7 +573,7 @@ class GroundClient:
                 res = int(m.type)
                 if check and res != mavlink.MAV_MISSION_ACCEPTED:
                     self.drain()
-                    why = [x[2] for x in self.texts[first_text:]]
+                    why = _reasons(self.texts[first_text:])
                     raise SitlError(f"mission upload ({n} items incl. home) refused: {mission_result_name(res)}"
                                     + (f" ({' | '.join(why)})" if why else ""))
                 return res

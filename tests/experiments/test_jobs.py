@@ -24,7 +24,9 @@ def _same(a: dict, b: dict) -> None:
     assert a["sim_s"] == b["sim_s"]
     assert (a.get("rec") is None) == (b.get("rec") is None)
     for k, v in (a.get("rec") or {}).items():
-        assert np.array_equal(v, b["rec"][k], equal_nan=True), k
+        a_, b_ = np.asarray(v), np.asarray(b["rec"][k])
+        numeric = a_.dtype.kind in "fc" and b_.dtype.kind in "fc"
+        assert np.array_equal(a_, b_, equal_nan=numeric), k       # strings (e.g. events) compared as they are
 
 
 def test_a_dask_cluster_of_two_workers_gives_the_same_results(tmp_path):

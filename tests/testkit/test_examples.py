@@ -40,6 +40,7 @@ def test_fly_plan_refuses_a_bad_plan_naming_the_field(tmp_path):
     assert "samples[0].volume_ml" in r.stderr and "Traceback" not in r.stderr
 
 
+@pytest.mark.sitl(speedup=10)   # at "max" the 50 msg/s wall cap of each stream leaves ~20 samples of a flight
 def test_watch_canister_plots_the_canister(sitl, tmp_path):
     png = tmp_path / "canister.png"
     out = run_example("watch_canister.py", sitl, "--png", str(png), "--leg", "15")
