@@ -57,9 +57,68 @@ def control_dt(vehicle) -> float:
     return 0.01
 
 
-class Runner:
+class _PacedLoop:
+    """What both pacing loops share: :meth:`step` (the subclass's one wake) run until a predicate, a
+    timeout or :meth:`stop`, in the calling thread or a background one; ``close`` on leaving a ``with``."""
+
+    THREAD_NAME = "slung-sitl-loop"
+
+    def _init_loop(self) -> None:
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.error: BaseException | None = None
+
+    def step(self) -> None:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def run_until(self, predicate=None, timeout_wall: float | None = None) -> bool:
+        """Run in this thread until ``predicate()`` is true (-> True), the timeout passes or
+        :meth:`stop` is called (-> False)."""
+        t0 = time.monotonic()
+        while not self._stop.is_set():
+            if predicate is not None and predicate():
+                return True
+            if timeout_wall is not None and time.monotonic() - t0 > timeout_wall:
+                return False
+            self.step()
+        return False
+
+    def start(self):
+        """Run the loop in a background (daemon) thread; an error that stops it is kept in ``error``."""
+        self._stop.clear()
+
+        def _main():
+            try:
+                self.run_until()
+            except BaseException as e:  # surfaced to the caller (tests) through .error
+                self.error = e
+                log.exception("%s stopped by an error", self.THREAD_NAME)
+
+        self._thread = threading.Thread(target=_main, name=self.THREAD_NAME, daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 5.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class Runner(_PacedLoop):
     """The pacing loop: vehicle + MavlinkCore + Adapter. Use :meth:`run_until` in the calling thread,
     or :meth:`start` / :meth:`stop` for a background thread (tests)."""
+
+    THREAD_NAME = "slung-sitl-runner"
 
     def __init__(self, vehicle, core=None, adapter=None, speedup=1.0, outs=None, tcp_port=None,
                  sysid: int = 1, tlog=None, signing_key=None, signing_path=None, allow=()):
@@ -83,14 +142,12 @@ class Runner:
         # in one call of the control loop's kernel (autopilot.loop)
         nav = getattr(vehicle, "nav_dt", None)
         self.chunk_ticks = max(1, int(round(nav / self.dt))) if isinstance(nav, (int, float)) and nav > 0 else 1
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._init_loop()
         self._base_wall = None
         self._base_sim = None
         self._want_rebase = False
         self._last_lag_warn = -math.inf
         self.lag_warnings = 0
-        self.error: BaseException | None = None
 
     def _param_changed(self, name: str, value: float) -> None:
         if name == "SIM_SPEEDUP":
@@ -178,51 +235,12 @@ class Runner:
         log.warning(msg)
         self.core.statustext(msg, mav.MAV_SEVERITY_WARNING)
 
-    def run_until(self, predicate=None, timeout_wall: float | None = None) -> bool:
-        """Run in this thread until ``predicate()`` is true (-> True), the timeout passes or
-        :meth:`stop` is called (-> False)."""
-        t0 = time.monotonic()
-        while not self._stop.is_set():
-            if predicate is not None and predicate():
-                return True
-            if timeout_wall is not None and time.monotonic() - t0 > timeout_wall:
-                return False
-            self.step()
-        return False
-
-    def start(self) -> "Runner":
-        """Run the loop in a background (daemon) thread."""
-        self._stop.clear()
-
-        def _main():
-            try:
-                self.run_until()
-            except BaseException as e:  # surfaced to tests through .error
-                self.error = e
-                log.exception("runner stopped by an error")
-
-        self._thread = threading.Thread(target=_main, name="slung-sitl-runner", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self, timeout: float = 5.0) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout)
-            self._thread = None
-
     def close(self) -> None:
         self.stop()
         self.core.close()      # deferred parameter saves, the signing timestamp
         self.adapter.close()
         if self.tlog is not None:
             self.tlog.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
 
 
 class FanOut:
@@ -238,12 +256,14 @@ class FanOut:
             core.receive(data, peer, wall_time, core.vehicle.time_s, stream=stream)
 
 
-class FleetRunner:
+class FleetRunner(_PacedLoop):
     """The pacing loop of several vehicles in one thread: each :class:`Runner` keeps its own schedule
     (wakes when its core has something due); all their adapters wait in one ``selector`` (build them
     with ``Adapter(..., selector=fleet_selector)``), so the thread sleeps until the earliest of them
     is due or input arrives for any. Input to a shared adapter (:class:`FanOut`) is answered by every
     vehicle behind it."""
+
+    THREAD_NAME = "slung-sitl-fleet"
 
     def __init__(self, runners, selector):
         self.runners = list(runners)
@@ -253,9 +273,7 @@ class FleetRunner:
             self._by_adapter.setdefault(id(r.adapter), []).append(r)
         self._next = [0.0] * len(self.runners)
         self._index = {id(r): i for i, r in enumerate(self.runners)}
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self.error: BaseException | None = None
+        self._init_loop()
 
     def step(self) -> None:
         """Wake every runner that is due, then sleep until the next is due or input arrives."""
@@ -278,38 +296,6 @@ class FleetRunner:
                     touched[id(r)] = r
         for r in touched.values():
             self._next[self._index[id(r)]] = time.monotonic() + r.answer()
-
-    def run_until(self, predicate=None, timeout_wall: float | None = None) -> bool:
-        """Run in this thread until ``predicate()`` (-> True), the timeout or :meth:`stop` (-> False)."""
-        t0 = time.monotonic()
-        while not self._stop.is_set():
-            if predicate is not None and predicate():
-                return True
-            if timeout_wall is not None and time.monotonic() - t0 > timeout_wall:
-                return False
-            self.step()
-        return False
-
-    def start(self) -> "FleetRunner":
-        """Run the loop in a background (daemon) thread."""
-        self._stop.clear()
-
-        def _main():
-            try:
-                self.run_until()
-            except BaseException as e:  # surfaced to the caller through .error
-                self.error = e
-                log.exception("fleet runner stopped by an error")
-
-        self._thread = threading.Thread(target=_main, name="slung-sitl-fleet", daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self, timeout: float = 5.0) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout)
-            self._thread = None
 
     def close(self) -> None:
         self.stop()
