@@ -33,7 +33,7 @@ def bench_plant(quick: bool = False) -> dict:
     rtf_seed = _plant_rtf(Plant(PlantParams.from_seed()), n)
     state, volts = plant.trim_hover((0.0, 0.0, 5.0))
     x = state.as_array()
-    args = (*plant.kernel_vectors(), np.zeros(3), np.zeros(Lx.X.SIZE), np.zeros(Lx.AUX.SIZE))
+    args = (*plant.kernel_vectors, np.zeros(3), np.zeros(Lx.X.SIZE), np.zeros(Lx.AUX.SIZE))
     K.derivatives(0.0, x, volts, *args)
     m = 50000 if quick else 200000
     t0 = time.perf_counter()

@@ -48,3 +48,15 @@ def test_a_config_plant_key_overrides_one_default_and_keeps_the_rest(tmp_path):
     f.write_text("plant: seed\n")
     seed = load(f).plant
     assert seed.cable_elastic == seed.contact_legs == PlantParams.from_seed().cable_elastic == 0
+
+
+def test_bench_measures_the_micro_figures():
+    """`slung-sitl bench` runs (the plant and controller groups, short): positive figures in its JSON.
+    The long groups (stack, demo, realtime, fleet, kit) are measured by hand for docs/performance.md."""
+    import json
+    r = subprocess.run(SLUNG + ["bench", "--only", "plant", "--only", "controller", "--quick", "--json"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    figures = json.loads(r.stdout.strip().splitlines()[-1])
+    for key in ("plant_rtf", "plant_derivatives_per_s", "controller_steps_per_s", "harness_rtf_adrc"):
+        assert figures[key] > 0, (key, figures)
