@@ -84,19 +84,31 @@ def _dist(p, q) -> float:
 
 
 def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4, port: int = 0) -> dict:
-    """One run: the pattern flown again and again (arm, take off, square, land) by one vehicle until
-    ``min_wall_s`` of wall time have passed; sim s per wall s and per CPU s of the flights."""
-    v = build_vehicle(controller=controller)
-    runner = Runner(v, speedup="max", outs=[("127.0.0.1", port)])
+    """One run: the pattern flown again and again (arm, take off, square, land) until ``min_wall_s`` of
+    wall time have passed; sim s per wall s and per CPU s of the flights. A vehicle whose battery can
+    no longer arm (a run is ~1,000 s of flight) is replaced by a fresh one, untimed."""
     sim = wall = cpu = 0.0
     flights = 0
-    try:
+    v = runner = None
+
+    def fresh():
+        nonlocal v, runner
+        if runner is not None:
+            runner.close()
+        v = build_vehicle(controller=controller)
+        runner = Runner(v, speedup="max", outs=[("127.0.0.1", port)])
         runner.run_until(lambda: v.prearm_ok() or v.time_s > 10.0)   # boot (+ numba cache loads)
+
+    try:
+        fresh()
         while wall < min_wall_s or flights == 0:
             # (a landing that outlasted the pattern's bound finishes first; untimed)
             runner.run_until(lambda: not v.armed, timeout_wall=30.0)
             v.set_mode(Mode.GUIDED)
-            runner.run_until(v.prearm_ok, timeout_wall=30.0)
+            t_ready = v.time_s + 5.0
+            if not runner.run_until(lambda: v.prearm_ok() or v.time_s > t_ready, timeout_wall=30.0) \
+                    or not v.prearm_ok():
+                fresh()
             sim0, w0, c0 = v.time_s, time.perf_counter(), time.process_time()
             fly_pattern(runner, v, legs=legs)
             wall += time.perf_counter() - w0
@@ -105,7 +117,8 @@ def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4,
             flights += 1
         landed = bool(not v.armed and v.landed)
     finally:
-        runner.close()
+        if runner is not None:
+            runner.close()
     return {"rtf": sim / wall, "rtf_cpu": sim / cpu, "sim_s": sim, "wall_s": wall, "flights": flights,
             "landed": landed}
 
