@@ -113,6 +113,7 @@ class Plant:
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._noise_samples: list[np.ndarray] = []
         self._aux = np.zeros(Lx.AUX.SIZE)
+        self._events_cache = None     # (the registers' bytes, their PlantEvents)
         self._xout = np.zeros(Lx.X.SIZE)
         self._dx = np.zeros(Lx.X.SIZE)
         self._env_src = environment          # what self._env was packed from (see outputs)
@@ -127,14 +128,21 @@ class Plant:
 
     # ---- event registers ------------------------------------------------------------------------
     def events(self) -> PlantEvents:
-        """The integrator's event registers (touchdowns, snatches, ditching); see :class:`PlantEvents`."""
+        """The integrator's event registers (touchdowns, snatches, ditching); see :class:`PlantEvents`.
+        (Built again only when a register changed: they are read every navigation tick.)"""
         a = self._aux
-        return PlantEvents(
+        key = a[Lx.EV_FIRST:].tobytes()
+        cached = self._events_cache
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        ev = PlantEvents(
             touchdowns=int(a[Lx.AUX.TD_N]), touchdown_speed=float(a[Lx.AUX.TD_V]),
             peak_leg_load=float(a[Lx.AUX.TD_F]), hard_landing=bool(a[Lx.AUX.TD_HARD] > 0.5),
             snatches=int(a[Lx.AUX.SN_N]), snatch_peak_tension=float(a[Lx.AUX.SN_F]),
             snatch_impulse=float(a[Lx.AUX.SN_J]), ditched=bool(a[Lx.AUX.DITCHED] > 0.5),
             ditched_at=float(a[Lx.AUX.DITCH_T]) if a[Lx.AUX.DITCHED] > 0.5 else math.nan)
+        self._events_cache = (key, ev)
+        return ev
 
     def registers(self) -> np.ndarray:
         """The plant's output vector (``layout.AUX``: the derivative's outputs and, from ``EV_FIRST`` on,
@@ -230,10 +238,12 @@ class Plant:
         x = state._x
         K.derivatives(float(t), x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
                       self._wtab, self.noise_at(t), self._dx, self._aux)
-        a = self._aux.copy()
-        xc = x.copy()                        # the vector fields below are views of this private copy
-        pos, load_pos = xc[Lx.X.POS:Lx.X.POS + 3], xc[Lx.X.LPOS:Lx.X.LPOS + 3]
-        R = rotation_matrix(xc[Lx.X.EUL], xc[Lx.X.EUL + 1], xc[Lx.X.EUL + 2])
+        X, AUX = Lx.X, Lx.AUX
+        ac = self._aux.copy()                # the vector fields below are views of these private copies
+        xc = x.copy()
+        a = ac.tolist()                      # the scalar fields as Python floats (as float(ac[i]))
+        pos, load_pos = xc[X.POS:X.POS + 3], xc[X.LPOS:X.LPOS + 3]
+        R = rotation_matrix(xc[X.EUL], xc[X.EUL + 1], xc[X.EUL + 2])
         att = pos + R @ self._pen
         d = load_pos - att
         dist = float(np.linalg.norm(d))
@@ -241,10 +251,12 @@ class Plant:
         tilt = math.acos(max(-1.0, min(1.0, float(R[2, 2]))))
         p = self.params
         cap_c = p.battery_capacity_mah * 3.6
-        fill = float(xc[Lx.X.FILL])
-        chg = xc[Lx.X.CHG]
+        fill = float(xc[X.FILL])
+        chg = xc[X.CHG]
+        landed = bool(xc[X.LANDED] > 0.5)
         # rigid cable: the mode flag; elastic: stretched (its tension is the spring's, >= 0)
-        taut = bool(xc[Lx.X.TAUT] > 0.5) if not p.cable_elastic else dist > p.cable_length
+        elastic = p.cable_elastic
+        taut = bool(xc[X.TAUT] > 0.5) if not elastic else dist > p.cable_length
         env = self.environment
         if env is self._env_src:
             wind, cur = np.empty(3), np.empty(3)
@@ -252,26 +264,28 @@ class Plant:
             K.fluid_velocity(self._env, Lx.ENV.CUR, float(t), cur)
         else:
             wind, cur = env.wind.velocity(t), env.current.velocity(t)
+        leg_load = a[AUX.LEGLOAD]
+        frame_sub = a[AUX.FRAME_SUB]
         return Outputs(
-            t=t, pos=pos, vel=xc[Lx.X.VEL:Lx.X.VEL + 3], euler=xc[Lx.X.EUL:Lx.X.EUL + 3], omega=xc[Lx.X.OMG:Lx.X.OMG + 3],
-            rotor_speeds=xc[Lx.X.ROT:Lx.X.ROT + 4], load_pos=load_pos, load_vel=xc[Lx.X.LVEL:Lx.X.LVEL + 3],
+            t=t, pos=pos, vel=xc[X.VEL:X.VEL + 3], euler=xc[X.EUL:X.EUL + 3], omega=xc[X.OMG:X.OMG + 3],
+            rotor_speeds=xc[X.ROT:X.ROT + 4], load_pos=load_pos, load_vel=xc[X.LVEL:X.LVEL + 3],
             cable_angle=angle, cable_length=dist,
-            tension=(max(0.0, float(a[Lx.AUX.TENSION])) if taut else 0.0) if not p.cable_elastic else float(a[Lx.AUX.TENSION]),
-            taut=taut, landed=bool(xc[Lx.X.LANDED] > 0.5), load_on_ground=bool(a[Lx.AUX.LOADGND] > 0.0),
-            submerged_fraction=float(a[Lx.AUX.SUBFRAC]), buoyancy=float(a[Lx.AUX.BUOY]),
+            tension=(max(0.0, a[AUX.TENSION]) if taut else 0.0) if not elastic else a[AUX.TENSION],
+            taut=taut, landed=landed, load_on_ground=bool(a[AUX.LOADGND] > 0.0),
+            submerged_fraction=a[AUX.SUBFRAC], buoyancy=a[AUX.BUOY],
             fill_volume=fill, fill_ml=fill * 1e6, load_mass=p.canister_mass + p.water_density * fill,
-            battery_voltage=float(a[Lx.AUX.VBUS]), battery_current=float(a[Lx.AUX.IBAT]),
+            battery_voltage=a[AUX.VBUS], battery_current=a[AUX.IBAT],
             battery_soc=max(0.0, 1.0 - chg / cap_c), charge_drawn_mah=chg / 3.6,
-            energy_drawn_wh=xc[Lx.X.NRG] / 3600.0, motor_voltages=a[Lx.AUX.VM:Lx.AUX.VM + 4],
-            thrust=float(a[Lx.AUX.U1]), specific_force=a[Lx.AUX.SF:Lx.AUX.SF + 3],
-            water_surface=float(a[Lx.AUX.SURF]), ground_z=float(a[Lx.AUX.GROUND]),
+            energy_drawn_wh=xc[X.NRG] / 3600.0, motor_voltages=ac[AUX.VM:AUX.VM + 4],
+            thrust=a[AUX.U1], specific_force=ac[AUX.SF:AUX.SF + 3],
+            water_surface=a[AUX.SURF], ground_z=a[AUX.GROUND],
             wind=wind, current=cur,
-            rotor_thrusts=a[Lx.AUX.THRUST:Lx.AUX.THRUST + 4], terrain_z=float(a[Lx.AUX.TERRAIN]),
-            quad_water_surface=float(a[Lx.AUX.QSURF]),
-            frame_submerged_fraction=float(a[Lx.AUX.FRAME_SUB]), frame_buoyancy=float(a[Lx.AUX.FRAME_BUOY]),
-            frame_in_water=bool(a[Lx.AUX.FRAME_SUB] > 0.0), leg_load=float(a[Lx.AUX.LEGLOAD]),
-            contact_points=int(a[Lx.AUX.NCONTACT]), tilt=tilt,
-            tipped_over=bool(tilt > p.tip_angle and (xc[Lx.X.LANDED] > 0.5 or a[Lx.AUX.LEGLOAD] > 0.0)),
+            rotor_thrusts=ac[AUX.THRUST:AUX.THRUST + 4], terrain_z=a[AUX.TERRAIN],
+            quad_water_surface=a[AUX.QSURF],
+            frame_submerged_fraction=frame_sub, frame_buoyancy=a[AUX.FRAME_BUOY],
+            frame_in_water=bool(frame_sub > 0.0), leg_load=leg_load,
+            contact_points=int(a[AUX.NCONTACT]), tilt=tilt,
+            tipped_over=bool(tilt > p.tip_angle and (landed or leg_load > 0.0)),
             events=self.events(),
         )
 
