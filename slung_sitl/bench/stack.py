@@ -72,7 +72,8 @@ def fly_pattern(runner, vehicle, legs: int = 4, leg_timeout: float = 20.0) -> No
     for k in range(legs):
         x, y = corners[k % 4]
         goal = (home[0] + x, home[1] + y, z)
-        assert v.set_position_target(PositionTarget(pos_enu=goal)).ok
+        r = v.set_position_target(PositionTarget(pos_enu=goal))
+        assert r.ok, (r, v.mode, v.flight.phase, round(v.time_s, 2))
         run_until(lambda: v.shaper.at_goal(0.05) and _dist(v.loop.estimate.pos, goal) < 0.3, leg_timeout)
         run_until(lambda: False, 1.0)          # settle
     assert v.land().ok
@@ -86,7 +87,7 @@ def _dist(p, q) -> float:
 def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4, port: int = 0) -> dict:
     """One run: the pattern flown again and again (arm, take off, square, land) until ``min_wall_s`` of
     wall time have passed; sim s per wall s and per CPU s of the flights. A vehicle whose battery can
-    no longer arm (a run is ~1,000 s of flight) is replaced by a fresh one, untimed."""
+    no longer arm or has used half its battery (a run is ~1,000 s of flight) is replaced by a fresh one, untimed."""
     sim = wall = cpu = 0.0
     flights = 0
     v = runner = None
@@ -107,8 +108,8 @@ def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4,
             v.set_mode(Mode.GUIDED)
             t_ready = v.time_s + 5.0
             if not runner.run_until(lambda: v.prearm_ok() or v.time_s > t_ready, timeout_wall=30.0) \
-                    or not v.prearm_ok():
-                fresh()
+                    or not v.prearm_ok() or v.loop.outputs().battery_soc < 0.5:
+                fresh()          # (and before its battery could run low in the middle of a pattern)
             sim0, w0, c0 = v.time_s, time.perf_counter(), time.process_time()
             fly_pattern(runner, v, legs=legs)
             wall += time.perf_counter() - w0
