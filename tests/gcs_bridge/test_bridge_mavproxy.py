@@ -1,11 +1,6 @@
 """Real MAVProxy (1.8.75, default modules, driven through its console on a pipe) against the bridge."""
 from __future__ import annotations
 
-import os
-import queue
-import subprocess
-import sys
-import threading
 import time
 
 import pytest
@@ -13,52 +8,9 @@ import pytest
 from autopilot.modes import Mode
 from autopilot.sitl import build_vehicle
 from conftest import free_udp_port
+from slung_sitl.testing.mavproxy import MavproxyConsole, mavproxy_available
 
-MAVPROXY = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
-pytestmark = pytest.mark.skipif(not os.path.exists(MAVPROXY), reason="MAVProxy not installed")
-
-
-class Console:
-    def __init__(self, port, home):
-        env = dict(os.environ, HOME=str(home), PYTHONUNBUFFERED="1")
-        self.p = subprocess.Popen(
-            [sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}", f"--state-basedir={home}",
-             "--source-system=255"],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=str(home))
-        self.lines: queue.Queue = queue.Queue()
-        self.log: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self):
-        for line in self.p.stdout:
-            self.lines.put(line.rstrip("\n"))
-
-    def send(self, cmd):
-        self.p.stdin.write(cmd + "\n")
-        self.p.stdin.flush()
-
-    def expect(self, text, timeout=20.0):
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            try:
-                line = self.lines.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            self.log.append(line)
-            if text in line:
-                return line
-        raise AssertionError(f"MAVProxy never printed {text!r}; last lines:\n" + "\n".join(self.log[-30:]))
-
-    def close(self):
-        try:
-            self.send("exit")
-        except OSError:
-            pass
-        try:
-            self.p.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            self.p.kill()
-            self.p.wait(timeout=5)
+pytestmark = pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy not installed")
 
 
 def _wait(pred, timeout=20.0):
@@ -73,7 +25,7 @@ def _wait(pred, timeout=20.0):
 @pytest.mark.parametrize("which", ["fake", "real"])
 def test_mavproxy_params_modes_takeoff_land_and_waypoints(live, tmp_path, which):
     port = free_udp_port()
-    con = Console(port, tmp_path)
+    con = MavproxyConsole(f"udpin:127.0.0.1:{port}", tmp_path)
     try:
         vehicle = None
         if which == "real":

@@ -3,11 +3,8 @@ process at --speedup max, and a ground client (pymavlink, or real MAVProxy) uplo
 mission. Each flight ends with the vehicle's own report (JSON), which the assertions read."""
 from __future__ import annotations
 
-import os
-import queue
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -18,6 +15,7 @@ from mission.builtin import builtin_mission_items, builtin_mission_yaml
 from mission.items import Cmd, MissionItem
 from slung_sitl.demo import fly_mission
 from slung_sitl.testing import mavlink
+from slung_sitl.testing.mavproxy import MavproxyConsole, mavproxy_available
 
 SLUNG = [sys.executable, "-m", "slung_sitl.cli"]
 
@@ -129,10 +127,7 @@ def test_sample_over_dry_land_refused_at_upload(sitl):
     assert c.upload_mission(items) == mavlink.MAV_MISSION_ACCEPTED
 
 
-MAVPROXY = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
-
-
-@pytest.mark.skipif(not os.path.exists(MAVPROXY), reason="MAVProxy not installed")
+@pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy not installed")
 # a person typing into MAVProxy works in wall time: at --speedup max the vehicle's 10 s auto-disarm
 # (sim time) would pass between `arm throttle` and `mode auto`, so this runs at 5x
 @pytest.mark.sitl(speedup=5)
@@ -147,30 +142,8 @@ def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(sitl, tmp_path)
     r = subprocess.run(SLUNG + ["plan", str(src), "-o", str(wpl)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stdout + r.stderr
     assert wpl.read_text().startswith("QGC WPL 110")
-    env = dict(os.environ, HOME=str(tmp_path), PYTHONUNBUFFERED="1")
-    mp = subprocess.Popen([sys.executable, MAVPROXY, f"--master={sitl.url}",
-                           f"--state-basedir={tmp_path}", "--source-system=255"], stdin=subprocess.PIPE,
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=str(tmp_path))
-    lines: queue.Queue = queue.Queue()
-    log: list[str] = []
-    threading.Thread(target=lambda: [lines.put(x.rstrip("\n")) for x in mp.stdout], daemon=True).start()
-
-    def send(cmd):
-        mp.stdin.write(cmd + "\n")
-        mp.stdin.flush()
-
-    def expect(text, timeout=60.0):
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            try:
-                line = lines.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            log.append(line)
-            if text in line:
-                return line
-        raise AssertionError(f"MAVProxy never printed {text!r}; last lines:\n" + "\n".join(log[-40:]))
-
+    mp = MavproxyConsole(sitl.url, tmp_path)
+    send, expect = mp.send, mp.expect
     try:
         expect("Received", timeout=60)        # its parameter download finished
         send(f"wp load {wpl}")
@@ -190,21 +163,11 @@ def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(sitl, tmp_path)
             if sitl.report_paths():
                 report = sitl.report()
                 break
-            try:
-                log.append(lines.get(timeout=0.5))
-            except queue.Empty:
-                pass
-        assert report is not None, "no flight report; MAVProxy said:\n" + "\n".join(log[-40:])
-        assert report.get("samples") and report["samples"][0]["outcome"] == "filled", (report, log[-40:])
+            mp.next_line(0.5)
+        assert report is not None, "no flight report; MAVProxy said:\n" + "\n".join(mp.log[-40:])
+        assert report.get("samples") and report["samples"][0]["outcome"] == "filled", (report, mp.log[-40:])
         assert report["samples"][0]["volume_ml"] >= 245
         assert report["landed"] and report["disarmed"] and report["final_distance_from_home_m"] < 1.0
-        assert any("SAMPLE 4: fill" in x for x in log), "MAVProxy did not show the phase messages"
+        assert any("SAMPLE 4: fill" in x for x in mp.log), "MAVProxy did not show the phase messages"
     finally:
-        try:
-            send("exit")
-        except OSError:
-            pass
-        try:
-            mp.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            mp.kill()
+        mp.close()

@@ -14,11 +14,8 @@ Every upload must leave the vehicle storing the same items: the ones ``slung-sit
 from __future__ import annotations
 
 import json
-import os
-import queue
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -32,10 +29,10 @@ from mission.builtin import builtin_mission_items, builtin_mission_yaml
 from mission.items import Cmd
 from slung_sitl.cli import main as cli_main
 from slung_sitl.testing import GroundClient, free_port
+from slung_sitl.testing.mavproxy import MavproxyConsole
 
 L = mavutil.mavlink
 CLIENTS = Path(__file__).parent / "clients"
-MAVPROXY = os.path.join(os.path.dirname(sys.executable), "mavproxy.py")
 
 
 def stored(items) -> list[tuple]:
@@ -166,38 +163,14 @@ def test_qgc_encoding_pymavlink_and_mavproxy_store_the_same_items(vehicle_link, 
     v.set_mission([])
     assert v.get_mission() == []
     # MAVProxy's `wp load` of the .waypoints
-    env = dict(os.environ, HOME=str(tmp_path), PYTHONUNBUFFERED="1")
-    mp = subprocess.Popen([sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}", f"--state-basedir={tmp_path}",
-                           "--source-system=255", "--cmd=set heartbeat 1"], stdin=subprocess.PIPE,
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=str(tmp_path))
-    lines: queue.Queue = queue.Queue()
-    log: list[str] = []
-    threading.Thread(target=lambda: [lines.put(x.rstrip("\n")) for x in mp.stdout], daemon=True).start()
-
-    def expect(text, timeout):
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            try:
-                line = lines.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            log.append(line)
-            if text in line:
-                return line
-        raise AssertionError(f"MAVProxy never printed {text!r}:\n" + "\n".join(log[-30:]))
+    mp = MavproxyConsole(f"udpin:127.0.0.1:{port}", tmp_path, args=("--source-system=255", "--cmd=set heartbeat 1"))
     try:
-        expect("Received", 60)
-        mp.stdin.write(f"wp load {wpl}\n")
-        mp.stdin.flush()
-        expect("Sent all", 30)
+        mp.expect("Received", 60)
+        mp.send(f"wp load {wpl}")
+        mp.expect("Sent all", 30)
         t0 = time.monotonic()
         while len(v.get_mission()) != len(EXPECTED) and time.monotonic() - t0 < 10:
             time.sleep(0.1)
         assert stored(v.get_mission()) == EXPECTED
     finally:
-        try:
-            mp.stdin.write("exit\n")
-            mp.stdin.flush()
-            mp.wait(timeout=5)
-        except (OSError, subprocess.TimeoutExpired):
-            mp.kill()
+        mp.close()
