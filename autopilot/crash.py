@@ -43,7 +43,9 @@ class CrashMonitor:
     _seen_snatches: int = 0
     _pending_touchdown: float | None = None
 
-    def check(self, t: float, events, outputs, load_weight_n: float) -> list[Finding]:
+    def check(self, t: float, events, outputs, gravity: float) -> list[Finding]:
+        """What is new in the plant's ``events`` and ``outputs`` at ``t`` (``gravity``, m/s^2, weighs the
+        load for the snatch warning)."""
         out: list[Finding] = []
         if events.ditched and self.crashed == "":
             self.crashed = "ditched"
@@ -64,6 +66,7 @@ class CrashMonitor:
             self._seen_snatches = events.snatches
             peak = float(events.snatch_peak_tension)
             self.snatch_peak_n = max(self.snatch_peak_n, peak)
+            load_weight_n = float(outputs.load_mass) * gravity - float(outputs.buoyancy)   # apparent weight
             if load_weight_n > 0 and peak > SNATCH_WARN_FACTOR * load_weight_n:
                 out.append(Finding("snatch", f"Cable snatch: {peak:.1f} N peak ({peak / load_weight_n:.1f} x the "
                                              f"load's weight)", Severity.WARNING))

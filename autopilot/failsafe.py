@@ -125,34 +125,43 @@ class Failsafes:
 
     # -- battery -------------------------------------------------------------------------------
     def battery(self, t: float, voltage: float, consumed_mah: float) -> Trip | None:
-        """Check the battery at time ``t`` (s); a :class:`Trip` when it reaches a higher level."""
+        """Check the battery at time ``t`` (s); a :class:`Trip` when it reaches a higher level.
+        (Every navigation tick: the reasons are only formatted for a trip.)"""
         p = self.params
-        low_v, crt_v = p.si("BATT_LOW_VOLT"), p.si("BATT_CRT_VOLT")
-        timer = p.si("BATT_LOW_TIMER")
-        self._low_since = (self._low_since if self._low_since is not None else t) \
-            if (low_v > 0 and voltage < low_v) else None
-        self._crt_since = (self._crt_since if self._crt_since is not None else t) \
-            if (crt_v > 0 and voltage < crt_v) else None
-        left = p.si("BATT_CAPACITY") - to_si(consumed_mah, "mAh")          # C
-        left_mah = float(p["BATT_CAPACITY"]) - consumed_mah
-
-        def volts(since):
-            return timer > 0 and since is not None and t - since > timer     # ArduPilot: 0 = off
-
-        def capacity(name):
-            return p.si(name) > 0 and left < p.si(name)
-
-        level, what = 0, ""
-        if volts(self._crt_since):
-            level, what = 2, f"battery {voltage:.2f} V below BATT_CRT_VOLT {float(p['BATT_CRT_VOLT']):g} V"
-        elif capacity("BATT_CRT_MAH"):
-            level, what = 2, f"battery {left_mah:.0f} mAh left, below BATT_CRT_MAH {float(p['BATT_CRT_MAH']):g} mAh"
-        elif volts(self._low_since):
-            level, what = 1, f"battery {voltage:.2f} V below BATT_LOW_VOLT {float(p['BATT_LOW_VOLT']):g} V"
-        elif capacity("BATT_LOW_MAH"):
-            level, what = 1, f"battery {left_mah:.0f} mAh left, below BATT_LOW_MAH {float(p['BATT_LOW_MAH']):g} mAh"
+        si = p.si
+        low_v, crt_v = si("BATT_LOW_VOLT"), si("BATT_CRT_VOLT")
+        if low_v > 0 and voltage < low_v:
+            if self._low_since is None:
+                self._low_since = t
+        else:
+            self._low_since = None
+        if crt_v > 0 and voltage < crt_v:
+            if self._crt_since is None:
+                self._crt_since = t
+        else:
+            self._crt_since = None
+        if self._level >= 2:
+            return None                                   # (only escalates: nothing higher to trip)
+        timer = si("BATT_LOW_TIMER")
+        left = si("BATT_CAPACITY") - to_si(consumed_mah, "mAh")          # C
+        crt_c, low_c = si("BATT_CRT_MAH"), si("BATT_LOW_MAH")
+        # a voltage below its threshold for longer than BATT_LOW_TIMER (ArduPilot: 0 = off); a
+        # capacity threshold > 0 that the charge left is below
+        crt_volts = timer > 0 and self._crt_since is not None and t - self._crt_since > timer
+        low_volts = timer > 0 and self._low_since is not None and t - self._low_since > timer
+        level = (2 if crt_volts or (crt_c > 0 and left < crt_c) else
+                 1 if low_volts or (low_c > 0 and left < low_c) else 0)
         if level <= self._level:
             return None
+        left_mah = float(p["BATT_CAPACITY"]) - consumed_mah
+        if crt_volts:
+            what = f"battery {voltage:.2f} V below BATT_CRT_VOLT {float(p['BATT_CRT_VOLT']):g} V"
+        elif level == 2:
+            what = f"battery {left_mah:.0f} mAh left, below BATT_CRT_MAH {float(p['BATT_CRT_MAH']):g} mAh"
+        elif low_volts:
+            what = f"battery {voltage:.2f} V below BATT_LOW_VOLT {float(p['BATT_LOW_VOLT']):g} V"
+        else:
+            what = f"battery {left_mah:.0f} mAh left, below BATT_LOW_MAH {float(p['BATT_LOW_MAH']):g} mAh"
         self._level = level
         name = self.LEVELS[level]
         self.active.add(name)

@@ -128,6 +128,7 @@ class ParamStore:
         self._by_name = {d.name: d for d in self.defs}
         self._index = {d.name: i for i, d in enumerate(self.defs)}
         self._values: dict[str, float] = {d.name: self._coerce(d, d.default) for d in self.defs}
+        self._si: dict[str, float] = {}       # si() of the values read so far (dropped on a change)
         self.path = Path(path) if path else None
         self.load_warnings: list[str] = []
         self._listeners: list = []
@@ -155,7 +156,10 @@ class ParamStore:
         """The value of ``name`` in SI units (m, m/s, rad, s, fraction, C): the table's ``units``
         column converted by :meth:`physics.schema.Field.si`. The one way code reads a parameter whose
         units are not SI (``RTL_ALT`` cm, ``RTL_LOIT_TIME`` ms, ``SAMPLE_SWING_MAX`` deg ...)."""
-        return self._by_name[name].si(self._values[name])
+        v = self._si.get(name)
+        if v is None:
+            v = self._si[name] = self._by_name[name].si(self._values[name])
+        return v
 
     def definition(self, name: str) -> ParamDef:
         return self._by_name[name]
@@ -211,6 +215,7 @@ class ParamStore:
         is then in force and :attr:`dirty`, so a later flush retries)."""
         v = self.check(name, value)
         self._values[name] = v
+        self._si.pop(name, None)
         if persist and self.path:
             self.dirty = True
             if not defer:
@@ -254,5 +259,6 @@ class ParamStore:
         for k, v in data.items():
             try:
                 self._values[k] = self.check(k, v)
+                self._si.pop(k, None)
             except ParamError as e:
                 self.load_warnings.append(f"{self.path}: {e}; kept default")

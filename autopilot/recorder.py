@@ -31,7 +31,6 @@ class FlightRecorder:
         if t + 1e-9 < self._next:
             return
         self._next = t + self.dt
-        tel = vehicle.telemetry()
         tr = vehicle.truth
         st = vehicle.loop.state
         self.rows.append((
@@ -40,15 +39,17 @@ class FlightRecorder:
             float(tr.battery_voltage), float(tr.battery_current), float(tr.energy_drawn_wh),
             float(tr.charge_drawn_mah), float(vehicle.armed), float(st.landed), float(tr.load_on_ground),
         ))
-        phase = tel.sample_phase or vehicle.flight.phase
-        label = f"{tel.mode.value}:{phase}"
+        ex = vehicle.executor
+        phase = (ex.sample_phase if ex is not None else "") or vehicle.flight.phase
+        mode = vehicle.mode.value
+        label = f"{mode}:{phase}"
         if label != self._last_phase:
             self.phases.append((t, label))
             self._last_phase = label
-        if tel.mode.value != self._last_mode:
-            self.modes.append((t, tel.mode.value))
-            self._last_mode = tel.mode.value
-        for fs in tel.failsafes:
+        if mode != self._last_mode:
+            self.modes.append((t, mode))
+            self._last_mode = mode
+        for fs in sorted(vehicle.failsafes):
             if fs not in self._fs_seen:
                 self._fs_seen.add(fs)
                 self.failsafes.append((t, fs))

@@ -67,6 +67,7 @@ class Vehicle:
         self.nav = FlightPhases(self.shaper, params, self._say)
         self.fs = Failsafes(params)
         self.crash = CrashMonitor()
+        self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
         self._mission_items: list[MissionItem] = []
         self.executor: MissionExecutor | None = None
@@ -294,8 +295,7 @@ class Vehicle:
     def _check_crash(self, t: float) -> None:
         """The plant's events since the last tick (autopilot.crash): a crash stops the motors."""
         tr = self._truth
-        for f in self.crash.check(t, self.loop.plant.events(), tr, float(tr.load_mass) * self.loop.plant.params.vehicle_gravity
-                                  - float(tr.buoyancy)):
+        for f in self.crash.check(t, tr.events, tr, self._gravity):
             self._say(f.text, f.severity)
             if f.crash and self.armed:
                 self._disarm(f"crash: {f.kind.replace('_', ' ')}")

@@ -80,11 +80,13 @@ def fluid_xyz(env, off, t):
     u = env[off + LAW.SPEED]
     for k in range(3):
         j = off + LAW.SPEED_SINES + 3 * k
-        u += env[j] * math.sin(env[j + 1] * t + env[j + 2])
+        if env[j] != 0.0:       # (a zero amplitude adds exactly nothing: its sine is not evaluated)
+            u += env[j] * math.sin(env[j + 1] * t + env[j + 2])
     az = env[off + LAW.AZ]
     for k in range(3):
         j = off + LAW.AZ_SINES + 3 * k
-        az += env[j] * math.sin(env[j + 1] * t + env[j + 2])
+        if env[j] != 0.0:
+            az += env[j] * math.sin(env[j + 1] * t + env[j + 2])
     pol = env[off + LAW.POLAR]
     sp = math.sin(pol)
     return u * sp * math.cos(az), u * sp * math.sin(az), u * math.cos(pol)

@@ -22,53 +22,185 @@ from physics.state import State
 from physics.terrain import OFF_WATER, terrain
 
 
-@dataclass(frozen=True)
-class Outputs:
-    """What the plant shows at a state (SI)."""
+class _lazy:
+    """A field of :class:`Outputs` computed on its first read (then an instance attribute)."""
 
-    t: float
-    pos: np.ndarray
-    vel: np.ndarray
-    euler: np.ndarray
-    omega: np.ndarray
-    rotor_speeds: np.ndarray
-    load_pos: np.ndarray
-    load_vel: np.ndarray
-    cable_angle: float        # rad, cable from the vertical (0 = hanging straight down)
-    cable_length: float       # m, current attachment-to-load distance (= L when taut)
-    tension: float            # N (0 when slack)
-    taut: bool
-    landed: bool
-    load_on_ground: bool
-    submerged_fraction: float
-    buoyancy: float           # N
-    fill_volume: float        # m^3
-    fill_ml: float
-    load_mass: float          # kg (shell + water)
-    battery_voltage: float    # V, terminal
-    battery_current: float    # A
-    battery_soc: float        # 0..1
-    charge_drawn_mah: float
-    energy_drawn_wh: float
-    motor_voltages: np.ndarray  # V applied (after the battery limit)
-    thrust: float             # U1, N
-    specific_force: np.ndarray  # body frame, m/s^2 (accelerometer)
-    water_surface: float      # m, surface height under the load (nan if not over water)
-    ground_z: float           # m, surface height under the quad (ground or water)
-    wind: np.ndarray          # m/s, air velocity
-    current: np.ndarray       # m/s, water velocity
-    # ---- beyond the seed (docs/physics.md, "Outputs for the vehicle") ----
-    rotor_thrusts: np.ndarray  # N, each rotor (ground effect, inflow, submersion included)
-    terrain_z: float          # m, solid ground under the quad (the pool bottom over water)
-    quad_water_surface: float  # m, water surface under the quad (nan if not over water)
-    frame_submerged_fraction: float  # 0..1 of frame.volume under water
-    frame_buoyancy: float     # N
-    frame_in_water: bool      # the frame touches the water now
-    leg_load: float           # N, ground's normal force on the quad (the weight less the lift while landed)
-    contact_points: int       # contact points touching the ground (compliant legs)
-    tilt: float               # rad, body z axis from the vertical
-    tipped_over: bool         # on the ground and tilted beyond params.tip_angle
-    events: "PlantEvents"     # the integrator's event registers (Plant.events)
+    __slots__ = ("fn", "name")
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        v = obj.__dict__[self.name] = self.fn(obj)
+        return v
+
+
+class Outputs:
+    """What the plant shows at a state (SI): :meth:`Plant.outputs`. Read-only; every field is computed
+    on its first read from private copies of the state and of the derivative's outputs taken when the
+    object was made (the navigation reads a handful of the fields 50 times a second, a report all of
+    them now and then). :data:`FIELDS` names them in order; ``repr`` and ``==`` go over all of them.
+
+    Fields: ``t``; ``pos``, ``vel``, ``euler``, ``omega``, ``rotor_speeds``, ``load_pos``, ``load_vel``
+    (the state's); ``cable_angle`` (rad, from the vertical; 0 = hanging straight down),
+    ``cable_length`` (m, attachment to load, = L when taut), ``tension`` (N, 0 when slack), ``taut``,
+    ``landed``, ``load_on_ground``, ``submerged_fraction``, ``buoyancy`` (N), ``fill_volume`` (m^3),
+    ``fill_ml``, ``load_mass`` (kg, shell + water), ``battery_voltage`` (V, terminal),
+    ``battery_current`` (A), ``battery_soc`` (0..1), ``charge_drawn_mah``, ``energy_drawn_wh``,
+    ``motor_voltages`` (V applied, after the battery limit), ``thrust`` (U1, N), ``specific_force``
+    (body frame, m/s^2: the accelerometer), ``water_surface`` (m, under the load; nan if not over
+    water), ``ground_z`` (m, surface under the quad: ground or water), ``wind``, ``current`` (m/s);
+    beyond the seed (docs/physics.md, "Outputs for the vehicle"): ``rotor_thrusts`` (N, each rotor:
+    ground effect, inflow, submersion included), ``terrain_z`` (m, solid ground under the quad: the
+    pool bottom over water), ``quad_water_surface`` (m, nan if not over water),
+    ``frame_submerged_fraction`` (0..1 of frame.volume), ``frame_buoyancy`` (N), ``frame_in_water``,
+    ``leg_load`` (N, the ground's normal force on the quad), ``contact_points`` (compliant legs
+    touching), ``tilt`` (rad, body z from the vertical), ``tipped_over`` (on the ground and tilted
+    beyond params.tip_angle), ``events`` (:class:`PlantEvents`, the integrator's registers then)."""
+
+    FIELDS = ("t", "pos", "vel", "euler", "omega", "rotor_speeds", "load_pos", "load_vel", "cable_angle",
+              "cable_length", "tension", "taut", "landed", "load_on_ground", "submerged_fraction", "buoyancy",
+              "fill_volume", "fill_ml", "load_mass", "battery_voltage", "battery_current", "battery_soc",
+              "charge_drawn_mah", "energy_drawn_wh", "motor_voltages", "thrust", "specific_force",
+              "water_surface", "ground_z", "wind", "current", "rotor_thrusts", "terrain_z",
+              "quad_water_surface", "frame_submerged_fraction", "frame_buoyancy", "frame_in_water",
+              "leg_load", "contact_points", "tilt", "tipped_over", "events")
+
+    def __init__(self, t: float, x: np.ndarray, aux: np.ndarray, plant: "Plant"):
+        d = self.__dict__
+        d["t"], d["_x"], d["_a"], d["_plant"] = t, x, aux, plant
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"Outputs is read-only ({name})")
+
+    def __repr__(self) -> str:
+        return "Outputs(" + ", ".join(f"{k}={getattr(self, k)!r}" for k in self.FIELDS) + ")"
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, Outputs):
+            return NotImplemented
+        for k in self.FIELDS:
+            a, b = getattr(self, k), getattr(other, k)
+            if isinstance(a, np.ndarray):
+                if not np.array_equal(a, b, equal_nan=True):
+                    return False
+            elif a != b and not (a != a and b != b):      # (nan equals nan here)
+                return False
+        return True
+
+    __hash__ = None
+
+    # ---- the state ----
+    @_lazy
+    def pos(self): return self._x[Lx.X.POS:Lx.X.POS + 3]
+    @_lazy
+    def vel(self): return self._x[Lx.X.VEL:Lx.X.VEL + 3]
+    @_lazy
+    def euler(self): return self._x[Lx.X.EUL:Lx.X.EUL + 3]
+    @_lazy
+    def omega(self): return self._x[Lx.X.OMG:Lx.X.OMG + 3]
+    @_lazy
+    def rotor_speeds(self): return self._x[Lx.X.ROT:Lx.X.ROT + 4]
+    @_lazy
+    def load_pos(self): return self._x[Lx.X.LPOS:Lx.X.LPOS + 3]
+    @_lazy
+    def load_vel(self): return self._x[Lx.X.LVEL:Lx.X.LVEL + 3]
+    @_lazy
+    def landed(self): return bool(self._x[Lx.X.LANDED] > 0.5)
+    @_lazy
+    def fill_volume(self): return float(self._x[Lx.X.FILL])
+    @_lazy
+    def fill_ml(self): return self.fill_volume * 1e6
+    @_lazy
+    def load_mass(self):
+        p = self._plant.params
+        return p.canister_mass + p.water_density * self.fill_volume
+    @_lazy
+    def battery_soc(self): return max(0.0, 1.0 - float(self._x[Lx.X.CHG]) / (self._plant.params.battery_capacity_mah * 3.6))
+    @_lazy
+    def charge_drawn_mah(self): return float(self._x[Lx.X.CHG]) / 3.6
+    @_lazy
+    def energy_drawn_wh(self): return float(self._x[Lx.X.NRG]) / 3600.0
+
+    # ---- the cable geometry and the tilt ----
+    @_lazy
+    def _geometry(self):
+        x = self._x
+        X = Lx.X
+        R = rotation_matrix(x[X.EUL], x[X.EUL + 1], x[X.EUL + 2])
+        d = self.load_pos - (self.pos + R @ self._plant._pen)
+        dist = float(np.linalg.norm(d))
+        angle = math.acos(max(-1.0, min(1.0, -d[2] / dist))) if dist > 1e-12 else 0.0
+        tilt = math.acos(max(-1.0, min(1.0, float(R[2, 2]))))
+        return dist, angle, tilt
+    @_lazy
+    def cable_length(self): return self._geometry[0]
+    @_lazy
+    def cable_angle(self): return self._geometry[1]
+    @_lazy
+    def tilt(self): return self._geometry[2]
+    @_lazy
+    def taut(self):
+        # rigid cable: the mode flag; elastic: stretched (its tension is the spring's, >= 0)
+        p = self._plant.params
+        return bool(self._x[Lx.X.TAUT] > 0.5) if not p.cable_elastic else self.cable_length > p.cable_length
+    @_lazy
+    def tension(self):
+        T = float(self._a[Lx.AUX.TENSION])
+        if self._plant.params.cable_elastic:
+            return T
+        return max(0.0, T) if self.taut else 0.0
+    @_lazy
+    def tipped_over(self):
+        return bool((self.landed or self.leg_load > 0.0) and self.tilt > self._plant.params.tip_angle)
+
+    # ---- the derivative's outputs ----
+    def _s(i):                                      # (a scalar of aux; class-body helper)
+        return _lazy(lambda self: float(self._a[i]))
+
+    def _v(i, n):
+        return _lazy(lambda self: self._a[i:i + n])
+
+    load_on_ground = _lazy(lambda self: bool(self._a[Lx.AUX.LOADGND] > 0.0))
+    submerged_fraction = _s(Lx.AUX.SUBFRAC)
+    buoyancy = _s(Lx.AUX.BUOY)
+    battery_voltage = _s(Lx.AUX.VBUS)
+    battery_current = _s(Lx.AUX.IBAT)
+    motor_voltages = _v(Lx.AUX.VM, 4)
+    thrust = _s(Lx.AUX.U1)
+    specific_force = _v(Lx.AUX.SF, 3)
+    water_surface = _s(Lx.AUX.SURF)
+    ground_z = _s(Lx.AUX.GROUND)
+    rotor_thrusts = _v(Lx.AUX.THRUST, 4)
+    terrain_z = _s(Lx.AUX.TERRAIN)
+    quad_water_surface = _s(Lx.AUX.QSURF)
+    frame_submerged_fraction = _s(Lx.AUX.FRAME_SUB)
+    frame_buoyancy = _s(Lx.AUX.FRAME_BUOY)
+    frame_in_water = _lazy(lambda self: bool(self._a[Lx.AUX.FRAME_SUB] > 0.0))
+    leg_load = _s(Lx.AUX.LEGLOAD)
+    contact_points = _lazy(lambda self: int(self._a[Lx.AUX.NCONTACT]))
+    del _s, _v
+
+    @_lazy
+    def events(self): return self._plant._events_of(self._a)
+
+    # ---- the environment ----
+    def _fluid(self, off, which):
+        pl = self._plant
+        if pl.environment is pl._env_src:
+            out = np.empty(3)
+            K.fluid_velocity(pl._env, off, float(self.t), out)
+            return out
+        return getattr(pl.environment, which).velocity(self.t)
+    @_lazy
+    def wind(self): return self._fluid(Lx.ENV.WIND, "wind")
+    @_lazy
+    def current(self): return self._fluid(Lx.ENV.CUR, "current")
 
 
 @dataclass(frozen=True)
@@ -130,7 +262,10 @@ class Plant:
     def events(self) -> PlantEvents:
         """The integrator's event registers (touchdowns, snatches, ditching); see :class:`PlantEvents`.
         (Built again only when a register changed: they are read every navigation tick.)"""
-        a = self._aux
+        return self._events_of(self._aux)
+
+    def _events_of(self, a: np.ndarray) -> PlantEvents:
+        """The :class:`PlantEvents` of the registers in ``a`` (an ``aux`` vector or a copy of one)."""
         key = a[Lx.EV_FIRST:].tobytes()
         cached = self._events_cache
         if cached is not None and cached[0] == key:
@@ -233,61 +368,13 @@ class Plant:
 
     # ---- outputs --------------------------------------------------------------------------------
     def outputs(self, state: State, voltages=None) -> Outputs:
+        """The plant's outputs at ``state`` under ``voltages`` (V, 4; None: unloaded): the derivative
+        evaluated there, its outputs and the state copied into an :class:`Outputs`."""
         V = _ZERO4 if voltages is None else np.asarray(voltages, dtype=np.float64)
-        t = state.t
-        x = state._x
-        K.derivatives(float(t), x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
+        t = float(state.t)
+        K.derivatives(t, state._x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
                       self._wtab, self.noise_at(t), self._dx, self._aux)
-        X, AUX = Lx.X, Lx.AUX
-        ac = self._aux.copy()                # the vector fields below are views of these private copies
-        xc = x.copy()
-        a = ac.tolist()                      # the scalar fields as Python floats (as float(ac[i]))
-        pos, load_pos = xc[X.POS:X.POS + 3], xc[X.LPOS:X.LPOS + 3]
-        R = rotation_matrix(xc[X.EUL], xc[X.EUL + 1], xc[X.EUL + 2])
-        att = pos + R @ self._pen
-        d = load_pos - att
-        dist = float(np.linalg.norm(d))
-        angle = math.acos(max(-1.0, min(1.0, -d[2] / dist))) if dist > 1e-12 else 0.0
-        tilt = math.acos(max(-1.0, min(1.0, float(R[2, 2]))))
-        p = self.params
-        cap_c = p.battery_capacity_mah * 3.6
-        fill = float(xc[X.FILL])
-        chg = xc[X.CHG]
-        landed = bool(xc[X.LANDED] > 0.5)
-        # rigid cable: the mode flag; elastic: stretched (its tension is the spring's, >= 0)
-        elastic = p.cable_elastic
-        taut = bool(xc[X.TAUT] > 0.5) if not elastic else dist > p.cable_length
-        env = self.environment
-        if env is self._env_src:
-            wind, cur = np.empty(3), np.empty(3)
-            K.fluid_velocity(self._env, Lx.ENV.WIND, float(t), wind)
-            K.fluid_velocity(self._env, Lx.ENV.CUR, float(t), cur)
-        else:
-            wind, cur = env.wind.velocity(t), env.current.velocity(t)
-        leg_load = a[AUX.LEGLOAD]
-        frame_sub = a[AUX.FRAME_SUB]
-        return Outputs(
-            t=t, pos=pos, vel=xc[X.VEL:X.VEL + 3], euler=xc[X.EUL:X.EUL + 3], omega=xc[X.OMG:X.OMG + 3],
-            rotor_speeds=xc[X.ROT:X.ROT + 4], load_pos=load_pos, load_vel=xc[X.LVEL:X.LVEL + 3],
-            cable_angle=angle, cable_length=dist,
-            tension=(max(0.0, a[AUX.TENSION]) if taut else 0.0) if not elastic else a[AUX.TENSION],
-            taut=taut, landed=landed, load_on_ground=bool(a[AUX.LOADGND] > 0.0),
-            submerged_fraction=a[AUX.SUBFRAC], buoyancy=a[AUX.BUOY],
-            fill_volume=fill, fill_ml=fill * 1e6, load_mass=p.canister_mass + p.water_density * fill,
-            battery_voltage=a[AUX.VBUS], battery_current=a[AUX.IBAT],
-            battery_soc=max(0.0, 1.0 - chg / cap_c), charge_drawn_mah=chg / 3.6,
-            energy_drawn_wh=xc[X.NRG] / 3600.0, motor_voltages=ac[AUX.VM:AUX.VM + 4],
-            thrust=a[AUX.U1], specific_force=ac[AUX.SF:AUX.SF + 3],
-            water_surface=a[AUX.SURF], ground_z=a[AUX.GROUND],
-            wind=wind, current=cur,
-            rotor_thrusts=ac[AUX.THRUST:AUX.THRUST + 4], terrain_z=a[AUX.TERRAIN],
-            quad_water_surface=a[AUX.QSURF],
-            frame_submerged_fraction=frame_sub, frame_buoyancy=a[AUX.FRAME_BUOY],
-            frame_in_water=bool(frame_sub > 0.0), leg_load=leg_load,
-            contact_points=int(a[AUX.NCONTACT]), tilt=tilt,
-            tipped_over=bool(tilt > p.tip_angle and (landed or leg_load > 0.0)),
-            events=self.events(),
-        )
+        return Outputs(t, state._x.copy(), self._aux.copy(), self)
 
     def energy(self, state: State) -> float:
         """Total mechanical energy of quad and canister (J): kinetic + gravitational potential.
