@@ -165,6 +165,7 @@ class Sensors:
         p = plant.params
         self._m_shell, self._rho = p.canister_mass, p.water_density
         self._cfg_seen = None
+        self._ahead, self._ahead_i = _NO_DRAWS, 0      # drawn ahead, not yet used (see draw)
         self.refresh()
 
     def refresh(self) -> None:
@@ -199,8 +200,18 @@ class Sensors:
         v[SN.QN] = 0.0
 
     def draw(self, ticks: int) -> np.ndarray:
-        """The standard-normal draws of ``ticks`` steps (13 each; none when ideal)."""
-        return self.rng.normal(0.0, 1.0, 13 * ticks) if self.noisy else _NO_DRAWS
+        """The standard-normal draws of ``ticks`` steps (13 each; none when ideal): the generator's
+        next values in order, drawn ahead in blocks (the same stream as drawing them one call at a
+        time: a block costs one call where a navigation period's ten ticks cost one each)."""
+        if not self.noisy:
+            return _NO_DRAWS
+        n = 13 * ticks
+        buf, i = self._ahead, self._ahead_i
+        if i + n > buf.shape[0]:
+            buf = self._ahead = np.concatenate((buf[i:], self.rng.standard_normal(max(_AHEAD, n))))
+            i = 0
+        self._ahead_i = i + n
+        return buf[i:i + n]
 
     def measure(self, state, volts=None) -> Estimate:
         """One sensors step of the plant ``state`` under ``volts`` (the held motor voltages)."""
@@ -214,3 +225,4 @@ class Sensors:
 
 
 _NO_DRAWS = np.zeros(0)
+_AHEAD = 13 * 500      # draws per block: 500 ticks (1 s at 500 Hz)
