@@ -19,7 +19,7 @@ from physics.site import DEFAULT_SITE, Site
 
 KNOWN = {"site", "environment", "plant", "sim", "params"}
 SIM_FIELDS = {
-    "physics_hz": Field("physics_hz", "int", 1000, 100, 10000, "Hz", "plant integration rate"),
+    "physics_hz": Field("physics_hz", "int", 500, 100, 10000, "Hz", "plant integration rate"),
     "control_hz": Field("control_hz", "int", 500, 10, 5000, "Hz", "controller rate (divides physics_hz)"),
     "nav_hz": Field("nav_hz", "int", 50, 1, 500, "Hz", "navigation/mission rate (divides control_hz)"),
     "seed": Field("seed", "int", 0, 0, 2**31 - 1, "", "random seed"),
@@ -31,7 +31,7 @@ class SimConfig:
     site: Site
     environment: Environment
     plant: PlantParams
-    physics_hz: int = 1000
+    physics_hz: int = 500
     control_hz: int = 500
     nav_hz: int = 50
     seed: int = 0

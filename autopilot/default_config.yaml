@@ -19,7 +19,7 @@ plant:
   cable: {elastic: 1}                      # a 2 kN nylon cord: snatch peaks show in the tension telemetry
   contact: {legs: 1, water_is_ground: 0}   # compliant legs (bounce, tip-over); the water holds nothing up
 sim:
-  physics_hz: 1000
+  physics_hz: 500
   control_hz: 500
   nav_hz: 50
   seed: 0

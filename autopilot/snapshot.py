@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from autopilot.arming import BOOT_READY_S
 from autopilot.interface import LandedState, SystemStatus, Telemetry
@@ -57,26 +56,28 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     tr = truth
     vbus = float(tr.battery_voltage)
     ex = executor
-    sf = tr.specific_force
-    v_air = np.asarray(est.vel) - np.asarray(tr.wind)
+    vel = tuple(est.vel.tolist())
+    wind = tr.wind.tolist()
+    va0, va1, va2 = vel[0] - wind[0], vel[1] - wind[1], vel[2] - wind[2]
+    mv = tr.motor_voltages.tolist()
     return Telemetry(
         time_s=t, armed=armed, mode=mode, landed_state=landed_state(landed, armed, phase),
         system_status=system_status(armed, landed, phase, failsafes, crashed),
-        pos_enu=tuple(map(float, est.pos)), vel_enu=tuple(map(float, est.vel)),
-        euler=tuple(map(float, est.euler)), omega_body=tuple(map(float, est.omega)),
-        accel_body=tuple(map(float, sf)), home_enu=home,
+        pos_enu=tuple(est.pos.tolist()), vel_enu=vel,
+        euler=tuple(est.euler.tolist()), omega_body=tuple(est.omega.tolist()),
+        accel_body=tuple(tr.specific_force.tolist()), home_enu=home,
         battery_voltage=vbus, battery_current=float(tr.battery_current),
         battery_remaining=float(tr.battery_soc), battery_consumed_mah=float(tr.charge_drawn_mah),
         battery_energy_wh=float(tr.energy_drawn_wh),
-        motor_voltages=tuple(map(float, tr.motor_voltages)) if armed else (0.0,) * 4,
-        motor_max_voltage=vbus, rotor_speeds=tuple(map(float, state.rotor_speeds)),
+        motor_voltages=tuple(mv) if armed else (0.0,) * 4,
+        motor_max_voltage=vbus, rotor_speeds=tuple(state.rotor_speeds.tolist()),
         range_down=range_m, rangefinder_max=RANGEFINDER_MAX,
-        airspeed=float(np.linalg.norm(v_air)), groundspeed=float(math.hypot(est.vel[0], est.vel[1])),
-        throttle=float(min(1.0, max(0.0, np.mean(tr.motor_voltages) / max(vbus, 1e-3)))) if armed else 0.0,
+        airspeed=math.sqrt(va0 * va0 + va1 * va1 + va2 * va2), groundspeed=math.hypot(vel[0], vel[1]),
+        throttle=min(1.0, max(0.0, (mv[0] + mv[1] + mv[2] + mv[3]) / 4.0 / max(vbus, 1e-3))) if armed else 0.0,
         sensors_healthy={"gyro": True, "accel": True, "mag": True, "baro": True, "gps": t >= GPS_READY_S,
                          "rangefinder": True, "battery": "battery_critical" not in failsafes,
                          "prearm": prearm, "geofence_enabled": fence_enabled},
-        load_pos_enu=tuple(map(float, tr.load_pos)), load_vel_enu=tuple(map(float, tr.load_vel)),
+        load_pos_enu=tuple(tr.load_pos.tolist()), load_vel_enu=tuple(tr.load_vel.tolist()),
         cable_tension=float(tr.tension), swing_angle=float(tr.cable_angle), cable_taut=bool(tr.taut),
         submerged_fraction=float(tr.submerged_fraction), fill_ml=float(tr.fill_ml),
         mission_current=ex.current_seq if ex is not None else 0,
@@ -91,13 +92,15 @@ def nav_state(*, t: float, est, truth, home, armed: bool, landed: bool, range_m:
               max_liftable_fill_ml: float) -> NavState:
     """The mission executor's view: position, rangefinder, cable, canister sensors, battery."""
     tr = truth
+    load_pos = tuple(tr.load_pos.tolist())
+    surface = tr.water_surface
     return NavState(
-        time_s=t, pos_enu=tuple(map(float, est.pos)), vel_enu=tuple(map(float, est.vel)),
+        time_s=t, pos_enu=tuple(est.pos.tolist()), vel_enu=tuple(est.vel.tolist()),
         yaw=float(est.euler[2]), home_enu=home, armed=armed, landed=landed,
         range_down=range_m, swing_angle=float(tr.cable_angle), cable_tension=float(tr.tension),
-        cable_taut=bool(tr.taut), load_pos_enu=tuple(map(float, tr.load_pos)),
+        cable_taut=bool(tr.taut), load_pos_enu=load_pos,
         load_submerged_fraction=float(tr.submerged_fraction),
-        load_immersion_depth=max(0.0, float(tr.water_surface - tr.load_pos[2])) if not math.isnan(tr.water_surface) else 0.0,
+        load_immersion_depth=max(0.0, surface - load_pos[2]) if not math.isnan(surface) else 0.0,
         fill_ml=float(tr.fill_ml), battery_voltage=float(tr.battery_voltage),
         max_liftable_fill_ml=max_liftable_fill_ml,
     )

@@ -29,6 +29,10 @@ log = logging.getLogger(__name__)
 
 SERVICE_PERIOD_S = 0.02    # wall time between socket services (and polls) when running flat out:
                            # every stream still goes out at its wall-rate cap (50 Hz), 4x fewer snapshots
+INPUT_CHECK_S = 0.002      # flat out: wall time between non-blocking looks for input, so that a client's
+                           # command acts within ~2 ms of wall time (a few tenths of a sim second), not
+                           # a SERVICE_PERIOD_S later (seconds of sim time: an arm followed by MISSION_START
+                           # raced DISARM_DELAY); each look is one epoll_wait with no timeout
 MAX_HOLD_S = 0.05          # never hold the sockets longer than this while catching up
 MAX_SLEEP_S = 0.1          # the longest sleep (a stop request is seen within it)
 MIN_SLEEP_S = 0.001        # the shortest: at most ~1000 wakes per wall second at a high speed-up
@@ -153,6 +157,7 @@ class Runner(_PacedLoop):
         if name == "SIM_SPEEDUP":
             self.speedup = math.inf if value <= 0 else float(value)
             self._want_rebase = True   # re-base the schedule at the next step (in the loop's thread)
+            self.core.streams.release_wall_caps()   # (the answer's poll shows the client the time now)
 
     # ------------------------------------------------------------------------ loop
     def _rebase(self, wall: float) -> None:
@@ -177,8 +182,16 @@ class Runner(_PacedLoop):
         speedup = self.speedup            # (a PARAM_SET of SIM_SPEEDUP may change it meanwhile)
         if math.isinf(speedup):
             deadline = now + SERVICE_PERIOD_S
-            while time.monotonic() < deadline:
+            look = now + INPUT_CHECK_S
+            while True:
                 v.advance(chunk)
+                mono = time.monotonic()
+                if mono >= deadline:
+                    break
+                if mono >= look:
+                    look = mono + INPUT_CHECK_S
+                    if self.adapter.service(0.0, v.time_s):
+                        self.answer()
             self.adapter.send(self.core.poll(time.time(), v.time_s))
             return 0.0
         self._catch_up(now, chunk, speedup)

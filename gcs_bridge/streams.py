@@ -254,6 +254,13 @@ class TelemetryStreams:
         self._wake_wall = math.inf
         self._wake = self._timers(wall_time, now)
 
+    def release_wall_caps(self) -> None:
+        """Forget when each stream last went out (the pace changed): the next poll sends every stream
+        that is due in sim time, so that a client sees the vehicle's time at once (flat out, the
+        wall-rate cap can hold the streams back by seconds of sim time)."""
+        self._last_emit_wall.clear()
+        self._wake_wall = -math.inf
+
     def next_due(self) -> tuple[float, float]:
         """(sim s, wall s) of the next poll with work: the earliest stream or heartbeat timer (sim),
         a stream held back by the wall-rate limit (wall). The vehicle's events are sent at the next

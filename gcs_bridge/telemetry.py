@@ -374,10 +374,11 @@ NAME_BY_ID = {mid: name for name, (_, mid) in BUILDERS.items()}
 
 # Default rates (Hz) streamed without any request, so QGC, MAVSDK and dronekit work out of the box.
 # (ArduCopter's SRn_* default to 0 on a SITL port: it streams nothing until a GCS asks; MAVProxy then
-# asks 4 Hz for every group, QGC its own rates.)
+# asks 4 Hz for every group, QGC its own rates.) Every default rate divides 10 Hz, so that the streams
+# fall due on the one 0.1 s grid (streams.next_slot) and a real-time vehicle wakes ~11 times a second.
 DEFAULT_RATES_HZ = {
     "SYS_STATUS": 2.0, "GPS_RAW_INT": 2.0, "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 5.0,
-    "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 4.0, "HOME_POSITION": 0.5,
+    "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 5.0, "HOME_POSITION": 0.5,
     "EXTENDED_SYS_STATE": 2.0, "BATTERY_STATUS": 1.0, "SYSTEM_TIME": 1.0, "MISSION_CURRENT": 1.0,
     "SERVO_OUTPUT_RAW": 2.0, "DISTANCE_SENSOR": 2.0, "RAW_IMU": 2.0, "SCALED_PRESSURE": 1.0,
     "EKF_STATUS_REPORT": 2.0, "RANGEFINDER": 2.0, "POWER_STATUS": 1.0, "VIBRATION": 1.0,

@@ -18,7 +18,7 @@ from physics import layout as Lx
 from physics.kernel import fluid_velocity
 from physics.geometry import as_polygon, distance_to_polygon_edge, point_in_polygon
 from physics.schema import ConfigError, Field
-from physics.terrain import BANK_MARGIN
+from physics.terrain import BANK_MARGIN, box_clear
 
 
 @dataclass(frozen=True)
@@ -211,36 +211,76 @@ def _pack_water(water: Sequence[WaterBody], ground_z: float = 0.0):
         tab[i, Lx.WB.X0], tab[i, Lx.WB.X1] = min(xs) - grow, max(xs) + grow
         tab[i, Lx.WB.Y0], tab[i, Lx.WB.Y1] = min(ys) - grow, max(ys) + grow
         reach = max(0.0, w.surface_z - w.bottom_z) * cot + BANK_MARGIN
-        tab[i, Lx.WB.IX0:Lx.WB.IY1 + 1] = _inner_box(w.polygon, reach)
+        for j, box in enumerate(_inner_boxes(w.polygon, reach)):
+            tab[i, Lx.WB.IBOX + 4 * j:Lx.WB.IBOX + 4 * j + 4] = box
     return poly, start, surf, tab
 
 
-def _inner_box(polygon, margin: float) -> tuple[float, float, float, float]:
+def _widest(lo: float, hi: float, fits) -> tuple[float, float]:
+    """Bisect the scale f in [0, 1] of [lo, hi] about its centre for the largest interval that ``fits``
+    (an empty interval, (1, -1), if not even its centre does)."""
+    c, h = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    if not fits(c, c):
+        return 1.0, -1.0
+    a, b = 0.0, 1.0
+    for _ in range(16):
+        m = 0.5 * (a + b)
+        a, b = (m, b) if fits(c - m * h, c + m * h) else (a, m)
+    return c - a * h, c + a * h
+
+
+def _inner_boxes(polygon, margin: float) -> list[tuple[float, float, float, float]]:
+    """``layout.N_INNER`` boxes (x0, x1, y0, y1) inside the polygon and at least ``margin`` (m) from its
+    edges, where the ground is the flat bottom and the kernels skip the shore's geometry: the largest
+    box about the bounding box's centre, then ``N_INNER - 1`` horizontal strips across the polygon's
+    height, each as wide as it fits about the middle of its widest chord (empty ones: x0 > x1)."""
+    poly = np.ascontiguousarray(as_polygon(polygon), dtype=np.float64)
+    ys = poly[:, 1]
+    empty = (1.0, -1.0, 1.0, -1.0)
+    boxes = [_inner_box(poly, margin)]
+    n = Lx.N_INNER - 1
+    y_lo, y_hi = ys.min() + margin, ys.max() - margin
+    for k in range(n):
+        ya = y_lo + (y_hi - y_lo) * k / n
+        yb = y_lo + (y_hi - y_lo) * (k + 1) / n
+        ym = 0.5 * (ya + yb)
+        chords = _chords(poly, ym)
+        if not chords or yb <= ya:
+            boxes.append(empty)
+            continue
+        xa, xb = max(chords, key=lambda c: c[1] - c[0])
+        x0, x1 = _widest(xa, xb, lambda a, b: box_clear(a, b, ya, yb, margin, poly, 0, len(poly)))
+        boxes.append((x0, x1, ya, yb) if x0 <= x1 else empty)
+    return boxes
+
+
+def _chords(poly: np.ndarray, y: float) -> list[tuple[float, float]]:
+    """The intervals of the horizontal line at ``y`` inside the polygon (even-odd crossings)."""
+    xs = []
+    m = len(poly)
+    for i in range(m):
+        (xa, ya), (xb, yb) = poly[i], poly[(i + 1) % m]
+        if (ya <= y < yb) or (yb <= y < ya):
+            xs.append(xa + (y - ya) * (xb - xa) / (yb - ya))
+    xs.sort()
+    return [(xs[i], xs[i + 1]) for i in range(0, len(xs) - 1, 2)]
+
+
+def _inner_box(poly: np.ndarray, margin: float) -> tuple[float, float, float, float]:
     """(x0, x1, y0, y1): a box about the polygon's bounding-box centre, inside it and at least ``margin``
-    (m) from its edges, as large as a bisection on its scale finds (an empty box, x0 > x1, if none)."""
-    poly = as_polygon(polygon)
+    (m) from its edges (:func:`physics.terrain.box_clear`), as large as a bisection on its scale finds
+    (an empty box, x0 > x1, if none)."""
     xs, ys = poly[:, 0], poly[:, 1]
     cx, cy = 0.5 * (xs.min() + xs.max()), 0.5 * (ys.min() + ys.max())
     hx, hy = 0.5 * (xs.max() - xs.min()), 0.5 * (ys.max() - ys.min())
 
     def fits(f: float) -> bool:
-        x0, x1, y0, y1 = cx - f * hx, cx + f * hx, cy - f * hy, cy + f * hy
-        if not point_in_polygon(cx, cy, polygon):
-            return False
-        corners = ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
-        if any(not point_in_polygon(x, y, polygon) for x, y in corners):
-            return False
-        # every edge stays margin away from the box: no vertex within it (grown) and no box corner near an edge
-        if any(x0 - margin < x < x1 + margin and y0 - margin < y < y1 + margin for x, y in poly):
-            return False
-        return all(distance_to_polygon_edge(x, y, polygon) >= margin for x, y in corners) and \
-            all(distance_to_polygon_edge(x, y, polygon) >= margin for x, y in
-                ((cx, y0), (cx, y1), (x0, cy), (x1, cy)))
+        return box_clear(cx - f * hx, cx + f * hx, cy - f * hy, cy + f * hy, margin, poly, 0, len(poly))
 
-    lo, hi = 0.0, 1.0
     if not fits(0.0):
         return 1.0, -1.0, 1.0, -1.0
-    for _ in range(40):
+    lo, hi = 0.0, 1.0
+    for _ in range(16):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if fits(mid) else (lo, mid)
     return cx - lo * hx, cx + lo * hx, cy - lo * hy, cy + lo * hy

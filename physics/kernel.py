@@ -22,7 +22,7 @@ from physics.hull import contact_force, frame_hydro, quad_contacts
 from physics.jit import kernel
 from physics.layout import AUX, ENV, LAW, WB, P, X
 from physics.rotor import ground_effect, inflow_factor
-from physics.terrain import BANK_MARGIN, FAR, OFF_WATER, terrain, water_index
+from physics.terrain import BANK_MARGIN, FAR, OFF_WATER, inner_box, terrain, water_index
 
 # the terrain under the quad's CM is resolved (banks) while the CM is less than this above the bank top, m
 REACH_QUAD = 2.0
@@ -187,11 +187,13 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
     ztq, zsq, clear = p[P.GROUND_Z], OFF_WATER, FAR
     for wb in range(wtab.shape[0]):
         if wtab[wb, WB.X0] <= qx0 <= wtab[wb, WB.X1] and wtab[wb, WB.Y0] <= qx1 <= wtab[wb, WB.Y1]:
-            if wtab[wb, WB.IX0] <= qx0 <= wtab[wb, WB.IX1] and wtab[wb, WB.IY0] <= qx1 <= wtab[wb, WB.IY1]:
+            ib = inner_box(wtab, wb, qx0, qx1)
+            if ib >= 0:
                 # over open water (terrain.terrain's shortcut, here without the call)
+                o = WB.IBOX + 4 * ib
                 ztq, zsq = wtab[wb, WB.BOT], wsurf[wb]
-                clear = BANK_MARGIN + min(qx0 - wtab[wb, WB.IX0], wtab[wb, WB.IX1] - qx0,
-                                          qx1 - wtab[wb, WB.IY0], wtab[wb, WB.IY1] - qx1)
+                clear = BANK_MARGIN + min(qx0 - wtab[wb, o], wtab[wb, o + 1] - qx0,
+                                          qx1 - wtab[wb, o + 2], wtab[wb, o + 3] - qx1)
             else:
                 _pen, _nx, _ny, _nz, ztq, zsq, clear = terrain(qx0, qx1, qx2, 0.0, REACH_QUAD, wpoly, wstart,
                                                                wsurf, wtab, p[P.GROUND_Z])
@@ -395,7 +397,7 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
     pen, nlx, nly, nlz, zs = p[P.GROUND_Z] - (xp2 - r), 0.0, 0.0, 1.0, OFF_WATER
     for wb in range(wtab.shape[0]):
         if wtab[wb, WB.X0] <= xp0 <= wtab[wb, WB.X1] and wtab[wb, WB.Y0] <= xp1 <= wtab[wb, WB.Y1]:
-            if wtab[wb, WB.IX0] <= xp0 <= wtab[wb, WB.IX1] and wtab[wb, WB.IY0] <= xp1 <= wtab[wb, WB.IY1]:
+            if inner_box(wtab, wb, xp0, xp1) >= 0:
                 pen, zs = wtab[wb, WB.BOT] - (xp2 - r), wsurf[wb]       # open water: the flat bottom
             else:
                 pen, nlx, nly, nlz, _ztl, zs, _clear = terrain(xp0, xp1, xp2, r, 0.0, wpoly, wstart, wsurf, wtab,

@@ -127,6 +127,7 @@ ENV = layout("ENV", ("WIND", LAW.SIZE), ("CUR", LAW.SIZE))
 # --- one row of the water-body table (environment._pack_water): bottom height, bank run per rise
 # (cot of the bank angle, 0 = vertical), the box outside which the ground is flat ------------------
 # (the ground_z side)
-# and a box inside the waterline farther than the bank's reach from it, where the ground is the flat bottom)
-WB = layout("WB", ("BOT", 1), ("COT", 1), ("X0", 1), ("X1", 1), ("Y0", 1), ("Y1", 1),
-            ("IX0", 1), ("IX1", 1), ("IY0", 1), ("IY1", 1))
+# and N_INNER boxes inside the waterline farther than the bank's reach from it, where the ground is the
+# flat bottom: (x0, x1, y0, y1) each from IBOX + 4 j; an empty one has x0 > x1)
+N_INNER = 9
+WB = layout("WB", ("BOT", 1), ("COT", 1), ("X0", 1), ("X1", 1), ("Y0", 1), ("Y1", 1), ("IBOX", 4 * N_INNER))

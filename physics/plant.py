@@ -71,7 +71,7 @@ class Outputs:
               "quad_water_surface", "frame_submerged_fraction", "frame_buoyancy", "frame_in_water",
               "leg_load", "contact_points", "tilt", "tipped_over", "events")
 
-    def __init__(self, t: float, x: np.ndarray, aux: np.ndarray, plant: "Plant"):
+    def __init__(self, t: float, x: np.ndarray, aux: np.ndarray, plant: Plant):
         d = self.__dict__
         d["t"], d["_x"], d["_a"], d["_plant"] = t, x, aux, plant
 
@@ -89,7 +89,7 @@ class Outputs:
             if isinstance(a, np.ndarray):
                 if not np.array_equal(a, b, equal_nan=True):
                     return False
-            elif a != b and not (a != a and b != b):      # (nan equals nan here)
+            elif a != b and not (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)):
                 return False
         return True
 
@@ -130,14 +130,20 @@ class Outputs:
     # ---- the cable geometry and the tilt ----
     @_lazy
     def _geometry(self):
-        x = self._x
+        # the attachment point pos + R s_B, s_B = (0, 0, -r_pen): only R's third column (ERRATA §2,
+        # R = Rz(psi) Ry(theta) Rx(phi)), whose z is also cos(tilt)
         X = Lx.X
-        R = rotation_matrix(x[X.EUL], x[X.EUL + 1], x[X.EUL + 2])
-        d = self.load_pos - (self.pos + R @ self._plant._pen)
-        dist = float(np.linalg.norm(d))
-        angle = math.acos(max(-1.0, min(1.0, -d[2] / dist))) if dist > 1e-12 else 0.0
-        tilt = math.acos(max(-1.0, min(1.0, float(R[2, 2]))))
+        x0, x1, x2, phi, th, psi, l0, l1, l2 = self._x[[X.POS, X.POS + 1, X.POS + 2, X.EUL, X.EUL + 1, X.EUL + 2,
+                                                       X.LPOS, X.LPOS + 1, X.LPOS + 2]].tolist()
+        cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(psi), math.sin(psi)
+        r = -self._plant.params.cable_r_pen
+        r02, r12, r22 = cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf
+        d0, d1, d2 = l0 - (x0 + r02 * r), l1 - (x1 + r12 * r), l2 - (x2 + r22 * r)
+        dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        angle = math.acos(max(-1.0, min(1.0, -d2 / dist))) if dist > 1e-12 else 0.0
+        tilt = math.acos(max(-1.0, min(1.0, r22)))
         return dist, angle, tilt
+
     @_lazy
     def cable_length(self): return self._geometry[0]
     @_lazy
@@ -249,7 +255,6 @@ class Plant:
         self._xout = np.zeros(Lx.X.SIZE)
         self._dx = np.zeros(Lx.X.SIZE)
         self._env_src = environment          # what self._env was packed from (see outputs)
-        self._pen = np.array([0.0, 0.0, -self.params.cable_r_pen])
 
     # ---- options --------------------------------------------------------------------------------
     def set_option(self, name: str, enabled: bool) -> None:

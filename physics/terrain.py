@@ -15,11 +15,51 @@ import math
 
 from physics.geometry import inside, inside_closest
 from physics.jit import kernel
-from physics.layout import WB
+from physics.layout import N_INNER, WB
 
 OFF_WATER = -1e30   # "surface height" where there is no water
 BANK_MARGIN = 1.0   # m beyond a bank (>= the largest canister radius) where its water body's boxes end
 FAR = 1e30          # "distance to the nearest shore" far from every water body
+
+
+@kernel(inline="always")
+def inner_box(wtab, b, x, y):
+    """The first of water body ``b``'s inner boxes (layout WB.IBOX: over the flat bottom, farther than
+    the bank's reach from the waterline) that holds (x, y), or -1."""
+    for j in range(N_INNER):
+        o = WB.IBOX + 4 * j
+        if wtab[b, o] <= x <= wtab[b, o + 1] and wtab[b, o + 2] <= y <= wtab[b, o + 3]:
+            return j
+    return -1
+
+
+@kernel
+def box_clear(x0, x1, y0, y1, margin, wpoly, s, e):
+    """The box (x0, x1, y0, y1) lies inside the polygon ``wpoly[s:e]`` and at least ``margin`` (m) from
+    every edge: no vertex within the box grown by ``margin``, and its outline, sampled closer than
+    ``margin`` (an edge crossing it passes within half a spacing of a sample), inside and clear."""
+    if x0 > x1 or y0 > y1:
+        return False
+    for i in range(s, e):
+        x, y = wpoly[i, 0], wpoly[i, 1]
+        if x0 - margin < x < x1 + margin and y0 - margin < y < y1 + margin:
+            return False
+    n = int(min(4000.0, max(2.0, math.ceil(2.0 * max(x1 - x0, y1 - y0) / margin))))
+    for k in range(n + 1):
+        f = k / n
+        for side in range(4):
+            if side == 0:
+                x, y = x0 + f * (x1 - x0), y0
+            elif side == 1:
+                x, y = x0 + f * (x1 - x0), y1
+            elif side == 2:
+                x, y = x0, y0 + f * (y1 - y0)
+            else:
+                x, y = x1, y0 + f * (y1 - y0)
+            ins, d, _qx, _qy = inside_closest(x, y, wpoly, s, e)
+            if not ins or d < margin:
+                return False
+    return True
 
 
 @kernel
@@ -51,7 +91,7 @@ def terrain(px, py, pz, rad, reach, wpoly, wstart, wsurf, wtab, ground_z):
     for b in range(wtab.shape[0]):
         if px < wtab[b, WB.X0] or px > wtab[b, WB.X1] or py < wtab[b, WB.Y0] or py > wtab[b, WB.Y1]:
             continue
-        if wtab[b, WB.IX0] <= px <= wtab[b, WB.IX1] and wtab[b, WB.IY0] <= py <= wtab[b, WB.IY1]:
+        if inner_box(wtab, b, px, py) >= 0:
             zb = wtab[b, WB.BOT]   # over open water, far from the banks: the flat bottom
             return zb - (pz - rad), 0.0, 0.0, 1.0, zb, wsurf[b], 0.0
         if pz - rad - reach >= max(ground_z, wtab[b, WB.BOT], wsurf[b]):   # above the bank's top

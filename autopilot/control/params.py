@@ -17,7 +17,7 @@ P = ParamDef
 
 CONTROL_PARAMS: list[ParamDef] = [
     P("CTRL_TYPE", "int", 1, 0, 2, "", "Flight controller: 0 cascade PID (thesis ch. 1), 1 PD-ADRC (ch. 3), 2 LQR (slung-load model); switchable in flight (bumpless)"),
-    P("SCHED_LOOP_RATE", "int", 500, 50, 1000, "Hz", "Controller rate, read at start (like ArduCopter); must divide the physics rate (1000 Hz) and be a multiple of 50 Hz"),
+    P("SCHED_LOOP_RATE", "int", 500, 50, 1000, "Hz", "Controller rate, read at start (like ArduCopter); must divide the physics rate (sim.physics_hz, 500 Hz by default) and be a multiple of 50 Hz"),
     P("CTRL_LOAD_MASS", "float", 0.1, 0.0, 5.0, "kg", "Hanging load mass assumed when the estimate does not report it"),
     P("CTRL_ACC_MAX", "float", 6.0, 0.5, 20.0, "m/s/s", "Limit on the position loop's acceleration command (each axis)"),
     P("CTRL_LEASH", "float", 1.0, 0.1, 20.0, "m", "Velocity mode: the virtual target stays within this of the vehicle"),

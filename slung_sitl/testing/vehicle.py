@@ -192,6 +192,10 @@ class SitlVehicle:
                 c.wait_armable(timeout=30.0)
             if self._boot_fast():
                 c.set_param("SIM_SPEEDUP", self._paced_speedup())
+                # the vehicle sends every stream at the change of pace: read up to a message stamped
+                # after it, so that the client's sim clock is the vehicle's, not the fast boot's last
+                c.drain()
+                c.recv({"ATTITUDE"}, 2.0)
         except BaseException:
             self.stop()
             raise
