@@ -200,7 +200,8 @@ class ControlLoop:
         self.plant, self.sensors, self._controller = plant, sensors, controller
         self.physics_hz, self.control_hz = float(physics_hz), float(control_hz)
         self.dt = 1.0 / control_hz
-        if isinstance(controller, SwitchingController):
+        self._switching = isinstance(controller, SwitchingController)
+        if self._switching:
             ctrls = controller.controllers
         else:
             table.type_of(controller)                     # a controller of the table
@@ -297,7 +298,7 @@ class ControlLoop:
 
     def _run(self, k: int, sh: np.ndarray) -> None:
         c, io, s, plant = self._controller, self._io, self.sensors, self.plant
-        switching = isinstance(c, SwitchingController)
+        switching = self._switching
         io[IO.ACTIVE], io[IO.WANT] = (c.active, c.wanted) if switching else (0, 0)
         s.refresh()
         N = s.draw(k)

@@ -123,6 +123,11 @@ class Outbox:
         for i, chunk in enumerate(chunks):
             self.send(self.enc.statustext_encode(int(severity), chunk.encode("ascii"), sid, i), peer, enc)
 
+    @property
+    def pending(self) -> bool:
+        """Frames are queued (an answer to input is waiting to go out)."""
+        return bool(self._out)
+
     def drain(self) -> list[tuple[object, bytes]]:
         """The queued ``(peer | None, frame)`` pairs, oldest first; the queue is emptied."""
         out, self._out = self._out, []

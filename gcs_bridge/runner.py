@@ -168,8 +168,8 @@ class Runner(_PacedLoop):
         """One wake: advance the sim to its schedule (whole navigation periods), poll the core, then
         sleep until the core has something due or input arrives (handled and answered at once)."""
         timeout = self.wake(time.monotonic())
-        if self.adapter.service(timeout, self.vehicle.time_s):
-            self.answer()
+        if self.adapter.service(timeout, self.vehicle.time_s) and self.core.outbox.pending:
+            self.answer()      # (input that asks for no answer, a GCS heartbeat, waits for the next wake)
 
     def wake(self, now: float) -> float:
         """The work of one wake at monotonic time ``now``: advance the vehicle to its schedule (flat
@@ -190,7 +190,7 @@ class Runner(_PacedLoop):
                     break
                 if mono >= look:
                     look = mono + INPUT_CHECK_S
-                    if self.adapter.service(0.0, v.time_s):
+                    if self.adapter.service(0.0, v.time_s) and self.core.outbox.pending:
                         self.answer()
             self.adapter.send(self.core.poll(time.time(), v.time_s))
             return 0.0

@@ -123,8 +123,14 @@ def test_speedup_max_runs_faster_and_keeps_serving(live):
         assert n > 50
         rate = (r.vehicle.time_s - s0) / (time.monotonic() - t0)
         assert rate > 5.0
-        m.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0)
-        assert _wait(m, "AUTOPILOT_VERSION", timeout=10) is not None
+        # (asked again each second as a GCS does over UDP: flat out, a loaded test process can let its
+        # socket buffer overflow with the streams and lose a datagram)
+        for _ in range(10):
+            m.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0)
+            if _wait(m, "AUTOPILOT_VERSION", timeout=1.0) is not None:
+                break
+        else:
+            raise AssertionError("no AUTOPILOT_VERSION in 10 requests")
     finally:
         m.close()
 
