@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """A parameter sweep over PARAM_SET: fly the same GUIDED leg once per value and tabulate the swing.
 
-    slung-sitl run --speedup max &
+    slung-sitl run --speedup 20 &
     python examples/param_sweep.py --param WPNAV_ACCEL --values 50,150,500
+
+(At ``--speedup max`` the vehicle polls its streams every 20 ms of wall time, a few simulated seconds
+apart: too seldom for the 2 Hz ``swing`` value to catch a leg's peak.)
 
 For each value the script sets the parameter (PARAM_SET, checked against the PARAM_VALUE echo: a value
 out of range is refused by the vehicle and reported), flies ``--leg`` metres east from a hover and back

@@ -51,6 +51,8 @@ def test_watch_canister_plots_the_canister(sitl, tmp_path):
     assert 0.5 < tension < 3.0   # the empty canister's weight on the cable
 
 
+@pytest.mark.sitl(speedup=20)   # the swing's 2 Hz NAMED_VALUE_FLOAT: at "max" (~270x) a poll every 20 ms of wall
+# time samples it every ~5 simulated s, too seldom to catch a 15 m leg's peak
 def test_param_sweep_swings_more_with_a_harder_acceleration(sitl):
     out = run_example("param_sweep.py", sitl, "--param", "WPNAV_ACCEL", "--values", "50,500", "--leg", "15")
     rows = re.findall(r"^\| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|$", out, re.MULTILINE)
