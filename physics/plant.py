@@ -40,6 +40,17 @@ class _lazy:
         return v
 
 
+def _scalar(vec: str, i: int) -> _lazy:
+    """An :class:`Outputs` field: float of element ``i`` of its private copy ``vec`` ("_x" the state,
+    "_a" the derivative's outputs)."""
+    return _lazy(lambda self: float(getattr(self, vec)[i]))
+
+
+def _view(vec: str, i: int, n: int) -> _lazy:
+    """An :class:`Outputs` field: elements ``i`` .. ``i + n - 1`` of its private copy ``vec`` (a view)."""
+    return _lazy(lambda self: getattr(self, vec)[i:i + n])
+
+
 class Outputs:
     """What the plant shows at a state (SI): :meth:`Plant.outputs`. Read-only; every field is computed
     on its first read from private copies of the state and of the derivative's outputs taken when the
@@ -96,24 +107,17 @@ class Outputs:
     __hash__ = None
 
     # ---- the state ----
-    @_lazy
-    def pos(self): return self._x[Lx.X.POS:Lx.X.POS + 3]
-    @_lazy
-    def vel(self): return self._x[Lx.X.VEL:Lx.X.VEL + 3]
-    @_lazy
-    def euler(self): return self._x[Lx.X.EUL:Lx.X.EUL + 3]
-    @_lazy
-    def omega(self): return self._x[Lx.X.OMG:Lx.X.OMG + 3]
-    @_lazy
-    def rotor_speeds(self): return self._x[Lx.X.ROT:Lx.X.ROT + 4]
-    @_lazy
-    def load_pos(self): return self._x[Lx.X.LPOS:Lx.X.LPOS + 3]
-    @_lazy
-    def load_vel(self): return self._x[Lx.X.LVEL:Lx.X.LVEL + 3]
+    pos = _view("_x", Lx.X.POS, 3)
+    vel = _view("_x", Lx.X.VEL, 3)
+    euler = _view("_x", Lx.X.EUL, 3)
+    omega = _view("_x", Lx.X.OMG, 3)
+    rotor_speeds = _view("_x", Lx.X.ROT, 4)
+    load_pos = _view("_x", Lx.X.LPOS, 3)
+    load_vel = _view("_x", Lx.X.LVEL, 3)
+    fill_volume = _scalar("_x", Lx.X.FILL)
+
     @_lazy
     def landed(self): return bool(self._x[Lx.X.LANDED] > 0.5)
-    @_lazy
-    def fill_volume(self): return float(self._x[Lx.X.FILL])
     @_lazy
     def fill_ml(self): return self.fill_volume * 1e6
     @_lazy
@@ -166,31 +170,24 @@ class Outputs:
         return bool((self.landed or self.leg_load > 0.0) and self.tilt > self._plant.params.tip_angle)
 
     # ---- the derivative's outputs ----
-    def _s(i):                                      # (a scalar of aux; class-body helper)
-        return _lazy(lambda self: float(self._a[i]))
-
-    def _v(i, n):
-        return _lazy(lambda self: self._a[i:i + n])
-
     load_on_ground = _lazy(lambda self: bool(self._a[Lx.AUX.LOADGND] > 0.0))
-    submerged_fraction = _s(Lx.AUX.SUBFRAC)
-    buoyancy = _s(Lx.AUX.BUOY)
-    battery_voltage = _s(Lx.AUX.VBUS)
-    battery_current = _s(Lx.AUX.IBAT)
-    motor_voltages = _v(Lx.AUX.VM, 4)
-    thrust = _s(Lx.AUX.U1)
-    specific_force = _v(Lx.AUX.SF, 3)
-    water_surface = _s(Lx.AUX.SURF)
-    ground_z = _s(Lx.AUX.GROUND)
-    rotor_thrusts = _v(Lx.AUX.THRUST, 4)
-    terrain_z = _s(Lx.AUX.TERRAIN)
-    quad_water_surface = _s(Lx.AUX.QSURF)
-    frame_submerged_fraction = _s(Lx.AUX.FRAME_SUB)
-    frame_buoyancy = _s(Lx.AUX.FRAME_BUOY)
+    submerged_fraction = _scalar("_a", Lx.AUX.SUBFRAC)
+    buoyancy = _scalar("_a", Lx.AUX.BUOY)
+    battery_voltage = _scalar("_a", Lx.AUX.VBUS)
+    battery_current = _scalar("_a", Lx.AUX.IBAT)
+    motor_voltages = _view("_a", Lx.AUX.VM, 4)
+    thrust = _scalar("_a", Lx.AUX.U1)
+    specific_force = _view("_a", Lx.AUX.SF, 3)
+    water_surface = _scalar("_a", Lx.AUX.SURF)
+    ground_z = _scalar("_a", Lx.AUX.GROUND)
+    rotor_thrusts = _view("_a", Lx.AUX.THRUST, 4)
+    terrain_z = _scalar("_a", Lx.AUX.TERRAIN)
+    quad_water_surface = _scalar("_a", Lx.AUX.QSURF)
+    frame_submerged_fraction = _scalar("_a", Lx.AUX.FRAME_SUB)
+    frame_buoyancy = _scalar("_a", Lx.AUX.FRAME_BUOY)
     frame_in_water = _lazy(lambda self: bool(self._a[Lx.AUX.FRAME_SUB] > 0.0))
-    leg_load = _s(Lx.AUX.LEGLOAD)
+    leg_load = _scalar("_a", Lx.AUX.LEGLOAD)
     contact_points = _lazy(lambda self: int(self._a[Lx.AUX.NCONTACT]))
-    del _s, _v
 
     @_lazy
     def events(self): return self._plant._events_of(self._a)
