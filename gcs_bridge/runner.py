@@ -150,6 +150,7 @@ class Runner(_PacedLoop):
         self._base_wall = None
         self._base_sim = None
         self._want_rebase = False
+        self._wake_at = -math.inf     # monotonic time of the next wake (step)
         self._last_lag_warn = -math.inf
         self.lag_warnings = 0
 
@@ -165,11 +166,16 @@ class Runner(_PacedLoop):
         self._base_sim = self.vehicle.time_s
 
     def step(self) -> None:
-        """One wake: advance the sim to its schedule (whole navigation periods), poll the core, then
-        sleep until the core has something due or input arrives (handled and answered at once)."""
-        timeout = self.wake(time.monotonic())
-        if self.adapter.service(timeout, self.vehicle.time_s) and self.core.outbox.pending:
-            self.answer()      # (input that asks for no answer, a GCS heartbeat, waits for the next wake)
+        """One wake when one is due (advance the sim to its schedule in whole navigation periods, poll
+        the core), then sleep until the core has something due or input arrives. Input is handled at
+        once; an answer goes out at once; input that asks for none (a GCS heartbeat) only moves the
+        next wake if it made something due sooner (no extra wake, catch-up and poll for it)."""
+        now = time.monotonic()
+        if now >= self._wake_at or self._want_rebase or math.isinf(self.speedup):
+            sleep = self.wake(now)
+            self._wake_at = time.monotonic() + sleep
+        if self.adapter.service(max(0.0, self._wake_at - time.monotonic()), self.vehicle.time_s):
+            self._wake_at = time.monotonic() + self.answer()
 
     def wake(self, now: float) -> float:
         """The work of one wake at monotonic time ``now``: advance the vehicle to its schedule (flat
@@ -199,11 +205,14 @@ class Runner(_PacedLoop):
         return self._sleep_s(chunk, speedup)
 
     def answer(self) -> float:
-        """After input was fed to the core: catch the vehicle up to the present (the input acts at
-        the present sim time), poll and send the answers at once; returns the seconds to sleep."""
+        """After input was fed to the core: if it asked for an answer, catch the vehicle up to the
+        present, poll and send the answers at once; returns the seconds to sleep (until the core's
+        next timer, which the input may have moved)."""
         v = self.vehicle
         chunk = self.chunk_ticks * self.dt
         speedup = self.speedup
+        if not self.core.outbox.pending:
+            return 0.0 if math.isinf(speedup) or self._base_wall is None else self._sleep_s(chunk, speedup)
         if math.isinf(speedup) or self._base_wall is None:
             self.adapter.send(self.core.poll(time.time(), v.time_s))
             return 0.0
