@@ -38,16 +38,23 @@ _S = 1.0 / math.sqrt(2.0)
 def finite(*xs: float) -> bool:
     """True if every value is a finite number."""
     try:
-        return all(math.isfinite(float(x)) for x in xs)
+        for x in xs:
+            if not math.isfinite(float(x)):
+                return False
     except (TypeError, ValueError):
         return False
+    return True
 
 
 def clamp_int(v: float, lo: int, hi: int, unknown: int | None = None) -> int:
     """Round ``v`` to the nearest int inside ``[lo, hi]``; non-finite gives ``unknown`` (or 0)."""
-    if not finite(v):
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not math.isfinite(v):
         return unknown if unknown is not None else 0
-    return int(max(lo, min(hi, round(float(v)))))
+    return int(max(lo, min(hi, round(v))))
 
 
 def wrap_2pi(a: float) -> float:

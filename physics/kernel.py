@@ -269,6 +269,7 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
 
     # ---- rotor forces: the seed's mixer, or per-rotor thrust with ground effect, inflow, submersion --
     wx, wy, wz = fluid_xyz(env, ENV.WIND, t)
+    aux[AUX.WIND], aux[AUX.WIND + 1], aux[AUX.WIND + 2] = wx, wy, wz
     ge_on = p[P.GROUND_EFFECT] > 0.5
     in_on = p[P.INFLOW] > 0.5
     if ge_on or in_on or frame:

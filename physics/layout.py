@@ -78,6 +78,7 @@ AUX = layout(
     ("FRAME_BUOY", 1),  # buoyancy of the frame, N
     ("LEGLOAD", 1),  # total normal force of the ground on the quad's contact points, N
     ("NCONTACT", 1), # number of the quad's contact points touching the ground
+    ("WIND", 3),     # the wind at the time (uniform in space), m/s ENU
     # ---- event registers: written only by the integrator (kernel._rk4_core), never by derivatives;
     # they persist across calls in the plant's aux vector (Plant.events / Plant.clear_events)
     ("TD_N", 1),     # landings so far (ground contact after > kernel.BOUNCE_T s airborne; bounces belong to it)

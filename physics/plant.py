@@ -117,7 +117,7 @@ class Outputs:
     fill_volume = _scalar("_x", Lx.X.FILL)
 
     @_lazy
-    def landed(self): return bool(self._x[Lx.X.LANDED] > 0.5)
+    def landed(self): return float(self._x[Lx.X.LANDED]) > 0.5
     @_lazy
     def fill_ml(self): return self.fill_volume * 1e6
     @_lazy
@@ -137,8 +137,9 @@ class Outputs:
         # the attachment point pos + R s_B, s_B = (0, 0, -r_pen): only R's third column (ERRATA §2,
         # R = Rz(psi) Ry(theta) Rx(phi)), whose z is also cos(tilt)
         X = Lx.X
-        x0, x1, x2, phi, th, psi, l0, l1, l2 = self._x[[X.POS, X.POS + 1, X.POS + 2, X.EUL, X.EUL + 1, X.EUL + 2,
-                                                       X.LPOS, X.LPOS + 1, X.LPOS + 2]].tolist()
+        x0, x1, x2 = self._x[X.POS:X.POS + 3].tolist()     # (slices: no fancy indexing on this path)
+        phi, th, psi = self._x[X.EUL:X.EUL + 3].tolist()
+        l0, l1, l2 = self._x[X.LPOS:X.LPOS + 3].tolist()
         cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(psi), math.sin(psi)
         r = -self._plant.params.cable_r_pen
         r02, r12, r22 = cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf
@@ -158,7 +159,7 @@ class Outputs:
     def taut(self):
         # rigid cable: the mode flag; elastic: stretched (its tension is the spring's, >= 0)
         p = self._plant.params
-        return bool(self._x[Lx.X.TAUT] > 0.5) if not p.cable_elastic else self.cable_length > p.cable_length
+        return float(self._x[Lx.X.TAUT]) > 0.5 if not p.cable_elastic else self.cable_length > p.cable_length
     @_lazy
     def tension(self):
         T = float(self._a[Lx.AUX.TENSION])
@@ -170,7 +171,7 @@ class Outputs:
         return bool((self.landed or self.leg_load > 0.0) and self.tilt > self._plant.params.tip_angle)
 
     # ---- the derivative's outputs ----
-    load_on_ground = _lazy(lambda self: bool(self._a[Lx.AUX.LOADGND] > 0.0))
+    load_on_ground = _lazy(lambda self: float(self._a[Lx.AUX.LOADGND]) > 0.0)
     submerged_fraction = _scalar("_a", Lx.AUX.SUBFRAC)
     buoyancy = _scalar("_a", Lx.AUX.BUOY)
     battery_voltage = _scalar("_a", Lx.AUX.VBUS)
@@ -185,7 +186,7 @@ class Outputs:
     quad_water_surface = _scalar("_a", Lx.AUX.QSURF)
     frame_submerged_fraction = _scalar("_a", Lx.AUX.FRAME_SUB)
     frame_buoyancy = _scalar("_a", Lx.AUX.FRAME_BUOY)
-    frame_in_water = _lazy(lambda self: bool(self._a[Lx.AUX.FRAME_SUB] > 0.0))
+    frame_in_water = _lazy(lambda self: float(self._a[Lx.AUX.FRAME_SUB]) > 0.0)
     leg_load = _scalar("_a", Lx.AUX.LEGLOAD)
     contact_points = _lazy(lambda self: int(self._a[Lx.AUX.NCONTACT]))
 
@@ -201,7 +202,10 @@ class Outputs:
             return out
         return getattr(pl.environment, which).velocity(self.t)
     @_lazy
-    def wind(self): return self._fluid(Lx.ENV.WIND, "wind")
+    def wind(self):
+        # the derivative's (the same law at the same time) unless the environment was replaced since
+        pl = self._plant
+        return self._a[Lx.AUX.WIND:Lx.AUX.WIND + 3] if pl.environment is pl._env_src else self._fluid(Lx.ENV.WIND, "wind")
     @_lazy
     def current(self): return self._fluid(Lx.ENV.CUR, "current")
 
@@ -268,7 +272,7 @@ class Plant:
 
     def _events_of(self, a: np.ndarray) -> PlantEvents:
         """The :class:`PlantEvents` of the registers in ``a`` (an ``aux`` vector or a copy of one)."""
-        key = a[Lx.EV_FIRST:].tobytes()
+        key = a[Lx.EV_FIRST:].tolist()
         cached = self._events_cache
         if cached is not None and cached[0] == key:
             return cached[1]
@@ -295,7 +299,7 @@ class Plant:
     def noise_at(self, t: float) -> np.ndarray:
         nz = self.environment.noise
         if nz.power <= 0.0:
-            return np.zeros(3)
+            return _ZERO3
         k = K.noise_index(float(t), nz.sample_time)
         while len(self._noise_samples) <= k:
             self._noise_samples.append(self._rng.normal(0.0, nz.sigma, 3))
@@ -372,7 +376,8 @@ class Plant:
     def outputs(self, state: State, voltages=None) -> Outputs:
         """The plant's outputs at ``state`` under ``voltages`` (V, 4; None: unloaded): the derivative
         evaluated there, its outputs and the state copied into an :class:`Outputs`."""
-        V = _ZERO4 if voltages is None else np.asarray(voltages, dtype=np.float64)
+        V = _ZERO4 if voltages is None else (voltages if type(voltages) is np.ndarray and voltages.dtype == np.float64
+                                             else np.asarray(voltages, dtype=np.float64))
         t = float(state.t)
         K.derivatives(t, state._x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
                       self._wtab, self.noise_at(t), self._dx, self._aux)
@@ -443,6 +448,8 @@ class Plant:
 
 _ZERO3 = np.zeros(3)
 _ZERO4 = np.zeros(4)
+_ZERO3 = np.zeros(3)     # noise_at's "no noise" (shared; the kernels only read it; a read-only array
+                         # would be another numba type, another compiled version)
 
 
 

@@ -28,7 +28,7 @@ class State:
 
     def __init__(self, t: float, x: np.ndarray):
         self.t = float(t)
-        self._x = np.asarray(x, dtype=np.float64)
+        self._x = x if type(x) is np.ndarray and x.dtype == np.float64 else np.asarray(x, dtype=np.float64)
         if self._x.shape != (Lx.X.SIZE,):
             raise ValueError(f"state vector must have {Lx.X.SIZE} entries")
 
@@ -82,7 +82,7 @@ def _sca(name):
 
 def _flag(name):
     i = _FLAGS[name]
-    return property(lambda self: bool(self._x[i] > 0.5))
+    return property(lambda self: float(self._x[i]) > 0.5)
 
 
 for _n in _FIELDS:

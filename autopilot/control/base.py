@@ -22,7 +22,8 @@ class Estimate:
     __slots__ = ("_v",)
 
     def __init__(self, vector):
-        v = np.array(vector, dtype=np.float64)
+        v = (vector.copy() if type(vector) is np.ndarray and vector.dtype == np.float64
+             else np.array(vector, dtype=np.float64))
         if v.shape != (E.SIZE,):
             raise ValueError(f"an estimate vector has {E.SIZE} entries (autopilot.layout.E), not {v.shape}")
         v.flags.writeable = False           # (its array fields are views of it: read-only too)

@@ -150,3 +150,21 @@ def test_outputs_in_water():
     assert o.submerged_fraction == pytest.approx(0.5, rel=1e-12)
     assert o.buoyancy == pytest.approx(P0.water_density * P0.vehicle_gravity * P0.canister_volume / 2, rel=1e-12)
     assert o.fill_ml == pytest.approx(100.0) and o.load_mass == pytest.approx(0.1 + 0.0987)
+
+
+def test_outputs_wind_is_the_environments_gusting_wind_at_the_states_time():
+    """The wind the plant shows (the derivative's, written into its outputs) is the environment's
+    law at the state's time, gusts and veer included; an environment replaced after the plant was
+    built is asked directly."""
+    from physics import FluidLaw
+    from physics.environment import THESIS_WIND
+    p = Plant(P0, Environment(wind=THESIS_WIND))
+    s, v = p.trim_hover(pos=(1.0, 2.0, 3.0))
+    for t in (0.0, 7.3, 41.25):
+        o = p.outputs(s.replace(t=t), v)
+        assert o.wind.tolist() == THESIS_WIND.velocity(t).tolist()
+    assert p.outputs(s.replace(t=7.3), v).wind.tolist() != p.outputs(s.replace(t=41.25), v).wind.tolist()
+    steady = FluidLaw(speed=2.0, azimuth_deg=90.0)
+    p.environment = Environment(wind=steady)
+    w = p.outputs(s, v).wind
+    assert w.tolist() == steady.velocity(s.t).tolist() and math.hypot(*w) == pytest.approx(2.0)
