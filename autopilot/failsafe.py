@@ -171,7 +171,7 @@ class Failsafes:
     def fence(self, armed: bool, pos, home) -> Trip | None:
         """Check the geofence for the estimated position ``pos`` (ENU m) around ``home``."""
         p = self.params
-        if not (int(p["FENCE_ENABLE"]) >= 1 and armed):
+        if not (armed and p.si("FENCE_ENABLE") >= 1):
             return None
         dh = math.hypot(pos[0] - home[0], pos[1] - home[1])
         radius, ceiling = p.si("FENCE_RADIUS"), p.si("FENCE_ALT_MAX")

@@ -173,8 +173,9 @@ class Vehicle:
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
-        self._swing_gain = float(self.params.get("SWING_DAMP", 0.0) or 0.0)
-        self.shaper.request(int(self.params["SWING_SHAPE"]))
+        si = self.params.si        # (the one cached lookup the navigation tick's checks use too)
+        self._swing_gain = si("SWING_DAMP")
+        self.shaper.request(int(si("SWING_SHAPE")))
 
     def _navigate(self) -> None:
         self._refresh()
@@ -588,7 +589,7 @@ class Vehicle:
             t=self.time_s, est=self.loop.estimate, truth=self._truth, state=self.loop.state, armed=self.armed,
             mode=self.mode, phase=self.flight.phase, landed=self.landed, failsafes=self.fs.active,
             home=self.home, range_m=self._range_down(), prearm=self.prearm_ok() or self.armed,
-            fence_enabled=int(self.params["FENCE_ENABLE"]) >= 1, executor=self.executor,
+            fence_enabled=self.params.si("FENCE_ENABLE") >= 1, executor=self.executor,
             mission_count=len(self._mission_items), crashed=bool(self.crash.crashed))
         return self._tel
 

@@ -274,7 +274,10 @@ class Adapter:
             events = self._sel.select(max(0.0, timeout))
         except (OSError, ValueError):
             return 0
-        return sum(key.data[0].handle(key, mask, sim_time) for key, mask in events)
+        n = 0
+        for key, mask in events:
+            n += key.data[0].handle(key, mask, sim_time)
+        return n
 
     def handle(self, key, mask: int, sim_time: float) -> int:
         """One ready socket of this adapter (a key of its selector): read, accept or write.

@@ -75,7 +75,8 @@ class Outbox:
     def send(self, msg, peer=None, enc=None) -> None:
         """Pack ``msg`` with ``enc`` (default: the vehicle's encoder) and queue it for ``peer``."""
         enc = enc or self.enc
-        self._sign_clock(enc)
+        if self.signing is not None:
+            self._sign_clock(enc)
         try:
             enc.send(msg)
         except Exception as e:  # a value that does not fit its field: drop the message, not the link

@@ -190,7 +190,7 @@ class Sensors:
 
     @property
     def noisy(self) -> bool:
-        return self.vector[SN.NOISY] != 0.0
+        return float(self.vector[SN.NOISY]) != 0.0
 
     def reset(self) -> None:
         """Empty the latency queue; the battery voltage is refreshed at the next measurement."""
