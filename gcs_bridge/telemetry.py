@@ -375,7 +375,7 @@ NAME_BY_ID = {mid: name for name, (_, mid) in BUILDERS.items()}
 # Default rates (Hz) streamed without any request, so QGC, MAVSDK and dronekit work out of the box.
 # (ArduCopter's SRn_* default to 0 on a SITL port: it streams nothing until a GCS asks; MAVProxy then
 # asks 4 Hz for every group, QGC its own rates.) Every default rate divides 10 Hz, so that the streams
-# fall due on the one 0.1 s grid (streams.next_slot) and a real-time vehicle wakes ~11 times a second.
+# fall due on the one 0.1 s grid (streams.next_slot) and a real-time vehicle wakes 10 times a second.
 DEFAULT_RATES_HZ = {
     "SYS_STATUS": 2.0, "GPS_RAW_INT": 2.0, "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 5.0,
     "ATTITUDE": 10.0, "ATTITUDE_QUATERNION": 10.0, "VFR_HUD": 5.0, "HOME_POSITION": 0.5,
