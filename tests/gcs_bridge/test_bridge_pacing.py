@@ -110,3 +110,50 @@ def test_the_runner_sleeps_until_something_is_due(tmp_path):
         r.close()
     assert len(polls) / wall < 40                  # (the control loop runs at 100 Hz here)
     assert 0.9 < (v.time_s - s0) / wall < 1.1
+
+
+def _polls_per_s(tmp_path, beat_hz: float) -> tuple[float, int]:
+    """(core polls per wall second, datagrams the vehicle received) over 2 s at speed-up 1, with a
+    GCS sending HEARTBEATs at ``beat_hz`` (0: none) from its own thread."""
+    import threading
+    v = FakeVehicle(state_dir=tmp_path)
+    gcs_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    gcs_sock.bind(("127.0.0.1", 0))
+    r = Runner(v, speedup=1.0, outs=[("127.0.0.1", gcs_sock.getsockname()[1])])
+    enc = mav.MAVLink(None, srcSystem=255, srcComponent=190)
+    beat = enc.heartbeat_encode(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(enc)
+    stop = threading.Event()
+
+    def beats():
+        while not stop.wait(1.0 / beat_hz):
+            gcs_sock.sendto(beat, ("127.0.0.1", r.adapter.local_ports[0]))
+
+    polls = []
+    real = r.core.poll
+    r.core.poll = lambda w, s: polls.append(s) or real(w, s)
+    t = threading.Thread(target=beats, daemon=True) if beat_hz > 0 else None
+    try:
+        if t is not None:
+            t.start()
+        r.run_until(timeout_wall=0.5)
+        polls.clear()
+        w0 = time.monotonic()
+        r.run_until(timeout_wall=2.0)
+        wall = time.monotonic() - w0
+    finally:
+        stop.set()
+        if t is not None:
+            t.join(2.0)
+        r.close()
+        gcs_sock.close()
+    return len(polls) / wall, r.adapter.rx_datagrams
+
+
+def test_input_that_asks_for_no_answer_costs_no_wake(tmp_path):
+    """A GCS's heartbeats (no answer due) are read as they arrive but do not wake the vehicle to catch
+    up and poll: with 20 heartbeats a second the loop polls about as often as with none (before, every
+    heartbeat cost a catch-up and a poll)."""
+    quiet, _ = _polls_per_s(tmp_path / "a", 0.0)
+    busy, received = _polls_per_s(tmp_path / "b", 20.0)
+    assert received >= 40                          # the heartbeats did arrive (2.5 s at 20 Hz)
+    assert busy < quiet + 5, (quiet, busy)         # not quiet + 20
