@@ -118,7 +118,10 @@ def test_speedup_max_runs_faster_and_keeps_serving(live):
         t0 = time.monotonic()
         s0 = r.vehicle.time_s
         n = 0
-        while time.monotonic() - t0 < 1.0:
+        # at least 1 s, up to 3 s until 50 messages came (this client shares the test process, and its
+        # GIL, with the vehicle running flat out: on a loaded machine it parses slowly; it got 270-1400
+        # a second here idle, and 37 in the first second once with the suite running beside other work)
+        while (time.monotonic() - t0 < 1.0 or n <= 50) and time.monotonic() - t0 < 3.0:
             n += m.recv_match(blocking=True, timeout=0.1) is not None
         assert n > 50
         rate = (r.vehicle.time_s - s0) / (time.monotonic() - t0)
