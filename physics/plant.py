@@ -252,7 +252,7 @@ class Plant:
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._noise_samples: list[np.ndarray] = []
         self._aux = np.zeros(Lx.AUX.SIZE)
-        self._events_cache = None     # (the registers' bytes, their PlantEvents)
+        self._events_cache = None     # (the registers as a list, their PlantEvents)
         self._xout = np.zeros(Lx.X.SIZE)
         self._dx = np.zeros(Lx.X.SIZE)
         self._env_src = environment          # what self._env was packed from (see outputs)
@@ -297,6 +297,7 @@ class Plant:
 
     # ---- noise ----------------------------------------------------------------------------------
     def noise_at(self, t: float) -> np.ndarray:
+        """The held measurement-noise sample at ``t`` (3; the plant's own array: read, never write)."""
         nz = self.environment.noise
         if nz.power <= 0.0:
             return _ZERO3
