@@ -22,8 +22,10 @@ LADDER = (5, 10, 15, 20, 25, 30, 40, 50, 60, 80)
 HOLD = 0.98
 
 
-def _hover(v) -> None:
-    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(5.0).ok
+def hover(v) -> None:
+    """GUIDED, arm, take off to 5 m and fly 10 s of sim time: hovering (the benchmarks' flying case)."""
+    if not (v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(5.0).ok):
+        raise RuntimeError("take-off refused")
     v.advance(10.0)
 
 
@@ -34,7 +36,7 @@ def measure_fleet(n: int, seconds: float = 10.0, port: int = 0) -> tuple[float, 
         try:
             for v in fleet.vehicles:
                 v.advance(1.0)
-                _hover(v)
+                hover(v)
             fleet.run_until(timeout_wall=1.0)                 # the schedules start
             s0 = [v.time_s for v in fleet.vehicles]
             c0, w0 = time.process_time(), time.monotonic()

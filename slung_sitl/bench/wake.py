@@ -18,19 +18,19 @@ import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.modes import Mode
 from autopilot.sitl import build_vehicle
 from gcs_bridge.core import MavlinkCore
+from slung_sitl.bench.fleet import hover
 
 
 def _vehicle(ground: bool):
     v = build_vehicle(controller="adrc")
     core = MavlinkCore(v, sysid=1, origin=v.origin, wall_time=time.time())
     v.advance(1.0)
-    if not ground:
-        if not (v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(5.0).ok):
-            raise RuntimeError("take-off refused")
-    v.advance(15.0)
+    if ground:
+        v.advance(10.0)
+    else:
+        hover(v)
     gcs = mav.MAVLink(None, srcSystem=255, srcComponent=190)
     core.receive(gcs.heartbeat_encode(6, 8, 0, 0, 0).pack(gcs), ("udp", 0, ("127.0.0.1", 14550)), time.time(),
                  v.time_s)
