@@ -17,8 +17,10 @@ Pure: it compares :class:`physics.plant.PlantEvents` between ticks; simulation t
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
+from autopilot.layout import NW
 from mission.status import Severity
 
 SNATCH_WARN_FACTOR = 5.0   # a snatch above this many times the load's weight is announced (a lift-off jerks ~3x)
@@ -71,6 +73,18 @@ class CrashMonitor:
                 out.append(Finding("snatch", f"Cable snatch: {peak:.1f} N peak ({peak / load_weight_n:.1f} x the "
                                              f"load's weight)", Severity.WARNING))
         return out
+
+    def watch(self, W, events, tip_angle: float) -> bool:
+        """Fill the crash checks' bounds of the navigation watch ``W`` (``autopilot.layout.NW``): the
+        event registers as :meth:`check` last saw them (any change stops the run) and, until a crash,
+        the plant's tip angle ``tip_angle`` (rad); False while a touchdown waits to be reported at the
+        next tick (nothing to watch: the tick has work)."""
+        if self._pending_touchdown is not None:
+            return False
+        W[NW.TD_N], W[NW.SN_N] = events.touchdowns, events.snatches
+        W[NW.DITCHED] = 1.0 if events.ditched else 0.0
+        W[NW.TIP] = tip_angle * (1.0 - 1e-9) if self.crashed == "" else math.inf
+        return True
 
     def _touchdown(self, t: float, events, out: list[Finding]) -> None:
         speed, load, hard = float(events.touchdown_speed), float(events.peak_leg_load), bool(events.hard_landing)

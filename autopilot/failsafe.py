@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
+from autopilot.layout import NW
 from autopilot.modes import Mode
 from physics.schema import to_si
 
@@ -48,6 +49,7 @@ ACTIONS: dict[str, dict[int, Action]] = {
 ACTION_MODES = {Action.RTL: Mode.RTL, Action.LAND: Mode.LAND, Action.BRAKE: Mode.BRAKE}
 
 FENCE_CLEAR = 0.9            # the fence failsafe re-arms inside this fraction of FENCE_RADIUS
+WATCH_MARGIN = 1e-9          # relative: the navigation watch's bounds stop this much short of a threshold
 
 
 def action(params, name: str) -> Action:
@@ -166,6 +168,41 @@ class Failsafes:
         name = self.LEVELS[level]
         self.active.add(name)
         return Trip(name, what, action(p, "BATT_FS_CRT_ACT" if level == 2 else "BATT_FS_LOW_ACT"))
+
+    def watch(self, W, t: float, armed: bool, home) -> float:
+        """Fill the failsafes' bounds of the navigation watch ``W`` (``autopilot.layout.NW``): where
+        neither :meth:`battery` nor :meth:`fence` would change anything at a later navigation tick
+        (the voltage on the same side of each threshold, the charge below the next capacity limit, the
+        estimate inside the fence or, once breached, outside its re-arm radius); returns the time (s)
+        at which a battery timer would trip (inf: none). The bounds err on the safe side: leaving one
+        only means that the navigation tick runs and checks."""
+        si = self.params.si
+        W[NW.V_LOW], W[NW.V_LOW_BELOW] = si("BATT_LOW_VOLT"), 0.0 if self._low_since is None else 1.0
+        W[NW.V_CRT], W[NW.V_CRT_BELOW] = si("BATT_CRT_VOLT"), 0.0 if self._crt_since is None else 1.0
+        due = math.inf
+        chg_max = math.inf
+        if self._level < 2:
+            timer = si("BATT_LOW_TIMER")
+            if timer > 0:
+                if self._crt_since is not None:
+                    due = self._crt_since + timer
+                if self._low_since is not None and self._level < 1:
+                    due = min(due, self._low_since + timer)
+            cap = si("BATT_CAPACITY")
+            for c, level in ((si("BATT_CRT_MAH"), 2), (si("BATT_LOW_MAH"), 1)):
+                if c > 0 and self._level < level:
+                    chg_max = min(chg_max, cap - c - WATCH_MARGIN * max(1.0, cap))
+        W[NW.CHG_MAX] = chg_max
+        W[NW.HOME:NW.HOME + 3] = home
+        W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, math.inf, math.inf
+        if armed and si("FENCE_ENABLE") >= 1:
+            radius, ceiling = si("FENCE_RADIUS"), si("FENCE_ALT_MAX")
+            if "fence" in self.active:
+                W[NW.DH_MIN] = FENCE_CLEAR * radius + WATCH_MARGIN * max(1.0, radius)
+            else:
+                W[NW.DH_MAX] = radius - WATCH_MARGIN * max(1.0, radius)
+                W[NW.DZ_MAX] = ceiling - WATCH_MARGIN * max(1.0, ceiling)
+        return due
 
     # -- geofence ------------------------------------------------------------------------------
     def fence(self, armed: bool, pos, home) -> Trip | None:

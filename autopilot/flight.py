@@ -29,6 +29,7 @@ from autopilot.navigator import TargetShaper
 from mission.bounds import ceiling
 
 RTL_PHASES = ("rtl_climb", "rtl_return", "rtl_loiter")
+STILL_PHASES = ("idle", "hold", "fly")   # phases :meth:`FlightPhases.step` leaves alone (no rule of theirs runs)
 TAKEOFF_TARGET_TOL = 0.05     # m, the take-off target has reached its altitude
 TAKEOFF_VEHICLE_TOL = 0.3     # m, ... and the vehicle is this close to it
 RTL_TARGET_TOL = 0.1          # m, an RTL leg's target has arrived (and stopped)

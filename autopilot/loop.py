@@ -26,6 +26,7 @@ the kernel stop before its step; the loop prepares it (Python) and the kernel re
 # slung-sitl: kernel source
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -34,14 +35,18 @@ from autopilot.control import table
 from autopilot.control.base import ControlOutput, Estimate, Setpoint
 from autopilot.control.sensors import sense
 from autopilot.control.switching import SwitchingController
-from autopilot.layout import CMD, E, GC, IO, OUT, SC, SH, SP, SPF
+from autopilot.layout import CMD, E, GC, IO, NW, OUT, SC, SH, SP, SPF
 from autopilot.navigator import input_shape, shaper_step
 from physics import kernel as K
 from physics import layout as Lx
 from physics.jit import kernel
+from physics.plant import Outputs
 from physics.state import State
 
 MODE_OFF, MODE_IDLE, MODE_FLY = 0, 1, 2     # IO.MODE: motors off, idle voltage, controller
+# NW.WHY: which bound of the navigation watch stopped a watched run
+WATCH_DUE, WATCH_VOLTS, WATCH_CHARGE, WATCH_FENCE, WATCH_LANDED, WATCH_EVENTS, WATCH_TIP = 1, 2, 3, 4, 5, 6, 7
+WATCH_EPS_T = 1e-9          # s, the recorder's own tolerance: a rule is due at t + WATCH_EPS_T >= T_DUE
 
 
 class RateError(ValueError):
@@ -181,6 +186,76 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
     io[IO.DONE] = k
 
 
+@kernel
+def _watch_broken(W, t, x, aux, est):
+    """0 if the state at a navigation boundary (``t``, plant state ``x``, the plant's outputs ``aux``
+    there, the estimate ``est`` of the tick before) is inside the navigation watch ``W``
+    (``autopilot.layout.NW``), else the WATCH_* code of the bound it left."""
+    if t + WATCH_EPS_T >= W[NW.T_DUE]:
+        return WATCH_DUE
+    v = aux[Lx.AUX.VBUS]
+    for o in (NW.V_LOW, NW.V_CRT):
+        thr = W[o]
+        below = 1.0 if (thr > 0.0 and v < thr) else 0.0
+        if below != W[o + 1]:
+            return WATCH_VOLTS
+    if x[Lx.X.CHG] > W[NW.CHG_MAX]:
+        return WATCH_CHARGE
+    dx_, dy_ = est[E.POS] - W[NW.HOME], est[E.POS + 1] - W[NW.HOME + 1]
+    dh = np.sqrt(dx_ * dx_ + dy_ * dy_)
+    if dh > W[NW.DH_MAX] or dh < W[NW.DH_MIN] or est[E.POS + 2] - W[NW.HOME + 2] > W[NW.DZ_MAX]:
+        return WATCH_FENCE
+    landed = 1.0 if x[Lx.X.LANDED] > 0.5 else 0.0
+    if landed != W[NW.LANDED]:
+        return WATCH_LANDED
+    if (aux[Lx.AUX.TD_N] != W[NW.TD_N] or aux[Lx.AUX.SN_N] != W[NW.SN_N]
+            or (1.0 if aux[Lx.AUX.DITCHED] > 0.5 else 0.0) != W[NW.DITCHED]):
+        return WATCH_EVENTS
+    if landed != 0.0 or aux[Lx.AUX.LEGLOAD] > 0.0:
+        r22 = np.cos(x[Lx.X.EUL + 1]) * np.cos(x[Lx.X.EUL])
+        if np.arccos(max(-1.0, min(1.0, r22))) > W[NW.TIP]:
+            return WATCH_TIP
+    return 0
+
+
+@kernel
+def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
+                  NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs):
+    """:func:`ticks` ``i0`` .. ``k - 1`` over whole navigation periods of ``W[NW.PERIOD]`` ticks (tick 0
+    starts one, just after the vehicle's navigation tick), watched: at each later period boundary the
+    plant's outputs are evaluated there (as the navigation tick's :meth:`physics.Plant.outputs` would;
+    the state and outputs go to ``xs``, ``auxs``, the time to ``io[IO.NAV_T]``) and the run stops
+    before the boundary's tick (``io[IO.DONE]``, ``W[NW.WHY]``) once the state has left the watch's
+    bounds (:func:`_watch_broken`), for the vehicle's navigation tick to run there. Stops for a
+    controller's preparation as :func:`ticks` does (and resumes past the boundary's check)."""
+    nd = int(W[NW.PERIOD])
+    W[NW.WHY] = 0.0
+    i = i0
+    while i < k:
+        if i > 0 and i % nd == 0 and io[IO.PHASE] == 0.0:
+            t = io[IO.T]
+            K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts), dx, aux)
+            for j in range(Lx.X.SIZE):
+                xs[j] = x[j]
+            for j in range(aux.shape[0]):
+                auxs[j] = aux[j]
+            io[IO.NAV_T] = t
+            why = _watch_broken(W, t, x, aux, est)
+            if why != 0:
+                W[NW.WHY] = why
+                io[IO.DONE] = i
+                return
+        j = (i // nd + 1) * nd
+        if j > k:
+            j = k
+        ticks(i, j, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
+              NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out)
+        if io[IO.NEED_PREP] != 0.0:
+            return
+        i = j
+    io[IO.DONE] = k
+
+
 # ---- the class ----------------------------------------------------------------------------------
 
 class ControlLoop:
@@ -222,6 +297,8 @@ class ControlLoop:
         self._xb = np.zeros(Lx.X.SIZE)
         self._dx = np.zeros(Lx.X.SIZE)
         self._aux = plant.registers()    # the plant's: the events recorded in the kernel are the plant's
+        self._xs = np.zeros(Lx.X.SIZE)   # a watched run's snapshot at its last navigation boundary
+        self._auxs = np.zeros_like(self._aux)
         self._no_shaper = np.zeros(SH.SIZE)
         self._no_noise = np.zeros((1, 3))
         self._cache: dict = {}
@@ -277,13 +354,16 @@ class ControlLoop:
         self._run(1, self._no_shaper)
 
     def fly(self, k: int, *, armed: bool, idle: bool, idle_volts: float, shaper, speeds, swing: float,
-            yaw: float | None, yaw_rate: float | None, alt_hold: bool) -> None:
+            yaw: float | None, yaw_rate: float | None, alt_hold: bool, watch: np.ndarray | None = None) -> int:
         """``k`` control periods as the vehicle commands them: motors off unless ``armed``; the idle
         voltage ``idle_volts`` (V) while ``idle`` and landed; else the target ``shaper``
         (:class:`autopilot.navigator.TargetShaper`, advanced every tick with ``speeds`` = (v_xy, v_up,
         v_dn, a_xy), m/s and m/s^2, and input-shaped at the pendulum frequency) as the set-point with the
         anti-swing gain ``swing`` (1/s), the yaw
-        ``yaw`` (rad) or ``yaw_rate`` (rad/s) or holding it; ``alt_hold``: level attitude instead."""
+        ``yaw`` (rad) or ``yaw_rate`` (rad/s) or holding it; ``alt_hold``: level attitude instead.
+        With a navigation ``watch`` (``autopilot.layout.NW``; ``k`` starts a navigation period) the run
+        stops at the first period boundary outside its bounds (:func:`watched_ticks`). Returns the
+        ticks run."""
         cmd = self._cmd
         cmd[CMD.GIVEN] = 0.0
         cmd[CMD.ARMED] = 1.0 if armed else 0.0
@@ -294,9 +374,9 @@ class ControlLoop:
         cmd[CMD.V_XY], cmd[CMD.V_UP], cmd[CMD.V_DN], cmd[CMD.A_XY] = speeds
         cmd[CMD.YAW], cmd[CMD.HAS_YAW] = (0.0, 0.0) if yaw is None else (yaw, 1.0)
         cmd[CMD.YAW_RATE], cmd[CMD.HAS_YAW_RATE] = (0.0, 0.0) if yaw_rate is None else (yaw_rate, 1.0)
-        self._run(int(k), shaper.vector)
+        return self._run(int(k), shaper.vector, watch)
 
-    def _run(self, k: int, sh: np.ndarray) -> None:
+    def _run(self, k: int, sh: np.ndarray, watch: np.ndarray | None = None) -> int:
         c, io, s, plant = self._controller, self._io, self.sensors, self.plant
         switching = self._switching
         io[IO.ACTIVE], io[IO.WANT] = (c.active, c.wanted) if switching else (0, 0)
@@ -311,10 +391,17 @@ class ControlLoop:
         else:
             k0, NZ, ts = 0, self._no_noise, 1.0
         i = 0
+        io[IO.NAV_T] = np.nan
         while True:
-            ticks(i, k, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector, s.queue, N,
-                  self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n, self.dt,
-                  self._u0, self._xb, self._dx, self._aux, io, self._out)
+            if watch is None:
+                ticks(i, k, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector, s.queue, N,
+                      self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n, self.dt,
+                      self._u0, self._xb, self._dx, self._aux, io, self._out)
+            else:
+                watched_ticks(i, k, watch, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector,
+                              s.queue, N, self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n,
+                              self.dt, self._u0, self._xb, self._dx, self._aux, io, self._out, self._xs,
+                              self._auxs)
             if io[IO.SWITCHED] != 0.0:
                 io[IO.SWITCHED] = 0.0
                 c.switched(float(io[IO.SW_T]))
@@ -324,6 +411,10 @@ class ControlLoop:
             self._ctrls[int(io[IO.ACTIVE])].prepare(self.dt)
             i = int(io[IO.DONE])
         self._cache.clear()
+        done = int(io[IO.DONE])
+        if done < k:                   # a watched run stopped early: the draws of the ticks not run
+            s.give_back(k - done)      # are the next ticks' (the plant's noise samples are by time)
+        return done
 
     def run(self, setpoint_fn: Callable[[float], Setpoint], duration: float, record: bool | int = True,
             on_tick: Callable | None = None, stop: Callable | None = None) -> dict[str, np.ndarray]:
@@ -415,3 +506,11 @@ class ControlLoop:
     def outputs(self):
         """The plant's outputs (truth: tension, battery, ...) now, under the held voltages."""
         return self.plant.outputs(self.state, self._V)
+
+    def boundary_outputs(self):
+        """The plant's outputs at the last navigation boundary the last watched run passed (what
+        :meth:`outputs` gave there), or None if it passed none."""
+        t = float(self._io[IO.NAV_T])
+        if math.isnan(t):
+            return None
+        return Outputs(t, self._xs.copy(), self._auxs.copy(), self.plant)

@@ -26,6 +26,11 @@ class FlightRecorder:
         self._last_mode = None
         self._fs_seen: set[str] = set()
 
+    @property
+    def next_due(self) -> float:
+        """s, the time from which :meth:`sample` takes the next sample (at ``t + 1e-9 >= next_due``)."""
+        return self._next
+
     def sample(self, vehicle) -> None:
         t = vehicle.time_s
         if t + 1e-9 < self._next:

@@ -14,13 +14,15 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+import numpy as np
 
 from autopilot import snapshot
 from autopilot.arming import LANDED_DISARM_S, prearm_failure
 from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, respond
-from autopilot.flight import RTL_PHASES, Flight, FlightPhases
+from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases
 from autopilot.interface import PositionTarget, Telemetry
+from autopilot.layout import NW
 from autopilot.modes import Mode
 from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
@@ -82,6 +84,12 @@ class Vehicle:
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
         self._speeds_cache = None
         params.on_change(lambda name, value: setattr(self, "_speeds_cache", None))
+        #: run the navigation periods in which the navigation tick has nothing to do in one call of the
+        #: loop (see :meth:`advance`); False: one call per period (the same flight, for checking that)
+        self.watch_periods = True
+        self._watch_vec = np.zeros(NW.SIZE)
+        self._watch_vec[NW.PERIOD] = self.nav_div
+        self._tip_angle = float(loop.plant.params.tip_angle)
         self._refresh()
 
     # ------------------------------------------------------------------ state
@@ -108,15 +116,27 @@ class Vehicle:
         return 1.0 / self.loop.control_hz
 
     def advance(self, dt_s: float) -> None:
-        """Advance simulation time by ``dt_s`` (rounded to whole control ticks)."""
+        """Advance simulation time by ``dt_s`` (rounded to whole control ticks): the navigation tick
+        every ``nav_div`` control ticks. When the navigation tick has nothing to do until something
+        happens (:meth:`_watch`: no phase, mission or velocity target to step, no rule due), the periods
+        after it run in one call of the loop, which stops at the first period boundary where one of the
+        rules' bounds is left and the navigation tick runs there: the same flight as one call per
+        period, in one compiled call instead of several (the real-time loop's wake, docs/performance.md)."""
         n = int(round(dt_s * self.loop.control_hz))
         while n > 0:
+            watch = None
             if self._ticks % self.nav_div == 0:
                 self._navigate()
-            m = min(n, self.nav_div - self._ticks % self.nav_div)   # ticks up to the next navigation
-            self._control_tick(m)
-            self._ticks += m
-            n -= m
+                if n > self.nav_div and self.watch_periods:
+                    watch = self._watch()
+            m = n if watch is not None else min(n, self.nav_div - self._ticks % self.nav_div)
+            done = self._control_tick(m, watch)
+            if watch is not None:
+                tr = self.loop.boundary_outputs()
+                if tr is not None:           # the plant's outputs at the last boundary passed
+                    self._truth = tr
+            self._ticks += done
+            n -= done
 
     # ------------------------------------------------------------------ helpers
     def _say(self, text: str, severity: int = Severity.INFO) -> None:
@@ -157,15 +177,42 @@ class Vehicle:
         return any(w.contains(pos[0], pos[1]) for w in self.water)
 
     # ------------------------------------------------------------------ the loop
-    def _control_tick(self, ticks: int = 1) -> None:
-        """``ticks`` control ticks (no navigation between them) in one call of the loop: motors off
-        while disarmed, the idle voltage while armed on the ground before take-off, else the target
-        shaper's input-shaped reference (SWING_SHAPE; ALT_HOLD: level attitude, altitude held; otherwise
-        with the anti-swing term SWING_DAMP)."""
-        self.loop.fly(ticks, armed=self.armed, idle=self.flight.phase == "idle", idle_volts=IDLE_VOLTS,
-                      shaper=self.shaper, speeds=self._speeds() if self.armed else (0.0,) * 4,
-                      swing=self._swing_gain, yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate,
-                      alt_hold=self._alt_hold_active())
+    def _control_tick(self, ticks: int = 1, watch=None) -> int:
+        """``ticks`` control ticks (no navigation between them, unless ``watch``: see :meth:`advance`)
+        in one call of the loop: motors off while disarmed, the idle voltage while armed on the ground
+        before take-off, else the target shaper's input-shaped reference (SWING_SHAPE; ALT_HOLD: level
+        attitude, altitude held; otherwise with the anti-swing term SWING_DAMP). Returns the ticks run."""
+        return self.loop.fly(ticks, armed=self.armed, idle=self.flight.phase == "idle", idle_volts=IDLE_VOLTS,
+                             shaper=self.shaper, speeds=self._speeds() if self.armed else (0.0,) * 4,
+                             swing=self._swing_gain, yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate,
+                             alt_hold=self._alt_hold_active(), watch=watch)
+
+    def _watch(self):
+        """The navigation watch (``autopilot.layout.NW``) for the periods after this navigation tick,
+        filled by the rules the tick runs: the failsafes' and the crash checks' bounds, and the first
+        time a timer falls due (a battery timer, the recorder's next sample, the auto-disarm); None
+        when the tick has work at every period (a phase that steps, a running mission, a velocity
+        target at the envelope, a touchdown to report)."""
+        W = self._watch_vec
+        t = self.time_s
+        due = self.fs.watch(W, t, self.armed, self.home)
+        tr = self._truth
+        if not self.crash.watch(W, tr.events, self._tip_angle):
+            return None
+        landed = self.landed
+        W[NW.LANDED] = 1.0 if landed else 0.0
+        if self.armed:
+            if self.flight.phase not in STILL_PHASES or self.shaper.vel_goal is not None:
+                return None
+            if self.mode == Mode.AUTO and self.executor is not None and self.executor.state == "active":
+                return None
+            if self.recorder is not None:
+                due = min(due, self.recorder.next_due)
+            delay = self.params.si("DISARM_DELAY")
+            if landed and self.flight.phase == "idle" and delay > 0 and self._landed_since is not None:
+                due = min(due, max(self._landed_since, self._armed_at) + delay)
+        W[NW.T_DUE] = due
+        return W
 
     def _alt_hold_active(self) -> bool:
         return self.mode == Mode.ALT_HOLD and self.armed and self.flight.phase in ("hold", "fly")

@@ -6,7 +6,8 @@ loop **sleeps** in the adapter's ``select`` until the protocol core has somethin
 (:meth:`MavlinkCore.next_due`: a telemetry stream or heartbeat in sim time, a retry, parameter or
 link timer in wall time; at most ``MAX_SLEEP_S``) or a frame arrives; it never polls. On waking it
 advances the vehicle by the whole periods due (the sim never runs ahead of the wall clock, and
-trails it by less than a wake), then polls the core once; input is handled at the present sim time
+trails it by less than a wake; the periods of a wake in one ``advance``), then polls the core once;
+input is handled at the present sim time
 and answered at once. The vehicle flies the same whatever the wakes: only the sim times of inputs
 matter. With ``--speedup max`` it advances as
 fast as it can, servicing the sockets every ``SERVICE_PERIOD_S`` of wall time. When it cannot keep
@@ -34,6 +35,11 @@ INPUT_CHECK_S = 0.002      # flat out: wall time between non-blocking looks for 
                            # a SERVICE_PERIOD_S later (seconds of sim time: an arm followed by MISSION_START
                            # raced DISARM_DELAY); each look is one epoll_wait with no timeout
 MAX_HOLD_S = 0.05          # never hold the sockets longer than this while catching up
+FLAT_OUT_PERIODS = 5       # flat out: navigation periods per vehicle.advance between the looks for input
+                           # (0.1 s of sim time, well under INPUT_CHECK_S of wall time at any speed here)
+CATCH_UP_PERIODS = 10      # navigation periods per vehicle.advance while catching up: a wake's periods in
+                           # one call, which runs the quiet ones in one kernel call (autopilot.vehicle);
+                           # MAX_HOLD_S is checked between calls
 MAX_SLEEP_S = 0.1          # the longest sleep (a stop request is seen within it)
 MIN_SLEEP_S = 0.001        # the shortest: at most ~1000 wakes per wall second at a high speed-up
 LAG_WARN_S = 0.25          # sim seconds behind schedule before we call it "cannot keep pace"
@@ -190,7 +196,7 @@ class Runner(_PacedLoop):
             deadline = now + SERVICE_PERIOD_S
             look = now + INPUT_CHECK_S
             while True:
-                v.advance(chunk)
+                v.advance(FLAT_OUT_PERIODS * chunk)
                 mono = time.monotonic()
                 if mono >= deadline:
                     break
@@ -228,8 +234,9 @@ class Runner(_PacedLoop):
         deadline = now + MAX_HOLD_S
         done = 0
         while done < due and time.monotonic() < deadline:
-            v.advance(chunk)
-            done += 1
+            k = min(due - done, CATCH_UP_PERIODS)
+            v.advance(k * chunk)
+            done += k
         lag = target - v.time_s
         if lag > max(LAG_WARN_S, 4 * chunk):
             self._warn_lag(now, lag)

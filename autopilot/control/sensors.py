@@ -213,6 +213,14 @@ class Sensors:
         self._ahead_i = i + n
         return buf[i:i + n]
 
+    def give_back(self, ticks: int) -> None:
+        """Return the last ``ticks`` steps' draws of :meth:`draw` unused (a run that stopped early):
+        they are the next ones drawn, so the stream is the same as if they had never been taken."""
+        if self.noisy and ticks > 0:
+            if 13 * ticks > self._ahead_i:
+                raise ValueError(f"give_back({ticks}): more draws than were taken")
+            self._ahead_i -= 13 * ticks
+
     def measure(self, state, volts=None) -> Estimate:
         """One sensors step of the plant ``state`` under ``volts`` (the held motor voltages)."""
         self.refresh()

@@ -1,0 +1,152 @@
+"""Watched navigation periods (Vehicle.advance, autopilot.loop.watched_ticks): while the navigation tick
+has nothing to do, the periods after it run in one call of the loop, which stops where a rule's bound
+is left. It must be the same flight as one call per period, whatever happens in it."""
+from __future__ import annotations
+
+import collections
+import math
+
+import numpy as np
+import pytest
+
+import autopilot.loop as L
+from autopilot.interface import PositionTarget
+from autopilot.layout import E, NW
+from autopilot.modes import Mode
+from autopilot.sitl import build_vehicle
+from physics import layout as Lx
+
+
+@pytest.fixture
+def reasons(monkeypatch):
+    """The WATCH_* codes that ended the watched runs of the flights in the test (0: ran to the end)."""
+    seen: collections.Counter = collections.Counter()
+    run = L.ControlLoop._run
+
+    def counting(self, k, sh, watch=None):
+        done = run(self, k, sh, watch)
+        if watch is not None:
+            seen[int(watch[NW.WHY])] += 1
+        return done
+
+    monkeypatch.setattr(L.ControlLoop, "_run", counting)
+    return seen
+
+
+def _flight(watched: bool, step: float):
+    """Advancing ``step`` s at a time: ground, an auto-disarm, a take-off, a hover and a leg across the geofence with the battery's
+    voltage threshold and capacity limit in reach, a descent, a forced disarm in the air (the fall, the
+    touchdown, the snatches), the ground again. After each step (several navigation periods),
+    what a user sees: the plant state, the truth, the mode, phase, failsafes and every message."""
+    v = build_vehicle(controller="adrc")
+    v.watch_periods = watched
+    trace = []
+
+    def fly(seconds):
+        for _ in range(int(round(seconds / step))):
+            v.advance(step)
+            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.truth, v.mode.value, v.flight.phase,
+                          sorted(v.failsafes), [(e.kind, e.text) for e in v.drain_events()], v.armed))
+
+    fly(2.0)
+    for name, value in dict(BATT_LOW_VOLT=12.35, BATT_CRT_VOLT=0, BATT_FS_LOW_ACT=0, BATT_CAPACITY=1000,
+                            BATT_LOW_MAH=970, BATT_CRT_MAH=0, FENCE_ENABLE=1, FENCE_RADIUS=30,
+                            FENCE_ACTION=4, DISARM_DELAY=3).items():
+        v.params.set(name, value, persist=False)
+    v.set_mode(Mode.GUIDED)
+    assert v.arm().ok
+    fly(4.0)                                     # armed on the ground, no take-off: auto-disarm
+    assert not v.armed
+    assert v.arm().ok and v.takeoff(5.0).ok
+    fly(10.0)
+    assert v.set_position_target(PositionTarget(pos_enu=(45.0, 0.0, 7.0))).ok
+    fly(25.0)
+    v.set_mode(Mode.GUIDED)
+    assert v.set_position_target(PositionTarget(pos_enu=(0.0, 0.0, 3.5))).ok
+    fly(20.0)
+    assert v.disarm(force=True).ok
+    fly(8.0)
+    return v, trace
+
+
+@pytest.mark.parametrize("step", [0.5, 0.1], ids=["0.5s", "0.1s"])
+def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, step):
+    a, ta = _flight(True, step)
+    watched = dict(reasons)
+    reasons.clear()
+    b, tb = _flight(False, step)
+    assert not reasons                           # the reference flight ran no watched period
+    assert len(ta) == len(tb)
+    for x, y in zip(ta, tb):
+        assert x == y, f"the flights part at t = {y[0]:.2f} s"
+    assert np.array_equal(a.loop.state.as_array(), b.loop.state.as_array())
+    assert a.recorder.rows == b.recorder.rows and a.recorder.phases == b.recorder.phases   # (the last flight's)
+    texts = " | ".join(t for r in ta for _, t in r[6])
+    for what in ("no take-off", "BATT_LOW_MAH", "geofence breached", "Hard landing",
+                 "Cable snatch"):
+        assert what in texts
+    # the runs were watched, and stopped where the rules' bounds were left (the recorder's 10 Hz
+    # samples are due in flight; the capacity limit and the tip-over: test_each_bound_...)
+    assert {L.WATCH_DUE, L.WATCH_VOLTS, L.WATCH_FENCE, L.WATCH_LANDED, L.WATCH_EVENTS} <= set(watched), watched
+    assert watched.get(0, 0) > 0
+
+
+def _state():
+    """A watch with every bound open and a state inside it: landed flag 0, no events, level."""
+    W = np.zeros(NW.SIZE)
+    W[NW.PERIOD] = 10
+    W[NW.T_DUE] = math.inf
+    W[NW.V_LOW], W[NW.V_CRT] = 10.5, 10.0
+    W[NW.CHG_MAX] = 100.0
+    W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, 30.0, 60.0
+    W[NW.TIP] = 1.0
+    x = np.zeros(Lx.X.SIZE)
+    aux = np.zeros(Lx.AUX.SIZE)
+    aux[Lx.AUX.VBUS] = 12.0
+    est = np.zeros(E.SIZE)
+    return W, x, aux, est
+
+
+def test_each_bound_of_the_watch_stops_the_run():
+    W, x, aux, est = _state()
+    assert L._watch_broken(W, 1.0, x, aux, est) == 0
+    cases = {
+        L.WATCH_DUE: lambda W, x, aux, est: W.__setitem__(NW.T_DUE, 1.0 + 5e-10),
+        L.WATCH_VOLTS: lambda W, x, aux, est: aux.__setitem__(Lx.AUX.VBUS, 10.4),
+        L.WATCH_CHARGE: lambda W, x, aux, est: x.__setitem__(Lx.X.CHG, 100.5),
+        L.WATCH_FENCE: lambda W, x, aux, est: est.__setitem__(slice(E.POS, E.POS + 2), (25.0, 20.0)),
+        L.WATCH_LANDED: lambda W, x, aux, est: x.__setitem__(Lx.X.LANDED, 1.0),
+        L.WATCH_EVENTS: lambda W, x, aux, est: aux.__setitem__(Lx.AUX.SN_N, 1.0),
+        L.WATCH_TIP: lambda W, x, aux, est: (aux.__setitem__(Lx.AUX.LEGLOAD, 5.0),
+                                             x.__setitem__(Lx.X.EUL, 1.2)),
+    }
+    for why, change in cases.items():
+        W, x, aux, est = _state()
+        change(W, x, aux, est)
+        assert L._watch_broken(W, 1.0, x, aux, est) == why, why
+    # a voltage back above its threshold is a change too; so is the height above home
+    W, x, aux, est = _state()
+    W[NW.V_LOW_BELOW] = 1.0
+    assert L._watch_broken(W, 1.0, x, aux, est) == L.WATCH_VOLTS
+    W, x, aux, est = _state()
+    est[E.POS + 2] = 61.0
+    assert L._watch_broken(W, 1.0, x, aux, est) == L.WATCH_FENCE
+    W, x, aux, est = _state()
+    x[Lx.X.EUL] = 1.2                             # tilted in the air is no tip-over
+    assert L._watch_broken(W, 1.0, x, aux, est) == 0
+
+
+def test_draws_given_back_are_the_next_ones():
+    from autopilot.control import SensorConfig, Sensors
+    from physics import Plant
+
+    plant = Plant()
+    s = Sensors(plant, SensorConfig(gyro_noise=0.01), rng=np.random.default_rng(3))
+    ref = Sensors(plant, SensorConfig(gyro_noise=0.01), rng=np.random.default_rng(3))
+    first = s.draw(50).copy()
+    s.give_back(30)
+    again = s.draw(40).copy()
+    want = ref.draw(90)
+    assert np.array_equal(first[:20 * 13], want[:20 * 13]) and np.array_equal(again, want[20 * 13:60 * 13])
+    with pytest.raises(ValueError):
+        s.give_back(1000)
