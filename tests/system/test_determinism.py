@@ -10,6 +10,9 @@ from gcs_bridge.runner import Runner
 from slung_sitl.testing import free_port
 
 
+END_S = 30.0
+
+
 def _flight(speedup, seed=5):
     v = build_vehicle(controller="adrc", seed=seed)
     v.advance(1.5)
@@ -21,8 +24,11 @@ def _flight(speedup, seed=5):
         assert r.run_until(lambda: v.time_s >= 6.0, timeout_wall=60)   # paced (or not) and streaming
     finally:
         r.close()
-    v.advance(12.0 - v.time_s)          # whole control ticks up to exactly t = 12 s
-    assert abs(v.time_s - 12.0) < 1e-9
+    # flat out, a wake advances for SERVICE_PERIOD_S of wall time whatever the predicate: ~8 sim s at
+    # ~400x, so the flights are compared well past where the runner may have stopped
+    assert v.time_s < END_S, f"the runner ran to {v.time_s:.1f} s"
+    v.advance(END_S - v.time_s)         # whole control ticks up to exactly END_S
+    assert abs(v.time_s - END_S) < 1e-9
     return v.loop.state.as_array()
 
 
