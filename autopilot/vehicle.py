@@ -37,6 +37,7 @@ from physics.geo import LocalFrame
 from physics.geometry import wrap_pi
 from physics.lift import max_fill_ml
 
+WATCH_MAX_PERIODS = 50    # navigation periods in one watched call at most (1 s: bounds the noise drawn ahead)
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 AUTO_NO_TAKEOFF = "Auto: Missing Takeoff Cmd"   # ArduCopter's refusal of AUTO on the ground (mode_auto.cpp)
 
@@ -129,7 +130,8 @@ class Vehicle:
                 self._navigate()
                 if n > self.nav_div and self.watch_periods:
                     watch = self._watch()
-            m = n if watch is not None else min(n, self.nav_div - self._ticks % self.nav_div)
+            m = (min(n, WATCH_MAX_PERIODS * self.nav_div) if watch is not None
+                 else min(n, self.nav_div - self._ticks % self.nav_div))
             done = self._control_tick(m, watch)
             if watch is not None:
                 tr = self.loop.boundary_outputs()
