@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from autopilot.layout import NW
+from autopilot.layout import NW, NW_MARGIN
 from mission.status import Severity
 
 SNATCH_WARN_FACTOR = 5.0   # a snatch above this many times the load's weight is announced (a lift-off jerks ~3x)
@@ -83,7 +83,7 @@ class CrashMonitor:
             return False
         W[NW.TD_N], W[NW.SN_N] = events.touchdowns, events.snatches
         W[NW.DITCHED] = 1.0 if events.ditched else 0.0
-        W[NW.TIP] = tip_angle * (1.0 - 1e-9) if self.crashed == "" else math.inf
+        W[NW.TIP] = tip_angle * (1.0 - NW_MARGIN) if self.crashed == "" else math.inf
         return True
 
     def _touchdown(self, t: float, events, out: list[Finding]) -> None:

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-from autopilot.layout import NW
+from autopilot.layout import NW, NW_MARGIN
 from autopilot.modes import Mode
 from physics.schema import to_si
 
@@ -49,7 +49,6 @@ ACTIONS: dict[str, dict[int, Action]] = {
 ACTION_MODES = {Action.RTL: Mode.RTL, Action.LAND: Mode.LAND, Action.BRAKE: Mode.BRAKE}
 
 FENCE_CLEAR = 0.9            # the fence failsafe re-arms inside this fraction of FENCE_RADIUS
-WATCH_MARGIN = 1e-9          # relative: the navigation watch's bounds stop this much short of a threshold
 
 
 def action(params, name: str) -> Action:
@@ -191,17 +190,17 @@ class Failsafes:
             cap = si("BATT_CAPACITY")
             for c, level in ((si("BATT_CRT_MAH"), 2), (si("BATT_LOW_MAH"), 1)):
                 if c > 0 and self._level < level:
-                    chg_max = min(chg_max, cap - c - WATCH_MARGIN * max(1.0, cap))
+                    chg_max = min(chg_max, cap - c - NW_MARGIN * max(1.0, cap))
         W[NW.CHG_MAX] = chg_max
         W[NW.HOME:NW.HOME + 3] = home
         W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, math.inf, math.inf
         if armed and si("FENCE_ENABLE") >= 1:
             radius, ceiling = si("FENCE_RADIUS"), si("FENCE_ALT_MAX")
             if "fence" in self.active:
-                W[NW.DH_MIN] = FENCE_CLEAR * radius + WATCH_MARGIN * max(1.0, radius)
+                W[NW.DH_MIN] = FENCE_CLEAR * radius + NW_MARGIN * max(1.0, radius)
             else:
-                W[NW.DH_MAX] = radius - WATCH_MARGIN * max(1.0, radius)
-                W[NW.DZ_MAX] = ceiling - WATCH_MARGIN * max(1.0, ceiling)
+                W[NW.DH_MAX] = radius - NW_MARGIN * max(1.0, radius)
+                W[NW.DZ_MAX] = ceiling - NW_MARGIN * max(1.0, ceiling)
         return due
 
     # -- geofence ------------------------------------------------------------------------------

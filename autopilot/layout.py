@@ -249,3 +249,5 @@ NW = layout(
     ("TIP", 1),        # rad, a tilt on the ground beyond this stops the run (inf: not watched)
     ("WHY", 1),        # out: which bound stopped the run (WATCH_* of autopilot.loop; 0: none)
 )
+NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
+NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold

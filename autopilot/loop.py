@@ -35,7 +35,7 @@ from autopilot.control import table
 from autopilot.control.base import ControlOutput, Estimate, Setpoint
 from autopilot.control.sensors import sense
 from autopilot.control.switching import SwitchingController
-from autopilot.layout import CMD, E, GC, IO, NW, OUT, SC, SH, SP, SPF
+from autopilot.layout import CMD, E, GC, IO, NW, NW_EPS_T, OUT, SC, SH, SP, SPF
 from autopilot.navigator import input_shape, shaper_step
 from physics import kernel as K
 from physics import layout as Lx
@@ -46,7 +46,6 @@ from physics.state import State
 MODE_OFF, MODE_IDLE, MODE_FLY = 0, 1, 2     # IO.MODE: motors off, idle voltage, controller
 # NW.WHY: which bound of the navigation watch stopped a watched run
 WATCH_DUE, WATCH_VOLTS, WATCH_CHARGE, WATCH_FENCE, WATCH_LANDED, WATCH_EVENTS, WATCH_TIP = 1, 2, 3, 4, 5, 6, 7
-WATCH_EPS_T = 1e-9          # s, the recorder's own tolerance: a rule is due at t + WATCH_EPS_T >= T_DUE
 
 
 class RateError(ValueError):
@@ -191,7 +190,7 @@ def _watch_broken(W, t, x, aux, est):
     """0 if the state at a navigation boundary (``t``, plant state ``x``, the plant's outputs ``aux``
     there, the estimate ``est`` of the tick before) is inside the navigation watch ``W``
     (``autopilot.layout.NW``), else the WATCH_* code of the bound it left."""
-    if t + WATCH_EPS_T >= W[NW.T_DUE]:
+    if t + NW_EPS_T >= W[NW.T_DUE]:
         return WATCH_DUE
     v = aux[Lx.AUX.VBUS]
     for o in (NW.V_LOW, NW.V_CRT):

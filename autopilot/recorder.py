@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+from autopilot.layout import NW_EPS_T
+
 FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "lx", "ly", "lz", "swing", "tension", "taut", "fill_ml",
           "submerged", "batt_v", "batt_a", "energy_wh", "mah", "armed", "landed", "load_ground")
 
@@ -28,12 +30,12 @@ class FlightRecorder:
 
     @property
     def next_due(self) -> float:
-        """s, the time from which :meth:`sample` takes the next sample (at ``t + 1e-9 >= next_due``)."""
+        """s, the time from which :meth:`sample` takes the next sample (at ``t + NW_EPS_T >= next_due``)."""
         return self._next
 
     def sample(self, vehicle) -> None:
         t = vehicle.time_s
-        if t + 1e-9 < self._next:
+        if t + NW_EPS_T < self._next:
             return
         self._next = t + self.dt
         tr = vehicle.truth
