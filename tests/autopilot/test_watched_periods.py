@@ -33,12 +33,16 @@ def reasons(monkeypatch):
     return seen
 
 
-def _flight(watched: bool, step: float):
+NOISY = ("environment: {preset: thesis, noise: {power: 0.005, sample_time: 0.1}}\n"
+         "params: {SENS_LATENCY: 3}\n")
+
+
+def _flight(watched: bool, step: float, config_path=None):
     """Advancing ``step`` s at a time: ground, an auto-disarm, a take-off, a hover and a leg across the geofence with the battery's
     voltage threshold and capacity limit in reach, a descent, a forced disarm in the air (the fall, the
     touchdown, the snatches), the ground again. After each step (several navigation periods),
     what a user sees: the plant state, the truth, the mode, phase, failsafes and every message."""
-    v = build_vehicle(controller="adrc")
+    v = build_vehicle(controller="adrc", config_path=config_path)
     v.watch_periods = watched
     trace = []
 
@@ -58,7 +62,9 @@ def _flight(watched: bool, step: float):
     fly(4.0)                                     # armed on the ground, no take-off: auto-disarm
     assert not v.armed
     assert v.arm().ok and v.takeoff(5.0).ok
-    fly(10.0)
+    fly(8.0)
+    v.params.set("CTRL_TYPE", 0, persist=False)   # PD-ADRC -> PID in the hover (a controller switch)
+    fly(2.0)
     assert v.set_position_target(PositionTarget(pos_enu=(45.0, 0.0, 7.0))).ok
     fly(25.0)
     v.set_mode(Mode.GUIDED)
@@ -69,12 +75,17 @@ def _flight(watched: bool, step: float):
     return v, trace
 
 
-@pytest.mark.parametrize("step", [0.5, 0.1], ids=["0.5s", "0.1s"])
-def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, step):
-    a, ta = _flight(True, step)
+@pytest.mark.parametrize("step,noisy", [(0.5, False), (0.1, False), (0.5, True)],
+                         ids=["0.5s", "0.1s", "0.5s-plant-noise-latency"])
+def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, step, noisy, tmp_path):
+    cfg = None
+    if noisy:
+        cfg = tmp_path / "noisy.yaml"
+        cfg.write_text(NOISY)
+    a, ta = _flight(True, step, cfg)
     watched = dict(reasons)
     reasons.clear()
-    b, tb = _flight(False, step)
+    b, tb = _flight(False, step, cfg)
     assert not reasons                           # the reference flight ran no watched period
     assert len(ta) == len(tb)
     for x, y in zip(ta, tb):
@@ -82,12 +93,15 @@ def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, ste
     assert np.array_equal(a.loop.state.as_array(), b.loop.state.as_array())
     assert a.recorder.rows == b.recorder.rows and a.recorder.phases == b.recorder.phases   # (the last flight's)
     texts = " | ".join(t for r in ta for _, t in r[6])
+    assert a.loop.controller.switches and a.loop.controller.switches == b.loop.controller.switches
     for what in ("no take-off", "BATT_LOW_MAH", "geofence breached", "Hard landing",
                  "Cable snatch"):
         assert what in texts
     # the runs were watched, and stopped where the rules' bounds were left (the recorder's 10 Hz
     # samples are due in flight; the capacity limit and the tip-over: test_each_bound_...)
-    assert {L.WATCH_DUE, L.WATCH_VOLTS, L.WATCH_FENCE, L.WATCH_LANDED, L.WATCH_EVENTS} <= set(watched), watched
+    # (with the plant's noise the voltage wanders across its threshold: most stops are for it)
+    required = {L.WATCH_DUE, L.WATCH_VOLTS} | (set() if noisy else {L.WATCH_FENCE, L.WATCH_LANDED, L.WATCH_EVENTS})
+    assert required <= set(watched), watched
     assert watched.get(0, 0) > 0
 
 
