@@ -545,12 +545,33 @@ class GroundClient:
 
     def start_mission(self) -> None:
         """Start the uploaded mission as QGC and MAVProxy do with ArduCopter on the ground: GUIDED, arm,
-        MAV_CMD_MISSION_START."""
+        MAV_CMD_MISSION_START. The arm and the start go out together (then both acknowledgements are
+        read): flat out the vehicle's clock runs on between two round trips, seconds of sim time on
+        the ground, against DISARM_DELAY's 10 s."""
         if self.mode != "GUIDED":
             self.set_mode("GUIDED")
-        if not self.armed:
-            self.arm()
-        self.command_ok(mavlink.MAV_CMD_MISSION_START, 0, 0, what="mission start")
+        if self.armed:
+            self.command_ok(mavlink.MAV_CMD_MISSION_START, 0, 0, what="mission start")
+            return
+        arm, start = mavlink.MAV_CMD_COMPONENT_ARM_DISARM, mavlink.MAV_CMD_MISSION_START
+        n = len(self.texts)
+        self.send("command_long_send", self.target_system, self.target_component, arm, 0, 1, *[0.0] * 6)
+        self.send("command_long_send", self.target_system, self.target_component, start, 0, *[0.0] * 7)
+        results: dict[int, int] = {}
+        deadline = time.monotonic() + 3.0
+        while len(results) < 2 and time.monotonic() < deadline:
+            ack = self.recv({"COMMAND_ACK"}, max(0.0, deadline - time.monotonic()),
+                            cond=lambda m: m.command in (arm, start) and m.command not in results)
+            if ack is not None:
+                results[int(ack.command)] = int(ack.result)
+        for cmd, what in ((arm, "arming"), (start, "mission start")):
+            res = results[cmd] if cmd in results else self.command(cmd, *((1,) if cmd == arm else (0, 0)))
+            if res != mavlink.MAV_RESULT_ACCEPTED:
+                self.drain()
+                why = _reasons(self.texts[n:])
+                raise SitlError(f"{what} refused: {result_name(res)}" + (f" ({' | '.join(why)})" if why else "")
+                                + f"; {self._state()}")
+        self.wait_armed(True)
 
     # ---- missions ---------------------------------------------------------------------------------
     def upload_mission(self, mission, timeout: float = 5.0, check: bool = True) -> int:

@@ -65,16 +65,21 @@ def test_two_sample_points(tmp_path):
 
 def test_fill_the_vehicle_cannot_lift_is_cut_short_in_flight(tmp_path):
     """At 50 % charge the battery's rest voltage (11.5 V) lets the upload through (the vehicle could
-    lift 261 mL), but under load in flight it sags, and the executor stops the fill at what it can lift."""
+    lift 261 mL), but under load in flight it sags: at the sample the executor reduces the target to
+    what it can lift, and stops the fill there if the voltage sags further while it fills. (Which of the
+    two ends the fill depends on the voltage at the sample, so on when MISSION_START reached the
+    vehicle in sim time: flat out, wall-clock timing.)"""
     cfg = tmp_path / "half.yaml"
     cfg.write_text("plant:\n  battery:\n    initial_soc: 0.5\n")
     res = fly_mission(config=cfg, out_dir=tmp_path / "out", quiet=True, timeout=240)
     s = res["summary"]
     assert s and s["landed"] and s["disarmed"] and s["final_distance_from_home_m"] < 1.0
     smp = s["samples"][0]
-    assert smp["outcome"] == "lift_limit", smp
-    assert 100 < smp["volume_ml"] < 245
-    assert any("reduced" in t or "lift" in t for t in res["texts"]), res["texts"]
+    assert smp["outcome"] in ("lift_limit", "filled"), smp
+    assert 100 < smp["volume_ml"] < 245 and smp["target_ml"] < 245, smp
+    assert any("reduced to" in t and "the vehicle can lift" in t for t in res["texts"]), res["texts"]
+    if smp["outcome"] == "lift_limit":
+        assert any("fill stopped at" in t for t in res["texts"]), res["texts"]
 
 
 def test_plan_refuses_a_volume_it_cannot_lift(tmp_path):
