@@ -168,7 +168,7 @@ class Failsafes:
         self.active.add(name)
         return Trip(name, what, action(p, "BATT_FS_CRT_ACT" if level == 2 else "BATT_FS_LOW_ACT"))
 
-    def watch(self, W, t: float, armed: bool, home) -> float:
+    def watch(self, W, armed: bool, home) -> float:
         """Fill the failsafes' bounds of the navigation watch ``W`` (``autopilot.layout.NW``): where
         neither :meth:`battery` nor :meth:`fence` would change anything at a later navigation tick
         (the voltage on the same side of each threshold, the charge below the next capacity limit, the

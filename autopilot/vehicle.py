@@ -194,10 +194,9 @@ class Vehicle:
         filled by the rules the tick runs: the failsafes' and the crash checks' bounds, and the first
         time a timer falls due (a battery timer, the recorder's next sample, the auto-disarm); None
         when the tick has work at every period (a phase that steps, a running mission, a velocity
-        target at the envelope, a touchdown to report)."""
+        target to keep inside the envelope, a touchdown to report)."""
         W = self._watch_vec
-        t = self.time_s
-        due = self.fs.watch(W, t, self.armed, self.home)
+        due = self.fs.watch(W, self.armed, self.home)
         tr = self._truth
         if not self.crash.watch(W, tr.events, self._tip_angle):
             return None

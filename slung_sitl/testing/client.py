@@ -485,11 +485,15 @@ class GroundClient:
     def command_ok(self, cmd: int, *params: float, what: str | None = None) -> None:
         """:meth:`command`, raising :class:`SitlError` unless it is ACCEPTED (with the vehicle's reason)."""
         n = len(self.texts)
-        res = self.command(cmd, *params)
+        self._check_result(self.command(cmd, *params), what or _cmd_name(cmd), n)
+
+    def _check_result(self, res: int, what: str, first_text: int) -> None:
+        """Raise :class:`SitlError` unless ``res`` is ACCEPTED, with the vehicle's reasons (its texts
+        from index ``first_text`` on)."""
         if res != mavlink.MAV_RESULT_ACCEPTED:
             self.drain()
-            why = _reasons(self.texts[n:])
-            raise SitlError(f"{what or _cmd_name(cmd)} refused: {result_name(res)}"
+            why = _reasons(self.texts[first_text:])
+            raise SitlError(f"{what} refused: {result_name(res)}"
                             + (f" ({' | '.join(why)})" if why else "") + f"; {self._state()}")
 
     def set_mode(self, name: str, timeout: float = 5.0) -> None:
@@ -566,11 +570,7 @@ class GroundClient:
                 results[int(ack.command)] = int(ack.result)
         for cmd, what in ((arm, "arming"), (start, "mission start")):
             res = results[cmd] if cmd in results else self.command(cmd, *((1,) if cmd == arm else (0, 0)))
-            if res != mavlink.MAV_RESULT_ACCEPTED:
-                self.drain()
-                why = _reasons(self.texts[n:])
-                raise SitlError(f"{what} refused: {result_name(res)}" + (f" ({' | '.join(why)})" if why else "")
-                                + f"; {self._state()}")
+            self._check_result(res, what, n)
         self.wait_armed(True)
 
     # ---- missions ---------------------------------------------------------------------------------
