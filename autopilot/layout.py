@@ -248,6 +248,7 @@ NW = layout(
     ("TD_N", 1), ("SN_N", 1), ("DITCHED", 1),   # the event registers at the last tick (a change stops it)
     ("TIP", 1),        # rad, a tilt on the ground beyond this stops the run (inf: not watched)
     ("WHY", 1),        # out: which bound stopped the run (WATCH_* of autopilot.loop; 0: none)
+    ("END_WHY", 1),    # out: the bound left at the boundary where a run ended (0: none; -1: not checked)
 )
 NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
 NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold

@@ -190,8 +190,6 @@ def _watch_broken(W, t, x, aux, est):
     """0 if the state at a navigation boundary (``t``, plant state ``x``, the plant's outputs ``aux``
     there, the estimate ``est`` of the tick before) is inside the navigation watch ``W``
     (``autopilot.layout.NW``), else the WATCH_* code of the bound it left."""
-    if t + NW_EPS_T >= W[NW.T_DUE]:
-        return WATCH_DUE
     v = aux[Lx.AUX.VBUS]
     for o in (NW.V_LOW, NW.V_CRT):
         thr = W[o]
@@ -214,21 +212,27 @@ def _watch_broken(W, t, x, aux, est):
         r22 = np.cos(x[Lx.X.EUL + 1]) * np.cos(x[Lx.X.EUL])
         if np.arccos(max(-1.0, min(1.0, r22))) > W[NW.TIP]:
             return WATCH_TIP
+    if t + NW_EPS_T >= W[NW.T_DUE]:      # (last: a stop for a timer alone is inside every bound)
+        return WATCH_DUE
     return 0
 
 
 @kernel
 def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
-                  NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs):
+                  NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs, xe, auxe):
     """:func:`ticks` ``i0`` .. ``k - 1`` over whole navigation periods of ``W[NW.PERIOD]`` ticks (tick 0
     starts one, just after the vehicle's navigation tick), watched: at each later period boundary the
     plant's outputs are evaluated there (as the navigation tick's :meth:`physics.Plant.outputs` would;
     the state and outputs go to ``xs``, ``auxs``, the time to ``io[IO.NAV_T]``) and the run stops
     before the boundary's tick (``io[IO.DONE]``, ``W[NW.WHY]``) once the state has left the watch's
     bounds (:func:`_watch_broken`), for the vehicle's navigation tick to run there. Stops for a
-    controller's preparation as :func:`ticks` does (and resumes past the boundary's check)."""
+    controller's preparation as :func:`ticks` does (and resumes past the boundary's check). A run
+    that ends on a boundary checks it too, for the next run to resume from there without a
+    navigation tick (the state and outputs to ``xe``, ``auxe``, the verdict to ``W[NW.END_WHY]``;
+    -1 if it ends between two)."""
     nd = int(W[NW.PERIOD])
     W[NW.WHY] = 0.0
+    W[NW.END_WHY] = -1.0
     i = i0
     while i < k:
         if i > 0 and i % nd == 0 and io[IO.PHASE] == 0.0:
@@ -253,6 +257,14 @@ def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, 
             return
         i = j
     io[IO.DONE] = k
+    if k % nd == 0 and io[IO.PHASE] == 0.0:
+        t = io[IO.T]
+        K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts), dx, aux)
+        for j in range(Lx.X.SIZE):
+            xe[j] = x[j]
+        for j in range(aux.shape[0]):
+            auxe[j] = aux[j]
+        W[NW.END_WHY] = _watch_broken(W, t, x, aux, est)
 
 
 # ---- the class ----------------------------------------------------------------------------------
@@ -298,6 +310,8 @@ class ControlLoop:
         self._aux = plant.registers()    # the plant's: the events recorded in the kernel are the plant's
         self._xs = np.zeros(Lx.X.SIZE)   # a watched run's snapshot at its last navigation boundary
         self._auxs = np.zeros_like(self._aux)
+        self._xe = np.zeros(Lx.X.SIZE)   # ... and at the boundary it ended on (checked there)
+        self._auxe = np.zeros_like(self._aux)
         self._no_shaper = np.zeros(SH.SIZE)
         self._no_noise = np.zeros((1, 3))
         self._cache: dict = {}
@@ -400,7 +414,7 @@ class ControlLoop:
                 watched_ticks(i, k, watch, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector,
                               s.queue, N, self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n,
                               self.dt, self._u0, self._xb, self._dx, self._aux, io, self._out, self._xs,
-                              self._auxs)
+                              self._auxs, self._xe, self._auxe)
             if io[IO.SWITCHED] != 0.0:
                 io[IO.SWITCHED] = 0.0
                 c.switched(float(io[IO.SW_T]))
@@ -513,3 +527,8 @@ class ControlLoop:
         if math.isnan(t):
             return None
         return Outputs(t, self._xs.copy(), self._auxs.copy(), self.plant)
+
+    def end_outputs(self):
+        """The plant's outputs now, as the last watched run evaluated them at the boundary it ended on
+        (what :meth:`outputs` gives; only right after a run with ``W[NW.END_WHY] >= 0``)."""
+        return Outputs(self.t, self._xe.copy(), self._auxe.copy(), self.plant)

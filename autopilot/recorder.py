@@ -15,11 +15,17 @@ FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "lx", "ly", "lz", "swing", "tens
           "submerged", "batt_v", "batt_a", "energy_wh", "mah", "armed", "landed", "load_ground")
 
 
+#: samples kept as taken (the state and the plant's outputs, both read-only) before their rows are made:
+#: a sample costs little in the real-time loop's wake, and the rows are made a batch at a time
+BATCH = 50
+
+
 class FlightRecorder:
     def __init__(self, rate_hz: float = 10.0):
         self.dt = 1.0 / rate_hz
         self._next = 0.0
-        self.rows: list[tuple] = []
+        self._rows: list[tuple] = []
+        self._taken: list[tuple] = []      # (t, state, truth, armed) not yet in _rows
         self.phases: list[tuple[float, str]] = []   # (t, phase label) changes
         self.modes: list[tuple[float, str]] = []
         self.messages: list[tuple[float, int, str]] = []
@@ -38,14 +44,9 @@ class FlightRecorder:
         if t + NW_EPS_T < self._next:
             return
         self._next = t + self.dt
-        tr = vehicle.truth
-        st = vehicle.loop.state
-        self.rows.append((
-            t, *map(float, st.pos), *map(float, st.vel), *map(float, tr.load_pos), float(tr.cable_angle),
-            float(tr.tension), float(tr.taut), float(tr.fill_ml), float(tr.submerged_fraction),
-            float(tr.battery_voltage), float(tr.battery_current), float(tr.energy_drawn_wh),
-            float(tr.charge_drawn_mah), float(vehicle.armed), float(st.landed), float(tr.load_on_ground),
-        ))
+        self._taken.append((t, vehicle.loop.state, vehicle.truth, float(vehicle.armed)))
+        if len(self._taken) >= BATCH:
+            self._make_rows()
         ex = vehicle.executor
         phase = (ex.sample_phase if ex is not None else "") or vehicle.flight.phase
         mode = vehicle.mode.value
@@ -60,6 +61,23 @@ class FlightRecorder:
             if fs not in self._fs_seen:
                 self._fs_seen.add(fs)
                 self.failsafes.append((t, fs))
+
+    def _make_rows(self) -> None:
+        for t, st, tr, armed in self._taken:
+            self._rows.append((
+                t, *map(float, st.pos), *map(float, st.vel), *map(float, tr.load_pos), float(tr.cable_angle),
+                float(tr.tension), float(tr.taut), float(tr.fill_ml), float(tr.submerged_fraction),
+                float(tr.battery_voltage), float(tr.battery_current), float(tr.energy_drawn_wh),
+                float(tr.charge_drawn_mah), armed, float(st.landed), float(tr.load_on_ground),
+            ))
+        self._taken.clear()
+
+    @property
+    def rows(self) -> list[tuple]:
+        """The samples, one tuple of :data:`FIELDS` each, oldest first."""
+        if self._taken:
+            self._make_rows()
+        return self._rows
 
     def note(self, t: float, severity: int, text: str) -> None:
         self.messages.append((t, severity, text))

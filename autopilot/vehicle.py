@@ -11,6 +11,7 @@ summary (:mod:`autopilot.summary`) and, in AUTO, the mission executor (:mod:`mis
 """
 from __future__ import annotations
 
+import functools
 import math
 from typing import Sequence
 
@@ -22,7 +23,8 @@ from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, respond
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases
 from autopilot.interface import PositionTarget, Telemetry
-from autopilot.layout import NW
+from autopilot.layout import NW, NW_EPS_T
+from autopilot.loop import WATCH_DUE
 from autopilot.modes import Mode
 from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
@@ -41,6 +43,16 @@ WATCH_MAX_PERIODS = 50    # navigation periods in one watched call at most (1 s:
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 AUTO_NO_TAKEOFF = "Auto: Missing Takeoff Cmd"   # ArduCopter's refusal of AUTO on the ground (mode_auto.cpp)
 
+
+
+def _command(fn):
+    """A :class:`Vehicle` command (from outside the flight): after it the navigation tick runs in full
+    (the last watch is not resumed: see :meth:`Vehicle.advance`)."""
+    @functools.wraps(fn)
+    def command(self, *args, **kwargs):
+        self._input()
+        return fn(self, *args, **kwargs)
+    return command
 
 
 class Vehicle:
@@ -84,14 +96,22 @@ class Vehicle:
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
         self._speeds_cache = None
-        params.on_change(lambda name, value: setattr(self, "_speeds_cache", None))
+        params.on_change(self._param_changed)
         #: run the navigation periods in which the navigation tick has nothing to do in one call of the
         #: loop (see :meth:`advance`); False: one call per period (the same flight, for checking that)
         self.watch_periods = True
         self._watch_vec = np.zeros(NW.SIZE)
         self._watch_vec[NW.PERIOD] = self.nav_div
         self._tip_angle = float(loop.plant.params.tip_angle)
+        self._due_other = math.inf
+        self._quiet = False            # the last watch holds on at the next boundary (see advance) ...
+        self._quiet_end = False        # ... where the last run ended (not stopped)
+        self._quiet_sample = False     # ... where the recorder takes its sample
         self._refresh()
+
+    def _param_changed(self, name: str, value: float) -> None:
+        self._speeds_cache = None
+        self._input()
 
     # ------------------------------------------------------------------ state
     @property
@@ -122,23 +142,70 @@ class Vehicle:
         happens (:meth:`_watch`: no phase, mission or velocity target to step, no rule due), the periods
         after it run in one call of the loop, which stops at the first period boundary where one of the
         rules' bounds is left and the navigation tick runs there: the same flight as one call per
-        period, in one compiled call instead of several (the real-time loop's wake, docs/performance.md)."""
+        period, in one compiled call instead of several (the real-time loop's wake, docs/performance.md).
+
+        A watch outlives the run that checked it: where a run stops (or ends, here or in the last call)
+        inside every bound, or outside none but the flight recorder's next sample, the navigation tick
+        there would do nothing but that sample; so the recorder samples and the watch goes on, unless
+        something from outside the flight happened since (a command, a parameter, an attribute set:
+        :meth:`_input`), which makes the navigation tick run in full."""
         n = int(round(dt_s * self.loop.control_hz))
+        nd = self.nav_div
+        W = self._watch_vec
         while n > 0:
             watch = None
-            if self._ticks % self.nav_div == 0:
-                self._navigate()
-                if n > self.nav_div and self.watch_periods:
-                    watch = self._watch()
-            m = (min(n, WATCH_MAX_PERIODS * self.nav_div) if watch is not None
-                 else min(n, self.nav_div - self._ticks % self.nav_div))
+            if self._ticks % nd == 0:
+                if self._quiet:
+                    watch = W
+                    self._resume()
+                else:
+                    self._navigate()
+                    if n > nd and self.watch_periods:
+                        watch = self._watch()
+            m = min(n, WATCH_MAX_PERIODS * nd) if watch is not None else min(n, nd - self._ticks % nd)
             done = self._control_tick(m, watch)
+            self._ticks += done
+            n -= done
+            self._quiet = False
             if watch is not None:
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
                     self._truth = tr
-            self._ticks += done
-            n -= done
+                if done < m:                 # stopped at a boundary: its verdict, its outputs in _truth
+                    self._quiet_at(int(W[NW.WHY]), False)
+                elif W[NW.END_WHY] >= 0.0:   # ended on one, checked there
+                    self._quiet_at(int(W[NW.END_WHY]), True)
+
+    def _quiet_at(self, why: int, end: bool) -> None:
+        """After a watched run, at the boundary it stopped or ended on (``end``), inside the bounds
+        (``why`` 0) or outside none but the recorder's sample: the watch may resume there."""
+        if why == 0 or (why == WATCH_DUE and self._recorder_due_only()):
+            self._quiet, self._quiet_end, self._quiet_sample = True, end, why == WATCH_DUE
+
+    def _resume(self) -> None:
+        """The navigation tick of a boundary where the watch resumes: what it would do there."""
+        if self._quiet_end:             # (the plant's outputs here, as the tick's refresh gives them)
+            self._truth = self.loop.end_outputs()
+        self._tel = None
+        if self._quiet_sample:
+            rec = self.recorder
+            rec.sample(self)
+            self._watch_vec[NW.T_DUE] = min(self._due_other, rec.next_due)
+
+    def _recorder_due_only(self) -> bool:
+        """At a watched run's stop for a timer: the timer is the flight recorder's sample alone."""
+        t = self.time_s + NW_EPS_T
+        rec = self.recorder
+        return rec is not None and self.armed and t < self._due_other and t >= rec.next_due
+
+    def __setattr__(self, name: str, value) -> None:
+        if name[0] != "_":            # a public attribute set (from outside too: mode, armed, home, ...):
+            self.__dict__["_quiet"] = False   # the next navigation tick runs in full
+        object.__setattr__(self, name, value)
+
+    def _input(self) -> None:
+        """Something from outside the flight happened (a command, a parameter): the watch is not resumed."""
+        self.__dict__["_quiet"] = False
 
     # ------------------------------------------------------------------ helpers
     def _say(self, text: str, severity: int = Severity.INFO) -> None:
@@ -207,11 +274,12 @@ class Vehicle:
                 return None
             if self.mode == Mode.AUTO and self.executor is not None and self.executor.state == "active":
                 return None
-            if self.recorder is not None:
-                due = min(due, self.recorder.next_due)
             delay = self.params.si("DISARM_DELAY")
             if landed and self.flight.phase == "idle" and delay > 0 and self._landed_since is not None:
                 due = min(due, max(self._landed_since, self._armed_at) + delay)
+        self._due_other = due                # (the timers but the recorder's: see advance)
+        if self.armed and self.recorder is not None:
+            due = min(due, self.recorder.next_due)
         W[NW.T_DUE] = due
         return W
 
@@ -372,9 +440,11 @@ class Vehicle:
 
     def gcs_heartbeat(self, sysid: int) -> None:
         if self.fs.gcs_regained():
+            self._input()
             self._say("GCS link regained", Severity.NOTICE)
 
     def gcs_link_lost(self) -> None:
+        self._input()
         trip = self.fs.gcs_lost()
         if trip is not None:
             self._failsafe(trip)
@@ -387,6 +457,7 @@ class Vehicle:
     def prearm_ok(self) -> bool:
         return self._prearm() == ""
 
+    @_command
     def arm(self, force: bool = False) -> Result:
         if self.armed:
             return Result.accepted()
@@ -426,6 +497,7 @@ class Vehicle:
         s.update(self.crash.summary())
         return s
 
+    @_command
     def disarm(self, force: bool = False) -> Result:
         if not self.armed:
             return Result.accepted()
@@ -471,12 +543,14 @@ class Vehicle:
             self._start_mission()
         return Result.accepted()
 
+    @_command
     def set_mode(self, mode: Mode) -> Result:
         if not isinstance(mode, Mode):
             return Result.unsupported(f"unknown mode {mode!r}")
         return self._set_mode(mode)
 
     # ------------------------------------------------------------------ VehicleAPI: navigation
+    @_command
     def takeoff(self, alt_m: float) -> Result:
         if not math.isfinite(alt_m):
             return Result.denied("take-off altitude is not a number")
@@ -499,15 +573,18 @@ class Vehicle:
         self._say(f"Takeoff to {alt:.1f} m")
         return Result.accepted()
 
+    @_command
     def land(self) -> Result:
         return self._set_mode(Mode.LAND)
 
+    @_command
     def rtl(self) -> Result:
         return self._set_mode(Mode.RTL)
 
     def _flying(self) -> bool:
         return self.armed and not (self.landed and self.flight.phase == "idle")
 
+    @_command
     def set_position_target(self, target: PositionTarget) -> Result:
         if self.mode != Mode.GUIDED:
             return Result.denied(f"Position target ignored: needs GUIDED mode (now {self.mode.value})")
@@ -536,6 +613,7 @@ class Vehicle:
             self.flight.yaw = None
         return Result.accepted()
 
+    @_command
     def reposition(self, pos_enu, yaw: float | None = None) -> Result:
         if not self._flying():
             return Result.temporarily_rejected("not flying")
@@ -543,12 +621,14 @@ class Vehicle:
             self._set_mode(Mode.GUIDED)
         return self.set_position_target(PositionTarget(pos_enu=tuple(pos_enu), yaw=yaw))
 
+    @_command
     def set_speed(self, speed_mps: float) -> Result:
         if not bounds.finite(speed_mps) or not (bounds.SPEED_MIN_MPS <= speed_mps <= bounds.SPEED_MAX_MPS):
             return Result.denied(f"speed {speed_mps:g} m/s outside {bounds.SPEED_MIN_MPS:g}..{bounds.SPEED_MAX_MPS:g} m/s")
         self.speed_override = float(speed_mps)
         return Result.accepted()
 
+    @_command
     def set_home(self, pos_enu=None) -> Result:
         if pos_enu is None:
             pos_enu = tuple(map(float, self.loop.estimate.pos))
@@ -586,6 +666,7 @@ class Vehicle:
                                   f"which is not over water", "invalid_param5_x")
         return Result.accepted()
 
+    @_command
     def set_mission(self, items: Sequence[MissionItem]) -> Result:
         r = self.check_mission(items)
         if not r.ok:
@@ -613,6 +694,7 @@ class Vehicle:
             return self.executor.starts_with_takeoff(self.executor.current_seq)
         return self.executor.starts_with_takeoff(first)
 
+    @_command
     def mission_start(self, first: int = 0, last: int = 0) -> Result:
         if self.executor is None:
             return Result.failed("MISSION_START: no mission loaded")
@@ -624,6 +706,7 @@ class Vehicle:
         self._events.append(Event("mode", data={"mode": Mode.AUTO.value}))
         return self.executor.start(first or None)
 
+    @_command
     def set_mission_current(self, seq: int) -> Result:
         if self.executor is None:
             return Result.failed("no mission loaded")

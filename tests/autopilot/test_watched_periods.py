@@ -14,6 +14,7 @@ from autopilot.interface import PositionTarget
 from autopilot.layout import E, NW
 from autopilot.modes import Mode
 from autopilot.sitl import build_vehicle
+from autopilot.vehicle import Vehicle
 from physics import layout as Lx
 
 
@@ -23,13 +24,21 @@ def reasons(monkeypatch):
     seen: collections.Counter = collections.Counter()
     run = L.ControlLoop._run
 
+    resume = Vehicle._resume
+
     def counting(self, k, sh, watch=None):
         done = run(self, k, sh, watch)
         if watch is not None:
             seen[int(watch[NW.WHY])] += 1
         return done
 
+    def resuming(self):
+        seen["resumed"] += 1
+        seen["resumed, sampling"] += self._quiet_sample
+        resume(self)
+
     monkeypatch.setattr(L.ControlLoop, "_run", counting)
+    monkeypatch.setattr(Vehicle, "_resume", resuming)
     return seen
 
 
@@ -103,6 +112,71 @@ def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, ste
     required = {L.WATCH_DUE, L.WATCH_VOLTS} | (set() if noisy else {L.WATCH_FENCE, L.WATCH_LANDED, L.WATCH_EVENTS})
     assert required <= set(watched), watched
     assert watched.get(0, 0) > 0
+    # watches resumed without a navigation tick, where the last run stopped or ended, with the
+    # recorder's sample or without
+    assert 0 < watched["resumed, sampling"] < watched["resumed"], watched
+
+
+def _hover(watched: bool):
+    """Hovering at 12 m in GUIDED, the geofence on (30 m, 60 m up, BRAKE), 0.1 s per advance."""
+    v = build_vehicle(controller="adrc")
+    v.watch_periods = watched
+    for name, value in dict(FENCE_ENABLE=1, FENCE_RADIUS=30, FENCE_ACTION=4).items():
+        v.params.set(name, value, persist=False)
+    v.advance(2.0)
+    v.set_mode(Mode.GUIDED)
+    assert v.arm().ok and v.takeoff(12.0).ok
+    for _ in range(200):
+        v.advance(0.1)
+    assert v.flight.phase == "hold" and not v.failsafes
+    return v
+
+
+@pytest.mark.parametrize("change", ["attribute", "command", "parameter"])
+def test_a_resumed_watch_sees_what_changed_between_two_calls(monkeypatch, change):
+    """A quiet hover resumes its watch at every call; a change made between two calls (an attribute
+    set from outside, a command, a parameter) acts at the next call's first boundary, as it does with
+    one call per period: here the home moved 40 m off (the geofence trips), a landing, the fence's
+    ceiling lowered under the vehicle."""
+    ticks = collections.Counter()
+    nav = Vehicle._navigate
+
+    def counting(self):
+        ticks[self.watch_periods] += 1
+        nav(self)
+
+    monkeypatch.setattr(Vehicle, "_navigate", counting)
+
+    def fly(watched):
+        v = _hover(watched)
+        ticks.clear()
+        for _ in range(5):
+            v.advance(0.1)
+        quiet = ticks[watched]
+        h = v.home
+        if change == "attribute":
+            v.home = (h[0] + 40.0, h[1], h[2])
+        elif change == "command":
+            assert v.land().ok
+        else:
+            v.params.set("FENCE_ALT_MAX", 10.0, persist=False)
+        trace = []
+        for _ in range(20):
+            v.advance(0.1)
+            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.mode.value, v.flight.phase,
+                          sorted(v.failsafes), [(e.kind, e.text) for e in v.drain_events()]))
+        return quiet, trace
+
+    quiet, ta = fly(True)
+    assert quiet == 0                            # the quiet hover's calls ran no navigation tick
+    quiet, tb = fly(False)
+    assert quiet == 25
+    assert ta == tb
+    first = ta[0]
+    if change == "command":
+        assert first[3] == "land"
+    else:
+        assert "fence" in first[4], first        # at the first call after the change
 
 
 def _state():
