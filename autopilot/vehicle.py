@@ -104,7 +104,8 @@ class Vehicle:
         self._watch_vec[NW.PERIOD] = self.nav_div
         self._tip_angle = float(loop.plant.params.tip_angle)
         self._due_other = math.inf
-        self._quiet = False            # the last watch holds on at the next boundary (see advance) ...
+        self._inputs = 0               # inputs so far (see _input)
+        self._quiet = -1               # the last watch holds on at the next boundary while _inputs is this ...
         self._quiet_end = False        # ... where the last run ended (not stopped)
         self._quiet_sample = False     # ... where the recorder takes its sample
         self._refresh()
@@ -155,7 +156,7 @@ class Vehicle:
         while n > 0:
             watch = None
             if self._ticks % nd == 0:
-                if self._quiet:
+                if self._quiet == self._inputs:
                     watch = W
                     self._resume()
                 else:
@@ -163,24 +164,26 @@ class Vehicle:
                     if n > nd and self.watch_periods:
                         watch = self._watch()
             m = min(n, WATCH_MAX_PERIODS * nd) if watch is not None else min(n, nd - self._ticks % nd)
+            inputs = self._inputs
             done = self._control_tick(m, watch)
             self._ticks += done
             n -= done
-            self._quiet = False
+            self._quiet = -1
             if watch is not None:
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
                     self._truth = tr
                 if done < m:                 # stopped at a boundary: its verdict, its outputs in _truth
-                    self._quiet_at(int(W[NW.WHY]), False)
+                    self._quiet_at(int(W[NW.WHY]), False, inputs)
                 elif W[NW.END_WHY] >= 0.0:   # ended on one, checked there
-                    self._quiet_at(int(W[NW.END_WHY]), True)
+                    self._quiet_at(int(W[NW.END_WHY]), True, inputs)
 
-    def _quiet_at(self, why: int, end: bool) -> None:
+    def _quiet_at(self, why: int, end: bool, inputs: int) -> None:
         """After a watched run, at the boundary it stopped or ended on (``end``), inside the bounds
-        (``why`` 0) or outside none but the recorder's sample: the watch may resume there."""
+        (``why`` 0) or outside none but the recorder's sample: the watch may resume there while the
+        count of inputs stays ``inputs`` (its value when the run began: none came in meanwhile)."""
         if why == 0 or (why == WATCH_DUE and self._recorder_due_only()):
-            self._quiet, self._quiet_end, self._quiet_sample = True, end, why == WATCH_DUE
+            self._quiet, self._quiet_end, self._quiet_sample = inputs, end, why == WATCH_DUE
 
     def _resume(self) -> None:
         """The navigation tick of a boundary where the watch resumes: what it would do there."""
@@ -199,13 +202,15 @@ class Vehicle:
         return rec is not None and self.armed and t < self._due_other and t >= rec.next_due
 
     def __setattr__(self, name: str, value) -> None:
-        if name[0] != "_":            # a public attribute set (from outside too: mode, armed, home, ...):
-            self.__dict__["_quiet"] = False   # the next navigation tick runs in full
+        if name[0] != "_":            # a public attribute set (from outside too: mode, armed, home, ...)
+            self._input()
         object.__setattr__(self, name, value)
 
     def _input(self) -> None:
-        """Something from outside the flight happened (a command, a parameter): the watch is not resumed."""
-        self.__dict__["_quiet"] = False
+        """Something from outside the flight happened (a command, a parameter, a public attribute
+        set; from any thread): the next navigation tick runs in full, the last watch is not resumed."""
+        d = self.__dict__
+        d["_inputs"] = d.get("_inputs", 0) + 1
 
     # ------------------------------------------------------------------ helpers
     def _say(self, text: str, severity: int = Severity.INFO) -> None:

@@ -238,3 +238,25 @@ def test_draws_given_back_are_the_next_ones():
     assert np.array_equal(first[:20 * 13], want[:20 * 13]) and np.array_equal(again, want[20 * 13:60 * 13])
     with pytest.raises(ValueError):
         s.give_back(1000)
+
+
+def test_an_attribute_set_while_a_run_is_under_way_is_not_lost():
+    """A script's thread may set an attribute while the vehicle's thread is inside a watched run: the
+    run's verdict must not resume the watch over it (here the home moved 40 m off: the geofence
+    trips at the next boundary after the run)."""
+    v = _hover(True)
+    fly = v.loop.fly
+    poked = []
+
+    def poking(*args, **kwargs):
+        if not poked:
+            poked.append(v.time_s)
+            h = v.home
+            v.home = (h[0] + 40.0, h[1], h[2])   # (as another thread would, mid-run)
+        return fly(*args, **kwargs)
+
+    v.loop.fly = poking
+    v.advance(0.1)
+    assert poked and not v.failsafes
+    v.advance(0.02)
+    assert "fence" in v.failsafes
