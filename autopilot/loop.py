@@ -218,6 +218,18 @@ def _watch_broken(W, t, x, aux, est):
 
 
 @kernel
+def _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xo, auxo):
+    """The plant's outputs at a navigation boundary (time ``t``, state ``x``) into ``aux``, as the
+    navigation tick's :meth:`physics.Plant.outputs` evaluates them; the state and outputs copied to
+    ``xo``, ``auxo``."""
+    K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts), dx, aux)
+    for j in range(Lx.X.SIZE):
+        xo[j] = x[j]
+    for j in range(aux.shape[0]):
+        auxo[j] = aux[j]
+
+
+@kernel
 def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
                   NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs, xe, auxe):
     """:func:`ticks` ``i0`` .. ``k - 1`` over whole navigation periods of ``W[NW.PERIOD]`` ticks (tick 0
@@ -237,11 +249,7 @@ def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, 
     while i < k:
         if i > 0 and i % nd == 0 and io[IO.PHASE] == 0.0:
             t = io[IO.T]
-            K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts), dx, aux)
-            for j in range(Lx.X.SIZE):
-                xs[j] = x[j]
-            for j in range(aux.shape[0]):
-                auxs[j] = aux[j]
+            _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xs, auxs)
             io[IO.NAV_T] = t
             why = _watch_broken(W, t, x, aux, est)
             if why != 0:
@@ -259,11 +267,7 @@ def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, 
     io[IO.DONE] = k
     if k % nd == 0 and io[IO.PHASE] == 0.0:
         t = io[IO.T]
-        K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts), dx, aux)
-        for j in range(Lx.X.SIZE):
-            xe[j] = x[j]
-        for j in range(aux.shape[0]):
-            auxe[j] = aux[j]
+        _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xe, auxe)
         W[NW.END_WHY] = _watch_broken(W, t, x, aux, est)
 
 
