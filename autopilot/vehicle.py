@@ -44,7 +44,6 @@ IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopte
 AUTO_NO_TAKEOFF = "Auto: Missing Takeoff Cmd"   # ArduCopter's refusal of AUTO on the ground (mode_auto.cpp)
 
 
-
 def _command(fn):
     """A :class:`Vehicle` command (from outside the flight): after it the navigation tick runs in full
     (the last watch is not resumed: see :meth:`Vehicle.advance`)."""
