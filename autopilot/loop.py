@@ -522,7 +522,17 @@ class ControlLoop:
 
     def outputs(self):
         """The plant's outputs (truth: tension, battery, ...) now, under the held voltages."""
-        return self.plant.outputs(self.state, self._V)
+        return self.plant.outputs_of(float(self._io[IO.T]), self._x, self._V)
+
+    @property
+    def landed(self) -> bool:
+        """The plant's landed flag now (``state.landed`` without the state's copy)."""
+        return bool(self._x[Lx.X.LANDED] > 0.5)
+
+    @property
+    def quad_z(self) -> float:
+        """m, the quad's true height now (``state.pos[2]`` without the state's copy)."""
+        return float(self._x[Lx.X.POS + 2])
 
     def boundary_outputs(self):
         """The plant's outputs at the last navigation boundary the last watched run passed (what

@@ -37,7 +37,7 @@ from mission.items import NAV_COMMANDS, POSITION_FRAMES, Cmd, MissionItem, comma
 from mission.status import Event, Result, Severity
 from physics.geo import LocalFrame
 from physics.geometry import wrap_pi
-from physics.lift import max_fill_ml
+from physics.lift import max_fill_function
 
 WATCH_MAX_PERIODS = 50    # navigation periods in one watched call at most (1 s: bounds the noise drawn ahead)
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
@@ -92,6 +92,7 @@ class Vehicle:
         self._tel: Telemetry | None = None
         self._truth = None
         self._max_fill_cache = (None, math.inf)
+        self._max_fill_fn = None          # (the plant parameters, their physics.lift.max_fill_function)
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
         self._speeds_cache = None
@@ -230,7 +231,7 @@ class Vehicle:
 
     @property
     def landed(self) -> bool:
-        return bool(self.loop.state.landed)
+        return self.loop.landed
 
     def _speeds(self):
         c = self._speeds_cache
@@ -244,7 +245,7 @@ class Vehicle:
 
     def _range_down(self) -> float:
         est = self.loop.estimate
-        return snapshot.range_down(float(self.loop.state.pos[2]), self._ground_z(), est.euler[0], est.euler[1])
+        return snapshot.range_down(self.loop.quad_z, self._ground_z(), est.euler[0], est.euler[1])
 
     def _over_water(self, pos) -> bool:
         return any(w.contains(pos[0], pos[1]) for w in self.water)
@@ -266,18 +267,18 @@ class Vehicle:
         time a timer falls due (a battery timer, the recorder's next sample, the auto-disarm); None
         when the tick has work at every period (a phase that steps, a running mission, a velocity
         target to keep inside the envelope, a touchdown to report)."""
+        armed = self.armed
+        if armed and (self.flight.phase not in STILL_PHASES or self.shaper.vel_goal is not None
+                      or (self.mode == Mode.AUTO and self.executor is not None and self.executor.state == "active")):
+            return None
         W = self._watch_vec
-        due = self.fs.watch(W, self.armed, self.home)
+        due = self.fs.watch(W, armed, self.home)
         tr = self._truth
         if not self.crash.watch(W, tr.events, self._tip_angle):
             return None
         landed = self.landed
         W[NW.LANDED] = 1.0 if landed else 0.0
-        if self.armed:
-            if self.flight.phase not in STILL_PHASES or self.shaper.vel_goal is not None:
-                return None
-            if self.mode == Mode.AUTO and self.executor is not None and self.executor.state == "active":
-                return None
+        if armed:
             delay = self.params.si("DISARM_DELAY")
             if landed and self.flight.phase == "idle" and delay > 0 and self._landed_since is not None:
                 due = min(due, max(self._landed_since, self._armed_at) + delay)
@@ -410,7 +411,10 @@ class Vehicle:
     def _max_fill(self, v: float) -> float:
         key = round(v, 2)
         if self._max_fill_cache[0] != key:
-            self._max_fill_cache = (key, max_fill_ml(v, params=self.plant_params))
+            fn = self._max_fill_fn
+            if fn is None or fn[0] is not self.plant_params:
+                fn = self._max_fill_fn = (self.plant_params, max_fill_function(self.plant_params))
+            self._max_fill_cache = (key, fn[1](v))
         return self._max_fill_cache[1]
 
     def _check_crash(self, t: float) -> None:

@@ -20,14 +20,15 @@ Failsafes are not the executor's: the vehicle's failsafe module decides them and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 Vec3 = tuple[float, float, float]
 
 
-@dataclass(frozen=True)
-class NavState:
-    """What the vehicle knows at one tick. SI units, local ENU metres, radians."""
+class NavState(NamedTuple):
+    """What the vehicle knows at one tick. SI units, local ENU metres, radians. (A named tuple: made
+    at every navigation tick in AUTO, where a frozen dataclass's field-by-field set-up costs more
+    than the executor's step; ``NavState._replace`` changes fields.)"""
 
     time_s: float
     pos_enu: Vec3
@@ -48,9 +49,9 @@ class NavState:
     max_liftable_fill_ml: float = math.inf   # mL the vehicle can lift at the present voltage (vehicle computes)
 
 
-@dataclass(frozen=True)
-class NavCommand:
-    """What the vehicle should fly now (see the module docstring for the kinds)."""
+class NavCommand(NamedTuple):
+    """What the vehicle should fly now (see the module docstring for the kinds). A named tuple, as
+    :class:`NavState`."""
 
     kind: str                                # idle | takeoff | position | hold | land | return | rtl | disarm
     pos_enu: Vec3 | None = None              # m, ENU target

@@ -40,10 +40,29 @@ class _lazy:
         return v
 
 
-def _scalar(vec: str, i: int) -> _lazy:
-    """An :class:`Outputs` field: float of element ``i`` of its private copy ``vec`` ("_x" the state,
-    "_a" the derivative's outputs)."""
-    return _lazy(lambda self: float(getattr(self, vec)[i]))
+class _scalar:
+    """An :class:`Outputs` field: element ``i`` of its private copy ``vec`` ("_x" the state, "_a" the
+    derivative's outputs) as a float, computed on its first read (then an instance attribute). The
+    first such read of a copy converts it whole to a list (one call: the navigation tick reads about
+    ten of these fields)."""
+
+    __slots__ = ("vec", "lst", "i", "name")
+
+    def __init__(self, vec: str, i: int):
+        self.vec, self.lst, self.i = vec, vec + "_list", i
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        d = obj.__dict__
+        lst = d.get(self.lst)
+        if lst is None:
+            lst = d[self.lst] = d[self.vec].tolist()
+        v = d[self.name] = lst[self.i]
+        return v
 
 
 def _view(vec: str, i: int, n: int) -> _lazy:
@@ -379,10 +398,13 @@ class Plant:
         evaluated there, its outputs and the state copied into an :class:`Outputs`."""
         V = _ZERO4 if voltages is None else (voltages if type(voltages) is np.ndarray and voltages.dtype == np.float64
                                              else np.asarray(voltages, dtype=np.float64))
-        t = float(state.t)
-        K.derivatives(t, state._x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
+        return self.outputs_of(float(state.t), state._x, V)
+
+    def outputs_of(self, t: float, x: np.ndarray, V: np.ndarray) -> Outputs:
+        """:meth:`outputs` at time ``t`` (float) of the state vector ``x`` (copied) under ``V`` (V, 4 floats)."""
+        K.derivatives(t, x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
                       self._wtab, self.noise_at(t), self._dx, self._aux)
-        return Outputs(t, state._x.copy(), self._aux.copy(), self)
+        return Outputs(t, x.copy(), self._aux.copy(), self)
 
     def energy(self, state: State) -> float:
         """Total mechanical energy of quad and canister (J): kinetic + gravitational potential.

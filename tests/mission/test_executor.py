@@ -299,8 +299,7 @@ def test_unsettled_swing_gives_up():
     class Swinging(Toy):
         def state(self):
             s = super().state()
-            from dataclasses import replace
-            return replace(s, swing_angle=0.3)
+            return s._replace(swing_angle=0.3)
     ex, toy, ev = run(sampling_mission(), toy=Swinging(), overrides={"SAMPLE_SETTLE_TO": 10.0})
     assert ex.samples[0].outcome == "not_settled"
     assert "dip" not in phases(ev) and ex.state == "complete"
