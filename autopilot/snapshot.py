@@ -50,42 +50,103 @@ def system_status(armed: bool, landed: bool, phase: str, failsafes, crashed: boo
 
 
 def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, landed: bool, failsafes,
-              home, range_m: float, prearm: bool, fence_enabled: bool, executor, mission_count: int,
+              home, quad_z: float, prearm: bool, fence_enabled: bool, executor, mission_count: int,
               crashed: bool = False) -> Telemetry:
-    """The GCS's snapshot: estimated state, battery, motors, canister sensors, mission progress."""
-    tr = truth
-    vbus = float(tr.battery_voltage)
+    """The GCS's snapshot: estimated state, battery, motors, canister sensors, mission progress.
+
+    ``est`` (the estimate), ``truth`` (the plant's outputs) and ``state`` are read-only and kept;
+    the vehicle's status is copied now (``failsafes`` too: the set it passes goes on changing). The
+    fields computed from the three are computed on their first read (:class:`_Telemetry`): a poll
+    that sends only the attitude reads six of them. ``quad_z``: the quad's true height now (m), for
+    the rangefinder (:func:`range_down`)."""
     ex = executor
-    vel = tuple(est.vel.tolist())
-    wind = tr.wind.tolist()
+    fs = tuple(sorted(failsafes))
+    tel = _Telemetry.__new__(_Telemetry)
+    d = tel.__dict__
+    d["_src"] = (t, est, truth, state, armed, phase, landed, frozenset(fs), quad_z, prearm, fence_enabled, bool(crashed))
+    d["time_s"], d["armed"], d["mode"], d["home_enu"] = t, armed, mode, home
+    d["rangefinder_max"] = RANGEFINDER_MAX
+    d["mission_current"] = ex.current_seq if ex is not None else 0
+    d["mission_count"] = mission_count
+    d["mission_state"] = ex.state if ex is not None else "none"
+    d["sample_phase"] = ex.sample_phase if ex is not None else ""
+    d["failsafes"] = fs
+    return tel
+
+
+def _mv(tel) -> list:
+    return tel._src[2].motor_voltages.tolist()
+
+
+def _throttle(tel) -> float:
+    if not tel.armed:
+        return 0.0
+    mv, vbus = _mv(tel), tel.battery_voltage
+    return min(1.0, max(0.0, (mv[0] + mv[1] + mv[2] + mv[3]) / 4.0 / max(vbus, 1e-3)))
+
+
+def _airspeed(tel) -> float:
+    vel, wind = tel.vel_enu, tel._src[2].wind.tolist()
     va0, va1, va2 = vel[0] - wind[0], vel[1] - wind[1], vel[2] - wind[2]
-    mv = tr.motor_voltages.tolist()
-    return Telemetry(
-        time_s=t, armed=armed, mode=mode, landed_state=landed_state(landed, armed, phase),
-        system_status=system_status(armed, landed, phase, failsafes, crashed),
-        pos_enu=tuple(est.pos.tolist()), vel_enu=vel,
-        euler=tuple(est.euler.tolist()), omega_body=tuple(est.omega.tolist()),
-        accel_body=tuple(tr.specific_force.tolist()), home_enu=home,
-        battery_voltage=vbus, battery_current=float(tr.battery_current),
-        battery_remaining=float(tr.battery_soc), battery_consumed_mah=float(tr.charge_drawn_mah),
-        battery_energy_wh=float(tr.energy_drawn_wh),
-        motor_voltages=tuple(mv) if armed else (0.0,) * 4,
-        motor_max_voltage=vbus, rotor_speeds=tuple(state.rotor_speeds.tolist()),
-        range_down=range_m, rangefinder_max=RANGEFINDER_MAX,
-        airspeed=math.sqrt(va0 * va0 + va1 * va1 + va2 * va2), groundspeed=math.hypot(vel[0], vel[1]),
-        throttle=min(1.0, max(0.0, (mv[0] + mv[1] + mv[2] + mv[3]) / 4.0 / max(vbus, 1e-3))) if armed else 0.0,
-        sensors_healthy={"gyro": True, "accel": True, "mag": True, "baro": True, "gps": t >= GPS_READY_S,
-                         "rangefinder": True, "battery": "battery_critical" not in failsafes,
-                         "prearm": prearm, "geofence_enabled": fence_enabled},
-        load_pos_enu=tuple(tr.load_pos.tolist()), load_vel_enu=tuple(tr.load_vel.tolist()),
-        cable_tension=float(tr.tension), swing_angle=float(tr.cable_angle), cable_taut=bool(tr.taut),
-        submerged_fraction=float(tr.submerged_fraction), fill_ml=float(tr.fill_ml),
-        mission_current=ex.current_seq if ex is not None else 0,
-        mission_count=mission_count,
-        mission_state=ex.state if ex is not None else "none",
-        sample_phase=ex.sample_phase if ex is not None else "",
-        failsafes=tuple(sorted(failsafes)),
-    )
+    return math.sqrt(va0 * va0 + va1 * va1 + va2 * va2)
+
+
+def _sensors(tel) -> dict:
+    t, *_, fs, _, prearm, fence_enabled, _ = tel._src
+    return {"gyro": True, "accel": True, "mag": True, "baro": True, "gps": t >= GPS_READY_S,
+            "rangefinder": True, "battery": "battery_critical" not in fs,
+            "prearm": prearm, "geofence_enabled": fence_enabled}
+
+
+def _range(tel) -> float:
+    _, est, tr, *_, quad_z, _, _, _ = tel._src
+    eul = est.euler
+    return range_down(quad_z, float(tr.ground_z), eul[0], eul[1])
+
+
+# The computed fields of a snapshot: name -> f(the snapshot) (the sources: ``_src``).
+_COMPUTED = {
+    "landed_state": lambda tel: landed_state(tel._src[6], tel.armed, tel._src[5]),
+    "system_status": lambda tel: system_status(tel.armed, tel._src[6], tel._src[5], tel._src[7], tel._src[11]),
+    "pos_enu": lambda tel: tuple(tel._src[1].pos.tolist()),
+    "vel_enu": lambda tel: tuple(tel._src[1].vel.tolist()),
+    "euler": lambda tel: tuple(tel._src[1].euler.tolist()),
+    "omega_body": lambda tel: tuple(tel._src[1].omega.tolist()),
+    "accel_body": lambda tel: tuple(tel._src[2].specific_force.tolist()),
+    "battery_voltage": lambda tel: float(tel._src[2].battery_voltage),
+    "battery_current": lambda tel: float(tel._src[2].battery_current),
+    "battery_remaining": lambda tel: float(tel._src[2].battery_soc),
+    "battery_consumed_mah": lambda tel: float(tel._src[2].charge_drawn_mah),
+    "battery_energy_wh": lambda tel: float(tel._src[2].energy_drawn_wh),
+    "motor_voltages": lambda tel: tuple(_mv(tel)) if tel.armed else (0.0,) * 4,
+    "motor_max_voltage": lambda tel: tel.battery_voltage,
+    "rotor_speeds": lambda tel: tuple(tel._src[3].rotor_speeds.tolist()),
+    "range_down": _range,
+    "airspeed": _airspeed,
+    "groundspeed": lambda tel: math.hypot(tel.vel_enu[0], tel.vel_enu[1]),
+    "throttle": _throttle,
+    "sensors_healthy": _sensors,
+    "load_pos_enu": lambda tel: tuple(tel._src[2].load_pos.tolist()),
+    "load_vel_enu": lambda tel: tuple(tel._src[2].load_vel.tolist()),
+    "cable_tension": lambda tel: float(tel._src[2].tension),
+    "swing_angle": lambda tel: float(tel._src[2].cable_angle),
+    "cable_taut": lambda tel: bool(tel._src[2].taut),
+    "submerged_fraction": lambda tel: float(tel._src[2].submerged_fraction),
+    "fill_ml": lambda tel: float(tel._src[2].fill_ml),
+}
+
+
+class _Telemetry(Telemetry):
+    """A :class:`Telemetry` made by :func:`telemetry`: the fields in :data:`_COMPUTED` are computed on
+    their first read (then kept) from the sources it holds. Read-only as any Telemetry; ``asdict``,
+    ``==`` (with another snapshot), ``repr`` and ``dataclasses.replace`` read every field."""
+
+    def __getattr__(self, name: str):
+        fn = _COMPUTED.get(name)
+        if fn is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        v = self.__dict__[name] = fn(self)
+        return v
 
 
 def nav_state(*, t: float, est, truth, home, armed: bool, landed: bool, range_m: float,

@@ -727,7 +727,7 @@ class Vehicle:
         self._tel = snapshot.telemetry(
             t=self.time_s, est=self.loop.estimate, truth=self._truth, state=self.loop.state, armed=self.armed,
             mode=self.mode, phase=self.flight.phase, landed=self.landed, failsafes=self.fs.active,
-            home=self.home, range_m=self._range_down(), prearm=self.armed or self.prearm_ok(),
+            home=self.home, quad_z=self.loop.quad_z, prearm=self.armed or self.prearm_ok(),
             fence_enabled=self.params.si("FENCE_ENABLE") >= 1, executor=self.executor,
             mission_count=len(self._mission_items), crashed=bool(self.crash.crashed))
         return self._tel
