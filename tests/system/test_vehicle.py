@@ -407,3 +407,30 @@ def test_rtl_mode_and_a_missions_return_to_launch_fly_the_same_rtl(tmp_path):
     assert auto[-1][0] - auto[0][0] == pytest.approx(guided[-1][0] - guided[0][0], abs=1.0)
     assert math.dist(auto[-1][2][:2], guided[-1][2][:2]) < 0.3
     assert m.executor.state == "complete" and m.mode == Mode.AUTO
+
+
+def _climbing(tmp_path, name):
+    v = build_vehicle(controller="adrc", seed=3, state_dir=tmp_path / name)
+    takeoff(v, 15.0)
+    v.advance(2.0)                         # climbing: the position, the battery, the swing all move
+    return v
+
+
+def test_a_telemetry_snapshot_read_late_still_shows_its_instant(tmp_path):
+    """The bridge keeps the last snapshot between polls (a GCS input is judged on what its GCS was
+    last shown) and reads its fields when a stream needs them: what it shows must be the instant it
+    was taken, however much the vehicle flew and changed since. Two identical flights: one snapshot
+    read at once, one read after the climb through a fence's ceiling, the breach and the RTL it starts."""
+    import dataclasses
+    now = dataclasses.asdict(_climbing(tmp_path, "a").telemetry())
+    v = _climbing(tmp_path, "b")
+    tel = v.telemetry()
+    v.params.set("FENCE_ENABLE", 1, persist=False)
+    v.params.set("FENCE_ALT_MAX", 10, persist=False)            # under the take-off's 15 m
+    assert fly_until(v, lambda v: v.mode == Mode.RTL, 15.0)
+    v.advance(2.0)
+    assert "fence" in v.telemetry().failsafes and v.telemetry().pos_enu != now["pos_enu"]
+    assert v.telemetry().system_status == SystemStatus.CRITICAL
+    late = dataclasses.asdict(tel)
+    assert late == now
+    assert late["system_status"] == SystemStatus.ACTIVE and late["failsafes"] == ()
