@@ -499,7 +499,7 @@ class ControlLoop:
         """What the controller got at the last tick (or measurement)."""
         e = self._cache.get("estimate")
         if e is None:
-            e = self._cache["estimate"] = Estimate(self._est)
+            e = self._cache["estimate"] = Estimate._owning(self._est.copy())
         return e
 
     @property

@@ -153,6 +153,7 @@ class Vehicle:
         n = int(round(dt_s * self.loop.control_hz))
         nd = self.nav_div
         W = self._watch_vec
+        d = self.__dict__           # (the private counters below bypass __setattr__'s input hook)
         while n > 0:
             watch = None
             if self._ticks % nd == 0:
@@ -166,9 +167,9 @@ class Vehicle:
             m = min(n, WATCH_MAX_PERIODS * nd) if watch is not None else min(n, nd - self._ticks % nd)
             inputs = self._inputs
             done = self._control_tick(m, watch)
-            self._ticks += done
+            d["_ticks"] += done
             n -= done
-            self._quiet = -1
+            d["_quiet"] = -1
             if watch is not None:
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
@@ -293,9 +294,10 @@ class Vehicle:
 
 
     def _refresh(self) -> None:
-        self._truth = self.loop.outputs()
+        d = self.__dict__          # (private: past __setattr__'s input hook)
+        d["_truth"] = self.loop.outputs()
         si = self.params.si        # (the one cached lookup the navigation tick's checks use too)
-        self._swing_gain = si("SWING_DAMP")
+        d["_swing_gain"] = si("SWING_DAMP")
         self.shaper.request(int(si("SWING_SHAPE")))
 
     def _navigate(self) -> None:
@@ -326,7 +328,7 @@ class Vehicle:
                     self._disarm("landed")
                 elif self.flight.phase == "idle" and lt > delay > 0 and t - self._armed_at > delay:
                     self._disarm("auto-disarm: no take-off")
-        self._tel = None
+        self.__dict__["_tel"] = None
 
     def _keep_in_envelope(self) -> None:
         """A velocity target flies only inside the envelope (mission.bounds): at its edge the target

@@ -126,6 +126,7 @@ class Outputs:
     __hash__ = None
 
     # ---- the state ----
+    _x_list = _lazy(lambda self: self._x.tolist())        # (what _scalar("_x", i) reads: one conversion)
     pos = _view("_x", Lx.X.POS, 3)
     vel = _view("_x", Lx.X.VEL, 3)
     euler = _view("_x", Lx.X.EUL, 3)
@@ -156,9 +157,10 @@ class Outputs:
         # the attachment point pos + R s_B, s_B = (0, 0, -r_pen): only R's third column (ERRATA §2,
         # R = Rz(psi) Ry(theta) Rx(phi)), whose z is also cos(tilt)
         X = Lx.X
-        x0, x1, x2 = self._x[X.POS:X.POS + 3].tolist()     # (slices: no fancy indexing on this path)
-        phi, th, psi = self._x[X.EUL:X.EUL + 3].tolist()
-        l0, l1, l2 = self._x[X.LPOS:X.LPOS + 3].tolist()
+        x = self._x_list                                    # (the state as a list, shared with the scalars)
+        x0, x1, x2 = x[X.POS:X.POS + 3]
+        phi, th, psi = x[X.EUL:X.EUL + 3]
+        l0, l1, l2 = x[X.LPOS:X.LPOS + 3]
         cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(psi), math.sin(psi)
         r = -self._plant.params.cable_r_pen
         r02, r12, r22 = cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf

@@ -30,6 +30,15 @@ class Estimate:
         self._v = v
 
     @classmethod
+    def _owning(cls, v: np.ndarray) -> "Estimate":
+        """An estimate that owns ``v`` (a float64 vector of E.SIZE that nobody else holds: the
+        control loop's copy of its estimate), without the checks and the copy of ``Estimate(v)``."""
+        v.flags.writeable = False
+        e = cls.__new__(cls)
+        e._v = v
+        return e
+
+    @classmethod
     def of(cls, t: float, pos, vel, euler, omega, battery_voltage: float, payload_mass: float | None = None,
            rotor_speeds=None, load_weight: float | None = None) -> "Estimate":
         """An estimate from named values (SI; ``None``: not known)."""

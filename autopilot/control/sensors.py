@@ -203,7 +203,7 @@ class Sensors:
         """The standard-normal draws of ``ticks`` steps (13 each; none when ideal): the generator's
         next values in order, drawn ahead in blocks (the same stream as drawing them one call at a
         time: a block costs one call where a navigation period's ten ticks cost one each)."""
-        if not self.noisy:
+        if self.vector[SN.NOISY] == 0.0:
             return _NO_DRAWS
         n = 13 * ticks
         buf, i = self._ahead, self._ahead_i
