@@ -21,10 +21,13 @@ numba's documented ``NUMBA_CACHE_DIR`` is honoured as the parent; the default is
 from __future__ import annotations
 
 import ast
+import contextlib
 import hashlib
 import importlib.util
+import json
 import os
 import shutil
+import tempfile
 from functools import lru_cache
 from pathlib import Path
 
@@ -50,10 +53,21 @@ def _is_kernel_source(path: str) -> bool:
         return False
 
 
-def _imported_modules(path: str) -> list[str]:
-    """Absolute names of the modules ``path`` imports (``from a.b import c`` gives a.b and a.b.c)."""
-    with open(path, encoding="utf-8") as f:
-        tree = ast.parse(f.read(), path)
+@lru_cache(maxsize=None)
+def _imported_modules(path: str) -> tuple[str, ...]:
+    """Absolute names of the modules ``path`` imports (``from a.b import c`` gives a.b and a.b.c).
+
+    Parsing every kernel source at every start cost ~0.3-0.5 s of each process's start-up, so the
+    answer is kept per source text (its SHA-256) in ``imports.json`` under :func:`cache_root`: a file
+    is parsed again only when its text changed."""
+    with open(path, "rb") as f:
+        src = f.read()
+    key = hashlib.sha256(src).hexdigest()
+    memo = _imports_memo()
+    hit = memo.get(key)
+    if isinstance(hit, list) and all(isinstance(m, str) for m in hit):
+        return tuple(hit)
+    tree = ast.parse(src.decode("utf-8"), path)
     out: list[str] = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -61,7 +75,44 @@ def _imported_modules(path: str) -> list[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             out.append(node.module)
             out += [f"{node.module}.{a.name}" for a in node.names]
-    return out
+    memo[key] = out
+    _save_imports_memo(memo)
+    return tuple(out)
+
+
+_IMPORTS_FILE = "imports.json"
+_IMPORTS_KEEP = 512    # entries kept (the newest): old versions of the sources age out
+
+
+@lru_cache(maxsize=None)
+def _imports_memo() -> dict:
+    """The persistent memo of :func:`_imported_modules` (empty when missing or unreadable)."""
+    try:
+        with open(cache_root() / _IMPORTS_FILE, encoding="utf-8") as f:
+            memo = json.load(f)
+        return memo if isinstance(memo, dict) else {}
+    except (OSError, ValueError):
+        return {}
+
+
+def _save_imports_memo(memo: dict) -> None:
+    """Write the memo atomically (a temporary file renamed over it); an unwritable cache is skipped."""
+    while len(memo) > _IMPORTS_KEEP:
+        memo.pop(next(iter(memo)))
+    root = cache_root()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=root, prefix=".imports-", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                json.dump(memo, f)
+            os.replace(tmp, root / _IMPORTS_FILE)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+    except OSError:
+        pass
 
 
 def _origin(module: str) -> str | None:

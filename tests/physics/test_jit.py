@@ -1,6 +1,7 @@
 """The numba cache of a kernel goes stale when any kernel source it was compiled from changes."""
 from __future__ import annotations
 
+import importlib
 import sys
 from pathlib import Path
 
@@ -48,3 +49,39 @@ def test_every_module_with_kernels_or_layouts_is_marked():
             if uses and not jit._is_kernel_source(str(f)):
                 unmarked.append(str(f.relative_to(ROOT)))
     assert not unmarked, f"add '{jit.MARKER}' to {unmarked}"
+
+
+def _fresh_process_caches():
+    """What a new process starts with: nothing remembered in memory (the files under cache_root stay)."""
+    for f in (jit.dependencies, jit._imported_modules, jit._imports_memo):
+        f.cache_clear()
+    for name in [m for m in sys.modules if m == "jitprobe" or m.startswith("jitprobe.")]:
+        del sys.modules[name]          # (another test's probe package of the same name)
+    importlib.invalidate_caches()
+
+
+def test_the_remembered_imports_follow_the_sources_text(tmp_path, monkeypatch):
+    """A process start reads each kernel source's imports from imports.json instead of parsing it; a
+    source whose text changed is parsed again (a new marked import is seen at the next start), and a
+    broken imports.json is only a slower start."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    (tmp_path / "src").mkdir()
+    pkg = _write_pkg(tmp_path / "src", "K = 1")
+    sys.path.insert(0, str(tmp_path / "src"))
+    try:
+        kern = str(pkg / "kern.py")
+        _fresh_process_caches()
+        assert str(pkg / "consts.py") in jit.dependencies(kern)
+        memo = jit.cache_root() / "imports.json"
+        assert memo.exists()
+        (pkg / "more.py").write_text(f"{jit.MARKER}\nM = 1\n")
+        (pkg / "kern.py").write_text(f"{jit.MARKER}\nfrom jitprobe.consts import K\nimport jitprobe.more\n")
+        _fresh_process_caches()
+        assert str(pkg / "more.py") in jit.dependencies(kern)       # the changed text was parsed again
+        memo.write_text("{not json")
+        _fresh_process_caches()
+        assert str(pkg / "more.py") in jit.dependencies(kern)       # parsed; the memo written anew
+        assert "jitprobe.more" in memo.read_text()
+    finally:
+        sys.path.remove(str(tmp_path / "src"))
+        _fresh_process_caches()
