@@ -9,7 +9,7 @@ local ENU metres, radians.
 from __future__ import annotations
 
 import math
-
+from typing import NamedTuple
 
 from autopilot.arming import BOOT_READY_S
 from autopilot.interface import LandedState, SystemStatus, Telemetry
@@ -63,7 +63,8 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     fs = tuple(sorted(failsafes))
     tel = _Telemetry.__new__(_Telemetry)
     d = tel.__dict__
-    d["_src"] = (t, est, truth, state, armed, phase, landed, frozenset(fs), quad_z, prearm, fence_enabled, bool(crashed))
+    d["_src"] = _Sources(t, est, truth, state, armed, phase, landed, frozenset(fs), quad_z, prearm, fence_enabled,
+                         bool(crashed))
     d["time_s"], d["armed"], d["mode"], d["home_enu"] = t, armed, mode, home
     d["rangefinder_max"] = RANGEFINDER_MAX
     d["mission_current"] = ex.current_seq if ex is not None else 0
@@ -74,8 +75,25 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     return tel
 
 
+class _Sources(NamedTuple):
+    """What a snapshot's computed fields are computed from: read-only objects and copied values."""
+
+    t: float
+    est: object            # autopilot.control.base.Estimate
+    truth: object          # physics.plant.Outputs at the navigation tick
+    state: object          # physics.State now
+    armed: bool
+    phase: str
+    landed: bool
+    failsafes: frozenset
+    quad_z: float
+    prearm: bool
+    fence_enabled: bool
+    crashed: bool
+
+
 def _mv(tel) -> list:
-    return tel._src[2].motor_voltages.tolist()
+    return tel._src.truth.motor_voltages.tolist()
 
 
 def _throttle(tel) -> float:
@@ -86,53 +104,53 @@ def _throttle(tel) -> float:
 
 
 def _airspeed(tel) -> float:
-    vel, wind = tel.vel_enu, tel._src[2].wind.tolist()
+    vel, wind = tel.vel_enu, tel._src.truth.wind.tolist()
     va0, va1, va2 = vel[0] - wind[0], vel[1] - wind[1], vel[2] - wind[2]
     return math.sqrt(va0 * va0 + va1 * va1 + va2 * va2)
 
 
 def _sensors(tel) -> dict:
-    t, *_, fs, _, prearm, fence_enabled, _ = tel._src
-    return {"gyro": True, "accel": True, "mag": True, "baro": True, "gps": t >= GPS_READY_S,
-            "rangefinder": True, "battery": "battery_critical" not in fs,
-            "prearm": prearm, "geofence_enabled": fence_enabled}
+    src = tel._src
+    return {"gyro": True, "accel": True, "mag": True, "baro": True, "gps": src.t >= GPS_READY_S,
+            "rangefinder": True, "battery": "battery_critical" not in src.failsafes,
+            "prearm": src.prearm, "geofence_enabled": src.fence_enabled}
 
 
 def _range(tel) -> float:
-    _, est, tr, *_, quad_z, _, _, _ = tel._src
-    eul = est.euler
-    return range_down(quad_z, float(tr.ground_z), eul[0], eul[1])
+    src = tel._src
+    eul = src.est.euler
+    return range_down(src.quad_z, float(src.truth.ground_z), eul[0], eul[1])
 
 
-# The computed fields of a snapshot: name -> f(the snapshot) (the sources: ``_src``).
+# The computed fields of a snapshot: name -> f(the snapshot) (its sources: ``_src``, a _Sources).
 _COMPUTED = {
-    "landed_state": lambda tel: landed_state(tel._src[6], tel.armed, tel._src[5]),
-    "system_status": lambda tel: system_status(tel.armed, tel._src[6], tel._src[5], tel._src[7], tel._src[11]),
-    "pos_enu": lambda tel: tuple(tel._src[1].pos.tolist()),
-    "vel_enu": lambda tel: tuple(tel._src[1].vel.tolist()),
-    "euler": lambda tel: tuple(tel._src[1].euler.tolist()),
-    "omega_body": lambda tel: tuple(tel._src[1].omega.tolist()),
-    "accel_body": lambda tel: tuple(tel._src[2].specific_force.tolist()),
-    "battery_voltage": lambda tel: float(tel._src[2].battery_voltage),
-    "battery_current": lambda tel: float(tel._src[2].battery_current),
-    "battery_remaining": lambda tel: float(tel._src[2].battery_soc),
-    "battery_consumed_mah": lambda tel: float(tel._src[2].charge_drawn_mah),
-    "battery_energy_wh": lambda tel: float(tel._src[2].energy_drawn_wh),
+    "landed_state": lambda tel: landed_state(tel._src.landed, tel.armed, tel._src.phase),
+    "system_status": lambda tel: system_status(tel.armed, tel._src.landed, tel._src.phase, tel._src.failsafes, tel._src.crashed),
+    "pos_enu": lambda tel: tuple(tel._src.est.pos.tolist()),
+    "vel_enu": lambda tel: tuple(tel._src.est.vel.tolist()),
+    "euler": lambda tel: tuple(tel._src.est.euler.tolist()),
+    "omega_body": lambda tel: tuple(tel._src.est.omega.tolist()),
+    "accel_body": lambda tel: tuple(tel._src.truth.specific_force.tolist()),
+    "battery_voltage": lambda tel: float(tel._src.truth.battery_voltage),
+    "battery_current": lambda tel: float(tel._src.truth.battery_current),
+    "battery_remaining": lambda tel: float(tel._src.truth.battery_soc),
+    "battery_consumed_mah": lambda tel: float(tel._src.truth.charge_drawn_mah),
+    "battery_energy_wh": lambda tel: float(tel._src.truth.energy_drawn_wh),
     "motor_voltages": lambda tel: tuple(_mv(tel)) if tel.armed else (0.0,) * 4,
     "motor_max_voltage": lambda tel: tel.battery_voltage,
-    "rotor_speeds": lambda tel: tuple(tel._src[3].rotor_speeds.tolist()),
+    "rotor_speeds": lambda tel: tuple(tel._src.state.rotor_speeds.tolist()),
     "range_down": _range,
     "airspeed": _airspeed,
     "groundspeed": lambda tel: math.hypot(tel.vel_enu[0], tel.vel_enu[1]),
     "throttle": _throttle,
     "sensors_healthy": _sensors,
-    "load_pos_enu": lambda tel: tuple(tel._src[2].load_pos.tolist()),
-    "load_vel_enu": lambda tel: tuple(tel._src[2].load_vel.tolist()),
-    "cable_tension": lambda tel: float(tel._src[2].tension),
-    "swing_angle": lambda tel: float(tel._src[2].cable_angle),
-    "cable_taut": lambda tel: bool(tel._src[2].taut),
-    "submerged_fraction": lambda tel: float(tel._src[2].submerged_fraction),
-    "fill_ml": lambda tel: float(tel._src[2].fill_ml),
+    "load_pos_enu": lambda tel: tuple(tel._src.truth.load_pos.tolist()),
+    "load_vel_enu": lambda tel: tuple(tel._src.truth.load_vel.tolist()),
+    "cable_tension": lambda tel: float(tel._src.truth.tension),
+    "swing_angle": lambda tel: float(tel._src.truth.cable_angle),
+    "cable_taut": lambda tel: bool(tel._src.truth.taut),
+    "submerged_fraction": lambda tel: float(tel._src.truth.submerged_fraction),
+    "fill_ml": lambda tel: float(tel._src.truth.fill_ml),
 }
 
 
