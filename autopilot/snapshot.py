@@ -122,35 +122,35 @@ def _range(tel) -> float:
     return range_down(src.quad_z, float(src.truth.ground_z), eul[0], eul[1])
 
 
+def _vec(source: str, name: str):
+    """A computed field: the tuple of ``name`` of the source ``source`` ("est", "truth", "state")."""
+    return lambda tel: tuple(getattr(getattr(tel._src, source), name).tolist())
+
+
+def _truth(name: str, kind=float):
+    """A computed field: the plant output ``name`` as a ``kind``."""
+    return lambda tel: kind(getattr(tel._src.truth, name))
+
+
 # The computed fields of a snapshot: name -> f(the snapshot) (its sources: ``_src``, a _Sources).
 _COMPUTED = {
     "landed_state": lambda tel: landed_state(tel._src.landed, tel.armed, tel._src.phase),
-    "system_status": lambda tel: system_status(tel.armed, tel._src.landed, tel._src.phase, tel._src.failsafes, tel._src.crashed),
-    "pos_enu": lambda tel: tuple(tel._src.est.pos.tolist()),
-    "vel_enu": lambda tel: tuple(tel._src.est.vel.tolist()),
-    "euler": lambda tel: tuple(tel._src.est.euler.tolist()),
-    "omega_body": lambda tel: tuple(tel._src.est.omega.tolist()),
-    "accel_body": lambda tel: tuple(tel._src.truth.specific_force.tolist()),
-    "battery_voltage": lambda tel: float(tel._src.truth.battery_voltage),
-    "battery_current": lambda tel: float(tel._src.truth.battery_current),
-    "battery_remaining": lambda tel: float(tel._src.truth.battery_soc),
-    "battery_consumed_mah": lambda tel: float(tel._src.truth.charge_drawn_mah),
-    "battery_energy_wh": lambda tel: float(tel._src.truth.energy_drawn_wh),
+    "system_status": lambda tel: system_status(tel.armed, tel._src.landed, tel._src.phase, tel._src.failsafes,
+                                               tel._src.crashed),
+    "pos_enu": _vec("est", "pos"), "vel_enu": _vec("est", "vel"), "euler": _vec("est", "euler"),
+    "omega_body": _vec("est", "omega"), "accel_body": _vec("truth", "specific_force"),
+    "battery_voltage": _truth("battery_voltage"), "battery_current": _truth("battery_current"),
+    "battery_remaining": _truth("battery_soc"), "battery_consumed_mah": _truth("charge_drawn_mah"),
+    "battery_energy_wh": _truth("energy_drawn_wh"),
     "motor_voltages": lambda tel: tuple(_mv(tel)) if tel.armed else (0.0,) * 4,
     "motor_max_voltage": lambda tel: tel.battery_voltage,
-    "rotor_speeds": lambda tel: tuple(tel._src.state.rotor_speeds.tolist()),
-    "range_down": _range,
-    "airspeed": _airspeed,
+    "rotor_speeds": _vec("state", "rotor_speeds"),
+    "range_down": _range, "airspeed": _airspeed,
     "groundspeed": lambda tel: math.hypot(tel.vel_enu[0], tel.vel_enu[1]),
-    "throttle": _throttle,
-    "sensors_healthy": _sensors,
-    "load_pos_enu": lambda tel: tuple(tel._src.truth.load_pos.tolist()),
-    "load_vel_enu": lambda tel: tuple(tel._src.truth.load_vel.tolist()),
-    "cable_tension": lambda tel: float(tel._src.truth.tension),
-    "swing_angle": lambda tel: float(tel._src.truth.cable_angle),
-    "cable_taut": lambda tel: bool(tel._src.truth.taut),
-    "submerged_fraction": lambda tel: float(tel._src.truth.submerged_fraction),
-    "fill_ml": lambda tel: float(tel._src.truth.fill_ml),
+    "throttle": _throttle, "sensors_healthy": _sensors,
+    "load_pos_enu": _vec("truth", "load_pos"), "load_vel_enu": _vec("truth", "load_vel"),
+    "cable_tension": _truth("tension"), "swing_angle": _truth("cable_angle"), "cable_taut": _truth("taut", bool),
+    "submerged_fraction": _truth("submerged_fraction"), "fill_ml": _truth("fill_ml"),
 }
 
 
