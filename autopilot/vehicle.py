@@ -373,7 +373,7 @@ class Vehicle:
         k = cmd.kind
         if k == "idle":
             return
-        if cmd.speed_xy is not None:
+        if cmd.speed_xy is not None and cmd.speed_xy != self.speed_override:   # (every tick: set on a change)
             self.speed_override = cmd.speed_xy
         if k == "takeoff":
             if self.landed and self.flight.phase in ("idle", "land"):
