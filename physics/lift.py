@@ -6,21 +6,7 @@ speed of (1.13). The vehicle can lift a load of mass m when 4 b Omega_ss(V)^2 >=
 """
 from __future__ import annotations
 
-import math
-
 from physics.params import PlantParams
-
-
-def max_thrust(voltage: float, params: PlantParams | None = None) -> float:
-    p = params or PlantParams.from_seed()
-    om = p.motor_steady_speed(voltage)
-    return 4.0 * p.vehicle_thrust_factor * om * om
-
-
-def max_load_mass(voltage: float, margin: float = 0.25, params: PlantParams | None = None) -> float:
-    """Largest total hanging mass (canister + water), kg, liftable with the thrust margin."""
-    p = params or PlantParams.from_seed()
-    return max_thrust(voltage, p) / ((1.0 + margin) * p.vehicle_gravity) - p.vehicle_mass
 
 
 def max_fill_ml(battery_voltage: float, margin: float = 0.25, params: PlantParams | None = None) -> float:
@@ -32,17 +18,13 @@ def max_fill_function(params: PlantParams | None = None, margin: float = 0.25):
     """:func:`max_fill_ml` of ``params`` and ``margin`` as a function of the voltage alone, with the
     parameters' arithmetic done once (the vehicle asks at every navigation tick in AUTO)."""
     p = params or PlantParams.from_seed()
-    n, eta = p.motor_gear_ratio, p.motor_efficiency
-    a = p.motor_resistance * p.vehicle_drag_factor / (p.motor_km * eta * n)    # motor_steady_speed's
-    b = p.motor_ke * n
-    bb, a2, a4 = b * b, 2 * a, 4 * a
-    k = 4.0 * p.vehicle_thrust_factor                                          # max_thrust's
-    weight = (1.0 + margin) * p.vehicle_gravity                                # max_load_mass's
+    steady_speed = p.motor_steady_speed                                         # Omega_ss(V), (1.13)
+    k = 4.0 * p.vehicle_thrust_factor                                          # 4 b: the rotors' thrust
+    weight = (1.0 + margin) * p.vehicle_gravity                                # (1 + margin) g
     m, m_can, rho, vol = p.vehicle_mass, p.canister_mass, p.water_density, p.canister_volume
-    sqrt = math.sqrt
 
     def fill_ml(battery_voltage: float) -> float:
-        om = (-b + sqrt(bb + a4 * max(battery_voltage, 0.0))) / a2
+        om = steady_speed(battery_voltage)
         water = ((k * om * om) / weight - m - m_can) / rho
         return max(0.0, min(vol, water)) * 1e6
     return fill_ml
