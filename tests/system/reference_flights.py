@@ -1,8 +1,14 @@
 """Recorded reference flights: the same code paths must give the same numbers, bit for bit, across a
 refactor. Each flight is driven through the public vehicle API (``advance``, modes, arming, targets,
-missions, parameters) with uneven ``advance`` steps; after every step the public observables (the plant
-state, the estimate, the last controller output and the telemetry snapshot) are hashed into a chain.
-``tests/data/reference_flights.json`` holds the chain's checkpoints (every 50 steps) for each flight.
+missions, parameters) with uneven ``advance`` steps; after every step the public observables are hashed:
+
+* **behaviour** (the plant state, the estimate, the last controller output) into one chain, whose
+  checkpoints (every 50 steps) locate a divergence;
+* **telemetry**, each field of the snapshot into a chain of its own (enums by value), so that a new
+  telemetry field is reported as new and re-records nothing; a field that disappears or differs fails.
+
+``tests/data/reference_flights.json`` holds, per flight, the behaviour chain's checkpoints and final
+hash and the telemetry fields' final hashes.
 
     python tests/system/reference_flights.py record [NAME ...]    # rewrite the JSON (a deliberate change)
     python tests/system/reference_flights.py compare [NAME ...]   # exit 1 on the first divergence
@@ -19,6 +25,7 @@ import math
 import sys
 import tempfile
 import time
+from enum import Enum
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +57,7 @@ def _f64(parts) -> bytes:
 
 
 def observe(v) -> bytes:
-    """The public observables of vehicle ``v`` as bytes."""
+    """The behaviour of vehicle ``v`` as bytes: plant state, estimate, last controller output."""
     lp = v.loop
     est = lp.estimate
     out = lp.last_output
@@ -58,14 +65,38 @@ def observe(v) -> bytes:
              [est.t], est.pos, est.vel, est.euler, est.omega, [est.battery_voltage],
              [math.nan if est.payload_mass is None else est.payload_mass], est.rotor_speeds]
     parts += [None] * 3 if out is None else [out.voltages, out.U, out.attitude_d]
-    tel = repr(dataclasses.asdict(v.telemetry())).encode()
-    return _f64(parts) + tel
+    return _f64(parts)
+
+
+def canonical(value) -> bytes:
+    """A telemetry value as bytes that do not depend on how it is typed: an enum by its value, a number
+    as float64, a string as UTF-8, sequences and mappings element by element."""
+    if isinstance(value, Enum):
+        value = value.value
+    if value is None:
+        return b"N"
+    if isinstance(value, str):
+        return b"s" + len(value).to_bytes(4, "little") + value.encode()
+    if isinstance(value, (bool, int, float, np.integer, np.floating)):
+        return b"f" + np.float64(value).tobytes()
+    if isinstance(value, dict):
+        return b"d" + b"".join(canonical(k) + canonical(value[k]) for k in sorted(value, key=str))
+    if isinstance(value, (tuple, list, set, frozenset, np.ndarray)):
+        items = sorted(value, key=str) if isinstance(value, (set, frozenset)) else list(value)
+        return b"t" + len(items).to_bytes(4, "little") + b"".join(canonical(x) for x in items)
+    raise TypeError(f"telemetry value {value!r} of type {type(value).__name__} has no canonical form")
+
+
+def telemetry_fields(v) -> dict[str, bytes]:
+    tel = v.telemetry()
+    return {f.name: canonical(getattr(tel, f.name)) for f in dataclasses.fields(tel)}
 
 
 class Chain:
     def __init__(self, v):
         self.v = v
         self.h = hashlib.sha256()
+        self.tel: dict[str, "hashlib._Hash"] = {}
         self.checkpoints: list[str] = []
         self.steps = 0
 
@@ -73,6 +104,12 @@ class Chain:
         self.v.advance(STEPS[self.steps % len(STEPS)])
         self.steps += 1
         self.h.update(observe(self.v))
+        for name, b in telemetry_fields(self.v).items():
+            h = self.tel.get(name)
+            if h is None:
+                h = self.tel[name] = hashlib.sha256()
+                h.update(self.steps.to_bytes(4, "little"))    # (a field that appears later differs)
+            h.update(b)
         if self.steps % EVERY == 0:
             self.checkpoints.append(self.h.hexdigest()[:16])
 
@@ -86,7 +123,8 @@ class Chain:
 
     def result(self) -> dict:
         return {"steps": self.steps, "sim_s": round(self.v.time_s, 6), "final": self.h.hexdigest()[:16],
-                "checkpoints": self.checkpoints}
+                "checkpoints": self.checkpoints,
+                "telemetry": {k: h.hexdigest()[:16] for k, h in sorted(self.tel.items())}}
 
 
 def _config(text: str) -> str:
@@ -224,13 +262,27 @@ def load() -> dict:
 
 
 def first_difference(want: dict, got: dict) -> str:
-    if want == got:
-        return ""
+    """'' if ``got`` flies as ``want`` (telemetry fields new in ``got`` are not a difference: see
+    :func:`new_fields`), else what differs first."""
     for i, (a, b) in enumerate(zip(want["checkpoints"], got["checkpoints"])):
         if a != b:
-            return f"diverges between step {i * EVERY} and {(i + 1) * EVERY}"
-    return (f"steps {want['steps']} -> {got['steps']}, sim {want['sim_s']} -> {got['sim_s']}, "
-            f"final {want['final']} -> {got['final']}")
+            return f"behaviour diverges between step {i * EVERY} and {(i + 1) * EVERY}"
+    if (want["steps"], want["sim_s"], want["final"]) != (got["steps"], got["sim_s"], got["final"]):
+        return (f"steps {want['steps']} -> {got['steps']}, sim {want['sim_s']} -> {got['sim_s']}, "
+                f"final {want['final']} -> {got['final']}")
+    wt, gt = want.get("telemetry", {}), got.get("telemetry", {})
+    gone = sorted(set(wt) - set(gt))
+    if gone:
+        return f"telemetry fields gone: {', '.join(gone)}"
+    changed = sorted(k for k in wt if wt[k] != gt[k])
+    if changed:
+        return f"telemetry fields differ: {', '.join(changed)}"
+    return ""
+
+
+def new_fields(want: dict, got: dict) -> list[str]:
+    """Telemetry fields ``got`` has and the recording has not (new: recorded at the next record)."""
+    return sorted(set(got.get("telemetry", {})) - set(want.get("telemetry", {})))
 
 
 def _main(argv) -> int:
@@ -247,8 +299,10 @@ def _main(argv) -> int:
         else:
             diff = first_difference(ref.get(name, {"checkpoints": [], "steps": 0, "sim_s": 0, "final": ""}), res)
             ok &= not diff
+            new = new_fields(ref.get(name, {}), res)
             print(f"{name}: {'IDENTICAL' if not diff else 'DIFFERS: ' + diff} ({res['steps']} steps, "
-                  f"sim {res['sim_s']:.1f} s, wall {wall:.1f} s)")
+                  f"sim {res['sim_s']:.1f} s, wall {wall:.1f} s)" + (f"; new telemetry fields: {', '.join(new)}"
+                                                                      if new else ""))
     if cmd == "record":
         DATA.parent.mkdir(parents=True, exist_ok=True)
         DATA.write_text(json.dumps(ref, indent=1, sort_keys=True) + "\n")
