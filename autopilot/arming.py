@@ -1,19 +1,18 @@
 """Arming: the pre-arm checks and the constants of arming (ArduCopter's rules, no RC).
 
 :func:`prearm_failure` is the reason arming is refused now ("" = armable): the estimator must have
-converged (``BOOT_READY_S`` of simulation time after boot), the vehicle be landed in an armable mode
-and, unless ``ARMING_CHECK`` is 0, the battery above ``BATT_ARM_VOLT`` with no battery failsafe.
+converged (``BOOT_READY_S`` of simulation time after boot), the vehicle be landed in a mode that
+allows arming (``FlightMode.allows_arming``) and, unless ``ARMING_CHECK`` is 0, the battery above ``BATT_ARM_VOLT`` with no battery failsafe.
 """
 from __future__ import annotations
 
-from autopilot.modes import Mode
+from autopilot.modes import FlightMode
 
-ARMABLE_MODES = {Mode.GUIDED, Mode.LOITER, Mode.ALT_HOLD, Mode.STABILIZE}
 BOOT_READY_S = 0.5        # s of simulation time until the estimator is "converged" and the vehicle armable
 LANDED_DISARM_S = 1.0     # s after touch-down in a landing before the motors are disarmed
 
 
-def prearm_failure(t: float, landed: bool, mode: Mode, params, battery_voltage: float,
+def prearm_failure(t: float, landed: bool, mode: FlightMode, params, battery_voltage: float,
                    battery_failsafe: bool, crashed: str = "") -> str:
     """Why the vehicle may not arm at time ``t`` (s), or "" if it may (``crashed``: why it crashed)."""
     if crashed:
@@ -22,8 +21,8 @@ def prearm_failure(t: float, landed: bool, mode: Mode, params, battery_voltage: 
         return "PreArm: waiting for the estimator to converge"
     if not landed:
         return "PreArm: not landed"
-    if mode not in ARMABLE_MODES:
-        return f"Arm: mode {mode.value} not armable"
+    if not mode.allows_arming:
+        return f"Arm: mode {mode.name} not armable"
     if int(params["ARMING_CHECK"]) != 0:
         v = float(battery_voltage)
         if v < params.si("BATT_ARM_VOLT"):

@@ -17,10 +17,8 @@ Pure: it compares :class:`physics.plant.PlantEvents` between ticks; simulation t
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
-from autopilot.layout import NW, NW_MARGIN
 from mission.status import Severity
 
 SNATCH_WARN_FACTOR = 5.0   # a snatch above this many times the load's weight is announced (a lift-off jerks ~3x)
@@ -41,9 +39,9 @@ class CrashMonitor:
     crashed: str = ""                                   # "" or why ("ditched", "tipped over")
     touchdowns: list = field(default_factory=list)      # (t, speed m/s, peak load N, hard)
     snatch_peak_n: float = 0.0
+    pending_touchdown: float | None = None             # s, a touchdown reported at the next check
     _seen_touchdowns: int = 0
     _seen_snatches: int = 0
-    _pending_touchdown: float | None = None
 
     def check(self, t: float, events, outputs, gravity: float) -> list[Finding]:
         """What is new in the plant's ``events`` and ``outputs`` at ``t`` (``gravity``, m/s^2, weighs the
@@ -58,12 +56,12 @@ class CrashMonitor:
             out.append(Finding("tipped_over", f"Crash: tipped over ({outputs.tilt * 57.29578:.0f} deg); motors stopped",
                                Severity.CRITICAL, crash=True))
         # a touchdown's peak load grows after the first contact: report it one tick later
-        if self._pending_touchdown is not None:
-            self._touchdown(self._pending_touchdown, events, out)
-            self._pending_touchdown = None
+        if self.pending_touchdown is not None:
+            self._touchdown(self.pending_touchdown, events, out)
+            self.pending_touchdown = None
         if events.touchdowns > self._seen_touchdowns:
             self._seen_touchdowns = events.touchdowns
-            self._pending_touchdown = t
+            self.pending_touchdown = t
         if events.snatches > self._seen_snatches:
             self._seen_snatches = events.snatches
             peak = float(events.snatch_peak_tension)
@@ -73,18 +71,6 @@ class CrashMonitor:
                 out.append(Finding("snatch", f"Cable snatch: {peak:.1f} N peak ({peak / load_weight_n:.1f} x the "
                                              f"load's weight)", Severity.WARNING))
         return out
-
-    def watch(self, W, events, tip_angle: float) -> bool:
-        """Fill the crash checks' bounds of the navigation watch ``W`` (``autopilot.layout.NW``): the
-        event registers as :meth:`check` last saw them (any change stops the run) and, until a crash,
-        the plant's tip angle ``tip_angle`` (rad); False while a touchdown waits to be reported at the
-        next tick (nothing to watch: the tick has work)."""
-        if self._pending_touchdown is not None:
-            return False
-        W[NW.TD_N], W[NW.SN_N] = events.touchdowns, events.snatches
-        W[NW.DITCHED] = 1.0 if events.ditched else 0.0
-        W[NW.TIP] = tip_angle * (1.0 - NW_MARGIN) if self.crashed == "" else math.inf
-        return True
 
     def _touchdown(self, t: float, events, out: list[Finding]) -> None:
         speed, load, hard = float(events.touchdown_speed), float(events.peak_leg_load), bool(events.hard_landing)

@@ -21,9 +21,18 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-from autopilot.layout import NW, NW_MARGIN
 from autopilot.modes import Mode
+from mission.status import Label
 from physics.schema import to_si
+
+
+class FailsafeName(Label):
+    """The failsafes (``Failsafes.active``, ``Telemetry.failsafes``)."""
+
+    BATTERY_LOW = "battery_low"
+    BATTERY_CRITICAL = "battery_critical"
+    FENCE = "fence"
+    GCS = "gcs"
 
 
 class Action(str, Enum):
@@ -61,7 +70,7 @@ class Trip:
     """A failsafe that has just tripped: ``name`` (as in ``Telemetry.failsafes``), what happened
     (``what``, for the message) and the ``action`` its parameter asks for."""
 
-    name: str                # "battery_low" | "battery_critical" | "fence" | "gcs"
+    name: FailsafeName
     what: str
     action: Action
 
@@ -89,7 +98,7 @@ class Response:
 def respond(trip: Trip, sit: Situation, params) -> Response:
     """The one decision of what failsafe ``trip`` does in situation ``sit``."""
     act = trip.action
-    if trip.name == "gcs" and act != Action.NONE and sit.mission_active and sit.sampling_mission:
+    if trip.name == FailsafeName.GCS and act != Action.NONE and sit.mission_active and sit.sampling_mission:
         act = action(params, "SAMPLE_FS_GCS")
         if act == Action.CONTINUE:
             return Response(None, "continuing the mission (SAMPLE_FS_GCS 0)", False)
@@ -113,16 +122,18 @@ def respond(trip: Trip, sit: Situation, params) -> Response:
 
 class Failsafes:
     """The failsafe monitor of one vehicle. ``active`` holds the names that have tripped (battery
-    ones stay latched, as in ArduPilot; fence and GCS clear when the condition does)."""
+    ones stay latched, as in ArduPilot; fence and GCS clear when the condition does). ``level`` is
+    the battery's (0 none, 1 low, 2 critical; it only escalates), ``low_since`` / ``crt_since`` when
+    the voltage went below BATT_LOW_VOLT / BATT_CRT_VOLT (None: above it)."""
 
-    LEVELS = ("", "battery_low", "battery_critical")
+    LEVELS = ("", FailsafeName.BATTERY_LOW, FailsafeName.BATTERY_CRITICAL)
 
     def __init__(self, params):
         self.params = params
         self.active: set[str] = set()
-        self._level = 0                                  # 0 none, 1 low, 2 critical (only escalates)
-        self._low_since: float | None = None
-        self._crt_since: float | None = None
+        self.level = 0                                  # 0 none, 1 low, 2 critical (only escalates)
+        self.low_since: float | None = None
+        self.crt_since: float | None = None
 
     # -- battery -------------------------------------------------------------------------------
     def battery(self, t: float, voltage: float, consumed_mah: float) -> Trip | None:
@@ -132,27 +143,27 @@ class Failsafes:
         si = p.si
         low_v, crt_v = si("BATT_LOW_VOLT"), si("BATT_CRT_VOLT")
         if low_v > 0 and voltage < low_v:
-            if self._low_since is None:
-                self._low_since = t
+            if self.low_since is None:
+                self.low_since = t
         else:
-            self._low_since = None
+            self.low_since = None
         if crt_v > 0 and voltage < crt_v:
-            if self._crt_since is None:
-                self._crt_since = t
+            if self.crt_since is None:
+                self.crt_since = t
         else:
-            self._crt_since = None
-        if self._level >= 2:
+            self.crt_since = None
+        if self.level >= 2:
             return None                                   # (only escalates: nothing higher to trip)
         timer = si("BATT_LOW_TIMER")
         left = si("BATT_CAPACITY") - to_si(consumed_mah, "mAh")          # C
         crt_c, low_c = si("BATT_CRT_MAH"), si("BATT_LOW_MAH")
         # a voltage below its threshold for longer than BATT_LOW_TIMER (ArduPilot: 0 = off); a
         # capacity threshold > 0 that the charge left is below
-        crt_volts = timer > 0 and self._crt_since is not None and t - self._crt_since > timer
-        low_volts = timer > 0 and self._low_since is not None and t - self._low_since > timer
+        crt_volts = timer > 0 and self.crt_since is not None and t - self.crt_since > timer
+        low_volts = timer > 0 and self.low_since is not None and t - self.low_since > timer
         level = (2 if crt_volts or (crt_c > 0 and left < crt_c) else
                  1 if low_volts or (low_c > 0 and left < low_c) else 0)
-        if level <= self._level:
+        if level <= self.level:
             return None
         left_mah = float(p["BATT_CAPACITY"]) - consumed_mah
         if crt_volts:
@@ -163,45 +174,10 @@ class Failsafes:
             what = f"battery {voltage:.2f} V below BATT_LOW_VOLT {float(p['BATT_LOW_VOLT']):g} V"
         else:
             what = f"battery {left_mah:.0f} mAh left, below BATT_LOW_MAH {float(p['BATT_LOW_MAH']):g} mAh"
-        self._level = level
+        self.level = level
         name = self.LEVELS[level]
         self.active.add(name)
         return Trip(name, what, action(p, "BATT_FS_CRT_ACT" if level == 2 else "BATT_FS_LOW_ACT"))
-
-    def watch(self, W, armed: bool, home) -> float:
-        """Fill the failsafes' bounds of the navigation watch ``W`` (``autopilot.layout.NW``): where
-        neither :meth:`battery` nor :meth:`fence` would change anything at a later navigation tick
-        (the voltage on the same side of each threshold, the charge below the next capacity limit, the
-        estimate inside the fence or, once breached, outside its re-arm radius); returns the time (s)
-        at which a battery timer would trip (inf: none). The bounds err on the safe side: leaving one
-        only means that the navigation tick runs and checks."""
-        si = self.params.si
-        W[NW.V_LOW], W[NW.V_LOW_BELOW] = si("BATT_LOW_VOLT"), 0.0 if self._low_since is None else 1.0
-        W[NW.V_CRT], W[NW.V_CRT_BELOW] = si("BATT_CRT_VOLT"), 0.0 if self._crt_since is None else 1.0
-        due = math.inf
-        chg_max = math.inf
-        if self._level < 2:
-            timer = si("BATT_LOW_TIMER")
-            if timer > 0:
-                if self._crt_since is not None:
-                    due = self._crt_since + timer
-                if self._low_since is not None and self._level < 1:
-                    due = min(due, self._low_since + timer)
-            cap = si("BATT_CAPACITY")
-            for c, level in ((si("BATT_CRT_MAH"), 2), (si("BATT_LOW_MAH"), 1)):
-                if c > 0 and self._level < level:
-                    chg_max = min(chg_max, cap - c - NW_MARGIN * max(1.0, cap))
-        W[NW.CHG_MAX] = chg_max
-        W[NW.HOME:NW.HOME + 3] = home
-        W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, math.inf, math.inf
-        if armed and si("FENCE_ENABLE") >= 1:
-            radius, ceiling = si("FENCE_RADIUS"), si("FENCE_ALT_MAX")
-            if "fence" in self.active:
-                W[NW.DH_MIN] = FENCE_CLEAR * radius + NW_MARGIN * max(1.0, radius)
-            else:
-                W[NW.DH_MAX] = radius - NW_MARGIN * max(1.0, radius)
-                W[NW.DZ_MAX] = ceiling - NW_MARGIN * max(1.0, ceiling)
-        return due
 
     # -- geofence ------------------------------------------------------------------------------
     def fence(self, armed: bool, pos, home) -> Trip | None:
@@ -212,31 +188,31 @@ class Failsafes:
         dh = math.hypot(pos[0] - home[0], pos[1] - home[1])
         radius, ceiling = p.si("FENCE_RADIUS"), p.si("FENCE_ALT_MAX")
         if dh > radius or pos[2] - home[2] > ceiling:
-            if "fence" in self.active:
+            if FailsafeName.FENCE in self.active:
                 return None
-            self.active.add("fence")
+            self.active.add(FailsafeName.FENCE)
             what = (f"geofence breached ({dh:.0f} m from home, FENCE_RADIUS {radius:g} m)" if dh > radius else
                     f"geofence breached ({pos[2] - home[2]:.0f} m above home, FENCE_ALT_MAX {ceiling:g} m)")
-            return Trip("fence", what, action(p, "FENCE_ACTION"))
-        if "fence" in self.active and dh < FENCE_CLEAR * radius:
-            self.active.discard("fence")
+            return Trip(FailsafeName.FENCE, what, action(p, "FENCE_ACTION"))
+        if FailsafeName.FENCE in self.active and dh < FENCE_CLEAR * radius:
+            self.active.discard(FailsafeName.FENCE)
         return None
 
     # -- GCS link ------------------------------------------------------------------------------
     def gcs_lost(self) -> Trip | None:
         """The bridge judged the GCS link lost: a trip (once until the link is back)."""
-        if "gcs" in self.active:
+        if FailsafeName.GCS in self.active:
             return None
-        self.active.add("gcs")
-        return Trip("gcs", "GCS link lost", action(self.params, "FS_GCS_ENABLE"))
+        self.active.add(FailsafeName.GCS)
+        return Trip(FailsafeName.GCS, "GCS link lost", action(self.params, "FS_GCS_ENABLE"))
 
     def gcs_regained(self) -> bool:
         """The link is back: True if it had been lost."""
-        if "gcs" not in self.active:
+        if FailsafeName.GCS not in self.active:
             return False
-        self.active.discard("gcs")
+        self.active.discard(FailsafeName.GCS)
         return True
 
     @property
     def battery_failsafe(self) -> bool:
-        return self._level > 0
+        return self.level > 0

@@ -27,9 +27,24 @@ from dataclasses import dataclass
 
 from autopilot.navigator import TargetShaper
 from mission.bounds import ceiling
+from mission.status import Label
 
-RTL_PHASES = ("rtl_climb", "rtl_return", "rtl_loiter")
-STILL_PHASES = ("idle", "hold", "fly")   # phases :meth:`FlightPhases.step` leaves alone (no rule of theirs runs)
+
+class Phase(Label):
+    """The navigation phase a mode is flying (:class:`Flight`)."""
+
+    IDLE = "idle"                # landed, motors off or at idle
+    TAKEOFF = "takeoff"          # climbing to the take-off altitude
+    FLY = "fly"                  # flying to (or holding) the target
+    HOLD = "hold"                # holding the target
+    LAND = "land"                # descending to land
+    RTL_CLIMB = "rtl_climb"      # RTL: climbing to the return altitude
+    RTL_RETURN = "rtl_return"    # RTL: flying home
+    RTL_LOITER = "rtl_loiter"    # RTL: loitering over home before landing
+
+
+RTL_PHASES = (Phase.RTL_CLIMB, Phase.RTL_RETURN, Phase.RTL_LOITER)
+STILL_PHASES = (Phase.IDLE, Phase.HOLD, Phase.FLY)   # phases :meth:`FlightPhases.step` leaves alone
 TAKEOFF_TARGET_TOL = 0.05     # m, the take-off target has reached its altitude
 TAKEOFF_VEHICLE_TOL = 0.3     # m, ... and the vehicle is this close to it
 RTL_TARGET_TOL = 0.1          # m, an RTL leg's target has arrived (and stopped)
@@ -41,7 +56,7 @@ LAND_TARGET_LEAD = 1.0        # m, the landing target stays at most this far bel
 class Flight:
     """What the current mode is doing (the navigation phase)."""
 
-    phase: str = "idle"            # idle | takeoff | fly | hold | land | rtl_climb | rtl_return | rtl_loiter
+    phase: Phase = Phase.IDLE
     t_phase: float = 0.0           # s, when the phase began
     yaw: float | None = None       # rad ENU, held yaw (None: yaw_rate)
     yaw_rate: float | None = None  # rad/s
@@ -67,57 +82,57 @@ class FlightPhases:
         """Climb vertically from where the vehicle is to ENU altitude ``z`` (``alt`` above home)."""
         self.shaper.reset(est.pos)
         self.shaper.set_goal((est.pos[0], est.pos[1], z))
-        self.flight = Flight("takeoff", t, yaw=float(est.euler[2]), takeoff_alt=alt)
+        self.flight = Flight(Phase.TAKEOFF, t, yaw=float(est.euler[2]), takeoff_alt=alt)
 
-    def hold(self, est, landed: bool, t: float, phase: str = "hold") -> None:
+    def hold(self, est, landed: bool, t: float, phase: Phase = Phase.HOLD) -> None:
         """Hold the present target (or, from idle, the estimated position); nothing on the ground."""
-        if self.flight.phase in ("idle",) and landed:
+        if self.flight.phase in (Phase.IDLE,) and landed:
             return
-        self.shaper.set_goal(self.shaper.pos if self.flight.phase != "idle" else est.pos)
+        self.shaper.set_goal(self.shaper.pos if self.flight.phase != Phase.IDLE else est.pos)
         self.flight = Flight(phase, t, yaw=self._yaw(est))
 
     def land(self, est, landed: bool, t: float, xy=None) -> None:
         """Land over ``xy`` (default: the present target's x/y)."""
-        if landed and self.flight.phase == "idle":
-            self.flight = Flight("land", t, yaw=float(est.euler[2]))
+        if landed and self.flight.phase == Phase.IDLE:
+            self.flight = Flight(Phase.LAND, t, yaw=float(est.euler[2]))
             return
         xy = tuple(xy) if xy is not None else (self.shaper.pos[0], self.shaper.pos[1])
-        self.flight = Flight("land", t, yaw=self._yaw(est), land_xy=xy)
+        self.flight = Flight(Phase.LAND, t, yaw=self._yaw(est), land_xy=xy)
         self.shaper.set_goal((xy[0], xy[1], self.shaper.pos[2]))
 
     def rtl(self, est, landed: bool, t: float, home) -> None:
         """Return to ``home`` and land there (on the ground: land at once)."""
         if landed:
-            self.flight = Flight("land", t, yaw=float(est.euler[2]))
+            self.flight = Flight(Phase.LAND, t, yaw=float(est.euler[2]))
             return
         rtl_alt = self.params.si("RTL_ALT")
         z0 = float(self.shaper.pos[2])
         z = max(z0, home[2] + rtl_alt) if rtl_alt > 0 else z0
         z = min(z, home[2] + ceiling(self.params))     # never above the envelope (mission.bounds)
         self.shaper.set_goal((self.shaper.pos[0], self.shaper.pos[1], z))
-        self.flight = Flight("rtl_climb", t, yaw=self._yaw(est))
+        self.flight = Flight(Phase.RTL_CLIMB, t, yaw=self._yaw(est))
 
     # -- the navigation tick ---------------------------------------------------------------------
     def step(self, est, landed: bool, t: float, home, range_down) -> None:
         """Advance the present phase; ``range_down()`` is the rangefinder reading (m, nan = none)."""
         f = self.flight
-        if f.phase == "takeoff":
+        if f.phase == Phase.TAKEOFF:
             goal_z = self.shaper.goal[2]
             if (abs(self.shaper.pos[2] - goal_z) < TAKEOFF_TARGET_TOL and abs(self.shaper.ref[2] - goal_z) < TAKEOFF_TARGET_TOL
                     and abs(est.pos[2] - goal_z) < TAKEOFF_VEHICLE_TOL):
                 self.say(f"Takeoff complete at {f.takeoff_alt:.1f} m")
-                self.flight = Flight("hold", t, yaw=f.yaw)
-        elif f.phase == "land":
+                self.flight = Flight(Phase.HOLD, t, yaw=f.yaw)
+        elif f.phase == Phase.LAND:
             if not landed:
                 self._descend(est, range_down())
-        elif f.phase == "rtl_climb":
+        elif f.phase == Phase.RTL_CLIMB:
             if self._leg_done(est):
                 self.shaper.set_goal((home[0], home[1], self.shaper.goal[2]))
-                self.flight = Flight("rtl_return", t, yaw=f.yaw)
-        elif f.phase == "rtl_return":
+                self.flight = Flight(Phase.RTL_RETURN, t, yaw=f.yaw)
+        elif f.phase == Phase.RTL_RETURN:
             if self._leg_done(est):
-                self.flight = Flight("rtl_loiter", t, yaw=f.yaw)
-        elif f.phase == "rtl_loiter":
+                self.flight = Flight(Phase.RTL_LOITER, t, yaw=f.yaw)
+        elif f.phase == Phase.RTL_LOITER:
             if t - f.t_phase >= self.params.si("RTL_LOIT_TIME"):
                 self.say("RTL: landing at home")
                 self.land(est, landed, t, (home[0], home[1]))

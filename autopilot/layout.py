@@ -228,27 +228,5 @@ IO = layout(
     ("NEED_PREP", 1),  # stopped: the active controller must be prepared for the period
     ("DONE", 1),       # ticks completed
     ("NAV_T", 1),      # s, the last navigation boundary a watched run passed (nan: none; its state
-                       #    and plant outputs are the loop's snapshot, see autopilot.loop.watched_ticks)
+                       #    and plant outputs are the loop's snapshot, see autopilot.watch.watched_ticks)
 )
-
-# ---- the navigation watch (autopilot.loop.watched_ticks): the bounds inside which the vehicle's
-# navigation tick has nothing to do, filled by the rules themselves (autopilot.vehicle._watch); a run
-# over several navigation periods stops at the first period boundary where one of them is left
-NW = layout(
-    "NW",
-    ("PERIOD", 1),     # control ticks per navigation period
-    ("T_DUE", 1),      # s, a rule falls due at the first boundary with t + 1e-9 >= T_DUE (inf: none)
-    ("V_LOW", 1), ("V_LOW_BELOW", 1),   # V, a voltage threshold (<= 0: off) and 1 if the last tick read
-    ("V_CRT", 1), ("V_CRT_BELOW", 1),   #    the battery below it: a crossing either way stops the run
-    ("CHG_MAX", 1),    # C, charge drawn above which a capacity limit trips
-    ("HOME", 3),       # m, ENU
-    ("DH_MIN", 1), ("DH_MAX", 1),       # m, the estimate's horizontal distance from HOME must stay inside
-    ("DZ_MAX", 1),     # m, ... and its height above HOME below this
-    ("LANDED", 1),     # the plant's landed flag at the last tick (a change stops the run)
-    ("TD_N", 1), ("SN_N", 1), ("DITCHED", 1),   # the event registers at the last tick (a change stops it)
-    ("TIP", 1),        # rad, a tilt on the ground beyond this stops the run (inf: not watched)
-    ("WHY", 1),        # out: which bound stopped the run (WATCH_* of autopilot.loop; 0: none)
-    ("END_WHY", 1),    # out: the bound left at the boundary where a run ended (0: none; -1: not checked)
-)
-NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
-NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold

@@ -3,8 +3,8 @@
 One control tick = the sensors step (noise, bias, battery refresh, latency queue), the set-point,
 the controller step (the one ``CTRL_TYPE`` selects; a pending switch first, with its bumpless
 transfer) or motors off / idle voltage, then ``physics_hz / control_hz`` plant steps holding the
-voltages (zero-order hold). :func:`ticks` (numba) runs k >= 1 such ticks; :class:`ControlLoop` owns the
-plant, the sensors and the controller(s) and is the only caller of it:
+voltages (zero-order hold). :func:`autopilot.ticks.ticks` (numba) runs k >= 1 such ticks;
+:class:`ControlLoop` owns the plant, the sensors and the controller(s) and is the only caller of it:
 
 * :meth:`ControlLoop.tick` / :meth:`ControlLoop.run`: a given set-point every tick (the harness of the
   experiments, tuning and tests);
@@ -23,7 +23,6 @@ the plant's), the sensors' draws of the k ticks in one call to their generator (
 draws of 13). A controller whose observers must be discretised for the period (``S[SC.PREP_DT]``) makes
 the kernel stop before its step; the loop prepares it (Python) and the kernel resumes there.
 """
-# slung-sitl: kernel source
 from __future__ import annotations
 
 import math
@@ -35,17 +34,12 @@ from autopilot.control import table
 from autopilot.control.base import ControlOutput, Estimate, Setpoint
 from autopilot.control.sensors import sense
 from autopilot.control.switching import SwitchingController
-from autopilot.layout import CMD, E, GC, IO, NW, NW_EPS_T, OUT, SC, SH, SP, SPF
-from autopilot.navigator import input_shape, shaper_step
-from physics import kernel as K
+from autopilot.layout import CMD, E, IO, OUT, SH, SP
+from autopilot.ticks import MODE_FLY, ticks
+from autopilot.watch import watched_ticks
 from physics import layout as Lx
-from physics.jit import kernel
 from physics.plant import Outputs
 from physics.state import State
-
-MODE_OFF, MODE_IDLE, MODE_FLY = 0, 1, 2     # IO.MODE: motors off, idle voltage, controller
-# NW.WHY: which bound of the navigation watch stopped a watched run
-WATCH_DUE, WATCH_VOLTS, WATCH_CHARGE, WATCH_FENCE, WATCH_LANDED, WATCH_EVENTS, WATCH_TIP = 1, 2, 3, 4, 5, 6, 7
 
 
 class RateError(ValueError):
@@ -66,209 +60,6 @@ def check_rates(physics_hz: float, control_hz: float) -> int:
 
 RECORD_FIELDS = ("t", "pos", "vel", "euler", "omega", "volts", "U", "attitude_d", "pos_d",
                  "load_pos", "cable_angle", "tension", "vbus", "taut")
-
-
-# ---- the kernel -------------------------------------------------------------------------------------
-
-@kernel
-def _held_noise(t, NZ, k0, ts):
-    """The plant's held noise sample at time ``t`` from the window ``NZ`` (rows from index ``k0``)."""
-    j = K.noise_index(t, ts) - k0
-    j = 0 if j < 0 else (NZ.shape[0] - 1 if j >= NZ.shape[0] else j)
-    return NZ[j]
-
-
-@kernel
-def _vehicle_setpoint(cmd, sh, sp, x, est, G, dt):
-    """The vehicle's set-point for this tick into ``sp``: the target shaper ``sh`` advanced one period
-    and its input shaper at the pendulum frequency of the frame (gains ``G``: mass, g) with the hanging
-    mass of the estimate ``est`` (else ``CTRL_LOAD_MASS``), from the state ``x`` and the estimate
-    before the tick; the shaped reference is the set-point. Returns its flags."""
-    shaper_step(sh, dt, cmd[CMD.V_XY], cmd[CMD.V_UP], cmd[CMD.V_DN], cmd[CMD.A_XY], 2.0)
-    m_load = est[E.MASS] if est[E.HAS_MASS] != 0.0 else G[GC.LOAD_MASS]
-    input_shape(sh, dt, G[GC.G], G[GC.MASS], m_load)
-    flags = SPF.POS | SPF.VEL
-    for j in range(3):
-        sp[SP.POS + j] = sh[SH.REF + j]
-    if cmd[CMD.ALT_HOLD] != 0.0:
-        # ALT_HOLD with centred sticks (no RC): level attitude, altitude held; it drifts with the wind
-        sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = 0.0, 0.0, sh[SH.REF_VEL + 2]
-        sp[SP.ATT], sp[SP.ATT + 1] = 0.0, 0.0
-        flags |= SPF.ATT
-    else:
-        vx, vy, vz = sh[SH.REF_VEL], sh[SH.REF_VEL + 1], sh[SH.REF_VEL + 2]
-        k = cmd[CMD.SWING]
-        if k > 0.0 and x[Lx.X.TAUT] > 0.5:
-            # anti-swing: move the pivot with the canister's velocity relative to the quad (from the
-            # canister's own GPS/IMU), which removes the pendulum's energy: theta'' = -(g/L) theta - k theta'
-            vx += k * (x[Lx.X.LVEL] - x[Lx.X.VEL])
-            vy += k * (x[Lx.X.LVEL + 1] - x[Lx.X.VEL + 1])
-        sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = vx, vy, vz
-    if cmd[CMD.HAS_YAW] != 0.0:
-        sp[SP.YAW] = cmd[CMD.YAW]
-        flags |= SPF.YAW
-    if cmd[CMD.HAS_YAW_RATE] != 0.0:
-        sp[SP.YAW_RATE] = cmd[CMD.YAW_RATE]
-        flags |= SPF.YAW_RATE
-    return flags
-
-
-@kernel
-def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
-          NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out):
-    """Control ticks ``i0`` .. ``k - 1`` (see the module doc). In/out: the plant state ``x`` at
-    ``io[IO.T]`` and the held voltages ``V``; the controllers' state vectors ``Ss`` (gains ``Gs``,
-    ``CTRL_TYPE`` ``kinds``; slot ``io[IO.ACTIVE]`` steps, a different ``io[IO.WANT]`` is switched to
-    at the first flying tick); the sensors' vector ``sn`` and latency queue ``Q`` (draws ``N``, 13 per
-    tick); the shaper ``sh`` and set-point ``sp`` (``cmd``: what the caller commands); ``est`` the
-    estimate the controller got; ``out`` its last output. The plant: parameter/environment/water
-    vectors, held noise ``NZ`` (from index ``k0``, sample time ``nz_ts``) if ``noisy_plant``, step
-    ``pdt``, ``n`` steps per tick of ``cdt`` s. ``u0``, ``xb``, ``dx``, ``aux``: scratch."""
-    for i in range(i0, k):
-        t = io[IO.T]
-        if io[IO.PHASE] == 0.0:
-            flags = 0
-            if cmd[CMD.GIVEN] != 0.0:
-                mode = MODE_FLY
-                flags = int(cmd[CMD.GIVEN_FLAGS])
-            elif cmd[CMD.ARMED] == 0.0:
-                mode = MODE_OFF
-            elif cmd[CMD.IDLE] != 0.0 and x[Lx.X.LANDED] > 0.5:
-                mode = MODE_IDLE
-            else:
-                mode = MODE_FLY
-                flags = _vehicle_setpoint(cmd, sh, sp, x, est, Gs[int(io[IO.ACTIVE])], cdt)
-            sense(t, x, V, sn, Q, N[13 * i:13 * i + 13], p, env, wpoly, wstart, wsurf, wtab,
-                  _held_noise(t, NZ, k0, nz_ts), dx, aux, est)
-            if mode == MODE_FLY:
-                a, w = int(io[IO.ACTIVE]), int(io[IO.WANT])
-                if w != a:
-                    So = Ss[a]
-                    for j in range(4):
-                        u0[j] = So[SC.LUA + j]
-                    table.reset(kinds[w], Ss[w], Gs[w], est, u0, True, So, True)
-                    io[IO.ACTIVE] = w
-                    io[IO.SWITCHED] = 1.0
-                    io[IO.SW_T] = est[E.T]
-            io[IO.MODE] = mode
-            io[IO.FLAGS] = flags
-            io[IO.PHASE] = 1.0
-        mode = int(io[IO.MODE])
-        if mode == MODE_FLY:
-            a = int(io[IO.ACTIVE])
-            S = Ss[a]
-            if S[SC.PREP_DT] != cdt:
-                io[IO.NEED_PREP] = 1.0
-                io[IO.DONE] = i
-                return
-            table.step(kinds[a], S, Gs[a], est, sp, int(io[IO.FLAGS]), cdt, out)
-            for j in range(4):
-                V[j] = out[OUT.VOLTS + j]
-        else:
-            vv = cmd[CMD.IDLE_VOLTS] if mode == MODE_IDLE else 0.0
-            for j in range(4):
-                V[j] = vv
-        if noisy_plant:             # as Plant.steps with noise: each step with its held sample
-            for _ in range(n):
-                K.rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts),
-                           xb, aux)
-                for j in range(Lx.X.SIZE):
-                    x[j] = xb[j]
-                t = t + pdt
-        else:
-            K.rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wtab, NZ[0], xb, aux)
-            for j in range(Lx.X.SIZE):
-                x[j] = xb[j]
-            t = t + n * pdt
-        io[IO.T] = t
-        io[IO.PHASE] = 0.0
-    io[IO.DONE] = k
-
-
-@kernel
-def _watch_broken(W, t, x, aux, est):
-    """0 if the state at a navigation boundary (``t``, plant state ``x``, the plant's outputs ``aux``
-    there, the estimate ``est`` of the tick before) is inside the navigation watch ``W``
-    (``autopilot.layout.NW``), else the WATCH_* code of the bound it left."""
-    v = aux[Lx.AUX.VBUS]
-    for o in (NW.V_LOW, NW.V_CRT):
-        thr = W[o]
-        below = 1.0 if (thr > 0.0 and v < thr) else 0.0
-        if below != W[o + 1]:
-            return WATCH_VOLTS
-    if x[Lx.X.CHG] > W[NW.CHG_MAX]:
-        return WATCH_CHARGE
-    dx_, dy_ = est[E.POS] - W[NW.HOME], est[E.POS + 1] - W[NW.HOME + 1]
-    dh = np.sqrt(dx_ * dx_ + dy_ * dy_)
-    if dh > W[NW.DH_MAX] or dh < W[NW.DH_MIN] or est[E.POS + 2] - W[NW.HOME + 2] > W[NW.DZ_MAX]:
-        return WATCH_FENCE
-    landed = 1.0 if x[Lx.X.LANDED] > 0.5 else 0.0
-    if landed != W[NW.LANDED]:
-        return WATCH_LANDED
-    if (aux[Lx.AUX.TD_N] != W[NW.TD_N] or aux[Lx.AUX.SN_N] != W[NW.SN_N]
-            or (1.0 if aux[Lx.AUX.DITCHED] > 0.5 else 0.0) != W[NW.DITCHED]):
-        return WATCH_EVENTS
-    if landed != 0.0 or aux[Lx.AUX.LEGLOAD] > 0.0:
-        r22 = np.cos(x[Lx.X.EUL + 1]) * np.cos(x[Lx.X.EUL])
-        if np.arccos(max(-1.0, min(1.0, r22))) > W[NW.TIP]:
-            return WATCH_TIP
-    if t + NW_EPS_T >= W[NW.T_DUE]:      # (last: a stop for a timer alone is inside every bound)
-        return WATCH_DUE
-    return 0
-
-
-@kernel
-def _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xo, auxo):
-    """The plant's outputs at a navigation boundary (time ``t``, state ``x``) into ``aux``, as the
-    navigation tick's :meth:`physics.Plant.outputs` evaluates them; the state and outputs copied to
-    ``xo``, ``auxo``."""
-    K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts), dx, aux)
-    for j in range(Lx.X.SIZE):
-        xo[j] = x[j]
-    for j in range(aux.shape[0]):
-        auxo[j] = aux[j]
-
-
-@kernel
-def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
-                  NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs, xe, auxe):
-    """:func:`ticks` ``i0`` .. ``k - 1`` over whole navigation periods of ``W[NW.PERIOD]`` ticks (tick 0
-    starts one, just after the vehicle's navigation tick), watched: at each later period boundary the
-    plant's outputs are evaluated there (as the navigation tick's :meth:`physics.Plant.outputs` would;
-    the state and outputs go to ``xs``, ``auxs``, the time to ``io[IO.NAV_T]``) and the run stops
-    before the boundary's tick (``io[IO.DONE]``, ``W[NW.WHY]``) once the state has left the watch's
-    bounds (:func:`_watch_broken`), for the vehicle's navigation tick to run there. Stops for a
-    controller's preparation as :func:`ticks` does (and resumes past the boundary's check). A run
-    that ends on a boundary checks it too, for the next run to resume from there without a
-    navigation tick (the state and outputs to ``xe``, ``auxe``, the verdict to ``W[NW.END_WHY]``;
-    -1 if it ends between two)."""
-    nd = int(W[NW.PERIOD])
-    W[NW.WHY] = 0.0
-    W[NW.END_WHY] = -1.0
-    i = i0
-    while i < k:
-        if i > 0 and i % nd == 0 and io[IO.PHASE] == 0.0:
-            t = io[IO.T]
-            _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xs, auxs)
-            io[IO.NAV_T] = t
-            why = _watch_broken(W, t, x, aux, est)
-            if why != 0:
-                W[NW.WHY] = why
-                io[IO.DONE] = i
-                return
-        j = (i // nd + 1) * nd
-        if j > k:
-            j = k
-        ticks(i, j, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
-              NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out)
-        if io[IO.NEED_PREP] != 0.0:
-            return
-        i = j
-    io[IO.DONE] = k
-    if k % nd == 0 and io[IO.PHASE] == 0.0:
-        t = io[IO.T]
-        _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xe, auxe)
-        W[NW.END_WHY] = _watch_broken(W, t, x, aux, est)
 
 
 # ---- the class ----------------------------------------------------------------------------------
@@ -314,8 +105,6 @@ class ControlLoop:
         self._aux = plant.registers()    # the plant's: the events recorded in the kernel are the plant's
         self._xs = np.zeros(Lx.X.SIZE)   # a watched run's snapshot at its last navigation boundary
         self._auxs = np.zeros_like(self._aux)
-        self._xe = np.zeros(Lx.X.SIZE)   # ... and at the boundary it ended on (checked there)
-        self._auxe = np.zeros_like(self._aux)
         self._no_shaper = np.zeros(SH.SIZE)
         self._no_noise = np.zeros((1, 3))
         self._cache: dict = {}
@@ -378,9 +167,9 @@ class ControlLoop:
         v_dn, a_xy), m/s and m/s^2, and input-shaped at the pendulum frequency) as the set-point with the
         anti-swing gain ``swing`` (1/s), the yaw
         ``yaw`` (rad) or ``yaw_rate`` (rad/s) or holding it; ``alt_hold``: level attitude instead.
-        With a navigation ``watch`` (``autopilot.layout.NW``; ``k`` starts a navigation period) the run
-        stops at the first period boundary outside its bounds (:func:`watched_ticks`). Returns the
-        ticks run."""
+        With a navigation ``watch`` (:data:`autopilot.watch.NW`; ``k`` starts a navigation period) the
+        run stops at the first period boundary outside its bounds (:func:`autopilot.watch.watched_ticks`).
+        Returns the ticks run."""
         cmd = self._cmd
         cmd[CMD.GIVEN] = 0.0
         cmd[CMD.ARMED] = 1.0 if armed else 0.0
@@ -418,7 +207,7 @@ class ControlLoop:
                 watched_ticks(i, k, watch, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector,
                               s.queue, N, self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n,
                               self.dt, self._u0, self._xb, self._dx, self._aux, io, self._out, self._xs,
-                              self._auxs, self._xe, self._auxe)
+                              self._auxs)
             if io[IO.SWITCHED] != 0.0:
                 io[IO.SWITCHED] = 0.0
                 c.switched(float(io[IO.SW_T]))
@@ -541,8 +330,3 @@ class ControlLoop:
         if math.isnan(t):
             return None
         return Outputs(t, self._xs.copy(), self._auxs.copy(), self.plant)
-
-    def end_outputs(self):
-        """The plant's outputs now, as the last watched run evaluated them at the boundary it ended on
-        (what :meth:`outputs` gives; only right after a run with ``W[NW.END_WHY] >= 0``)."""
-        return Outputs(self.t, self._xe.copy(), self._auxe.copy(), self.plant)

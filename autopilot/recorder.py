@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from autopilot.layout import NW_EPS_T
+from autopilot.watch import NW_EPS_T
 
 FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "lx", "ly", "lz", "swing", "tension", "taut", "fill_ml",
           "submerged", "batt_v", "batt_a", "energy_wh", "mah", "armed", "landed", "load_ground")
@@ -39,9 +39,10 @@ class FlightRecorder:
         """s, the time from which :meth:`sample` takes the next sample (at ``t + NW_EPS_T >= next_due``)."""
         return self._next
 
-    def sample(self, vehicle) -> None:
+    def sample(self, vehicle, force: bool = False) -> None:
+        """Take a sample of ``vehicle`` if one is due (``force``: now, as at the disarm)."""
         t = vehicle.time_s
-        if t + NW_EPS_T < self._next:
+        if t + NW_EPS_T < self._next and not force:
             return
         self._next = t + self.dt
         self._taken.append((t, vehicle.loop.state, vehicle.truth, float(vehicle.armed)))

@@ -43,7 +43,7 @@ class SimVehicle(Vehicle):
         except OSError as e:
             why = f"{self.mission_path.name}: {e.strerror or e}"
             self.storage_faults["mission"] = why
-            self._say(f"Mission not saved, previous mission kept: {why}", Severity.ERROR)
+            self.say(f"Mission not saved, previous mission kept: {why}", Severity.ERROR)
             return Result.failed(f"mission could not be saved ({why})")
         self.storage_faults.pop("mission", None)
         return super().set_mission(items)
@@ -98,7 +98,7 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     v = SimVehicle(loop, params, site.frame, nav_hz=cfg.nav_hz, plant_params=cfg.plant,
                    water=cfg.environment.water)
     if rate_note:
-        v._say(rate_note, 4)
+        v.say(rate_note, 4)
     v.site = site
     v.config = cfg
     v.seed = seed
@@ -106,9 +106,9 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     if state_dir:
         v.mission_path = state_dir / "mission.json"
         for w in params.load_warnings:
-            v._say(w, 4)
+            v.say(w, 4)
         if removed:
-            v._say(f"Removed {len(removed)} stale temporary file(s) from {state_dir}", 6)
+            v.say(f"Removed {len(removed)} stale temporary file(s) from {state_dir}", 6)
         if v.mission_path.exists():
             try:
                 data = json.loads(v.mission_path.read_text(encoding="utf-8"))
@@ -116,10 +116,10 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
                     raise ValueError("not a list of items")
                 items, notes = upgrade_legacy_samples([MissionItem(**d) for d in data])  # stored before 0.2
                 for note in notes:
-                    v._say(f"Stored mission: {note}", 5)
+                    v.say(f"Stored mission: {note}", 5)
                 r = Vehicle.set_mission(v, items)     # already on disk: do not rewrite it
                 if not r.ok:
-                    v._say(f"Stored mission refused: {r.reason}", 4)
+                    v.say(f"Stored mission refused: {r.reason}", 4)
             except (OSError, ValueError, TypeError, RecursionError) as e:
-                v._say(f"Stored mission unreadable, ignored: {e}", 4)
+                v.say(f"Stored mission unreadable, ignored: {e}", 4)
     return v

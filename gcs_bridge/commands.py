@@ -25,7 +25,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.modes import MODES_BY_NUMBER, mode_name
+from autopilot.modes import mode_by_number, mode_name
 from gcs_bridge import convert as C
 from gcs_bridge.outbox import REPEAT_S
 from mission.status import Result
@@ -210,7 +210,7 @@ class CommandService:
         if not (int(base_mode) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
             return Result.unsupported("Only custom modes are supported")
         number = int(custom_mode)
-        mode = MODES_BY_NUMBER.get(number)
+        mode = mode_by_number(number)
         if mode is None:
             return Result.denied(f"Mode change to {mode_name(number)} ({number}) failed: not available on "
                                  f"this vehicle")

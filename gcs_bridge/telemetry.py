@@ -9,7 +9,7 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.modes import MODE_NUMBERS
+from autopilot.modes import number_of
 from autopilot.interface import LandedState, SystemStatus, Telemetry
 from gcs_bridge import convert as C
 
@@ -46,7 +46,7 @@ def base_mode(tel: Telemetry) -> int:
 
 def heartbeat(enc, tel: Telemetry):
     return enc.heartbeat_encode(mav.MAV_TYPE_QUADROTOR, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode(tel),
-                                MODE_NUMBERS.get(tel.mode, 0),
+                                number_of(tel.mode),
                                 SYSTEM_STATUS.get(tel.system_status, mav.MAV_STATE_STANDBY))
 
 

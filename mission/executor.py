@@ -24,9 +24,9 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from mission.items import NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name, sample_anchor
-from mission.nav import NavCommand, NavState, Vec3
+from mission.nav import NavCommand, NavKind, NavState, Vec3
 from mission.sample import ALT_TOL_M, SAMPLE_PHASES, SampleContext, SampleResult, SampleRun
-from mission.status import Event, Result, Severity
+from mission.status import Event, EventKind, Label, Result, Severity
 
 __all__ = ["MissionExecutor", "NavCommand", "NavState", "SampleResult", "SAMPLE_PHASES"]
 
@@ -53,11 +53,19 @@ def _hdist(a: Sequence[float], b: Sequence[float]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
+class MissionState(Label):
+    NONE = "none"                  # no mission (home only)
+    NOT_STARTED = "not_started"
+    ACTIVE = "active"
+    PAUSED = "paused"              # left AUTO (or handed over to RTL); resumed by AUTO
+    COMPLETE = "complete"
+
+
 class MissionExecutor:
     """Runs ``items`` (seq 0 = home) with ``params`` (the ParamStore: ``params[name]`` as typed,
     ``params.si(name)`` in SI; read live) in the local ``frame``.
 
-    Public state: ``state`` ("none" | "not_started" | "active" | "paused" | "complete"),
+    Public state: ``state`` (a :class:`MissionState`),
     ``current_seq``, ``sample_phase`` ("" or one of :data:`SAMPLE_PHASES`), ``samples`` (results).
     """
 
@@ -65,7 +73,7 @@ class MissionExecutor:
         self.items: list[MissionItem] = list(items)
         self.params = params
         self.frame = frame
-        self.state = "none" if len(self.items) <= 1 else "not_started"
+        self.state = MissionState.NONE if len(self.items) <= 1 else MissionState.NOT_STARTED
         self.current_seq = 1 if len(self.items) > 1 else 0
         self.samples: list[SampleResult] = []
         self._events: list[Event] = []
@@ -87,14 +95,14 @@ class MissionExecutor:
     @property
     def sample_phase(self) -> str:
         r = self._run
-        if r is None or self.state not in ("active", "paused") or r.seq >= len(self.items):
+        if r is None or self.state not in (MissionState.ACTIVE, MissionState.PAUSED) or r.seq >= len(self.items):
             return ""
         return r.sample.phase if r.sample is not None else ""
 
     @property
     def sampling(self) -> bool:
         """A SAMPLE item is running (the vehicle is over, or on its way to, the water)."""
-        return self.state == "active" and self._run is not None and self._run.sample is not None
+        return self.state == MissionState.ACTIVE and self._run is not None and self._run.sample is not None
 
     @property
     def has_samples(self) -> bool:
@@ -105,7 +113,7 @@ class MissionExecutor:
         """The item :meth:`start` would run first (``first`` > 0: that one)."""
         if first:
             return int(first)
-        if self.state == "complete" or int(self.params["MIS_RESTART"]) == 1:
+        if self.state == MissionState.COMPLETE or int(self.params["MIS_RESTART"]) == 1:
             return 1
         return self.current_seq
 
@@ -138,16 +146,16 @@ class MissionExecutor:
             if not (1 <= first < len(self.items)):
                 return Result.denied(f"mission start item {first} is not in 1..{len(self.items) - 1}")
             self.current_seq = first
-        elif self.state == "complete" or int(self.params["MIS_RESTART"]) == 1:
+        elif self.state == MissionState.COMPLETE or int(self.params["MIS_RESTART"]) == 1:
             self.current_seq = 1
-        if self.state == "complete" or self.current_seq == 1:
+        if self.state == MissionState.COMPLETE or self.current_seq == 1:
             self._jumps.clear()
-        self.state = "active"
+        self.state = MissionState.ACTIVE
         self._run = None
         self._hold_pos = None
         self._handover = None
         self._say(f"Mission: started at item {self.current_seq}", Severity.INFO)
-        self._events.append(Event("mission_current", seq=self.current_seq))
+        self._events.append(Event(EventKind.MISSION_CURRENT, seq=self.current_seq))
         return Result.accepted()
 
     def set_current(self, seq: int) -> Result:
@@ -157,16 +165,16 @@ class MissionExecutor:
         self.current_seq = seq
         self._run = None
         self._handover = None
-        if self.state == "complete":
-            self.state = "not_started"
-        self._events.append(Event("mission_current", seq=seq))
+        if self.state == MissionState.COMPLETE:
+            self.state = MissionState.NOT_STARTED
+        self._events.append(Event(EventKind.MISSION_CURRENT, seq=seq))
         return Result.accepted()
 
     def pause(self) -> Result:
         """DO_PAUSE_CONTINUE 0 (or leaving AUTO): hold where the vehicle is."""
-        if self.state != "active":
+        if self.state != MissionState.ACTIVE:
             return Result.denied(f"mission is {self.state}, not active")
-        self.state = "paused"
+        self.state = MissionState.PAUSED
         self._hold_pos = None
         self._say(f"Mission: paused at item {self.current_seq}", Severity.INFO)
         return Result.accepted()
@@ -174,9 +182,9 @@ class MissionExecutor:
     def resume(self) -> Result:
         """DO_PAUSE_CONTINUE 1 (or back in AUTO): restart the current item from its beginning (a
         SAMPLE item re-approaches at transit altitude; the canister keeps what it holds)."""
-        if self.state != "paused":
+        if self.state != MissionState.PAUSED:
             return Result.denied(f"mission is {self.state}, not paused")
-        self.state = "active"
+        self.state = MissionState.ACTIVE
         self._run = None
         self._handover = None
         self._say(f"Mission: resumed at item {self.current_seq}", Severity.INFO)
@@ -186,11 +194,11 @@ class MissionExecutor:
     def tick(self, s: NavState) -> NavCommand:
         dt = 0.0 if self._t_last is None else max(0.0, s.time_s - self._t_last)
         self._t_last = s.time_s
-        if self.state in ("none", "not_started"):
-            return NavCommand("idle")
-        if self.state == "complete":
+        if self.state in (MissionState.NONE, MissionState.NOT_STARTED):
+            return NavCommand(NavKind.IDLE)
+        if self.state == MissionState.COMPLETE:
             return self.tick_complete(s)
-        if self.state == "paused":
+        if self.state == MissionState.PAUSED:
             return self._handover or self._hold(s)
         # active
         for _ in range(MAX_CHAIN):
@@ -199,10 +207,10 @@ class MissionExecutor:
                 self._begin(s)
             cmd = self._step(s, dt)
             if cmd is not None:
-                if cmd.pos_enu is not None and cmd.kind in ("position", "takeoff", "hold"):
+                if cmd.pos_enu is not None and cmd.kind in (NavKind.POSITION, NavKind.TAKEOFF, NavKind.HOLD):
                     self._last_target = cmd.pos_enu
                 return cmd
-            if self.state != "active":      # a SAMPLE abort handed over to RTL
+            if self.state != MissionState.ACTIVE:      # a SAMPLE abort handed over to RTL
                 return self._handover or self._hold(s)
             if not self._advance(s):
                 return self.tick_complete(s)
@@ -214,21 +222,21 @@ class MissionExecutor:
         if self._handover is not None and s.armed and not s.landed:
             return self._handover
         if s.armed and s.landed:
-            return NavCommand("disarm", reason="mission complete")
+            return NavCommand(NavKind.DISARM, reason="mission complete")
         if not s.armed or s.landed:
-            return NavCommand("idle")
+            return NavCommand(NavKind.IDLE)
         return self._hold(s)
 
     # -- helpers -----------------------------------------------------------------------------------
     def _say(self, text: str, severity: int = Severity.INFO, **data) -> None:
-        self._events.append(Event("statustext", text=text[:250], severity=severity, seq=self.current_seq, data=data))
+        self._events.append(Event(EventKind.STATUSTEXT, text=text[:250], severity=severity, seq=self.current_seq, data=data))
 
     def _hold(self, s: NavState) -> NavCommand:
         if self._hold_pos is None:
             self._hold_pos = tuple(s.pos_enu)
         if not s.armed or s.landed:
-            return NavCommand("idle")
-        return NavCommand("hold", pos_enu=self._hold_pos, **self._speeds())
+            return NavCommand(NavKind.IDLE)
+        return NavCommand(NavKind.HOLD, pos_enu=self._hold_pos, **self._speeds())
 
     def _speeds(self) -> dict:
         p = self.params
@@ -262,17 +270,17 @@ class MissionExecutor:
         r = self._run
         it = self.items[r.seq]
         if int(it.command) in NAV_COMMANDS:
-            self._events.append(Event("item_reached", seq=r.seq))
+            self._events.append(Event(EventKind.ITEM_REACHED, seq=r.seq))
         nxt = self._next_seq if self._next_seq is not None else r.seq + 1
         self._next_seq = None
         self._run = None
         if nxt >= len(self.items):
-            self.state = "complete"
+            self.state = MissionState.COMPLETE
             self._hold_pos = None
             self._say("Mission: complete", Severity.INFO)
             return False
         self.current_seq = nxt
-        self._events.append(Event("mission_current", seq=nxt))
+        self._events.append(Event(EventKind.MISSION_CURRENT, seq=nxt))
         return True
 
     # -- items -------------------------------------------------------------------------------------
@@ -304,36 +312,36 @@ class MissionExecutor:
         cmd = int(it.command)
         needs_air = cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM, Cmd.SAMPLE)
         if not s.armed:
-            return NavCommand("idle", reason="disarmed")
+            return NavCommand(NavKind.IDLE, reason="disarmed")
         if needs_air and s.landed:
             if not self._ground_warned:
                 self._ground_warned = True
                 self._say(f"Mission: on the ground and item {r.seq} ({command_name(cmd)}) is not a TAKEOFF",
                           Severity.WARNING)
-            return NavCommand("idle", reason="on the ground: a TAKEOFF item must come first")
+            return NavCommand(NavKind.IDLE, reason="on the ground: a TAKEOFF item must come first")
         self._ground_warned = False
 
         if cmd == Cmd.NAV_TAKEOFF:
             if not s.landed and s.pos_enu[2] >= r.target[2] - ALT_TOL_M:
                 return None
-            return self._pos_cmd("takeoff", r.target)
+            return self._pos_cmd(NavKind.TAKEOFF, r.target)
         if cmd == Cmd.NAV_WAYPOINT or cmd == Cmd.NAV_LOITER_TIME or cmd == Cmd.NAV_LOITER_UNLIM:
             if r.t_reached is None and _dist(s.pos_enu, r.target) <= self._wp_radius(it):
                 r.t_reached = s.time_s
             if r.t_reached is not None:
                 if cmd == Cmd.NAV_LOITER_UNLIM:
-                    return self._pos_cmd("hold", r.target)
+                    return self._pos_cmd(NavKind.HOLD, r.target)
                 wait = it.param1 if cmd == Cmd.NAV_WAYPOINT else it.param1
                 if s.time_s - r.t_reached >= wait:
                     return None
-                return self._pos_cmd("hold", r.target)
-            return self._pos_cmd("position", r.target)
+                return self._pos_cmd(NavKind.HOLD, r.target)
+            return self._pos_cmd(NavKind.POSITION, r.target)
         if cmd in (Cmd.NAV_DELAY, Cmd.CONDITION_DELAY):
             if s.time_s - r.t_start >= it.param1:
                 return None
             if s.landed or not s.armed:
-                return NavCommand("idle", reason="delay")
-            return self._pos_cmd("hold", r.target)
+                return NavCommand(NavKind.IDLE, reason="delay")
+            return self._pos_cmd(NavKind.HOLD, r.target)
         if cmd == Cmd.DO_CHANGE_SPEED:
             self._change_speed(it)
             return None
@@ -344,7 +352,7 @@ class MissionExecutor:
             return self._step_land(s, it)
         if cmd == Cmd.NAV_RETURN_TO_LAUNCH:
             # the vehicle flies its RTL (climb, return, loiter, land at home) in AUTO; done once landed
-            return None if s.landed else NavCommand("return", reason="mission RETURN_TO_LAUNCH")
+            return None if s.landed else NavCommand(NavKind.RETURN, reason="mission RETURN_TO_LAUNCH")
         if cmd == Cmd.SAMPLE:
             return self._step_sample(s, dt)
         # validate_items refuses everything else; an unvalidated list gets a loud skip
@@ -359,8 +367,8 @@ class MissionExecutor:
             if _hdist(s.pos_enu, r.target) <= self._wp_radius():
                 r.phase = "land"
             else:
-                return self._pos_cmd("position", r.target)
-        return NavCommand("land", pos_enu=(r.target[0], r.target[1], float(s.pos_enu[2])))
+                return self._pos_cmd(NavKind.POSITION, r.target)
+        return NavCommand(NavKind.LAND, pos_enu=(r.target[0], r.target[1], float(s.pos_enu[2])))
 
     def _change_speed(self, it: MissionItem) -> None:
         kind, v = int(it.param1), float(it.param2)
@@ -412,9 +420,9 @@ class MissionExecutor:
         self.samples.append(run.result)
         if run.then_rtl:
             self._say(f"SAMPLE {run.seq}: RTL after the snag (SAMPLE_SNAG_ACT 1)", Severity.CRITICAL, failsafe="snag")
-            self._handover = NavCommand("rtl", reason="snag: dip aborted", failsafe="snag")
+            self._handover = NavCommand(NavKind.RTL, reason="snag: dip aborted", failsafe="snag")
             if self._advance(s):
-                self.state = "paused"
+                self.state = MissionState.PAUSED
             self._hold_pos = None
             return self._handover
         return None

@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from mission.status import Label
+
 Vec3 = tuple[float, float, float]
 
 
@@ -49,11 +51,24 @@ class NavState(NamedTuple):
     max_liftable_fill_ml: float = math.inf   # mL the vehicle can lift at the present voltage (vehicle computes)
 
 
+class NavKind(Label):
+    """What a :class:`NavCommand` asks (the module docstring says what each means)."""
+
+    IDLE = "idle"
+    TAKEOFF = "takeoff"
+    POSITION = "position"
+    HOLD = "hold"
+    LAND = "land"
+    RETURN = "return"
+    RTL = "rtl"
+    DISARM = "disarm"
+
+
 class NavCommand(NamedTuple):
     """What the vehicle should fly now (see the module docstring for the kinds). A named tuple, as
     :class:`NavState`."""
 
-    kind: str                                # idle | takeoff | position | hold | land | return | rtl | disarm
+    kind: NavKind
     pos_enu: Vec3 | None = None              # m, ENU target
     speed_xy: float | None = None            # m/s horizontal limit
     speed_up: float | None = None            # m/s climb limit

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from mission.nav import NavCommand, NavState, Vec3
+from mission.nav import NavCommand, NavKind, NavState, Vec3
 from mission.status import Severity
 
 ALT_TOL_M = 0.3          # a climb counts as done within this of the target altitude
@@ -169,7 +169,7 @@ class SampleRun:
         if _hdist(s.pos_enu, self.target) <= self.radius and abs(s.pos_enu[2] - self.transit_z) <= ALT_TOL_M:
             self.set_phase(s, "settle", f"over the sample point, waiting for the swing < "
                                         f"{self._raw('SAMPLE_SWING_MAX'):g} deg")
-        return self.ctx.command("position", self.target)
+        return self.ctx.command(NavKind.POSITION, self.target)
 
     def _settle(self, s: NavState) -> NavCommand | None:
         if s.swing_angle < self._si("SAMPLE_SWING_MAX") and _hdist(s.pos_enu, self.target) <= self.radius:
@@ -184,7 +184,7 @@ class SampleRun:
             self._abort(s, "not_settled", f"swing {math.degrees(s.swing_angle):.1f} deg did not settle "
                                           f"below {self._raw('SAMPLE_SWING_MAX'):g} deg in {to:g} s: sample skipped")
             return self._again(s)
-        return self.ctx.command("hold", self.target)
+        return self.ctx.command(NavKind.HOLD, self.target)
 
     def _start_dip(self, s: NavState) -> NavCommand | None:
         """Settled: check the volume against the lift limit, then start the descent."""
@@ -203,12 +203,12 @@ class SampleRun:
             if s.time_s - self.t_phase > RANGE_LOST_S:
                 self._abort(s, "no_range", "no rangefinder reading over the sample point: sample skipped")
                 return self._again(s)
-            return self.ctx.command("hold", self.target)
+            return self.ctx.command(NavKind.HOLD, self.target)
         self.h_start = self.h_cmd = max(float(s.pos_enu[2]) - self.surface_z, self._si("SAMPLE_MIN_RNG"))
         dip_v = self._si("SAMPLE_DIP_SPEED")
         self.set_phase(s, "dip", f"descending at {self._raw('SAMPLE_DIP_SPEED'):g} m/s to immerse "
                                  f"{self.depth:g} m (rangefinder {s.range_down:.1f} m)")
-        return self.ctx.command("position", self._water_target(), speed_down=dip_v)
+        return self.ctx.command(NavKind.POSITION, self._water_target(), speed_down=dip_v)
 
     def _in_water(self, s: NavState, dt: float) -> NavCommand | None:
         """dip and fill: the quad's height above the surface is the commanded ``h_cmd``."""
@@ -221,7 +221,7 @@ class SampleRun:
         if self.phase == "fill" and self._fill(s, dt, inside):
             return self._again(s)
         dip_v = self._si("SAMPLE_DIP_SPEED")
-        return self.ctx.command("position", self._water_target(), speed_down=dip_v, speed_up=dip_v)
+        return self.ctx.command(NavKind.POSITION, self._water_target(), speed_down=dip_v, speed_up=dip_v)
 
     def _dip(self, s: NavState, dt: float, inside: bool) -> bool:
         """Lower the quad; True when the dip was abandoned (the phase is now abort)."""
@@ -294,7 +294,7 @@ class SampleRun:
         wet = s.load_submerged_fraction > 0.0 or (self.surface_z is not None
                                                   and s.pos_enu[2] < self.surface_z + WET_MARGIN_M)
         up = self._si("SAMPLE_DIP_SPEED") if wet else self.ctx.climb_speed()
-        return self.ctx.command("position", self.target, speed_up=up)
+        return self.ctx.command(NavKind.POSITION, self.target, speed_up=up)
 
     def _finish(self, s: NavState) -> None:
         res = SampleResult(self.seq, float(s.fill_ml), float(self.volume), self.outcome or "filled", self.outcome_text)

@@ -4,7 +4,28 @@ numbers; this package imports no MAVLink)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import IntEnum
+from enum import Enum, IntEnum
+
+
+class Label(str, Enum):
+    """A vocabulary of names (flight phases, mission states, event kinds, ...): each member is its
+    value as a string (``Phase.IDLE == "idle"``, ``f"{Phase.IDLE}"`` is ``idle``), so that reports,
+    telemetry and logs show the name while code compares members."""
+
+    def __str__(self) -> str:
+        return str.__str__(self)
+
+    def __format__(self, spec: str) -> str:
+        return str.__format__(str.__str__(self), spec)
+
+
+class EventKind(Label):
+    STATUSTEXT = "statustext"        # severity 0..7 (MAV_SEVERITY), text
+    ITEM_REACHED = "item_reached"    # seq
+    MISSION_CURRENT = "mission_current"   # seq
+    MODE = "mode"                    # data["mode"]
+    ARMED = "armed"
+    DISARMED = "disarmed"
 
 
 class Severity(IntEnum):
@@ -53,11 +74,11 @@ class Result:
 class Event:
     """Something the bridge should tell the GCS about.
 
-    kind: "statustext" (severity 0..7 as MAV_SEVERITY, text) | "item_reached" (seq) |
-    "mission_current" (seq) | "mode" | "armed" | "disarmed"
+    kind: an :class:`EventKind` (statustext: severity 0..7 as MAV_SEVERITY, text; item_reached,
+    mission_current: seq; mode: data["mode"]; armed; disarmed)
     """
 
-    kind: str
+    kind: EventKind
     text: str = ""
     severity: int = Severity.INFO
     seq: int = -1

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 from mission import bounds as B
 from mission.params import MISSION_PARAMS
@@ -226,17 +226,45 @@ def validate_items(items: Sequence[MissionItem], params: Mapping[str, float] | N
 
 
 def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
-                  liftable_ml: float | None = None, battery_voltage: float | None = None):
+                  liftable_ml: float | None = None, battery_voltage: float | None = None, *,
+                  to_en: Callable | None = None, over_water: Callable | None = None):
     """A :class:`mission.status.Result` for ``VehicleAPI.check_mission``: accepted, or refused with the
     first problem as the reason and its MAV_MISSION_RESULT as the code (lower case without the
-    ``MAV_MISSION_`` prefix: ``"invalid_param5_x"``, ``"unsupported_frame"``, ``"unsupported"`` ...)."""
+    ``MAV_MISSION_`` prefix: ``"invalid_param5_x"``, ``"unsupported_frame"``, ``"unsupported"`` ...).
+    Given the vehicle's ``to_en(lat, lon) -> (e, n)`` (m east and north of its origin) and ``over_water((e, n)) -> bool``, the
+    site's rules too (:func:`site_problem`)."""
     errs = mission_errors(items, params, liftable_ml, battery_voltage)
     if not errs:
+        if to_en is not None and over_water is not None:
+            return site_problem(items, to_en, over_water)
         return Result.accepted()
     e = errs[0]
     more = f" (+{len(errs) - 1} more)" if len(errs) > 1 else ""
     # the MISSION_ACK names the field: MAV_MISSION_INVALID_PARAM7 for a bad altitude, ...
     return Result(False, str(e) + more, e.mav_result.lower().removeprefix("mav_mission_"))
+
+
+def site_problem(items: Sequence[MissionItem], to_en: Callable, over_water: Callable) -> Result:
+    """The rules of the vehicle's site: every positioned item within the envelope's range of the
+    origin (:func:`mission.bounds.range_problem`), every SAMPLE's dip point (the NAV_WAYPOINT before it)
+    over water. ``to_en(lat, lon) -> (e, n)`` is the local frame's conversion, ``over_water((e, n))``."""
+    items = list(items)
+    for it in items[1:]:
+        if int(it.command) in NAV_COMMANDS and int(it.command) not in (Cmd.NAV_DELAY, Cmd.NAV_RETURN_TO_LAUNCH) \
+                and int(it.frame) in POSITION_FRAMES and (it.x != 0.0 or it.y != 0.0):
+            e, n = to_en(it.x, it.y)
+            problem = B.range_problem(e, n)
+            if problem:
+                return Result(False, f"item {it.seq} ({command_name(int(it.command))}) x: "
+                                     f"position {problem}", "invalid_param5_x")
+        at = sample_anchor(items, it.seq) if int(it.command) == Cmd.SAMPLE else None
+        if at is not None:
+            e, n = to_en(at.x, at.y)
+            if not over_water((e, n)):
+                return Result(False, f"item {at.seq} ({command_name(at.command)}) x: the SAMPLE "
+                              f"at item {it.seq} dips here, {e:.1f} m E, {n:.1f} m N of the origin, "
+                              f"which is not over water", "invalid_param5_x")
+    return Result.accepted()
 
 
 def _ground_distance(lat1: float, lon1: float, lat2: float, lon2: float) -> float:

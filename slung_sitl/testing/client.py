@@ -27,7 +27,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 
 from pymavlink import mavutil
 
-from autopilot.modes import MODE_NUMBERS, Mode, mode_name
+from autopilot.modes import Mode, mode_name, number_of
 
 mavlink = mavutil.mavlink
 
@@ -383,7 +383,7 @@ class GroundClient:
 
     def wait_mode(self, name: str, timeout: float = 30.0) -> None:
         """Until the vehicle's HEARTBEAT shows mode ``name``."""
-        want = MODE_NUMBERS[Mode(name)]
+        want = number_of(Mode(name))
         seen: list[str] = []
         t0 = self.sim_time
 
@@ -498,7 +498,7 @@ class GroundClient:
 
     def set_mode(self, name: str, timeout: float = 5.0) -> None:
         """DO_SET_MODE ``name`` and wait until the HEARTBEAT shows it (``timeout`` sim s)."""
-        num = MODE_NUMBERS[Mode(name)]
+        num = number_of(Mode(name))
         self.command_ok(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, num,
                         what=f"mode {name}")
         self.wait_mode(name, timeout)

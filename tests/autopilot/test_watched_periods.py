@@ -1,4 +1,4 @@
-"""Watched navigation periods (Vehicle.advance, autopilot.loop.watched_ticks): while the navigation tick
+"""Watched navigation periods (Vehicle.advance, autopilot.watch): while the navigation tick
 has nothing to do, the periods after it run in one call of the loop, which stops where a rule's bound
 is left. It must be the same flight as one call per period, whatever happens in it."""
 from __future__ import annotations
@@ -9,9 +9,11 @@ import math
 import numpy as np
 import pytest
 
-import autopilot.loop as L
+import autopilot.loop as loop
+import autopilot.watch as L
 from autopilot.interface import PositionTarget
-from autopilot.layout import E, NW
+from autopilot.layout import E
+from autopilot.watch import NW
 from autopilot.modes import Mode
 from autopilot.sitl import build_vehicle
 from autopilot.vehicle import Vehicle
@@ -22,9 +24,7 @@ from physics import layout as Lx
 def reasons(monkeypatch):
     """The WATCH_* codes that ended the watched runs of the flights in the test (0: ran to the end)."""
     seen: collections.Counter = collections.Counter()
-    run = L.ControlLoop._run
-
-    resume = Vehicle._resume
+    run = loop.ControlLoop._run
 
     def counting(self, k, sh, watch=None):
         done = run(self, k, sh, watch)
@@ -32,13 +32,7 @@ def reasons(monkeypatch):
             seen[int(watch[NW.WHY])] += 1
         return done
 
-    def resuming(self):
-        seen["resumed"] += 1
-        seen["resumed, sampling"] += self._quiet_sample
-        resume(self)
-
-    monkeypatch.setattr(L.ControlLoop, "_run", counting)
-    monkeypatch.setattr(Vehicle, "_resume", resuming)
+    monkeypatch.setattr(loop.ControlLoop, "_run", counting)
     return seen
 
 
@@ -112,9 +106,6 @@ def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, ste
     required = {L.WATCH_DUE, L.WATCH_VOLTS} | (set() if noisy else {L.WATCH_FENCE, L.WATCH_LANDED, L.WATCH_EVENTS})
     assert required <= set(watched), watched
     assert watched.get(0, 0) > 0
-    # watches resumed without a navigation tick, where the last run stopped or ended, with the
-    # recorder's sample or without
-    assert 0 < watched["resumed, sampling"] < watched["resumed"], watched
 
 
 def _hover(watched: bool):
@@ -133,11 +124,11 @@ def _hover(watched: bool):
 
 
 @pytest.mark.parametrize("change", ["attribute", "command", "parameter"])
-def test_a_resumed_watch_sees_what_changed_between_two_calls(monkeypatch, change):
-    """A quiet hover resumes its watch at every call; a change made between two calls (an attribute
-    set from outside, a command, a parameter) acts at the next call's first boundary, as it does with
-    one call per period: here the home moved 40 m off (the geofence trips), a landing, the fence's
-    ceiling lowered under the vehicle."""
+def test_what_changed_between_two_watched_calls_acts_at_the_next_boundary(monkeypatch, change):
+    """A quiet hover runs one navigation tick per call and watches the rest; a change made between two
+    calls (an attribute set from outside, a command, a parameter) acts at the next call's first
+    boundary, as it does with one call per period: here the home moved 40 m off (the geofence trips),
+    a landing, the fence's ceiling lowered under the vehicle."""
     ticks = collections.Counter()
     nav = Vehicle._navigate
 
@@ -168,7 +159,7 @@ def test_a_resumed_watch_sees_what_changed_between_two_calls(monkeypatch, change
         return quiet, trace
 
     quiet, ta = fly(True)
-    assert quiet == 0                            # the quiet hover's calls ran no navigation tick
+    assert quiet == 5                            # the quiet hover's calls ran one navigation tick each
     quiet, tb = fly(False)
     assert quiet == 25
     assert ta == tb

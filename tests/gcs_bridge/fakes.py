@@ -11,7 +11,8 @@ import math
 import tempfile
 from pathlib import Path
 
-from autopilot.modes import Mode
+from autopilot.modes import Mode, mode_class
+from autopilot.modes.base import Unavailable
 from autopilot.interface import LandedState, PositionTarget, SystemStatus, Telemetry
 from mission.status import Event, Result
 from autopilot.params import ParamStore
@@ -146,6 +147,9 @@ class FakeVehicle:
         self._note("set_mode", mode)
         if self.mode == mode:
             return Result.accepted()
+        cls = mode_class(mode)
+        if issubclass(cls, Unavailable):        # the registry's refusal (the vehicle's own)
+            return cls().enter(self)
         if mode == Mode.AUTO and not self.mission:
             return Result.denied("Mode change to AUTO failed: no mission")
         self.mode = mode

@@ -8,7 +8,7 @@ import dataclasses
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.modes import Mode, MODE_NUMBERS
+from autopilot.modes import Mode, number_of
 from conftest import as_received, drained
 from gcs_bridge import identity
 from gcs_bridge.commands import Command
@@ -28,7 +28,7 @@ def test_heartbeat_1hz_sim_time_and_fields(gcs):
     assert hb.type == mav.MAV_TYPE_QUADROTOR and hb.autopilot == mav.MAV_AUTOPILOT_ARDUPILOTMEGA
     assert hb.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     assert not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
-    assert hb.custom_mode == MODE_NUMBERS[Mode.STABILIZE]
+    assert hb.custom_mode == number_of(Mode.STABILIZE)
     assert hb.system_status == mav.MAV_STATE_STANDBY
     assert hb.get_srcSystem() == 1
 

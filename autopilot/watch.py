@@ -1,0 +1,210 @@
+"""Watched navigation periods: the periods in which the vehicle's navigation tick has nothing to do run
+in one compiled call that stops at the first period boundary where a rule would act.
+
+Most navigation ticks change nothing: hovering, flying to a GUIDED target or sitting on the ground, the
+tick only checks the failsafes, the crash registers and the landed flag, and the flight recorder
+samples at 10 Hz. After such a tick :meth:`NavigationWatch.bounds` asks each rule for the bounds inside
+which it would do nothing (the failsafes: the voltage on the same side of ``BATT_LOW_VOLT`` /
+``BATT_CRT_VOLT``, the charge under the next capacity limit, the estimate inside the fence or outside
+its re-arm radius; the crash checks: the plant's event registers unchanged, no tilt past the tip angle
+on the ground) and for the first time a timer falls due (a battery timer, the recorder's sample, the
+auto-disarm); :func:`watched_ticks` then runs the periods, evaluating the plant's outputs at each
+boundary as the tick would, and stops before the first boundary outside the bounds, where the Python
+tick runs. A phase that steps (take-off, land, RTL), a mode with work at every tick (AUTO's mission)
+or a velocity target is never watched. The bounds err on the safe side: a stop for nothing costs a
+tick, never a difference. The flight is the same bit for bit as one call per period
+(``Vehicle.watch_periods = False``; ``tests/autopilot/test_watched_periods.py``).
+
+Everything of the watch is here: the vector :data:`NW`, the bounds of each rule, the kernels. The
+rules themselves keep their one implementation (:mod:`autopilot.failsafe`, :mod:`autopilot.crash`,
+the vehicle's auto-disarm); a watch lives inside one ``Vehicle.advance`` call.
+"""
+# slung-sitl: kernel source
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.failsafe import FENCE_CLEAR, FailsafeName
+from autopilot.layout import E, IO
+from autopilot.ticks import held_noise, ticks
+from physics import kernel as K
+from physics import layout as Lx
+from physics.jit import kernel
+from physics.layout import layout
+
+NW = layout(
+    "NW",
+    ("PERIOD", 1),     # control ticks per navigation period
+    ("T_DUE", 1),      # s, a rule falls due at the first boundary with t + 1e-9 >= T_DUE (inf: none)
+    ("V_LOW", 1), ("V_LOW_BELOW", 1),   # V, a voltage threshold (<= 0: off) and 1 if the last tick read
+    ("V_CRT", 1), ("V_CRT_BELOW", 1),   #    the battery below it: a crossing either way stops the run
+    ("CHG_MAX", 1),    # C, charge drawn above which a capacity limit trips
+    ("HOME", 3),       # m, ENU
+    ("DH_MIN", 1), ("DH_MAX", 1),       # m, the estimate's horizontal distance from HOME must stay inside
+    ("DZ_MAX", 1),     # m, ... and its height above HOME below this
+    ("LANDED", 1),     # the plant's landed flag at the last tick (a change stops the run)
+    ("TD_N", 1), ("SN_N", 1), ("DITCHED", 1),   # the event registers at the last tick (a change stops it)
+    ("TIP", 1),        # rad, a tilt on the ground beyond this stops the run (inf: not watched)
+    ("WHY", 1),        # out: which bound stopped the run (WATCH_*; 0: none)
+)
+NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
+NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold
+# NW.WHY: which bound of the navigation watch stopped a watched run
+WATCH_DUE, WATCH_VOLTS, WATCH_CHARGE, WATCH_FENCE, WATCH_LANDED, WATCH_EVENTS, WATCH_TIP = 1, 2, 3, 4, 5, 6, 7
+WATCH_MAX_PERIODS = 50    # navigation periods in one watched call at most (1 s: bounds the noise drawn ahead)
+
+
+# ---- the kernels --------------------------------------------------------------------------------
+
+@kernel
+def _watch_broken(W, t, x, aux, est):
+    """0 if the state at a navigation boundary (``t``, plant state ``x``, the plant's outputs ``aux``
+    there, the estimate ``est`` of the tick before) is inside the navigation watch ``W``
+    (:data:`NW`), else the WATCH_* code of the bound it left."""
+    v = aux[Lx.AUX.VBUS]
+    for o in (NW.V_LOW, NW.V_CRT):
+        thr = W[o]
+        below = 1.0 if (thr > 0.0 and v < thr) else 0.0
+        if below != W[o + 1]:
+            return WATCH_VOLTS
+    if x[Lx.X.CHG] > W[NW.CHG_MAX]:
+        return WATCH_CHARGE
+    dx_, dy_ = est[E.POS] - W[NW.HOME], est[E.POS + 1] - W[NW.HOME + 1]
+    dh = np.sqrt(dx_ * dx_ + dy_ * dy_)
+    if dh > W[NW.DH_MAX] or dh < W[NW.DH_MIN] or est[E.POS + 2] - W[NW.HOME + 2] > W[NW.DZ_MAX]:
+        return WATCH_FENCE
+    landed = 1.0 if x[Lx.X.LANDED] > 0.5 else 0.0
+    if landed != W[NW.LANDED]:
+        return WATCH_LANDED
+    if (aux[Lx.AUX.TD_N] != W[NW.TD_N] or aux[Lx.AUX.SN_N] != W[NW.SN_N]
+            or (1.0 if aux[Lx.AUX.DITCHED] > 0.5 else 0.0) != W[NW.DITCHED]):
+        return WATCH_EVENTS
+    if landed != 0.0 or aux[Lx.AUX.LEGLOAD] > 0.0:
+        r22 = np.cos(x[Lx.X.EUL + 1]) * np.cos(x[Lx.X.EUL])
+        if np.arccos(max(-1.0, min(1.0, r22))) > W[NW.TIP]:
+            return WATCH_TIP
+    if t + NW_EPS_T >= W[NW.T_DUE]:      # (last: a stop for a timer alone is inside every bound)
+        return WATCH_DUE
+    return 0
+
+
+@kernel
+def _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xo, auxo):
+    """The plant's outputs at a navigation boundary (time ``t``, state ``x``) into ``aux``, as the
+    navigation tick's :meth:`physics.Plant.outputs` evaluates them; the state and outputs copied to
+    ``xo``, ``auxo``."""
+    K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, held_noise(t, NZ, k0, nz_ts), dx, aux)
+    for j in range(Lx.X.SIZE):
+        xo[j] = x[j]
+    for j in range(aux.shape[0]):
+        auxo[j] = aux[j]
+
+
+@kernel
+def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
+                  NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs):
+    """:func:`ticks` ``i0`` .. ``k - 1`` over whole navigation periods of ``W[NW.PERIOD]`` ticks (tick 0
+    starts one, just after the vehicle's navigation tick), watched: at each later period boundary the
+    plant's outputs are evaluated there (as the navigation tick's :meth:`physics.Plant.outputs` would;
+    the state and outputs go to ``xs``, ``auxs``, the time to ``io[IO.NAV_T]``) and the run stops
+    before the boundary's tick (``io[IO.DONE]``, ``W[NW.WHY]``) once the state has left the watch's
+    bounds (:func:`_watch_broken`), for the vehicle's navigation tick to run there. Stops for a
+    controller's preparation as :func:`ticks` does (and resumes past the boundary's check)."""
+    nd = int(W[NW.PERIOD])
+    W[NW.WHY] = 0.0
+    i = i0
+    while i < k:
+        if i > 0 and i % nd == 0 and io[IO.PHASE] == 0.0:
+            t = io[IO.T]
+            _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xs, auxs)
+            io[IO.NAV_T] = t
+            why = _watch_broken(W, t, x, aux, est)
+            if why != 0:
+                W[NW.WHY] = why
+                io[IO.DONE] = i
+                return
+        j = (i // nd + 1) * nd
+        if j > k:
+            j = k
+        ticks(i, j, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
+              NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out)
+        if io[IO.NEED_PREP] != 0.0:
+            return
+        i = j
+    io[IO.DONE] = k
+
+
+# ---- the bounds ---------------------------------------------------------------------------------
+
+class NavigationWatch:
+    """The watch vector of one vehicle (``W``, layout :data:`NW`, ``period`` control ticks per
+    navigation period) and the bounds each rule puts in it."""
+
+    def __init__(self, period: int):
+        self.W = np.zeros(NW.SIZE)
+        self.W[NW.PERIOD] = period
+
+    def bounds(self, *, armed: bool, watchable: bool, fs, crash, events, tip_angle: float, landed: bool,
+               home, disarm_due: float, recorder_due: float) -> np.ndarray | None:
+        """The watch for the periods after a navigation tick, or None when the tick has work at every
+        period (``watchable`` False: a phase that steps, a mode's step, a velocity target). ``fs``: the
+        :class:`autopilot.failsafe.Failsafes`; ``crash``: the :class:`autopilot.crash.CrashMonitor`
+        and the plant's ``events``, ``tip_angle`` (rad); ``disarm_due``: when the auto-disarm falls due
+        (s, inf: never); ``recorder_due``: the flight recorder's next sample (s, inf: not recording)."""
+        if armed and not watchable:
+            return None
+        W = self.W
+        due = self._failsafes(W, fs, armed, home)
+        if not self._crash(W, crash, events, tip_angle):
+            return None
+        W[NW.LANDED] = 1.0 if landed else 0.0
+        W[NW.T_DUE] = min(due, disarm_due, recorder_due)
+        return W
+
+    @staticmethod
+    def _failsafes(W, fs, armed: bool, home) -> float:
+        """The failsafes' bounds: where neither ``fs.battery`` nor ``fs.fence`` would change anything at
+        a later navigation tick (the voltage on the same side of each threshold, the charge below the
+        next capacity limit, the estimate inside the fence or, once breached, outside its re-arm
+        radius); returns the time (s) at which a battery timer would trip (inf: none)."""
+        si = fs.params.si
+        W[NW.V_LOW], W[NW.V_LOW_BELOW] = si("BATT_LOW_VOLT"), 0.0 if fs.low_since is None else 1.0
+        W[NW.V_CRT], W[NW.V_CRT_BELOW] = si("BATT_CRT_VOLT"), 0.0 if fs.crt_since is None else 1.0
+        due = math.inf
+        chg_max = math.inf
+        if fs.level < 2:
+            timer = si("BATT_LOW_TIMER")
+            if timer > 0:
+                if fs.crt_since is not None:
+                    due = fs.crt_since + timer
+                if fs.low_since is not None and fs.level < 1:
+                    due = min(due, fs.low_since + timer)
+            cap = si("BATT_CAPACITY")
+            for c, level in ((si("BATT_CRT_MAH"), 2), (si("BATT_LOW_MAH"), 1)):
+                if c > 0 and fs.level < level:
+                    chg_max = min(chg_max, cap - c - NW_MARGIN * max(1.0, cap))
+        W[NW.CHG_MAX] = chg_max
+        W[NW.HOME:NW.HOME + 3] = home
+        W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, math.inf, math.inf
+        if armed and si("FENCE_ENABLE") >= 1:
+            radius, ceiling = si("FENCE_RADIUS"), si("FENCE_ALT_MAX")
+            if FailsafeName.FENCE in fs.active:
+                W[NW.DH_MIN] = FENCE_CLEAR * radius + NW_MARGIN * max(1.0, radius)
+            else:
+                W[NW.DH_MAX] = radius - NW_MARGIN * max(1.0, radius)
+                W[NW.DZ_MAX] = ceiling - NW_MARGIN * max(1.0, ceiling)
+        return due
+
+    @staticmethod
+    def _crash(W, crash, events, tip_angle: float) -> bool:
+        """The crash checks' bounds: the event registers as ``crash.check`` last saw them (any change
+        stops the run) and, until a crash, the tip angle (rad); False while a touchdown waits to be
+        reported at the next tick (the tick has work)."""
+        if crash.pending_touchdown is not None:
+            return False
+        W[NW.TD_N], W[NW.SN_N] = events.touchdowns, events.snatches
+        W[NW.DITCHED] = 1.0 if events.ditched else 0.0
+        W[NW.TIP] = tip_angle * (1.0 - NW_MARGIN) if crash.crashed == "" else math.inf
+        return True
