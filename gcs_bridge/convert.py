@@ -1,7 +1,7 @@
 """All conversions between the project's SI / ENU / FLU world and MAVLink's units and frames.
 
 Nothing else in ``gcs_bridge`` multiplies by 1e7, 100 or 1000, or swaps axes: every such step is a
-function here with a unit test in ``tests/gcs_bridge/test_convert.py``.
+function here with a unit test in ``tests/gcs_bridge/test_bridge_convert.py``.
 
 Frames (ERRATA §1, checked numerically there):
 
