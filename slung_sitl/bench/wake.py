@@ -1,4 +1,4 @@
-"""What one real-time wake costs, cold against warm (docs/performance.md, "The cost of a wake"):
+"""What one real-time wake costs, cold against warm (docs/history/performance.md, "The third pass: the cost of a wake"):
 
     python -m slung_sitl.bench.wake [--ground] [--wakes 100] [--runs 3]
 

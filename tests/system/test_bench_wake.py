@@ -1,4 +1,4 @@
-"""The wake-cost tool (python -m slung_sitl.bench.wake, docs/performance.md "The cost of a wake")."""
+"""The wake-cost tool (python -m slung_sitl.bench.wake; docs/history/performance.md, "The third pass")."""
 from slung_sitl.bench import wake
 
 
