@@ -3,7 +3,7 @@
 Nothing else in ``gcs_bridge`` multiplies by 1e7, 100 or 1000, or swaps axes: every such step is a
 function here with a unit test in ``tests/gcs_bridge/test_bridge_convert.py``.
 
-Frames (ERRATA §1, checked numerically there):
+Frames (ERRATA §1 of docs/thesis.md; each checked numerically in the test file):
 
 * position / velocity:  X_enu = y_N (east),  Y_enu = x_N (north),  Z_enu = -z_N
 * body rates / torques: p = p_F,  q = -q_F,  r = -r_F      (FLU <-> FRD)

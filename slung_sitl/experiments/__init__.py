@@ -3,7 +3,7 @@
     slung-sitl experiments --out build/experiments --workers 2 [--only 4.2] [--seeds 5]
                            [--docs docs/experiments] [--duration S]
 
-Both controllers fly the same plant (``PlantParams.from_seed()``, ERRATA physics), the same
+Both controllers fly the same plant (``PlantParams.from_seed()``, ERRATA physics, docs/thesis.md), the same
 disturbances, ideal sensors (the thesis is noise-free except 4.3's injected angular-acceleration
 noise). Scenarios (see docs/experiments.md for the reasoning behind each choice):
 

@@ -1,4 +1,5 @@
-"""Reference model: the seed's generalised-coordinate equations (2.3)-(2.6), corrected per ERRATA.
+"""Reference model: the seed's generalised-coordinate equations (2.3)-(2.6), corrected per ERRATA
+(docs/thesis.md).
 
 q = [X, Y, Z, a, b, phi, theta, psi];  load at X_cm + R [a, b, zeta - r_pen], zeta = -sqrt(L^2-a^2-b^2)
 (ERRATA 5/6);  u = A(q) qdot = [Xdot_cm, Xdot_pen, omega_B] with the full 9x8 A (ERRATA 8);
