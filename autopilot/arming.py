@@ -6,6 +6,9 @@ allows arming (``FlightMode.allows_arming``) and, unless ``ARMING_CHECK`` is 0, 
 """
 from __future__ import annotations
 
+import math
+
+from autopilot.flight import Phase
 from autopilot.modes import FlightMode
 
 BOOT_READY_S = 0.5        # s of simulation time until the estimator is "converged" and the vehicle armable
@@ -30,3 +33,24 @@ def prearm_failure(t: float, landed: bool, mode: FlightMode, params, battery_vol
         if battery_failsafe:
             return "PreArm: battery failsafe active"
     return ""
+
+
+def auto_disarm(t: float, phase: Phase, landed_since: float | None, armed_at: float, delay: float) -> str:
+    """Why the vehicle disarms itself now ("" = it does not), as ArduCopter's auto-disarm:
+    ``LANDED_DISARM_S`` after a landing's touch-down, or ``delay`` s (DISARM_DELAY, 0 = never) landed
+    without a take-off. ``landed_since``: when it touched down (None: not landed)."""
+    if landed_since is None:
+        return ""
+    lt = t - landed_since
+    if phase == Phase.LAND and lt > LANDED_DISARM_S:
+        return "landed"
+    if phase == Phase.IDLE and lt > delay > 0 and t - armed_at > delay:
+        return "auto-disarm: no take-off"
+    return ""
+
+
+def auto_disarm_due(phase: Phase, landed_since: float | None, armed_at: float, delay: float) -> float:
+    """s, when :func:`auto_disarm` falls due on the ground without a take-off (inf: not counting)."""
+    if phase != Phase.IDLE or landed_since is None or delay <= 0:
+        return math.inf
+    return max(landed_since, armed_at) + delay

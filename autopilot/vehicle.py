@@ -19,12 +19,12 @@ import math
 from typing import Sequence
 
 from autopilot import snapshot
-from autopilot.arming import LANDED_DISARM_S, prearm_failure
+from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure
 from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, respond
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
 from autopilot.interface import PositionTarget, Telemetry
-from autopilot.modes import FlightMode, Mode, make_modes
+from autopilot.modes import FlightMode, Mode, guided, make_modes
 from autopilot.modes.auto import AUTO_NO_TAKEOFF, can_start
 from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
@@ -37,8 +37,7 @@ from mission.items import MissionItem
 from mission.nav import NavState
 from mission.status import Event, EventKind, Result, Severity
 from physics.geo import LocalFrame
-from physics.geometry import wrap_pi
-from physics.lift import max_fill_function
+from physics.lift import LiftLimit
 
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
@@ -81,8 +80,7 @@ class Vehicle:
         self._armed_at = 0.0
         self._tel: Telemetry | None = None
         self._truth = None
-        self._max_fill_cache = (None, math.inf)
-        self._max_fill_fn = None          # (the plant parameters, their physics.lift.max_fill_function)
+        self._max_fill = LiftLimit(plant_params)   # mL liftable at a battery voltage (V)
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
         self._speeds_cache = None              # (the key, nav.speeds(key)): the shaper's limits
@@ -225,27 +223,17 @@ class Vehicle:
             self.nav.step(self.loop.estimate, landed, t, self.home, self._range_down)
             self._keep_in_envelope()
             self.flight_mode.step(self)
-            self._auto_disarm(t)
+            why = auto_disarm(t, self.flight.phase, self._landed_since, self._armed_at,
+                              self.params.si("DISARM_DELAY"))
+            if why:
+                self.disarm_now(why)
         self._tel = None
 
-    def _auto_disarm(self, t: float) -> None:
-        """Disarm LANDED_DISARM_S after a landing's touch-down, or DISARM_DELAY s landed without a
-        take-off (ArduCopter's auto-disarm)."""
-        if not (self.landed and self._landed_since is not None):
-            return
-        lt = t - self._landed_since
-        delay = self.params.si("DISARM_DELAY")
-        if self.flight.phase == Phase.LAND and lt > LANDED_DISARM_S:
-            self.disarm_now("landed")
-        elif self.flight.phase == Phase.IDLE and lt > delay > 0 and t - self._armed_at > delay:
-            self.disarm_now("auto-disarm: no take-off")
-
     def _disarm_due(self) -> float:
-        """s, when :meth:`_auto_disarm` falls due without a take-off (inf: not counting)."""
-        if not (self.armed and self.landed and self.flight.phase == Phase.IDLE and self._landed_since is not None):
+        """s, when the auto-disarm falls due (inf: not counting)."""
+        if not (self.armed and self.landed):
             return math.inf
-        delay = self.params.si("DISARM_DELAY")
-        return max(self._landed_since, self._armed_at) + delay if delay > 0 else math.inf
+        return auto_disarm_due(self.flight.phase, self._landed_since, self._armed_at, self.params.si("DISARM_DELAY"))
 
     def _keep_in_envelope(self) -> None:
         """A velocity target flies only inside the envelope (mission.bounds): at its edge the target
@@ -350,15 +338,6 @@ class Vehicle:
             ev += mev
         return ev
 
-    def _max_fill(self, v: float) -> float:
-        key = round(v, 2)
-        if self._max_fill_cache[0] != key:
-            fn = self._max_fill_fn
-            if fn is None or fn[0] is not self.plant_params:
-                fn = self._max_fill_fn = (self.plant_params, max_fill_function(self.plant_params))
-            self._max_fill_cache = (key, fn[1](v))
-        return self._max_fill_cache[1]
-
     # ------------------------------------------------------------------ crash checks and failsafes
     def _check_crash(self, t: float) -> None:
         """The plant's events since the last tick (autopilot.crash): a crash stops the motors."""
@@ -380,7 +359,7 @@ class Vehicle:
         present mode (in AUTO the mission is paused by the mode change)."""
         ex = self.executor
         mission = self.mode == Mode.AUTO and ex is not None and ex.state == MissionState.ACTIVE
-        sit = Situation(mode=self.mode, flying=self._flying(), mission_active=mission,
+        sit = Situation(mode=self.mode, flying=self.flying, mission_active=mission,
                         sampling_mission=mission and ex.has_samples,
                         over_water=(mission and ex.sampling) or self._over_water(self.loop.estimate.pos))
         r = respond(trip, sit, self.params)
@@ -397,7 +376,9 @@ class Vehicle:
         if trip is not None:
             self._failsafe(trip)
 
-    def _flying(self) -> bool:
+    @property
+    def flying(self) -> bool:
+        """Armed and not sitting idle on the ground."""
         return self.armed and not (self.landed and self.flight.phase == Phase.IDLE)
 
     # ------------------------------------------------------------------ VehicleAPI: arming and modes
@@ -449,26 +430,7 @@ class Vehicle:
 
     # ------------------------------------------------------------------ VehicleAPI: navigation
     def takeoff(self, alt_m: float) -> Result:
-        if not math.isfinite(alt_m):
-            return Result.denied("take-off altitude is not a number")
-        if not self.flight_mode.user_takeoff:
-            return Result.denied(f"Takeoff needs GUIDED mode (now {self.mode.value})")
-        if not self.armed:
-            return Result.denied("Takeoff: not armed")
-        if not self.landed or self.flight.phase != Phase.IDLE:
-            return Result.denied("Takeoff: already flying")
-        # ArduCopter (Mode::do_user_takeoff): param7 is the altitude above home, flown as given; one at or
-        # below the vehicle is refused (PILOT_TKOFF_ALT is the pilot's throttle take-off, not this)
-        alt = float(alt_m)
-        here = float(self.loop.estimate.pos[2]) - self.home[2]
-        if alt <= here:
-            return Result.failed(f"Takeoff: altitude {alt:g} m is not above the vehicle ({here:.1f} m above home)")
-        problem = bounds.altitude_problem(alt, self.params)
-        if problem:
-            return Result.denied(f"Takeoff refused: {problem}")
-        self.begin_takeoff(alt)
-        self.say(f"Takeoff to {alt:.1f} m")
-        return Result.accepted()
+        return guided.takeoff(self, alt_m)
 
     def land(self) -> Result:
         return self.change_mode(Mode.LAND)
@@ -477,35 +439,10 @@ class Vehicle:
         return self.change_mode(Mode.RTL)
 
     def set_position_target(self, target: PositionTarget) -> Result:
-        if not self.flight_mode.accepts_guided_targets:
-            return Result.denied(f"Position target ignored: needs GUIDED mode (now {self.mode.value})")
-        if not self._flying():
-            return Result.temporarily_rejected("Position target ignored: not flying (take off first)")
-        vals = [v for v in (target.pos_enu or ()) + (target.vel_enu or ())]
-        if any(not math.isfinite(v) for v in vals):
-            return Result.denied("target has NaN or infinite values")
-        problem = ""
-        if target.pos_enu is not None:
-            problem = bounds.target_problem(target.pos_enu, self.home, self.params)
-        elif target.vel_enu is not None:
-            problem = bounds.velocity_problem(target.vel_enu)
-        if problem:
-            return Result.denied(f"target refused: {problem}")
-        if target.pos_enu is not None:
-            self.shaper.set_goal(target.pos_enu)
-        elif target.vel_enu is not None:
-            self.shaper.set_velocity(target.vel_enu)
-        self.flight.phase = Phase.FLY
-        if target.yaw is not None and math.isfinite(target.yaw):
-            self.flight.yaw = float(wrap_pi(target.yaw))
-            self.flight.yaw_rate = None
-        elif target.yaw_rate is not None and math.isfinite(target.yaw_rate):
-            self.flight.yaw_rate = target.yaw_rate
-            self.flight.yaw = None
-        return Result.accepted()
+        return guided.fly_target(self, target)
 
     def reposition(self, pos_enu, yaw: float | None = None) -> Result:
-        if not self._flying():
+        if not self.flying:
             return Result.temporarily_rejected("not flying")
         if not self.flight_mode.accepts_guided_targets:
             self.change_mode(Mode.GUIDED)

@@ -6,6 +6,8 @@ speed of (1.13). The vehicle can lift a load of mass m when 4 b Omega_ss(V)^2 >=
 """
 from __future__ import annotations
 
+import math
+
 from physics.params import PlantParams
 
 
@@ -28,3 +30,20 @@ def max_fill_function(params: PlantParams | None = None, margin: float = 0.25):
         water = ((k * om * om) / weight - m - m_can) / rho
         return max(0.0, min(vol, water)) * 1e6
     return fill_ml
+
+
+class LiftLimit:
+    """:func:`max_fill_ml` of ``params`` as a callable of the voltage that recomputes only when the
+    voltage changes by 10 mV or more (the vehicle asks at every navigation tick in AUTO; the value
+    at the voltage that changed it is kept)."""
+
+    def __init__(self, params: PlantParams | None = None, margin: float = 0.25):
+        self._fn = max_fill_function(params, margin)
+        self._key: float | None = None
+        self._value = math.inf
+
+    def __call__(self, battery_voltage: float) -> float:
+        key = round(battery_voltage, 2)
+        if key != self._key:
+            self._key, self._value = key, self._fn(battery_voltage)
+        return self._value

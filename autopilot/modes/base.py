@@ -54,6 +54,12 @@ class ModeContext(Protocol):
     @property
     def position_ok(self) -> bool: ...        # the estimate has a usable position
 
+    @property
+    def flying(self) -> bool: ...             # armed and not idle on the ground
+
+    @property
+    def flight_mode(self) -> "FlightMode": ...   # the present mode
+
     def say(self, text: str, severity: int = Severity.INFO) -> None: ...
 
     def hold_here(self, phase: Phase = Phase.HOLD) -> None: ...

@@ -1,11 +1,22 @@
-"""GUIDED (4): fly the GCS's targets (SET_POSITION_TARGET_*, DO_REPOSITION) and its take-off.
+"""GUIDED (4): fly the GCS's targets (SET_POSITION_TARGET_*, DO_REPOSITION) and its take-off
+(:func:`takeoff` and :func:`fly_target`: a GCS's take-off and targets in any mode that takes them).
 
 As ArduCopter's ``mode_guided.cpp``: armable, takes a GCS NAV_TAKEOFF, holds the present target when
 entered in flight; the targets themselves are kept inside the flight envelope by the vehicle
 (:mod:`mission.bounds`)."""
 from __future__ import annotations
 
+import math
+from typing import TYPE_CHECKING
+
+from autopilot.flight import Phase
 from autopilot.modes.base import HoldingMode
+from mission import bounds
+from mission.status import Result
+from physics.geometry import wrap_pi
+
+if TYPE_CHECKING:
+    from autopilot.interface import PositionTarget
 
 
 class Guided(HoldingMode):
@@ -15,3 +26,59 @@ class Guided(HoldingMode):
     accepts_guided_targets = True
     user_takeoff = True
     summary = "flies the GCS's position/velocity targets and take-off; holds when entered in flight"
+
+
+def takeoff(v, alt_m: float) -> Result:
+    """A GCS take-off (NAV_TAKEOFF) in a mode that takes one: param7 is the altitude above home, flown
+    as given (ArduCopter's Mode::do_user_takeoff); one at or below the vehicle is refused
+    (PILOT_TKOFF_ALT is the pilot's throttle take-off, not this)."""
+    if not math.isfinite(alt_m):
+        return Result.denied("take-off altitude is not a number")
+    if not v.flight_mode.user_takeoff:
+        return Result.denied(f"Takeoff needs GUIDED mode (now {v.flight_mode.name})")
+    if not v.armed:
+        return Result.denied("Takeoff: not armed")
+    if not v.landed or v.flight.phase != Phase.IDLE:
+        return Result.denied("Takeoff: already flying")
+    alt = float(alt_m)
+    here = float(v.estimate.pos[2]) - v.home[2]
+    if alt <= here:
+        return Result.failed(f"Takeoff: altitude {alt:g} m is not above the vehicle ({here:.1f} m above home)")
+    problem = bounds.altitude_problem(alt, v.params)
+    if problem:
+        return Result.denied(f"Takeoff refused: {problem}")
+    v.begin_takeoff(alt)
+    v.say(f"Takeoff to {alt:.1f} m")
+    return Result.accepted()
+
+
+def fly_target(v, target: "PositionTarget") -> Result:
+    """A GCS position or velocity target (SET_POSITION_TARGET_*, DO_REPOSITION) in a mode that takes
+    them, inside the flight envelope (:mod:`mission.bounds`), with its yaw or yaw rate."""
+    if not v.flight_mode.accepts_guided_targets:
+        return Result.denied(f"Position target ignored: needs GUIDED mode (now {v.flight_mode.name})")
+    if not v.flying:
+        return Result.temporarily_rejected("Position target ignored: not flying (take off first)")
+    vals = [x for x in (target.pos_enu or ()) + (target.vel_enu or ())]
+    if any(not math.isfinite(x) for x in vals):
+        return Result.denied("target has NaN or infinite values")
+    problem = ""
+    if target.pos_enu is not None:
+        problem = bounds.target_problem(target.pos_enu, v.home, v.params)
+    elif target.vel_enu is not None:
+        problem = bounds.velocity_problem(target.vel_enu)
+    if problem:
+        return Result.denied(f"target refused: {problem}")
+    if target.pos_enu is not None:
+        v.shaper.set_goal(target.pos_enu)
+    elif target.vel_enu is not None:
+        v.shaper.set_velocity(target.vel_enu)
+    f = v.flight
+    f.phase = Phase.FLY
+    if target.yaw is not None and math.isfinite(target.yaw):
+        f.yaw = float(wrap_pi(target.yaw))
+        f.yaw_rate = None
+    elif target.yaw_rate is not None and math.isfinite(target.yaw_rate):
+        f.yaw_rate = target.yaw_rate
+        f.yaw = None
+    return Result.accepted()

@@ -52,3 +52,10 @@ def test_a_mode_this_vehicle_does_not_fly_is_refused_with_its_name_number_and_re
     r = cls().enter(None)
     assert not r.ok and r.code == "denied"
     assert r.reason.startswith(f"Mode change to {cls.name} ({cls.number}) failed: ") and cls.why in r.reason
+
+
+def test_docs_vehicle_md_lists_every_mode_with_its_number_and_arming():
+    doc = (Path(__file__).resolve().parents[3] / "docs" / "vehicle.md").read_text(encoding="utf-8")
+    for c in M.REGISTRY:
+        row = f"| {c.name} | {c.number} | {'yes' if c.allows_arming else 'no'} |"
+        assert row in doc, f"docs/vehicle.md has no row {row}"
