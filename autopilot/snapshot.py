@@ -12,6 +12,7 @@ import math
 from typing import NamedTuple
 
 from autopilot.arming import BOOT_READY_S
+from autopilot.flight import Phase
 from autopilot.interface import LandedState, SystemStatus, Telemetry
 from mission.nav import NavState
 
@@ -30,10 +31,10 @@ def range_down(quad_z: float, ground_z: float, phi: float, theta: float) -> floa
 
 def landed_state(landed: bool, armed: bool, phase: str) -> LandedState:
     if landed:
-        return LandedState.TAKEOFF if (armed and phase == "takeoff") else LandedState.ON_GROUND
-    if phase == "takeoff":
+        return LandedState.TAKEOFF if (armed and phase == Phase.TAKEOFF) else LandedState.ON_GROUND
+    if phase == Phase.TAKEOFF:
         return LandedState.TAKEOFF
-    if phase == "land":
+    if phase == Phase.LAND:
         return LandedState.LANDING
     return LandedState.IN_AIR
 
@@ -44,7 +45,7 @@ def system_status(armed: bool, landed: bool, phase: str, failsafes, crashed: boo
         return SystemStatus.EMERGENCY
     if set(failsafes) - {"gcs"} or ("gcs" in failsafes and armed and not landed):
         return SystemStatus.CRITICAL if armed else SystemStatus.STANDBY
-    if armed and not (landed and phase == "idle"):
+    if armed and not (landed and phase == Phase.IDLE):
         return SystemStatus.ACTIVE
     return SystemStatus.STANDBY
 

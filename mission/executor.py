@@ -39,7 +39,7 @@ class _Run:
 
     seq: int
     t_start: float
-    phase: str = ""
+    phase: str = ""                      # a NAV_LAND with a position: a LandPhase
     target: Vec3 | None = None
     t_reached: float | None = None
     sample: SampleRun | None = None      # a SAMPLE item's phases
@@ -51,6 +51,13 @@ def _dist(a: Sequence[float], b: Sequence[float]) -> float:
 
 def _hdist(a: Sequence[float], b: Sequence[float]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+class LandPhase(Label):
+    """A NAV_LAND item with a position: fly there, then land."""
+
+    APPROACH = "approach"
+    DESCEND = "land"
 
 
 class MissionState(Label):
@@ -297,10 +304,10 @@ class MissionExecutor:
         elif cmd == Cmd.NAV_LAND:
             if it.x == 0.0 and it.y == 0.0:
                 r.target = tuple(s.pos_enu)
-                r.phase = "land"
+                r.phase = LandPhase.DESCEND
             else:
                 r.target = (*self._item_xy(it, s), float(s.pos_enu[2]))
-                r.phase = "approach"
+                r.phase = LandPhase.APPROACH
         elif cmd in (Cmd.NAV_DELAY, Cmd.CONDITION_DELAY):
             r.target = self._last_target if (self._last_target and cmd == Cmd.CONDITION_DELAY) else tuple(s.pos_enu)
         elif cmd == Cmd.SAMPLE:
@@ -363,9 +370,9 @@ class MissionExecutor:
         r = self._run
         if s.landed:
             return None
-        if r.phase == "approach":
+        if r.phase == LandPhase.APPROACH:
             if _hdist(s.pos_enu, r.target) <= self._wp_radius():
-                r.phase = "land"
+                r.phase = LandPhase.DESCEND
             else:
                 return self._pos_cmd(NavKind.POSITION, r.target)
         return NavCommand(NavKind.LAND, pos_enu=(r.target[0], r.target[1], float(s.pos_enu[2])))

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from mission.nav import NavCommand, NavKind, NavState, Vec3
-from mission.status import Severity
+from mission.status import Label, Severity
 
 ALT_TOL_M = 0.3          # a climb counts as done within this of the target altitude
 DEPTH_TOL_M = 0.01       # immersion reached within this of the requested depth
@@ -33,7 +33,19 @@ RANGE_LOST_S = 5.0       # s without a rangefinder reading before a dip is aband
 MIN_LIFT_ML = 10.0       # mL, below this liftable volume the sample is skipped
 WET_MARGIN_M = 1.0       # m above the water surface the climb stays at dip speed
 
-SAMPLE_PHASES = ("approach", "settle", "dip", "fill", "ascend", "abort")
+class SamplePhase(Label):
+    """The SAMPLE item's phases (``MissionExecutor.sample_phase``, the report's phase labels)."""
+
+    APPROACH = "approach"
+    SETTLE = "settle"
+    DIP = "dip"
+    FILL = "fill"
+    ASCEND = "ascend"
+    ABORT = "abort"
+    DONE = "done"          # (named in the last message only)
+
+
+SAMPLE_PHASES = tuple(p for p in SamplePhase if p != SamplePhase.DONE)
 
 
 @dataclass(frozen=True)
@@ -97,14 +109,14 @@ class SampleRun:
     def _say(self, text: str, severity: int = Severity.INFO, **data) -> None:
         self.ctx.say(f"SAMPLE {self.seq}: {text}", severity, **data)
 
-    def set_phase(self, s: NavState, phase: str, text: str = "", severity: int = Severity.INFO) -> None:
+    def set_phase(self, s: NavState, phase: SamplePhase, text: str = "", severity: int = Severity.INFO) -> None:
         self.phase, self.t_phase = phase, s.time_s
         self.ctx.say(f"SAMPLE {self.seq}: {phase}" + (f": {text}" if text else ""), severity, sample_phase=phase)
 
     def _abort(self, s: NavState, outcome: str, text: str, severity: int = Severity.WARNING,
                then_rtl: bool = False) -> None:
         self.outcome, self.outcome_text, self.then_rtl = outcome, text, then_rtl
-        self.set_phase(s, "abort", text, severity)
+        self.set_phase(s, SamplePhase.ABORT, text, severity)
 
     def _lift_limit(self, s: NavState) -> float:
         """mL that may be filled: the liftable fill less the SAMPLE_LIFT_MARG reserve."""
@@ -122,17 +134,17 @@ class SampleRun:
 
     # -- the tick ----------------------------------------------------------------------------------
     def begin(self, s: NavState) -> None:
-        self.set_phase(s, "approach", f"{self.volume:g} mL at {self.depth:g} m, up to {self.time_max:g} s")
+        self.set_phase(s, SamplePhase.APPROACH, f"{self.volume:g} mL at {self.depth:g} m, up to {self.time_max:g} s")
 
     def step(self, s: NavState, dt: float) -> NavCommand | None:
         """What to fly now; None when the item is finished (see :attr:`result`)."""
         self._sense(s, dt)
         self._watch_snag(s)
-        if self.phase == "approach":
+        if self.phase == SamplePhase.APPROACH:
             return self._approach(s)
-        if self.phase == "settle":
+        if self.phase == SamplePhase.SETTLE:
             return self._settle(s)
-        if self.phase in ("dip", "fill"):
+        if self.phase in (SamplePhase.DIP, SamplePhase.FILL):
             return self._in_water(s, dt)
         return self._climb(s)                                    # ascend | abort
 
@@ -150,7 +162,7 @@ class SampleRun:
     def _watch_snag(self, s: NavState) -> None:
         """In the water or climbing out of it: a cable tension above SAMPLE_TENS_MAX for SAMPLE_SNAG_S
         is a snag: abort and climb (then RTL with SAMPLE_SNAG_ACT 1)."""
-        if self.phase not in ("dip", "fill", "ascend"):
+        if self.phase not in (SamplePhase.DIP, SamplePhase.FILL, SamplePhase.ASCEND):
             self.snag_since = None
             return
         if not s.cable_tension > self._si("SAMPLE_TENS_MAX"):
@@ -167,7 +179,7 @@ class SampleRun:
     # -- phases ------------------------------------------------------------------------------------
     def _approach(self, s: NavState) -> NavCommand:
         if _hdist(s.pos_enu, self.target) <= self.radius and abs(s.pos_enu[2] - self.transit_z) <= ALT_TOL_M:
-            self.set_phase(s, "settle", f"over the sample point, waiting for the swing < "
+            self.set_phase(s, SamplePhase.SETTLE, f"over the sample point, waiting for the swing < "
                                         f"{self._raw('SAMPLE_SWING_MAX'):g} deg")
         return self.ctx.command(NavKind.POSITION, self.target)
 
@@ -197,7 +209,7 @@ class SampleRun:
         if self.volume > limit:
             self._say(f"target {self.volume:g} mL reduced to {limit:.0f} mL (the vehicle can lift "
                       f"{s.max_liftable_fill_ml:.0f} mL at {s.battery_voltage:.1f} V, {marg:g}% reserve)",
-                      Severity.WARNING, sample_phase="settle")
+                      Severity.WARNING, sample_phase=SamplePhase.SETTLE)
             self.volume = float(math.floor(limit))
         if self.surface_z is None:
             if s.time_s - self.t_phase > RANGE_LOST_S:
@@ -206,7 +218,7 @@ class SampleRun:
             return self.ctx.command(NavKind.HOLD, self.target)
         self.h_start = self.h_cmd = max(float(s.pos_enu[2]) - self.surface_z, self._si("SAMPLE_MIN_RNG"))
         dip_v = self._si("SAMPLE_DIP_SPEED")
-        self.set_phase(s, "dip", f"descending at {self._raw('SAMPLE_DIP_SPEED'):g} m/s to immerse "
+        self.set_phase(s, SamplePhase.DIP, f"descending at {self._raw('SAMPLE_DIP_SPEED'):g} m/s to immerse "
                                  f"{self.depth:g} m (rangefinder {s.range_down:.1f} m)")
         return self.ctx.command(NavKind.POSITION, self._water_target(), speed_down=dip_v)
 
@@ -216,9 +228,9 @@ class SampleRun:
         if not self._rng_ok and s.time_s - self.range_seen > RANGE_LOST_S:
             self._abort(s, "no_range", f"no rangefinder reading for {RANGE_LOST_S:g} s: sample abandoned")
             return self._again(s)
-        if self.phase == "dip" and self._dip(s, dt, inside):
+        if self.phase == SamplePhase.DIP and self._dip(s, dt, inside):
             return self._again(s)
-        if self.phase == "fill" and self._fill(s, dt, inside):
+        if self.phase == SamplePhase.FILL and self._fill(s, dt, inside):
             return self._again(s)
         dip_v = self._si("SAMPLE_DIP_SPEED")
         return self.ctx.command(NavKind.POSITION, self._water_target(), speed_down=dip_v, speed_up=dip_v)
@@ -227,10 +239,10 @@ class SampleRun:
         """Lower the quad; True when the dip was abandoned (the phase is now abort)."""
         floor = self._si("SAMPLE_MIN_RNG")
         if s.load_immersion_depth >= self.depth - DEPTH_TOL_M:
-            self.set_phase(s, "fill", f"canister immersed {s.load_immersion_depth:.2f} m, filling")
+            self.set_phase(s, SamplePhase.FILL, f"canister immersed {s.load_immersion_depth:.2f} m, filling")
         elif self.h_cmd <= floor + 1e-9 and self._rng_ok and s.range_down <= floor + FLOOR_TOL_M:
             if s.load_submerged_fraction > 0.0:
-                self.set_phase(s, "fill", f"lowest safe height {self._raw('SAMPLE_MIN_RNG'):g} m reached with "
+                self.set_phase(s, SamplePhase.FILL, f"lowest safe height {self._raw('SAMPLE_MIN_RNG'):g} m reached with "
                                           f"the canister {100 * s.load_submerged_fraction:.0f}% submerged "
                                           f"({s.load_immersion_depth:.2f} m), filling")
             else:
@@ -256,7 +268,7 @@ class SampleRun:
         if not inside and not self.drift_warned:
             self.drift_warned = True
             self._say(f"drifted {_hdist(s.pos_enu, self.target):.1f} m from the sample "
-                      f"point (hold radius {self.radius:g} m)", Severity.WARNING, sample_phase="fill")
+                      f"point (hold radius {self.radius:g} m)", Severity.WARNING, sample_phase=SamplePhase.FILL)
         return False
 
     def _fill_done(self, s: NavState) -> bool:
@@ -275,7 +287,7 @@ class SampleRun:
                                  f"of {self.volume:g} mL")
         else:
             return False
-        self.set_phase(s, "ascend", self.outcome_text + ", climbing to transit altitude",
+        self.set_phase(s, SamplePhase.ASCEND, self.outcome_text + ", climbing to transit altitude",
                        Severity.INFO if self.outcome == "filled" else Severity.WARNING)
         return True
 
@@ -300,5 +312,5 @@ class SampleRun:
         res = SampleResult(self.seq, float(s.fill_ml), float(self.volume), self.outcome or "filled", self.outcome_text)
         self.result = res
         self._say(f"done, {s.fill_ml:.0f} mL ({res.outcome})",
-                  Severity.INFO if res.outcome in ("filled",) else Severity.NOTICE, sample_phase="done",
+                  Severity.INFO if res.outcome in ("filled",) else Severity.NOTICE, sample_phase=SamplePhase.DONE,
                   outcome=res.outcome, fill_ml=float(s.fill_ml))

@@ -21,6 +21,7 @@ import sys
 import threading
 import time
 
+from autopilot.flight import Phase
 from autopilot.sitl import build_vehicle
 from gcs_bridge.runner import Runner
 from slung_sitl.testing import free_port
@@ -86,10 +87,10 @@ def measure(seconds: float = 20.0, runs: int = 3, ground_s: float = 10.0, ground
         gcs.send("fly 5")
         if not runner.run_until(lambda: gcs.saw("ok"), timeout_wall=60.0) or gcs.saw("error"):
             raise RuntimeError(f"the GCS could not take off: {gcs.seen}")
-        runner.run_until(lambda: v.flight.phase == "hold" and not v.landed, timeout_wall=60.0)
+        runner.run_until(lambda: v.flight.phase == Phase.HOLD and not v.landed, timeout_wall=60.0)
         runner.run_until(timeout_wall=3.0)                       # settle in the hover
         hover = [_window(runner, v, seconds) for _ in range(runs)]
-        hovering = v.armed and not v.landed and v.flight.phase == "hold"
+        hovering = v.armed and not v.landed and v.flight.phase == Phase.HOLD
     finally:
         gcs.close()
         runner.close()

@@ -20,6 +20,7 @@ import time
 
 from autopilot.interface import PositionTarget
 from autopilot.modes import Mode
+from autopilot.flight import Phase
 from autopilot.sitl import build_vehicle
 from gcs_bridge.runner import Runner
 
@@ -67,7 +68,7 @@ def fly_pattern(runner, vehicle, legs: int = 4, leg_timeout: float = 20.0) -> No
     assert r.ok, r
     assert v.takeoff(ALT_M).ok
     z = home[2] + ALT_M
-    run_until(lambda: v.flight.phase == "hold", 20.0)
+    run_until(lambda: v.flight.phase == Phase.HOLD, 20.0)
     corners = [(LEG_M, 0.0), (LEG_M, LEG_M), (0.0, LEG_M), (0.0, 0.0)]
     for k in range(legs):
         x, y = corners[k % 4]
