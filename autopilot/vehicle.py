@@ -78,12 +78,16 @@ class Vehicle:
         self.storage_faults: dict[str, str] = {}   # what could not be saved ("parameters", "mission") -> why
         self._landed_since: float | None = 0.0
         self._armed_at = 0.0
+        # the telemetry snapshot of this navigation tick: made at the first telemetry() after a tick
+        # (the bridge's streams read it many times between two ticks), dropped at the next tick
         self._tel: Telemetry | None = None
-        self._truth = None
+        self._truth = None                     # the plant's outputs at the last navigation tick
         self._max_fill = LiftLimit(plant_params)   # mL liftable at a battery voltage (V)
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
-        self._speeds_cache = None              # (the key, nav.speeds(key)): the shaper's limits
+        # the shaper's limits (nav.speeds) for (speed override, returning): read at every control call,
+        # they change only with those two or a parameter (_param_changed drops them)
+        self._speeds_cache = None
         params.on_change(self._param_changed)
         #: run the navigation periods in which the navigation tick has nothing to do in one call of the
         #: loop (see :meth:`advance`); False: one call per period (the same flight, for checking that)
