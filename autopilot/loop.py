@@ -37,8 +37,9 @@ from autopilot.control.sensors import sense
 from autopilot.control.switching import SwitchingController
 from autopilot.layout import CMD, E, GC, IO, NW, NW_EPS_T, OUT, SC, SH, SP, SPF
 from autopilot.navigator import input_shape, shaper_step
-from physics import kernel as K
 from physics import layout as Lx
+from physics.dynamics import derivatives
+from physics.integrator import noise_index, rk4_step, rk4_steps
 from physics.jit import kernel
 from physics.plant import Outputs
 from physics.state import State
@@ -73,7 +74,7 @@ RECORD_FIELDS = ("t", "pos", "vel", "euler", "omega", "volts", "U", "attitude_d"
 @kernel
 def _held_noise(t, NZ, k0, ts):
     """The plant's held noise sample at time ``t`` from the window ``NZ`` (rows from index ``k0``)."""
-    j = K.noise_index(t, ts) - k0
+    j = noise_index(t, ts) - k0
     j = 0 if j < 0 else (NZ.shape[0] - 1 if j >= NZ.shape[0] else j)
     return NZ[j]
 
@@ -170,13 +171,13 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
                 V[j] = vv
         if noisy_plant:             # as Plant.steps with noise: each step with its held sample
             for _ in range(n):
-                K.rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts),
-                           xb, aux)
+                rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts),
+                         xb, aux)
                 for j in range(Lx.X.SIZE):
                     x[j] = xb[j]
                 t = t + pdt
         else:
-            K.rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wtab, NZ[0], xb, aux)
+            rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wtab, NZ[0], xb, aux)
             for j in range(Lx.X.SIZE):
                 x[j] = xb[j]
             t = t + n * pdt
@@ -222,7 +223,7 @@ def _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, 
     """The plant's outputs at a navigation boundary (time ``t``, state ``x``) into ``aux``, as the
     navigation tick's :meth:`physics.Plant.outputs` evaluates them; the state and outputs copied to
     ``xo``, ``auxo``."""
-    K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts), dx, aux)
+    derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, _held_noise(t, NZ, k0, nz_ts), dx, aux)
     for j in range(Lx.X.SIZE):
         xo[j] = x[j]
     for j in range(aux.shape[0]):

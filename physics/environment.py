@@ -15,7 +15,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from physics import layout as Lx
-from physics.kernel import fluid_velocity
+from physics.dynamics import fluid_velocity
 from physics.geometry import as_polygon, distance_to_polygon_edge, point_in_polygon
 from physics.schema import ConfigError, Field
 from physics.terrain import BANK_MARGIN, box_clear

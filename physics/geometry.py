@@ -1,6 +1,6 @@
-"""Plane geometry and angles of the local ENU frame: the one point-in-polygon test (water bodies, fences,
-plans), the distance to a polygon's edge, and the one angle wrap. numba kernels, callable from Python
-too (polygons as (n, 2) float arrays, closed implicitly)."""
+"""Geometry of the local ENU frame: the one point-in-polygon test (water bodies, fences, plans), the
+distance to a polygon's edge, the one angle wrap and the one body -> world rotation matrix. numba
+kernels, callable from Python too (polygons as (n, 2) float arrays, closed implicitly)."""
 # slung-sitl: kernel source
 from __future__ import annotations
 
@@ -15,6 +15,25 @@ from physics.jit import kernel
 def wrap_pi(a):
     """Angle (rad) wrapped into [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@kernel(inline="always")
+def rotation_entries(phi, th, psi):
+    """R = Rz(psi) Ry(theta) Rx(phi), body FLU -> world ENU (ERRATA §2), from the Euler angles (rad),
+    as the tuple (R00, R01, R02, R10, R11, R12, R20, R21, R22) (row by row; column k is R e_k)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
+            sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,
+            -st, ct * sf, ct * cf)
+
+
+@kernel
+def rotation(phi, th, psi, R):
+    """:func:`rotation_entries` into the (3, 3) array ``R``."""
+    (R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2],
+     R[2, 0], R[2, 1], R[2, 2]) = rotation_entries(phi, th, psi)
 
 
 @kernel

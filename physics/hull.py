@@ -1,5 +1,5 @@
 """The quad's body against the ground and the water: compliant contact points (feet, arm ends, top) and the
-frame's buoyancy and drag when it ditches. numba kernels called by ``physics.kernel.derivatives`` only
+frame's buoyancy and drag when it ditches. numba kernels called by ``physics.dynamics.derivatives`` only
 when the quad is near the ground or the water (docs/physics.md, "Landing contact" and "Ditching").
 
 Body-frame geometry (FLU, plus layout of ERRATA §1): foot k under arm k at (r_f c_k, r_f s_k, -h_leg),

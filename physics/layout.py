@@ -79,9 +79,9 @@ AUX = layout(
     ("LEGLOAD", 1),  # total normal force of the ground on the quad's contact points, N
     ("NCONTACT", 1), # number of the quad's contact points touching the ground
     ("WIND", 3),     # the wind at the time (uniform in space), m/s ENU
-    # ---- event registers: written only by the integrator (kernel._rk4_core), never by derivatives;
-    # they persist across calls in the plant's aux vector (Plant.events / Plant.clear_events)
-    ("TD_N", 1),     # landings so far (ground contact after > kernel.BOUNCE_T s airborne; bounces belong to it)
+    # ---- event registers: written only by the step (physics.integrator, physics.events), never by the
+    # derivatives; they persist across calls in the plant's aux vector (Plant.events / Plant.clear_events)
+    ("TD_N", 1),     # landings so far (ground contact after > events.BOUNCE_T s airborne; bounces belong to it)
     ("TD_V", 1),     # the last landing's largest touchdown speed, m/s (vertical, downwards positive)
     ("TD_F", 1),     # the last landing's peak total leg load, N
     ("TD_HARD", 1),  # 1 once a touchdown exceeded contact.hard_landing_speed or _load

@@ -13,9 +13,10 @@ from typing import Sequence
 
 import numpy as np
 
-from physics import kernel as K
+from physics import dynamics, integrator
 from physics import layout as Lx
 from physics.environment import Environment
+from physics.geometry import rotation
 from physics.params import PlantParams
 from physics.rotor import ground_effect
 from physics.state import State
@@ -219,7 +220,7 @@ class Outputs:
         pl = self._plant
         if pl.environment is pl._env_src:
             out = np.empty(3)
-            K.fluid_velocity(pl._env, off, float(self.t), out)
+            dynamics.fluid_velocity(pl._env, off, float(self.t), out)
             return out
         return getattr(pl.environment, which).velocity(self.t)
     @_lazy
@@ -322,14 +323,14 @@ class Plant:
         nz = self.environment.noise
         if nz.power <= 0.0:
             return _ZERO3
-        k = K.noise_index(float(t), nz.sample_time)
+        k = integrator.noise_index(float(t), nz.sample_time)
         while len(self._noise_samples) <= k:
             self._noise_samples.append(self._rng.normal(0.0, nz.sigma, 3))
         return self._noise_samples[k]
 
     def noise_window(self, t0: float, t1: float) -> tuple[int, np.ndarray]:
         """``(k0, samples)``: the held noise samples for every time in [t0, t1] (``samples[j]`` holds
-        from index ``k0 + j`` on, see :func:`physics.kernel.noise_index`), drawing any not yet drawn
+        from index ``k0 + j`` on, see :func:`physics.integrator.noise_index`), drawing any not yet drawn
         from the plant's generator in order (the same samples :meth:`noise_at` gives). For a caller that
         steps the plant inside its own kernel. Without noise: ``(0, one row of zeros)``."""
         nz = self.environment.noise
@@ -337,9 +338,9 @@ class Plant:
             return 0, np.zeros((1, 3))
         if t0 < 0.0:
             raise ValueError(f"angular-acceleration noise is defined for t >= 0 only (t = {t0:g} s)")
-        k0 = K.noise_index(float(t0), nz.sample_time)
+        k0 = integrator.noise_index(float(t0), nz.sample_time)
         self.noise_at(t1)
-        k1 = K.noise_index(float(t1), nz.sample_time)
+        k1 = integrator.noise_index(float(t1), nz.sample_time)
         return k0, np.array(self._noise_samples[k0:k1 + 1])
 
     @property
@@ -353,17 +354,17 @@ class Plant:
     def derivatives(self, t: float, state: State, voltages) -> State:
         """The time derivative of the integrated fields (as a State whose fields are rates)."""
         dx = np.zeros(Lx.X.SIZE)
-        K.derivatives(float(t), state.as_array(), np.asarray(voltages, dtype=np.float64), self._p,
-                      self._env, self._wpoly, self._wstart, self._wsurf, self._wtab, self.noise_at(t),
-                      dx, self._aux)
+        dynamics.derivatives(float(t), state.as_array(), np.asarray(voltages, dtype=np.float64), self._p,
+                             self._env, self._wpoly, self._wstart, self._wsurf, self._wtab, self.noise_at(t),
+                             dx, self._aux)
         return State(t, dx)
 
     def step(self, state: State, voltages, dt: float | None = None) -> State:
         dt = self.dt if dt is None else float(dt)
         xout = np.empty(Lx.X.SIZE)
-        K.rk4_step(state.t, state._x, np.asarray(voltages, dtype=np.float64), dt, self._p, self._env,
-                   self._wpoly, self._wstart, self._wsurf, self._wtab, self.noise_at(state.t),
-                   xout, self._aux)
+        integrator.rk4_step(state.t, state._x, np.asarray(voltages, dtype=np.float64), dt, self._p,
+                            self._env, self._wpoly, self._wstart, self._wsurf, self._wtab,
+                            self.noise_at(state.t), xout, self._aux)
         return State(state.t + dt, xout)
 
     def steps(self, state: State, voltages, n: int, dt: float | None = None) -> State:
@@ -376,8 +377,8 @@ class Plant:
             return state
         xout = np.empty(Lx.X.SIZE)
         # (the kernel copies x into xout first and never writes x: the state's own vector is passed)
-        K.rk4_steps(state.t, state._x, V, dt, int(n), self._p, self._env, self._wpoly,
-                    self._wstart, self._wsurf, self._wtab, _ZERO3, xout, self._aux)
+        integrator.rk4_steps(state.t, state._x, V, dt, int(n), self._p, self._env, self._wpoly,
+                             self._wstart, self._wsurf, self._wtab, _ZERO3, xout, self._aux)
         return State(state.t + n * dt, xout)
 
     # ---- cheap views for the sensors step ----------------------------------------------------------
@@ -390,8 +391,8 @@ class Plant:
         """``outputs(state, voltages).battery_voltage`` without the rest of the outputs."""
         V = _ZERO4 if voltages is None else np.asarray(voltages, dtype=np.float64)
         t = state.t
-        K.derivatives(float(t), state._x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
-                      self._wtab, self.noise_at(t), self._dx, self._aux)
+        dynamics.derivatives(float(t), state._x, V, self._p, self._env, self._wpoly, self._wstart,
+                             self._wsurf, self._wtab, self.noise_at(t), self._dx, self._aux)
         return float(self._aux[Lx.AUX.VBUS])
 
     # ---- outputs --------------------------------------------------------------------------------
@@ -404,8 +405,8 @@ class Plant:
 
     def outputs_of(self, t: float, x: np.ndarray, V: np.ndarray) -> Outputs:
         """:meth:`outputs` at time ``t`` (float) of the state vector ``x`` (copied) under ``V`` (V, 4 floats)."""
-        K.derivatives(t, x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
-                      self._wtab, self.noise_at(t), self._dx, self._aux)
+        dynamics.derivatives(t, x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
+                             self._wtab, self.noise_at(t), self._dx, self._aux)
         return Outputs(t, x.copy(), self._aux.copy(), self)
 
     def energy(self, state: State) -> float:
@@ -429,8 +430,8 @@ class Plant:
     def surface_below(self, x: float, y: float, z: float) -> float:
         """Height (m) of what is below (x, y): the water surface over water, else the ground (banks
         resolved within 2 m of their top); what the rotors' ground effect and a rangefinder see."""
-        _pen, _nx, _ny, _nz, zt, zs, _c = terrain(float(x), float(y), float(z), 0.0, K.REACH_QUAD, self._wpoly,
-                                                  self._wstart, self._wsurf, self._wtab, self.params.contact_ground_z)
+        _pen, _nx, _ny, _nz, zt, zs, _c = terrain(float(x), float(y), float(z), 0.0, dynamics.REACH_QUAD,
+                                                  self._wpoly, self._wstart, self._wsurf, self._wtab, self.params.contact_ground_z)
         return zs if zs > OFF_WATER else zt
 
     def trim_hover(self, pos=(0.0, 0.0, 2.0), yaw: float = 0.0, fill_volume: float = 0.0):
@@ -481,5 +482,5 @@ _ZERO3 = np.zeros(3)     # noise_at's "no noise" (shared; the kernels only read 
 
 def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
     R = np.empty((3, 3))
-    K.rotation(float(phi), float(theta), float(psi), R)
+    rotation(float(phi), float(theta), float(psi), R)
     return R

@@ -1,5 +1,5 @@
 """Rotor aerodynamics beyond U1 = b sum Omega^2: ground (and water-surface) effect and thrust against
-axial inflow. Scalar numba kernels, inlined into ``physics.kernel.derivatives`` and callable from Python
+axial inflow. Scalar numba kernels, inlined into ``physics.dynamics.derivatives`` and callable from Python
 (the tests check them against their formulas). Sources and numbers: docs/physics.md, "Rotor aerodynamics".
 """
 # slung-sitl: kernel source

@@ -42,8 +42,8 @@ from autopilot.control import SensorConfig, Sensors, Setpoint, make_controller, 
 from autopilot.control.common import mixer_inverse, motor_voltage
 from autopilot.layout import SP, E
 from mission.fileio import atomic_write_text
-from physics import Environment, Plant, PlantParams
-from physics import kernel as K
+from physics import Environment, Plant, PlantParams, rotation_matrix
+from physics.integrator import rk4_steps
 from physics import layout as Lx
 from physics.state import State
 
@@ -57,14 +57,6 @@ REQUIRED_DM = 0.020            # s
 SWINGS = (0.0,)                # 1/s: the anti-swing gains every default tuning is checked with (SWING_DAMP's
                                # default 0; with 1/s the PID and PD-ADRC loops are unstable, docs/control.md)
 HOME = (0.0, 0.0, 2.0)
-
-
-def _rot(phi, th, psi):
-    """R = Rz(psi) Ry(theta) Rx(phi) (ERRATA §2): body FLU -> world ENU."""
-    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(psi), math.sin(psi)
-    return np.array([[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-                     [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-                     [-st, ct * sf, ct * cf]])
 
 
 @dataclass
@@ -94,7 +86,7 @@ N_X = 20
 
 
 def _attach(x, r_pen):
-    R = _rot(*x[Lx.X.EUL:Lx.X.EUL + 3])
+    R = rotation_matrix(*x[Lx.X.EUL:Lx.X.EUL + 3])
     sB = np.array([0.0, 0.0, -r_pen])
     w = x[Lx.X.OMG:Lx.X.OMG + 3]
     return x[Lx.X.POS:Lx.X.POS + 3] + R @ sB, x[Lx.X.VEL:Lx.X.VEL + 3] + R @ np.cross(w, sB)
@@ -134,7 +126,7 @@ def linear_plant(op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ):
     z0 = _reduce(op.x0, op)
 
     def f(z, V):
-        K.rk4_steps(0.0, _embed(z, op), V, plant.dt, n, *pv, noise, xb, aux)
+        rk4_steps(0.0, _embed(z, op), V, plant.dt, n, *pv, noise, xb, aux)
         return _reduce(xb, op)
     A, B = np.zeros((N_X, N_X)), np.zeros((N_X, 4))
     for j in range(N_X):

@@ -26,8 +26,8 @@ import numpy as np
 from autopilot.control.base import Estimate
 from autopilot.control.params import gains
 from autopilot.layout import E, SN
-from physics import kernel as K
-from physics.geometry import wrap_pi
+from physics.dynamics import derivatives
+from physics.geometry import rotation_entries, wrap_pi
 from physics import layout as Lx
 from physics.jit import kernel
 
@@ -91,7 +91,7 @@ def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux
     euler, omega, battery) pushed into the latency queue ``Q`` (LATENCY + 1 rows of layout E), and the
     oldest estimate in the queue into ``est``. ``sn``: the sensors' vector (layout SN)."""
     if sn[SN.HAS_VBAT] == 0.0 or int(sn[SN.K]) % int(sn[SN.BATT_EVERY]) == 0:
-        K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux)
+        derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux)
         sn[SN.VBAT] = aux[Lx.AUX.VBUS]
         sn[SN.BUOY] = aux[Lx.AUX.BUOY]
         sn[SN.HAS_VBAT] = 1.0
@@ -121,12 +121,8 @@ def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux
         row[E.HAS_LOAD_W] = 0.0
     # the load relative to the attachment point s_B = (0, 0, -r_pen) (body), and its rate
     r = p[Lx.P.R_PEN]
-    cf, sf = math.cos(x[Lx.X.EUL]), math.sin(x[Lx.X.EUL])
-    ct, st = math.cos(x[Lx.X.EUL + 1]), math.sin(x[Lx.X.EUL + 1])
-    cp, sp = math.cos(x[Lx.X.EUL + 2]), math.sin(x[Lx.X.EUL + 2])
-    r0 = (cp * ct, sp * ct, -st)                                  # R e1, R e2, R e3
-    r1 = (cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf)
-    r2 = (cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf)
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_entries(x[Lx.X.EUL], x[Lx.X.EUL + 1], x[Lx.X.EUL + 2])
+    r0, r1, r2 = (R00, R10, R20), (R01, R11, R21), (R02, R12, R22)     # R e1, R e2, R e3
     pq, qq = x[Lx.X.OMG], x[Lx.X.OMG + 1]
     for j in range(3):
         row[E.LREL + j] = x[Lx.X.LPOS + j] - x[Lx.X.POS + j] + r * r2[j]

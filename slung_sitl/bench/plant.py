@@ -14,7 +14,7 @@ import numpy as np
 
 from autopilot.config import load as load_config
 from physics import Plant, PlantParams
-from physics import kernel as K
+from physics.dynamics import derivatives
 from physics import layout as Lx
 
 
@@ -34,10 +34,10 @@ def bench_plant(quick: bool = False) -> dict:
     state, volts = plant.trim_hover((0.0, 0.0, 5.0))
     x = state.as_array()
     args = (*plant.kernel_vectors, np.zeros(3), np.zeros(Lx.X.SIZE), np.zeros(Lx.AUX.SIZE))
-    K.derivatives(0.0, x, volts, *args)
+    derivatives(0.0, x, volts, *args)
     m = 50000 if quick else 200000
     t0 = time.perf_counter()
-    _loop_derivs(K.derivatives, x, volts, args, m)
+    _loop_derivs(derivatives, x, volts, args, m)
     dps = m / (time.perf_counter() - t0)
     return {"plant_rtf": round(rtf, 1), "plant_rtf_seed": round(rtf_seed, 1), "plant_derivatives_per_s": round(dps)}
 

@@ -3,8 +3,9 @@ rho = 987 kg/m^3, C_d = 0.4): quadratic drag (0.76 N at 0.7 m/s), the wetted are
 the heave and submerged-swing frequencies, the current's direction and the jerk with the added mass.
 Buoyancy, draft and fill rate are pinned in test_physics_water.py.
 
-Each expectation is computed here from its formula; each fails if its coefficient in physics/kernel.py
-changes by +-20 % or flips sign (checked by mutating the kernel: docs/physics.md, "Mutation check")."""
+Each expectation is computed here from its formula; each fails if its coefficient in physics/dynamics.py or
+physics/canister.py changes by +-20 % or flips sign (checked by mutating the kernel: docs/physics.md,
+"Mutation check")."""
 import math
 
 import numpy as np
