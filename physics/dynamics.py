@@ -7,10 +7,13 @@ public, named API is ``physics.plant.Plant``). Equations: ERRATA §2 (Newton-Eul
 ``physics.rotor`` (rotor aerodynamics), ``physics.terrain`` (shores) and ``physics.hull`` (contact points,
 the frame in water), each behind a switch (docs/physics.md).
 
-:func:`derivatives` is a recipe of named helpers, one a job. The inlined ones (``inline="always"``) take
-scalars, tuples of scalars and at most the parameter vector ``p``, and return tuples; the ones that read
-the water table or the state arrays are ordinary calls made only when needed (docs/physics.md, "Kernel
-structure and speed").
+:func:`derivatives` is a recipe of named helpers, one a job. The inlined ones (``inline="always"``) that
+branch take only scalars and tuples of scalars and return tuples (the branch-free ``_motor`` and
+``_quad_torque`` read ``p``): numba counts references to an array passed to an
+inlined helper that branches (measured: +25 % per derivative with ``p`` passed), so the parameters are
+read from ``p`` here and the water-table look-ups are written here; code that reads arrays otherwise
+(terrain, contact points, the frame in water) is an ordinary call made only when needed
+(docs/physics.md, "Kernel structure and speed").
 """
 # slung-sitl: kernel source
 from __future__ import annotations
