@@ -15,8 +15,8 @@ from autopilot.control import table
 from autopilot.control.sensors import sense
 from autopilot.layout import CMD, E, GC, IO, OUT, SC, SH, SP, SPF
 from autopilot.navigator import input_shape, shaper_step
-from physics import kernel as K
 from physics import layout as Lx
+from physics.integrator import noise_index, rk4_step, rk4_steps
 from physics.jit import kernel
 
 MODE_OFF, MODE_IDLE, MODE_FLY = 0, 1, 2     # IO.MODE: motors off, idle voltage, controller
@@ -25,7 +25,7 @@ MODE_OFF, MODE_IDLE, MODE_FLY = 0, 1, 2     # IO.MODE: motors off, idle voltage,
 @kernel
 def held_noise(t, NZ, k0, ts):
     """The plant's held noise sample at time ``t`` from the window ``NZ`` (rows from index ``k0``)."""
-    j = K.noise_index(t, ts) - k0
+    j = noise_index(t, ts) - k0
     j = 0 if j < 0 else (NZ.shape[0] - 1 if j >= NZ.shape[0] else j)
     return NZ[j]
 
@@ -122,13 +122,13 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
                 V[j] = vv
         if noisy_plant:             # as Plant.steps with noise: each step with its held sample
             for _ in range(n):
-                K.rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wtab, held_noise(t, NZ, k0, nz_ts),
-                           xb, aux)
+                rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wtab, held_noise(t, NZ, k0, nz_ts),
+                         xb, aux)
                 for j in range(Lx.X.SIZE):
                     x[j] = xb[j]
                 t = t + pdt
         else:
-            K.rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wtab, NZ[0], xb, aux)
+            rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wtab, NZ[0], xb, aux)
             for j in range(Lx.X.SIZE):
                 x[j] = xb[j]
             t = t + n * pdt

@@ -29,8 +29,8 @@ import numpy as np
 from autopilot.failsafe import FENCE_CLEAR, FailsafeName
 from autopilot.layout import E, IO
 from autopilot.ticks import held_noise, ticks
-from physics import kernel as K
 from physics import layout as Lx
+from physics.dynamics import derivatives
 from physics.jit import kernel
 from physics.layout import layout
 
@@ -95,7 +95,7 @@ def _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, 
     """The plant's outputs at a navigation boundary (time ``t``, state ``x``) into ``aux``, as the
     navigation tick's :meth:`physics.Plant.outputs` evaluates them; the state and outputs copied to
     ``xo``, ``auxo``."""
-    K.derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, held_noise(t, NZ, k0, nz_ts), dx, aux)
+    derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, held_noise(t, NZ, k0, nz_ts), dx, aux)
     for j in range(Lx.X.SIZE):
         xo[j] = x[j]
     for j in range(aux.shape[0]):
