@@ -66,7 +66,7 @@ def _vehicle_setpoint(cmd, sh, sp, x, est, G, dt):
 
 
 @kernel
-def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
+def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, water,
           NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out):
     """Control ticks ``i0`` .. ``k - 1`` (see the module doc). In/out: the plant state ``x`` at
     ``io[IO.T]`` and the held voltages ``V``; the controllers' state vectors ``Ss`` (gains ``Gs``,
@@ -90,7 +90,7 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
             else:
                 mode = MODE_FLY
                 flags = _vehicle_setpoint(cmd, sh, sp, x, est, Gs[int(io[IO.ACTIVE])], cdt)
-            sense(t, x, V, sn, Q, N[13 * i:13 * i + 13], p, env, wpoly, wstart, wsurf, wtab,
+            sense(t, x, V, sn, Q, N[13 * i:13 * i + 13], p, env, water,
                   held_noise(t, NZ, k0, nz_ts), dx, aux, est)
             if mode == MODE_FLY:
                 a, w = int(io[IO.ACTIVE]), int(io[IO.WANT])
@@ -122,13 +122,13 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
                 V[j] = vv
         if noisy_plant:             # as Plant.steps with noise: each step with its held sample
             for _ in range(n):
-                rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wtab, held_noise(t, NZ, k0, nz_ts),
+                rk4_step(t, x, V, pdt, p, env, water, held_noise(t, NZ, k0, nz_ts),
                          xb, aux)
                 for j in range(Lx.X.SIZE):
                     x[j] = xb[j]
                 t = t + pdt
         else:
-            rk4_steps(t, x, V, pdt, n, p, env, wpoly, wstart, wsurf, wtab, NZ[0], xb, aux)
+            rk4_steps(t, x, V, pdt, n, p, env, water, NZ[0], xb, aux)
             for j in range(Lx.X.SIZE):
                 x[j] = xb[j]
             t = t + n * pdt

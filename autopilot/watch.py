@@ -91,11 +91,11 @@ def _watch_broken(W, t, x, aux, est):
 
 
 @kernel
-def _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xo, auxo):
+def _outputs_at(t, x, V, p, env, water, NZ, k0, nz_ts, dx, aux, xo, auxo):
     """The plant's outputs at a navigation boundary (time ``t``, state ``x``) into ``aux``, as the
     navigation tick's :meth:`physics.Plant.outputs` evaluates them; the state and outputs copied to
     ``xo``, ``auxo``."""
-    derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, held_noise(t, NZ, k0, nz_ts), dx, aux)
+    derivatives(t, x, V, p, env, water, held_noise(t, NZ, k0, nz_ts), dx, aux)
     for j in range(Lx.X.SIZE):
         xo[j] = x[j]
     for j in range(aux.shape[0]):
@@ -103,7 +103,7 @@ def _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, 
 
 
 @kernel
-def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
+def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, water,
                   NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs):
     """:func:`ticks` ``i0`` .. ``k - 1`` over whole navigation periods of ``W[NW.PERIOD]`` ticks (tick 0
     starts one, just after the vehicle's navigation tick), watched: at each later period boundary the
@@ -118,7 +118,7 @@ def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, 
     while i < k:
         if i > 0 and i % nd == 0 and io[IO.PHASE] == 0.0:
             t = io[IO.T]
-            _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, aux, xs, auxs)
+            _outputs_at(t, x, V, p, env, water, NZ, k0, nz_ts, dx, aux, xs, auxs)
             io[IO.NAV_T] = t
             why = _watch_broken(W, t, x, aux, est)
             if why != 0:
@@ -128,7 +128,7 @@ def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, 
         j = (i // nd + 1) * nd
         if j > k:
             j = k
-        ticks(i, j, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
+        ticks(i, j, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, water,
               NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out)
         if io[IO.NEED_PREP] != 0.0:
             return

@@ -278,10 +278,11 @@ def _specific_force(R, a, g):
 # ---- the derivatives --------------------------------------------------------------------------------
 
 @kernel
-def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
+def derivatives(t, x, V, p, env, water, noise, dx, aux):
     """dx = f(t, x, V). ``aux`` receives tension, bus voltage, currents, ... (layout.AUX; never the event
     registers). ``wtab`` is the water-body table (layout.WB rows). Runs four to five times per step:
     scalars and tuples only (no temporary arrays)."""
+    wpoly, wstart, wsurf, wtab = water
     for i in range(X.SIZE):
         dx[i] = 0.0
     g, M = p[P.G], p[P.M]
@@ -311,8 +312,7 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
                 clear = BANK_MARGIN + min(q[0] - wtab[wb, o], wtab[wb, o + 1] - q[0],
                                           q[1] - wtab[wb, o + 2], wtab[wb, o + 3] - q[1])
             else:
-                _pen, _nx, _ny, _nz, ztq, zsq, clear = terrain(q[0], q[1], q[2], 0.0, REACH_QUAD, wpoly, wstart,
-                                                               wsurf, wtab, p[P.GROUND_Z])
+                _pen, _nx, _ny, _nz, ztq, zsq, clear = terrain(q[0], q[1], q[2], 0.0, REACH_QUAD, water, p[P.GROUND_Z])
             break
     over_water = zsq > OFF_WATER
     zsurf_q = zsq if over_water else ztq       # what is below the rotors (and a rangefinder)
@@ -392,7 +392,7 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
         reach = max(math.sqrt(p[P.R_FOOT] ** 2 + p[P.H_LEG] ** 2), p[P.L_ARM], p[P.H_TOP])   # farthest point
         if q[2] - reach < (ztq if clear > reach else max(ztq, p[P.GROUND_Z])):
             CF0, CF1, CF2, CT0, CT1, CT2, leg_load, n_contact = quad_contacts(
-                x, p, R00, R01, R02, R10, R11, R12, R20, R21, R22, wpoly, wstart, wsurf, wtab)
+                x, p, R00, R01, R02, R10, R11, R12, R20, R21, R22, water)
             if n_contact > 0:
                 Fq0 += CF0
                 Fq1 += CF1
@@ -423,8 +423,7 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
             if inner_box(wtab, wb, xl[0], xl[1]) >= 0:   # open water: the flat bottom
                 pen, zs = wtab[wb, WB.BOT] - (xl[2] - r), wsurf[wb]
             else:
-                pen, nlx, nly, nlz, _ztl, zs, _clear = terrain(xl[0], xl[1], xl[2], r, 0.0, wpoly, wstart, wsurf,
-                                                               wtab, p[P.GROUND_Z])
+                pen, nlx, nly, nlz, _ztl, zs, _clear = terrain(xl[0], xl[1], xl[2], r, 0.0, water, p[P.GROUND_Z])
             break
     aux[AUX.SURF] = zs if zs > OFF_WATER else np.nan
     h = min(max(zs - (xl[2] - r), 0.0), 2.0 * r)
@@ -493,7 +492,7 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
 # ---- one classical RK4 step (no events) -----------------------------------------------------------
 
 @kernel(inline="always")
-def rk4_plain(t, x0, k1, h, V, p, env, wpoly, wstart, wsurf, wtab, noise, out, aux, buf):
+def rk4_plain(t, x0, k1, h, V, p, env, water, noise, out, aux, buf):
     """Classical RK4 step of size h from x0 (k1 = f(t, x0) given) into ``out``; buf[0:4] scratch."""
     k2 = buf[0]
     k3 = buf[1]
@@ -501,13 +500,13 @@ def rk4_plain(t, x0, k1, h, V, p, env, wpoly, wstart, wsurf, wtab, noise, out, a
     xs = buf[3]
     for i in range(X.SIZE):
         xs[i] = x0[i] + 0.5 * h * k1[i]
-    derivatives(t + 0.5 * h, xs, V, p, env, wpoly, wstart, wsurf, wtab, noise, k2, aux)
+    derivatives(t + 0.5 * h, xs, V, p, env, water, noise, k2, aux)
     for i in range(X.SIZE):
         xs[i] = x0[i] + 0.5 * h * k2[i]
-    derivatives(t + 0.5 * h, xs, V, p, env, wpoly, wstart, wsurf, wtab, noise, k3, aux)
+    derivatives(t + 0.5 * h, xs, V, p, env, water, noise, k3, aux)
     for i in range(X.SIZE):
         xs[i] = x0[i] + h * k3[i]
-    derivatives(t + h, xs, V, p, env, wpoly, wstart, wsurf, wtab, noise, k4, aux)
+    derivatives(t + h, xs, V, p, env, water, noise, k4, aux)
     for i in range(X.SIZE):
         out[i] = x0[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 

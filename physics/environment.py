@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 
@@ -123,10 +123,10 @@ class Environment:
         return replace(self, water=tuple(water))
 
     def pack(self, ground_z: float = 0.0):
-        """The kernel's vectors: (env, polygon points, polygon starts, surface heights, water-body
-        table (layout.WB rows)); ``ground_z`` (m) is the ground beside the water (the banks' top)."""
+        """The kernel's vectors: (env, the :class:`WaterTable`); ``ground_z`` (m) is the ground beside
+        the water (the banks' top)."""
         env = np.concatenate([self.wind.pack(), self.current.pack()])
-        return (env,) + _pack_water(self.water, ground_z)
+        return env, _pack_water(self.water, ground_z)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None, source: str = "<dict>",
@@ -194,6 +194,18 @@ def bank_cot(bank_deg: float) -> float:
     return 0.0 if bank_deg >= 90.0 else 1.0 / math.tan(math.radians(bank_deg))
 
 
+class WaterTable(NamedTuple):
+    """The water bodies as the kernels read them (one argument: ``wpoly, wstart, wsurf, wtab = water``):
+    every waterline polygon's points (n, 2) one after the other, where each body's points start
+    (bodies + 1, the last is n), the bodies' surface heights (m, ENU) and the water-body table
+    (``layout.WB`` rows: bottom, bank, bounding and inner boxes)."""
+
+    poly: np.ndarray
+    start: np.ndarray
+    surf: np.ndarray
+    tab: np.ndarray
+
+
 def _pack_water(water: Sequence[WaterBody], ground_z: float = 0.0):
     pts = [pt for w in water for pt in w.polygon]
     poly = np.array(pts, dtype=np.float64).reshape(-1, 2) if pts else np.zeros((0, 2))
@@ -213,7 +225,7 @@ def _pack_water(water: Sequence[WaterBody], ground_z: float = 0.0):
         reach = max(0.0, w.surface_z - w.bottom_z) * cot + BANK_MARGIN
         for j, box in enumerate(_inner_boxes(w.polygon, reach)):
             tab[i, Lx.WB.IBOX + 4 * j:Lx.WB.IBOX + 4 * j + 4] = box
-    return poly, start, surf, tab
+    return WaterTable(poly, start, surf, tab)
 
 
 def _widest(lo: float, hi: float, fits) -> tuple[float, float]:

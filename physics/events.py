@@ -37,11 +37,12 @@ def cable_dist(x, p, R):
 
 
 @kernel
-def impulse_taut(x, p, R, wpoly, wstart, wsurf, wtab):
+def impulse_taut(x, p, R, water):
     """Make the relative velocity along the cable zero with an impulse along it (momentum-conserving),
     after projecting the load onto |d| = L (``R``: the rotation of ``x``). The load's inertia includes
     the added mass of its wetted part, as in :func:`physics.dynamics.derivatives`. Returns (impulse N s
     (>= 0 pulls the pair together), 1 / reduced mass of the pair along the cable, 1/kg)."""
+    wpoly, wstart, wsurf, wtab = water
     rpen = p[P.R_PEN]
     L = p[P.L_CABLE]
     M = p[P.M]
@@ -102,7 +103,7 @@ def impulse_taut(x, p, R, wpoly, wstart, wsurf, wtab):
 
 
 @kernel
-def locate_taut(t, x0, k10, dt, d0, d1, V, p, env, wpoly, wstart, wsurf, wtab, noise, xe, aux, buf, R):
+def locate_taut(t, x0, k10, dt, d0, d1, V, p, env, water, noise, xe, aux, buf, R):
     """The instant tau in (0, dt] at which |d| = L (the cable snaps taut) inside a step from ``x0`` (k10 =
     f(t, x0)) whose start is slack (|d| = ``d0`` < L) and end taut (``d1`` > L): Illinois regula falsi
     on RK4 sub-steps from the step start. ``xe`` receives the state there. Where rounding far from the
@@ -115,7 +116,7 @@ def locate_taut(t, x0, k10, dt, d0, d1, V, p, env, wpoly, wstart, wsurf, wtab, n
     tau = lo
     for _ in range(40):
         tau = lo - flo * (hi - lo) / (fhi - flo)
-        rk4_plain(t, x0, k10, tau, V, p, env, wpoly, wstart, wsurf, wtab, noise, xe, aux, buf)
+        rk4_plain(t, x0, k10, tau, V, p, env, water, noise, xe, aux, buf)
         fe = cable_dist(xe, p, R) - L
         if abs(fe) < 1e-13 or hi - lo < 1e-15:
             break
@@ -132,7 +133,7 @@ def locate_taut(t, x0, k10, dt, d0, d1, V, p, env, wpoly, wstart, wsurf, wtab, n
     if fe >= 1e-13:
         tau = lo
         if lo > 0.0:
-            rk4_plain(t, x0, k10, lo, V, p, env, wpoly, wstart, wsurf, wtab, noise, xe, aux, buf)
+            rk4_plain(t, x0, k10, lo, V, p, env, water, noise, xe, aux, buf)
         else:
             for i in range(X.SIZE):
                 xe[i] = x0[i]
@@ -140,32 +141,32 @@ def locate_taut(t, x0, k10, dt, d0, d1, V, p, env, wpoly, wstart, wsurf, wtab, n
 
 
 @kernel
-def snap_taut(ts, h, xe, k1, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf, R):
+def snap_taut(ts, h, xe, k1, V, p, env, water, noise, xout, aux, buf, R):
     """The cable snaps taut at time ``ts`` in the state ``xe`` (|d| >= L): an inelastic jerk conserving the
     pair's momentum (:func:`impulse_taut`, recorded as a snatch), then the rest of the step (``h`` s) on
     the taut branch into ``xout``. If the pair moves apart no more but its accelerations pull it
     together, the cable is slack again at once (rather than a rod pushing for the rest of the step)."""
     rotation(xe[X.EUL], xe[X.EUL + 1], xe[X.EUL + 2], R)
-    J, den = impulse_taut(xe, p, R, wpoly, wstart, wsurf, wtab)
+    J, den = impulse_taut(xe, p, R, water)
     if J >= 0.0:
         xe[X.TAUT] = 1.0
-    derivatives(ts, xe, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
+    derivatives(ts, xe, V, p, env, water, noise, k1, aux)
     if J > 0.0:
         _record_snatch(aux, J, den, p)
     if xe[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
         xe[X.TAUT] = 0.0
-        derivatives(ts, xe, V, p, env, wpoly, wstart, wsurf, wtab, noise, k1, aux)
-    rk4_plain(ts, xe, k1, h, V, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, buf)
+        derivatives(ts, xe, V, p, env, water, noise, k1, aux)
+    rk4_plain(ts, xe, k1, h, V, p, env, water, noise, xout, aux, buf)
     clamp(xout, p)
     rotation(xout[X.EUL], xout[X.EUL + 1], xout[X.EUL + 2], R)
     if xout[X.TAUT] > 0.5:
-        impulse_taut(xout, p, R, wpoly, wstart, wsurf, wtab)
+        impulse_taut(xout, p, R, water)
 
 
 # ---- the latches ------------------------------------------------------------------------------------
 
 @kernel
-def touchdown(t, xout, k1, p, aux, R, wpoly, wstart, wsurf, wtab, vz_start, was_landed):
+def touchdown(t, xout, k1, p, aux, R, water, vz_start, was_landed):
     """The quad's ground contact at the end of a step (time ``t``; ``k1``, ``aux``: the derivatives
     there; ``vz_start``, ``was_landed``: at its start). Seed contact (no legs): legs at the ground (or at
     the water surface, if it counts as ground) snap the quad level onto it and latch it landed. Compliant
@@ -196,7 +197,7 @@ def touchdown(t, xout, k1, p, aux, R, wpoly, wstart, wsurf, wtab, vz_start, was_
                 xout[X.LANDED] = 1.0
             if xout[X.TAUT] > 0.5 and p[P.CABLE_ELASTIC] < 0.5:
                 rotation(0.0, 0.0, xout[X.EUL + 2], R)
-                impulse_taut(xout, p, R, wpoly, wstart, wsurf, wtab)
+                impulse_taut(xout, p, R, water)
         if xout[X.LANDED] > 0.5 or xout[X.POS + 2] - hleg - zg < 0.01:
             touched = True
             aux[AUX.TD_LAST] = t

@@ -52,7 +52,7 @@ def contact_force(pen, nx, ny, nz, vx, vy, vz, k, c, mu, c_slip):
 
 
 @kernel
-def quad_contacts(x, p, R00, R01, R02, R10, R11, R12, R20, R21, R22, wpoly, wstart, wsurf, wtab):
+def quad_contacts(x, p, R00, R01, R02, R10, R11, R12, R20, R21, R22, water):
     """Ground forces on the quad's nine contact points (spring-damper ``contact.leg_stiffness`` /
     ``leg_damping`` with friction ``contact.friction``). Returns (F world N, torque body N m, total
     normal force N, points touching)."""
@@ -76,7 +76,7 @@ def quad_contacts(x, p, R00, R01, R02, R10, R11, R12, R20, R21, R22, wpoly, wsta
         px = pos0 + R00 * bx + R01 * by + R02 * bz
         py = pos1 + R10 * bx + R11 * by + R12 * bz
         pz = pos2 + R20 * bx + R21 * by + R22 * bz
-        pen, nx, ny, nz, _zt, _zs, _clear = terrain(px, py, pz, 0.0, 0.0, wpoly, wstart, wsurf, wtab, gz)
+        pen, nx, ny, nz, _zt, _zs, _clear = terrain(px, py, pz, 0.0, 0.0, water, gz)
         if pen <= 0.0:
             continue
         # velocity of the point: v + R (w x b)

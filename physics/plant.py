@@ -269,8 +269,7 @@ class Plant:
         self._p = self.params.vector()
         self._p[Lx.P.HOLD_QUAD] = 1.0 if hold_quad else 0.0
         self._p[Lx.P.HOLD_ATT] = 1.0 if hold_attitude else 0.0
-        (self._env, self._wpoly, self._wstart, self._wsurf,
-         self._wtab) = environment.pack(self.params.contact_ground_z)
+        self._env, self._water = environment.pack(self.params.contact_ground_z)
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._noise_samples: list[np.ndarray] = []
         self._aux = np.zeros(Lx.AUX.SIZE)
@@ -345,17 +344,17 @@ class Plant:
 
     @property
     def kernel_vectors(self) -> tuple:
-        """``(p, env, wpoly, wstart, wsurf, wtab)``: the packed parameter, environment and water vectors
+        """``(p, env, water)``: the packed parameter, environment and water vectors
         the kernels of :mod:`physics.dynamics` and :mod:`physics.integrator` take, for a caller that steps the plant inside its own
         kernel (the autopilot's control loop). The plant's own arrays: read them, do not modify them."""
-        return self._p, self._env, self._wpoly, self._wstart, self._wsurf, self._wtab
+        return self._p, self._env, self._water
 
     # ---- dynamics -------------------------------------------------------------------------------
     def derivatives(self, t: float, state: State, voltages) -> State:
         """The time derivative of the integrated fields (as a State whose fields are rates)."""
         dx = np.zeros(Lx.X.SIZE)
         dynamics.derivatives(float(t), state.as_array(), np.asarray(voltages, dtype=np.float64), self._p,
-                             self._env, self._wpoly, self._wstart, self._wsurf, self._wtab, self.noise_at(t),
+                             self._env, self._water, self.noise_at(t),
                              dx, self._aux)
         return State(t, dx)
 
@@ -363,7 +362,7 @@ class Plant:
         dt = self.dt if dt is None else float(dt)
         xout = np.empty(Lx.X.SIZE)
         integrator.rk4_step(state.t, state._x, np.asarray(voltages, dtype=np.float64), dt, self._p,
-                            self._env, self._wpoly, self._wstart, self._wsurf, self._wtab,
+                            self._env, self._water,
                             self.noise_at(state.t), xout, self._aux)
         return State(state.t + dt, xout)
 
@@ -377,8 +376,7 @@ class Plant:
             return state
         xout = np.empty(Lx.X.SIZE)
         # (the kernel copies x into xout first and never writes x: the state's own vector is passed)
-        integrator.rk4_steps(state.t, state._x, V, dt, int(n), self._p, self._env, self._wpoly,
-                             self._wstart, self._wsurf, self._wtab, _ZERO3, xout, self._aux)
+        integrator.rk4_steps(state.t, state._x, V, dt, int(n), self._p, self._env, self._water, _ZERO3, xout, self._aux)
         return State(state.t + n * dt, xout)
 
     # ---- cheap views for the sensors step ----------------------------------------------------------
@@ -391,8 +389,7 @@ class Plant:
         """``outputs(state, voltages).battery_voltage`` without the rest of the outputs."""
         V = _ZERO4 if voltages is None else np.asarray(voltages, dtype=np.float64)
         t = state.t
-        dynamics.derivatives(float(t), state._x, V, self._p, self._env, self._wpoly, self._wstart,
-                             self._wsurf, self._wtab, self.noise_at(t), self._dx, self._aux)
+        dynamics.derivatives(float(t), state._x, V, self._p, self._env, self._water, self.noise_at(t), self._dx, self._aux)
         return float(self._aux[Lx.AUX.VBUS])
 
     # ---- outputs --------------------------------------------------------------------------------
@@ -405,8 +402,7 @@ class Plant:
 
     def outputs_of(self, t: float, x: np.ndarray, V: np.ndarray) -> Outputs:
         """:meth:`outputs` at time ``t`` (float) of the state vector ``x`` (copied) under ``V`` (V, 4 floats)."""
-        dynamics.derivatives(t, x, V, self._p, self._env, self._wpoly, self._wstart, self._wsurf,
-                             self._wtab, self.noise_at(t), self._dx, self._aux)
+        dynamics.derivatives(t, x, V, self._p, self._env, self._water, self.noise_at(t), self._dx, self._aux)
         return Outputs(t, x.copy(), self._aux.copy(), self)
 
     def energy(self, state: State) -> float:
@@ -431,7 +427,7 @@ class Plant:
         """Height (m) of what is below (x, y): the water surface over water, else the ground (banks
         resolved within 2 m of their top); what the rotors' ground effect and a rangefinder see."""
         _pen, _nx, _ny, _nz, zt, zs, _c = terrain(float(x), float(y), float(z), 0.0, dynamics.REACH_QUAD,
-                                                  self._wpoly, self._wstart, self._wsurf, self._wtab, self.params.contact_ground_z)
+                                                  self._water, self.params.contact_ground_z)
         return zs if zs > OFF_WATER else zt
 
     def trim_hover(self, pos=(0.0, 0.0, 2.0), yaw: float = 0.0, fill_volume: float = 0.0):

@@ -74,7 +74,7 @@ def water_index(x, y, wpoly, wstart, wtab):
 
 
 @kernel
-def terrain(px, py, pz, rad, reach, wpoly, wstart, wsurf, wtab, ground_z):
+def terrain(px, py, pz, rad, reach, water, ground_z):
     """The ground at (px, py) and a sphere of radius ``rad`` (m; 0 for a point) centred at (px, py, pz).
 
     Returns (pen, nx, ny, nz, zt, zs, clear): how deep the sphere is in the ground (m; <= 0: not
@@ -84,6 +84,7 @@ def terrain(px, py, pz, rad, reach, wpoly, wstart, wsurf, wtab, ground_z):
     shore profile) pen = z_face - (pz - rad) and n = (0, 0, 1). The profile is resolved only when the
     sphere's bottom is less than ``reach`` above the bank's top; higher up, ``zt`` is the flat value of
     the side it is on (the pool bottom over water, the ground beside it)."""
+    wpoly, wstart, wsurf, wtab = water
     body = -1
     ins = False
     resolved = False

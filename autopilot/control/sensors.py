@@ -84,14 +84,14 @@ def sense_noisy(x, bias, scale, n, est):
 
 
 @kernel
-def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux, est):
+def sense(t, x, V, sn, Q, nz, p, env, water, noise, dx, aux, est):
     """One sensors step at time ``t`` (s) of the plant state ``x`` under the held voltages ``V``:
     the battery voltage refreshed when due (the plant's derivatives with its held noise ``noise``;
     ``dx``, ``aux`` scratch), the measurement with the standard-normal draws ``nz`` (13: pos, vel,
     euler, omega, battery) pushed into the latency queue ``Q`` (LATENCY + 1 rows of layout E), and the
     oldest estimate in the queue into ``est``. ``sn``: the sensors' vector (layout SN)."""
     if sn[SN.HAS_VBAT] == 0.0 or int(sn[SN.K]) % int(sn[SN.BATT_EVERY]) == 0:
-        derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux)
+        derivatives(t, x, V, p, env, water, noise, dx, aux)
         sn[SN.VBAT] = aux[Lx.AUX.VBUS]
         sn[SN.BUOY] = aux[Lx.AUX.BUOY]
         sn[SN.HAS_VBAT] = 1.0

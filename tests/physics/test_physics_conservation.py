@@ -22,7 +22,7 @@ def _tumbling_launch(plant: Plant) -> State:
     s = State.make(pos=(0, 0, 10.0), vel=(0.3, -0.2, 49.0), euler=eul, omega=(2.0, -1.5, 3.0),
                    load_pos=att + d, load_vel=(0.3 - 1.5, -0.2 + 1.0, 49.0), taut=True)
     x = s.as_array()
-    impulse_taut(x, plant._p, R, plant._wpoly, plant._wstart, plant._wsurf, plant._wtab)   # remove the radial relative velocity: a consistent taut state
+    impulse_taut(x, plant._p, R, plant._water)   # remove the radial relative velocity: a consistent taut state
     return State(0.0, x)
 
 
@@ -80,7 +80,7 @@ def test_constraint_projection_does_not_spoil_energy(free_plant):
 
     def f(t, x):
         dx = np.zeros(Lx.X.SIZE)
-        derivatives(t, x, V, p._p, p._env, p._wpoly, p._wstart, p._wsurf, p._wtab, nz, dx, a)
+        derivatives(t, x, V, p._p, p._env, p._water, nz, dx, a)
         return dx
 
     t = 0.0
@@ -95,7 +95,7 @@ def test_constraint_projection_does_not_spoil_energy(free_plant):
         xp = xp + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         e_before = p.energy(State(t, xp))
         rotation(xp[Lx.X.EUL], xp[Lx.X.EUL + 1], xp[Lx.X.EUL + 2], R)
-        impulse_taut(xp, p._p, R, p._wpoly, p._wstart, p._wsurf, p._wtab)
+        impulse_taut(xp, p._p, R, p._water)
         worst_proj = max(worst_proj, abs(p.energy(State(t, xp)) - e_before))
         t += dt
     plain = abs(p.energy(State(t, x)) - E0)
