@@ -103,6 +103,8 @@ class ControlLoop:
         self._xb = np.zeros(Lx.X.SIZE)
         self._dx = np.zeros(Lx.X.SIZE)
         self._aux = plant.registers()    # the plant's: the events recorded in the kernel are the plant's
+        self._vectors = (self._cmd, self._sp, self._est, self._x, self._V, self._io, self._out,   # ticks' L
+                         self._u0, self._xb, self._dx, self._aux)
         self._xs = np.zeros(Lx.X.SIZE)   # a watched run's snapshot at its last navigation boundary
         self._auxs = np.zeros_like(self._aux)
         self._no_shaper = np.zeros(SH.SIZE)
@@ -196,18 +198,16 @@ class ControlLoop:
             ts = nz.sample_time
         else:
             k0, NZ, ts = 0, self._no_noise, 1.0
+        L = self._vectors
+        T = (self._Ss, self._Gs, self._kinds, s.vector, s.queue, N, *self._pv, NZ, k0, ts, noisy, pdt,   # ticks' T
+             self.n, self.dt)
         i = 0
         io[IO.NAV_T] = np.nan
         while True:
             if watch is None:
-                ticks(i, k, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector, s.queue, N,
-                      self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n, self.dt,
-                      self._u0, self._xb, self._dx, self._aux, io, self._out)
+                ticks(i, k, L, T, sh)
             else:
-                watched_ticks(i, k, watch, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector,
-                              s.queue, N, self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n,
-                              self.dt, self._u0, self._xb, self._dx, self._aux, io, self._out, self._xs,
-                              self._auxs)
+                watched_ticks(i, k, watch, L, T, sh, self._xs, self._auxs)
             if io[IO.SWITCHED] != 0.0:
                 io[IO.SWITCHED] = 0.0
                 c.switched(float(io[IO.SW_T]))

@@ -66,16 +66,27 @@ def _vehicle_setpoint(cmd, sh, sp, x, est, G, dt):
 
 
 @kernel
-def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, water,
-          NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out):
-    """Control ticks ``i0`` .. ``k - 1`` (see the module doc). In/out: the plant state ``x`` at
-    ``io[IO.T]`` and the held voltages ``V``; the controllers' state vectors ``Ss`` (gains ``Gs``,
-    ``CTRL_TYPE`` ``kinds``; slot ``io[IO.ACTIVE]`` steps, a different ``io[IO.WANT]`` is switched to
-    at the first flying tick); the sensors' vector ``sn`` and latency queue ``Q`` (draws ``N``, 13 per
-    tick); the shaper ``sh`` and set-point ``sp`` (``cmd``: what the caller commands); ``est`` the
-    estimate the controller got; ``out`` its last output. The plant: parameter/environment/water
-    vectors, held noise ``NZ`` (from index ``k0``, sample time ``nz_ts``) if ``noisy_plant``, step
-    ``pdt``, ``n`` steps per tick of ``cdt`` s. ``u0``, ``xb``, ``dx``, ``aux``: scratch."""
+def ticks(i0, k, L, T, sh):
+    """Control ticks ``i0`` .. ``k - 1`` (see the module doc) with the vehicle's target shaper ``sh``.
+
+    ``L``, the control loop's own vectors (:class:`autopilot.loop.ControlLoop` keeps them for its
+    life): ``cmd`` what the caller commands (layout CMD), ``sp`` the tick's set-point (SP), ``est``
+    the estimate the controller got (E), ``x`` the plant state at ``io[IO.T]`` and ``V`` the held
+    voltages (in/out), ``io`` the loop's registers (IO), ``out`` the controller's last output (OUT),
+    scratch ``u0`` (a switch's hand-over voltages), ``xb``, ``dx``, and ``aux`` the plant's outputs
+    and event registers.
+
+    ``T``, what this call steps with: the controllers' state vectors ``Ss``, gains ``Gs`` and
+    ``CTRL_TYPE`` ``kinds`` (slot ``io[IO.ACTIVE]`` steps; a different ``io[IO.WANT]`` is switched to
+    at the first flying tick), the sensors' vector ``sn``, latency queue ``Q`` and draws ``N`` (13 per
+    tick), the plant's parameter, environment and water vectors ``p``, ``env``, ``water``, its held
+    noise ``NZ`` (rows from index ``k0``, sample time ``nz_ts``) if ``noisy_plant``, its step ``pdt``
+    and ``n`` steps per control period ``cdt``.
+
+    (Plain tuples, unpacked below: numba types a plain tuple of arrays at each call in its fast
+    path, a named tuple in Python, ~4 us per call more.)"""
+    cmd, sp, est, x, V, io, out, u0, xb, dx, aux = L
+    Ss, Gs, kinds, sn, Q, N, p, env, water, NZ, k0, nz_ts, noisy_plant, pdt, n, cdt = T
     for i in range(i0, k):
         t = io[IO.T]
         if io[IO.PHASE] == 0.0:

@@ -103,8 +103,7 @@ def _outputs_at(t, x, V, p, env, water, NZ, k0, nz_ts, dx, aux, xo, auxo):
 
 
 @kernel
-def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, water,
-                  NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs):
+def watched_ticks(i0, k, W, L, T, sh, xs, auxs):
     """:func:`ticks` ``i0`` .. ``k - 1`` over whole navigation periods of ``W[NW.PERIOD]`` ticks (tick 0
     starts one, just after the vehicle's navigation tick), watched: at each later period boundary the
     plant's outputs are evaluated there (as the navigation tick's :meth:`physics.Plant.outputs` would;
@@ -112,6 +111,8 @@ def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, 
     before the boundary's tick (``io[IO.DONE]``, ``W[NW.WHY]``) once the state has left the watch's
     bounds (:func:`_watch_broken`), for the vehicle's navigation tick to run there. Stops for a
     controller's preparation as :func:`ticks` does (and resumes past the boundary's check)."""
+    _cmd, _sp, est, x, V, io, _out, _u0, _xb, dx, aux = L
+    _Ss, _Gs, _kinds, _sn, _Q, _N, p, env, water, NZ, k0, nz_ts, _noisy, _pdt, _n, _cdt = T
     nd = int(W[NW.PERIOD])
     W[NW.WHY] = 0.0
     i = i0
@@ -128,8 +129,7 @@ def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, 
         j = (i // nd + 1) * nd
         if j > k:
             j = k
-        ticks(i, j, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, water,
-              NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out)
+        ticks(i, j, L, T, sh)
         if io[IO.NEED_PREP] != 0.0:
             return
         i = j

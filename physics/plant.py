@@ -269,7 +269,8 @@ class Plant:
         self._p = self.params.vector()
         self._p[Lx.P.HOLD_QUAD] = 1.0 if hold_quad else 0.0
         self._p[Lx.P.HOLD_ATT] = 1.0 if hold_attitude else 0.0
-        self._env, self._water = environment.pack(self.params.contact_ground_z)
+        self._env, self.water_table = environment.pack(self.params.contact_ground_z)
+        self._water = tuple(self.water_table)   # (as the kernels take it: a plain tuple's call is cheaper)
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._noise_samples: list[np.ndarray] = []
         self._aux = np.zeros(Lx.AUX.SIZE)

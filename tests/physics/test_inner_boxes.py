@@ -68,6 +68,6 @@ def test_the_default_sample_point_is_over_open_water():
     items = builtin_mission_items()
     anchor = next(items[i.seq - 1] for i in items if i.command == Cmd.SAMPLE)
     x, y, _ = v.origin.to_enu(anchor.x, anchor.y, 0.0)
-    tab = v.loop.plant._water.tab
+    tab = v.loop.plant.water_table.tab
     assert any(inner_box(tab, b, x, y) >= 0 for b in range(tab.shape[0])), (x, y)
     assert Lx.N_INNER >= 2
