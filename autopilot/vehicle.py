@@ -24,7 +24,7 @@ from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, respond
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
 from autopilot.interface import PositionTarget, Telemetry
-from autopilot.modes import FlightMode, Mode, guided, make_modes
+from autopilot.modes import FlightMode, Mode, auto, guided, make_modes
 from autopilot.modes.auto import AUTO_NO_TAKEOFF, can_start
 from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
@@ -471,16 +471,17 @@ class Vehicle:
         this site's rules (every position within range of the origin, every SAMPLE over water)."""
         v = float(self._truth.battery_voltage)
         o = self.origin
-        return validate.check_mission(list(items), self.params, self._max_fill(v), v,
-                                      to_en=lambda lat, lon: o.to_enu(lat, lon, o.alt0)[:2],
-                                      over_water=self._over_water)
+        r = validate.check_mission(list(items), self.params, self._max_fill(v), v,
+                                   to_en=lambda lat, lon: o.to_enu(lat, lon, o.alt0)[:2],
+                                   over_water=self._over_water, home=o.to_geodetic(*self.home))
+        return auto.replace_problem(self, items) if r.ok else r
 
     def set_mission(self, items: Sequence[MissionItem]) -> Result:
         r = self.check_mission(items)
         if not r.ok:
             return r
         self._mission_items = list(items)
-        self.executor = MissionExecutor(self._mission_items, self.params, self.origin) if len(items) > 1 else None
+        self.executor = auto.executor_for(self, self._mission_items)
         return Result.accepted()
 
     def get_mission(self) -> list:

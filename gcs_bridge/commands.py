@@ -244,7 +244,8 @@ class CommandService:
         return res
 
     def _set_home(self, cmd: Command) -> Result:
-        if cmd.p[0] == 1.0:
+        zero = (cmd.x, cmd.y) == (0, 0) if cmd.is_int else (cmd.p[4], cmd.p[5]) == (0.0, 0.0)
+        if cmd.p[0] == 1.0 or zero:   # ArduPilot (handle_command_do_set_home): param1 1, or lat = lon = 0: here
             return self.vehicle.set_home(None)
         enu = self._position(cmd, long_frame=mav.MAV_FRAME_GLOBAL)  # spec: altitude AMSL
         if enu is None:

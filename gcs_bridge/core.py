@@ -141,7 +141,7 @@ class MavlinkCore:
         self.targets = PositionTargetService(vehicle, out, self.telemetry, origin)
         self.gcs_link = GcsLinkWatchdog(vehicle, out)
         self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz, health=self.health)
-        self.missions = MissionServer(vehicle, out)
+        self.missions = MissionServer(vehicle, out, self.telemetry, origin)
         self.ftp = FtpServer(vehicle.params, out)
         ours, ftp = self._for_us, self._for_us_ftp
         # message type -> (addressing check or None, handler(msg, peer, wall_time, sim_time));

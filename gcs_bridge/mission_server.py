@@ -1,16 +1,28 @@
-"""Mission protocol server (MAVLink mission microservice), sans-IO, wall-clock timeouts.
+"""Mission protocol server (MAVLink mission microservice) as ArduCopter 4.5 speaks it, sans-IO,
+wall-clock timeouts (``libraries/GCS_MAVLink/MissionItemProtocol.cpp``, ``GCS_Common.cpp``).
 
-Upload:   MISSION_COUNT -> MISSION_REQUEST_INT(seq) ... (MISSION_REQUEST if the GCS sent legacy
-          MISSION_ITEM) -> MISSION_ITEM_INT / MISSION_ITEM -> MISSION_ACK.
-          Items must arrive in order; anything else re-requests the expected one. A silent GCS is
-          re-requested every ``retry_s`` wall seconds, ``max_retries`` times, then the transfer is
-          cancelled (MAV_MISSION_OPERATION_CANCELLED). The complete list is validated by
-          ``vehicle.check_mission``; only then does ``vehicle.set_mission`` replace the stored
-          mission. An error ACK leaves the stored mission unchanged. Count 0 clears.
+One transfer state machine for every mission type; what a type holds is its *store*
+(:mod:`gcs_bridge.mission_store`): MAV_MISSION_TYPE_MISSION is the vehicle's mission. A type without a
+store (fence, rally) is refused: uploads MAV_MISSION_UNSUPPORTED with the reason, downloads
+MISSION_COUNT 0, MISSION_CLEAR_ALL accepted (there is nothing to clear).
+
+Upload:   MISSION_COUNT -> MISSION_REQUEST(seq) ... -> MISSION_ITEM_INT or MISSION_ITEM -> MISSION_ACK.
+          The vehicle always requests with MISSION_REQUEST, as ArduPilot (``queued_request_send``), and
+          takes either item message in reply (a MISSION_ITEM earns ArduPilot's one warning per upload).
+          One upload per type at a time: MISSION_COUNT from another GCS (address, port, system and
+          component) is DENIED until the first finishes or times out; the same GCS starts over. The
+          expected item is re-requested every ``retry_s`` wall seconds; ``timeout_s`` without a new item
+          cancels the upload (MAV_MISSION_OPERATION_CANCELLED, "Mission upload timeout"). An item out of
+          order re-requests the expected one (ArduPilot ACKs INVALID_SEQUENCE, which MAVSDK takes as a
+          failure). The complete list replaces the stored one only if the store accepts it; every refusal
+          names its reason in a STATUSTEXT; an error ACK leaves the stored mission unchanged. Count 0 clears.
 Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT / MISSION_REQUEST(seq) ->
-          MISSION_ITEM_INT / MISSION_ITEM; stateless, any seq in range is served.
-Fence and rally: not supported. Uploads are refused with MAV_MISSION_UNSUPPORTED; downloads
-          report MISSION_COUNT 0 (honest: there is none). MISSION_CLEAR_ALL of them is ACCEPTED.
+          MISSION_ITEM_INT / MISSION_ITEM. Refused (DENIED) while an upload of that type is in progress,
+          as ArduPilot. A seq out of range is told the count again, then INVALID_SEQUENCE.
+
+State kept: per mission type, the upload in progress (ended by its time-out) and the one just finished
+(forgotten ``timeout_s`` after, so that its late duplicates are not answered as errors); nothing per
+peer beyond these.
 """
 from __future__ import annotations
 
@@ -20,256 +32,258 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
-from mission.bounds import MISSION_CAPACITY
-from mission.items import MissionItem, command_name
+from gcs_bridge.mission_store import MissionStore, item_from_msg, mission_result_for
+from gcs_bridge.outbox import REPEAT_S
 
-MAX_ITEMS = MISSION_CAPACITY  # the vehicle's (mission.bounds); beyond it MAV_MISSION_NO_SPACE
-
-# Result.code -> MAV_MISSION_RESULT. Besides the generic codes, a vehicle may use the lower-case
-# name of any MAV_MISSION_RESULT (e.g. "invalid_param5_x") as Result.code.
-_GENERIC = {
-    "unsupported": mav.MAV_MISSION_UNSUPPORTED,
-    "denied": mav.MAV_MISSION_DENIED,
-    "failed": mav.MAV_MISSION_ERROR,
-    "temporarily_rejected": mav.MAV_MISSION_DENIED,
-}
-
-# commands whose x/y/z are a position (checked here, item by item, before the vehicle sees the list)
-_POSITION_COMMANDS = frozenset({16, 17, 18, 19, 21, 22, 31, 82, 192})
-
-
-def mission_result_for(code: str) -> int:
-    if code in _GENERIC:
-        return _GENERIC[code]
-    v = getattr(mav, "MAV_MISSION_" + str(code).upper(), None)
-    if isinstance(v, int) and v != mav.MAV_MISSION_ACCEPTED:
-        return v
-    return mav.MAV_MISSION_ERROR
-
-
-def item_from_msg(msg, is_int: bool) -> MissionItem:
-    """MISSION_ITEM_INT (x/y degE7 in global frames, 1e4 m in local ones, raw in MAV_FRAME_MISSION) or
-    MISSION_ITEM (floats as they are) -> a :class:`MissionItem` (degrees, metres)."""
-    frame = int(msg.frame)
-    if is_int:
-        x, y = C.mission_int_xy_to_float(frame, int(msg.x), int(msg.y))
-    else:
-        x, y = float(msg.x), float(msg.y)
-    frame = C.INT_FRAME_TO_PLAIN.get(frame, frame)
-    return MissionItem(seq=int(msg.seq), command=int(msg.command), frame=frame,
-                       param1=float(msg.param1), param2=float(msg.param2), param3=float(msg.param3),
-                       param4=float(msg.param4), x=x, y=y, z=float(msg.z),
-                       autocontinue=bool(msg.autocontinue), current=bool(msg.current),
-                       mission_type=int(getattr(msg, "mission_type", 0)))
-
-
-def check_item(item: MissionItem) -> tuple[int, str]:
-    """Bridge-side sanity of one item: ``(MAV_MISSION_ACCEPTED, "")`` or the MAV_MISSION_RESULT to NACK
-    with and the reason, naming the item, the field, the value and why. Item 0 (home) is stored, never
-    flown: an unknown home altitude (NaN, as a PX4 plan's ``null``) is accepted."""
-    where = f"item {item.seq} ({command_name(item.command)})"
-    if item.frame not in C.GLOBAL_FRAMES | C.LOCAL_FRAMES | {mav.MAV_FRAME_MISSION}:
-        return mav.MAV_MISSION_UNSUPPORTED_FRAME, f"{where} frame: {item.frame} is not a MAV_FRAME this vehicle knows"
-    if item.command in _POSITION_COMMANDS and item.frame in C.GLOBAL_FRAMES:
-        if not (C.finite(item.x) and -90.0 <= item.x <= 90.0):
-            return mav.MAV_MISSION_INVALID_PARAM5_X, f"{where} x: latitude {item.x:g} is outside [-90, 90]"
-        if not (C.finite(item.y) and -180.0 <= item.y <= 180.0):
-            return mav.MAV_MISSION_INVALID_PARAM6_Y, f"{where} y: longitude {item.y:g} is outside [-180, 180]"
-        if not C.finite(item.z) and item.seq != 0:
-            return mav.MAV_MISSION_INVALID_PARAM7, f"{where} z: altitude {item.z:g} is not a number"
-    return mav.MAV_MISSION_ACCEPTED, ""
+_W = mav.MAV_SEVERITY_WARNING
+_TYPE_NAMES = {mav.MAV_MISSION_TYPE_FENCE: "Fence", mav.MAV_MISSION_TYPE_RALLY: "Rally"}
 
 
 @dataclass
 class _Upload:
+    store: object
     peer: object
     sysid: int
     compid: int
     count: int
-    legacy: bool
+    started_wall: float
     items: list = field(default_factory=list)
     last_request_wall: float = 0.0
-    retries: int = 0
+    last_item_wall: float = -math.inf
+    warned_float_item: bool = False
+
+    def by(self, peer, sysid: int, compid: int) -> bool:
+        return (self.peer, self.sysid, self.compid) == (peer, sysid, compid)
+
+    @property
+    def last_progress(self) -> float:
+        return max(self.started_wall, self.last_item_wall)
 
 
 class MissionServer:
-    def __init__(self, vehicle, outbox, retry_s: float = 1.5, max_retries: int = 5):
-        """``outbox``: the shared :class:`gcs_bridge.outbox.Outbox`; a silent GCS is re-requested every
-        ``retry_s`` wall seconds, ``max_retries`` times."""
-        self.vehicle = vehicle
+    def __init__(self, vehicle, outbox, telemetry=None, origin=None, retry_s: float = 1.0,
+                 timeout_s: float = 8.0, stores=None):
+        """``outbox``: the shared :class:`gcs_bridge.outbox.Outbox`; ``telemetry`` and ``origin`` give
+        item 0 (home). A silent uploader is re-requested every ``retry_s`` wall seconds and cancelled
+        ``timeout_s`` after its last item (ArduPilot: 1 s and 8 s). ``stores``: mission type -> store
+        (default: the vehicle's mission only)."""
         self.out = outbox
         self.retry_s = float(retry_s)
-        self.max_retries = int(max_retries)
-        self.upload: _Upload | None = None
-        self.legacy_peers: set = set()
+        self.timeout_s = float(timeout_s)
+        if stores is None:
+            stores = [MissionStore(vehicle, telemetry, origin if origin is not None else getattr(vehicle, "origin", None))]
+        self.stores = {s.mission_type: s for s in stores}
+        self.uploads: dict[int, _Upload] = {}      # mission type -> the upload in progress
+        self.finished: dict[int, _Upload] = {}     # mission type -> the last one, for timeout_s (its duplicates)
+        self._warned_request = False               # ArduPilot's "got MISSION_REQUEST" text, once per upload
 
     # -- helpers --------------------------------------------------------------------------------
-    def _preempt(self, peer, sysid, compid) -> None:
-        """A new upload (or a clear) replaces one in progress: the GCS of the old one is told
-        (MAV_MISSION_OPERATION_CANCELLED and a STATUSTEXT) unless it is the same GCS starting over."""
-        up = self.upload
-        self.upload = None
-        if up is not None and (up.peer, up.sysid, up.compid) != (peer, sysid, compid):
-            self._ack(up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED)
-            self.out.statustext("Mission upload cancelled: another upload began", mav.MAV_SEVERITY_WARNING,
-                                up.peer)
-
     def _ack(self, peer, sysid, compid, result, mission_type=0):
         self.out.send(self.out.enc.mission_ack_encode(sysid, compid, result, mission_type), peer)
 
+    def _refuse(self, peer, sysid, compid, result, mission_type, text, severity=_W, repeat=True):
+        self.out.statustext(text, severity, peer, repeat_s=REPEAT_S if repeat else 0.0)
+        self._ack(peer, sysid, compid, result, mission_type)
+
+    def _store(self, msg, peer, what: str):
+        """The store of the message's mission type, or None after refusing it (UNSUPPORTED + reason)."""
+        mtype = int(getattr(msg, "mission_type", 0))
+        store = self.stores.get(mtype)
+        if store is None:
+            name = _TYPE_NAMES.get(mtype, f"Mission type {mtype}")
+            self._refuse(peer, msg.get_srcSystem(), msg.get_srcComponent(), mav.MAV_MISSION_UNSUPPORTED, mtype,
+                         f"{name} {what} refused: this vehicle keeps no {name.lower()} items")
+        return store
+
     def _request(self, up: _Upload, wall_time: float):
-        enc = self.out.enc
-        seq = len(up.items)
-        if up.legacy:
-            m = enc.mission_request_encode(up.sysid, up.compid, seq, mav.MAV_MISSION_TYPE_MISSION)
-        else:
-            m = enc.mission_request_int_encode(up.sysid, up.compid, seq, mav.MAV_MISSION_TYPE_MISSION)
+        m = self.out.enc.mission_request_encode(up.sysid, up.compid, len(up.items), up.store.mission_type)
         self.out.send(m, up.peer)
         up.last_request_wall = wall_time
+
+    def _finish(self, store, items, peer, sysid, compid):
+        res = store.replace(items)
+        if res.ok:
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, store.mission_type)
+            self.out.statustext("Flight plan received" if store.name == "Mission" else f"{store.name} received",
+                                mav.MAV_SEVERITY_INFO, peer)
+        else:
+            self._refuse(peer, sysid, compid, mission_result_for(res.code), store.mission_type,
+                         f"{store.name} refused: {res.reason or res.code}", repeat=False)
+
+    def _busy(self, store, peer, sysid, compid, what: str) -> bool:
+        """Another GCS's upload of this type is in progress: DENIED with the reason."""
+        up = self.uploads.get(store.mission_type)
+        if up is None or up.by(peer, sysid, compid):
+            return False
+        self._refuse(peer, sysid, compid, mav.MAV_MISSION_DENIED, store.mission_type,
+                     f"{store.name} {what} refused: an upload from system {up.sysid}/{up.compid} is in "
+                     f"progress ({len(up.items)} of {up.count} items)")
+        return True
 
     # -- upload ---------------------------------------------------------------------------------
     def on_count(self, msg, peer, wall_time: float, sim_time: float) -> None:
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
-        mtype = int(getattr(msg, "mission_type", 0))
-        if mtype != mav.MAV_MISSION_TYPE_MISSION:
-            self._ack(peer, sysid, compid, mav.MAV_MISSION_UNSUPPORTED, mtype)
+        store = self._store(msg, peer, "upload")
+        if store is None or self._busy(store, peer, sysid, compid, "upload"):
             return
+        self.uploads.pop(store.mission_type, None)          # the same GCS starting over
         count = int(msg.count)
-        if count > MAX_ITEMS:
-            self.out.statustext(f"Mission of {count} items exceeds {MAX_ITEMS}", mav.MAV_SEVERITY_WARNING, peer)
-            self._ack(peer, sysid, compid, mav.MAV_MISSION_NO_SPACE, mtype)
+        if count > store.capacity:
+            self._refuse(peer, sysid, compid, mav.MAV_MISSION_NO_SPACE, store.mission_type,
+                         f"{store.name} of {count} items refused: only {store.capacity} are supported", repeat=False)
             return
-        self._preempt(peer, sysid, compid)
         if count == 0:
-            self._finish([], peer, sysid, compid)
+            self._finish(store, [], peer, sysid, compid)
             return
-        self.upload = _Upload(peer, sysid, compid, count, legacy=peer in self.legacy_peers)
-        self._request(self.upload, wall_time)
+        up = _Upload(store, peer, sysid, compid, count, started_wall=wall_time)
+        self.uploads[store.mission_type] = up
+        self._warned_request = False
+        self._request(up, wall_time)
 
     def on_item(self, msg, peer, wall_time: float, sim_time: float) -> None:
-        """MISSION_ITEM_INT or (legacy) MISSION_ITEM."""
+        """MISSION_ITEM_INT or MISSION_ITEM."""
         is_int = msg.get_type() == "MISSION_ITEM_INT"
-        up = self.upload
-        if up is None or peer != up.peer or msg.get_srcSystem() != up.sysid:
-            return  # not part of a transfer (or a late duplicate): ignore, as the spec allows
-        if int(getattr(msg, "mission_type", 0)) != mav.MAV_MISSION_TYPE_MISSION:
+        sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
+        store = self._store(msg, peer, "item")
+        if store is None:
             return
-        if not is_int and not up.legacy:
-            up.legacy = True
-            self.legacy_peers.add(peer)
+        up = self.uploads.get(store.mission_type)
         seq = int(msg.seq)
+        if up is None:
+            done = self.finished.get(store.mission_type)
+            if done is not None and done.by(peer, sysid, compid) and seq < done.count \
+                    and wall_time - done.last_item_wall < self.timeout_s:
+                return   # a late duplicate of the upload just finished (ArduPilot would ACK it an ERROR)
+            self._refuse(peer, sysid, compid, mav.MAV_MISSION_ERROR, store.mission_type,
+                         f"{store.name} item {seq} ignored: no upload in progress")
+            return
+        if not up.by(peer, sysid, compid):
+            self._busy(store, peer, sysid, compid, "item")
+            return
+        if not is_int and not up.warned_float_item:
+            up.warned_float_item = True
+            self.out.statustext("got MISSION_ITEM; GCS should send MISSION_ITEM_INT", _W, peer)
         expected = len(up.items)
         if seq != expected:
-            if seq > expected and seq < up.count:
+            if expected < seq < up.count:
                 self._request(up, wall_time)  # re-request what we need
-            return  # seq < expected: duplicate of one we have
+            return  # seq < expected: a duplicate of one we have
         try:
             item = item_from_msg(msg, is_int)
         except (TypeError, ValueError, OverflowError) as e:
-            self.out.statustext(f"Mission refused: item {seq}: unreadable ({e})", mav.MAV_SEVERITY_WARNING, peer)
-            self._ack(peer, up.sysid, up.compid, mav.MAV_MISSION_ERROR)
-            self.upload = None
+            self.uploads.pop(store.mission_type, None)
+            self._refuse(peer, sysid, compid, mav.MAV_MISSION_ERROR, store.mission_type,
+                         f"{store.name} refused: item {seq}: unreadable ({e})", repeat=False)
             return
-        err, why = check_item(item)
+        err, why = store.check_item(item)
         if err != mav.MAV_MISSION_ACCEPTED:
-            self.out.statustext(f"Mission refused: {why}", mav.MAV_SEVERITY_WARNING, peer)
-            self._ack(peer, up.sysid, up.compid, err)
-            self.upload = None
+            self.uploads.pop(store.mission_type, None)
+            self._refuse(peer, sysid, compid, err, store.mission_type, f"{store.name} refused: {why}", repeat=False)
             return
         up.items.append(item)
-        up.retries = 0
+        up.last_item_wall = wall_time
         if len(up.items) < up.count:
             self._request(up, wall_time)
         else:
-            self.upload = None
-            self._finish(up.items, peer, up.sysid, up.compid)
-
-    def _finish(self, items, peer, sysid, compid):
-        try:
-            res = self.vehicle.check_mission(items)
-            if res.ok:
-                res = self.vehicle.set_mission(items)
-        except Exception as e:  # a vehicle bug must not kill the link
-            self.out.statustext(f"Mission refused: internal error {type(e).__name__}", mav.MAV_SEVERITY_ERROR, peer)
-            self._ack(peer, sysid, compid, mav.MAV_MISSION_ERROR)
-            return
-        if res.ok:
-            self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED)
-        else:
-            if res.reason:
-                self.out.statustext(f"Mission refused: {res.reason}", mav.MAV_SEVERITY_WARNING, peer)
-            self._ack(peer, sysid, compid, mission_result_for(res.code))
+            self.uploads.pop(store.mission_type, None)
+            self.finished[store.mission_type] = up
+            self._finish(store, up.items, peer, sysid, compid)
 
     def on_ack(self, msg, peer, wall_time: float, sim_time: float) -> None:
-        """A GCS ACK during our upload means it gave up (or it acknowledges a download)."""
-        up = self.upload
-        if up is not None and peer == up.peer and msg.get_srcSystem() == up.sysid:
-            self.upload = None
+        """The uploader's MISSION_ACK during its upload means it gave up: the transfer ends (ArduPilot
+        waits for its time-out)."""
+        up = self.uploads.get(int(getattr(msg, "mission_type", 0)))
+        if up is not None and up.by(peer, msg.get_srcSystem(), msg.get_srcComponent()):
+            del self.uploads[up.store.mission_type]
 
     def poll(self, wall_time: float, sim_time: float) -> None:
-        up = self.upload
-        if up is None or wall_time - up.last_request_wall < self.retry_s:
-            return
-        if up.retries >= self.max_retries:
-            self._ack(up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED)
-            self.out.statustext("Mission upload timed out", mav.MAV_SEVERITY_WARNING, up.peer)
-            self.upload = None
-            return
-        up.retries += 1
-        self._request(up, wall_time)
+        for mtype, up in list(self.finished.items()):
+            if wall_time - up.last_item_wall >= self.timeout_s:
+                del self.finished[mtype]
+        for mtype, up in list(self.uploads.items()):
+            if wall_time - up.last_progress >= self.timeout_s:
+                del self.uploads[mtype]
+                self._ack(up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED, mtype)
+                self.out.statustext(f"{up.store.name} upload timeout: no item {len(up.items)} of {up.count} "
+                                    f"for {self.timeout_s:g} s", _W, up.peer)
+            elif wall_time - up.last_request_wall >= self.retry_s:
+                self._request(up, wall_time)
 
     def next_due(self) -> tuple[float, float]:
-        """(sim s, wall s) of the next poll with work: the re-request of an upload in progress."""
-        up = self.upload
-        return math.inf, (math.inf if up is None else up.last_request_wall + self.retry_s)
+        """(sim s, wall s) of the next poll with work: a re-request or the time-out of an upload."""
+        wall = min((min(up.last_request_wall + self.retry_s, up.last_progress + self.timeout_s)
+                    for up in self.uploads.values()), default=math.inf)
+        return math.inf, wall
 
     # -- clear ----------------------------------------------------------------------------------
     def on_clear_all(self, msg, peer, wall_time: float, sim_time: float) -> None:
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
-        if mtype in (mav.MAV_MISSION_TYPE_MISSION, mav.MAV_MISSION_TYPE_ALL):
-            self._preempt(peer, sysid, compid)
-            self._finish([], peer, sysid, compid)
-        else:  # there is no fence or rally list: clearing it is trivially done
+        store = self.stores.get(mav.MAV_MISSION_TYPE_MISSION if mtype == mav.MAV_MISSION_TYPE_ALL else mtype)
+        if store is None:   # no fence or rally list: clearing it is trivially done
             self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)
+            return
+        if self._busy(store, peer, sysid, compid, "clear"):
+            return
+        self.uploads.pop(store.mission_type, None)           # the uploader's clear cancels its upload
+        res = store.clear()
+        if res.ok:
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)
+        else:   # ArduPilot: MAV_MISSION_ERROR (AP_Mission::clear refuses a running mission)
+            self._refuse(peer, sysid, compid, mission_result_for(res.code), mtype, res.reason or "clear refused",
+                         repeat=False)
 
     # -- download -------------------------------------------------------------------------------
-    def _items(self):
-        try:
-            return list(self.vehicle.get_mission())
-        except Exception:
-            return []
+    def _download_refused(self, store, msg, peer) -> bool:
+        if store.mission_type not in self.uploads:
+            return False
+        up = self.uploads[store.mission_type]
+        self._refuse(peer, msg.get_srcSystem(), msg.get_srcComponent(), mav.MAV_MISSION_DENIED, store.mission_type,
+                     f"{store.name} download refused: an upload is in progress ({len(up.items)} of {up.count} "
+                     f"items)")
+        return True
+
+    def _send_count(self, store, peer, sysid, compid):
+        self.out.send(self.out.enc.mission_count_encode(sysid, compid, store.count(), store.mission_type), peer)
 
     def on_request_list(self, msg, peer, wall_time: float, sim_time: float) -> None:
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
-        n = len(self._items()) if mtype == mav.MAV_MISSION_TYPE_MISSION else 0
-        self.out.send(self.out.enc.mission_count_encode(sysid, compid, n, mtype), peer)
+        store = self.stores.get(mtype)
+        if store is None:   # honest: there is none
+            self.out.send(self.out.enc.mission_count_encode(sysid, compid, 0, mtype), peer)
+            return
+        if not self._download_refused(store, msg, peer):
+            self._send_count(store, peer, sysid, compid)
 
     def on_request(self, msg, peer, wall_time: float, sim_time: float) -> None:
         """MISSION_REQUEST_INT or (legacy) MISSION_REQUEST."""
         is_int = msg.get_type() == "MISSION_REQUEST_INT"
-        enc = self.out.enc
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
-        if not is_int:
-            self.legacy_peers.add(peer)
-        if self.upload is not None and self.upload.peer == peer:
-            return  # a GCS does not download while uploading to us
-        items = self._items() if mtype == mav.MAV_MISSION_TYPE_MISSION else []
         seq = int(msg.seq)
-        if not (0 <= seq < len(items)):
+        store = self.stores.get(mtype)
+        if store is None:
             self._ack(peer, sysid, compid, mav.MAV_MISSION_INVALID_SEQUENCE, mtype)
             return
-        it = items[seq]
+        if self._download_refused(store, msg, peer):
+            return
+        it = store.item(seq)
+        if it is None:   # tell the GCS the count again, as ArduPilot does
+            self._send_count(store, peer, sysid, compid)
+            self._ack(peer, sysid, compid, mav.MAV_MISSION_INVALID_SEQUENCE, mtype)
+            return
+        if not is_int and not self._warned_request:
+            self._warned_request = True
+            self.out.statustext("got MISSION_REQUEST; use MISSION_REQUEST_INT!", _W, peer)
         common = dict(target_system=sysid, target_component=compid, seq=seq, frame=int(it.frame),
                       command=int(it.command), current=int(bool(it.current)),
                       autocontinue=int(bool(it.autocontinue)), param1=float(it.param1),
                       param2=float(it.param2), param3=float(it.param3), param4=float(it.param4),
                       z=float(it.z), mission_type=mtype)
+        enc = self.out.enc
         if is_int:
             x, y = C.mission_float_xy_to_int(int(it.frame), it.x, it.y)
-            m = enc.mission_item_int_encode(x=x, y=y, **common)
+            self.out.send(enc.mission_item_int_encode(x=x, y=y, **common), peer)
         else:
-            m = enc.mission_item_encode(x=float(it.x), y=float(it.y), **common)
-        self.out.send(m, peer)
+            self.out.send(enc.mission_item_encode(x=float(it.x), y=float(it.y), **common), peer)

@@ -5,9 +5,12 @@ the mission validator (items) and the ``plan`` command. Pure: ENU metres, the EK
 * **Range**: home, every position target and every mission position lie within :data:`MAX_RANGE_M`
   horizontally of the EKF origin (ArduPilot refuses a home far from its EKF origin likewise).
 * **Altitude**: a target lies at most the *ceiling* above home — ``FENCE_ALT_MAX`` with the fence
-  enabled, else :data:`ALT_LIMIT_M` — and at most :data:`ALT_FLOOR_M` below it.
-* **Home altitude**: within :data:`HOME_ALT_RANGE_M` of the origin's (a home 1e30 m up would make
-  every RTL climb without limit).
+  enabled, else :data:`ALT_LIMIT_M` — and at most :data:`ALT_FLOOR_M` below home or below the EKF
+  origin, whichever is lower (so the ground at the origin stays inside the envelope when home is set
+  higher).
+* **Home altitude**: within :data:`HOME_ALT_RANGE_M` of the origin's, ArduCopter's limit
+  (``Copter::far_from_EKF_origin``, EKF_ORIGIN_MAX_ALT_KM; a home 1e30 m up would make every RTL
+  climb without limit). ArduCopter has no horizontal limit on home; here the range rule applies.
 * **Speeds**: a horizontal speed within [:data:`SPEED_MIN_MPS`, :data:`SPEED_MAX_MPS`]; a velocity
   target's magnitude at most :data:`SPEED_MAX_MPS`.
 * **Mission capacity**: :data:`MISSION_CAPACITY` items, home included (ArduCopter's on common boards).
@@ -21,8 +24,8 @@ from typing import Mapping, Sequence
 
 MAX_RANGE_M = 10_000.0      # horizontal distance from the EKF origin, m
 ALT_LIMIT_M = 500.0         # highest target above home with the fence off, m
-ALT_FLOOR_M = 100.0         # lowest target below home, m
-HOME_ALT_RANGE_M = ALT_FLOOR_M  # |home altitude - origin altitude|, m (so the ground stays inside the envelope)
+ALT_FLOOR_M = 100.0         # lowest target below home (or the origin, the lower of the two), m
+HOME_ALT_RANGE_M = 50_000.0  # |home altitude - origin altitude|, m: ArduCopter's EKF_ORIGIN_MAX_ALT_KM (50 km)
 SPEED_MIN_MPS = 0.1
 SPEED_MAX_MPS = 20.0
 MISSION_CAPACITY = 724      # mission items the vehicle holds (home included); more: MAV_MISSION_NO_SPACE
@@ -57,16 +60,22 @@ def range_problem(east: float, north: float) -> str:
     return ""
 
 
-def altitude_problem(rel_home: float, params: Mapping[str, float] | None) -> str:
-    """Why an altitude ``rel_home`` m above home is refused, or ""."""
+def floor_below_home(home_up: float = 0.0) -> float:
+    """How far below home (m) a target may be, home ``home_up`` m above the origin."""
+    return ALT_FLOOR_M + max(0.0, float(home_up))
+
+
+def altitude_problem(rel_home: float, params: Mapping[str, float] | None, home_up: float = 0.0) -> str:
+    """Why an altitude ``rel_home`` m above home is refused, or "" (home ``home_up`` m above the origin)."""
     if not finite(rel_home):
         return "altitude is not a finite number"
     top = ceiling(params)
     if rel_home > top:
         why = "FENCE_ALT_MAX" if top < ALT_LIMIT_M else "the altitude limit"
         return f"altitude {rel_home:g} m above home exceeds {why} {top:g} m"
-    if rel_home < -ALT_FLOOR_M:
-        return f"altitude {rel_home:g} m is more than {ALT_FLOOR_M:g} m below home"
+    floor = floor_below_home(home_up)
+    if rel_home < -floor:
+        return f"altitude {rel_home:g} m is more than {floor:g} m below home"
     return ""
 
 
@@ -74,7 +83,8 @@ def target_problem(pos_enu: Sequence[float], home_enu: Sequence[float], params) 
     """Why a position target (ENU m) is refused, or ""."""
     if len(pos_enu) != 3 or not finite(*pos_enu):
         return "target is not a finite position"
-    return range_problem(pos_enu[0], pos_enu[1]) or altitude_problem(pos_enu[2] - home_enu[2], params)
+    return range_problem(pos_enu[0], pos_enu[1]) or \
+        altitude_problem(pos_enu[2] - home_enu[2], params, home_enu[2])
 
 
 def home_problem(pos_enu: Sequence[float]) -> str:
@@ -105,5 +115,5 @@ def clip_to_envelope(pos_enu: Sequence[float], home_enu: Sequence[float], params
     d = math.hypot(e, n)
     if d > MAX_RANGE_M:
         e, n = e * MAX_RANGE_M / d, n * MAX_RANGE_M / d
-    u = min(max(u, home_enu[2] - ALT_FLOOR_M), home_enu[2] + ceiling(params))
+    u = min(max(u, home_enu[2] - floor_below_home(home_enu[2])), home_enu[2] + ceiling(params))
     return (e, n, u)

@@ -20,7 +20,7 @@ Parameters are read in SI through ``params.si`` (a :class:`autopilot.params.Para
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace as with_fields
 from typing import Sequence
 
 from mission.items import NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name, sample_anchor
@@ -39,10 +39,23 @@ class _Run:
 
     seq: int
     t_start: float
+    item: MissionItem                    # the item as it was when it started (a new upload keeps it)
     phase: str = ""                      # a NAV_LAND with a position: a LandPhase
     target: Vec3 | None = None
     t_reached: float | None = None
     sample: SampleRun | None = None      # a SAMPLE item's phases
+
+
+def _upcoming(items: Sequence[MissionItem], seq: int, n: int = 3) -> tuple:
+    """The item at ``seq`` and the navigation items after it, ``n`` in all at most, without their
+    ``current`` flag: what ArduCopter's ``AP_Mission_ChangeDetector`` compares when a mission changes."""
+    out: list[MissionItem] = []
+    for it in items[seq:]:
+        if len(out) == n:
+            break
+        if not out or int(it.command) in NAV_COMMANDS:
+            out.append(with_fields(it, current=False))
+    return tuple(out)
 
 
 def _dist(a: Sequence[float], b: Sequence[float]) -> float:
@@ -102,7 +115,7 @@ class MissionExecutor:
     @property
     def sample_phase(self) -> str:
         r = self._run
-        if r is None or self.state not in (MissionState.ACTIVE, MissionState.PAUSED) or r.seq >= len(self.items):
+        if r is None or self.state not in (MissionState.ACTIVE, MissionState.PAUSED):
             return ""
         return r.sample.phase if r.sample is not None else ""
 
@@ -166,9 +179,14 @@ class MissionExecutor:
         return Result.accepted()
 
     def set_current(self, seq: int) -> Result:
-        """MISSION_SET_CURRENT: (re)start item ``seq``; in AUTO the vehicle flies there at once."""
-        if not (1 <= seq < len(self.items)):
-            return Result.denied(f"item {seq} is not in 1..{len(self.items) - 1}")
+        """MISSION_SET_CURRENT: (re)start item ``seq``; in AUTO the vehicle flies there at once. As
+        ArduPilot (``AP_Mission::set_current_cmd``): 0 restarts the mission at item 1, and 0 or a
+        finished mission resets the DO_JUMP counters."""
+        if not (0 <= seq < len(self.items)) or len(self.items) <= 1:
+            return Result.denied(f"item {seq} is not in 0..{len(self.items) - 1}")
+        if seq == 0 or self.state == MissionState.COMPLETE:
+            self._jumps.clear()
+        seq = max(1, seq)
         self.current_seq = seq
         self._run = None
         self._handover = None
@@ -176,6 +194,51 @@ class MissionExecutor:
             self.state = MissionState.NOT_STARTED
         self._events.append(Event(EventKind.MISSION_CURRENT, seq=seq))
         return Result.accepted()
+
+    def replace(self, items: Sequence[MissionItem]) -> None:
+        """A new mission (``items``, home included, more than home) replaces this one while it is
+        running or paused, and the mission goes on from the current index, as ArduCopter 4.5 does
+        (``ModeAuto::run``: ``AP_Mission_ChangeDetector`` then ``restart_current_nav_cmd``):
+
+        * if the item being flown and the navigation items after it (up to three) are the same in
+          the new mission, nothing changes;
+        * otherwise an item on its way to a point (a waypoint, a loiter, a LAND's approach: ArduCopter's
+          WP sub-mode) restarts as the new mission's item at the same index ("Auto mission changed,
+          restarted command"); if the new mission has no such index, the leg in progress is finished
+          ("Auto mission changed but failed to restart command") and the mission ends after it;
+        * any other item in progress (take-off, SAMPLE, LAND's descent, RTL, delay) is finished as it
+          started, then the new mission goes on at the next index.
+
+        Paused (AUTO left), the mission resumes at the current index of the new one, or at item 1 if
+        it has none (``AP_Mission::resume``). DO_JUMP counters are kept (ArduPilot keeps them by index)."""
+        old, new = self.items, list(items)
+        seq = self.current_seq
+        self.items = new
+        if self.state == MissionState.PAUSED and seq >= len(new):
+            self.current_seq = 1
+            return
+        r = self._run
+        if self.state != MissionState.ACTIVE:
+            return
+        if r is None:                       # between two items: the next one is read from the new mission
+            if seq >= len(new):
+                self.state = MissionState.COMPLETE
+                self._hold_pos = None
+                self._say("Mission: complete", Severity.INFO)
+            return
+        if _upcoming(old, r.seq) == _upcoming(new, r.seq):
+            return
+        cmd = int(r.item.command)
+        to_a_point = cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM) or \
+            (cmd == Cmd.NAV_LAND and r.phase == LandPhase.APPROACH)
+        if not to_a_point:
+            return
+        if r.seq < len(new):
+            self._run = None
+            self._say("Auto mission changed, restarted command", Severity.CRITICAL)
+            self._events.append(Event(EventKind.MISSION_CURRENT, seq=r.seq))
+        else:
+            self._say("Auto mission changed but failed to restart command", Severity.CRITICAL)
 
     def pause(self) -> Result:
         """DO_PAUSE_CONTINUE 0 (or leaving AUTO): hold where the vehicle is."""
@@ -210,7 +273,7 @@ class MissionExecutor:
         # active
         for _ in range(MAX_CHAIN):
             if self._run is None:
-                self._run = _Run(self.current_seq, s.time_s)
+                self._run = _Run(self.current_seq, s.time_s, self.items[self.current_seq])
                 self._begin(s)
             cmd = self._step(s, dt)
             if cmd is not None:
@@ -275,7 +338,7 @@ class MissionExecutor:
     def _advance(self, s: NavState) -> bool:
         """The current item is finished: report it and move on. False when the mission is complete."""
         r = self._run
-        it = self.items[r.seq]
+        it = r.item
         if int(it.command) in NAV_COMMANDS:
             self._events.append(Event(EventKind.ITEM_REACHED, seq=r.seq))
         nxt = self._next_seq if self._next_seq is not None else r.seq + 1
@@ -293,7 +356,7 @@ class MissionExecutor:
     # -- items -------------------------------------------------------------------------------------
     def _begin(self, s: NavState) -> None:
         r = self._run
-        it = self.items[r.seq]
+        it = r.item
         cmd = int(it.command)
         if cmd in NAV_COMMANDS:
             self._say(f"Mission: item {r.seq} {command_name(cmd)}", Severity.INFO)
@@ -315,7 +378,7 @@ class MissionExecutor:
 
     def _step(self, s: NavState, dt: float) -> NavCommand | None:
         r = self._run
-        it = self.items[r.seq]
+        it = r.item
         cmd = int(it.command)
         needs_air = cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM, Cmd.SAMPLE)
         if not s.armed:

@@ -9,8 +9,9 @@ exact decimal is written, so that a round trip is lossless.
 
 *.plan* is QGroundControl's JSON (``fileType: Plan``): home in ``mission.plannedHomePosition``, the
 other items as ``SimpleItem`` s with 7 params (NaN as ``null``), an optional inclusion geofence
-(circles and polygons) in ``geoFence``. A home altitude of ``null`` (PX4 plans) reads as NaN: item 0 is
-never flown, so an unknown home altitude is no error.
+(circles and polygons) in ``geoFence``. A home altitude of ``null`` (PX4 plans, MAVSDK's
+``example-mission.plan``) reads as NaN: item 0 is never flown, so an unknown home altitude is no error.
+Rally points (``rallyPoints``) are not read: :attr:`MissionFile.ignored` says so, the rest is read.
 
 In both, every item's params 5/6 are latitude/longitude in degrees (x/y) and param 7 the altitude, as
 QGC, MAVSDK and MAVProxy read them; the location-less items (DO_*, RETURN_TO_LAUNCH, SAMPLE) have 0 there.
@@ -65,6 +66,7 @@ class MissionFile:
     cruise_speed: float | None = None
     hover_speed: float | None = None
     notes: list[str] = field(default_factory=list)   # what was converted on reading (old SAMPLE encoding)
+    ignored: list[str] = field(default_factory=list)  # what the file holds that is not read (rally points)
 
 
 # -- WPL ---------------------------------------------------------------------------------------------
@@ -289,7 +291,19 @@ def read_plan(text: str, source: str = "<plan>") -> MissionFile:
     cs, hs = m.get("cruiseSpeed"), m.get("hoverSpeed")
     items, notes = upgrade_legacy_samples(items)
     return MissionFile(items, fence, None if cs is None else _finite(cs, f"{source}: mission.cruiseSpeed"),
-                       None if hs is None else _finite(hs, f"{source}: mission.hoverSpeed"), notes)
+                       None if hs is None else _finite(hs, f"{source}: mission.hoverSpeed"), notes,
+                       _rally_ignored(doc, source))
+
+
+def _rally_ignored(doc: dict, source: str) -> list[str]:
+    """A plan's rally points are not read (this vehicle keeps none yet): said, not refused."""
+    rp = doc.get("rallyPoints")
+    pts = rp.get("points") if isinstance(rp, dict) else None
+    if not pts:
+        return []
+    n = len(pts) if isinstance(pts, list) else 1
+    return [f"{source}: rallyPoints: {n} rally point(s) not read: this vehicle keeps no rally points "
+            f"(MAV_MISSION_TYPE_RALLY uploads are refused); the mission and the geofence are read"]
 
 
 def _no_constant(name: str):

@@ -5,8 +5,14 @@ never skipped in flight. Each problem is an :class:`ItemError` naming the item (
 field and the reason, plus the MAV_MISSION_RESULT name the bridge should answer with
 (``mav_result``, a string: this package imports no MAVLink).
 
-Items use ArduPilot numbering: ``items[0]`` is home (seq 0) and is never executed; its lat/lon/alt
-(AMSL) are used for the fence checks when they are non-zero.
+Items use ArduPilot numbering: ``items[0]`` is home (seq 0) and is never executed. The home the
+relative checks use is the vehicle's when it is given (``home``: ArduPilot ignores the uploaded item 0),
+else item 0's lat/lon/alt (AMSL) when they are non-zero; an unknown home altitude (NaN, a PX4 plan's
+``null``) is no error.
+
+Altitudes as ArduCopter bounds them: a relative altitude (frame 3) is checked against home (no
+waypoint below it, no take-off to or below it, the ceiling); an absolute one (frame 0, AMSL) is stored
+as given whatever its height against home, as ArduPilot stores it (only the ceiling above home applies).
 """
 from __future__ import annotations
 
@@ -66,19 +72,24 @@ def _lat_lon(lat: float, lon: float) -> bool:
 
 
 def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
-                   liftable_ml: float | None = None, battery_voltage: float | None = None) -> list[ItemError]:
+                   liftable_ml: float | None = None, battery_voltage: float | None = None,
+                   home: tuple[float, float, float] | None = None) -> list[ItemError]:
     """All problems of ``items`` (empty list = acceptable).
 
     ``params``: the parameter values (a ParamStore or dict); with ``FENCE_ENABLE`` = 1 the items are
     checked against ``FENCE_ALT_MAX`` and ``FENCE_RADIUS`` around the home item. ``liftable_ml``
     (optional): the fill the vehicle can lift now (at ``battery_voltage``); SAMPLE volumes above it are
-    refused.
+    refused. ``home``: the vehicle's (lat, lon, alt AMSL); None: item 0's.
     """
     params = params if params is not None else {}
     errs: list[ItemError] = []
     n = len(items)
-    home = items[0] if n else None
+    if home is not None:
+        home = MissionItem(0, int(Cmd.NAV_WAYPOINT), 0, x=float(home[0]), y=float(home[1]), z=float(home[2]))
+    else:
+        home = items[0] if n else None
     home_known = home is not None and (home.x != 0.0 or home.y != 0.0)
+    home_alt_known = home_known and _finite(home.z)
     fence_on = int(params.get("FENCE_ENABLE", 0) or 0) == 1
     fence_alt = float(params.get("FENCE_ALT_MAX", 60.0))
     fence_r = float(params.get("FENCE_RADIUS", 300.0))
@@ -95,10 +106,10 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
         if it.seq != i:
             err(it, "seq", f"sequence number {it.seq} at position {i}")
             continue
-        if i == 0:  # home: stored, never executed; but a NaN or absurd home is no home
+        if i == 0:  # home: stored, never executed; a NaN altitude is unknown, a NaN or absurd position no home
             for f, lo, hi in (("x", -90.0, 90.0), ("y", -180.0, 180.0), ("z", -1e5, 1e5)):
                 v = getattr(it, f)
-                if not (_finite(v) and lo <= v <= hi):
+                if not (_finite(v) and lo <= v <= hi) and not (f == "z" and isinstance(v, float) and math.isnan(v)):
                     err(it, f, f"home {f} = {v!r} is not a finite value in [{lo:g}, {hi:g}]")
             continue
         if it.mission_type != 0:
@@ -123,19 +134,15 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
             if not _finite(it.z):
                 err(it, "z", "altitude is not a number")
                 continue
-            rel = None
-            if int(it.frame) in RELATIVE_FRAMES:
-                rel = it.z
-            elif home_known:
-                rel = it.z - home.z
-            if cmd == Cmd.NAV_TAKEOFF and rel is not None and rel <= 0.0:
+            relative = int(it.frame) in RELATIVE_FRAMES
+            rel = it.z if relative else (it.z - home.z if home_alt_known else None)
+            if relative and cmd == Cmd.NAV_TAKEOFF and rel <= 0.0:
                 err(it, "z", f"take-off altitude {rel:g} m above home must be > 0")
-            if cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM) and rel is not None \
-                    and rel < 0.0:
+            if relative and cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM) and rel < 0.0:
                 err(it, "z", f"altitude {rel:g} m is below home")
             if fence_on and rel is not None and rel > fence_alt:
                 err(it, "z", f"altitude {rel:g} m above home exceeds FENCE_ALT_MAX {fence_alt:g} m")
-            elif rel is not None and B.altitude_problem(rel, None):
+            elif rel is not None and (relative or rel > 0.0) and B.altitude_problem(rel, None):
                 err(it, "z", B.altitude_problem(rel, None))
             if home_known and (it.x != 0.0 or it.y != 0.0) and _lat_lon(it.x, it.y) and _lat_lon(home.x, home.y):
                 d = _ground_distance(home.x, home.y, it.x, it.y)
@@ -227,13 +234,14 @@ def validate_items(items: Sequence[MissionItem], params: Mapping[str, float] | N
 
 def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
                   liftable_ml: float | None = None, battery_voltage: float | None = None, *,
-                  to_en: Callable | None = None, over_water: Callable | None = None):
+                  to_en: Callable | None = None, over_water: Callable | None = None,
+                  home: tuple[float, float, float] | None = None):
     """A :class:`mission.status.Result` for ``VehicleAPI.check_mission``: accepted, or refused with the
     first problem as the reason and its MAV_MISSION_RESULT as the code (lower case without the
     ``MAV_MISSION_`` prefix: ``"invalid_param5_x"``, ``"unsupported_frame"``, ``"unsupported"`` ...).
     Given the vehicle's ``to_en(lat, lon) -> (e, n)`` (m east and north of its origin) and ``over_water((e, n)) -> bool``, the
     site's rules too (:func:`site_problem`)."""
-    errs = mission_errors(items, params, liftable_ml, battery_voltage)
+    errs = mission_errors(items, params, liftable_ml, battery_voltage, home)
     if not errs:
         if to_en is not None and over_water is not None:
             return site_problem(items, to_en, over_water)

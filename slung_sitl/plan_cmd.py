@@ -78,7 +78,7 @@ def run(args) -> int:
             mf = read_mission_file(args.file)
             items, fence = mf.items, mf.fence
             warnings = list(mf.notes) + ([f"{args.file} is in the old SAMPLE encoding: write it out with -o "
-                                          f"to upload it"] if mf.notes else [])
+                                          f"to upload it"] if mf.notes else []) + list(mf.ignored)
             speed = mf.cruise_speed or 3.0
             errors = check_items_over_water(items, site=site, battery_v=args.battery_v or 11.5)
     except ConfigError as e:

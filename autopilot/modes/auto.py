@@ -11,7 +11,7 @@ from __future__ import annotations
 from autopilot.flight import RTL_PHASES, Flight, Phase
 from autopilot.modes.base import FlightMode
 from autopilot.modes.rtl import Rtl
-from mission.executor import MissionState
+from mission.executor import MissionExecutor, MissionState
 from mission.nav import NavCommand, NavKind
 from mission.status import Result, Severity
 
@@ -27,6 +27,36 @@ def can_start(v, first: int | None = None) -> bool:
     if ex.state == MissionState.PAUSED and first is None:
         return ex.starts_with_takeoff(ex.current_seq)
     return ex.starts_with_takeoff(first)
+
+
+def running(v) -> bool:
+    """The mission is being flown: armed, in AUTO, the executor active (ArduPilot's MISSION_RUNNING
+    while armed)."""
+    ex = v.executor
+    return v.armed and v.mode == Auto.name and ex is not None and ex.state == MissionState.ACTIVE
+
+
+def replace_problem(v, items) -> Result:
+    """Why ``items`` may not replace the stored mission now: ArduCopter refuses to clear a mission it
+    is flying (``AP_Mission::clear``: MAV_MISSION_ERROR for MISSION_CLEAR_ALL); an upload of home
+    alone (count 0 or 1) would be the same clear. Any other mission replaces it in flight
+    (:meth:`mission.executor.MissionExecutor.replace`)."""
+    if len(items) <= 1 and running(v):
+        return Result.failed(f"Mission clear refused: the mission is running (item {v.executor.current_seq}); "
+                             f"leave AUTO first")
+    return Result.accepted()
+
+
+def executor_for(v, items) -> MissionExecutor | None:
+    """The executor of a new stored mission: a mission running or paused goes on with the new items
+    from its current index; otherwise a new one (not started)."""
+    ex = v.executor
+    if len(items) <= 1:
+        return None
+    if ex is not None and ex.state in (MissionState.ACTIVE, MissionState.PAUSED):
+        ex.replace(items)
+        return ex
+    return MissionExecutor(items, v.params, v.origin)
 
 
 class Auto(FlightMode):

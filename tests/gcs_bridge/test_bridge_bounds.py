@@ -130,25 +130,27 @@ def test_a_velocity_target_stops_at_the_ceiling(flying, monkeypatch):
     assert v.shaper.goal[2] - v.home[2] <= 12.0 + 1e-9          # the RTL climb is bounded as well
 
 
-def test_a_preempted_mission_upload_is_told_cancelled():
-    """Hole 7: a second GCS's MISSION_COUNT replaces an upload in progress; the first GCS is told."""
+def test_a_second_gcs_cannot_preempt_an_upload_in_progress():
+    """Hole 7, as ArduPilot closes it: a second GCS's MISSION_COUNT during an upload is DENIED with the
+    reason (before: it replaced the upload and each retrying GCS cancelled the other's); the first
+    upload goes on."""
     v = FakeVehicle()
     core = MavlinkCore(v, sysid=1, origin=v.origin)
     a = MemGcs(core, v, sysid=255, peer="a")
     b = MemGcs(core, v, sysid=254, peer="b")
     a.send(a.mav.mission_count_encode(1, 1, 3, 0))
-    assert a.wait_type("MISSION_REQUEST_INT") is not None
+    assert a.wait_type("MISSION_REQUEST", seq=0) is not None
     b.send(b.mav.mission_count_encode(1, 1, 2, 0))
+    assert b.wait_type("MISSION_ACK").type == mav.MAV_MISSION_DENIED
+    assert "upload from system 255/190 is in progress" in "".join(m.text for m in b.received if m.get_type() == "STATUSTEXT")
     a.step(0.05)
-    acks = [m for m in a.received if m.get_type() == "MISSION_ACK"]
-    assert acks and acks[-1].type == mav.MAV_MISSION_OPERATION_CANCELLED
-    assert any("cancelled" in m.text for m in a.received if m.get_type() == "STATUSTEXT")
+    assert not [m for m in a.received if m.get_type() == "MISSION_ACK"]
 
 
 def _upload(gcs, items):
     gcs.send(gcs.mav.mission_count_encode(1, 1, len(items), 0))
     for seq, (cmd, lat, lon, alt) in enumerate(items):
-        req = gcs.wait_type("MISSION_REQUEST_INT", seq=seq)
+        req = gcs.wait_type("MISSION_REQUEST", seq=seq)
         if req is None:
             break
         gcs.send(gcs.mav.mission_item_int_encode(1, 1, seq, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd, 0, 1,

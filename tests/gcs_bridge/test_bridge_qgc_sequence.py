@@ -71,7 +71,12 @@ def test_qgc_connect_sequence_then_takeoff(live, which, tmp_path):
         for mtype in (L.MAV_MISSION_TYPE_MISSION, L.MAV_MISSION_TYPE_FENCE, L.MAV_MISSION_TYPE_RALLY):
             m.mav.mission_request_list_send(1, 1, mtype)
             mc = _wait(m, "MISSION_COUNT", cond=lambda c: c.mission_type == mtype, beat=beat)
-            assert mc is not None and mc.count == 0
+            # no mission: ArduPilot's item 0, home, alone (QGC reads it as the home position)
+            assert mc is not None and mc.count == (1 if mtype == L.MAV_MISSION_TYPE_MISSION else 0)
+            if mc.count:
+                m.mav.mission_request_int_send(1, 1, 0, mtype)
+                it = _wait(m, "MISSION_ITEM_INT", beat=beat)
+                assert it is not None and (it.seq, it.command, it.frame) == (0, 16, L.MAV_FRAME_GLOBAL)
             m.mav.mission_ack_send(1, 1, L.MAV_MISSION_ACCEPTED, mtype)
         # 5. streams
         m.mav.request_data_stream_send(1, 1, L.MAV_DATA_STREAM_ALL, 4, 1)
