@@ -203,9 +203,9 @@ class MissionServer:
         for mtype, up in list(self.uploads.items()):
             if wall_time - up.last_progress >= self.timeout_s:
                 del self.uploads[mtype]
-                self._ack(up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED, mtype)
-                self.out.statustext(f"{up.store.name} upload timeout: no item {len(up.items)} of {up.count} "
-                                    f"for {self.timeout_s:g} s", _W, up.peer)
+                self._refuse(up.peer, up.sysid, up.compid, mav.MAV_MISSION_OPERATION_CANCELLED, mtype,
+                             f"{up.store.name} upload timeout: no item {len(up.items)} of {up.count} "
+                             f"for {self.timeout_s:g} s", repeat=False)
             elif wall_time - up.last_request_wall >= self.retry_s:
                 self._request(up, wall_time)
 

@@ -327,6 +327,6 @@ def test_one_upload_at_a_time_and_other_peers_cannot_disturb_it(vehicle, outbox,
     for wall in (11.0, 12.0, 13.0):
         server.poll(wall, 0.0)
     got = [m.get_type() for _, m in drained(outbox)]
-    assert got == ["MISSION_REQUEST"] * 3 + ["MISSION_ACK", "STATUSTEXT"]   # 2 retries, then cancelled
+    assert got == ["MISSION_REQUEST"] * 3 + ["STATUSTEXT", "MISSION_ACK"]   # 2 retries, then cancelled
     assert server.uploads == {} and server.next_due() == (math.inf, math.inf)
     assert len(vehicle.mission) == 2                 # the stored mission is untouched

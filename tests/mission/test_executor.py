@@ -7,7 +7,7 @@ import pytest
 
 from autopilot.params import ParamStore
 from mission.executor import MissionExecutor, NavState
-from mission.items import Cmd
+from mission.items import Cmd, Frame, MissionItem
 from mission_helpers import FRAME, mk, sampling_mission
 from mission_toy import Toy, phases, texts
 
@@ -324,3 +324,26 @@ def test_events_carry_seq_and_phase_for_statustext():
     assert all(len(e.text) <= 250 for e in st)
     assert all(e.data.get("sample_phase") is None or e.seq == 4 for e in st)
     assert [e.seq for e in ev if e.kind == "mission_current"] == [1, 2, 3, 4, 5]
+
+
+def test_a_new_mission_does_not_cut_a_sample_short_and_a_paused_one_resumes_at_its_index():
+    """While a SAMPLE runs (not on its way to a point: ArduCopter restarts only its WP sub-mode), a new
+    mission leaves it to finish and goes on at the next index of the new list; paused (AUTO left), the
+    mission resumes at the current index of the new mission, or at item 1 when it has none; 0 as the
+    current item is item 1 (ArduPilot)."""
+    items = sampling_mission()
+
+    def stop_in_fill(toy, ex, cmd):
+        return ex.sample_phase == "fill"
+    ex, toy, ev = run(items, stop=stop_in_fill)
+    assert ex.sample_phase == "fill" and ex.current_seq == 4
+    ex.replace(list(items[:5]) + [MissionItem(5, int(Cmd.NAV_LAND), Frame.GLOBAL_RELATIVE_ALT)])  # RTL -> LAND
+    assert ex.sample_phase == "fill" and not [e for e in ex.drain_events() if "mission changed" in (e.text or "")]
+    ev = toy.run(ex, t_max=toy.t + 600)
+    assert ex.samples and ex.samples[0].outcome == "filled"
+    assert [e.seq for e in ev if e.kind == "item_reached"][-1] == 5 and ex.state == "complete"
+    ex = MissionExecutor(items, ParamStore(), FRAME)
+    assert ex.start().ok and ex.set_current(3).ok and ex.pause().ok
+    ex.replace(items[:3])
+    assert ex.current_seq == 1 and ex.resume().ok
+    assert ex.set_current(0).ok and ex.current_seq == 1

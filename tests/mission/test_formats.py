@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -151,3 +152,29 @@ def test_plan_with_null_home_altitude_reads():
     home = read_plan(json.dumps(doc)).items[0]
     assert home.z != home.z and json.loads(write_plan(read_plan(json.dumps(doc)).items))[
         "mission"]["plannedHomePosition"][2] is None
+
+
+def test_a_plan_with_a_null_home_altitude_and_rally_points_is_read_and_says_what_it_leaves(tmp_path):
+    """MAVSDK-Python's examples/example-mission.plan, in shape: home altitude null, two rally points.
+    The mission is read (home altitude unknown), the rally points are reported as not read."""
+    from mission.validate import mission_errors
+    from mission_helpers import HOME_LAT, HOME_LON, ll
+    lat, lon = ll(10.0, 20.0)
+    doc = {"fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+           "geoFence": {"circles": [], "polygons": [], "version": 2},
+           "mission": {"version": 2, "firmwareType": 12, "vehicleType": 2, "cruiseSpeed": 15, "hoverSpeed": 5,
+                       "plannedHomePosition": [HOME_LAT, HOME_LON, None],
+                       "items": [{"type": "SimpleItem", "command": 22, "frame": 3, "autoContinue": True,
+                                  "params": [0, 0, 0, None, HOME_LAT, HOME_LON, 50]},
+                                 {"type": "SimpleItem", "command": 16, "frame": 3, "autoContinue": True,
+                                  "params": [0, 0, 0, None, lat, lon, 50]}]},
+           "rallyPoints": {"points": [[lat, lon, 0], [HOME_LAT, HOME_LON, 0]], "version": 2}}
+    p = tmp_path / "example-mission.plan"
+    p.write_text(json.dumps(doc))
+    mf = read_mission_file(p)
+    assert [i.command for i in mf.items] == [16, 22, 16] and math.isnan(mf.items[0].z)
+    assert mission_errors(mf.items) == []                     # before: "home z = nan is not a finite value"
+    assert len(mf.ignored) == 1 and "2 rally point(s) not read" in mf.ignored[0]
+    doc["rallyPoints"]["points"] = []
+    p.write_text(json.dumps(doc))
+    assert read_mission_file(p).ignored == []

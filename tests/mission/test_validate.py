@@ -113,3 +113,25 @@ def test_sample_needs_a_waypoint_with_a_position_before_it():
     assert mission_errors(two) == []
     assert mission_errors(mk((Cmd.NAV_TAKEOFF, dict(z=8.0)), (Cmd.NAV_WAYPOINT, dict(east=-45.0, z=8.0)),
                              (Cmd.SAMPLE, dict(frame=Frame.LOCAL_NED))))[0].mav_result == "MAV_MISSION_UNSUPPORTED_FRAME"
+
+
+def test_altitudes_as_arducopter_bounds_them():
+    """An absolute (GLOBAL, AMSL) item is stored whatever its height against home, as ArduPilot stores
+    it (dronekit's mission_import_export file: 100 m AMSL with home at 584 m); a relative one below home
+    stays refused; the vehicle's home is the reference, not the uploaded item 0 (a placeholder there, as
+    dronekit's mission_basic sends, or a PX4 plan's null altitude, is no error)."""
+    from mission_helpers import HOME_ALT, HOME_LAT, HOME_LON, ll
+    lat, lon = ll(20.0, 10.0)
+    low = [MissionItem(0, Cmd.NAV_WAYPOINT, Frame.GLOBAL, x=HOME_LAT, y=HOME_LON, z=HOME_ALT),
+           MissionItem(1, Cmd.NAV_TAKEOFF, Frame.GLOBAL, x=lat, y=lon, z=HOME_ALT - 484.0),
+           MissionItem(2, Cmd.NAV_WAYPOINT, Frame.GLOBAL, x=lat, y=lon, z=HOME_ALT - 484.0)]
+    assert mission_errors(low) == []
+    assert mission_errors(low, home=(HOME_LAT, HOME_LON, HOME_ALT)) == []
+    rel = low[:1] + [MissionItem(1, Cmd.NAV_WAYPOINT, Frame.GLOBAL_RELATIVE_ALT, x=lat, y=lon, z=-5.0)]
+    assert [e.field for e in mission_errors(rel)] == ["z"] and "below home" in str(mission_errors(rel)[0])
+    high = low[:1] + [MissionItem(1, Cmd.NAV_WAYPOINT, Frame.GLOBAL, x=lat, y=lon, z=HOME_ALT + 900.0)]
+    assert "exceeds the altitude limit" in str(mission_errors(high)[0])          # the ceiling still holds
+    placeholder = [MissionItem(0, Cmd.NAV_TAKEOFF, Frame.GLOBAL_RELATIVE_ALT, z=10.0)] + high[1:]
+    assert mission_errors(placeholder, home=(HOME_LAT, HOME_LON, HOME_ALT))      # checked against the real home
+    null_home = [MissionItem(0, Cmd.NAV_WAYPOINT, Frame.GLOBAL, x=HOME_LAT, y=HOME_LON, z=math.nan)] + low[1:]
+    assert mission_errors(null_home) == []

@@ -176,3 +176,61 @@ def test_mavproxy_wp_load_of_planned_mission_flies_to_completion(sitl, tmp_path)
         assert any("SAMPLE 4: fill" in x for x in mp.log), "MAVProxy did not show the phase messages"
     finally:
         mp.close()
+
+
+def _entries(server) -> int:
+    """How many things the mission server holds in its own tables (not its collaborators)."""
+    n = 0
+    for name, value in vars(server).items():
+        if name in ("out", "stores"):
+            continue
+        if isinstance(value, (set, dict, list, tuple)):
+            n += len(value)
+    return n
+
+
+def test_per_peer_state_of_the_mission_server_stays_bounded_over_real_sockets():
+    """Issue 30, hole 5: one legacy MISSION_REQUEST from each new (address, port) grew a table of the
+    mission server forever (~260 B per pair: 197 -> 244 MB over 180k pairs). 3,000 source ports, one
+    request each, over real UDP: the server's own tables hold at most the one upload per mission type
+    and the one just finished, and every request is answered (item 0: home)."""
+    import socket
+
+    from autopilot.sitl import build_vehicle
+    from gcs_bridge.runner import Runner
+    from pymavlink.dialects.v20 import ardupilotmega as mav
+    from slung_sitl.testing import free_port
+
+    v = build_vehicle(seed=0)
+    port = free_port()
+    r = Runner(v, speedup=1.0, outs=[("127.0.0.1", port)])
+    r.start()
+    try:
+        vehicle = ("127.0.0.1", r.adapter.local_ports[0])
+        enc = mav.MAVLink(None, 255, 190)
+        frame = enc.mission_request_encode(1, 1, 0, 0).pack(enc)
+        parser = mav.MAVLink(None)
+        answered = 0
+        for k in range(3000):
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind(("127.0.0.1", 0))
+            s.settimeout(5.0)
+            s.sendto(frame, vehicle)
+            if k % 100 == 0:      # one in a hundred waits for its answer (the rest are answered unread)
+                t0 = time.monotonic()
+                while time.monotonic() - t0 < 5.0:
+                    try:
+                        msgs = parser.parse_buffer(s.recv(65536)) or []
+                    except OSError:
+                        break
+                    if any(m.get_type() in ("MISSION_ITEM", "MISSION_ACK") for m in msgs):
+                        answered += 1
+                        break
+            s.close()
+        time.sleep(0.5)
+        assert _entries(r.core.missions) <= 4, {k: len(v) for k, v in vars(r.core.missions).items()
+                                                if isinstance(v, (set, dict, list))}
+        assert answered == 30
+    finally:
+        r.close()
+        assert r.error is None, r.error
