@@ -343,7 +343,7 @@ def _dronekit_examples() -> Path | None:
 
 
 @pytest.mark.parametrize("example, speedup, home", [
-    ("mission_basic", 4.0, None),                       # its waits are 1 s polls of a 100 m square's legs
+    ("mission_basic", 10.0, None),                      # its waits are 1 s wall polls of a 100 m square's legs
     ("mission_import_export", 10.0, (-35.363261, 149.165230, 584.0, 353.0)),   # its file is at CMAC
 ])
 def test_dronekit_examples_run_unchanged(example, speedup, home, tmp_path):
