@@ -9,8 +9,11 @@
   an unknown command is UNSUPPORTED; a handler that raises is FAILED. Commands for other systems are
   not answered. Commands addressed to the canister's system go to the ``load_command`` handler and are
   acknowledged by the canister.
-* A retry (``confirmation`` > 0) of a command already executed for the same peer and GCS system in
-  the last :data:`RETRY_WINDOW_S` wall seconds is not executed again: its ACK is repeated (ours was lost).
+* A retry (``confirmation`` > 0) is answered from memory (its ACK repeated: ours was lost), not
+  executed again, only when it is the same command with the same parameters (bit for bit, frame
+  included) as the last one of that command id from the same peer, GCS system and component, within
+  :data:`RETRY_WINDOW_S` wall seconds; anything else (a disarm after an arm, another DO_REPOSITION
+  target) is a new command and is executed.
 * SET_MODE (the message) is acknowledged as COMMAND_ACK with command = its message id (as ArduPilot).
 
 Units: COMMAND_LONG position params are float32 degrees, COMMAND_INT's x/y degE7; altitudes metres;
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import math
+import struct
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -96,6 +100,11 @@ class Command:
         return cls(int(msg.command), p, is_int, frame, x, y, z, confirmation, msg.get_srcSystem(),
                    msg.get_srcComponent(), peer, float(wall_time), float(sim_time))
 
+    def identity(self) -> tuple:
+        """What makes two commands the same command: id, frame and every parameter as the bits they
+        travelled as (so NaN equals NaN, and 1.0 never equals 1.0000001)."""
+        return (self.command, self.frame, struct.pack("<4f3d" if self.is_int else "<7f", *self.p))
+
     def lat_lon_alt(self) -> tuple[float, float, float]:
         """(lat deg, lon deg, alt m) of a position command; NaN where not given."""
         if self.is_int:
@@ -126,7 +135,8 @@ class CommandService:
         self.load_sysid, self.load_compid = int(load_sysid), int(load_compid)
         self._send_mission_current = send_mission_current or (lambda peer: None)
         self._load_command = load_command or (lambda cmd: Result.unsupported(""))
-        self._last_ack: dict = {}   # (peer, src sysid, command) -> (wall time, MAV_RESULT)
+        # (peer, src sysid, src compid, command id) -> (the command's identity, wall time, MAV_RESULT)
+        self._last_ack: dict = {}
         self.handlers: dict[int, Handler] = {
             mav.MAV_CMD_COMPONENT_ARM_DISARM: self._arm_disarm,
             mav.MAV_CMD_DO_SET_MODE: lambda cmd: self._set_mode_number(cmd.p[0], cmd.p[1]),
@@ -155,12 +165,13 @@ class CommandService:
         if m.target_system not in (0, self.sysid) or m.target_component not in (0, self.compid):
             return
         cmd = Command.from_msg(m, peer, wall_time, sim_time)
-        key = (peer, cmd.src_system, cmd.command)
+        key = (peer, cmd.src_system, cmd.src_component, cmd.command)
+        ident = cmd.identity()
         if cmd.confirmation > 0:
             prev = self._last_ack.get(key)
-            if prev is not None and cmd.wall_time - prev[0] < RETRY_WINDOW_S:
-                # a retry of a command we already executed (our ACK was lost): repeat the answer
-                self._ack(cmd.command, prev[1], m, peer)
+            if prev is not None and prev[0] == ident and cmd.wall_time - prev[1] < RETRY_WINDOW_S:
+                # a retry of the command we last executed (our ACK was lost): repeat the answer
+                self._ack(cmd.command, prev[2], m, peer)
                 return
         handler = self.handlers.get(cmd.command)
         try:
@@ -170,7 +181,8 @@ class CommandService:
             self.out.stats["handler_errors"] += 1
             res = Result.failed(f"command {cmd.command}: internal error")
         code = self._ack_result(cmd.command, res, m, peer)
-        self._last_ack[key] = (cmd.wall_time, code)
+        self._last_ack.pop(key, None)
+        self._last_ack[key] = (ident, cmd.wall_time, code)
         if len(self._last_ack) > MAX_REMEMBERED_ACKS:
             self._last_ack.pop(next(iter(self._last_ack)))
         for fn in cmd.after:

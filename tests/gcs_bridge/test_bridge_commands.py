@@ -203,3 +203,36 @@ def test_addressing(commands, vehicle, outbox, gcs_enc):
 ])
 def test_result_codes(res, code):
     assert result_code(res) == code
+
+
+def test_a_retry_is_the_same_command_with_the_same_parameters(commands, vehicle, outbox, gcs_enc):
+    """Answered from memory only when the command id, every parameter and the sender are those of the
+    last command of that id (before: keyed on the id alone, a disarm after an arm and a second
+    DO_REPOSITION target within 5 s were ACKed ACCEPTED and not executed)."""
+    arm = mav.MAV_CMD_COMPONENT_ARM_DISARM
+    commands.on_command(_long(gcs_enc, arm, 1), "gcs", 10.0, 0.0)
+    assert vehicle.armed
+    commands.on_command(_long(gcs_enc, arm, 0, confirmation=1), "gcs", 10.5, 0.0)
+    assert not vehicle.armed                                   # a disarm after an arm: executed
+    commands.on_command(_long(gcs_enc, arm, 1, confirmation=1), "gcs", 11.0, 0.0)
+    assert vehicle.armed                                       # the arm again: not the disarm's retry
+    n = len(vehicle.calls)
+    commands.on_command(_long(gcs_enc, arm, 1, confirmation=2), "gcs", 11.5, 0.0)
+    assert len(vehicle.calls) == n                             # its retry: answered from memory
+    # the same command from another component of the same GCS system is its own command
+    commands.on_command(_long(gcs_enc, arm, 1, confirmation=1, src=(255, 191)), "gcs", 11.7, 0.0)
+    assert len(vehicle.calls) == n + 1
+    # NaN parameters: a retry is recognised by its bits
+    vehicle.mode = Mode.GUIDED
+    vehicle.pos = [0.0, 0.0, 5.0]
+    rep = mav.MAV_CMD_DO_REPOSITION
+    lat, lon, _ = vehicle.origin.to_geodetic(10.0, 0.0, 0.0)
+    commands.on_command(_long(gcs_enc, rep, -1, 1, 0, float("nan"), lat, lon, 5), "gcs", 20.0, 0.0)
+    first = vehicle.target
+    lat2, lon2, _ = vehicle.origin.to_geodetic(0.0, 30.0, 0.0)
+    commands.on_command(_long(gcs_enc, rep, -1, 1, 0, float("nan"), lat2, lon2, 5, confirmation=1), "gcs", 21.0, 0.0)
+    assert vehicle.target != first and vehicle.target[1] == pytest.approx(30.0, abs=0.5)   # another target: flown
+    n = len(vehicle.calls)
+    commands.on_command(_long(gcs_enc, rep, -1, 1, 0, float("nan"), lat2, lon2, 5, confirmation=2), "gcs", 21.5, 0.0)
+    assert len(vehicle.calls) == n                             # the same one again: a retry
+    assert all(a.result == mav.MAV_RESULT_ACCEPTED for _, a in _acks(outbox))
