@@ -488,7 +488,7 @@ def derivatives(t, x, V, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux):
     dd2 = vp2 - (x[X.VEL + 2] + R20 * wxs0 + R21 * wxs1 + R22 * wxs2)
     T = 0.0
     elastic = p[P.CABLE_ELASTIC] > 0.5
-    if (x[X.TAUT] > 0.5 or elastic) and dist > 1e-9:
+    if (x[X.TAUT] > 0.5 or elastic) and dist > 1e-9 and p[P.LOAD_FREE] < 0.5:
         n0 = dv0 / dist
         n1 = dv1 / dist
         n2 = dv2 / dist
@@ -733,6 +733,9 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1
     M, g = p[P.M], p[P.G]
     rigid = p[P.CABLE_ELASTIC] < 0.5
     legs = p[P.LEGS] > 0.5
+    free = p[P.LOAD_FREE] > 0.5          # the load detached: no cable, no cable events
+    if free:
+        xout[X.TAUT] = 0.0
     vz_start = xout[X.VEL + 2]
     was_landed = xout[X.LANDED] > 0.5
     # mode switches decided on the state at the start of the step
@@ -763,10 +766,10 @@ def _rk4_core(t, V, dt, p, env, wpoly, wstart, wsurf, wtab, noise, xout, aux, k1
     L = p[P.L_CABLE]
     d1 = _cable_dist(xout, p, R)
     if not rigid:
-        xout[X.TAUT] = 1.0 if d1 > L else 0.0      # (a flag only: the elastic cable's force is continuous)
+        xout[X.TAUT] = 1.0 if d1 > L and not free else 0.0   # (a flag only: the elastic force is continuous)
     elif xout[X.TAUT] > 0.5:
         _impulse_taut(xout, p, R, wpoly, wstart, wsurf, wtab)  # constraint projection (removes integration drift)
-    elif d1 > L:
+    elif d1 > L and not free:
         # slack -> taut: the cable snaps taut, an inelastic jerk conserving the pair's momentum.
         # Locate the instant |d| = L inside the step (Illinois regula falsi on RK4 sub-steps from the
         # step start), apply the jerk there and integrate the rest of the step on the taut branch.

@@ -119,6 +119,7 @@ P = layout(
     ("HARD_V", 1), ("HARD_F", 1),
     ("CABLE_ELASTIC", 1), ("K_CABLE", 1), ("C_CABLE", 1),
     ("DT", 1),                       # the fixed integration step, s
+    ("LOAD_FREE", 1),                # 1: the load is detached (gripper released, cable parted): no cable
 )
 
 # --- one fluid law (FluidLaw.pack): t_on, speed0, (A, w, phase) x3, az0, (A, w, phase) x3, polar ----

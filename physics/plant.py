@@ -178,9 +178,12 @@ class Outputs:
     def tilt(self): return self._geometry[2]
     @_lazy
     def taut(self):
-        # rigid cable: the mode flag; elastic: stretched (its tension is the spring's, >= 0)
+        # rigid cable: the mode flag; elastic: stretched (its tension is the spring's, >= 0); a detached
+        # load (Plant.release_load) is on no cable
         p = self._plant.params
-        return float(self._x[Lx.X.TAUT]) > 0.5 if not p.cable_elastic else self.cable_length > p.cable_length
+        if not p.cable_elastic:
+            return float(self._x[Lx.X.TAUT]) > 0.5
+        return self.cable_length > p.cable_length and not self._plant.load_released
     @_lazy
     def tension(self):
         T = float(self._a[Lx.AUX.TENSION])
@@ -284,6 +287,21 @@ class Plant:
         yaw reaction, J = params.j_gyro), "added_mass". Used by the seed-reference comparison."""
         idx = {"gyro": Lx.P.GYRO, "rotor_reaction": Lx.P.ROTOR_REACTION, "added_mass": Lx.P.ADDED_MASS}[name]
         self._p[idx] = (self.params.canister_added_mass if name == "added_mass" else 1.0) if enabled else 0.0
+
+    # ---- the load's attachment --------------------------------------------------------------------
+    @property
+    def load_released(self) -> bool:
+        """The load is detached from the quad (:meth:`release_load`): it falls, floats and drifts on its
+        own and the cable carries nothing."""
+        return bool(self._p[Lx.P.LOAD_FREE] > 0.5)
+
+    def release_load(self) -> None:
+        """Detach the load from the quad from now on (a gripper's release, a cable that parts): the
+        cable's tension is zero and it never snaps taut again; the load keeps its state and moves under
+        gravity, buoyancy, drag and the ground alone. One flag of the parameter vector the kernels honour
+        (``layout.P.LOAD_FREE``), so that a caller stepping the plant in its own kernel (the control
+        loop: :attr:`kernel_vectors`) sees it at its next step. There is no re-attaching."""
+        self._p[Lx.P.LOAD_FREE] = 1.0
 
     # ---- event registers ------------------------------------------------------------------------
     def events(self) -> PlantEvents:

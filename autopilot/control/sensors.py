@@ -108,7 +108,12 @@ def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux
             row[E.POS + j] = x[j]
     row[E.T] = t
     row[E.VBUS] = vb
-    if sn[SN.PAYLOAD] != 0.0:
+    if sn[SN.PAYLOAD] != 0.0 and p[Lx.P.LOAD_FREE] != 0.0:
+        row[E.MASS] = 0.0          # the load cell: nothing hangs on the cable any more
+        row[E.HAS_MASS] = 1.0
+        row[E.LOAD_W] = 0.0
+        row[E.HAS_LOAD_W] = 1.0
+    elif sn[SN.PAYLOAD] != 0.0:
         m = sn[SN.M_SHELL] + sn[SN.RHO] * x[Lx.X.FILL]
         row[E.MASS] = m
         row[E.HAS_MASS] = 1.0
@@ -131,7 +136,7 @@ def sense(t, x, V, sn, Q, nz, p, env, wpoly, wstart, wsurf, wtab, noise, dx, aux
     for j in range(3):
         row[E.LREL + j] = x[Lx.X.LPOS + j] - x[Lx.X.POS + j] + r * r2[j]
         row[E.LVREL + j] = x[Lx.X.LVEL + j] - x[Lx.X.VEL + j] - r * (-qq * r0[j] + pq * r1[j])
-    row[E.HAS_LREL] = 1.0
+    row[E.HAS_LREL] = 0.0 if p[Lx.P.LOAD_FREE] != 0.0 else 1.0   # (a detached load is not the pendulum's)
     if sn[SN.ROTORS] != 0.0:
         for j in range(4):
             row[E.ROT + j] = x[Lx.X.ROT + j]
