@@ -16,15 +16,17 @@ LANDED_DISARM_S = 1.0     # s after touch-down in a landing before the motors ar
 
 
 def prearm_failure(t: float, landed: bool, mode: FlightMode, params, battery_voltage: float,
-                   battery_failsafe: bool, crashed: str = "") -> str:
-    """Why the vehicle may not arm at time ``t`` (s), or "" if it may (``crashed``: why it crashed)."""
+                   battery_failsafe: bool, crashed: str = "", mode_check: bool = True) -> str:
+    """Why the vehicle may not arm at time ``t`` (s), or "" if it may (``crashed``: why it crashed);
+    ``mode_check`` False: the pre-arm checks alone (MAV_CMD_RUN_PREARM_CHECKS: ArduCopter checks the
+    mode when arming, not before)."""
     if crashed:
         return f"PreArm: the vehicle has crashed ({crashed})"
     if t < BOOT_READY_S:
         return "PreArm: waiting for the estimator to converge"
     if not landed:
         return "PreArm: not landed"
-    if not mode.allows_arming:
+    if mode_check and not mode.allows_arming:
         return f"Arm: mode {mode.name} not armable"
     if int(params["ARMING_CHECK"]) != 0:
         v = float(battery_voltage)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.heading import Heading
 from autopilot.navigator import TargetShaper
 from mission.bounds import ceiling
 from mission.status import Label
@@ -62,17 +63,23 @@ class Flight:
     yaw_rate: float | None = None  # rad/s
     takeoff_alt: float = 0.0       # m above home
     land_xy: tuple[float, float] | None = None
+    target: str = ""               # GUIDED: the kind of target flown ("position", "velocity", "attitude")
+    attitude: tuple[float, float] | None = None   # rad, (roll, pitch) flown with the altitude (GUIDED angle)
+    t_target: float = 0.0          # s, when the last attitude target came
 
 
 class FlightPhases:
     """Starts and steps the navigation phases over ``shaper``; ``params`` is the ParamStore, ``say``
-    posts a status text. ``flight`` is the present :class:`Flight`."""
+    posts a status text. ``flight`` is the present :class:`Flight`; ``heading`` what points the nose
+    (:mod:`autopilot.heading`: a CONDITION_YAW turn, a region of interest; None: the yaw is held),
+    dropped by every phase started here."""
 
     def __init__(self, shaper: TargetShaper, params, say):
         self.shaper = shaper
         self.params = params
         self.say = say
         self.flight = Flight()
+        self.heading: Heading | None = None
 
     def _yaw(self, est) -> float:
         return self.flight.yaw if self.flight.yaw is not None else float(est.euler[2])
@@ -80,6 +87,7 @@ class FlightPhases:
     # -- starting a phase ------------------------------------------------------------------------
     def takeoff(self, est, z: float, alt: float, t: float) -> None:
         """Climb vertically from where the vehicle is to ENU altitude ``z`` (``alt`` above home)."""
+        self.heading = None
         self.shaper.reset(est.pos)
         self.shaper.set_goal((est.pos[0], est.pos[1], z))
         self.flight = Flight(Phase.TAKEOFF, t, yaw=float(est.euler[2]), takeoff_alt=alt)
@@ -88,11 +96,13 @@ class FlightPhases:
         """Hold the present target (or, from idle, the estimated position); nothing on the ground."""
         if self.flight.phase in (Phase.IDLE,) and landed:
             return
+        self.heading = None
         self.shaper.set_goal(self.shaper.pos if self.flight.phase != Phase.IDLE else est.pos)
         self.flight = Flight(phase, t, yaw=self._yaw(est))
 
     def land(self, est, landed: bool, t: float, xy=None) -> None:
         """Land over ``xy`` (default: the present target's x/y)."""
+        self.heading = None
         if landed and self.flight.phase == Phase.IDLE:
             self.flight = Flight(Phase.LAND, t, yaw=float(est.euler[2]))
             return
@@ -100,8 +110,38 @@ class FlightPhases:
         self.flight = Flight(Phase.LAND, t, yaw=self._yaw(est), land_xy=xy)
         self.shaper.set_goal((xy[0], xy[1], self.shaper.pos[2]))
 
+    def attitude(self, est, t: float, roll: float, pitch: float, yaw: float | None, yaw_rate: float | None,
+                 climb: float) -> None:
+        """GUIDED's angle control: fly ``roll``/``pitch`` (rad), the yaw or yaw rate given (else held)
+        and climb at ``climb`` m/s (the vertical target moves; the horizontal follows the vehicle, so that
+        the next position target or hold starts where it is)."""
+        f = self.flight
+        if f.target != "attitude":
+            self.heading = None
+            self.shaper.reset(est.pos)
+            f = self.flight = Flight(Phase.FLY, t, yaw=self._yaw(est), target="attitude")
+        f.attitude, f.t_target = (float(roll), float(pitch)), t
+        if yaw is not None:
+            f.yaw, f.yaw_rate = float(yaw), None
+        elif yaw_rate is not None:
+            f.yaw, f.yaw_rate = None, float(yaw_rate)
+        self.shaper.set_velocity((0.0, 0.0, float(climb)))
+
+    def _attitude_step(self, est, t: float) -> None:
+        """An attitude flight's tick: the horizontal target follows the vehicle; after GUID_TIMEOUT
+        without a new target, level, hold the altitude and the yaw (ArduCopter's angle_control_run)."""
+        f, sh = self.flight, self.shaper
+        for i in (0, 1):
+            sh.pos[i], sh.vel[i] = float(est.pos[i]), float(est.vel[i])
+        if f.attitude != (0.0, 0.0) and t - f.t_target > self.params.si("GUID_TIMEOUT"):
+            f.attitude = (0.0, 0.0)
+            if f.yaw is None:
+                f.yaw, f.yaw_rate = float(est.euler[2]), None
+            sh.set_velocity((0.0, 0.0, 0.0))
+
     def rtl(self, est, landed: bool, t: float, home) -> None:
         """Return to ``home`` and land there (on the ground: land at once)."""
+        self.heading = None
         if landed:
             self.flight = Flight(Phase.LAND, t, yaw=float(est.euler[2]))
             return
@@ -116,6 +156,8 @@ class FlightPhases:
     def step(self, est, landed: bool, t: float, home, range_down) -> None:
         """Advance the present phase; ``range_down()`` is the rangefinder reading (m, nan = none)."""
         f = self.flight
+        if f.attitude is not None:
+            self._attitude_step(est, t)
         if f.phase == Phase.TAKEOFF:
             goal_z = self.shaper.goal[2]
             if (abs(self.shaper.pos[2] - goal_z) < TAKEOFF_TARGET_TOL and abs(self.shaper.ref[2] - goal_z) < TAKEOFF_TARGET_TOL
@@ -136,6 +178,12 @@ class FlightPhases:
             if t - f.t_phase >= self.params.si("RTL_LOIT_TIME"):
                 self.say("RTL: landing at home")
                 self.land(est, landed, t, (home[0], home[1]))
+        h = self.heading
+        if h is not None:
+            g = self.flight
+            g.yaw, g.yaw_rate = h.yaw(t, est.pos), None
+            if h.done(t):
+                self.heading = None
 
     def _leg_done(self, est) -> bool:
         """An RTL leg is reached: its target and shaped reference have arrived and the vehicle is

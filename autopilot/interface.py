@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
-from typing import Protocol, Sequence
+from typing import NamedTuple, Protocol, Sequence
 
 from autopilot.modes import Mode
 from mission.status import Event, Result
@@ -32,6 +32,20 @@ class SystemStatus(str, Enum):
     EMERGENCY = "EMERGENCY"  # crashed (ditched, tipped over): motors stopped
 
 
+
+
+class MagCalState(NamedTuple):
+    """One compass's onboard calibration, as MAG_CAL_PROGRESS / MAG_CAL_REPORT carry it: ``status`` a
+    :class:`autopilot.calibration.MagStatus` value; offsets in mGauss (COMPASS_OFS_* units)."""
+
+    compass_id: int
+    cal_mask: int
+    status: str
+    attempt: int
+    completion_pct: float
+    autosaved: bool
+    fitness: float
+    offsets: tuple
 
 
 @dataclass(frozen=True)
@@ -77,6 +91,22 @@ class Telemetry:
     mission_state: str                   # "none" | "not_started" | "active" | "paused" | "complete"
     sample_phase: str                    # "" or the SAMPLE item's phase name
     failsafes: tuple[str, ...] = ()      # active failsafe names
+    servo_outputs: tuple[int, ...] = ()  # PWM us of servo channels 1..16 set by DO_SET_SERVO (0: not driven;
+                                         # 1..4 are the motors: motor_voltages)
+    mag_cal: tuple = ()                  # MagCalState of each compass being (or just) calibrated
+
+
+@dataclass(frozen=True)
+class AttitudeTarget:
+    """GUIDED attitude target (SET_ATTITUDE_TARGET): roll ``phi`` and pitch ``theta`` (rad, ENU/FLU),
+    yaw ``psi`` (rad, ENU; None: not controlled) or ``yaw_rate`` (rad/s), and ``thrust`` 0..1 read
+    as ArduCopter reads it (a climb rate: 0.5 holds the altitude)."""
+
+    phi: float
+    theta: float
+    psi: float | None
+    thrust: float
+    yaw_rate: float | None = None
 
 
 @dataclass(frozen=True)
@@ -136,6 +166,62 @@ class VehicleAPI(Protocol):
     def mission_start(self, first: int = 0, last: int = 0) -> Result: ...
 
     def set_mission_current(self, seq: int) -> Result: ...
+
+    def set_attitude_target(self, target: AttitudeTarget) -> Result:
+        """GUIDED attitude target (ArduCopter's angle control); refused outside GUIDED."""
+        ...
+
+    # Yaw, outputs, payload (as commands and as the mission's DO items).
+    def set_yaw(self, yaw: float, rate: float = 0.0, turn: int = 0, relative: bool = False) -> Result:
+        """CONDITION_YAW (:class:`mission.nav.YawRequest`'s fields: ENU rad, rad/s, +1 anticlockwise)."""
+        ...
+
+    def set_roi(self, point: tuple[float, float] | None) -> Result:
+        """DO_SET_ROI_LOCATION / DO_SET_ROI: face (east, north) m; None: DO_SET_ROI_NONE."""
+        ...
+
+    def set_servo(self, channel: int, pwm: int) -> Result: ...
+
+    def repeat_servo(self, channel: int, pwm: int, count: int, cycle_s: float) -> Result: ...
+
+    def set_relay(self, relay: int, state: float) -> Result: ...
+
+    def repeat_relay(self, relay: int, count: int, cycle_s: float) -> Result: ...
+
+    def gripper(self, action: float) -> Result:
+        """DO_GRIPPER: 0 release (the canister is let go), 1 grab."""
+        ...
+
+    def land_start(self) -> Result:
+        """DO_LAND_START: fly the mission from its nearest DO_LAND_START, in AUTO_RTL."""
+        ...
+
+    # On the ground: checks, calibrations, the motor test, parameters, the restart.
+    def run_prearm_checks(self) -> Result:
+        """MAV_CMD_RUN_PREARM_CHECKS: the pre-arm checks said (not arming)."""
+        ...
+
+    def calibrate(self, what: str) -> Result:
+        """PREFLIGHT_CALIBRATION: "gyro", "baro", "level" or "accel_simple"."""
+        ...
+
+    def start_mag_cal(self, mask: int, retry: bool, autosave: bool, delay_s: float, autoreboot: bool) -> Result: ...
+
+    def accept_mag_cal(self, mask: int) -> Result: ...
+
+    def cancel_mag_cal(self, mask: int) -> Result: ...
+
+    def motor_test(self, motor: int, throttle: float, timeout_s: float, count: int) -> Result:
+        """DO_MOTOR_TEST: spin ``motor`` (test order, 1..4) at ``throttle`` (0..1) for ``timeout_s``."""
+        ...
+
+    def reset_parameters(self) -> Result:
+        """PREFLIGHT_STORAGE param1 = 2: the stored parameters erased; the defaults at the next start."""
+        ...
+
+    def reboot(self) -> Result:
+        """PREFLIGHT_REBOOT_SHUTDOWN param1 = 1: a restart of the vehicle (``reboot_requested``)."""
+        ...
 
     def gcs_heartbeat(self, sysid: int) -> None:
         """A GCS heartbeat arrived (the bridge calls this; the vehicle runs the GCS failsafe)."""

@@ -216,6 +216,9 @@ CMD = layout(
     ("V_XY", 1), ("V_UP", 1), ("V_DN", 1), ("A_XY", 1),   # the shaper's limits, m/s and m/s^2
     ("YAW", 1), ("HAS_YAW", 1),            # rad
     ("YAW_RATE", 1), ("HAS_YAW_RATE", 1),  # rad/s
+    ("ROLL", 1), ("PITCH", 1),             # rad, the attitude with ALT_HOLD (GUIDED's attitude targets)
+    ("TEST", 1),       # 1: the motor test: the voltages TEST_V on the ground, whatever else is asked
+    ("TEST_V", 4),     # V, each motor's (our numbering)
 )
 IO = layout(
     "IO",

@@ -89,6 +89,13 @@ CORE_PARAMS: list[ParamDef] = [
     P("RC_SPEED", "int", 490, 50, 490, "Hz", "ESC update rate"),
     P("MOT_PWM_MIN", "int", 1000, 0, 2000, "PWM", "PWM sent for 0 V to the motors (SERVO_OUTPUT_RAW)"),
     P("MOT_PWM_MAX", "int", 2000, 0, 2000, "PWM", "PWM sent for full battery voltage"),
+    # GUIDED's attitude targets, the canister's gripper, what the calibrations store (ArduCopter's names).
+    P("GUID_TIMEOUT", "float", 3, 0.1, 5, "s", "GUIDED: an attitude target older than this gives way to level flight holding the altitude"),
+    P("GRIP_ENABLE", "int", 1, 0, 1, "", "The canister's gripper: DO_GRIPPER releases (and grabs); 0: DO_GRIPPER refused"),
+    P("AHRS_TRIM_X", "float", 0, -0.1745, 0.1745, "rad", "Roll trim, stored by the level calibration (informational: the simulated IMU is mounted level)"),
+    P("AHRS_TRIM_Y", "float", 0, -0.1745, 0.1745, "rad", "Pitch trim, stored by the level calibration (informational)"),
+    P("AHRS_TRIM_Z", "float", 0, -0.1745, 0.1745, "rad", "Yaw trim (not used, as in ArduCopter)"),
+    P("COMPASS_CAL_FIT", "float", 16, 4, 100, "mGauss", "Compass calibration fitness threshold (ArduCopter documents 4..32 but stores any value; QGroundControl sets 100 during its calibration)"),
 ]
 
 
@@ -134,6 +141,7 @@ class ParamStore:
         self._listeners: list = []
         self.dirty = False                    # a deferred change not yet written
         self.save_error: str | None = None    # why the last write failed
+        self._stored: set[str] | None = None  # after erase(): the names set since (None: every value)
         if self.path and self.path.exists():
             self._load()
         for k, v in (overrides or {}).items():
@@ -216,6 +224,8 @@ class ParamStore:
         v = self.check(name, value)
         self._values[name] = v
         self._si.pop(name, None)
+        if persist and self._stored is not None:
+            self._stored.add(name)
         if persist and self.path:
             self.dirty = True
             if not defer:
@@ -225,11 +235,30 @@ class ParamStore:
         return v
 
     # -- persistence ------------------------------------------------------------------------
+    def stored_values(self) -> dict[str, float]:
+        """What the file holds (or would): every value, or after :meth:`erase` those set since."""
+        return {d.name: self._values[d.name] for d in self.defs if self._stored is None or d.name in self._stored}
+
+    def erase(self) -> str | None:
+        """Erase the stored values (ArduPilot's AP_Param::erase_all): the values in force stay, the file
+        keeps only what is set from now on, so the next start is on the defaults. The reason it failed,
+        or None."""
+        self._stored = set()
+        if not self.path:
+            return None
+        self.dirty = True
+        try:
+            self.save()
+        except OSError:
+            return self.save_error
+        return None
+
     def save(self) -> None:
-        """Write every value now (atomically); OSError if it cannot be (also kept in save_error)."""
+        """Write the stored values now (atomically: :meth:`stored_values`); OSError if it cannot be
+        (also kept in save_error)."""
         if not self.path:
             return
-        changed = {d.name: self._values[d.name] for d in self.defs}
+        changed = self.stored_values()
         try:
             atomic_write_text(self.path, json.dumps(changed, indent=1, sort_keys=True) + "\n")
         except OSError as e:

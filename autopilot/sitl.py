@@ -51,14 +51,15 @@ class SimVehicle(Vehicle):
 
 def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, home=None, state_dir=None,
                   sysid: int | None = None, config: cfgmod.SimConfig | None = None,
-                  sensors: str = "realistic") -> SimVehicle:
+                  sensors: str = "realistic", stored: dict | None = None) -> SimVehicle:
     """The emulated vehicle, landed at home with the canister beside it, motors off.
 
     Parameters come from the table's defaults, then the state dir's stored values, then the config
     file's ``params``; ``controller`` ("adrc" | "pid") and ``sysid`` override CTRL_TYPE and
     SYSID_THISMAV when given (None: the parameter's value stands), ``seed`` the config's ``sim.seed``.
     ``home`` = (lat, lon, alt_amsl, heading_deg) overrides the site's home; the water bodies keep
-    their geodetic place. ``sensors`` "realistic" (parameter defaults) or "ideal" (truth)."""
+    their geodetic place. ``sensors`` "realistic" (parameter defaults) or "ideal" (truth). ``stored``:
+    parameter values as a state dir holds them, for a restart without one (:func:`restart`)."""
     cfg = config or cfgmod.load(config_path)
     site = cfg.site
     if home is not None:
@@ -71,6 +72,8 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     state_dir = Path(state_dir) if state_dir else None
     removed = remove_stale_temporaries(state_dir) if state_dir else []
     params = ParamStore(path=(state_dir / "params.json") if state_dir else None)
+    for k, v in (stored or {}).items():
+        params.set(k, v, persist=False)
     for k, v in cfg.params.items():
         params.set(k, v, persist=False)
     if sysid is not None:
@@ -123,3 +126,17 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
             except (OSError, ValueError, TypeError, RecursionError) as e:
                 v.say(f"Stored mission unreadable, ignored: {e}", 4)
     return v
+
+
+def restart(old: Vehicle, build) -> Vehicle:
+    """The vehicle ``old`` restarted (PREFLIGHT_REBOOT_SHUTDOWN): ``build(stored)`` builds the new one
+    from the state dir, as at a start; without a state dir ``stored`` is what the old one would have
+    stored (its parameters as :meth:`ParamStore.stored_values` says: the defaults after a reset), and the
+    new one gets its mission too, as a board keeps its storage across a reboot. The flight-end hooks go
+    over to the new vehicle."""
+    keep = old.params.path is None
+    new = build(old.params.stored_values() if keep else None)
+    if keep and len(old.get_mission()) > 1:
+        Vehicle.set_mission(new, old.get_mission())
+    new.flight_end_hooks.extend(old.flight_end_hooks)
+    return new

@@ -52,7 +52,7 @@ def system_status(armed: bool, landed: bool, phase: str, failsafes, crashed: boo
 
 def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, landed: bool, failsafes,
               home, quad_z: float, prearm: bool, fence_enabled: bool, executor, mission_count: int,
-              crashed: bool = False) -> Telemetry:
+              crashed: bool = False, servo_outputs: tuple = (), mag_cal: tuple = ()) -> Telemetry:
     """The GCS's snapshot: estimated state, battery, motors, canister sensors, mission progress.
 
     ``est`` (the estimate), ``truth`` (the plant's outputs) and ``state`` are read-only and kept;
@@ -73,6 +73,7 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     d["mission_state"] = ex.state if ex is not None else "none"
     d["sample_phase"] = ex.sample_phase if ex is not None else ""
     d["failsafes"] = fs
+    d["servo_outputs"], d["mag_cal"] = servo_outputs, mag_cal
     return tel
 
 

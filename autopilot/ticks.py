@@ -45,7 +45,7 @@ def _vehicle_setpoint(cmd, sh, sp, x, est, G, dt):
     if cmd[CMD.ALT_HOLD] != 0.0:
         # ALT_HOLD with centred sticks (no RC): level attitude, altitude held; it drifts with the wind
         sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = 0.0, 0.0, sh[SH.REF_VEL + 2]
-        sp[SP.ATT], sp[SP.ATT + 1] = 0.0, 0.0
+        sp[SP.ATT], sp[SP.ATT + 1] = cmd[CMD.ROLL], cmd[CMD.PITCH]
         flags |= SPF.ATT
     else:
         vx, vy, vz = sh[SH.REF_VEL], sh[SH.REF_VEL + 1], sh[SH.REF_VEL + 2]
@@ -85,7 +85,7 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
                 flags = int(cmd[CMD.GIVEN_FLAGS])
             elif cmd[CMD.ARMED] == 0.0:
                 mode = MODE_OFF
-            elif cmd[CMD.IDLE] != 0.0 and x[Lx.X.LANDED] > 0.5:
+            elif cmd[CMD.TEST] != 0.0 or (cmd[CMD.IDLE] != 0.0 and x[Lx.X.LANDED] > 0.5):
                 mode = MODE_IDLE
             else:
                 mode = MODE_FLY
@@ -119,7 +119,7 @@ def ticks(i0, k, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly,
         else:
             vv = cmd[CMD.IDLE_VOLTS] if mode == MODE_IDLE else 0.0
             for j in range(4):
-                V[j] = vv
+                V[j] = cmd[CMD.TEST_V + j] if mode == MODE_IDLE and cmd[CMD.TEST] != 0.0 else vv
         if noisy_plant:             # as Plant.steps with noise: each step with its held sample
             for _ in range(n):
                 K.rk4_step(t, x, V, pdt, p, env, wpoly, wstart, wsurf, wtab, held_noise(t, NZ, k0, nz_ts),

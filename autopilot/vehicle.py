@@ -10,7 +10,10 @@ which the vehicle enters, exits and steps through the registry), the navigation 
 hold, land, RTL: :mod:`autopilot.flight`), the failsafes (:mod:`autopilot.failsafe`), the crash checks
 (:mod:`autopilot.crash`), the pre-arm checks (:mod:`autopilot.arming`), the telemetry and mission
 snapshots (:mod:`autopilot.snapshot`), the flight recorder and summary, and the watched navigation
-periods (:mod:`autopilot.watch`). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
+periods (:mod:`autopilot.watch`). Two parts of the facade are mixins of their own modules: the actions
+besides flying to targets (yaw, ROI, servos, relays, the gripper, the landing sequence:
+:mod:`autopilot.actions`) and what a GCS does on the ground (pre-arm checks, calibrations, the motor
+test, the parameter reset, the restart: :mod:`autopilot.preflight`). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
 a mode may touch (``say``, ``hold_here``, ``begin_*``, ``change_mode``, ``nav_state`` ...).
 """
 from __future__ import annotations
@@ -19,15 +22,17 @@ import math
 from typing import Sequence
 
 from autopilot import snapshot
+from autopilot.actions import Actions
 from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure
 from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, respond
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
-from autopilot.interface import PositionTarget, Telemetry
+from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
 from autopilot.modes.auto import AUTO_NO_TAKEOFF, can_start
 from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
+from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
 from autopilot.summary import flight_summary
 from autopilot.watch import WATCH_MAX_PERIODS, NavigationWatch
@@ -42,7 +47,7 @@ from physics.lift import LiftLimit
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
 
-class Vehicle:
+class Vehicle(Actions, Preflight):
     """The emulated ArduCopter-like vehicle. ``loop`` steps plant + sensors + controller (see
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store (read in SI with
     ``params.si``)."""
@@ -90,6 +95,8 @@ class Vehicle:
         self.watch_periods = True
         self.watch = NavigationWatch(self.nav_div)
         self._tip_angle = float(loop.plant.params.tip_angle)
+        self._init_actions()
+        self._init_preflight()
         self._refresh()
 
     def _param_changed(self, name: str, value: float) -> None:
@@ -177,10 +184,14 @@ class Vehicle:
         before take-off, else the target shaper's input-shaped reference (SWING_SHAPE; a level-attitude
         mode (ALT_HOLD): level attitude, altitude held; otherwise with the anti-swing term SWING_DAMP).
         Returns the ticks run."""
-        return self.loop.fly(ticks, armed=self.armed, idle=self.flight.phase == Phase.IDLE, idle_volts=IDLE_VOLTS,
-                             shaper=self.shaper, speeds=self._speeds() if self.armed else (0.0,) * 4,
-                             swing=self._swing_gain, yaw=self.flight.yaw, yaw_rate=self.flight.yaw_rate,
-                             alt_hold=self._level_attitude(), watch=watch)
+        f = self.flight
+        test = self._motor_test_volts() if self.motor_test_run is not None else None
+        return self.loop.fly(ticks, armed=self.armed or test is not None, idle=f.phase == Phase.IDLE,
+                             idle_volts=IDLE_VOLTS, shaper=self.shaper,
+                             speeds=self._speeds() if self.armed else (0.0,) * 4,
+                             swing=self._swing_gain, yaw=f.yaw, yaw_rate=f.yaw_rate,
+                             alt_hold=self._level_attitude() or (f.attitude is not None and self.armed),
+                             attitude=f.attitude or (0.0, 0.0), test_volts=test, watch=watch)
 
     def _level_attitude(self) -> bool:
         return (self.flight_mode.level_attitude and self.armed
@@ -194,7 +205,8 @@ class Vehicle:
         return self.watch.bounds(
             armed=armed, fs=self.fs, crash=self.crash, events=self._truth.events, tip_angle=self._tip_angle,
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
-                       and self.flight_mode.watchable(self)),
+                       and self.flight_mode.watchable(self) and not self._actions_busy
+                       and not self._preflight_busy),
             landed=self.landed, home=self.home, disarm_due=self._disarm_due(),
             recorder_due=rec.next_due if armed and rec is not None else math.inf)
 
@@ -217,6 +229,8 @@ class Vehicle:
             self._landed_since = None
         self._check_failsafes()
         self._check_crash(t)
+        self._actions_step(t)
+        self._preflight_step(t)
         if self.recorder is not None and self.armed:
             self.recorder.sample(self)
         if self.armed:
@@ -275,6 +289,13 @@ class Vehicle:
         z = self.home[2] + alt
         self.loop.reset_controller()
         self.nav.takeoff(est, z, alt, self.time_s)
+
+    def begin_attitude(self, roll: float, pitch: float, yaw: float | None, yaw_rate: float | None,
+                       climb: float) -> None:
+        """Fly an attitude with a climb rate (GUIDED's angle control); from the ground a take-off."""
+        if self.landed and self.flight.phase == Phase.IDLE:
+            self.loop.reset_controller()
+        self.nav.attitude(self.loop.estimate, self.time_s, roll, pitch, yaw, yaw_rate, climb)
 
     def hold_here(self, phase: Phase = Phase.HOLD) -> None:
         self.nav.hold(self.loop.estimate, self.landed, self.time_s, phase)
@@ -358,7 +379,7 @@ class Vehicle:
         """Announce a tripped failsafe and do what :func:`autopilot.failsafe.respond` decides for the
         present mode (in AUTO the mission is paused by the mode change)."""
         ex = self.executor
-        mission = self.mode == Mode.AUTO and ex is not None and ex.state == MissionState.ACTIVE
+        mission = self.mode in (Mode.AUTO, Mode.AUTO_RTL) and ex is not None and ex.state == MissionState.ACTIVE
         sit = Situation(mode=self.mode, flying=self.flying, mission_active=mission,
                         sampling_mission=mission and ex.has_samples,
                         over_water=(mission and ex.sampling) or self._over_water(self.loop.estimate.pos))
@@ -372,6 +393,8 @@ class Vehicle:
             self.say("GCS link regained", Severity.NOTICE)
 
     def gcs_link_lost(self) -> None:
+        if self.motor_testing:
+            return                   # ArduCopter turns the GCS failsafe off for the motor test
         trip = self.fs.gcs_lost()
         if trip is not None:
             self._failsafe(trip)
@@ -382,9 +405,10 @@ class Vehicle:
         return self.armed and not (self.landed and self.flight.phase == Phase.IDLE)
 
     # ------------------------------------------------------------------ VehicleAPI: arming and modes
-    def _prearm(self) -> str:
+    def _prearm(self, mode_check: bool = True) -> str:
         return prearm_failure(self.time_s, self.landed, self.flight_mode, self.params,
-                              float(self._truth.battery_voltage), self.fs.battery_failsafe, self.crash.crashed)
+                              float(self._truth.battery_voltage), self.fs.battery_failsafe, self.crash.crashed,
+                              mode_check)
 
     def prearm_ok(self) -> bool:
         return self._prearm() == ""
@@ -392,6 +416,8 @@ class Vehicle:
     def arm(self, force: bool = False) -> Result:
         if self.armed:
             return Result.accepted()
+        if self.motor_testing:
+            return Result.failed("Arm: motor test running")
         why = "" if force else self._prearm()
         if why:   # the GCS hears the reason with the refusal (one STATUSTEXT, not two)
             return Result.failed(why)
@@ -440,6 +466,9 @@ class Vehicle:
 
     def set_position_target(self, target: PositionTarget) -> Result:
         return guided.fly_target(self, target)
+
+    def set_attitude_target(self, target: AttitudeTarget) -> Result:
+        return guided.fly_attitude(self, target)
 
     def reposition(self, pos_enu, yaw: float | None = None) -> Result:
         if not self.flying:
@@ -509,9 +538,11 @@ class Vehicle:
         if self._tel is not None:
             return self._tel
         self._tel = snapshot.telemetry(
-            t=self.time_s, est=self.loop.estimate, truth=self._truth, state=self.loop.state, armed=self.armed,
+            t=self.time_s, est=self.loop.estimate, truth=self._truth, state=self.loop.state,
+            armed=self.armed or self.motor_testing,
             mode=self.mode, phase=self.flight.phase, landed=self.landed, failsafes=self.fs.active,
             home=self.home, quad_z=self.loop.quad_z, prearm=self.armed or self.prearm_ok(),
             fence_enabled=self.params.si("FENCE_ENABLE") >= 1, executor=self.executor,
-            mission_count=len(self._mission_items), crashed=bool(self.crash.crashed))
+            mission_count=len(self._mission_items), crashed=bool(self.crash.crashed),
+            servo_outputs=tuple(self.outputs.servo), mag_cal=self.mag_cal.state(self.time_s))
         return self._tel

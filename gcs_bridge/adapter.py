@@ -350,6 +350,11 @@ class Adapter:
         self.core.receive(data, ("tcp", c.cid), self.clock(), sim_time, stream=True)
         return 1
 
+    def drop_tcp_clients(self) -> None:
+        """Disconnect every TCP client (a restarting vehicle's connections end)."""
+        for c in list(self.tcp_clients.values()):
+            self._tcp_close(c)
+
     def close(self) -> None:
         """Close every socket (and the selector if it is this adapter's own). Idempotent."""
         if self._closed:

@@ -32,6 +32,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from autopilot.modes import mode_by_number, mode_name
 from gcs_bridge import convert as C
 from gcs_bridge.outbox import REPEAT_S
+from mission.nav import YawRequest
 from mission.status import Result
 
 log = logging.getLogger(__name__)
@@ -148,6 +149,12 @@ class CommandService:
             mav.MAV_CMD_DO_SET_HOME: self._set_home,
             mav.MAV_CMD_DO_CHANGE_SPEED: self._change_speed,
             mav.MAV_CMD_DO_REPOSITION: self._reposition,
+            mav.MAV_CMD_CONDITION_YAW: self._condition_yaw,
+            mav.MAV_CMD_DO_SET_ROI_LOCATION: self._set_roi,
+            mav.MAV_CMD_DO_SET_ROI: self._set_roi,
+            mav.MAV_CMD_DO_SET_ROI_NONE: lambda cmd: self.vehicle.set_roi(None),
+            mav.MAV_CMD_DO_LAND_START: lambda cmd: self.vehicle.land_start(),
+            mav.MAV_CMD_RUN_PREARM_CHECKS: lambda cmd: self.vehicle.run_prearm_checks(),
         }
 
     def register(self, command: int, handler: Handler) -> None:
@@ -283,6 +290,28 @@ class CommandService:
         if C.finite(cmd.p[3]):
             yaw = C.yaw_ned_to_enu(C.deg_to_rad(cmd.p[3]))
         return self.vehicle.reposition(enu, yaw)
+
+    def _condition_yaw(self, cmd: Command) -> Result:
+        """ArduCopter's reading (:meth:`mission.nav.YawRequest.from_condition_yaw`); out of range or NaN:
+        FAILED with the reason."""
+        req = YawRequest.from_condition_yaw(*cmd.p[:4])
+        if isinstance(req, str):
+            return Result.failed(req)
+        return self.vehicle.set_yaw(*req)
+
+    def _set_roi(self, cmd: Command) -> Result:
+        """DO_SET_ROI_LOCATION / DO_SET_ROI: params 5/6 (x/y) the point; 0, 0 clears the ROI (ArduPilot's
+        zero location); the altitude does not matter (no gimbal: the nose turns)."""
+        if cmd.is_int:
+            lat, lon = C.e7_to_deg(cmd.x), C.e7_to_deg(cmd.y)
+        else:
+            lat, lon = cmd.p[4], cmd.p[5]
+        if not C.finite(lat, lon) or not C.valid_lat_lon(lat, lon):
+            return Result.denied(f"DO_SET_ROI: {lat!r}, {lon!r} is not a latitude/longitude")
+        if lat == 0 and lon == 0:
+            return self.vehicle.set_roi(None)
+        e, n, _ = self.origin.to_enu(lat, lon, self.origin.alt0)
+        return self.vehicle.set_roi((float(e), float(n)))
 
     def _position(self, cmd: Command, long_frame: int, allow_current: bool = False):
         """ENU position (m) of a global-position command, or None when invalid. COMMAND_LONG's

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from typing import Iterable, Sequence
 
-from physics.geometry import wrap_pi
+from physics.geo import heading_to_yaw
 
 Vec3 = tuple[float, float, float]
 
@@ -87,13 +87,13 @@ def frd_to_flu(v: Sequence[float]) -> Vec3:
 # ------------------------------------------------------------------------------------ angles
 def yaw_enu_to_ned(psi: float) -> float:
     """Heading psi (rad, from East towards North) -> MAVLink yaw (rad from North towards East),
-    wrapped into [-pi, pi)."""
-    return wrap_pi(math.pi / 2.0 - psi)
+    wrapped into [-pi, pi) (:func:`physics.geo.heading_to_yaw`: the formula is its own inverse)."""
+    return heading_to_yaw(psi)
 
 
 def yaw_ned_to_enu(yaw: float) -> float:
     """MAVLink yaw (rad from North, clockwise) -> psi (rad from East, anticlockwise), in [-pi, pi)."""
-    return wrap_pi(math.pi / 2.0 - yaw)
+    return heading_to_yaw(yaw)
 
 
 def yaw_rate_enu_to_ned(r_enu: float) -> float:
@@ -167,6 +167,16 @@ def _canonical(q: Sequence[float]) -> tuple[float, float, float, float]:
     if w < 0:  # q and -q are the same rotation; report w >= 0
         w, x, y, z = -w, -x, -y, -z
     return (w / n, x / n, y / n, z / n)
+
+
+def euler_from_quat(q: Sequence[float]) -> Vec3:
+    """Unit quaternion (w, x, y, z) -> ZYX Euler (phi, theta, psi), same frames (the inverse of
+    :func:`quat_from_euler`; pitch clipped at +-90 deg)."""
+    w, x, y, z = (float(a) for a in q)
+    phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    theta = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return (phi, theta, psi)
 
 
 def quat_enu_to_ned(q_enu: Sequence[float]) -> tuple[float, float, float, float]:
@@ -308,10 +318,21 @@ def motor_voltage_to_pwm(v: float, v_max: float, pwm_min: int, pwm_max: int) -> 
     return clamp_int(pwm_min + f * (pwm_max - pwm_min), 0, UINT16_MAX)
 
 
+def pwm_to_throttle(pwm: float, pwm_min: int, pwm_max: int) -> float:
+    """A motor's PWM µs -> its throttle 0..1 (the inverse of :func:`motor_voltage_to_pwm`'s line;
+    clipped to 0..1)."""
+    if pwm_max <= pwm_min:
+        return 0.0
+    return max(0.0, min(1.0, (float(pwm) - pwm_min) / (pwm_max - pwm_min)))
+
+
 def servo_outputs(motor_voltages: Sequence[float], v_max: float, pwm_min: int, pwm_max: int,
-                  channels: int = 16) -> list[int]:
-    """Our four motor voltages -> SERVO_OUTPUT_RAW servo1..servoN in ArduPilot channel order."""
+                  channels: int = 16, servos: Sequence[int] = ()) -> list[int]:
+    """Our four motor voltages -> SERVO_OUTPUT_RAW servo1..servoN in ArduPilot channel order; the
+    channels after the motors from ``servos`` (PWM µs by channel, DO_SET_SERVO's; 0 = not driven)."""
     out = [0] * channels
+    for ch in range(len(MOTOR_FOR_AP_CHANNEL), min(channels, len(servos))):
+        out[ch] = clamp_int(servos[ch], 0, UINT16_MAX)
     for ch, motor in enumerate(MOTOR_FOR_AP_CHANNEL):
         out[ch] = motor_voltage_to_pwm(motor_voltages[motor - 1], v_max, pwm_min, pwm_max)
     return out

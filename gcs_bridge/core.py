@@ -48,6 +48,7 @@ from gcs_bridge.mission_server import MissionServer
 from gcs_bridge.outbox import Outbox
 from gcs_bridge.params_server import ParamServer
 from gcs_bridge.position_targets import PositionTargetService
+from gcs_bridge.setup_commands import SetupCommands
 from gcs_bridge.signing import SigningState
 from gcs_bridge.snapshot import TelemetrySnapshot
 from gcs_bridge.streams import TelemetryStreams
@@ -136,7 +137,7 @@ class MavlinkCore:
                                        self.load_sysid, self.load_compid,
                                        send_mission_current=self.streams.send_mission_current,
                                        load_command=self.streams.load_command)
-        for command, handler in self.streams.command_handlers().items():
+        for command, handler in (self.streams.command_handlers() | SetupCommands(vehicle).handlers()).items():
             self.commands.register(command, handler)
         self.targets = PositionTargetService(vehicle, out, self.telemetry, origin)
         self.gcs_link = GcsLinkWatchdog(vehicle, out)
@@ -154,6 +155,7 @@ class MavlinkCore:
             "MISSION_SET_CURRENT": (ours, self.commands.on_mission_set_current),
             "SET_POSITION_TARGET_LOCAL_NED": (ours, self.targets.on_local_ned),
             "SET_POSITION_TARGET_GLOBAL_INT": (ours, self.targets.on_global_int),
+            "SET_ATTITUDE_TARGET": (ours, self.targets.on_attitude_target),
             "REQUEST_DATA_STREAM": (ours, self.streams.on_request_data_stream),
             "TIMESYNC": (None, self.streams.on_timesync),
             "PARAM_REQUEST_LIST": (ours, self.params.on_request_list),

@@ -8,6 +8,12 @@
   vehicle). GLOBAL_INT frames: GLOBAL (AMSL) and GLOBAL_RELATIVE_ALT (above home), and their *_INT.
 * MISSION_ITEM(_INT) with ``current`` 2 / 3 outside an upload: ArduPilot's guided "go to" / change of
   altitude (dronekit's ``simple_goto``), answered by MISSION_ACK.
+* SET_ATTITUDE_TARGET (GUIDED's angle control, MAVSDK's offboard attitude): the attitude quaternion
+  (NED <- FRD) as roll, pitch and yaw, the thrust as ArduCopter reads it (a climb rate:
+  :func:`autopilot.modes.guided.climb_rate`); body rates given with the attitude are ArduCopter's
+  feed-forward and not used. As ArduCopter, a target whose thrust is ignored, whose quaternion is not of
+  unit length or whose body rates are given in part makes the vehicle hold where it is (ArduCopter
+  re-initialises GUIDED), with the reason said; body rates alone (the attitude ignored) are refused so.
 * NaN or out-of-range values, unknown frames and targets with nothing to fly are dropped silently
   (a stream of targets needs no ACK); a target the vehicle refuses gets a STATUSTEXT with its reason,
   at most once per :data:`gcs_bridge.outbox.REPEAT_S` wall seconds for the same reason.
@@ -16,7 +22,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from autopilot.interface import PositionTarget
+from autopilot.interface import AttitudeTarget, PositionTarget
 from gcs_bridge import convert as C
 from gcs_bridge.outbox import REPEAT_S
 
@@ -139,4 +145,32 @@ class PositionTargetService:
             return
         res = self.vehicle.set_position_target(PositionTarget(pos_enu=pos, vel_enu=vel, yaw=psi, yaw_rate=rate))
         if not res.ok and res.reason:   # a GCS streams targets: the reason once per REPEAT_S, not per target
+            self.out.statustext(res.reason, mav.MAV_SEVERITY_WARNING, peer, repeat_s=REPEAT_S)
+
+    def on_attitude_target(self, m, peer, wall_time: float, sim_time: float) -> None:
+        """SET_ATTITUDE_TARGET, as ArduCopter's ``handle_message_set_attitude_target``."""
+        mask = int(m.type_mask)
+        rates_ignored = [bool(mask & b) for b in (mav.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE,
+                                                  mav.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE,
+                                                  mav.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE)]
+        why = ""
+        if mask & mav.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE:
+            why = "Attitude target: thrust ignored in type_mask"
+        elif any(rates_ignored) and not all(rates_ignored):
+            why = "Attitude target: body rates given in part"
+        elif mask & mav.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE:
+            why = "Attitude target: only body rates: roll and pitch rates are not flown here (send an attitude)"
+        elif not C.finite(*m.q, m.thrust) or abs(sum(float(a) * float(a) for a in m.q) - 1.0) >= 1e-3:
+            why = "Attitude target: the quaternion is not of unit length (or NaN)"
+        tel = self.telemetry.get()
+        if tel is None:
+            return
+        if why:
+            # ArduCopter re-initialises GUIDED (the vehicle holds where it is); in another mode it is ignored
+            res = self.vehicle.set_position_target(PositionTarget(pos_enu=C.as_tuple3(tel.pos_enu)))
+            self.out.statustext(why if res.ok else res.reason, mav.MAV_SEVERITY_WARNING, peer, repeat_s=REPEAT_S)
+            return
+        phi, theta, psi = C.euler_ned_to_enu(C.euler_from_quat(m.q))
+        res = self.vehicle.set_attitude_target(AttitudeTarget(phi, theta, psi, float(m.thrust)))
+        if not res.ok and res.reason:
             self.out.statustext(res.reason, mav.MAV_SEVERITY_WARNING, peer, repeat_s=REPEAT_S)

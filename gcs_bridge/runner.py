@@ -13,6 +13,12 @@ matter. With ``--speedup max`` it advances as
 fast as it can, servicing the sockets every ``SERVICE_PERIOD_S`` of wall time. When it cannot keep
 pace it says so (log and STATUSTEXT, at most every 10 s) and re-bases its schedule instead of trying
 to catch up with a burst.
+
+Given a ``restart`` (the composition root's: old vehicle -> new vehicle built from its state dir), a
+vehicle that asks for a restart (PREFLIGHT_REBOOT_SHUTDOWN: ``vehicle.reboot_requested``) is restarted
+as a board restarts: its ACK out, the deferred parameter saves and the signing timestamp flushed, the
+link silent for :data:`REBOOT_GAP_S` wall seconds (input dropped, TCP clients disconnected), then the new
+vehicle behind a new protocol core (its system id SYSID_THISMAV as stored) on the same sockets.
 """
 from __future__ import annotations
 
@@ -43,6 +49,8 @@ CATCH_UP_PERIODS = 10      # navigation periods per vehicle.advance while catchi
 MAX_SLEEP_S = 0.1          # the longest sleep (a stop request is seen within it)
 MIN_SLEEP_S = 0.001        # the shortest: at most ~1000 wakes per wall second at a high speed-up
 LAG_WARN_S = 0.25          # sim seconds behind schedule before we call it "cannot keep pace"
+REBOOT_GAP_S = 4.0         # wall seconds a restarting vehicle is silent (a board's bootloader and start;
+                           # longer than QGroundControl's 3.5 s link timeout: the GCS sees the link drop)
 
 
 def parse_speedup(s) -> float:
@@ -131,23 +139,23 @@ class Runner(_PacedLoop):
     THREAD_NAME = "slung-sitl-runner"
 
     def __init__(self, vehicle, core=None, adapter=None, speedup=1.0, outs=None, tcp_port=None,
-                 sysid: int = 1, tlog=None, signing_key=None, signing_path=None, allow=()):
+                 sysid: int = 1, tlog=None, signing_key=None, signing_path=None, allow=(), restart=None):
+        """``restart(old_vehicle) -> new_vehicle``: how the vehicle is rebuilt when it asks for a
+        restart (None: it cannot be restarted, and says so)."""
         self.vehicle = vehicle
         self.tlog = tlog
+        self._core_kwargs = dict(signing_key=signing_key, frame_sink=tlog, signing_path=signing_path)
         if core is None:
-            core = MavlinkCore(vehicle, sysid=sysid, origin=vehicle.origin, signing_key=signing_key,
-                               frame_sink=tlog, signing_path=signing_path, wall_time=time.time())
+            core = MavlinkCore(vehicle, sysid=sysid, origin=vehicle.origin, wall_time=time.time(),
+                               **self._core_kwargs)
         self.core = core
         if adapter is None:
             adapter = Adapter(core, outs=DEFAULT_OUTS if outs is None else outs, tcp_port=tcp_port, allow=allow)
         self.adapter = adapter
         self.speedup = parse_speedup(speedup)
-        # SIM_SPEEDUP mirrors the pace and a PARAM_SET of it changes the pace live (0 = max)
-        params = getattr(vehicle, "params", None)
-        if params is not None and hasattr(params, "on_change") and "SIM_SPEEDUP" in params:
-            params.set("SIM_SPEEDUP", 0.0 if math.isinf(self.speedup) else min(self.speedup, 1000.0), persist=False)
-            params.on_change(self._param_changed)
-        self.dt = control_dt(vehicle)
+        self.restart = restart
+        self.restarts = 0
+        self._attach(vehicle)
         # advance in navigation periods where possible: the vehicle runs all control ticks of a period
         # in one call of the control loop's kernel (autopilot.loop)
         nav = getattr(vehicle, "nav_dt", None)
@@ -159,6 +167,38 @@ class Runner(_PacedLoop):
         self._wake_at = -math.inf     # monotonic time of the next wake (step)
         self._last_lag_warn = -math.inf
         self.lag_warnings = 0
+
+    def _attach(self, vehicle) -> None:
+        """Pace ``vehicle``: SIM_SPEEDUP mirrors the pace and a PARAM_SET of it changes it live (0 = max);
+        the vehicle may restart when there is a ``restart``."""
+        params = getattr(vehicle, "params", None)
+        if params is not None and hasattr(params, "on_change") and "SIM_SPEEDUP" in params:
+            params.set("SIM_SPEEDUP", 0.0 if math.isinf(self.speedup) else min(self.speedup, 1000.0), persist=False)
+            params.on_change(self._param_changed)
+        if hasattr(vehicle, "can_reboot"):
+            vehicle.can_reboot = self.restart is not None
+        self.dt = control_dt(vehicle)
+
+    def _reboot(self) -> None:
+        """The vehicle's restart (see the module doc)."""
+        old = self.vehicle
+        self.adapter.send(self.core.poll(time.time(), old.time_s))    # the ACK (and what else is due)
+        self.core.close()
+        self.adapter.core = _Silent()
+        self.adapter.drop_tcp_clients()
+        end = time.monotonic() + REBOOT_GAP_S
+        while not self._stop.is_set() and time.monotonic() < end:
+            self.adapter.service(min(MAX_SLEEP_S, max(0.0, end - time.monotonic())), 0.0)
+        new = self.restart(old)
+        sysid = int(new.params["SYSID_THISMAV"]) if "SYSID_THISMAV" in getattr(new, "params", {}) else self.core.sysid
+        self.vehicle = new
+        self.core = MavlinkCore(new, sysid=sysid, origin=new.origin, wall_time=time.time(), **self._core_kwargs)
+        self.adapter.core = self.core
+        self._attach(new)
+        self._base_wall = None
+        self._wake_at = -math.inf
+        self.restarts += 1
+        log.info("vehicle restarted (sysid %d)", sysid)
 
     def _param_changed(self, name: str, value: float) -> None:
         if name == "SIM_SPEEDUP":
@@ -182,6 +222,8 @@ class Runner(_PacedLoop):
             self._wake_at = time.monotonic() + sleep
         if self.adapter.service(max(0.0, self._wake_at - time.monotonic()), self.vehicle.time_s):
             self._wake_at = time.monotonic() + self.answer()
+        if self.restart is not None and getattr(self.vehicle, "reboot_requested", False):
+            self._reboot()
 
     def wake(self, now: float) -> float:
         """The work of one wake at monotonic time ``now``: advance the vehicle to its schedule (flat
@@ -270,6 +312,13 @@ class Runner(_PacedLoop):
         self.adapter.close()
         if self.tlog is not None:
             self.tlog.close()
+
+
+class _Silent:
+    """The protocol core of a restarting vehicle: what arrives is lost."""
+
+    def receive(self, *args, **kwargs) -> None:
+        pass
 
 
 class FanOut:

@@ -86,6 +86,7 @@ class TelemetryStreams:
             mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_autopilot_capabilities,
             mav.MAV_CMD_SET_MESSAGE_INTERVAL: self._cmd_set_message_interval,
             mav.MAV_CMD_GET_MESSAGE_INTERVAL: self._cmd_get_message_interval,
+            mav.MAV_CMD_GET_HOME_POSITION: self._cmd_get_home_position,
         }
 
     # ---------------------------------------------------------------------------- requests
@@ -114,6 +115,11 @@ class TelemetryStreams:
         if mid == mav.MAVLINK_MSG_ID_HEARTBEAT:
             cmd.after.append(lambda: self.send_heartbeats(peer))
             return Result.accepted()
+        if mid == mav.MAVLINK_MSG_ID_MESSAGE_INTERVAL:      # param2: the message asked about
+            return self._message_interval(cmd.p[1], cmd)
+        if mid == mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN:
+            cmd.after.append(lambda: self.send_origin(peer))
+            return Result.accepted()
         name = T.NAME_BY_ID.get(mid)
         if name is None:
             return Result.unsupported("")
@@ -141,7 +147,10 @@ class TelemetryStreams:
         return Result.accepted()
 
     def _cmd_get_message_interval(self, cmd) -> Result:
-        p0 = cmd.p[0]
+        return self._message_interval(cmd.p[0], cmd)
+
+    def _message_interval(self, p0, cmd) -> Result:
+        """MESSAGE_INTERVAL of the message ``p0`` after the ACK (GET_MESSAGE_INTERVAL, REQUEST_MESSAGE 244)."""
         name = T.NAME_BY_ID.get(int(p0)) if C.finite(p0) else None
         if name is None:
             return Result.unsupported(f"Message {p0:g} not available")
@@ -150,6 +159,19 @@ class TelemetryStreams:
         peer = cmd.peer
         cmd.after.append(lambda: self.out.send(self.out.enc.message_interval_encode(int(p0), us), peer))
         return Result.accepted()
+
+    def _cmd_get_home_position(self, cmd) -> Result:
+        """MAV_CMD_GET_HOME_POSITION: HOME_POSITION and GPS_GLOBAL_ORIGIN after the ACK, as ArduPilot
+        (home is always set here: it is the take-off point, or the EKF origin before one)."""
+        peer = cmd.peer
+        cmd.after.append(lambda: (self.send_stream("HOME_POSITION", peer), self.send_origin(peer)))
+        return Result.accepted()
+
+    def send_origin(self, peer) -> None:
+        """GPS_GLOBAL_ORIGIN: the EKF origin (degE7, mm AMSL)."""
+        o = self.origin
+        self.out.send(self.out.enc.gps_global_origin_encode(C.deg_to_e7(o.lat0), C.deg_to_e7(o.lon0),
+                                                            C.m_to_mm(o.alt0)), peer)
 
     def load_command(self, cmd) -> Result:
         """Commands to the canister's system: only SET_MESSAGE_INTERVAL of its position."""
@@ -197,7 +219,9 @@ class TelemetryStreams:
             self.out.send(T.vibration(self.out.enc, tel, self.vibration), peer)
             return
         builder, _ = T.BUILDERS[name]
-        self.out.send(builder(self.out.enc, tel, self.frame.at(tel), self.vehicle.params, self.out.wall_time), peer)
+        msg = builder(self.out.enc, tel, self.frame.at(tel), self.vehicle.params, self.out.wall_time)
+        if msg is not None:          # (None: nothing to say now, e.g. no compass calibration)
+            self.out.send(msg, peer)
 
     def send_mission_current(self, peer) -> None:
         """MISSION_CURRENT from a fresh snapshot (the item in force has just changed)."""

@@ -223,7 +223,8 @@ def mission_current(enc, tel: Telemetry):
 def servo_output_raw(enc, tel: Telemetry, params):
     pwm_min = int(params.get("MOT_PWM_MIN", 1000))
     pwm_max = int(params.get("MOT_PWM_MAX", 2000))
-    out = C.servo_outputs(tel.motor_voltages, tel.motor_max_voltage, pwm_min, pwm_max)
+    out = C.servo_outputs(tel.motor_voltages, tel.motor_max_voltage, pwm_min, pwm_max,
+                          servos=tel.servo_outputs)
     return enc.servo_output_raw_encode(C.s_to_us(tel.time_s) & C.UINT32_MAX, 0, *out)
 
 
@@ -327,6 +328,39 @@ def vibration(enc, tel: Telemetry, vibe: Vibration):
     return enc.vibration_encode(C.s_to_us(tel.time_s), x, y, z, 0, 0, 0)
 
 
+# ---- compass calibration ----------------------------------------------------------------------
+MAG_CAL_STATUS = {
+    "not_started": mav.MAG_CAL_NOT_STARTED, "waiting_to_start": mav.MAG_CAL_WAITING_TO_START,
+    "running_step_one": mav.MAG_CAL_RUNNING_STEP_ONE, "running_step_two": mav.MAG_CAL_RUNNING_STEP_TWO,
+    "success": mav.MAG_CAL_SUCCESS, "failed": mav.MAG_CAL_FAILED,
+}
+_MAG_RUNNING = {mav.MAG_CAL_WAITING_TO_START, mav.MAG_CAL_RUNNING_STEP_ONE, mav.MAG_CAL_RUNNING_STEP_TWO}
+
+
+def mag_cal_progress(enc, tel: Telemetry):
+    """MAG_CAL_PROGRESS of the compass being calibrated (None: none is), as ArduPilot's
+    Compass::send_mag_cal_progress: completion_mask all set, direction 0."""
+    for m in tel.mag_cal:
+        st = MAG_CAL_STATUS.get(m.status)
+        if st in _MAG_RUNNING:
+            return enc.mag_cal_progress_encode(m.compass_id, m.cal_mask, st, m.attempt,
+                                               C.clamp_int(m.completion_pct, 0, 100), [0xFF] * 10, 0.0, 0.0, 0.0)
+    return None
+
+
+def mag_cal_report(enc, tel: Telemetry):
+    """MAG_CAL_REPORT of a finished calibration (None: none has finished), as ArduPilot's
+    Compass::send_mag_cal_report: offsets mGauss, unit diagonals, no off-diagonals, orientation
+    unchanged (ROTATION_NONE), scale factor 1."""
+    for m in tel.mag_cal:
+        st = MAG_CAL_STATUS.get(m.status)
+        if st in (mav.MAG_CAL_SUCCESS, mav.MAG_CAL_FAILED):
+            ox, oy, oz = (float(v) for v in m.offsets)
+            return enc.mag_cal_report_encode(m.compass_id, m.cal_mask, st, int(bool(m.autosaved)), float(m.fitness),
+                                             ox, oy, oz, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0, 0, 1.0)
+    return None
+
+
 # ---- canister component ---------------------------------------------------------------------
 def load_global_position_int(enc, tel: Telemetry, origin):
     return global_position_int(enc, tel, origin, pos=tel.load_pos_enu, vel=tel.load_vel_enu,
@@ -367,6 +401,9 @@ BUILDERS = {
     "EKF_STATUS_REPORT": (lambda e, t, o, p, w: ekf_status_report(e, t), mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT),
     "RANGEFINDER": (lambda e, t, o, p, w: rangefinder(e, t), mav.MAVLINK_MSG_ID_RANGEFINDER),
     "POWER_STATUS": (lambda e, t, o, p, w: power_status(e, t), mav.MAVLINK_MSG_ID_POWER_STATUS),
+    # the compass calibration's (a builder may return None: nothing to say now)
+    "MAG_CAL_PROGRESS": (lambda e, t, o, p, w: mag_cal_progress(e, t), mav.MAVLINK_MSG_ID_MAG_CAL_PROGRESS),
+    "MAG_CAL_REPORT": (lambda e, t, o, p, w: mag_cal_report(e, t), mav.MAVLINK_MSG_ID_MAG_CAL_REPORT),
     # VIBRATION needs the filter state of the streams service: built there (streams.TelemetryStreams)
     "VIBRATION": (None, mav.MAVLINK_MSG_ID_VIBRATION),
 }
@@ -382,6 +419,7 @@ DEFAULT_RATES_HZ = {
     "EXTENDED_SYS_STATE": 2.0, "BATTERY_STATUS": 1.0, "SYSTEM_TIME": 1.0, "MISSION_CURRENT": 1.0,
     "SERVO_OUTPUT_RAW": 2.0, "DISTANCE_SENSOR": 2.0, "RAW_IMU": 2.0, "SCALED_PRESSURE": 1.0,
     "EKF_STATUS_REPORT": 2.0, "RANGEFINDER": 2.0, "POWER_STATUS": 1.0, "VIBRATION": 1.0,
+    "MAG_CAL_PROGRESS": 2.0, "MAG_CAL_REPORT": 2.0,
 }
 
 # REQUEST_DATA_STREAM groups, as ArduCopter assigns its messages to them (GCS_Mavlink.cpp, STREAM_*_msgs).
@@ -395,5 +433,5 @@ STREAM_GROUPS = {
     mav.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mav.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
     mav.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "RANGEFINDER", "DISTANCE_SENSOR", "BATTERY_STATUS",
-                                 "EKF_STATUS_REPORT", "VIBRATION"),
+                                 "EKF_STATUS_REPORT", "VIBRATION", "MAG_CAL_REPORT", "MAG_CAL_PROGRESS"),
 }

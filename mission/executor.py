@@ -23,14 +23,22 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from mission.items import NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name, sample_anchor
-from mission.nav import NavCommand, NavKind, NavState, Vec3
+from mission.items import (LOCATION_COMMANDS, NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name,
+                           sample_anchor)
+from mission.nav import DoAction, NavCommand, NavKind, NavState, Vec3, YawRequest
 from mission.sample import ALT_TOL_M, SAMPLE_PHASES, SampleContext, SampleResult, SampleRun
 from mission.status import Event, EventKind, Label, Result, Severity
 
 __all__ = ["MissionExecutor", "NavCommand", "NavState", "SampleResult", "SAMPLE_PHASES"]
 
 MAX_CHAIN = 256          # instantaneous items processed in one tick at most
+
+#: DO items that are carried out by the vehicle (:class:`mission.nav.DoAction`), by the kind they become
+ACTION_ITEMS = {
+    Cmd.CONDITION_YAW: "yaw", Cmd.DO_SET_ROI_LOCATION: "roi", Cmd.DO_SET_ROI: "roi", Cmd.DO_SET_ROI_NONE: "roi",
+    Cmd.DO_SET_SERVO: "servo", Cmd.DO_REPEAT_SERVO: "repeat_servo", Cmd.DO_SET_RELAY: "relay",
+    Cmd.DO_REPEAT_RELAY: "repeat_relay", Cmd.DO_GRIPPER: "gripper",
+}
 
 
 @dataclass
@@ -84,6 +92,7 @@ class MissionExecutor:
         self.current_seq = 1 if len(self.items) > 1 else 0
         self.samples: list[SampleResult] = []
         self._events: list[Event] = []
+        self._actions: list[DoAction] = []
         self._run: _Run | None = None
         self._jumps: dict[int, int] = {}
         self._next_seq: int | None = None
@@ -143,6 +152,30 @@ class MissionExecutor:
     def drain_events(self) -> list[Event]:
         out, self._events = self._events, []
         return out
+
+    def drain_actions(self) -> list[DoAction]:
+        """The DO items' actions for the vehicle since the last call, in mission order."""
+        out, self._actions = self._actions, []
+        return out
+
+    def landing_start(self, pos_enu: Vec3) -> int | None:
+        """The DO_LAND_START nearest to ``pos_enu`` (ENU m, horizontally), as ArduPilot picks it
+        (AP_Mission::get_landing_sequence_start): its own location, or without one the next navigation
+        item's that has one; None if the mission has none."""
+        best, best_d = None, math.inf
+        for k, it in enumerate(self.items[1:], start=1):
+            if int(it.command) != Cmd.DO_LAND_START:
+                continue
+            at = it if (it.x != 0.0 or it.y != 0.0) else next(
+                (n for n in self.items[k + 1:] if int(n.command) in LOCATION_COMMANDS and (n.x != 0.0 or n.y != 0.0)),
+                None)
+            if at is None:
+                continue
+            e, n, _ = self.frame.to_enu(at.x, at.y, self.frame.alt0)
+            d = math.hypot(e - pos_enu[0], n - pos_enu[1])
+            if d < best_d:
+                best, best_d = k, d
+        return best
 
     def start(self, first: int | None = None) -> Result:
         """MISSION_START / entering AUTO. ``first`` > 0 starts there; otherwise a finished mission (or
@@ -355,6 +388,11 @@ class MissionExecutor:
         if cmd == Cmd.DO_JUMP:
             self._jump(it)
             return None
+        if cmd in ACTION_ITEMS:
+            self._act(it)
+            return None
+        if cmd == Cmd.DO_LAND_START:
+            return None        # a marker: where a landing sequence starts (DO_LAND_START, AUTO_RTL)
         if cmd == Cmd.NAV_LAND:
             return self._step_land(s, it)
         if cmd == Cmd.NAV_RETURN_TO_LAUNCH:
@@ -387,6 +425,30 @@ class MissionExecutor:
             self._say(f"Mission: {('speed', 'speed', 'climb speed', 'descent speed')[kind]} {v:g} m/s", Severity.INFO)
         elif v == -2:
             setattr(self, attr, None)
+
+    def _act(self, it: MissionItem) -> None:
+        """Queue the vehicle's action of a DO item (validated at upload: an item that is not is skipped
+        loudly)."""
+        cmd, kind = int(it.command), ACTION_ITEMS[int(it.command)]
+        if cmd == Cmd.CONDITION_YAW:
+            value = YawRequest.from_condition_yaw(it.param1, it.param2, it.param3, it.param4)
+            if isinstance(value, str):
+                self._say(f"Mission: item {it.seq} {value}: skipped", Severity.ERROR)
+                return
+        elif kind == "roi":
+            value = None
+            if cmd != Cmd.DO_SET_ROI_NONE and (it.x != 0.0 or it.y != 0.0):
+                e, n, _ = self.frame.to_enu(it.x, it.y, self.frame.alt0)
+                value = (float(e), float(n))      # (no gimbal: only the bearing matters)
+        elif kind in ("servo", "relay"):
+            value = (int(it.param1), int(it.param2) if kind == "servo" else it.param2)
+        elif kind == "repeat_servo":
+            value = (int(it.param1), int(it.param2), int(it.param3), float(it.param4))
+        elif kind == "repeat_relay":
+            value = (int(it.param1), int(it.param2), float(it.param3))
+        else:
+            value = int(it.param2)
+        self._actions.append(DoAction(kind, value, it.seq))
 
     def _jump(self, it: MissionItem) -> None:
         seq = it.seq

@@ -21,8 +21,18 @@ class Cmd(IntEnum):
     NAV_TAKEOFF = 22
     NAV_DELAY = 93
     CONDITION_DELAY = 112
+    CONDITION_YAW = 115
     DO_JUMP = 177
     DO_CHANGE_SPEED = 178
+    DO_SET_RELAY = 181
+    DO_REPEAT_RELAY = 182
+    DO_SET_SERVO = 183
+    DO_REPEAT_SERVO = 184
+    DO_LAND_START = 189
+    DO_SET_ROI_LOCATION = 195
+    DO_SET_ROI_NONE = 197
+    DO_SET_ROI = 201
+    DO_GRIPPER = 211
     SAMPLE = 31010  # MAV_CMD_USER_1: the water-sampling dip (see docs/missions.md)
 
 
@@ -72,6 +82,20 @@ POSITION_FRAMES: frozenset[int] = frozenset({
     Frame.GLOBAL, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT,
 })
 RELATIVE_FRAMES: frozenset[int] = frozenset({Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT})
+#: DO items with a location that is not flown to (0, 0 = none): a region of interest, a landing start.
+POINT_COMMANDS: frozenset[int] = frozenset({Cmd.DO_SET_ROI_LOCATION, Cmd.DO_SET_ROI, Cmd.DO_LAND_START})
+
+#: The outputs a DO item may address: SERVO_OUTPUT_RAW's 16 channels, the first four the motors (their
+#: SERVOn_FUNCTION is a motor's: ArduCopter refuses DO_SET_SERVO on them), and the relays (0-based).
+SERVO_CHANNELS = 16
+MOTOR_CHANNELS = 4
+RELAYS = 6
+
+
+def motor_channel(channel: int) -> bool:
+    """Servo channel ``channel`` (1-based) drives a motor."""
+    return 1 <= int(channel) <= MOTOR_CHANNELS
+
 
 #: Lowest point of the canister below the quad's centre of mass: 0.05 m attachment + 0.25 m cable
 #: to the canister's centre + its 0.05 m radius.
@@ -87,11 +111,10 @@ MIN_TRANSIT_ALT_M = LOAD_HANG_M + TRANSIT_MARGIN_M
 _OTHER_CMD_NAMES = {
     18: "NAV_LOITER_TURNS", 30: "NAV_CONTINUE_AND_CHANGE_ALT", 31: "NAV_LOITER_TO_ALT",
     82: "NAV_SPLINE_WAYPOINT", 84: "NAV_VTOL_TAKEOFF", 85: "NAV_VTOL_LAND", 92: "NAV_GUIDED_ENABLE",
-    94: "NAV_PAYLOAD_PLACE", 113: "CONDITION_CHANGE_ALT", 114: "CONDITION_DISTANCE", 115: "CONDITION_YAW",
-    176: "DO_SET_MODE", 179: "DO_SET_HOME", 181: "DO_SET_RELAY", 182: "DO_REPEAT_RELAY",
-    183: "DO_SET_SERVO", 184: "DO_REPEAT_SERVO", 189: "DO_LAND_START", 193: "DO_PAUSE_CONTINUE",
-    195: "DO_SET_ROI_LOCATION", 201: "DO_SET_ROI", 203: "DO_DIGICAM_CONTROL", 205: "DO_MOUNT_CONTROL",
-    206: "DO_SET_CAM_TRIGG_DIST", 207: "DO_FENCE_ENABLE", 211: "DO_GRIPPER", 212: "DO_AUTOTUNE_ENABLE",
+    94: "NAV_PAYLOAD_PLACE", 113: "CONDITION_CHANGE_ALT", 114: "CONDITION_DISTANCE",
+    176: "DO_SET_MODE", 179: "DO_SET_HOME", 193: "DO_PAUSE_CONTINUE",
+    203: "DO_DIGICAM_CONTROL", 205: "DO_MOUNT_CONTROL",
+    206: "DO_SET_CAM_TRIGG_DIST", 207: "DO_FENCE_ENABLE", 212: "DO_AUTOTUNE_ENABLE",
     2000: "IMAGE_START_CAPTURE", 2500: "VIDEO_START_CAPTURE", 42600: "DO_WINCH",
 }
 

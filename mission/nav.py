@@ -16,6 +16,10 @@ NavCommand kinds (the vehicle's side of the contract)::
     disarm   landed at the end of the mission (or of a LAND item that is the last): disarm now
 
 Failsafes are not the executor's: the vehicle's failsafe module decides them and pauses the mission.
+
+DO items that act on the vehicle rather than the navigation (CONDITION_YAW, DO_SET_ROI*, DO_SET_SERVO,
+DO_SET_RELAY, DO_REPEAT_*, DO_GRIPPER) are :class:`DoAction` s the executor queues and the vehicle
+carries out (``MissionExecutor.drain_actions``), with the same implementation as the GCS's commands.
 """
 from __future__ import annotations
 
@@ -23,6 +27,7 @@ import math
 from typing import NamedTuple
 
 from mission.status import Label
+from physics.geo import heading_to_yaw
 
 Vec3 = tuple[float, float, float]
 
@@ -76,3 +81,50 @@ class NavCommand(NamedTuple):
     yaw: float | None = None                 # rad ENU, None = keep the present yaw
     reason: str = ""
     failsafe: str = ""                       # "" | "snag"
+
+
+class YawRequest(NamedTuple):
+    """CONDITION_YAW in the vehicle's terms: turn to the yaw psi ``yaw`` (rad, ENU) or, ``relative``, by
+    ``yaw`` (rad, positive anticlockwise), at ``rate`` rad/s (0: the fastest), ``turn`` +1
+    anticlockwise, -1 clockwise, 0 the shorter way (an absolute target only)."""
+
+    yaw: float
+    rate: float = 0.0
+    turn: int = 0
+    relative: bool = False
+
+    @classmethod
+    def from_condition_yaw(cls, angle_deg: float, rate_dps: float, direction: float,
+                           relative: float) -> "YawRequest | str":
+        """The request of MAV_CMD_CONDITION_YAW's params 1-4 (heading 0..360 deg clockwise from North,
+        or with param4 = 1 an offset; deg/s; -1 anticlockwise, +1 clockwise; 0 absolute, 1 relative), as
+        ArduCopter reads them (``handle_MAV_CMD_CONDITION_YAW``, ``AutoYaw::set_fixed_yaw``: a relative
+        offset is clockwise for direction 0), or the reason they are refused. The one reading of these
+        params, for the command and for the mission item."""
+        vals = (angle_deg, rate_dps, direction, relative)
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals):
+            bad = ("angle", "rate", "direction", "relative")[next(i for i, v in enumerate(vals)
+                                                                  if not math.isfinite(v))]
+            return f"CONDITION_YAW: {bad} is not a number"
+        if not (0.0 <= angle_deg <= 360.0):
+            return f"CONDITION_YAW: angle {angle_deg:g} deg outside 0..360"
+        if relative not in (0.0, 1.0):
+            return f"CONDITION_YAW: param4 {relative:g} must be 0 (absolute) or 1 (relative)"
+        d = int(direction)                       # (ArduCopter casts it to int8)
+        sign = -1 if d > 0 else (1 if d < 0 else 0)   # clockwise = negative in ENU
+        rate = math.radians(rate_dps) if rate_dps > 0 else 0.0
+        if relative:
+            return cls(-math.radians(angle_deg) * (d if d else 1), rate, sign, True)
+        return cls(heading_to_yaw(math.radians(angle_deg)), rate, sign, False)
+
+
+class DoAction(NamedTuple):
+    """A DO item's effect on the vehicle (see the module doc), in the vehicle's terms: ``kind`` one of
+    "yaw" (``value``: a :class:`YawRequest`), "roi" (``value``: the point's (east, north), m, or None to clear it),
+    "servo" (channel, PWM us), "relay" (relay 0.., 0 off / 1 on / other: toggle), "repeat_servo"
+    (channel, PWM us, count, cycle s), "repeat_relay" (relay, count, cycle s), "gripper" (0 release,
+    1 grab); ``seq`` the item's."""
+
+    kind: str
+    value: object
+    seq: int = 0

@@ -18,7 +18,9 @@ from mission import bounds as B
 from mission.params import MISSION_PARAMS
 from mission.status import Result
 from mission.items import (CONVERT_HINT, LOCATION_COMMANDS, MIN_TRANSIT_ALT_M, NAV_COMMANDS, POSITION_FRAMES,
-                           RELATIVE_FRAMES, SAMPLE_FRAMES, Cmd, MissionItem, command_name, sample_anchor)
+                           POINT_COMMANDS, RELATIVE_FRAMES, RELAYS, SAMPLE_FRAMES, SERVO_CHANNELS, Cmd,
+                           MissionItem, command_name, motor_channel, sample_anchor)
+from mission.nav import YawRequest
 
 SUPPORTED_COMMANDS: frozenset[int] = frozenset(int(c) for c in Cmd)
 
@@ -180,6 +182,8 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
                 body = [items[k] for k in range(lo, hi + (0 if int(tgt) < i else 1))]
                 if int(tgt) < i and not any(int(b.command) in NAV_COMMANDS for b in body):
                     err(it, "param1", f"loop {int(tgt)}..{i} contains no navigation item")
+        elif cmd in _DO_CHECKS:
+            _DO_CHECKS[cmd](it, err)
         elif cmd == Cmd.SAMPLE:
             _sample_errors(items, it, home, home_known, err)
             for field, (pname, lo, hi, units) in bounds.items():
@@ -191,6 +195,77 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
                 at = f" at {battery_voltage:.1f} V" if battery_voltage is not None else ""
                 err(it, "param1", f"volume {vol:g} mL exceeds the {liftable_ml:.0f} mL the vehicle can lift{at}")
     return errs
+
+
+def _whole(v: float, lo: float, hi: float) -> bool:
+    return _finite(v) and float(v).is_integer() and lo <= v <= hi
+
+
+def _servo_errors(it: MissionItem, err, repeat: bool) -> None:
+    """DO_SET_SERVO / DO_REPEAT_SERVO: a channel the vehicle drives (1..16; 1..4 are its motors, which
+    ArduCopter refuses in flight: "Channel N is already in use"), a PWM, a count and a cycle time."""
+    ch, pwm = it.param1, it.param2
+    if not _whole(ch, 1, SERVO_CHANNELS):
+        err(it, "param1", f"servo channel {ch:g} is not a whole number in 1..{SERVO_CHANNELS}")
+    elif motor_channel(int(ch)):
+        err(it, "param1", f"servo channel {int(ch)} is motor {int(ch)} (already in use): use 5..{SERVO_CHANNELS}")
+    if not _whole(pwm, 0, 3000):
+        err(it, "param2", f"PWM {pwm:g} us is not a whole number in 0..3000")
+    if repeat:
+        if not _whole(it.param3, 0, 65535):
+            err(it, "param3", f"repeat count {it.param3:g} is not a whole number in 0..65535")
+        if not (_finite(it.param4) and 0.0 < it.param4 <= 3600.0):
+            err(it, "param4", f"cycle time {it.param4:g} s outside (0, 3600]")
+
+
+def _relay_errors(it: MissionItem, err, repeat: bool) -> None:
+    """DO_SET_RELAY / DO_REPEAT_RELAY: relay 0..RELAYS-1 (ArduPilot numbers them from 0 here), on/off
+    (anything else toggles), a count and a cycle time."""
+    if not _whole(it.param1, 0, RELAYS - 1):
+        err(it, "param1", f"relay {it.param1:g} is not a whole number in 0..{RELAYS - 1}")
+    if repeat:
+        if not _whole(it.param2, 0, 65535):
+            err(it, "param2", f"repeat count {it.param2:g} is not a whole number in 0..65535")
+        if not (_finite(it.param3) and 0.0 < it.param3 <= 3600.0):
+            err(it, "param3", f"cycle time {it.param3:g} s outside (0, 3600]")
+    elif not _finite(it.param2):
+        err(it, "param2", "relay state is not a number")
+
+
+def _point_errors(it: MissionItem, err) -> None:
+    """A DO item's location (ROI, landing start): a latitude/longitude, or 0, 0 for none."""
+    if it.x == 0.0 and it.y == 0.0:
+        return
+    if int(it.frame) not in POSITION_FRAMES:
+        err(it, "frame", f"frame {int(it.frame)} is not supported (use 3 GLOBAL_RELATIVE_ALT or 0 GLOBAL)")
+    elif not _lat_lon(it.x, it.y):
+        err(it, "x", f"position {it.x!r}, {it.y!r} is not a latitude/longitude (0, 0: none)")
+
+
+def _yaw_errors(it: MissionItem, err) -> None:
+    r = YawRequest.from_condition_yaw(it.param1, it.param2, it.param3, it.param4)
+    if isinstance(r, str):
+        why = r.removeprefix("CONDITION_YAW: ")
+        first = why.split()[0]
+        field = {"angle": "param1", "rate": "param2", "direction": "param3"}.get(first, "param4")
+        err(it, field, why)
+
+
+def _gripper_errors(it: MissionItem, err) -> None:
+    if not (_finite(it.param2) and it.param2 in (0.0, 1.0)):
+        err(it, "param2", f"gripper action {it.param2:g} must be 0 (release) or 1 (grab)")
+
+
+#: Upload checks of the DO items that act on the vehicle (``DoAction`` s) and of the point items.
+_DO_CHECKS: dict[int, Callable] = {
+    Cmd.CONDITION_YAW: _yaw_errors,
+    Cmd.DO_SET_SERVO: lambda it, err: _servo_errors(it, err, False),
+    Cmd.DO_REPEAT_SERVO: lambda it, err: _servo_errors(it, err, True),
+    Cmd.DO_SET_RELAY: lambda it, err: _relay_errors(it, err, False),
+    Cmd.DO_REPEAT_RELAY: lambda it, err: _relay_errors(it, err, True),
+    Cmd.DO_GRIPPER: _gripper_errors,
+    **{c: _point_errors for c in POINT_COMMANDS},
+}
 
 
 def _sample_errors(items, it: MissionItem, home, home_known: bool, err) -> None:

@@ -14,6 +14,8 @@ from functools import cached_property
 
 import pymap3d
 
+from physics.geometry import wrap_pi
+
 # WGS-84
 _A = 6378137.0
 _F = 1.0 / 298.257223563
@@ -78,3 +80,9 @@ def ecef_to_geodetic(x: float, y: float, z: float) -> tuple[float, float, float]
     lat = math.atan2(z + _EP2 * z0, p)
     lon = math.atan2(y, x)
     return math.degrees(lat), math.degrees(lon), h
+
+
+def heading_to_yaw(heading: float) -> float:
+    """A heading (rad, clockwise from North: a compass heading, MAVLink's yaw) -> the local frame's yaw
+    psi (rad, anticlockwise from East), in [-pi, pi); the same formula maps back."""
+    return wrap_pi(math.pi / 2.0 - heading)

@@ -18,6 +18,7 @@ from concurrent.futures import ProcessPoolExecutor, wait
 
 from autopilot.control import table
 from autopilot.sitl import build_vehicle as _build_vehicle
+from autopilot.sitl import restart as _restart
 from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_allow, parse_out
 from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
@@ -70,13 +71,14 @@ def parse_home(s: str | None):
     return (lat, lon, alt, hdg)
 
 
-def build_vehicle(args):
+def build_vehicle(args, stored: dict | None = None):
     """The flying vehicle of the ``run`` arguments (configuration, controller, seed, home, state). A
     command-line option overrides the configuration only when it is given; the system id is
     SYSID_THISMAV as stored (state dir) or configured, at its default ``--instance`` + 1 (ArduPilot's
-    ``-I N``); a SYSID_THISMAV set over MAVLink is stored and used from the next start."""
+    ``-I N``); a SYSID_THISMAV set over MAVLink is stored and used from the next start (or restart:
+    ``stored``, the values a vehicle without a state dir keeps, :func:`autopilot.sitl.restart`)."""
     v = _build_vehicle(config_path=args.config, controller=args.controller, seed=args.seed,
-                       home=parse_home(args.home), state_dir=args.state_dir)
+                       home=parse_home(args.home), state_dir=args.state_dir, stored=stored)
     d = v.params.definition("SYSID_THISMAV")
     if int(v.params["SYSID_THISMAV"]) == int(d.default) and args.instance:
         v.params.set("SYSID_THISMAV", args.instance + 1, persist=False)
@@ -165,7 +167,8 @@ def run(args) -> int:
     try:
         tlog = TlogWriter(args.tlog) if args.tlog else None
         runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog,
-                        signing_key=key, signing_path=signing_path, allow=allow)
+                        signing_key=key, signing_path=signing_path, allow=allow,
+                        restart=lambda old: _restart(old, lambda stored: build_vehicle(args, stored)))
     except (ValueError, OSError) as e:   # a busy --tcp port, an output no interface reaches, a bad --tlog
         if tlog is not None:
             tlog.close()

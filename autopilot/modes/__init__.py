@@ -9,7 +9,8 @@ Adding a mode = its module (a :class:`autopilot.modes.base.FlightMode` subclass)
 """
 from __future__ import annotations
 
-from autopilot.modes import alt_hold, auto, brake, circle, guided, land, loiter, poshold, rtl, smart_rtl, stabilize
+from autopilot.modes import (alt_hold, auto, auto_rtl, brake, circle, guided, land, loiter, poshold, rtl, smart_rtl,
+                             stabilize)
 from autopilot.modes.base import FlightMode, ModeContext, unavailable
 from mission.status import Label
 
@@ -41,7 +42,7 @@ REGISTRY: tuple[type[FlightMode], ...] = (
     unavailable(24, "ZIGZAG", _RC, allows_arming=True),
     unavailable(25, "SYSTEMID", "not offered on this vehicle", requires_position=False),
     unavailable(26, "AUTOROTATE", "traditional helicopters only", requires_position=False),
-    unavailable(27, "AUTO_RTL", "needs a DO_LAND_START in the mission (use RTL)"),
+    auto_rtl.AutoRtl,
     unavailable(28, "TURTLE", "needs reversible motors", allows_arming=True, requires_position=False),
 )
 assert len({c.number for c in REGISTRY}) == len(REGISTRY), "mode numbers are unique"

@@ -32,6 +32,7 @@ def can_start(v, first: int | None = None) -> bool:
 class Auto(FlightMode):
     number = 3
     name = "AUTO"
+    auto_yaw = True
     summary = "flies the stored mission (its SAMPLE items dip the canister)"
 
     def enter(self, v) -> Result:
@@ -67,6 +68,8 @@ class Auto(FlightMode):
         if ex is None or ex.state != MissionState.ACTIVE:
             return
         fly(v, ex.tick(v.nav_state()))
+        for action in ex.drain_actions():     # the DO items' actions (yaw, ROI, servos, relays, gripper)
+            v.do_action(action)
 
 
 def fly(v, cmd: NavCommand) -> None:

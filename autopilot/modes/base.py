@@ -38,6 +38,7 @@ class ModeContext(Protocol):
     shaper: "TargetShaper"                    # the navigation target
     executor: "MissionExecutor | None"        # the mission's sequencer (None: no mission)
     speed_override: float | None              # m/s, DO_CHANGE_SPEED / the mission's speed
+    heading: object                           # what points the nose (autopilot.heading), None: held
 
     @property
     def landed(self) -> bool: ...
@@ -76,6 +77,8 @@ class ModeContext(Protocol):
 
     def nav_state(self) -> "NavState": ...                # the mission executor's view now
 
+    def do_action(self, action) -> Result: ...            # a mission DO item's effect (mission.nav.DoAction)
+
 
 class FlightMode:
     """One flight mode. Class attributes describe it (ArduCopter's ``Mode`` virtuals); the hooks'
@@ -88,6 +91,7 @@ class FlightMode:
     accepts_guided_targets: ClassVar[bool] = False   # SET_POSITION_TARGET_* are flown (GUIDED)
     user_takeoff: ClassVar[bool] = False      # a GCS NAV_TAKEOFF is flown in this mode
     level_attitude: ClassVar[bool] = False    # flown level with the altitude held, no position hold
+    auto_yaw: ClassVar[bool] = False          # the nose follows CONDITION_YAW and a region of interest
     stepping: ClassVar[bool] = False          # step() has work at every tick (no watched periods)
     summary: ClassVar[str] = ""               # one line for docs/vehicle.md
 

@@ -16,7 +16,7 @@ from mission.status import Result
 from physics.geometry import wrap_pi
 
 if TYPE_CHECKING:
-    from autopilot.interface import PositionTarget
+    from autopilot.interface import AttitudeTarget, PositionTarget
 
 
 class Guided(HoldingMode):
@@ -25,6 +25,7 @@ class Guided(HoldingMode):
     allows_arming = True
     accepts_guided_targets = True
     user_takeoff = True
+    auto_yaw = True
     summary = "flies the GCS's position/velocity targets and take-off; holds when entered in flight"
 
 
@@ -74,11 +75,52 @@ def fly_target(v, target: "PositionTarget") -> Result:
     elif target.vel_enu is not None:
         v.shaper.set_velocity(target.vel_enu)
     f = v.flight
+    kind = "position" if target.pos_enu is not None else ("velocity" if target.vel_enu is not None else f.target)
+    if f.target and kind != f.target:
+        v.heading = None       # ArduCopter's GUIDED sub-mode change resets the auto yaw (CONDITION_YAW, ROI)
     f.phase = Phase.FLY
+    f.target = kind
+    f.attitude = None
     if target.yaw is not None and math.isfinite(target.yaw):
         f.yaw = float(wrap_pi(target.yaw))
         f.yaw_rate = None
+        v.heading = None
     elif target.yaw_rate is not None and math.isfinite(target.yaw_rate):
         f.yaw_rate = target.yaw_rate
         f.yaw = None
+        v.heading = None
+    return Result.accepted()
+
+
+def climb_rate(thrust: float, params) -> float:
+    """m/s: SET_ATTITUDE_TARGET's thrust as ArduCopter's GUIDED reads it (GUID_OPTIONS bit 3 clear): a
+    climb rate, 0.5 holding the altitude, 1 climbing at WPNAV_SPEED_UP, 0 descending at WPNAV_SPEED_DN
+    (``handle_message_set_attitude_target``); the thrust clipped to 0..1."""
+    thr = min(1.0, max(0.0, float(thrust)))
+    if thr > 0.5:
+        return (thr - 0.5) * 2.0 * params.si("WPNAV_SPEED_UP")
+    return -(0.5 - thr) * 2.0 * params.si("WPNAV_SPEED_DN")
+
+
+def fly_attitude(v, target: "AttitudeTarget") -> Result:
+    """A GCS attitude target (SET_ATTITUDE_TARGET) in GUIDED, as ArduCopter's angle control: the roll and
+    pitch (limited to ANGLE_MAX), the yaw or yaw rate, the altitude moved by the thrust's climb rate
+    (:func:`climb_rate`); GUID_TIMEOUT without a new target levels the vehicle and holds its altitude.
+    On the ground the motors stay at idle until a target climbs (then it takes off on it)."""
+    if not v.flight_mode.accepts_guided_targets:
+        return Result.denied(f"Attitude target ignored: needs GUIDED mode (now {v.flight_mode.name})")
+    if not v.armed:
+        return Result.temporarily_rejected("Attitude target ignored: not armed")
+    vals = (target.phi, target.theta, target.thrust) + tuple(x for x in (target.psi, target.yaw_rate) if x is not None)
+    if not all(math.isfinite(x) for x in vals):
+        return Result.denied("Attitude target ignored: NaN or infinite values")
+    climb = climb_rate(target.thrust, v.params)
+    if v.landed and v.flight.phase == Phase.IDLE and climb <= 0.0:
+        return Result.accepted()                    # ArduCopter's ground handling: idle until it climbs
+    lim = v.params.si("ANGLE_MAX")
+    phi, theta = float(target.phi), float(target.theta)
+    tilt = math.hypot(phi, theta)
+    if tilt > lim:
+        phi, theta = phi * lim / tilt, theta * lim / tilt
+    v.begin_attitude(phi, theta, None if target.psi is None else float(wrap_pi(target.psi)), target.yaw_rate, climb)
     return Result.accepted()

@@ -81,6 +81,19 @@ class MemGcs:
             return m.get_type() == type_ and all(getattr(m, k) == v for k, v in fields.items())
         return self.wait(pred, timeout)
 
+    def texts(self, start: int = 0) -> list[str]:
+        """The STATUSTEXTs received from ``received[start]`` on, their 50-byte chunks joined (one id)."""
+        out, ids = [], {}
+        for m in self.received[start:]:
+            if m.get_type() != "STATUSTEXT":
+                continue
+            if m.id and m.id in ids:
+                out[ids[m.id]] += m.text
+            else:
+                ids[m.id] = len(out)
+                out.append(m.text)
+        return out
+
     def command(self, cmd, *params, confirmation=0, target_component=1, target_system=1):
         p = list(params) + [0.0] * (7 - len(params))
         self.send(self.mav.command_long_encode(target_system, target_component, cmd, confirmation, *p))

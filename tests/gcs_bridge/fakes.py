@@ -268,3 +268,77 @@ class FakeVehicle:
     def drain_events(self) -> list[Event]:
         ev, self.events = self.events, []
         return ev
+
+    # ------------------------------------------------------------------ the actions, on the ground
+    def set_attitude_target(self, target) -> Result:
+        self._note("set_attitude_target", target)
+        if self.mode != Mode.GUIDED:
+            return Result.denied("Attitude target ignored: needs GUIDED mode")
+        return Result.accepted()
+
+    def set_yaw(self, yaw, rate=0.0, turn=0, relative=False) -> Result:
+        self._note("set_yaw", yaw, rate, turn, relative)
+        self.psi = self.psi + yaw if relative else yaw
+        return Result.accepted()
+
+    def set_roi(self, point) -> Result:
+        self._note("set_roi", point)
+        return Result.accepted()
+
+    def set_servo(self, channel, pwm) -> Result:
+        self._note("set_servo", channel, pwm)
+        return Result.accepted() if channel > 4 else Result.failed(f"Channel {channel} is already in use")
+
+    def repeat_servo(self, channel, pwm, count, cycle_s) -> Result:
+        self._note("repeat_servo", channel, pwm, count, cycle_s)
+        return Result.accepted()
+
+    def set_relay(self, relay, state) -> Result:
+        self._note("set_relay", relay, state)
+        return Result.accepted()
+
+    def repeat_relay(self, relay, count, cycle_s) -> Result:
+        self._note("repeat_relay", relay, count, cycle_s)
+        return Result.accepted()
+
+    def gripper(self, action) -> Result:
+        self._note("gripper", action)
+        return Result.accepted()
+
+    def land_start(self) -> Result:
+        self._note("land_start")
+        return Result.failed("Mode change to AUTO RTL failed: No landing sequence found")
+
+    def run_prearm_checks(self) -> Result:
+        self._note("run_prearm_checks")
+        if not self.armable:
+            self.events.append(Event("statustext", "PreArm: not ready", 2))
+        return Result.accepted()
+
+    def calibrate(self, what) -> Result:
+        self._note("calibrate", what)
+        return Result.accepted() if not self.armed else Result.temporarily_rejected("Calibration: disarm first")
+
+    def start_mag_cal(self, mask, retry, autosave, delay_s, autoreboot) -> Result:
+        self._note("start_mag_cal", mask, retry, autosave, delay_s, autoreboot)
+        return Result.accepted()
+
+    def accept_mag_cal(self, mask) -> Result:
+        self._note("accept_mag_cal", mask)
+        return Result.accepted()
+
+    def cancel_mag_cal(self, mask) -> Result:
+        self._note("cancel_mag_cal", mask)
+        return Result.accepted()
+
+    def motor_test(self, motor, throttle, timeout_s, count) -> Result:
+        self._note("motor_test", motor, throttle, timeout_s, count)
+        return Result.accepted()
+
+    def reset_parameters(self) -> Result:
+        self._note("reset_parameters")
+        return Result.accepted()
+
+    def reboot(self) -> Result:
+        self._note("reboot")
+        return Result.failed("Reboot refused: the vehicle is armed") if self.armed else Result.accepted()

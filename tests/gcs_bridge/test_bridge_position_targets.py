@@ -126,3 +126,42 @@ def test_guided_goto_mission_item_current_2(gcs, vehicle):
     gcs.send(gcs.mav.mission_item_encode(0, 0, 0, mav.MAV_FRAME_LOCAL_NED, mav.MAV_CMD_NAV_WAYPOINT,
                                          2, 0, 0, 0, 0, 0, 1.0, 1.0, 3.0))
     assert gcs.wait_type("MISSION_ACK").type == mav.MAV_MISSION_UNSUPPORTED_FRAME
+
+
+def _q_ned(roll, pitch, yaw):
+    from gcs_bridge.convert import quat_from_euler
+    return list(quat_from_euler(roll, pitch, yaw))
+
+
+def test_attitude_target_becomes_roll_pitch_yaw_and_thrust(gcs, vehicle):
+    """SET_ATTITUDE_TARGET as MAVSDK's offboard attitude sends it (body rates ignored): the NED quaternion
+    as ENU roll/pitch/yaw, the thrust as sent (the vehicle reads it as ArduCopter's climb rate)."""
+    gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4)
+    rates_ignored = 0b0000_0111
+    gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, rates_ignored, _q_ned(math.radians(30), math.radians(10), 0.0),
+                                                0, 0, 0, 0.7))
+    gcs.step()
+    name, t = vehicle.calls[-1]
+    assert name == "set_attitude_target"
+    assert (t.phi, t.theta, t.psi) == pytest.approx((math.radians(30), -math.radians(10), math.pi / 2))  # north
+    assert t.thrust == pytest.approx(0.7) and t.yaw_rate is None
+
+
+@pytest.mark.parametrize("mask, q, why", [
+    (0b0100_0111, [1, 0, 0, 0], "thrust ignored"),
+    (0b0000_0111, [0.5, 0, 0, 0], "not of unit length"),
+    (0b0000_0111, [float("nan"), 0, 0, 0], "not of unit length"),
+    (0b0000_0011, [1, 0, 0, 0], "body rates given in part"),
+    (0b1000_0000, [1, 0, 0, 0], "only body rates"),
+])
+def test_an_ill_defined_attitude_target_holds_where_it_is_and_says_why(gcs, vehicle, mask, q, why):
+    """As ArduCopter, which re-initialises GUIDED (the vehicle holds) for such a target."""
+    gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 4)
+    vehicle.pos = [1.0, 2.0, 3.0]
+    gcs.step(advance_sim=False)                  # (the next poll's snapshot has it)
+    n = len(gcs.received)
+    gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, mask, q, 0, 0, 0, 0.5))
+    gcs.step()
+    name, t = vehicle.calls[-1]
+    assert name == "set_position_target" and t.pos_enu == (1.0, 2.0, 3.0)
+    assert any(why in t for t in gcs.texts(n))

@@ -26,12 +26,12 @@ def test_good_mission_accepted():
 
 def test_unsupported_command_refused_with_name():
     items = mk((Cmd.NAV_TAKEOFF, dict(z=5)))
-    items.append(MissionItem(2, 183, Frame.MISSION, param1=9, param2=1500))
+    items.append(MissionItem(2, 205, Frame.MISSION, param1=9, param2=1500))
     errs = mission_errors(items)
     assert len(errs) == 1 and errs[0].seq == 2 and errs[0].mav_result == "MAV_MISSION_UNSUPPORTED"
-    assert "item 2 (DO_SET_SERVO)" in str(errs[0]) and "not supported" in str(errs[0])
+    assert "item 2 (DO_MOUNT_CONTROL)" in str(errs[0]) and "not supported" in str(errs[0])
     r = check_mission(items)
-    assert not r.ok and r.code == "unsupported" and "DO_SET_SERVO" in r.reason
+    assert not r.ok and r.code == "unsupported" and "DO_MOUNT_CONTROL" in r.reason
 
 
 def test_unknown_number_and_frame():

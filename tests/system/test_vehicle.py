@@ -154,7 +154,7 @@ def test_mission_refused_over_dry_land_and_unsupported(tmp_path):
     r = v.check_mission(dry)
     assert not r.ok and "not over water" in r.reason and r.code == "invalid_param5_x"
     assert r.reason.startswith("item 3 (NAV_WAYPOINT) x: the SAMPLE at item 4 dips here")
-    bad = items[:2] + [MissionItem(2, 183, Frame.MISSION)]  # DO_SET_SERVO: not supported
+    bad = items[:2] + [MissionItem(2, 205, Frame.MISSION)]  # DO_MOUNT_CONTROL: not supported
     r = v.set_mission(bad)
     assert not r.ok and r.code == "unsupported"
     assert v.get_mission() == []                             # nothing stored

@@ -61,6 +61,14 @@ class FakeExecutor:
         self.calls.append(("tick", s.time_s))
         return self.commands.pop(0)
 
+    def drain_actions(self):
+        out, self.actions = getattr(self, "actions", []), []
+        return out
+
+    def landing_start(self, pos):
+        self.calls.append(("landing_start", tuple(pos)))
+        return getattr(self, "land_start_seq", None)
+
 
 class FakeVehicle:
     """A ModeContext: armed, in flight at 5 m over (1, 2), 10 s into the flight."""
@@ -78,6 +86,7 @@ class FakeVehicle:
         self.mission_count = mission_count
         self.position_ok = position_ok
         self.speed_override = None
+        self.heading = None
         self.estimate = SimpleNamespace(pos=(3.0, 4.0, 4.8), euler=(0.0, 0.0, 0.5))
         self.calls: list[tuple] = []
         self.texts: list[str] = []
@@ -111,3 +120,11 @@ class FakeVehicle:
 
     def nav_state(self):
         return NavState(time_s=self.time_s, pos_enu=tuple(self.estimate.pos), landed=self.landed)
+
+    def do_action(self, action):
+        self.calls.append(("do_action", action.kind, action.value))
+        return Result.accepted()
+
+    def begin_attitude(self, roll, pitch, yaw, yaw_rate, climb):
+        self.calls.append(("begin_attitude", roll, pitch, yaw, yaw_rate, climb))
+        self.flight = Flight(Phase.FLY, self.time_s, yaw=yaw, target="attitude", attitude=(roll, pitch))
