@@ -200,13 +200,14 @@ class Vehicle(Actions, Preflight):
     def _watch(self):
         """The navigation watch for the periods after this navigation tick (:mod:`autopilot.watch`), or
         None when the tick has work at every period."""
+        if self._actions_busy or self._preflight_busy:    # (armed or not: an output, a test, a calibration)
+            return None
         armed = self.armed
         rec = self.recorder
         return self.watch.bounds(
             armed=armed, fs=self.fs, crash=self.crash, events=self._truth.events, tip_angle=self._tip_angle,
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
-                       and self.flight_mode.watchable(self) and not self._actions_busy
-                       and not self._preflight_busy),
+                       and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=self._disarm_due(),
             recorder_due=rec.next_due if armed and rec is not None else math.inf)
 
