@@ -214,3 +214,27 @@ def test_body_xy_to_ned():
     assert C.body_xy_to_ned(1.0, 0.0, math.pi / 2) == pytest.approx((0.0, 1.0))   # facing east
     assert C.body_xy_to_ned(0.0, 1.0, math.pi / 2) == pytest.approx((-1.0, 0.0))  # right is south
     assert C.deg_to_rad(180) == pytest.approx(math.pi)
+
+
+def test_euler_from_quat_inverts_quat_from_euler():
+    for rpy in ((0.3, -0.2, 2.5), (-1.0, 0.7, -3.0), (0.0, 0.0, 0.0), (0.5, 1.2, -0.4)):
+        assert C.euler_from_quat(C.quat_from_euler(*rpy)) == pytest.approx(rpy, abs=1e-12)
+    # a NED attitude quaternion -> the project's (phi, theta, psi): roll 30, pitch 10 nose up, heading east
+    q = C.quat_from_euler(math.radians(30), math.radians(10), math.radians(90))
+    assert C.euler_ned_to_enu(C.euler_from_quat(q)) == pytest.approx((math.radians(30), -math.radians(10), 0.0), abs=1e-12)
+
+
+def test_pwm_to_throttle_inverts_the_motor_pwm_line():
+    for f in (0.0, 0.25, 0.5, 1.0):
+        pwm = C.motor_voltage_to_pwm(f * 12.0, 12.0, 1000, 2000)
+        assert C.pwm_to_throttle(pwm, 1000, 2000) == pytest.approx(f)
+    assert C.pwm_to_throttle(800, 1000, 2000) == 0.0 and C.pwm_to_throttle(2200, 1000, 2000) == 1.0
+    assert C.pwm_to_throttle(1500, 1000, 1000) == 0.0
+
+
+def test_servo_outputs_carry_the_servos_after_the_motors():
+    servos = [0] * 4 + [1800, 0, 0, 0, 1234] + [0] * 7
+    out = C.servo_outputs((6.0, 0.0, 0.0, 0.0), 12.0, 1000, 2000, servos=servos)
+    assert out[:4] == [1000, 1000, 1500, 1000]        # our motor 1 (front) is ArduCopter's output 3
+    assert out[4] == 1800 and out[8] == 1234 and out[5] == 0
+    assert C.servo_outputs((0.0,) * 4, 12.0, 1000, 2000, servos=[3000] * 4 + [70000] * 12)[4] == 65535
