@@ -251,6 +251,8 @@ class CommandService:
 
     def _mission_start(self, cmd: Command) -> Result:
         p = cmd.p
+        if not C.finite(p[0], p[1]):
+            return Result.denied("MISSION_START: param1/param2 (first/last item) is not a number")
         first = int(p[0]) if C.finite(p[0]) and p[0] >= 0 else 0
         last = int(p[1]) if C.finite(p[1]) and p[1] >= 0 else 0
         return self.vehicle.mission_start(first, last)

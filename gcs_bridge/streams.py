@@ -135,6 +135,8 @@ class TelemetryStreams:
         msg_id, interval_us = cmd.p[0], cmd.p[1]
         if not C.finite(msg_id):
             return Result.denied("Invalid message id")
+        if not C.finite(interval_us):
+            return Result.denied("SET_MESSAGE_INTERVAL: param2 (interval) is not a number")
         name = T.NAME_BY_ID.get(int(msg_id))
         if name is None:
             return Result.unsupported(f"Message {int(msg_id)} not streamable")

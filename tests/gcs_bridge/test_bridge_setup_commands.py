@@ -161,3 +161,16 @@ def test_home_position_and_message_interval_on_request(gcs, vehicle):
     mi = gcs.wait_type("MESSAGE_INTERVAL", timeout=0.1)
     assert (mi.message_id, mi.interval_us) == (mav.MAVLINK_MSG_ID_ATTITUDE, 100000)
     assert gcs.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_MESSAGE_INTERVAL, 31337).result == UNS
+
+
+@pytest.mark.parametrize("cmd, params, text", [
+    (mav.MAV_CMD_MISSION_START, (NAN,), "MISSION_START: param1/param2 (first/last item) is not a number"),
+    (mav.MAV_CMD_SET_MESSAGE_INTERVAL, (mav.MAVLINK_MSG_ID_ATTITUDE, NAN),
+     "SET_MESSAGE_INTERVAL: param2 (interval) is not a number"),
+    (mav.MAV_CMD_DO_CHANGE_SPEED, (1, NAN), "Invalid speed"),
+    (mav.MAV_CMD_DO_SET_MISSION_CURRENT, (NAN,), "Invalid mission item"),
+])
+def test_nan_where_ardupilot_needs_a_number_is_refused_with_the_reason(gcs, vehicle, cmd, params, text):
+    n, calls = len(gcs.received), len(vehicle.calls)
+    assert gcs.command(cmd, *params).result == DEN
+    assert gcs.texts(n) == [text] and len(vehicle.calls) == calls
