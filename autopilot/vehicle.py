@@ -10,10 +10,9 @@ which the vehicle enters, exits and steps through the registry), the navigation 
 hold, land, RTL: :mod:`autopilot.flight`), the failsafes (:mod:`autopilot.failsafe`), the crash checks
 (:mod:`autopilot.crash`), the pre-arm checks (:mod:`autopilot.arming`), the telemetry and mission
 snapshots (:mod:`autopilot.snapshot`), the flight recorder and summary, and the watched navigation
-periods (:mod:`autopilot.watch`). Two parts of the facade are mixins of their own modules: the actions
-besides flying to targets (yaw, ROI, servos, relays, the gripper, the landing sequence:
-:mod:`autopilot.actions`) and what a GCS does on the ground (pre-arm checks, calibrations, the motor
-test, the parameter reset, the restart: :mod:`autopilot.preflight`). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
+periods (:mod:`autopilot.watch`); two parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
+outputs, gripper, landing sequence) and :mod:`autopilot.preflight` (checks, calibrations, motor test,
+parameter reset, restart). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
 a mode may touch (``say``, ``hold_here``, ``begin_*``, ``change_mode``, ``nav_state`` ...).
 """
 from __future__ import annotations
