@@ -9,8 +9,11 @@
   an unknown command is UNSUPPORTED; a handler that raises is FAILED. Commands for other systems are
   not answered. Commands addressed to the canister's system go to the ``load_command`` handler and are
   acknowledged by the canister.
-* A retry (``confirmation`` > 0) of a command already executed for the same peer and GCS system in
-  the last :data:`RETRY_WINDOW_S` wall seconds is not executed again: its ACK is repeated (ours was lost).
+* A retry (``confirmation`` > 0) is answered from memory (its ACK repeated: ours was lost), not
+  executed again, only when it is the same command with the same parameters (bit for bit, frame
+  included) as the last one of that command id from the same peer, GCS system and component, within
+  :data:`RETRY_WINDOW_S` wall seconds; anything else (a disarm after an arm, another DO_REPOSITION
+  target) is a new command and is executed.
 * SET_MODE (the message) is acknowledged as COMMAND_ACK with command = its message id (as ArduPilot).
 
 Units: COMMAND_LONG position params are float32 degrees, COMMAND_INT's x/y degE7; altitudes metres;
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import math
+import struct
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -28,6 +32,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from autopilot.modes import mode_by_number, mode_name
 from gcs_bridge import convert as C
 from gcs_bridge.outbox import REPEAT_S
+from mission.nav import YawRequest
 from mission.status import Result
 
 log = logging.getLogger(__name__)
@@ -96,6 +101,11 @@ class Command:
         return cls(int(msg.command), p, is_int, frame, x, y, z, confirmation, msg.get_srcSystem(),
                    msg.get_srcComponent(), peer, float(wall_time), float(sim_time))
 
+    def identity(self) -> tuple:
+        """What makes two commands the same command: id, frame and every parameter as the bits they
+        travelled as (so NaN equals NaN, and 1.0 never equals 1.0000001)."""
+        return (self.command, self.frame, struct.pack("<4f3d" if self.is_int else "<7f", *self.p))
+
     def lat_lon_alt(self) -> tuple[float, float, float]:
         """(lat deg, lon deg, alt m) of a position command; NaN where not given."""
         if self.is_int:
@@ -126,7 +136,8 @@ class CommandService:
         self.load_sysid, self.load_compid = int(load_sysid), int(load_compid)
         self._send_mission_current = send_mission_current or (lambda peer: None)
         self._load_command = load_command or (lambda cmd: Result.unsupported(""))
-        self._last_ack: dict = {}   # (peer, src sysid, command) -> (wall time, MAV_RESULT)
+        # (peer, src sysid, src compid, command id) -> (the command's identity, wall time, MAV_RESULT)
+        self._last_ack: dict = {}
         self.handlers: dict[int, Handler] = {
             mav.MAV_CMD_COMPONENT_ARM_DISARM: self._arm_disarm,
             mav.MAV_CMD_DO_SET_MODE: lambda cmd: self._set_mode_number(cmd.p[0], cmd.p[1]),
@@ -138,6 +149,12 @@ class CommandService:
             mav.MAV_CMD_DO_SET_HOME: self._set_home,
             mav.MAV_CMD_DO_CHANGE_SPEED: self._change_speed,
             mav.MAV_CMD_DO_REPOSITION: self._reposition,
+            mav.MAV_CMD_CONDITION_YAW: self._condition_yaw,
+            mav.MAV_CMD_DO_SET_ROI_LOCATION: self._set_roi,
+            mav.MAV_CMD_DO_SET_ROI: self._set_roi,
+            mav.MAV_CMD_DO_SET_ROI_NONE: lambda cmd: self.vehicle.set_roi(None),
+            mav.MAV_CMD_DO_LAND_START: lambda cmd: self.vehicle.land_start(),
+            mav.MAV_CMD_RUN_PREARM_CHECKS: lambda cmd: self.vehicle.run_prearm_checks(),
         }
 
     def register(self, command: int, handler: Handler) -> None:
@@ -155,12 +172,13 @@ class CommandService:
         if m.target_system not in (0, self.sysid) or m.target_component not in (0, self.compid):
             return
         cmd = Command.from_msg(m, peer, wall_time, sim_time)
-        key = (peer, cmd.src_system, cmd.command)
+        key = (peer, cmd.src_system, cmd.src_component, cmd.command)
+        ident = cmd.identity()
         if cmd.confirmation > 0:
             prev = self._last_ack.get(key)
-            if prev is not None and cmd.wall_time - prev[0] < RETRY_WINDOW_S:
-                # a retry of a command we already executed (our ACK was lost): repeat the answer
-                self._ack(cmd.command, prev[1], m, peer)
+            if prev is not None and prev[0] == ident and cmd.wall_time - prev[1] < RETRY_WINDOW_S:
+                # a retry of the command we last executed (our ACK was lost): repeat the answer
+                self._ack(cmd.command, prev[2], m, peer)
                 return
         handler = self.handlers.get(cmd.command)
         try:
@@ -170,7 +188,8 @@ class CommandService:
             self.out.stats["handler_errors"] += 1
             res = Result.failed(f"command {cmd.command}: internal error")
         code = self._ack_result(cmd.command, res, m, peer)
-        self._last_ack[key] = (cmd.wall_time, code)
+        self._last_ack.pop(key, None)
+        self._last_ack[key] = (ident, cmd.wall_time, code)
         if len(self._last_ack) > MAX_REMEMBERED_ACKS:
             self._last_ack.pop(next(iter(self._last_ack)))
         for fn in cmd.after:
@@ -232,6 +251,8 @@ class CommandService:
 
     def _mission_start(self, cmd: Command) -> Result:
         p = cmd.p
+        if not C.finite(p[0], p[1]):
+            return Result.denied("MISSION_START: param1/param2 (first/last item) is not a number")
         first = int(p[0]) if C.finite(p[0]) and p[0] >= 0 else 0
         last = int(p[1]) if C.finite(p[1]) and p[1] >= 0 else 0
         return self.vehicle.mission_start(first, last)
@@ -272,6 +293,28 @@ class CommandService:
         if C.finite(cmd.p[3]):
             yaw = C.yaw_ned_to_enu(C.deg_to_rad(cmd.p[3]))
         return self.vehicle.reposition(enu, yaw)
+
+    def _condition_yaw(self, cmd: Command) -> Result:
+        """ArduCopter's reading (:meth:`mission.nav.YawRequest.from_condition_yaw`); out of range or NaN:
+        FAILED with the reason."""
+        req = YawRequest.from_condition_yaw(*cmd.p[:4])
+        if isinstance(req, str):
+            return Result.failed(req)
+        return self.vehicle.set_yaw(*req)
+
+    def _set_roi(self, cmd: Command) -> Result:
+        """DO_SET_ROI_LOCATION / DO_SET_ROI: params 5/6 (x/y) the point; 0, 0 clears the ROI (ArduPilot's
+        zero location); the altitude does not matter (no gimbal: the nose turns)."""
+        if cmd.is_int:
+            lat, lon = C.e7_to_deg(cmd.x), C.e7_to_deg(cmd.y)
+        else:
+            lat, lon = cmd.p[4], cmd.p[5]
+        if not C.finite(lat, lon) or not C.valid_lat_lon(lat, lon):
+            return Result.denied(f"DO_SET_ROI: {lat!r}, {lon!r} is not a latitude/longitude")
+        if lat == 0 and lon == 0:
+            return self.vehicle.set_roi(None)
+        e, n, _ = self.origin.to_enu(lat, lon, self.origin.alt0)
+        return self.vehicle.set_roi((float(e), float(n)))
 
     def _position(self, cmd: Command, long_frame: int, allow_current: bool = False):
         """ENU position (m) of a global-position command, or None when invalid. COMMAND_LONG's

@@ -451,11 +451,13 @@ def derivatives(t, x, V, p, env, water, noise, dx, aux):
     if x[X.LREST] > 0.5:  # held by static friction (step-level latch)
         ap0 = ap1 = 0.0
 
-    # the cable pulls the pair together
-    cable = (p[P.CABLE_ELASTIC] > 0.5, p[P.R_PEN], p[P.L_CABLE], p[P.K_CABLE], p[P.C_CABLE])
-    T, n0, n1, n2, sxn0, sxn1 = _cable_tension(cable, M, p[P.IXX], p[P.IYY], R, q, vq, w, xl, vl, (aq0, aq1, aq2),
-                                               (wd0, wd1), (ap0, ap1, ap2), meff, x[X.TAUT] > 0.5, hold_quad,
-                                               hold_att)
+    # the cable pulls the pair together (unless the load was released: Plant.release_load)
+    T = n0 = n1 = n2 = sxn0 = sxn1 = 0.0
+    if p[P.LOAD_FREE] < 0.5:
+        cable = (p[P.CABLE_ELASTIC] > 0.5, p[P.R_PEN], p[P.L_CABLE], p[P.K_CABLE], p[P.C_CABLE])
+        T, n0, n1, n2, sxn0, sxn1 = _cable_tension(cable, M, p[P.IXX], p[P.IYY], R, q, vq, w, xl, vl,
+                                                   (aq0, aq1, aq2), (wd0, wd1), (ap0, ap1, ap2), meff,
+                                                   x[X.TAUT] > 0.5, hold_quad, hold_att)
     if T != 0.0:
         ap0 -= T * n0 / meff
         ap1 -= T * n1 / meff

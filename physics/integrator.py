@@ -35,6 +35,9 @@ def _rk4_core(t, V, dt, p, env, water, noise, xout, aux, k1, have_k1, buf, R):
     M, g = p[P.M], p[P.G]
     rigid = p[P.CABLE_ELASTIC] < 0.5
     legs = p[P.LEGS] > 0.5
+    free = p[P.LOAD_FREE] > 0.5          # the load detached: no cable, no cable events
+    if free:
+        xout[X.TAUT] = 0.0
     vz_start = xout[X.VEL + 2]
     was_landed = xout[X.LANDED] > 0.5
     # mode switches decided on the state at the start of the step
@@ -63,10 +66,10 @@ def _rk4_core(t, V, dt, p, env, water, noise, xout, aux, k1, have_k1, buf, R):
     L = p[P.L_CABLE]
     d1 = cable_dist(xout, p, R)
     if not rigid:
-        xout[X.TAUT] = 1.0 if d1 > L else 0.0      # (a flag only: the elastic cable's force is continuous)
+        xout[X.TAUT] = 1.0 if d1 > L and not free else 0.0   # (a flag only: the elastic force is continuous)
     elif xout[X.TAUT] > 0.5:
         impulse_taut(xout, p, R, water)  # constraint projection (removes integration drift)
-    elif d1 > L:
+    elif d1 > L and not free:
         # slack -> taut: the cable snaps taut, an inelastic jerk conserving the pair's momentum, at the
         # instant |d| = L inside the step; the rest of the step is on the taut branch
         d0 = cable_dist(x0, p, R)

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import third_party
 from pymavlink import mavutil
 
 from autopilot.sitl import build_vehicle
@@ -331,27 +332,14 @@ def test_dronekit_downloads_an_empty_mission_uploads_and_reads_it_back(vehicle_l
     assert [i.command for i in v.get_mission()] == [16, 22, 16, 16]
 
 
-# dronekit-python's own examples, unchanged. They are not vendored here (third-party code stays out of
-# this repository): give a checkout's examples/ folder in DRONEKIT_EXAMPLES, or put it at THIRD_PARTY.
-THIRD_PARTY = Path(__file__).parent / "clients" / "third_party" / "dronekit-examples"
-
-
-def _dronekit_examples() -> Path | None:
-    import os
-    d = Path(os.environ.get("DRONEKIT_EXAMPLES", THIRD_PARTY))
-    return d if (d / "mission_basic" / "mission_basic.py").exists() else None
-
-
+# dronekit-python's own examples, unchanged (found by third_party.examples, or skipped)
 @pytest.mark.parametrize("example, speedup, home", [
     ("mission_basic", 10.0, None),                      # its waits are 1 s wall polls of a 100 m square's legs
     ("mission_import_export", 10.0, (-35.363261, 149.165230, 584.0, 353.0)),   # its file is at CMAC
 ])
 def test_dronekit_examples_run_unchanged(example, speedup, home, tmp_path):
     pytest.importorskip("dronekit")
-    src = _dronekit_examples()
-    if src is None:
-        pytest.skip("dronekit-python's examples/ not here: set DRONEKIT_EXAMPLES to a checkout's examples/ "
-                    "(https://github.com/dronekit/dronekit-python)")
+    src = third_party.examples("dronekit")
     import shutil
     work = tmp_path / example
     shutil.copytree(src / example, work)                 # mission_import_export writes next to itself
