@@ -18,7 +18,6 @@ a mode may touch (``say``, ``hold_here``, ``begin_*``, ``change_mode``, ``nav_st
 from __future__ import annotations
 
 import math
-from typing import Sequence
 
 from autopilot import snapshot
 from autopilot.actions import Actions
@@ -27,15 +26,15 @@ from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, respond
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
 from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
-from autopilot.modes import FlightMode, Mode, auto, guided, make_modes
-from autopilot.modes.auto import AUTO_NO_TAKEOFF, can_start
+from autopilot.modes import FlightMode, Mode, guided, make_modes
+from autopilot.missions import Missions
 from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
 from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
 from autopilot.summary import flight_summary
 from autopilot.watch import WATCH_MAX_PERIODS, NavigationWatch
-from mission import bounds, validate
+from mission import bounds
 from mission.executor import MissionExecutor, MissionState
 from mission.items import MissionItem
 from mission.nav import NavState
@@ -46,7 +45,7 @@ from physics.lift import LiftLimit
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
 
-class Vehicle(Actions, Preflight):
+class Vehicle(Actions, Preflight, Missions):
     """The emulated ArduCopter-like vehicle. ``loop`` steps plant + sensors + controller (see
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store (read in SI with
     ``params.si``)."""
@@ -141,11 +140,6 @@ class Vehicle(Actions, Preflight):
     @property
     def landed(self) -> bool:
         return self.loop.landed
-
-    @property
-    def mission_count(self) -> int:
-        """Items of the stored mission, home (seq 0) included."""
-        return len(self._mission_items)
 
     @property
     def position_ok(self) -> bool:
@@ -496,47 +490,6 @@ class Vehicle(Actions, Preflight):
         self.home = tuple(map(float, pos_enu))
         self.say("Home set")
         return Result.accepted()
-
-    # ------------------------------------------------------------------ VehicleAPI: missions
-    def check_mission(self, items: Sequence[MissionItem]) -> Result:
-        """Whole-mission validation before it replaces the stored one (:func:`mission.validate.check_mission`):
-        supported commands and frames, sane parameters, lift margin at the present battery voltage, and
-        this site's rules (every position within range of the origin, every SAMPLE over water)."""
-        v = float(self._truth.battery_voltage)
-        o = self.origin
-        r = validate.check_mission(list(items), self.params, self._max_fill(v), v,
-                                   to_en=lambda lat, lon: o.to_enu(lat, lon, o.alt0)[:2],
-                                   over_water=self._over_water, home=o.to_geodetic(*self.home))
-        return auto.replace_problem(self, items) if r.ok else r
-
-    def set_mission(self, items: Sequence[MissionItem]) -> Result:
-        r = self.check_mission(items)
-        if not r.ok:
-            return r
-        self._mission_items = list(items)
-        self.executor = auto.executor_for(self, self._mission_items)
-        return Result.accepted()
-
-    def get_mission(self) -> list:
-        return list(self._mission_items)
-
-    def mission_start(self, first: int = 0, last: int = 0) -> Result:
-        if self.executor is None:
-            return Result.failed("MISSION_START: no mission loaded")
-        if not self.armed:
-            return Result.denied("MISSION_START: not armed")
-        if not can_start(self, first or None):
-            return Result.failed(AUTO_NO_TAKEOFF)
-        if self.mode != Mode.AUTO:
-            self.flight_mode.exit(self, self._modes[Mode.AUTO])
-            self.mode = Mode.AUTO
-        self._events.append(Event(EventKind.MODE, data={"mode": Mode.AUTO.value}))
-        return self.executor.start(first or None)
-
-    def set_mission_current(self, seq: int) -> Result:
-        if self.executor is None:
-            return Result.failed("no mission loaded")
-        return self.executor.set_current(int(seq))
 
     # ------------------------------------------------------------------ telemetry
     def telemetry(self) -> Telemetry:
