@@ -2,8 +2,9 @@
 navigation tick, as the vehicle must react to it (ArduCopter's crash check, with the water's own case).
 
 * **Ditched** — the frame touched the water (``PlantEvents.ditched``): a crash. The motors stop (the
-  vehicle disarms as ArduCopter's crash check does), HEARTBEAT reports MAV_STATE_EMERGENCY, a
-  STATUSTEXT at CRITICAL says so, the flight report marks the crash, and arming is refused from then on.
+  vehicle disarms as ArduCopter's crash check does; with ``FS_CRASH_CHECK`` 0 they do not, as
+  ArduCopter's check switched off), HEARTBEAT reports MAV_STATE_EMERGENCY, a STATUSTEXT at CRITICAL
+  says so, the flight report marks the crash, and arming is refused from then on.
   A LAND over water has no ground to detect (the water is not ground for the realistic plant), so it
   descends until the frame is wet and ends here, as ArduCopter's would.
 * **Tipped over** — on the ground and tilted beyond the plant's tip angle: a crash, the same reaction.
@@ -43,17 +44,18 @@ class CrashMonitor:
     _seen_touchdowns: int = 0
     _seen_snatches: int = 0
 
-    def check(self, t: float, events, outputs, gravity: float) -> list[Finding]:
+    def check(self, t: float, events, outputs, gravity: float, stop_motors: bool = True) -> list[Finding]:
         """What is new in the plant's ``events`` and ``outputs`` at ``t`` (``gravity``, m/s^2, weighs the
-        load for the snatch warning)."""
+        load for the snatch warning); ``stop_motors``: the crash check stops the motors (FS_CRASH_CHECK)."""
         out: list[Finding] = []
+        stopped = "motors stopped" if stop_motors else "motors not stopped (FS_CRASH_CHECK 0)"
         if events.ditched and self.crashed == "":
             self.crashed = "ditched"
             out.append(Finding("ditched", f"Crash: ditched: the frame is in the water (t = {events.ditched_at:.1f} s); "
-                                          f"motors stopped", Severity.CRITICAL, crash=True))
+                                          f"{stopped}", Severity.CRITICAL, crash=True))
         if getattr(outputs, "tipped_over", False) and self.crashed == "":
             self.crashed = "tipped over"
-            out.append(Finding("tipped_over", f"Crash: tipped over ({outputs.tilt * 57.29578:.0f} deg); motors stopped",
+            out.append(Finding("tipped_over", f"Crash: tipped over ({outputs.tilt * 57.29578:.0f} deg); {stopped}",
                                Severity.CRITICAL, crash=True))
         # a touchdown's peak load grows after the first contact: report it one tick later
         if self.pending_touchdown is not None:

@@ -2,16 +2,20 @@
 
 :class:`Failsafes` watches the battery (ArduPilot's ``AP_BattMonitor`` rules: a voltage below
 ``BATT_LOW_VOLT`` / ``BATT_CRT_VOLT`` for longer than ``BATT_LOW_TIMER`` s, or remaining capacity below
-``BATT_LOW_MAH`` / ``BATT_CRT_MAH`` at once; the level only escalates), the geofence (``FENCE_*``: a
-circle around home and a ceiling, re-armed once back inside 90 % of the radius) and the GCS link (the
-bridge judges the link; the vehicle reports loss and regain). Each trip is a :class:`Trip` carrying
-the action its parameter asks for, read through the one table :data:`ACTIONS` (ArduPilot numbering).
+``BATT_LOW_MAH`` / ``BATT_CRT_MAH`` at once; the level only escalates), the geofence (``FENCE_*``: the
+circle around home and the ceiling FENCE_TYPE enables, re-armed once back inside 90 % of the radius)
+and the GCS link (the bridge judges the link; the vehicle reports loss and regain). Each trip is a
+:class:`Trip` carrying the action its parameter asks for, read through the one table :data:`ACTIONS`
+(ArduCopter 4.5 numbering).
 
-:func:`respond` is the one place that decides what a requested action becomes in the present mode
-(report only on the ground, no downgrade of a landing, a LAND over water flown as RTL, "continue the
-mission" only in AUTO). The vehicle applies the answer; in AUTO the mission executor has no failsafes
-of its own: it is paused by the mode change and asked only whether a SAMPLE item runs (over water) and
-whether the mission samples (``SAMPLE_FS_GCS``).
+:func:`respond` is the one place that decides what a requested action becomes in the present situation:
+ArduCopter's rules for the GCS and battery failsafes (``FS_OPTIONS``: continue a landing, the AUTO
+mission, a pilot-controlled mode; a landing kept when the battery failsafe lands), and this vehicle's
+own (report only on the ground, a LAND over water flown as RTL, ``SAMPLE_FS_GCS`` in a sampling
+mission, the fence never interrupting a landing). :func:`apply` does the answer on the vehicle: the
+first mode of the action's chain that accepts (SMART_RTL, then RTL, then LAND ...), or the motors
+stopped. In AUTO the mission executor has no failsafes of its own: it is paused by the mode change and
+asked only whether a SAMPLE item runs (over water) and whether the mission samples.
 
 Pure: simulation time is passed in, SI units (parameters read with ``ParamStore.si``).
 """
@@ -19,10 +23,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import Enum, IntFlag
 
 from autopilot.modes import Mode
-from mission.status import Label
+from mission.status import Label, Severity
 from physics.schema import to_si
 
 
@@ -38,31 +42,83 @@ class FailsafeName(Label):
 class Action(str, Enum):
     NONE = "none"            # report only
     CONTINUE = "continue"    # carry on with the AUTO mission (elsewhere: RTL)
-    RTL = "rtl"
+    RTL = "rtl"              # RTL, else LAND
     LAND = "land"
-    BRAKE = "brake"
+    BRAKE = "brake"          # BRAKE, else LAND
+    SMART_RTL = "smart_rtl"  # SMART_RTL, else RTL, else LAND
+    SMART_RTL_LAND = "smart_rtl_land"    # SMART_RTL, else LAND
+    TERMINATE = "terminate"  # stop the motors
+    AUTO_LAND_START = "auto_land_start"  # AUTO from the mission's DO_LAND_START (AUTO_RTL), else RTL, else LAND
 
 
 _A = Action
-# What each action parameter's values mean (ArduPilot's numbering; there is no SmartRTL here, so its
-# "SmartRTL or X" values fly X). A value missing from a row (refused by the table's range) is NONE.
+# What each action parameter's values mean: ArduCopter 4.5's numbering (FailsafeAction for the battery,
+# FS_GCS_ENABLE's table in events.cpp, AC_Fence's FENCE_ACTION). A value missing from a row (refused by
+# the table's range) is NONE.
 ACTIONS: dict[str, dict[int, Action]] = {
-    "BATT_FS_LOW_ACT": {0: _A.NONE, 1: _A.LAND, 2: _A.RTL, 3: _A.RTL, 4: _A.LAND},
-    "BATT_FS_CRT_ACT": {0: _A.NONE, 1: _A.LAND, 2: _A.RTL, 3: _A.RTL, 4: _A.LAND},
-    "FENCE_ACTION": {0: _A.NONE, 1: _A.RTL, 2: _A.LAND, 3: _A.RTL, 4: _A.BRAKE, 5: _A.LAND},
-    "FS_GCS_ENABLE": {0: _A.NONE, 1: _A.RTL, 2: _A.CONTINUE, 3: _A.RTL, 4: _A.LAND, 5: _A.LAND},
+    "BATT_FS_LOW_ACT": {0: _A.NONE, 1: _A.LAND, 2: _A.RTL, 3: _A.SMART_RTL, 4: _A.SMART_RTL_LAND, 5: _A.TERMINATE,
+                        6: _A.AUTO_LAND_START, 7: _A.BRAKE},
+    "BATT_FS_CRT_ACT": {0: _A.NONE, 1: _A.LAND, 2: _A.RTL, 3: _A.SMART_RTL, 4: _A.SMART_RTL_LAND, 5: _A.TERMINATE,
+                        6: _A.AUTO_LAND_START, 7: _A.BRAKE},
+    "FENCE_ACTION": {0: _A.NONE, 1: _A.RTL, 2: _A.LAND, 3: _A.SMART_RTL, 4: _A.BRAKE, 5: _A.SMART_RTL_LAND},
+    # 2 ("continue the mission in AUTO") is RTL since ArduCopter 4.0: FS_OPTIONS bit 1 continues instead
+    "FS_GCS_ENABLE": {0: _A.NONE, 1: _A.RTL, 2: _A.RTL, 3: _A.SMART_RTL, 4: _A.SMART_RTL_LAND, 5: _A.LAND,
+                      6: _A.AUTO_LAND_START, 7: _A.BRAKE},
     "SAMPLE_FS_GCS": {0: _A.CONTINUE, 1: _A.RTL},
 }
 
-# the mode each flying action switches to
-ACTION_MODES = {Action.RTL: Mode.RTL, Action.LAND: Mode.LAND, Action.BRAKE: Mode.BRAKE}
+# the modes each flying action tries in turn until one accepts (ArduCopter's set_mode_X_or_Y chains;
+# SMART_RTL and AUTO_RTL are refused on this vehicle, so their fallback flies)
+ACTION_MODES = {
+    Action.RTL: (Mode.RTL, Mode.LAND),
+    Action.LAND: (Mode.LAND,),
+    Action.BRAKE: (Mode.BRAKE, Mode.LAND),
+    Action.SMART_RTL: (Mode.SMART_RTL, Mode.RTL, Mode.LAND),
+    Action.SMART_RTL_LAND: (Mode.SMART_RTL, Mode.LAND),
+    Action.AUTO_LAND_START: (Mode.AUTO_RTL, Mode.RTL, Mode.LAND),
+}
+# what ArduCopter says when the first mode of a chain is refused (events.cpp)
+FALLBACK_TEXT = {
+    (Mode.SMART_RTL, Mode.RTL): "SmartRTL Unavailable, Trying RTL Mode",
+    (Mode.SMART_RTL, Mode.LAND): "SmartRTL Unavailable, Using Land Mode",
+    (Mode.AUTO_RTL, Mode.RTL): "Trying RTL Mode",
+    (Mode.BRAKE, Mode.LAND): "Trying Land Mode",
+}
+
+
+class FsOption(IntFlag):
+    """FS_OPTIONS bits (ArduCopter's Copter::FailsafeOption)."""
+
+    RC_CONTINUE_IF_AUTO = 1
+    GCS_CONTINUE_IF_AUTO = 2
+    RC_CONTINUE_IF_GUIDED = 4
+    CONTINUE_IF_LANDING = 8
+    GCS_CONTINUE_IF_PILOT_CONTROL = 16
+    RELEASE_GRIPPER = 32
+
 
 FENCE_CLEAR = 0.9            # the fence failsafe re-arms inside this fraction of FENCE_RADIUS
+FENCE_ALT_MAX_BIT, FENCE_CIRCLE_BIT = 1, 2   # FENCE_TYPE bits of the fences flown here (AC_FENCE_TYPE_*)
 
 
 def action(params, name: str) -> Action:
     """The action parameter ``name``'s present value as an :class:`Action`."""
     return ACTIONS[name].get(int(params[name]), Action.NONE)
+
+
+def battery_lands(fs: "Failsafes", params) -> bool:
+    """The battery failsafe in force asks for a landing (LAND or terminate: ArduCopter's
+    FAILSAFE_LAND_PRIORITY and above, which a GCS failsafe during the landing does not interrupt)."""
+    if fs.level == 0:
+        return False
+    return action(params, "BATT_FS_CRT_ACT" if fs.level == 2 else "BATT_FS_LOW_ACT") in (Action.LAND,
+                                                                                         Action.TERMINATE)
+
+
+def fence_kinds(params) -> tuple[bool, bool]:
+    """(circle, ceiling): which of the fences flown here FENCE_TYPE enables (FENCE_ENABLE aside)."""
+    t = int(params["FENCE_TYPE"])
+    return bool(t & FENCE_CIRCLE_BIT), bool(t & FENCE_ALT_MAX_BIT)
 
 
 @dataclass(frozen=True)
@@ -84,40 +140,83 @@ class Situation:
     mission_active: bool     # AUTO with the mission executor running
     sampling_mission: bool   # ... and the mission has a SAMPLE item (SAMPLE_FS_GCS applies)
     over_water: bool         # a SAMPLE item runs, or the vehicle is over a water body
+    landing: bool = False    # descending to land (LAND, RTL's or a mission's landing: ArduCopter is_landing)
+    autopilot_mode: bool = True   # the mode is flown by the autopilot, not a pilot (ArduCopter is_autopilot)
+    battery_lands: bool = False   # the battery failsafe in force asks for a landing (or to terminate)
 
 
 @dataclass(frozen=True)
 class Response:
-    """What the vehicle does: switch to ``mode`` (None = stay), and the message's tail."""
+    """What the vehicle does: switch to the first of ``modes`` that accepts (none = stay), or stop the
+    motors (``disarm``), and the message's tail."""
 
-    mode: Mode | None
+    modes: tuple
     outcome: str             # e.g. "RTL", "LAND", "reported only", "continuing the mission ..."
     critical: bool
+    disarm: bool = False
+
+    @property
+    def mode(self) -> Mode | None:
+        """The mode asked for first (None: the vehicle stays in its mode)."""
+        return self.modes[0] if self.modes else None
 
 
 def respond(trip: Trip, sit: Situation, params) -> Response:
-    """The one decision of what failsafe ``trip`` does in situation ``sit``."""
+    """The one decision of what failsafe ``trip`` does in situation ``sit``: ArduCopter's rules for the
+    GCS and battery failsafes (events.cpp, with FS_OPTIONS), this vehicle's own where it differs
+    (report only on the ground; a LAND over water flies RTL; SAMPLE_FS_GCS in a sampling mission; a
+    landing is never interrupted by the fence)."""
     act = trip.action
-    if trip.name == FailsafeName.GCS and act != Action.NONE and sit.mission_active and sit.sampling_mission:
+    gcs = trip.name == FailsafeName.GCS
+    if gcs and act != Action.NONE and sit.mission_active and sit.sampling_mission:
         act = action(params, "SAMPLE_FS_GCS")
         if act == Action.CONTINUE:
-            return Response(None, "continuing the mission (SAMPLE_FS_GCS 0)", False)
+            return Response((), "continuing the mission (SAMPLE_FS_GCS 0)", False)
     if act == Action.NONE:
-        return Response(None, "reported only", False)
+        return Response((), "reported only", False)
     if not sit.flying:
-        return Response(None, "no action on the ground", False)
+        return Response((), "no action on the ground", False)
+    note = ""
+    if trip.name != FailsafeName.FENCE:
+        opts = FsOption(int(params["FS_OPTIONS"]) & 63)
+        if sit.landing and gcs and sit.battery_lands:
+            act, note = Action.LAND, " (continuing the landing: battery failsafe)"
+        elif sit.landing and FsOption.CONTINUE_IF_LANDING in opts:
+            act, note = Action.LAND, " (continuing the landing: FS_OPTIONS)"
+        elif gcs and sit.mode == Mode.AUTO and FsOption.GCS_CONTINUE_IF_AUTO in opts:
+            return Response((), "continuing the mission (FS_OPTIONS)", False)
+        elif gcs and not sit.autopilot_mode and FsOption.GCS_CONTINUE_IF_PILOT_CONTROL in opts:
+            return Response((), f"continuing in {sit.mode.value} (FS_OPTIONS: pilot-controlled mode)", False)
     if act == Action.CONTINUE:
         if sit.mission_active:
-            return Response(None, "continuing the mission", False)
+            return Response((), "continuing the mission", False)
         act = Action.RTL
-    note = ""
-    if act == Action.LAND and sit.over_water:
-        act, note = Action.RTL, " (over water: RTL instead of LAND)"
-    mode = ACTION_MODES[act]
-    # never downgrade: a landing goes on; an RTL is not restarted
-    if sit.mode == Mode.LAND or (sit.mode == Mode.RTL and act != Action.LAND) or sit.mode == mode:
-        return Response(None, f"{act.name} (already in {sit.mode.value})", True)
-    return Response(mode, act.name + note, True)
+    if act == Action.TERMINATE:
+        return Response((), "TERMINATE: motors stopped", True, disarm=True)
+    modes = ACTION_MODES[act]
+    if sit.over_water and Mode.LAND in modes:     # (a landing over water is a ditching)
+        if modes[0] == Mode.LAND:
+            note += " (over water: RTL instead of LAND)"
+        modes = tuple(dict.fromkeys(Mode.RTL if m == Mode.LAND else m for m in modes))
+    first = modes[0]
+    if sit.mode == first or (trip.name == FailsafeName.FENCE and (
+            sit.mode == Mode.LAND or (sit.mode == Mode.RTL and first != Mode.LAND))):
+        return Response((), f"{first.value} (already in {sit.mode.value}){note}", True)
+    return Response(modes, first.value + note, True)
+
+
+def apply(r: Response, v) -> None:
+    """Do what :func:`respond` decided on the vehicle ``v`` (its mode context): stop the motors, or
+    switch to the first mode of ``r.modes`` that accepts, saying ArduCopter's words for a refused one."""
+    if r.disarm:
+        v.disarm_now("failsafe: terminate")
+        return
+    for i, mode in enumerate(r.modes):
+        if v.change_mode(mode).ok:
+            return
+        text = FALLBACK_TEXT.get((mode, r.modes[i + 1])) if i + 1 < len(r.modes) else None
+        if text:
+            v.say(text, Severity.WARNING)
 
 
 class Failsafes:
@@ -181,20 +280,27 @@ class Failsafes:
 
     # -- geofence ------------------------------------------------------------------------------
     def fence(self, armed: bool, pos, home) -> Trip | None:
-        """Check the geofence for the estimated position ``pos`` (ENU m) around ``home``."""
+        """Check the geofence for the estimated position ``pos`` (ENU m) around ``home``: the circle
+        (FENCE_RADIUS) and the ceiling (FENCE_ALT_MAX) that FENCE_TYPE enables. A breach re-arms inside
+        FENCE_CLEAR of the radius (a ceiling alone: back below it)."""
         p = self.params
         if not (armed and p.si("FENCE_ENABLE") >= 1):
             return None
+        circle, ceiling_on = fence_kinds(p)
+        if not (circle or ceiling_on):
+            return None
         dh = math.hypot(pos[0] - home[0], pos[1] - home[1])
+        dz = pos[2] - home[2]
         radius, ceiling = p.si("FENCE_RADIUS"), p.si("FENCE_ALT_MAX")
-        if dh > radius or pos[2] - home[2] > ceiling:
+        out_circle, out_top = circle and dh > radius, ceiling_on and dz > ceiling
+        if out_circle or out_top:
             if FailsafeName.FENCE in self.active:
                 return None
             self.active.add(FailsafeName.FENCE)
-            what = (f"geofence breached ({dh:.0f} m from home, FENCE_RADIUS {radius:g} m)" if dh > radius else
-                    f"geofence breached ({pos[2] - home[2]:.0f} m above home, FENCE_ALT_MAX {ceiling:g} m)")
+            what = (f"geofence breached ({dh:.0f} m from home, FENCE_RADIUS {radius:g} m)" if out_circle else
+                    f"geofence breached ({dz:.0f} m above home, FENCE_ALT_MAX {ceiling:g} m)")
             return Trip(FailsafeName.FENCE, what, action(p, "FENCE_ACTION"))
-        if FailsafeName.FENCE in self.active and dh < FENCE_CLEAR * radius:
+        if FailsafeName.FENCE in self.active and (dh < FENCE_CLEAR * radius if circle else dz < ceiling):
             self.active.discard(FailsafeName.FENCE)
         return None
 

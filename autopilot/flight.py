@@ -11,7 +11,8 @@ steps them once per navigation tick with ArduCopter's rules:
 - **RTL**: climb to max(present target altitude, home + ``RTL_ALT``) (``RTL_ALT`` 0: stay at the
   present altitude), return over home at ``RTL_SPEED`` (0 = ``WPNAV_SPEED``), each leg "reached" when
   the target and its shaped reference have arrived and the vehicle is within ``WPNAV_RADIUS`` of it,
-  loiter ``RTL_LOIT_TIME``, then land at home.
+  loiter ``RTL_LOIT_TIME``, then land at home, or, with ``RTL_ALT_FINAL`` > 0, descend to that height
+  above home and hover there (ArduCopter's FINAL_DESCENT: the RTL ends there, not on the ground).
 
 The target the phases move is the shaper's (``pos``, ``goal``); the controller tracks its input-shaped
 reference (``ref``, :mod:`autopilot.navigator`), which follows within one pendulum period: the phase
@@ -41,9 +42,10 @@ class Phase(Label):
     RTL_CLIMB = "rtl_climb"      # RTL: climbing to the return altitude
     RTL_RETURN = "rtl_return"    # RTL: flying home
     RTL_LOITER = "rtl_loiter"    # RTL: loitering over home before landing
+    RTL_FINAL = "rtl_final"      # RTL: descending to RTL_ALT_FINAL over home, then hovering there
 
 
-RTL_PHASES = (Phase.RTL_CLIMB, Phase.RTL_RETURN, Phase.RTL_LOITER)
+RTL_PHASES = (Phase.RTL_CLIMB, Phase.RTL_RETURN, Phase.RTL_LOITER, Phase.RTL_FINAL)
 STILL_PHASES = (Phase.IDLE, Phase.HOLD, Phase.FLY)   # phases :meth:`FlightPhases.step` leaves alone
 TAKEOFF_TARGET_TOL = 0.05     # m, the take-off target has reached its altitude
 TAKEOFF_VEHICLE_TOL = 0.3     # m, ... and the vehicle is this close to it
@@ -134,8 +136,15 @@ class FlightPhases:
                 self.flight = Flight(Phase.RTL_LOITER, t, yaw=f.yaw)
         elif f.phase == Phase.RTL_LOITER:
             if t - f.t_phase >= self.params.si("RTL_LOIT_TIME"):
-                self.say("RTL: landing at home")
-                self.land(est, landed, t, (home[0], home[1]))
+                final = self.params.si("RTL_ALT_FINAL")
+                if final > 0:
+                    z = min(home[2] + final, home[2] + ceiling(self.params))
+                    self.say(f"RTL: descending to RTL_ALT_FINAL {z - home[2]:.1f} m above home")
+                    self.shaper.set_goal((home[0], home[1], z))
+                    self.flight = Flight(Phase.RTL_FINAL, t, yaw=f.yaw)
+                else:
+                    self.say("RTL: landing at home")
+                    self.land(est, landed, t, (home[0], home[1]))
 
     def _leg_done(self, est) -> bool:
         """An RTL leg is reached: its target and shaped reference have arrived and the vehicle is

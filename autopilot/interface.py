@@ -8,6 +8,7 @@ The bridge only talks to a :class:`VehicleAPI`; it never touches the plant or th
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import Enum
 from typing import Protocol, Sequence
@@ -77,6 +78,14 @@ class Telemetry:
     mission_state: str                   # "none" | "not_started" | "active" | "paused" | "complete"
     sample_phase: str                    # "" or the SAMPLE item's phase name
     failsafes: tuple[str, ...] = ()      # active failsafe names
+    # RC input (autopilot.rc: SITL's receiver without a transmitter until RC input is simulated)
+    rc_pulses: tuple[float, ...] = ()    # s, the pulse width read on each channel 1..16 (0 = no pulses)
+    rc_rssi: float = math.nan            # receiver signal 0..1 (nan: no RSSI source, as SITL)
+    # what the controllers aim at
+    attitude_target: tuple[float, float, float] = (0.0, 0.0, 0.0)  # phi, theta, psi desired (rad, ENU/FLU)
+    nav_target_enu: tuple[float, float, float] | None = None   # m, the navigation target (None: none)
+    nav_reference_enu: tuple[float, float, float] | None = None  # m, its input-shaped reference (tracked now)
+    wind_enu: tuple[float, float, float] = (0.0, 0.0, 0.0)    # m/s, the air's velocity at the vehicle (truth)
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Iterable
 
 from autopilot.control.params import CONTROL_PARAMS
+from autopilot.rc import RC_PARAMS
 from mission.fileio import atomic_write_text
 from mission.params import MISSION_PARAMS, P, ParamDef
 from physics.schema import ConfigError
@@ -47,12 +48,19 @@ CORE_PARAMS: list[ParamDef] = [
     P("RTL_ALT", "float", 1000, 200, 8000, "cm", "Return altitude above home (0 = current)"),
     P("RTL_LOIT_TIME", "float", 2000, 0, 60000, "ms", "Time to loiter over home before landing in RTL"),
     P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED), in RTL mode and for a mission's RETURN_TO_LAUNCH"),
+    P("RTL_ALT_FINAL", "float", 0, 0, 1000, "cm", "RTL's final altitude above home: after RTL_LOIT_TIME the vehicle descends to it and hovers there in RTL (a mission's RETURN_TO_LAUNCH then never completes, as ArduCopter's); 0 = land"),
     P("PILOT_TKOFF_ALT", "float", 250, 0, 1000, "cm", "Pilot take-off altitude (ArduCopter: what a throttle take-off climbs to; no RC here, so informational: a GCS's NAV_TAKEOFF flies its param7, as in ArduCopter; QGC offers this as its take-off default)"),
     P("PILOT_SPEED_UP", "float", 150, 50, 500, "cm/s", "Pilot climb rate (informational: no RC; take-off climbs at WPNAV_SPEED_UP)"),
     P("ANGLE_MAX", "float", 3000, 1000, 8000, "cdeg", "Maximum lean angle"),
-    P("FS_GCS_ENABLE", "int", 1, 0, 5, "", "GCS failsafe (ArduPilot numbering): 0 off, 1 RTL, 2 continue the mission in AUTO else RTL, 3 RTL (SmartRTL or RTL: no SmartRTL here), 4 LAND (SmartRTL or LAND), 5 LAND; an AUTO sampling mission follows SAMPLE_FS_GCS instead"),
+    P("FS_GCS_ENABLE", "int", 1, 0, 7, "", "GCS failsafe (ArduCopter 4.5 numbering): 0 off, 1 RTL, 2 RTL (its old \"continue in AUTO\" is FS_OPTIONS bit 1), 3 SmartRTL or RTL, 4 SmartRTL or LAND, 5 LAND, 6 AUTO DO_LAND_START or RTL, 7 BRAKE or LAND (SMART_RTL and AUTO_RTL are refused here: their fallback flies); an AUTO sampling mission follows SAMPLE_FS_GCS instead"),
     P("FS_GCS_TIMEOUT", "float", 5, 2, 120, "s", "GCS heartbeat timeout (wall-clock seconds of the GCS)"),
     P("FS_THR_ENABLE", "int", 0, 0, 7, "", "Throttle (RC) failsafe (no RC in SITL: kept 0)"),
+    P("FS_THR_VALUE", "int", 975, 910, 1100, "PWM", "Throttle pulse width below which the throttle failsafe trips (RC input arrives with the RC issue)"),
+    P("FS_OPTIONS", "int", 16, 0, 63, "", "Failsafe options bitmask (ArduCopter's): 1 continue in AUTO on RC failsafe, 2 continue in AUTO on GCS failsafe, 4 continue in GUIDED on RC failsafe, 8 continue landing on any failsafe, 16 continue in pilot-controlled modes (STABILIZE, ALT_HOLD, LOITER, POSHOLD, BRAKE) on GCS failsafe, 32 release the gripper; the RC and gripper bits come with their features"),
+    P("FS_EKF_ACTION", "int", 1, 0, 3, "", "EKF failsafe action: 0 report, 1 LAND in modes that need a position, 2 ALT_HOLD in those, 3 LAND in all modes (the estimator does not fail yet: arrives with fault injection)"),
+    P("FS_EKF_THRESH", "float", 0.8, 0, 1, "", "EKF failsafe variance threshold (0 off, 0.6 strict, 0.8 default, 1.0 relaxed; informational until fault injection)"),
+    P("FS_CRASH_CHECK", "int", 1, 0, 1, "", "Crash check: 1 the motors stop when the vehicle crashes (ditched, tipped over), 0 they do not (the crash is still announced and reported)"),
+    P("FS_VIBE_ENABLE", "int", 1, 0, 1, "", "Vibration failsafe (informational: no vibration failsafe yet)"),
     P("BATT_MONITOR", "int", 4, 0, 30, "", "Battery monitor type (4 = analog voltage and current)", reboot=True),
     P("BATT_CAPACITY", "float", 2200, 0, 100000, "mAh", "Battery capacity"),
     P("BATT_LOW_VOLT", "float", 10.5, 0, 100, "V", "Low-battery voltage (0 = off)"),
@@ -60,12 +68,16 @@ CORE_PARAMS: list[ParamDef] = [
     P("BATT_LOW_MAH", "float", 300, 0, 50000, "mAh", "Low-battery remaining capacity (0 = off)"),
     P("BATT_CRT_MAH", "float", 100, 0, 50000, "mAh", "Critical remaining capacity (0 = off)"),
     P("BATT_LOW_TIMER", "int", 5, 0, 120, "s", "The voltage must stay below BATT_LOW_VOLT / BATT_CRT_VOLT this long before the battery failsafe (0 = no voltage failsafe, as ArduPilot); the mAh limits act at once"),
-    P("BATT_FS_LOW_ACT", "int", 2, 0, 4, "", "Low-battery action (ArduPilot numbering): 0 none, 1 LAND, 2 RTL, 3 RTL (SmartRTL or RTL: no SmartRTL here), 4 LAND (SmartRTL or LAND); a LAND over water flies RTL"),
-    P("BATT_FS_CRT_ACT", "int", 1, 0, 4, "", "Critical-battery action, numbered as BATT_FS_LOW_ACT"),
+    P("BATT_FS_LOW_ACT", "int", 2, 0, 7, "", "Low-battery action (ArduCopter 4.5 numbering): 0 none, 1 LAND, 2 RTL, 3 SmartRTL or RTL, 4 SmartRTL or LAND, 5 terminate (motors stop), 6 AUTO DO_LAND_START or RTL, 7 BRAKE or LAND (SMART_RTL and AUTO_RTL are refused here: their fallback flies); a LAND over water flies RTL"),
+    P("BATT_FS_CRT_ACT", "int", 1, 0, 7, "", "Critical-battery action, numbered as BATT_FS_LOW_ACT"),
     P("BATT_ARM_VOLT", "float", 10.8, 0, 100, "V", "Minimum battery voltage to arm"),
     P("ARMING_CHECK", "int", 1, 0, 1048575, "", "Pre-arm checks bitmask (1 = all)"),
     P("DISARM_DELAY", "float", 10, 0, 127, "s", "Auto-disarm after this long landed with no take-off"),
     P("FENCE_ENABLE", "int", 0, 0, 1, "", "Geofence enable"),
+    P("FENCE_TYPE", "int", 7, 0, 15, "", "Fences in force (bitmask): 1 maximum altitude (FENCE_ALT_MAX), 2 circle around home (FENCE_RADIUS), 4 polygons, 8 minimum altitude (polygons and the floor arrive with the fence issue)"),
+    P("FENCE_MARGIN", "float", 2, 1, 10, "m", "Distance to keep from a fence (ArduCopter's avoidance uses it; informational here)"),
+    P("FENCE_AUTOENABLE", "int", 0, 0, 3, "", "Fence auto-enable: 0 off, 1 after an auto take-off, 2 ... and the floor off when landing, 3 on arming (arrives with the fence issue)"),
+    P("FENCE_ALT_MIN", "float", -10, -100, 100, "m", "Fence minimum altitude above home (the floor; arrives with the fence issue)"),
     P("FENCE_ALT_MAX", "float", 60, 10, 1000, "m", "Fence maximum altitude above home"),
     P("FENCE_RADIUS", "float", 300, 30, 10000, "m", "Fence circle radius around home"),
     P("FENCE_ACTION", "int", 1, 0, 5, "", "Fence breach action (ArduPilot numbering): 0 report, 1 RTL, 2 LAND, 3 RTL (SmartRTL or RTL), 4 BRAKE, 5 LAND (SmartRTL or LAND); a LAND over water flies RTL"),
@@ -76,8 +88,22 @@ CORE_PARAMS: list[ParamDef] = [
     P("COMPASS_OFS_X", "float", 5, -400, 400, "mGauss", "Compass offset X (SITL calibration value)"),
     P("COMPASS_OFS_Y", "float", 13, -400, 400, "mGauss", "Compass offset Y (SITL calibration value)"),
     P("COMPASS_OFS_Z", "float", -18, -400, 400, "mGauss", "Compass offset Z (SITL calibration value)"),
+    P("COMPASS_OFS2_X", "float", 5, -400, 400, "mGauss", "Compass 2 offset X (SITL calibration value)"),
+    P("COMPASS_OFS2_Y", "float", 13, -400, 400, "mGauss", "Compass 2 offset Y (SITL calibration value)"),
+    P("COMPASS_OFS2_Z", "float", -18, -400, 400, "mGauss", "Compass 2 offset Z (SITL calibration value)"),
+    P("COMPASS_OFS3_X", "float", 5, -400, 400, "mGauss", "Compass 3 offset X (SITL calibration value)"),
+    P("COMPASS_OFS3_Y", "float", 13, -400, 400, "mGauss", "Compass 3 offset Y (SITL calibration value)"),
+    P("COMPASS_OFS3_Z", "float", -18, -400, 400, "mGauss", "Compass 3 offset Z (SITL calibration value)"),
     P("COMPASS_DEV_ID", "int", 97539, 0, 16777215, "", "Compass device id (SITL)"),
+    P("COMPASS_DEV_ID2", "int", 131874, 0, 16777215, "", "Compass 2 device id (SITL)"),
+    P("COMPASS_DEV_ID3", "int", 263178, 0, 16777215, "", "Compass 3 device id (SITL)"),
     P("COMPASS_USE", "int", 1, 0, 1, "", "Use the compass for yaw"),
+    P("COMPASS_USE2", "int", 1, 0, 1, "", "Use compass 2"),
+    P("COMPASS_USE3", "int", 1, 0, 1, "", "Use compass 3"),
+    P("COMPASS_DEC", "float", 0, -3.142, 3.142, "rad", "Magnetic declination (the simulated earth field points to true north: 0 is its value)"),
+    P("COMPASS_AUTODEC", "int", 1, 0, 1, "", "Set the declination from the position (ArduPilot's world magnetic model; the simulated field has none, so COMPASS_DEC stays as set)"),
+    P("AHRS_ORIENTATION", "int", 0, 0, 102, "", "Autopilot board rotation (ArduPilot ROTATION_* numbering; the simulated IMU is aligned: 0)", reboot=True),
+    P("AHRS_EKF_TYPE", "int", 3, 0, 11, "", "Estimator type (ArduPilot: 3 = EKF3, what SITL runs; informational: the estimate is the sensor model's)", reboot=True),
     P("INS_ACCOFFS_X", "float", 0.001, -3.5, 3.5, "m/s/s", "Accelerometer offset X (SITL calibration value)"),
     P("INS_ACCOFFS_Y", "float", 0.001, -3.5, 3.5, "m/s/s", "Accelerometer offset Y (SITL calibration value)"),
     P("INS_ACCOFFS_Z", "float", 0.001, -3.5, 3.5, "m/s/s", "Accelerometer offset Z (SITL calibration value)"),
@@ -99,9 +125,9 @@ READ_AT_START = frozenset({"SCHED_LOOP_RATE", "SENS_GYRO_NOISE", "SENS_GYRO_BIAS
 
 
 def all_params() -> list[ParamDef]:
-    """The whole table in its fixed order (core, controllers, sampling)."""
+    """The whole table in its fixed order (core, controllers, sampling, RC input)."""
     defs = list(CORE_PARAMS) + [replace(d, reboot=True) if d.name in READ_AT_START else d
-                                for d in CONTROL_PARAMS] + MISSION_PARAMS
+                                for d in CONTROL_PARAMS] + MISSION_PARAMS + RC_PARAMS
     seen: set[str] = set()
     for d in defs:
         if d.name in seen:

@@ -52,14 +52,17 @@ def system_status(armed: bool, landed: bool, phase: str, failsafes, crashed: boo
 
 def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, landed: bool, failsafes,
               home, quad_z: float, prearm: bool, fence_enabled: bool, executor, mission_count: int,
-              crashed: bool = False) -> Telemetry:
+              crashed: bool = False, rc_pulses: tuple = (), shaper=None, control=None,
+              level: bool = False) -> Telemetry:
     """The GCS's snapshot: estimated state, battery, motors, canister sensors, mission progress.
 
     ``est`` (the estimate), ``truth`` (the plant's outputs) and ``state`` are read-only and kept;
     the vehicle's status is copied now (``failsafes`` too: the set it passes goes on changing). The
     fields computed from the three are computed on their first read (:class:`_Telemetry`): a poll
     that sends only the attitude reads six of them. ``quad_z``: the quad's true height now (m), for
-    the rangefinder (:func:`range_down`)."""
+    the rangefinder (:func:`range_down`); ``rc_pulses`` the receiver's (s); ``shaper`` the navigation
+    target shaper and ``control`` the controller's last output (None: it did not run), copied now
+    (:func:`targets`); ``level``: a level-attitude mode is flying (no position target)."""
     ex = executor
     fs = tuple(sorted(failsafes))
     tel = _Telemetry.__new__(_Telemetry)
@@ -73,7 +76,22 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     d["mission_state"] = ex.state if ex is not None else "none"
     d["sample_phase"] = ex.sample_phase if ex is not None else ""
     d["failsafes"] = fs
+    d["rc_pulses"], d["rc_rssi"] = tuple(rc_pulses), math.nan
+    d["attitude_target"], d["nav_target_enu"], d["nav_reference_enu"] = targets(
+        est, shaper, control, armed and not level and phase != Phase.IDLE)
+    d["wind_enu"] = tuple(truth.wind.tolist())
     return tel
+
+
+def targets(est, shaper, control, navigating: bool):
+    """(desired attitude, navigation target, its shaped reference) now, copied: the controller's desired
+    attitude (rad; the estimate's attitude when the controller did not run, as ArduCopter's attitude
+    target follows the vehicle on the ground), and while ``navigating`` the shaper's goal and reference
+    (m, ENU; None otherwise)."""
+    att = tuple(control.attitude_d.tolist()) if control is not None else tuple(est.euler.tolist())
+    if not navigating or shaper is None:
+        return att, None, None
+    return att, tuple(float(v) for v in shaper.goal), tuple(float(v) for v in shaper.ref)
 
 
 class _Sources(NamedTuple):

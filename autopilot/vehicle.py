@@ -18,10 +18,10 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from autopilot import snapshot
+from autopilot import rc, snapshot
 from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure
 from autopilot.crash import CrashMonitor
-from autopilot.failsafe import Failsafes, Situation, Trip, respond
+from autopilot.failsafe import Failsafes, Situation, Trip, apply, battery_lands, respond
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
 from autopilot.interface import PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
@@ -70,6 +70,7 @@ class Vehicle:
         self.nav = FlightPhases(self.shaper, params, self.say)
         self.fs = Failsafes(params)
         self.crash = CrashMonitor()
+        self.rc_pulses = rc.idle_pulses()   # s, what the receiver reads (autopilot.rc: no transmitter yet)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
         self._mission_items: list[MissionItem] = []
@@ -342,9 +343,10 @@ class Vehicle:
     def _check_crash(self, t: float) -> None:
         """The plant's events since the last tick (autopilot.crash): a crash stops the motors."""
         tr = self._truth
-        for f in self.crash.check(t, tr.events, tr, self._gravity):
+        stop = self.params.si("FS_CRASH_CHECK") >= 1
+        for f in self.crash.check(t, tr.events, tr, self._gravity, stop_motors=stop):
             self.say(f.text, f.severity)
-            if f.crash and self.armed:
+            if f.crash and self.armed and stop:
                 self.disarm_now(f"crash: {f.kind.replace('_', ' ')}")
 
     def _check_failsafes(self) -> None:
@@ -361,11 +363,12 @@ class Vehicle:
         mission = self.mode == Mode.AUTO and ex is not None and ex.state == MissionState.ACTIVE
         sit = Situation(mode=self.mode, flying=self.flying, mission_active=mission,
                         sampling_mission=mission and ex.has_samples,
-                        over_water=(mission and ex.sampling) or self._over_water(self.loop.estimate.pos))
+                        over_water=(mission and ex.sampling) or self._over_water(self.loop.estimate.pos),
+                        landing=self.flight.phase == Phase.LAND, autopilot_mode=self.flight_mode.is_autopilot,
+                        battery_lands=battery_lands(self.fs, self.params))
         r = respond(trip, sit, self.params)
         self.say(f"Failsafe: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
-        if r.mode is not None:
-            self.change_mode(r.mode)
+        apply(r, self)
 
     def gcs_heartbeat(self, sysid: int) -> None:
         if self.fs.gcs_regained():
@@ -513,5 +516,6 @@ class Vehicle:
             mode=self.mode, phase=self.flight.phase, landed=self.landed, failsafes=self.fs.active,
             home=self.home, quad_z=self.loop.quad_z, prearm=self.armed or self.prearm_ok(),
             fence_enabled=self.params.si("FENCE_ENABLE") >= 1, executor=self.executor,
-            mission_count=len(self._mission_items), crashed=bool(self.crash.crashed))
+            mission_count=len(self._mission_items), crashed=bool(self.crash.crashed), rc_pulses=self.rc_pulses,
+            shaper=self.shaper, control=self.loop.last_output, level=self._level_attitude())
         return self._tel

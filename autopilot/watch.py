@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from autopilot.failsafe import FENCE_CLEAR, FailsafeName
+from autopilot.failsafe import FENCE_CLEAR, FailsafeName, fence_kinds
 from autopilot.layout import E, IO
 from autopilot.ticks import held_noise, ticks
 from physics import kernel as K
@@ -188,13 +188,18 @@ class NavigationWatch:
         W[NW.CHG_MAX] = chg_max
         W[NW.HOME:NW.HOME + 3] = home
         W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, math.inf, math.inf
-        if armed and si("FENCE_ENABLE") >= 1:
+        circle, ceiling_on = fence_kinds(fs.params)
+        if armed and si("FENCE_ENABLE") >= 1 and (circle or ceiling_on):
             radius, ceiling = si("FENCE_RADIUS"), si("FENCE_ALT_MAX")
             if FailsafeName.FENCE in fs.active:
-                W[NW.DH_MIN] = FENCE_CLEAR * radius + NW_MARGIN * max(1.0, radius)
+                # re-arms inside FENCE_CLEAR of the radius; a ceiling alone below the ceiling, which no
+                # bound watches: every period's tick checks it
+                W[NW.DH_MIN] = FENCE_CLEAR * radius + NW_MARGIN * max(1.0, radius) if circle else math.inf
             else:
-                W[NW.DH_MAX] = radius - NW_MARGIN * max(1.0, radius)
-                W[NW.DZ_MAX] = ceiling - NW_MARGIN * max(1.0, ceiling)
+                if circle:
+                    W[NW.DH_MAX] = radius - NW_MARGIN * max(1.0, radius)
+                if ceiling_on:
+                    W[NW.DZ_MAX] = ceiling - NW_MARGIN * max(1.0, ceiling)
         return due
 
     @staticmethod

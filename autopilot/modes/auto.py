@@ -32,6 +32,7 @@ def can_start(v, first: int | None = None) -> bool:
 class Auto(FlightMode):
     number = 3
     name = "AUTO"
+    is_autopilot = True
     summary = "flies the stored mission (its SAMPLE items dip the canister)"
 
     def enter(self, v) -> Result:

@@ -88,6 +88,8 @@ class FlightMode:
     accepts_guided_targets: ClassVar[bool] = False   # SET_POSITION_TARGET_* are flown (GUIDED)
     user_takeoff: ClassVar[bool] = False      # a GCS NAV_TAKEOFF is flown in this mode
     level_attitude: ClassVar[bool] = False    # flown level with the altitude held, no position hold
+    is_autopilot: ClassVar[bool] = False      # the autopilot flies it, not a pilot (ArduCopter is_autopilot:
+    #                                           FS_OPTIONS "continue in pilot-controlled modes")
     stepping: ClassVar[bool] = False          # step() has work at every tick (no watched periods)
     summary: ClassVar[str] = ""               # one line for docs/vehicle.md
 

@@ -8,5 +8,6 @@ from autopilot.modes.base import Unavailable
 class Circle(Unavailable):
     number = 7
     name = "CIRCLE"
+    is_autopilot = True
     why = "not offered on this vehicle yet"
     summary = f"refused: {why}"

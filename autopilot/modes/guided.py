@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 class Guided(HoldingMode):
     number = 4
     name = "GUIDED"
+    is_autopilot = True
     allows_arming = True
     accepts_guided_targets = True
     user_takeoff = True

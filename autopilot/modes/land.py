@@ -8,6 +8,7 @@ from autopilot.modes.base import FlightMode
 class Land(FlightMode):
     number = 9
     name = "LAND"
+    is_autopilot = True
     requires_position = False
     summary = "descends where it is and disarms on touch-down"
 

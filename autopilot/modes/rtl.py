@@ -8,6 +8,7 @@ from autopilot.modes.base import FlightMode
 class Rtl(FlightMode):
     number = 6
     name = "RTL"
+    is_autopilot = True
     summary = "climbs to RTL_ALT, returns home, loiters RTL_LOIT_TIME, lands"
 
     def start(self, v, previous) -> None:

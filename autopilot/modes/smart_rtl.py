@@ -8,5 +8,6 @@ from autopilot.modes.base import Unavailable
 class SmartRtl(Unavailable):
     number = 21
     name = "SMART_RTL"
+    is_autopilot = True
     why = "no recorded path on this vehicle (use RTL)"
     summary = f"refused: {why}"

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from autopilot.failsafe import ACTIONS, Action, Failsafes, Situation, Trip, respond
-from autopilot.modes import Mode
+from autopilot.failsafe import ACTIONS, Action, Failsafes, Situation, Trip, apply, respond
+from autopilot.failsafe import action as failsafe_action
+from autopilot.modes import Mode, mode_class
 from autopilot.params import ParamStore
+from mission.status import Result
 
 
 def monitor(**overrides):
@@ -90,36 +92,132 @@ def test_every_value_of_an_action_parameter_has_a_meaning():
         assert sorted(table) == list(range(int(d.min), int(d.max) + 1)), name
 
 
-def sit(mode=Mode.GUIDED, flying=True, mission=False, sampling=False, water=False):
-    return Situation(mode=mode, flying=flying, mission_active=mission, sampling_mission=sampling, over_water=water)
+def sit(mode=Mode.GUIDED, flying=True, mission=False, sampling=False, water=False, landing=None, pilot=None,
+        battery_lands=False):
+    return Situation(mode=mode, flying=flying, mission_active=mission, sampling_mission=sampling, over_water=water,
+                     landing=(mode == Mode.LAND) if landing is None else landing,
+                     autopilot_mode=mode_class(mode).is_autopilot if pilot is None else not pilot,
+                     battery_lands=battery_lands)
 
 
-P = ParamStore()
+P = ParamStore()                     # FS_OPTIONS 16: continue in pilot-controlled modes on GCS loss
+NO_OPTIONS = ParamStore(overrides={"FS_OPTIONS": 0})
+LANDING_GOES_ON = ParamStore(overrides={"FS_OPTIONS": 8})
+AUTO_GOES_ON = ParamStore(overrides={"FS_OPTIONS": 2})
+RTL_CHAIN = (Mode.RTL, Mode.LAND)
 
 
-@pytest.mark.parametrize("trip,s,mode,outcome", [
-    (Trip("battery_low", "b", Action.RTL), sit(), Mode.RTL, "RTL"),
-    (Trip("battery_low", "b", Action.RTL), sit(Mode.AUTO, mission=True, sampling=True), Mode.RTL, "RTL"),
-    (Trip("battery_low", "b", Action.RTL), sit(flying=False), None, "no action on the ground"),
-    (Trip("battery_low", "b", Action.NONE), sit(), None, "reported only"),
-    (Trip("battery_critical", "b", Action.LAND), sit(water=True), Mode.RTL, "RTL (over water: RTL instead of LAND)"),
-    (Trip("battery_critical", "b", Action.LAND), sit(Mode.RTL), Mode.LAND, "LAND"),          # escalates an RTL
-    (Trip("battery_low", "b", Action.RTL), sit(Mode.LAND), None, "RTL (already in LAND)"),   # never interrupts a landing
-    (Trip("fence", "f", Action.BRAKE), sit(Mode.AUTO, mission=True), Mode.BRAKE, "BRAKE"),
-    (Trip("gcs", "g", Action.CONTINUE), sit(Mode.AUTO, mission=True), None, "continuing the mission"),
-    (Trip("gcs", "g", Action.CONTINUE), sit(Mode.GUIDED), Mode.RTL, "RTL"),
-    (Trip("gcs", "g", Action.RTL), sit(Mode.AUTO, mission=True, sampling=True), None,
+@pytest.mark.parametrize("trip,s,params,modes,outcome", [
+    (Trip("battery_low", "b", Action.RTL), sit(), P, RTL_CHAIN, "RTL"),
+    (Trip("battery_low", "b", Action.RTL), sit(Mode.AUTO, mission=True, sampling=True), P, RTL_CHAIN, "RTL"),
+    (Trip("battery_low", "b", Action.RTL), sit(flying=False), P, (), "no action on the ground"),
+    (Trip("battery_low", "b", Action.NONE), sit(), P, (), "reported only"),
+    (Trip("battery_critical", "b", Action.LAND), sit(water=True), P, (Mode.RTL,),
+     "RTL (over water: RTL instead of LAND)"),
+    (Trip("battery_critical", "b", Action.LAND), sit(Mode.RTL), P, (Mode.LAND,), "LAND"),          # escalates an RTL
+    # ArduCopter: a failsafe interrupts a landing unless FS_OPTIONS bit 3 (8) says continue
+    (Trip("battery_low", "b", Action.RTL), sit(Mode.LAND), P, RTL_CHAIN, "RTL"),
+    (Trip("battery_low", "b", Action.RTL), sit(Mode.LAND), LANDING_GOES_ON, (),
+     "LAND (already in LAND) (continuing the landing: FS_OPTIONS)"),
+    (Trip("gcs", "g", Action.RTL), sit(Mode.RTL, landing=True), LANDING_GOES_ON, (Mode.LAND,),
+     "LAND (continuing the landing: FS_OPTIONS)"),
+    (Trip("gcs", "g", Action.RTL), sit(Mode.LAND, battery_lands=True), P, (),
+     "LAND (already in LAND) (continuing the landing: battery failsafe)"),
+    (Trip("fence", "f", Action.BRAKE), sit(Mode.AUTO, mission=True), P, (Mode.BRAKE, Mode.LAND), "BRAKE"),
+    (Trip("fence", "f", Action.RTL), sit(Mode.LAND), NO_OPTIONS, (), "RTL (already in LAND)"),   # the fence never interrupts a landing
+    (Trip("gcs", "g", Action.CONTINUE), sit(Mode.AUTO, mission=True), P, (), "continuing the mission"),
+    (Trip("gcs", "g", Action.CONTINUE), sit(Mode.GUIDED), P, RTL_CHAIN, "RTL"),
+    (Trip("gcs", "g", Action.RTL), sit(Mode.AUTO, mission=True, sampling=True), P, (),
      "continuing the mission (SAMPLE_FS_GCS 0)"),
-    (Trip("gcs", "g", Action.NONE), sit(Mode.AUTO, mission=True, sampling=True), None, "reported only"),
-    (Trip("gcs", "g", Action.RTL), sit(Mode.AUTO, mission=True, sampling=False), Mode.RTL, "RTL"),
+    (Trip("gcs", "g", Action.NONE), sit(Mode.AUTO, mission=True, sampling=True), P, (), "reported only"),
+    (Trip("gcs", "g", Action.RTL), sit(Mode.AUTO, mission=True, sampling=False), P, RTL_CHAIN, "RTL"),
+    (Trip("gcs", "g", Action.RTL), sit(Mode.AUTO, mission=True), AUTO_GOES_ON, (), "continuing the mission (FS_OPTIONS)"),
+    (Trip("gcs", "g", Action.RTL), sit(Mode.LOITER), P, (), "continuing in LOITER (FS_OPTIONS: pilot-controlled mode)"),
+    (Trip("gcs", "g", Action.RTL), sit(Mode.LOITER), NO_OPTIONS, RTL_CHAIN, "RTL"),
+    (Trip("battery_low", "b", Action.RTL), sit(Mode.LOITER), P, RTL_CHAIN, "RTL"),   # the option is the GCS's only
+    (Trip("gcs", "g", Action.SMART_RTL), sit(), P, (Mode.SMART_RTL, Mode.RTL, Mode.LAND), "SMART_RTL"),
+    (Trip("gcs", "g", Action.SMART_RTL_LAND), sit(water=True), P, (Mode.SMART_RTL, Mode.RTL), "SMART_RTL"),
+    (Trip("gcs", "g", Action.AUTO_LAND_START), sit(), P, (Mode.AUTO_RTL, Mode.RTL, Mode.LAND), "AUTO_RTL"),
+    (Trip("gcs", "g", Action.BRAKE), sit(Mode.RTL), P, (Mode.BRAKE, Mode.LAND), "BRAKE"),
 ])
-def test_respond_decides_per_mode(trip, s, mode, outcome):
-    r = respond(trip, s, P)
-    assert (r.mode, r.outcome) == (mode, outcome)
-    assert r.critical == (mode is not None or outcome.endswith("(already in LAND)"))
+def test_respond_decides_per_situation(trip, s, params, modes, outcome):
+    r = respond(trip, s, params)
+    assert (r.modes, r.outcome) == (modes, outcome)
+    assert not r.disarm
+    assert r.critical == (bool(modes) or "(already in" in outcome)
+
+
+def test_terminate_stops_the_motors_in_flight_only():
+    r = respond(Trip("battery_critical", "b", Action.TERMINATE), sit(), P)
+    assert r.disarm and r.modes == () and r.outcome == "TERMINATE: motors stopped" and r.critical
+    assert not respond(Trip("battery_critical", "b", Action.TERMINATE), sit(flying=False), P).disarm
+
+
+@pytest.mark.parametrize("name,value,action", [
+    ("FS_GCS_ENABLE", 2, Action.RTL), ("FS_GCS_ENABLE", 6, Action.AUTO_LAND_START), ("FS_GCS_ENABLE", 7, Action.BRAKE),
+    ("BATT_FS_LOW_ACT", 5, Action.TERMINATE), ("BATT_FS_CRT_ACT", 6, Action.AUTO_LAND_START),
+    ("BATT_FS_CRT_ACT", 7, Action.BRAKE), ("FENCE_ACTION", 3, Action.SMART_RTL),
+])
+def test_arducopters_values_are_accepted_with_its_meaning(name, value, action):
+    p = ParamStore()
+    assert p.set(name, value) == value          # QGC offers 0..7: the table no longer refuses them
+    assert failsafe_action(p, name) == action
+
+
+class _Ctx:
+    """What apply() touches of the vehicle: change_mode (refusing SMART_RTL and AUTO_RTL, as this vehicle
+    does), say, disarm_now."""
+
+    def __init__(self, refused=(Mode.SMART_RTL, Mode.AUTO_RTL)):
+        self.refused, self.mode, self.texts, self.disarmed = refused, Mode.GUIDED, [], None
+
+    def change_mode(self, mode):
+        if mode in self.refused:
+            return Result.denied(f"Mode change to {mode.value} failed")
+        self.mode = mode
+        return Result.accepted()
+
+    def say(self, text, severity=None):
+        self.texts.append(text)
+
+    def disarm_now(self, why):
+        self.disarmed = why
+
+
+@pytest.mark.parametrize("action,mode,text", [
+    (Action.SMART_RTL, Mode.RTL, "SmartRTL Unavailable, Trying RTL Mode"),
+    (Action.SMART_RTL_LAND, Mode.LAND, "SmartRTL Unavailable, Using Land Mode"),
+    (Action.AUTO_LAND_START, Mode.RTL, "Trying RTL Mode"),
+    (Action.BRAKE, Mode.BRAKE, None),
+    (Action.RTL, Mode.RTL, None),
+])
+def test_apply_flies_the_first_mode_of_the_chain_that_accepts(action, mode, text):
+    v = _Ctx()
+    apply(respond(Trip("gcs", "g", action), sit(), P), v)
+    assert v.mode == mode and v.texts == ([text] if text else []) and v.disarmed is None
+
+
+def test_apply_terminates():
+    v = _Ctx()
+    apply(respond(Trip("battery_critical", "b", Action.TERMINATE), sit(), P), v)
+    assert v.disarmed == "failsafe: terminate" and v.mode == Mode.GUIDED
 
 
 def test_sample_fs_gcs_one_flies_rtl_in_a_sampling_mission():
     p = ParamStore(overrides={"SAMPLE_FS_GCS": 1})
     r = respond(Trip("gcs", "GCS link lost", Action.LAND), sit(Mode.AUTO, mission=True, sampling=True, water=True), p)
     assert r.mode == Mode.RTL and r.outcome == "RTL"
+
+
+def test_fence_type_chooses_the_circle_and_the_ceiling():
+    home = (0.0, 0.0, 0.0)
+    circle_only, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_TYPE=2)
+    assert circle_only.fence(True, (0.0, 0.0, 500.0), home) is None          # no ceiling
+    assert circle_only.fence(True, (51.0, 0.0, 5.0), home).what.startswith("geofence breached (51 m")
+    ceiling_only, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_TYPE=1)
+    assert ceiling_only.fence(True, (500.0, 0.0, 5.0), home) is None          # no circle
+    trip = ceiling_only.fence(True, (500.0, 0.0, 61.0), home)
+    assert trip.what.endswith("FENCE_ALT_MAX 60 m)")
+    assert ceiling_only.fence(True, (500.0, 0.0, 59.0), home) is None and "fence" not in ceiling_only.active
+    none, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_TYPE=4)            # polygons only: none flown yet
+    assert none.fence(True, (1e4, 0.0, 1e3), home) is None

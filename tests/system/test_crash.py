@@ -47,6 +47,25 @@ def test_land_over_water_ditches_stops_the_motors_and_reports_emergency():
     assert not r.ok and "crashed (ditched)" in r.reason
 
 
+def test_fs_crash_check_zero_leaves_the_motors_running():
+    """FS_CRASH_CHECK 0 (ArduCopter's crash check off): the ditching is still announced, recorded and
+    refuses the next arming, but the motors are not stopped."""
+    v = build_vehicle(controller="pid")
+    v.params.set("FS_CRASH_CHECK", 0, persist=False)
+    _fly(v, -40.0)
+    v.drain_events()
+    assert v.land().ok
+    for _ in range(60):
+        v.advance(1.0)
+        if v.crash.crashed:
+            break
+    v.advance(1.0)
+    assert v.crash.crashed == "ditched" and v.armed
+    texts = [e.text for e in v.drain_events() if e.kind == "statustext"]
+    assert any(t.startswith("Crash: ditched") and t.endswith("motors not stopped (FS_CRASH_CHECK 0)") for t in texts)
+    assert not any(t.startswith("Disarming motors") for t in texts)
+
+
 def test_land_on_the_shore_is_no_crash():
     v = build_vehicle(controller="pid")
     _fly(v, 8.0)                                     # east of home: grass

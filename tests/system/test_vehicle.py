@@ -344,14 +344,15 @@ def test_gcs_loss_in_a_sampling_mission_follows_sample_fs_gcs(sample_fs_gcs, tmp
 
 
 def test_gcs_loss_in_a_mission_without_samples_follows_fs_gcs_enable(tmp_path):
-    """FS_GCS_ENABLE with ArduPilot's meanings: 1 RTL even in AUTO, 2 continue the mission in AUTO."""
+    """FS_GCS_ENABLE and FS_OPTIONS with ArduCopter 4.5's meanings: 1 and 2 RTL even in AUTO, FS_OPTIONS
+    bit 1 (2) continues the mission."""
     items = _leg_items()
-    for enable, mode in ((2, Mode.AUTO), (1, Mode.RTL)):
-        v = _mission_vehicle(tmp_path / str(enable), items, FS_GCS_ENABLE=enable)
+    for enable, options, mode in ((2, 16 | 2, Mode.AUTO), (1, 16 | 2, Mode.AUTO), (2, 16, Mode.RTL), (1, 16, Mode.RTL)):
+        v = _mission_vehicle(tmp_path / f"{enable}-{options}", items, FS_GCS_ENABLE=enable, FS_OPTIONS=options)
         assert fly_until(v, lambda v: v.telemetry().mission_current == 2 and not v.landed, 60)
         v.gcs_heartbeat(255)
         v.gcs_link_lost()
-        assert v.mode == mode, enable
+        assert v.mode == mode, (enable, options)
 
 
 def _rtl_track(v):
