@@ -390,9 +390,19 @@ EARTH_FIELD_NED_MGAUSS = (200.0, 0.0, 430.0)
 def mag_body_mgauss(rpy_ned: Sequence[float], field_ned: Sequence[float] = EARTH_FIELD_NED_MGAUSS
                     ) -> tuple[int, int, int]:
     """Earth field seen by a body-mounted compass (FRD, mGauss int16): R_ned<-frd^T * field."""
+    return tuple(clamp_int(c, INT16_MIN, INT16_MAX, 0) for c in mag_body_field(rpy_ned, field_ned))  # type: ignore
+
+
+def mag_body_gauss(rpy_ned: Sequence[float]) -> Vec3:
+    """The same field in gauss (HIGHRES_IMU's float fields)."""
+    return tuple(c / 1000.0 for c in mag_body_field(rpy_ned))  # type: ignore[return-value]
+
+
+def mag_body_field(rpy_ned: Sequence[float], field_ned: Sequence[float] = EARTH_FIELD_NED_MGAUSS) -> Vec3:
+    """The earth field in the body frame (FRD, mGauss floats; zero for a non-finite attitude)."""
     roll, pitch, yaw = (float(a) for a in rpy_ned)
     if not finite(roll, pitch, yaw):
-        return (0, 0, 0)
+        return (0.0, 0.0, 0.0)
     cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
                               math.cos(yaw), math.sin(yaw))
     # rows of R (NED <- FRD) = Rz(yaw) Ry(pitch) Rx(roll)
@@ -400,8 +410,7 @@ def mag_body_mgauss(rpy_ned: Sequence[float], field_ned: Sequence[float] = EARTH
          (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
          (-sp, cp * sr, cp * cr))
     fx, fy, fz = field_ned
-    b = tuple(R[0][i] * fx + R[1][i] * fy + R[2][i] * fz for i in range(3))
-    return tuple(clamp_int(c, INT16_MIN, INT16_MAX, 0) for c in b)  # type: ignore[return-value]
+    return tuple(R[0][i] * fx + R[1][i] * fy + R[2][i] * fz for i in range(3))  # type: ignore[return-value]
 
 
 def isa_pressure_hpa(alt_amsl_m: float) -> float:
@@ -414,6 +423,48 @@ def isa_pressure_hpa(alt_amsl_m: float) -> float:
 
 def celsius_to_cdeg(t: float) -> int:
     return clamp_int(float(t) * 100.0 if finite(t) else float("nan"), INT16_MIN, INT16_MAX, 0)
+
+
+# ----------------------------------------------------------------------- RC, wind, navigation
+def pulse_s_to_us(t: float) -> int:
+    """An RC pulse width (s) -> RC_CHANNELS µs (uint16; 0 = no pulses)."""
+    return clamp_int(float(t) * 1e6 if finite(t) else 0.0, 0, UINT16_MAX, 0)
+
+
+def rssi_to_mavlink(f: float) -> int:
+    """Receiver signal 0..1 -> RC_CHANNELS.rssi 0..254 (ArduPilot's scale); nan (no RSSI source) -> 255."""
+    return 255 if not finite(f) else clamp_int(float(f) * 254.0, 0, 254)
+
+
+def wind_report(wind_enu: Sequence[float]) -> tuple[float, float, float]:
+    """The air's velocity (m/s, ENU) -> ArduCopter's WIND fields: the direction the wind comes *from*
+    (deg, -180..180 from north, ``degrees(atan2(-wind.y, -wind.x))`` of the NED vector), its speed (m/s,
+    the 3-D length) and its vertical speed (m/s, NED: positive down)."""
+    n, e, d = enu_to_ned(wind_enu)
+    if not finite(n, e, d):
+        return 0.0, 0.0, 0.0
+    return math.degrees(math.atan2(-e, -n)), math.sqrt(n * n + e * e + d * d), d
+
+
+def nav_controller_fields(pos_enu, target_enu, ref_enu) -> tuple[int, int, float, float]:
+    """NAV_CONTROLLER_OUTPUT's navigation fields as ArduCopter fills them: the bearing (deg 0..359,
+    int16) and horizontal distance (m, uint16) from the vehicle to the navigation target, the altitude
+    error (m, the tracked reference minus the vehicle's altitude: positive = below it) and the
+    cross-track error (m, off the line from the reference to the target). No target: zeros."""
+    if target_enu is None or ref_enu is None or not finite(*pos_enu, *target_enu, *ref_enu):
+        return 0, 0, 0.0, 0.0
+    de, dn = target_enu[0] - pos_enu[0], target_enu[1] - pos_enu[1]
+    bearing = int(round(math.degrees(math.atan2(de, dn)))) % 360 if (de or dn) else 0
+    dist = clamp_int(math.hypot(de, dn), 0, UINT16_MAX)
+    te, tn = target_enu[0] - ref_enu[0], target_enu[1] - ref_enu[1]
+    leg = math.hypot(te, tn)
+    xtrack = 0.0 if leg < 0.01 else abs(te * (pos_enu[1] - ref_enu[1]) - tn * (pos_enu[0] - ref_enu[0])) / leg
+    return bearing, dist, float(ref_enu[2] - pos_enu[2]), xtrack
+
+
+def angle_deg_i16(a: float) -> int:
+    """An angle (rad) -> int16 degrees, -180..180 (NAV_CONTROLLER_OUTPUT.nav_bearing)."""
+    return clamp_int(math.degrees(wrap_pi(float(a))) if finite(a) else 0.0, -180, 180)
 
 
 # -------------------------------------------------------------------------- body-yaw frames

@@ -242,10 +242,69 @@ def raw_imu(enc, tel: Telemetry):
     return enc.raw_imu_encode(C.s_to_us(tel.time_s), ax, ay, az, gx, gy, gz, mx, my, mz)
 
 
+AIR_TEMPERATURE_C = 20.0   # what the simulated barometer reads
+
+
 def scaled_pressure(enc, tel: Telemetry, origin):
     _, _, alt = _geo(origin, tel.pos_enu)
     return enc.scaled_pressure_encode(C.s_to_ms_u32(tel.time_s), C.isa_pressure_hpa(alt), 0.0,
-                                      C.celsius_to_cdeg(20.0))
+                                      C.celsius_to_cdeg(AIR_TEMPERATURE_C))
+
+
+HIGHRES_IMU_FIELDS = 0x1FFF    # accel, gyro, mag, abs/diff pressure, pressure altitude, temperature updated
+
+
+def highres_imu(enc, tel: Telemetry, origin):
+    """ArduCopter's HIGHRES_IMU (sent on request only): the IMU in SI floats (FRD), the compass in gauss,
+    the barometer (hPa; diff_pressure against the pressure at home, as ArduPilot's ground pressure)."""
+    _, _, alt = _geo(origin, tel.pos_enu)
+    _, _, home_alt = _geo(origin, tel.home_enu)
+    p, p0 = C.isa_pressure_hpa(alt), C.isa_pressure_hpa(home_alt)
+    return enc.highres_imu_encode(C.s_to_us(tel.time_s), *C.flu_to_frd(tel.accel_body), *C.flu_to_frd(tel.omega_body),
+                                  *C.mag_body_gauss(C.euler_enu_to_ned(tel.euler)), p, p - p0, float(alt),
+                                  AIR_TEMPERATURE_C, HIGHRES_IMU_FIELDS, 0)
+
+
+# ---- RC, targets, wind ----------------------------------------------------------------------
+RC_CHANNELS_FIELDS = 18
+
+
+def rc_channels(enc, tel: Telemetry):
+    """RC_CHANNELS as ArduPilot sends it: the receiver's channel count, 18 pulse widths (µs, 0 = none) and
+    the RSSI (255 = unknown: no RSSI source)."""
+    us = [C.pulse_s_to_us(p) for p in tel.rc_pulses][:RC_CHANNELS_FIELDS]
+    us += [0] * (RC_CHANNELS_FIELDS - len(us))
+    return enc.rc_channels_encode(C.s_to_ms_u32(tel.time_s), len(tel.rc_pulses), *us, C.rssi_to_mavlink(tel.rc_rssi))
+
+
+#: ArduCopter fills every field of ATTITUDE_TARGET (typemask 0); this vehicle has no body-rate targets
+#: (the controllers' inner rates are their own), so the rates are 0 and flagged ignored
+ATTITUDE_TARGET_RATES_IGNORED = (mav.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+                                 | mav.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
+                                 | mav.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE)
+
+
+def attitude_target(enc, tel: Telemetry):
+    """ATTITUDE_TARGET: the controller's desired attitude (NED quaternion) and the collective thrust 0..1."""
+    q = C.quat_enu_to_ned(C.quat_from_euler(*tel.attitude_target))
+    thrust = float(tel.throttle) if C.finite(tel.throttle) else 0.0
+    return enc.attitude_target_encode(C.s_to_ms_u32(tel.time_s), ATTITUDE_TARGET_RATES_IGNORED, q, 0.0, 0.0, 0.0,
+                                      thrust)
+
+
+def nav_controller_output(enc, tel: Telemetry):
+    """NAV_CONTROLLER_OUTPUT as ArduCopter's: the desired roll, pitch (deg) and yaw (deg, -180..180),
+    the bearing and distance to the navigation target, the altitude and cross-track errors (m)."""
+    roll, pitch, yaw = C.euler_enu_to_ned(tel.attitude_target)
+    bearing, dist, alt_err, xtrack = C.nav_controller_fields(tel.pos_enu, tel.nav_target_enu, tel.nav_reference_enu)
+    return enc.nav_controller_output_encode(math.degrees(roll), math.degrees(pitch), C.angle_deg_i16(yaw), bearing,
+                                            dist, alt_err, 0.0, xtrack)
+
+
+def wind(enc, tel: Telemetry):
+    """ArduPilot's WIND (168): where the simulated wind at the vehicle comes from (deg), its speed and
+    vertical speed (m/s)."""
+    return enc.wind_encode(*C.wind_report(tel.wind_enu))
 
 
 # ---- estimator, power, vibration, rangefinder (what ArduCopter streams and clients wait for) ----
@@ -367,6 +426,12 @@ BUILDERS = {
     "EKF_STATUS_REPORT": (lambda e, t, o, p, w: ekf_status_report(e, t), mav.MAVLINK_MSG_ID_EKF_STATUS_REPORT),
     "RANGEFINDER": (lambda e, t, o, p, w: rangefinder(e, t), mav.MAVLINK_MSG_ID_RANGEFINDER),
     "POWER_STATUS": (lambda e, t, o, p, w: power_status(e, t), mav.MAVLINK_MSG_ID_POWER_STATUS),
+    "RC_CHANNELS": (lambda e, t, o, p, w: rc_channels(e, t), mav.MAVLINK_MSG_ID_RC_CHANNELS),
+    "NAV_CONTROLLER_OUTPUT": (lambda e, t, o, p, w: nav_controller_output(e, t),
+                              mav.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT),
+    "WIND": (lambda e, t, o, p, w: wind(e, t), mav.MAVLINK_MSG_ID_WIND),
+    "ATTITUDE_TARGET": (lambda e, t, o, p, w: attitude_target(e, t), mav.MAVLINK_MSG_ID_ATTITUDE_TARGET),
+    "HIGHRES_IMU": (lambda e, t, o, p, w: highres_imu(e, t, o), mav.MAVLINK_MSG_ID_HIGHRES_IMU),
     # VIBRATION needs the filter state of the streams service: built there (streams.TelemetryStreams)
     "VIBRATION": (None, mav.MAVLINK_MSG_ID_VIBRATION),
 }
@@ -382,18 +447,22 @@ DEFAULT_RATES_HZ = {
     "EXTENDED_SYS_STATE": 2.0, "BATTERY_STATUS": 1.0, "SYSTEM_TIME": 1.0, "MISSION_CURRENT": 1.0,
     "SERVO_OUTPUT_RAW": 2.0, "DISTANCE_SENSOR": 2.0, "RAW_IMU": 2.0, "SCALED_PRESSURE": 1.0,
     "EKF_STATUS_REPORT": 2.0, "RANGEFINDER": 2.0, "POWER_STATUS": 1.0, "VIBRATION": 1.0,
+    "RC_CHANNELS": 2.0, "NAV_CONTROLLER_OUTPUT": 2.0, "WIND": 1.0,
+    # ATTITUDE_TARGET and HIGHRES_IMU: on request only (SET_MESSAGE_INTERVAL, REQUEST_MESSAGE), as ArduCopter
+    "ATTITUDE_TARGET": 0.0, "HIGHRES_IMU": 0.0,
 }
 
 # REQUEST_DATA_STREAM groups, as ArduCopter assigns its messages to them (GCS_Mavlink.cpp, STREAM_*_msgs).
 # HOME_POSITION, EXTENDED_SYS_STATE and ATTITUDE_QUATERNION belong to none there either: they are
-# streamed by default and by SET_MESSAGE_INTERVAL only.
+# streamed by default and by SET_MESSAGE_INTERVAL only; ATTITUDE_TARGET and HIGHRES_IMU only on request.
 STREAM_GROUPS = {
     mav.MAV_DATA_STREAM_RAW_SENSORS: ("RAW_IMU", "SCALED_PRESSURE"),
-    mav.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "POWER_STATUS", "MISSION_CURRENT", "GPS_RAW_INT"),
-    mav.MAV_DATA_STREAM_RC_CHANNELS: ("SERVO_OUTPUT_RAW",),
+    mav.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "POWER_STATUS", "MISSION_CURRENT", "GPS_RAW_INT",
+                                          "NAV_CONTROLLER_OUTPUT"),
+    mav.MAV_DATA_STREAM_RC_CHANNELS: ("SERVO_OUTPUT_RAW", "RC_CHANNELS"),
     mav.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
     mav.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mav.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
-    mav.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "RANGEFINDER", "DISTANCE_SENSOR", "BATTERY_STATUS",
+    mav.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "WIND", "RANGEFINDER", "DISTANCE_SENSOR", "BATTERY_STATUS",
                                  "EKF_STATUS_REPORT", "VIBRATION"),
 }

@@ -214,3 +214,41 @@ def test_body_xy_to_ned():
     assert C.body_xy_to_ned(1.0, 0.0, math.pi / 2) == pytest.approx((0.0, 1.0))   # facing east
     assert C.body_xy_to_ned(0.0, 1.0, math.pi / 2) == pytest.approx((-1.0, 0.0))  # right is south
     assert C.deg_to_rad(180) == pytest.approx(math.pi)
+
+
+def test_mag_in_gauss_is_the_milligauss_field_over_a_thousand():
+    assert C.mag_body_gauss((0.0, 0.0, math.pi / 2)) == pytest.approx((0.0, -0.2, 0.43), abs=1e-12)
+    assert C.mag_body_gauss((math.nan, 0.0, 0.0)) == (0.0, 0.0, 0.0)
+
+
+def test_rc_pulse_and_rssi():
+    assert C.pulse_s_to_us(0.0015) == 1500 and C.pulse_s_to_us(0.0) == 0
+    assert C.pulse_s_to_us(math.nan) == 0 and C.pulse_s_to_us(1.0) == C.UINT16_MAX
+    assert C.rssi_to_mavlink(math.nan) == 255                # no RSSI source: unknown
+    assert (C.rssi_to_mavlink(1.0), C.rssi_to_mavlink(0.5), C.rssi_to_mavlink(-1.0)) == (254, 127, 0)
+
+
+@pytest.mark.parametrize("wind_enu,direction", [
+    ((3.0, 0.0, 0.0), -90.0),       # towards the east: from the west
+    ((0.0, -2.0, 0.0), 0.0),        # towards the south: from the north
+    ((0.0, 2.0, 0.0), -180.0),      # from the south (atan2(-0.0, -2) = -180, as ArduCopter's atan2f)
+    ((-1.0, -1.0, 0.0), 45.0),      # towards the south-west: from the north-east
+])
+def test_wind_comes_from_as_arducopter_reports_it(wind_enu, direction):
+    d, speed, speed_z = C.wind_report(wind_enu)
+    assert d == pytest.approx(direction) and speed == pytest.approx(math.hypot(*wind_enu)) and speed_z == 0.0
+    assert C.wind_report((0.0, 0.0, 1.0))[1:] == (1.0, -1.0)   # an updraft: speed_z negative (NED)
+
+
+def test_nav_controller_fields():
+    # target 10 m north-east-ish of the vehicle, the reference 1 m behind on the straight line, 0.5 m below
+    pos, target, ref = (0.0, 0.0, 5.0), (6.0, 8.0, 5.0), (-0.6, -0.8, 5.5)
+    bearing, dist, alt_err, xtrack = C.nav_controller_fields(pos, target, ref)
+    assert bearing == round(math.degrees(math.atan2(6.0, 8.0))) and dist == 10
+    assert alt_err == pytest.approx(0.5) and xtrack == pytest.approx(0.0, abs=1e-12)
+    # 1 m off to the side of the line
+    _, _, _, xtrack = C.nav_controller_fields((0.8, -0.6, 5.0), target, ref)
+    assert xtrack == pytest.approx(1.0)
+    assert C.nav_controller_fields(pos, (0.0, -5.0, 5.0), (0.0, -5.0, 5.0))[0] == 180   # due south, arrived ref
+    assert C.nav_controller_fields(pos, None, None) == (0, 0, 0.0, 0.0)
+    assert C.angle_deg_i16(3 * math.pi / 2) == -90 and C.angle_deg_i16(math.nan) == 0
