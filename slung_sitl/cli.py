@@ -47,13 +47,33 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+#: options whose value may start with "-" (a southern latitude, a western longitude first: argparse
+#: would take ``--home -35.36,149.17,584,353`` for two options); given as ``--home=VALUE`` instead
+VALUE_OPTIONS = ("--home", "-L")
+
+
+def join_values(argv: list[str]) -> list[str]:
+    """``argv`` with each of :data:`VALUE_OPTIONS` joined to the value after it."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in VALUE_OPTIONS and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            out.append(f"{a}={argv[i + 1]}" if a.startswith("--") else a + argv[i + 1])
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def _command_of(argv: list[str]) -> str | None:
     """The subcommand named in ``argv`` (the first word that is not an option), if any."""
     return next((a for a in argv if not a.startswith("-")), None)
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    argv = join_values(sys.argv[1:] if argv is None else list(argv))
     parser = build_parser(_command_of(argv))
     args = parser.parse_args(argv)
     if not args.command:

@@ -54,7 +54,8 @@ def configure(p) -> None:
                    help="UDP output of instance 0 (repeatable; default 127.0.0.1:14550 and :14540); "
                         "instance i uses PORT + 10 i")
     p.add_argument("--tcp", type=int, metavar="PORT", default=None, help="TCP server of instance 0 (+10 i)")
-    p.add_argument("--home", metavar="LAT,LON,ALT,HDG", default=None, help="home of every vehicle")
+    p.add_argument("--home", "-L", metavar="LAT,LON,ALT,HDG|NAME", default=None,
+                   help="home of every vehicle (or a name: slung-sitl run --list-locations)")
     p.add_argument("--seed", type=int, default=0, help="seed of instance 0 (instance i: SEED + i)")
     p.add_argument("--state-dir", metavar="DIR", default="fleet",
                    help="instance i keeps its parameters, mission and reports in DIR/instance-i (default ./fleet)")

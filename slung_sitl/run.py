@@ -22,6 +22,7 @@ from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_allow, parse_
 from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
 from gcs_bridge.tlog import TlogWriter
+from slung_sitl.locations import locations, parse_home
 from slung_sitl.report import write_report
 from slung_sitl.warmup import warm_up
 
@@ -39,7 +40,10 @@ def configure(p) -> None:
     p.add_argument("--tcp", type=int, metavar="PORT", default=None, help="also serve MAVLink on TCP PORT (like SITL 5760)")
     p.add_argument("--instance", "-I", type=int, default=0, metavar="N",
                    help="add 10*N to every port; sysid N+1 unless SYSID_THISMAV is set (state dir / --config)")
-    p.add_argument("--home", metavar="LAT,LON,ALT,HDG", default=None, help="home / EKF origin (deg, deg, m AMSL, deg)")
+    p.add_argument("--home", "-L", metavar="LAT,LON,ALT,HDG|NAME", default=None,
+                   help="home / EKF origin (deg, deg, m AMSL, deg), or a name of ArduPilot's locations.txt "
+                        "(CMAC, ...; sim_vehicle.py -L) or RoundPond (the embedded site)")
+    p.add_argument("--list-locations", action="store_true", help="list the names --home takes and exit")
     p.add_argument("--seed", type=int, default=None,
                    help="random seed of the sensor noise and environment (default: the config's sim.seed, else 0)")
     p.add_argument("--tlog", metavar="PATH", default=None, help="write every frame sent and received to PATH (.tlog)")
@@ -53,21 +57,6 @@ def configure(p) -> None:
     p.add_argument("--report-dir", metavar="DIR", default=None,
                    help="where each flight's report goes (JSON, Markdown, PNG; default STATE_DIR/reports "
                         "or ./reports)")
-
-
-def parse_home(s: str | None):
-    """``LAT,LON,ALT[,HDG]`` (deg, deg, m AMSL, deg) -> a 4-tuple, or None for no ``--home``."""
-    if not s:
-        return None
-    parts = [float(x) for x in s.split(",")]
-    if len(parts) == 3:
-        parts.append(0.0)
-    if len(parts) != 4 or not all(math.isfinite(x) for x in parts):
-        raise ValueError("--home expects LAT,LON,ALT,HDG")
-    lat, lon, alt, hdg = parts
-    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-        raise ValueError("--home latitude/longitude out of range")
-    return (lat, lon, alt, hdg)
 
 
 def build_vehicle(args):
@@ -138,6 +127,10 @@ def flight_report_writer(report_dir) -> FlightReportWriter:
 
 
 def run(args) -> int:
+    if args.list_locations:
+        for name, loc in sorted(locations().items(), key=lambda kv: kv[0].lower()):
+            print(f"{name}={loc}")
+        return 0
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         outs = [parse_out(o) for o in args.out] if args.out else list(DEFAULT_OUTS)
@@ -187,9 +180,10 @@ def run(args) -> int:
         signal.signal(signal.SIGTERM, _terminate)
     except ValueError:  # not in the main thread
         pass
+    o = vehicle.origin
     print(f"slung-sitl: sysid {sysid}, UDP out {', '.join(f'{h}:{p}' for h, p in outs)}"
-          + (f", TCP 127.0.0.1:{tcp}" if tcp else "") + f", speedup {'max' if math.isinf(speedup) else f'{speedup:g}'}",
-          flush=True)
+          + (f", TCP 127.0.0.1:{tcp}" if tcp else "") + f", speedup {'max' if math.isinf(speedup) else f'{speedup:g}'}"
+          + f", home {o.lat0:.7f},{o.lon0:.7f},{o.alt0:g} m", flush=True)
     try:
         runner.run_until(timeout_wall=args.duration)
     except KeyboardInterrupt:

@@ -151,7 +151,7 @@ class SitlVehicle:
             cmd += ["--tcp", str(tcp_port)]
         if self.home is not None:
             home = self.home if isinstance(self.home, str) else ",".join(f"{float(x):.9g}" for x in self.home)
-            cmd += ["--home", home]
+            cmd.append(f"--home={home}")          # (a southern latitude starts with "-")
         if self.config is not None:
             cmd += ["--config", str(self._config_path())]
         return cmd + [str(a) for a in self.args]

@@ -60,3 +60,36 @@ def test_bench_measures_the_micro_figures():
     figures = json.loads(r.stdout.strip().splitlines()[-1])
     for key in ("plant_rtf", "plant_derivatives_per_s", "controller_steps_per_s", "harness_rtf_adrc"):
         assert figures[key] > 0, (key, figures)
+
+
+def _run_once(*args):
+    """``slung-sitl run ARGS`` for no time at all (to a free port), as a user types it."""
+    from slung_sitl.testing import free_port
+
+    port = free_port(__import__("socket").SOCK_DGRAM)
+    return subprocess.run(SLUNG + ["run", "--duration", "0", "--out", f"udp:127.0.0.1:{port}", *args],
+                          capture_output=True, text=True, timeout=240)
+
+
+@pytest.mark.parametrize("home", [["--home", "-35.363261,149.165230,584,353"], ["--home", "CMAC"], ["-L", "CMAC"],
+                                  ["-L", "-35.363261,149.165230,584,353"], ["--home=cmac"]])
+def test_home_as_arducopter_users_type_it(home):
+    """A southern latitude is a value, not an option; ArduPilot's named locations (sim_vehicle.py -L)."""
+    r = _run_once(*home)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "home -35.3632610,149.1652300,584 m" in r.stdout, r.stdout
+
+
+def test_home_names_the_embedded_site_and_refuses_an_unknown_name():
+    r = _run_once("--home", "RoundPond")
+    assert r.returncode == 0 and "home 51.50555" in r.stdout, r.stdout + r.stderr
+    r = subprocess.run(SLUNG + ["run", "--home", "CMACC", "--duration", "0"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "unknown location 'CMACC' (did you mean CMAC" in r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_list_locations_is_arducopters_table_plus_the_site():
+    r = subprocess.run(SLUNG + ["run", "--list-locations"], capture_output=True, text=True, timeout=60)
+    lines = r.stdout.splitlines()
+    assert r.returncode == 0 and "CMAC=-35.363261,149.165230,584,353" in lines and "Kingaroy=-26.583528,151.840440,444,169" in lines
+    assert any(line.startswith("RoundPond=51.50") for line in lines) and len(lines) > 60

@@ -73,3 +73,20 @@ def test_flight_report_written_off_the_flight_loop(tmp_path):
     import json
     assert json.loads((tmp_path / "reports" / "flight-1.json").read_text())["disarmed"]
     assert (tmp_path / "reports" / "flight-1.png").stat().st_size > 1000
+
+
+def test_named_locations_read_as_sim_vehicle_reads_them(tmp_path, monkeypatch):
+    """ArduPilot's table (comments, a space after '='), the user's ~/.config/ardupilot/locations.txt first."""
+    from slung_sitl import locations as L
+
+    assert parse_home("CMAC") == (-35.363261, 149.16523, 584.0, 353.0)
+    assert parse_home("CRAMS") == (-27.675284, 152.519307, 58.0, 285.0)          # "... # comment"
+    assert parse_home("SpringValley") == (-35.280252, 149.005821, 597.3, 5.0)    # "= -35.28..."
+    assert parse_home("-35.1,149.2,10") == (-35.1, 149.2, 10.0, 0.0)
+    (tmp_path / "ardupilot").mkdir()
+    (tmp_path / "ardupilot" / "locations.txt").write_text("# mine\nMyField=10,20,30,40\nCMAC=1,2,3,4\n")
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path))
+    assert parse_home("MyField") == (10.0, 20.0, 30.0, 40.0) and parse_home("CMAC") == (1.0, 2.0, 3.0, 4.0)
+    assert L.TABLE.name == "locations.txt" and L.TABLE.exists()
+    with pytest.raises(ValueError, match="unknown location 'Nowhere'"):
+        parse_home("Nowhere")
