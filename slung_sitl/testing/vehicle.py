@@ -308,7 +308,7 @@ class SitlVehicle:
     def reports(self) -> list[dict]:
         return [json.loads(p.read_text()) for p in self.report_paths()]
 
-    def report(self, timeout: float = 10.0) -> dict:
+    def report(self, timeout: float = 60.0) -> dict:
         """The last flight report (the vehicle writes it when it disarms after a flight: landed, samples,
         phases, failsafes, messages ...); waits up to ``timeout`` wall s for one to appear."""
         deadline = time.monotonic() + timeout
