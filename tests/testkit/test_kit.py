@@ -101,3 +101,34 @@ def test_two_vehicles_at_once(sitl_factory):
 def test_tcp_url_without_tcp_says_how(sitl):
     with pytest.raises(SitlError, match="tcp=True"):
         _ = sitl.tcp_url
+
+
+def test_the_kits_client_offers_the_pymavlink_connection(sitl):
+    """What a pymavlink user writes works on ``sitl.mavlink()``: ``wait_heartbeat()``,
+    ``mav.command_long_send(...)``, ``recv_match(...)``, ``messages``, the connection's own senders; and
+    what they read that way still updates the kit's state (mode, texts)."""
+    gcs = sitl.mavlink()
+    hb = gcs.wait_heartbeat()                                      # pymavlink's signature
+    assert hb.get_type() == "HEARTBEAT" and hb.get_srcSystem() == gcs.target_system == 1
+    assert gcs.wait_heartbeat(timeout=5).get_srcSystem() == 1
+    gcs.mav.command_long_send(gcs.target_system, gcs.target_component, mavutil.mavlink.MAV_CMD_REQUEST_MESSAGE,
+                              0, mavutil.mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+    ack = gcs.recv_match(type="COMMAND_ACK", blocking=True, timeout=10,
+                         condition=f"COMMAND_ACK.command=={mavutil.mavlink.MAV_CMD_REQUEST_MESSAGE}")
+    assert ack is not None and ack.result == mavutil.mavlink.MAV_RESULT_ACCEPTED
+    assert gcs.recv_match(type="AUTOPILOT_VERSION", blocking=True, timeout=10) is not None
+    assert gcs.messages["HEARTBEAT"].get_srcSystem() == 1              # pymavlink's last-of-each-type
+    gcs.param_fetch_one("RTL_ALT")                                    # a connection method that sends
+    pv = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=10, condition='PARAM_VALUE.param_id=="RTL_ALT"')
+    assert pv is not None and pv.param_value == gcs.get_param("RTL_ALT")
+    # a mode change read with recv_match only: the kit's state follows (the connection's message hook)
+    gcs.mav.command_long_send(gcs.target_system, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
+                              mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 0, 0, 0, 0, 0)   # GUIDED
+    assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=10, condition="HEARTBEAT.custom_mode==4")
+    assert gcs.mode == "GUIDED"
+    n = len(gcs.texts)
+    gcs.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    assert gcs.recv_match(type="STATUSTEXT", blocking=True, timeout=10) is not None
+    assert len(gcs.texts) > n                                          # the kit saw the text the user read
+    with pytest.raises(AttributeError, match="GroundClient"):
+        gcs.no_such_thing
