@@ -9,7 +9,8 @@ The plan is checked and turned into mission items (the same code as ``slung-sitl
 with MISSION_COUNT / MISSION_ITEM_INT, and started as QGC does with ArduCopter (GUIDED, arm,
 MAV_CMD_MISSION_START). Progress: MISSION_CURRENT, MISSION_ITEM_REACHED, the sample phases
 (STATUSTEXT "SAMPLE <seq>: <phase>: ..."), altitude. Exit status 0 when every sample came home filled
-and the vehicle landed and disarmed.
+and the vehicle landed and disarmed. The same job in plain pymavlink, without the kit:
+``examples/mission_mavutil.py``.
 """
 from __future__ import annotations
 

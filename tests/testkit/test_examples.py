@@ -31,6 +31,21 @@ def test_fly_plan_flies_the_sampling_plan_and_prints_progress(sitl, tmp_path):
     assert sitl.report()["samples"][0]["outcome"] == "filled"
 
 
+def test_the_plain_mavutil_mission_flies_the_square_and_lands(sitl):
+    """examples/mission_mavutil.py imports pymavlink and nothing of slung-sitl's (so it runs against
+    ArduCopter SITL as written); here it flies examples/square.waypoints on a real vehicle."""
+    source = (EXAMPLES / "mission_mavutil.py").read_text()
+    imports = set(re.findall(r"^(?:from|import) (\w+)", source, re.MULTILINE))
+    assert imports == {"__future__", "argparse", "sys", "time", "pymavlink"}, imports
+    out = run_example("mission_mavutil.py", sitl, str(EXAMPLES / "square.waypoints"))
+    assert "uploaded 5 items" in out and "pre-arm checks passed" in out and "mission started" in out
+    assert [int(s) for s in re.findall(r"current item (\d+) of 5", out)][-1] == 5
+    assert re.search(r"reached items \[.*2, 3, 4", out), out
+    assert re.search(r"disarmed after [\d.]+ s", out)
+    report = sitl.report()
+    assert report["landed"] and report["disarmed"]
+
+
 def test_fly_plan_refuses_a_bad_plan_naming_the_field(tmp_path):
     plan = tmp_path / "bad.yaml"
     plan.write_text(builtin_mission_yaml().replace("volume_ml: 250", "volume_ml: 5000"))
