@@ -43,6 +43,8 @@ def read_table(path: Path) -> dict[str, str]:
 
 def locations() -> dict[str, str]:
     """Every known name -> its ``lat,lon,alt,heading`` text (the user's table wins)."""
+    if not TABLE.is_file():      # package data: without it, "--home CMAC" would read as an unknown name
+        raise FileNotFoundError(f"{TABLE}: ArduPilot's locations table is missing from this install")
     h = DEFAULT_SITE.home
     table = {SITE_NAME: ",".join(f"{v:.9g}" for v in h), DEFAULT_SITE.name: ",".join(f"{v:.9g}" for v in h)}
     for name, loc in {**read_table(TABLE), **read_table(user_table())}.items():
