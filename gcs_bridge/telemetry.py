@@ -325,7 +325,7 @@ def ekf_converged(tel: Telemetry) -> bool:
 
 def ekf_status_report(enc, tel: Telemetry):
     """ArduPilot's EKF_STATUS_REPORT: flags and normalised test ratios (< 0.5 is good). dronekit's
-    ``ekf_ok``/``is_armable`` read EKF_POS_HORIZ_ABS / EKF_PRED_POS_HORIZ_ABS; QGC's EKF indicator the ratios."""
+    ``ekf_ok``/``is_armable`` read EKF_POS_HORIZ_ABS / EKF_PRED_POS_HORIZ_ABS; MAVProxy's EKF status the ratios."""
     ok = ekf_converged(tel)
     return enc.ekf_status_report_encode(EKF_OK_FLAGS if ok else EKF_INIT_FLAGS,
                                         *(EKF_VARIANCES_OK if ok else EKF_VARIANCES_INIT), 0.0)
