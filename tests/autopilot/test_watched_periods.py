@@ -108,11 +108,11 @@ def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, ste
     assert watched.get(0, 0) > 0
 
 
-def _hover(watched: bool):
+def _hover(watched: bool, fence_type: int = 7):
     """Hovering at 12 m in GUIDED, the geofence on (30 m, 60 m up, BRAKE), 0.1 s per advance."""
     v = build_vehicle(controller="adrc")
     v.watch_periods = watched
-    for name, value in dict(FENCE_ENABLE=1, FENCE_RADIUS=30, FENCE_ACTION=4).items():
+    for name, value in dict(FENCE_ENABLE=1, FENCE_RADIUS=30, FENCE_ACTION=4, FENCE_TYPE=fence_type).items():
         v.params.set(name, value, persist=False)
     v.advance(2.0)
     v.set_mode(Mode.GUIDED)
@@ -168,6 +168,29 @@ def test_what_changed_between_two_watched_calls_acts_at_the_next_boundary(monkey
         assert first[3] == "land"
     else:
         assert "fence" in first[4], first        # at the first call after the change
+
+
+def test_a_ceiling_only_fence_is_watched_as_flown():
+    """FENCE_TYPE 1 (the ceiling alone): 40 m off home is inside it, so the watch has no circle bound;
+    a climb through the ceiling (FENCE_ALT_MAX 20 m) inside a watched 1 s call stops the run at the
+    tick it crosses, as one call per period trips it."""
+    def fly(watched):
+        v = _hover(watched, fence_type=1)
+        h = v.home
+        v.home = (h[0] - 40.0, h[1], h[2])
+        assert v.set_position_target(PositionTarget(pos_enu=(0.0, 0.0, 30.0))).ok     # (under 60 m)
+        v.params.set("FENCE_ALT_MAX", 20.0, persist=False)                            # then lowered
+        trace = []
+        for _ in range(12):
+            v.advance(1.0)
+            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.mode.value, sorted(v.failsafes),
+                          [(e.kind, e.text) for e in v.drain_events()]))
+        return trace
+
+    ta, tb = fly(True), fly(False)
+    assert ta == tb
+    texts = [t for r in ta for _, t in r[4]]
+    assert any("above home" in t for t in texts) and not any("from home" in t for t in texts), texts
 
 
 def _state():
