@@ -102,13 +102,19 @@ def upload(v: Vehicle, path: str) -> int:
     raise SystemExit("mission upload: no answer from the vehicle")
 
 
-def ack(v: Vehicle, cmd: int, what: str) -> None:
-    m = v.recv({"COMMAND_ACK"}, timeout=5.0)
-    while m is not None and m.command != cmd:
+def acks(v: Vehicle, wanted: dict[int, str]) -> None:
+    """Every command of ``wanted`` (command -> what, for the message) ACCEPTED, in whatever order."""
+    results: dict[int, int] = {}
+    while len(results) < len(wanted):
         m = v.recv({"COMMAND_ACK"}, timeout=5.0)
-    if m is None or m.result != mavlink.MAV_RESULT_ACCEPTED:
-        why = "no answer" if m is None else mavlink.enums["MAV_RESULT"][m.result].name
-        raise SystemExit(f"{what} refused: {why}")
+        if m is None:
+            break
+        if m.command in wanted:
+            results[m.command] = m.result
+    for cmd, what in wanted.items():
+        if results.get(cmd) != mavlink.MAV_RESULT_ACCEPTED:
+            why = "no answer" if cmd not in results else mavlink.enums["MAV_RESULT"][results[cmd]].name
+            raise SystemExit(f"{what} refused: {why}")
 
 
 def main(argv=None) -> int:
@@ -139,8 +145,7 @@ def main(argv=None) -> int:
             raise SystemExit("GUIDED refused")
     v.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     v.command(mavlink.MAV_CMD_MISSION_START, 0, 0)
-    ack(v, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, "arming")
-    ack(v, mavlink.MAV_CMD_MISSION_START, "mission start")
+    acks(v, {mavlink.MAV_CMD_COMPONENT_ARM_DISARM: "arming", mavlink.MAV_CMD_MISSION_START: "mission start"})
     v.say("armed, mission started")
 
     current, reached, start, was_armed = None, set(), v.t, False
