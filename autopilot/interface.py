@@ -8,6 +8,7 @@ The bridge only talks to a :class:`VehicleAPI`; it never touches the plant or th
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import Enum
 from typing import NamedTuple, Protocol, Sequence
@@ -94,6 +95,14 @@ class Telemetry:
     servo_outputs: tuple[int, ...] = ()  # PWM us of servo channels 1..16 set by DO_SET_SERVO (0: not driven;
                                          # 1..4 are the motors: motor_voltages)
     mag_cal: tuple = ()                  # MagCalState of each compass being (or just) calibrated
+    # RC input (autopilot.rc: SITL's receiver without a transmitter until RC input is simulated)
+    rc_pulses: tuple[float, ...] = ()    # s, the pulse width read on each channel 1..16 (0 = no pulses)
+    rc_rssi: float = math.nan            # receiver signal 0..1 (nan: no RSSI source, as SITL)
+    # what the controllers aim at
+    attitude_target: tuple[float, float, float] = (0.0, 0.0, 0.0)  # phi, theta, psi desired (rad, ENU/FLU)
+    nav_target_enu: tuple[float, float, float] | None = None   # m, the navigation target (None: none)
+    nav_reference_enu: tuple[float, float, float] | None = None  # m, its input-shaped reference (tracked now)
+    wind_enu: tuple[float, float, float] = (0.0, 0.0, 0.0)    # m/s, the air's velocity at the vehicle (truth)
 
 
 @dataclass(frozen=True)

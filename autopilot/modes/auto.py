@@ -63,6 +63,7 @@ class Auto(FlightMode):
     number = 3
     name = "AUTO"
     auto_yaw = True
+    is_autopilot = True
     summary = "flies the stored mission (its SAMPLE items dip the canister)"
 
     def enter(self, v) -> Result:

@@ -92,6 +92,8 @@ class FlightMode:
     user_takeoff: ClassVar[bool] = False      # a GCS NAV_TAKEOFF is flown in this mode
     level_attitude: ClassVar[bool] = False    # flown level with the altitude held, no position hold
     auto_yaw: ClassVar[bool] = False          # the nose follows CONDITION_YAW and a region of interest
+    is_autopilot: ClassVar[bool] = False      # the autopilot flies it, not a pilot (ArduCopter is_autopilot:
+    #                                           FS_OPTIONS "continue in pilot-controlled modes")
     stepping: ClassVar[bool] = False          # step() has work at every tick (no watched periods)
     summary: ClassVar[str] = ""               # one line for docs/vehicle.md
 
