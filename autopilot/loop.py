@@ -35,8 +35,9 @@ from autopilot.control.base import ControlOutput, Estimate, Setpoint
 from autopilot.control.sensors import sense
 from autopilot.control.switching import SwitchingController
 from autopilot.layout import CMD, E, IO, OUT, SH, SP
+from autopilot.logrow import LR, write_row
 from autopilot.ticks import MODE_FLY, ticks
-from autopilot.watch import watched_ticks
+from autopilot.watch import NW, WATCH_MAX_PERIODS, watched_ticks
 from physics import layout as Lx
 from physics.plant import Outputs
 from physics.state import State
@@ -105,7 +106,9 @@ class ControlLoop:
         self._aux = plant.registers()    # the plant's: the events recorded in the kernel are the plant's
         self._xs = np.zeros(Lx.X.SIZE)   # a watched run's snapshot at its last navigation boundary
         self._auxs = np.zeros_like(self._aux)
+        self._rows = np.zeros((WATCH_MAX_PERIODS, LR.SIZE))   # a watched run's onboard-log rows
         self._no_shaper = np.zeros(SH.SIZE)
+        self._sh = self._no_shaper          # the shaper vector of the last call (a log row reads it)
         self._no_noise = np.zeros((1, 3))
         self._cache: dict = {}
         self.reset(state)
@@ -184,6 +187,7 @@ class ControlLoop:
 
     def _run(self, k: int, sh: np.ndarray, watch: np.ndarray | None = None) -> int:
         c, io, s, plant = self._controller, self._io, self.sensors, self.plant
+        self._sh = sh
         switching = self._switching
         io[IO.ACTIVE], io[IO.WANT] = (c.active, c.wanted) if switching else (0, 0)
         s.refresh()
@@ -207,7 +211,7 @@ class ControlLoop:
                 watched_ticks(i, k, watch, self._cmd, sh, self._sp, self._Ss, self._Gs, self._kinds, s.vector,
                               s.queue, N, self._est, self._x, self._V, *self._pv, NZ, k0, ts, noisy, pdt, self.n,
                               self.dt, self._u0, self._xb, self._dx, self._aux, io, self._out, self._xs,
-                              self._auxs)
+                              self._auxs, self._rows)
             if io[IO.SWITCHED] != 0.0:
                 io[IO.SWITCHED] = 0.0
                 c.switched(float(io[IO.SW_T]))
@@ -322,6 +326,19 @@ class ControlLoop:
     def quad_z(self) -> float:
         """m, the quad's true height now (``state.pos[2]`` without the state's copy)."""
         return float(self._x[Lx.X.POS + 2])
+
+    def watched_rows(self, watch: np.ndarray) -> np.ndarray:
+        """The onboard log's rows (:data:`autopilot.logrow.LR`) the last watched run wrote at the
+        boundaries it passed (``watch[NW.ROWS_ON]``), a copy, oldest first."""
+        return self._rows[:int(watch[NW.ROWS_N])].copy()
+
+    def log_row(self, rows: np.ndarray, j: int, truth) -> None:
+        """Row ``j`` of ``rows`` (:data:`autopilot.logrow.LR`) at the present navigation boundary, with
+        the plant's outputs ``truth`` there (:meth:`outputs`): what a watched run writes at a boundary."""
+        a = self._active()
+        write_row(rows, j, float(self._io[IO.T]), self._x, truth.output_vector, self._est, self._out, self._V,
+                  self._sp, self._sh, self._ctrls[a].S, float(self._kinds[a]), float(self._io[IO.MODE]), self._pv[0],
+                  self._pv[1])
 
     def boundary_outputs(self):
         """The plant's outputs at the last navigation boundary the last watched run passed (what

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Iterable
 
 from autopilot.control.params import CONTROL_PARAMS
+from autopilot.onboard_log import LOG_PARAMS
 from mission.fileio import atomic_write_text
 from mission.params import MISSION_PARAMS, P, ParamDef
 from physics.schema import ConfigError
@@ -99,9 +100,9 @@ READ_AT_START = frozenset({"SCHED_LOOP_RATE", "SENS_GYRO_NOISE", "SENS_GYRO_BIAS
 
 
 def all_params() -> list[ParamDef]:
-    """The whole table in its fixed order (core, controllers, sampling)."""
+    """The whole table in its fixed order (core, controllers, sampling, onboard log)."""
     defs = list(CORE_PARAMS) + [replace(d, reboot=True) if d.name in READ_AT_START else d
-                                for d in CONTROL_PARAMS] + MISSION_PARAMS
+                                for d in CONTROL_PARAMS] + MISSION_PARAMS + LOG_PARAMS
     seen: set[str] = set()
     for d in defs:
         if d.name in seen:

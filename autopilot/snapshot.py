@@ -97,11 +97,16 @@ def _mv(tel) -> list:
     return tel._src.truth.motor_voltages.tolist()
 
 
-def _throttle(tel) -> float:
-    if not tel.armed:
+def throttle(armed: bool, motor_voltages, battery_voltage: float) -> float:
+    """The throttle (0..1) a GCS shows: the mean motor voltage over the battery's (V), 0 disarmed."""
+    if not armed:
         return 0.0
-    mv, vbus = _mv(tel), tel.battery_voltage
-    return min(1.0, max(0.0, (mv[0] + mv[1] + mv[2] + mv[3]) / 4.0 / max(vbus, 1e-3)))
+    mv = motor_voltages
+    return min(1.0, max(0.0, (mv[0] + mv[1] + mv[2] + mv[3]) / 4.0 / max(battery_voltage, 1e-3)))
+
+
+def _throttle(tel) -> float:
+    return throttle(tel.armed, _mv(tel), tel.battery_voltage) if tel.armed else 0.0
 
 
 def _airspeed(tel) -> float:

@@ -27,6 +27,7 @@ from autopilot.interface import PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
 from autopilot.modes.auto import AUTO_NO_TAKEOFF, can_start
 from autopilot.navigator import TargetShaper
+from autopilot.onboard_log import NO_LOG
 from autopilot.params import ParamStore
 from autopilot.recorder import FlightRecorder
 from autopilot.summary import flight_summary
@@ -76,6 +77,7 @@ class Vehicle:
         self.executor: MissionExecutor | None = None
         self.speed_override: float | None = None
         self.storage_faults: dict[str, str] = {}   # what could not be saved ("parameters", "mission") -> why
+        self.onboard_log = NO_LOG              # autopilot.onboard_log.OnboardLog when one is composed
         self._landed_since: float | None = 0.0
         self._armed_at = 0.0
         # the telemetry snapshot of this navigation tick: made at the first telemetry() after a tick
@@ -171,6 +173,7 @@ class Vehicle:
             self._ticks += done
             n -= done
             if watch is not None:
+                self.onboard_log.watched(self.loop, watch)
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
                     self._truth = tr
@@ -200,7 +203,8 @@ class Vehicle:
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=self._disarm_due(),
-            recorder_due=rec.next_due if armed and rec is not None else math.inf)
+            recorder_due=rec.next_due if armed and rec is not None else math.inf,
+            log_rows=self.onboard_log.recording)
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
@@ -212,6 +216,7 @@ class Vehicle:
         """The navigation tick: failsafes, crash checks, the recorder, the phases, the mode's step,
         the auto-disarm."""
         self._refresh()
+        self.onboard_log.tick(self)
         t = self.time_s
         landed = self.landed
         if landed:
@@ -231,6 +236,7 @@ class Vehicle:
                               self.params.si("DISARM_DELAY"))
             if why:
                 self.disarm_now(why)
+        self.onboard_log.navigated(self)
         self._tel = None
 
     def _disarm_due(self) -> float:
@@ -332,6 +338,7 @@ class Vehicle:
                 hook(self, rec, summary)
 
     def drain_events(self) -> list[Event]:
+        self.onboard_log.events(self)          # (it reads the events before they go)
         ev, self._events = self._events, []
         if self.executor is not None:
             mev = self.executor.drain_events()

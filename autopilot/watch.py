@@ -28,6 +28,7 @@ import numpy as np
 
 from autopilot.failsafe import FENCE_CLEAR, FailsafeName
 from autopilot.layout import E, IO
+from autopilot.logrow import write_row
 from autopilot.ticks import held_noise, ticks
 from physics import kernel as K
 from physics import layout as Lx
@@ -48,6 +49,8 @@ NW = layout(
     ("TD_N", 1), ("SN_N", 1), ("DITCHED", 1),   # the event registers at the last tick (a change stops it)
     ("TIP", 1),        # rad, a tilt on the ground beyond this stops the run (inf: not watched)
     ("WHY", 1),        # out: which bound stopped the run (WATCH_*; 0: none)
+    ("ROWS_ON", 1),    # 1: write the onboard log's row (autopilot.logrow) at each boundary passed
+    ("ROWS_N", 1),     # out: rows written since the vehicle set it to 0
 )
 NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
 NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold
@@ -104,14 +107,16 @@ def _outputs_at(t, x, V, p, env, wpoly, wstart, wsurf, wtab, NZ, k0, nz_ts, dx, 
 
 @kernel
 def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, env, wpoly, wstart, wsurf, wtab,
-                  NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs):
+                  NZ, k0, nz_ts, noisy_plant, pdt, n, cdt, u0, xb, dx, aux, io, out, xs, auxs, rows):
     """:func:`ticks` ``i0`` .. ``k - 1`` over whole navigation periods of ``W[NW.PERIOD]`` ticks (tick 0
     starts one, just after the vehicle's navigation tick), watched: at each later period boundary the
     plant's outputs are evaluated there (as the navigation tick's :meth:`physics.Plant.outputs` would;
     the state and outputs go to ``xs``, ``auxs``, the time to ``io[IO.NAV_T]``) and the run stops
     before the boundary's tick (``io[IO.DONE]``, ``W[NW.WHY]``) once the state has left the watch's
     bounds (:func:`_watch_broken`), for the vehicle's navigation tick to run there. Stops for a
-    controller's preparation as :func:`ticks` does (and resumes past the boundary's check)."""
+    controller's preparation as :func:`ticks` does (and resumes past the boundary's check). With
+    ``W[NW.ROWS_ON]`` each boundary passed writes the onboard log's row into ``rows`` (at
+    ``W[NW.ROWS_N]``, counted up; as the navigation tick would there, :mod:`autopilot.logrow`)."""
     nd = int(W[NW.PERIOD])
     W[NW.WHY] = 0.0
     i = i0
@@ -125,6 +130,11 @@ def watched_ticks(i0, k, W, cmd, sh, sp, Ss, Gs, kinds, sn, Q, N, est, x, V, p, 
                 W[NW.WHY] = why
                 io[IO.DONE] = i
                 return
+            m = int(W[NW.ROWS_N])
+            if W[NW.ROWS_ON] != 0.0 and m < rows.shape[0]:
+                a = int(io[IO.ACTIVE])
+                write_row(rows, m, t, x, aux, est, out, V, sp, sh, Ss[a], kinds[a], io[IO.MODE], p, env)
+                W[NW.ROWS_N] = m + 1
         j = (i // nd + 1) * nd
         if j > k:
             j = k
@@ -147,12 +157,13 @@ class NavigationWatch:
         self.W[NW.PERIOD] = period
 
     def bounds(self, *, armed: bool, watchable: bool, fs, crash, events, tip_angle: float, landed: bool,
-               home, disarm_due: float, recorder_due: float) -> np.ndarray | None:
+               home, disarm_due: float, recorder_due: float, log_rows: bool = False) -> np.ndarray | None:
         """The watch for the periods after a navigation tick, or None when the tick has work at every
         period (``watchable`` False: a phase that steps, a mode's step, a velocity target). ``fs``: the
         :class:`autopilot.failsafe.Failsafes`; ``crash``: the :class:`autopilot.crash.CrashMonitor`
         and the plant's ``events``, ``tip_angle`` (rad); ``disarm_due``: when the auto-disarm falls due
-        (s, inf: never); ``recorder_due``: the flight recorder's next sample (s, inf: not recording)."""
+        (s, inf: never); ``recorder_due``: the flight recorder's next sample (s, inf: not recording);
+        ``log_rows``: the onboard log is recording (the run writes its rows)."""
         if armed and not watchable:
             return None
         W = self.W
@@ -161,6 +172,7 @@ class NavigationWatch:
             return None
         W[NW.LANDED] = 1.0 if landed else 0.0
         W[NW.T_DUE] = min(due, disarm_due, recorder_due)
+        W[NW.ROWS_ON], W[NW.ROWS_N] = (1.0 if log_rows else 0.0), 0.0
         return W
 
     @staticmethod

@@ -214,6 +214,12 @@ class Outputs:
     @_lazy
     def events(self): return self._plant._events_of(self._a)
 
+    @property
+    def output_vector(self) -> np.ndarray:
+        """The derivative's outputs this object was made from (layout ``physics.layout.AUX``), for a
+        kernel that reads them (the onboard log's row): the object's own copy, read it, never write it."""
+        return self._a
+
     # ---- the environment ----
     def _fluid(self, off, which):
         pl = self._plant
