@@ -425,3 +425,28 @@ def body_xy_to_ned(x_fwd: float, y_right: float, yaw_ned: float) -> tuple[float,
 
 def deg_to_rad(d: float) -> float:
     return math.radians(float(d))
+
+
+# ------------------------------------------------------------------ the onboard log's units
+# (DataFlash messages, gcs_bridge.dataflash: degrees, Pa, litres, GPS time)
+GPS_EPOCH_UNIX_S = 315964800       # 1980-01-06 00:00:00 UTC
+GPS_LEAP_S = 18                    # GPS time - UTC since 2017
+
+
+def rad_to_deg(r: float) -> float:
+    return math.degrees(float(r))
+
+
+def hpa_to_pa(p: float) -> float:
+    return float(p) * 100.0
+
+
+def ml_to_l(v: float) -> float:
+    return float(v) / 1000.0
+
+
+def unix_to_gps_week_s(unix_s: float) -> tuple[int, float]:
+    """UTC seconds since 1970 -> (GPS week, seconds into the week), leap seconds included."""
+    g = float(unix_s) - GPS_EPOCH_UNIX_S + GPS_LEAP_S
+    week = int(g // 604800)
+    return week, g - week * 604800

@@ -21,6 +21,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("margins", "slung_sitl.margins", "gain, phase and delay margins of every control loop (linearised, python-control)"),
     ("bench", "slung_sitl.bench", "measure speed (plant, controller, stack, demo)"),
     ("params", "slung_sitl.params_cmd", "list the parameter table (or write it as Markdown)"),
+    ("logs", "slung_sitl.logs_cmd", "list the onboard log's messages (or write them as Markdown), or a state dir's logs"),
     ("plant-demo", "slung_sitl.plant_demo", "hover trim then a load swing, printing plant state"),
     ("warmup", "slung_sitl.warmup", "compile the numerical kernels once (make does it after installing)"),
 ]
