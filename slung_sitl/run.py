@@ -2,9 +2,11 @@
 
 Builds the vehicle (:func:`autopilot.sitl.build_vehicle`), loads every numerical kernel (compiling them
 on a first start) *before* the link opens, puts the vehicle behind the MAVLink bridge
-(:class:`gcs_bridge.runner.Runner`: protocol core, UDP outputs / TCP server, pacing to the wall clock)
-and hooks a flight-report writer (:mod:`slung_sitl.report`, in a worker process, off the flight loop)
-to the end of every flight. Runs until ``--duration`` wall seconds have passed, Ctrl-C or SIGTERM.
+(:class:`gcs_bridge.runner.Runner`: protocol core, UDP outputs / TCP server, pacing to the wall clock),
+gives it its onboard log (:func:`attach_onboard_log`: DataFlash logs in ``STATE_DIR/logs``, written by
+a thread off the flight loop) and hooks a flight-report writer (:mod:`slung_sitl.report`, in a worker
+process, off the flight loop) to the end of every flight. Runs until ``--duration`` wall seconds have
+passed, Ctrl-C or SIGTERM.
 """
 from __future__ import annotations
 
@@ -17,8 +19,10 @@ import time
 from concurrent.futures import ProcessPoolExecutor, wait
 
 from autopilot.control import table
+from autopilot.onboard_log import OnboardLog
 from autopilot.sitl import build_vehicle as _build_vehicle
 from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_allow, parse_out
+from gcs_bridge.dataflash.writer import DataflashLog
 from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
 from gcs_bridge.tlog import TlogWriter
@@ -137,6 +141,21 @@ def flight_report_writer(report_dir) -> FlightReportWriter:
     return FlightReportWriter(report_dir)
 
 
+def attach_onboard_log(vehicle, folder, epoch: float | None = None) -> DataflashLog:
+    """Give ``vehicle`` its onboard log: DataFlash logs in ``folder`` (LOG_MAX_FILES of them), dated
+    from ``epoch`` (UTC s since 1970 at simulation time 0; None: undated). Returns the writer: call
+    :func:`detach_onboard_log` when the vehicle stops."""
+    sink = DataflashLog(folder, max_files=int(vehicle.params["LOG_MAX_FILES"]), epoch=epoch)
+    vehicle.onboard_log = OnboardLog(vehicle, sink)
+    return sink
+
+
+def detach_onboard_log(vehicle, sink: DataflashLog, timeout: float = 30.0) -> None:
+    """Close the open log (its last block written) and stop the writer."""
+    vehicle.onboard_log.close()
+    sink.shutdown(timeout)
+
+
 def run(args) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
@@ -180,6 +199,9 @@ def run(args) -> int:
     report_dir = args.report_dir or (f"{args.state_dir}/reports" if args.state_dir else "reports")
     reports = flight_report_writer(report_dir)
     vehicle.flight_end_hooks.append(reports)
+    # the logs are dated as ArduPilot SITL's: simulation time 0 is the wall clock's now
+    logs = attach_onboard_log(vehicle, f"{args.state_dir}/logs" if args.state_dir else "logs",
+                              epoch=time.time() - vehicle.time_s)
 
     def _terminate(signum, frame):
         raise KeyboardInterrupt
@@ -196,5 +218,6 @@ def run(args) -> int:
         pass
     finally:
         runner.close()
+        detach_onboard_log(vehicle, logs)
         reports.close()
     return 0

@@ -18,12 +18,14 @@ import queue
 import statistics
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
 from autopilot.flight import Phase
 from autopilot.sitl import build_vehicle
 from gcs_bridge.runner import Runner
+from slung_sitl.run import attach_onboard_log, detach_onboard_log
 from slung_sitl.testing import free_port
 
 
@@ -73,10 +75,13 @@ def _window(runner, v, seconds: float) -> tuple[float, float]:
 
 
 def measure(seconds: float = 20.0, runs: int = 3, ground_s: float = 10.0, ground_runs: int = 3,
-            controller: str = "adrc") -> dict:
-    """The figures of the module doc; raises RuntimeError if the GCS could not fly the vehicle."""
+            controller: str = "adrc", logs: bool = True) -> dict:
+    """The figures of the module doc; raises RuntimeError if the GCS could not fly the vehicle.
+    ``logs``: the vehicle keeps its onboard log (as ``slung-sitl run``; in a temporary directory)."""
     port = free_port()
     v = build_vehicle(controller=controller)
+    tmp = tempfile.TemporaryDirectory(prefix="slung-sitl-bench-") if logs else None
+    sink = attach_onboard_log(v, f"{tmp.name}/logs") if logs else None
     runner = Runner(v, speedup=1.0, outs=[("127.0.0.1", port)])
     gcs = GcsProcess(port)
     try:
@@ -94,6 +99,9 @@ def measure(seconds: float = 20.0, runs: int = 3, ground_s: float = 10.0, ground
     finally:
         gcs.close()
         runner.close()
+        if sink is not None:
+            detach_onboard_log(v, sink)
+            tmp.cleanup()
     cpu = [h[0] for h in hover]
     return {"realtime_cpu_pct": round(statistics.median(cpu), 2), "realtime_cpu_pct_min": round(min(cpu), 2),
             "realtime_cpu_pct_max": round(max(cpu), 2),

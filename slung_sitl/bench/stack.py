@@ -16,6 +16,7 @@ from __future__ import annotations
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 from autopilot.interface import PositionTarget
@@ -23,6 +24,7 @@ from autopilot.modes import Mode
 from autopilot.flight import Phase
 from autopilot.sitl import build_vehicle
 from gcs_bridge.runner import Runner
+from slung_sitl.run import attach_onboard_log, detach_onboard_log
 
 LEG_M = 10.0
 ALT_M = 5.0
@@ -85,19 +87,25 @@ def _dist(p, q) -> float:
     return sum((float(a) - float(b)) ** 2 for a, b in zip(p, q)) ** 0.5
 
 
-def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4, port: int = 0) -> dict:
+def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4, port: int = 0,
+              logs: bool = True) -> dict:
     """One run: the pattern flown again and again (arm, take off, square, land) until ``min_wall_s`` of
     wall time have passed; sim s per wall s and per CPU s of the flights. A vehicle whose battery can
-    no longer arm or has used half its battery (a run is ~1,000 s of flight) is replaced by a fresh one, untimed."""
+    no longer arm or has used half its battery (a run is ~1,000 s of flight) is replaced by a fresh one, untimed.
+    ``logs``: with its onboard log (as ``slung-sitl run``; in a temporary directory)."""
     sim = wall = cpu = 0.0
     flights = 0
-    v = runner = None
+    v = runner = sink = None
+    tmp = tempfile.TemporaryDirectory(prefix="slung-sitl-bench-") if logs else None
 
     def fresh():
-        nonlocal v, runner
+        nonlocal v, runner, sink
         if runner is not None:
             runner.close()
+        if sink is not None:
+            detach_onboard_log(v, sink)
         v = build_vehicle(controller=controller)
+        sink = attach_onboard_log(v, f"{tmp.name}/logs") if logs else None
         runner = Runner(v, speedup="max", outs=[("127.0.0.1", port)])
         runner.run_until(lambda: v.prearm_ok() or v.time_s > 10.0)   # boot (+ numba cache loads)
 
@@ -121,17 +129,21 @@ def stack_run(min_wall_s: float = 10.0, controller: str = "adrc", legs: int = 4,
     finally:
         if runner is not None:
             runner.close()
+        if sink is not None:
+            detach_onboard_log(v, sink)
+        if tmp is not None:
+            tmp.cleanup()
     return {"rtf": sim / wall, "rtf_cpu": sim / cpu, "sim_s": sim, "wall_s": wall, "flights": flights,
             "landed": landed}
 
 
-def bench_stack(quick: bool = False, controller: str = "adrc", armable: bool = True) -> dict:
+def bench_stack(quick: bool = False, controller: str = "adrc", armable: bool = True, logs: bool = True) -> dict:
     """``stack_rtf`` / ``stack_rtf_cpu``: the median of 3 runs of >= 10 s of wall time each (quick: one
-    run of one 2-leg pattern), with ``_min`` / ``_max``."""
+    run of one 2-leg pattern), with ``_min`` / ``_max``; ``logs``: the vehicle keeps its onboard log."""
     sink = _Sink()
     try:
-        runs = ([stack_run(0.0, controller, legs=2, port=sink.port)] if quick else
-                [stack_run(10.0, controller, port=sink.port) for _ in range(3)])
+        runs = ([stack_run(0.0, controller, legs=2, port=sink.port, logs=logs)] if quick else
+                [stack_run(10.0, controller, port=sink.port, logs=logs) for _ in range(3)])
     finally:
         sink.close()
     res = {}
