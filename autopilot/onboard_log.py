@@ -39,6 +39,8 @@ from mission.status import EventKind, Severity
 
 BLOCK_S = 2.0          # s of simulation time handed to the sink at a time (ArduPilot writes at least every 2 s)
 FAULT = "logging"      # the vehicle's storage_faults key
+DROP_REPORT_S = 10.0   # s: blocks dropped are reported at most this often
+RECENT_S = 10.0        # s: how long an event read is remembered (to read it once from two lists)
 
 LOG_PARAMS = [
     P("LOG_BITMASK", "int", 176126, 0, 4194303, "",
@@ -80,6 +82,7 @@ class LogSink(Protocol):
 
     failure: str | None                   # why logging stopped (None: writing), set by the sink
     failures: int                         # how many times it stopped so far
+    dropped: int                          # blocks it could not take (its queue was full)
 
     def open(self, start: LogStart) -> None: ...
 
@@ -131,8 +134,12 @@ class OnboardLog:
         self._items: list = []
         self._first_t: float | None = None
         self._lists = {"vehicle": (None, 0), "executor": (None, 0)}   # event lists being read, how far
-        self._from_executor: dict[int, object] = {}   # the executor's events read (a drain hands them on)
+        # the texts and items read lately (id -> (event, t)): the vehicle's drain hands the executor's
+        # events on in its own list, so that they can be read twice
+        self._recent: dict[int, tuple] = {}
         self._reported = 0             # sink.failures reported so far
+        self._dropped = 0              # sink.dropped reported so far, and when
+        self._dropped_t = -DROP_REPORT_S
         self._landed = vehicle.landed
         self._failsafes: frozenset = frozenset(vehicle.failsafes)
         self._crashed = vehicle.crash.crashed
@@ -180,8 +187,12 @@ class OnboardLog:
         order), then the changes of the landed flag, the failsafes, the crash monitor, home and the
         stored mission."""
         ex = v.executor
-        self._follow(v, "executor", ex._events if ex is not None else None)   # (the lists the bridge
-        self._follow(v, "vehicle", v._events)                                  #  drains: read, never changed)
+        self._follow(v, "vehicle", v._events)                                  # (the lists the bridge
+        self._follow(v, "executor", ex._events if ex is not None else None)   #  drains: read, never changed)
+        if self._recent:
+            t_old = v.time_s - RECENT_S
+            for k in [k for k, (_, t) in self._recent.items() if t < t_old]:
+                del self._recent[k]
         if not self.open:
             return
         t = v.time_s
@@ -207,7 +218,9 @@ class OnboardLog:
             self._event(t, "MISSION", v.get_mission())
 
     def close(self) -> None:
-        """The vehicle stops: the open log is closed (its last block written)."""
+        """The vehicle stops: the open log is closed (its last events and block written)."""
+        if self.open:
+            self.events(self.v)
         if self.open:
             self._close(self.v.time_s)
 
@@ -229,10 +242,11 @@ class OnboardLog:
         t = v.time_s
         for e in evs[start:]:
             k = e.kind
-            if which == "executor":
-                self._from_executor[id(e)] = e
-            elif self._from_executor.pop(id(e), None) is e:
-                continue                     # (the executor's, handed on by the vehicle's drain)
+            if k in (EventKind.STATUSTEXT, EventKind.MISSION_CURRENT):
+                seen = self._recent.pop(id(e), None)
+                if seen is not None and seen[0] is e:
+                    continue                 # (the executor's, read in its list and the vehicle's)
+                self._recent[id(e)] = (e, t)
             if k == EventKind.ARMED:
                 self._on_armed(v)
             elif k == EventKind.DISARMED:
@@ -312,7 +326,13 @@ class OnboardLog:
             self.sink.write(items)
 
     def _health(self, v) -> None:
-        """The sink's failure as the vehicle's storage fault (SYS_STATUS) and one STATUSTEXT each."""
+        """The sink's failure as the vehicle's storage fault (SYS_STATUS) and one STATUSTEXT each; the
+        blocks it dropped in a WARNING at most every DROP_REPORT_S (the log's DSF messages count them too)."""
+        dropped = self.sink.dropped
+        if dropped != self._dropped and v.time_s - self._dropped_t >= DROP_REPORT_S:
+            self._dropped, self._dropped_t = dropped, v.time_s
+            v.say(f"Logging: {dropped} block(s) of log data dropped so far: the log writer fell behind",
+                  Severity.WARNING)
         why, n = self.sink.failure, self.sink.failures
         if why is None:
             if FAULT in v.storage_faults:

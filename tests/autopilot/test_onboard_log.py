@@ -24,6 +24,7 @@ class Sink:
         self.calls = []
         self.failure = None
         self.failures = 0
+        self.dropped = 0
 
     def open(self, start):
         self.calls.append(("open", start))
@@ -162,6 +163,25 @@ def test_parameters_home_and_mission_items_are_logged_as_they_change():
     assert [e[1] for e in sink.events("HOME")] == [(h[0] + 1.0, h[1], h[2])]
     assert len(sink.events("MISSION")[0][1]) == len(builtin_mission_items())
     assert sink.events("CMD") and sink.events("CMD")[0][1][0] == 1     # the first item started
+
+
+def test_every_event_is_logged_once_when_the_bridge_drains_them_between_ticks():
+    v, sink = _vehicle()
+    v.advance(1.0)
+    assert v.set_mission(builtin_mission_items()).ok
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok
+    assert v.mission_start().ok
+    drained = []
+    for _ in range(300):                                 # 30 s of the mission, the bridge polling at 10 Hz
+        v.advance(0.1)
+        drained += v.drain_events()
+        drained += v.drain_events()                      # (two drains between ticks lose nothing)
+    v.onboard_log.close()
+    texts = [e.text for e in drained if e.kind == "statustext"]
+    seqs = [e.seq for e in drained if e.kind == "mission_current"]
+    assert len(seqs) >= 2 and len(texts) >= 5 and "Arming motors" in texts
+    assert [e[1][1] for e in sink.events("MSG")] == texts
+    assert [e[1][0] for e in sink.events("CMD")] == seqs
 
 
 def _hover(v):
