@@ -265,7 +265,7 @@ class OnboardLog:
         if not self.open and self._wants_log():
             self._open()
         if self.open:
-            self.recording = True
+            self.recording = self._p("LOG_BITMASK") != 0
             self.sink.armed()
             self._event(v.time_s, "EV", "armed")
 
@@ -284,8 +284,8 @@ class OnboardLog:
         v = self.v
         if self.open:
             self._event(v.time_s, "PARM", (name, float(value), float(v.params.definition(name).default)))
-            if name == "LOG_DISARMED" and not v.armed:
-                self.recording = self._disarmed_logging()
+            if name in ("LOG_DISARMED", "LOG_BITMASK"):    # (LOG_BITMASK 0: no rows; events go on)
+                self.recording = self._p("LOG_BITMASK") != 0 and (v.armed or self._disarmed_logging())
         elif name in ("LOG_DISARMED", "LOG_BITMASK", "LOG_BACKEND_TYPE") and self._disarmed_logging() \
                 and self._wants_log() and not v.armed:
             self._open()
@@ -301,7 +301,7 @@ class OnboardLog:
             plant=v.loop.plant, discard_unless_armed=self._p("LOG_DISARMED") == 3,
             meta={"controller": getattr(v.loop.controller, "name", "")}))
         self.open = True
-        self.recording = v.armed or self._disarmed_logging()
+        self.recording = (v.armed or self._disarmed_logging()) and self._p("LOG_BITMASK") != 0
         self._landed, self._failsafes = v.landed, frozenset(v.failsafes)
         self._crashed, self._home, self._executor = v.crash.crashed, v.home, v.executor
 

@@ -200,8 +200,9 @@ def run(args) -> int:
     reports = flight_report_writer(report_dir)
     vehicle.flight_end_hooks.append(reports)
     # the logs are dated as ArduPilot SITL's: simulation time 0 is the wall clock's now
-    logs = attach_onboard_log(vehicle, f"{args.state_dir}/logs" if args.state_dir else "logs",
-                              epoch=time.time() - vehicle.time_s)
+    log_dir = f"{args.state_dir}/logs" if args.state_dir else "logs"
+    logs = attach_onboard_log(vehicle, log_dir, epoch=time.time() - vehicle.time_s)
+    print(f"slung-sitl: onboard logs (one per flight) in {log_dir}", flush=True)
 
     def _terminate(signum, frame):
         raise KeyboardInterrupt

@@ -6,6 +6,7 @@ after installing, so `make run` and `make test` start with warm caches.
 """
 from __future__ import annotations
 
+import tempfile
 import time
 import warnings
 
@@ -14,7 +15,9 @@ import numpy as np
 from autopilot.control import Setpoint, table
 from autopilot.layout import OUT, SP
 from autopilot.modes import Mode
+from autopilot.onboard_log import OnboardLog
 from autopilot.sitl import build_vehicle
+from gcs_bridge.dataflash.writer import DataflashLog
 from physics import Environment, Noise, Plant
 
 
@@ -24,15 +27,19 @@ def configure(p) -> None:
 
 def warm_up() -> float:
     """Fly a short GUIDED hop with each controller (the control loop's kernel with the plant, sensors,
-    controllers, shaper and the resets), a controller switch, one controller step called from Python
+    controllers, shaper and the resets; the first with its onboard log, in a temporary directory: the
+    log's row and packing kernels), a controller switch, one controller step called from Python
     (the bench's), and the plant's per-step path with angular-acceleration noise. numba's note that
     the controller table's dispatch uses an experimental feature (printed while compiling) is muted."""
 
     t0 = time.perf_counter()
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), tempfile.TemporaryDirectory(prefix="slung-sitl-warmup-") as tmp:
         warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
         for ctrl in ("adrc", "pid"):
             v = build_vehicle(controller=ctrl)
+            sink = DataflashLog(tmp) if ctrl == "adrc" else None
+            if sink is not None:
+                v.onboard_log = OnboardLog(v, sink)
             v.advance(0.6)
             v.set_mode(Mode.GUIDED)
             v.arm()
@@ -45,6 +52,9 @@ def warm_up() -> float:
             sp = np.zeros(SP.SIZE)
             table.step(table.type_of(c), c.S, c.G, v.loop.estimate.vector(), sp,
                        Setpoint(pos=np.zeros(3)).pack(sp), v.loop.dt, np.zeros(OUT.SIZE))
+            if sink is not None:
+                v.onboard_log.close()
+                sink.shutdown()
         plant = Plant(environment=Environment(noise=Noise(0.005, 0.1)))   # the per-step path (noise)
         s, volts = plant.trim_hover()
         plant.steps(s, volts, 2)

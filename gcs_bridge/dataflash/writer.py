@@ -1,12 +1,13 @@
 """The onboard log's writer: the vehicle's log sink (:class:`autopilot.onboard_log.LogSink`) that encodes
 and writes off the flight loop.
 
-The vehicle hands over blocks (about a second of simulation time of rows and events) through a
-queue; one worker thread encodes them (:class:`gcs_bridge.dataflash.content.Session`) and writes
-whatever it has in one ``write``, then ``fsync`` as ArduPilot's file backend does on a real board
-(a process killed with ``kill -9`` loses only the blocks not yet written: the file holds whole
-messages up to its last write, and the page cache keeps it; the fsync also covers a machine that
-loses power). Behind, the worker takes everything queued in one go (fewer writes at a high
+The vehicle hands over blocks (2 s of simulation time of rows and events) through a queue; one
+worker thread encodes them (:class:`gcs_bridge.dataflash.content.Session`) and writes whatever it has
+in one ``write``: a process killed with ``kill -9`` loses only the blocks not yet written (the file
+holds whole messages up to its last write, which the page cache keeps). It ``fsync``s every
+:data:`FSYNC_BYTES` and at close, as ArduPilot's file backend does on a real board (not in its SITL),
+for a machine that loses power; an fsync costs ~0.2 ms of CPU and several of wall time here, so not
+one per block. Behind, the worker takes everything queued in one go (fewer writes at a high
 speed-up). The queue is bounded: when :data:`QUEUE_BLOCKS` blocks wait, a new one is dropped and
 counted (written in the next DSF message) rather than the flight loop waiting.
 
