@@ -184,6 +184,24 @@ def test_every_event_is_logged_once_when_the_bridge_drains_them_between_ticks():
     assert [e[1][0] for e in sink.events("CMD")] == seqs
 
 
+def test_log_bitmask_0_stops_the_rows_of_an_open_log_and_its_events_go_on():
+    v, sink = _vehicle()
+    v.advance(1.0)
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(4.0).ok
+    v.advance(3.0)
+    v.params.set("LOG_BITMASK", 0, persist=False)
+    t0 = v.time_s
+    v.advance(3.0)
+    assert v.set_mode(Mode.LOITER).ok
+    v.params.set("LOG_BITMASK", 176126, persist=False)
+    t1 = v.time_s
+    v.advance(3.0)
+    v.onboard_log.close()
+    t = sink.rows()[:, LR.T]
+    assert not np.any((t > t0 + 1e-6) & (t < t1 - 1e-6)) and np.any(t > t1 + 1.0)
+    assert ("PARM", ("LOG_BITMASK", 0.0, 176126.0)) in sink.events() and ("MODE", 5) in sink.events()
+
+
 def _hover(v):
     v.advance(1.0)
     assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(4.0).ok
