@@ -6,7 +6,7 @@ Names, fields, formats, units and multipliers are ArduPilot's (``libraries/AP_Lo
 ``AP_AHRS``, ``AP_GPS``, ``AP_InertialSensor``, ``AP_Baro``, ``AP_BattMonitor``, ``AC_AttitudeControl``,
 ``AP_NavEKF3``, ``ArduCopter/Log.cpp``) wherever this vehicle has the quantity; a field it does not have
 is written NaN (floats) or 0 (integers) and says so. ``SLNG``, ``WCUR``, ``ADRC``, ``LQRI`` and ``PIDI``
-are this vehicle's own. What each field holds is :mod:`gcs_bridge.dataflash.content`'s.
+are this vehicle's own. What each field holds is :mod:`gcs_bridge.dataflash.fields`'s.
 
 Rates are ArduCopter 4.5's with the default LOG_BITMASK (``ArduCopter/Copter.cpp``'s scheduler:
 ``ten_hz_logging_loop``, ``twentyfive_hz_logging``, the 10 Hz ``update_altitude`` and
