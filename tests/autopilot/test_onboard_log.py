@@ -202,6 +202,20 @@ def test_log_bitmask_0_stops_the_rows_of_an_open_log_and_its_events_go_on():
     assert ("PARM", ("LOG_BITMASK", 0.0, 176126.0)) in sink.events() and ("MODE", 5) in sink.events()
 
 
+def test_a_failsafe_is_an_error_when_it_trips_and_when_it_clears():
+    v, sink = _vehicle(FENCE_ENABLE=1, FENCE_RADIUS=30, FENCE_ACTION=0)      # (0: report only)
+    v.advance(1.0)
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(4.0).ok
+    v.advance(6.0)
+    h = v.home
+    assert v.set_position_target(PositionTarget(pos_enu=(h[0] + 40.0, h[1], h[2] + 4.0))).ok
+    v.advance(25.0)
+    assert v.set_position_target(PositionTarget(pos_enu=h[:2] + (h[2] + 4.0,))).ok
+    v.advance(25.0)
+    v.onboard_log.close()
+    assert [e[1] for e in sink.events("ERR")] == [("failsafe", "fence", 1), ("failsafe", "fence", 0)]
+
+
 def _hover(v):
     v.advance(1.0)
     assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(4.0).ok
