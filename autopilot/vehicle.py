@@ -29,6 +29,7 @@ from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
 from autopilot.missions import Missions
 from autopilot.navigator import TargetShaper
+from autopilot.onboard_log import NO_LOG
 from autopilot.params import ParamStore
 from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
@@ -80,6 +81,7 @@ class Vehicle(Actions, Preflight, Missions):
         self.executor: MissionExecutor | None = None
         self.speed_override: float | None = None
         self.storage_faults: dict[str, str] = {}   # what could not be saved ("parameters", "mission") -> why
+        self.onboard_log = NO_LOG              # autopilot.onboard_log.OnboardLog when one is composed
         self._landed_since: float | None = 0.0
         self._armed_at = 0.0
         # the telemetry snapshot of this navigation tick: made at the first telemetry() after a tick
@@ -172,6 +174,7 @@ class Vehicle(Actions, Preflight, Missions):
             self._ticks += done
             n -= done
             if watch is not None:
+                self.onboard_log.watched(self.loop, watch)
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
                     self._truth = tr
@@ -207,7 +210,8 @@ class Vehicle(Actions, Preflight, Missions):
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=self._disarm_due(),
-            recorder_due=rec.next_due if armed and rec is not None else math.inf)
+            recorder_due=rec.next_due if armed and rec is not None else math.inf,
+            log_rows=self.onboard_log.recording)
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
@@ -219,6 +223,7 @@ class Vehicle(Actions, Preflight, Missions):
         """The navigation tick: failsafes, crash checks, the recorder, the phases, the mode's step,
         the auto-disarm."""
         self._refresh()
+        self.onboard_log.tick(self)
         t = self.time_s
         landed = self.landed
         if landed:
@@ -240,6 +245,7 @@ class Vehicle(Actions, Preflight, Missions):
                               self.params.si("DISARM_DELAY"))
             if why:
                 self.disarm_now(why)
+        self.onboard_log.navigated(self)
         self._tel = None
 
     def _disarm_due(self) -> float:
@@ -348,6 +354,7 @@ class Vehicle(Actions, Preflight, Missions):
                 hook(self, rec, summary)
 
     def drain_events(self) -> list[Event]:
+        self.onboard_log.events(self)          # (it reads the events before they go)
         ev, self._events = self._events, []
         if self.executor is not None:
             mev = self.executor.drain_events()
