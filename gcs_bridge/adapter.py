@@ -4,7 +4,15 @@
   the interface that reaches HOST (the loopback for a loopback HOST; never 0.0.0.0); broadcasts go
   to HOST:PORT, and each GCS is answered on the socket its frames came in on, at the address they
   came from. Defaults: 127.0.0.1:14550 (MAVProxy, QGroundControl) and 127.0.0.1:14540 (MAVSDK).
-* ``--tcp PORT``: a TCP server on 127.0.0.1:PORT like ArduPilot SITL's 5760; every client is a peer.
+* ``--tcp PORT``: a TCP server on 127.0.0.1:PORT like ArduPilot SITL's 5760; every client is a peer,
+  at most ``tcp_clients`` of them (``--tcp-clients``, default :data:`MAX_TCP_CLIENTS`; one more is
+  accepted and closed at once, said once in the log); the listen backlog holds a burst of connects;
+  an accept that fails for want of descriptors or memory is logged once and retried after
+  :data:`ACCEPT_BACKOFF_S` (the server socket out of the wait meanwhile: no busy loop).
+* **Learned GCSs**: every address heard on an output is sent that output's broadcasts (telemetry),
+  up to :data:`MAX_LEARNED` of them; a newcomer takes the place of the least recently heard of those
+  silent for :data:`SILENT_S` (a GCS that keeps beating is never evicted), and is not learned while
+  none is silent (it is still answered).
 * **Who is heard**: a datagram is handed to the core only if it comes from the host its output
   talks to (HOST; any port) or from an address of ``allow`` (``--allow HOST[/PREFIX]``); a TCP client
   only from the loopback or ``allow``. Everything else is dropped unread (``refused`` counts it).
@@ -18,6 +26,7 @@ from __future__ import annotations
 import errno
 import ipaddress
 import logging
+import math
 import selectors
 import socket
 import time
@@ -26,7 +35,12 @@ log = logging.getLogger(__name__)
 
 DEFAULT_OUTS = (("127.0.0.1", 14550), ("127.0.0.1", 14540))
 MAX_TCP_BACKLOG = 1 << 20  # bytes queued for a slow TCP client before it is dropped
+MAX_TCP_CLIENTS = 16       # TCP clients at once (--tcp-clients)
+LISTEN_BACKLOG = 128       # connections the kernel queues before accept(): a burst of connects waits no SYN retry
+ACCEPT_BATCH = 64          # accepts per readiness of the server socket
+ACCEPT_BACKOFF_S = 1.0     # wall s the server is left alone after accept() failed for want of resources
 MAX_LEARNED = 8
+SILENT_S = 3.0             # wall s without a datagram after which a learned GCS may give its place
 MAX_DATAGRAM = 1400        # bytes of frames per UDP datagram (under a 1500-byte Ethernet MTU)
 
 
@@ -90,7 +104,8 @@ class _UdpOut:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((self.bind_host, 0))
         self.sock.setblocking(False)
-        self.learned: list[tuple[str, int]] = []
+        self.learned: dict[tuple[str, int], float] = {}   # address -> wall time last heard
+        self.not_learned = 0
         self.allow = tuple(allow)
         self._peer_host = ipaddress.ip_address(resolved)
         self._loopback = self._peer_host.is_loopback
@@ -105,10 +120,21 @@ class _UdpOut:
             return True
         return any(a in net for net in self.allow)
 
-    def learn(self, addr) -> None:
-        if addr != self.target and addr not in self.learned:
-            self.learned.append(addr)
-            del self.learned[:-MAX_LEARNED]
+    def learn(self, addr, now: float) -> None:
+        """``addr`` was heard at wall time ``now`` (see the module's "Learned GCSs")."""
+        learned = self.learned
+        if addr in learned:
+            learned[addr] = now
+            return
+        if addr == self.target:
+            return
+        if len(learned) >= MAX_LEARNED:
+            silent = [a for a, t in learned.items() if now - t > SILENT_S]
+            if not silent:
+                self.not_learned += 1
+                return
+            del learned[min(silent, key=learned.__getitem__)]
+        learned[addr] = now
 
     def sendto(self, data: bytes, addr) -> None:
         try:
@@ -129,8 +155,10 @@ class _TcpClient:
 
 class Adapter:
     def __init__(self, core, outs=DEFAULT_OUTS, tcp_port: int | None = None, tcp_host: str = "127.0.0.1",
-                 clock=time.time, allow=(), selector: selectors.BaseSelector | None = None):
-        """``allow``: ip_networks (see :func:`parse_allow`) heard besides each output's own host.
+                 clock=time.time, allow=(), selector: selectors.BaseSelector | None = None,
+                 tcp_clients: int = MAX_TCP_CLIENTS):
+        """``allow``: ip_networks (see :func:`parse_allow`) heard besides each output's own host;
+        ``tcp_clients``: TCP clients served at once.
         A TCP port in use, or an output no interface reaches, is a ValueError naming it.
         ``selector``: wait in this one (shared by several adapters: a fleet in one loop, see
         :class:`gcs_bridge.runner.FleetRunner`) instead of one of its own; each of its keys' data is
@@ -150,6 +178,10 @@ class Adapter:
             raise
         self.tcp_server: socket.socket | None = None
         self.tcp_clients: dict[int, _TcpClient] = {}
+        self.max_tcp_clients = max(1, int(tcp_clients))
+        self.tcp_refused = 0          # connections closed at once: over the cap
+        self.accept_failures = 0
+        self._accept_resume: float | None = None   # monotonic time the paused server is waited on again
         self._next_cid = 0
         # every socket registered once; the key's data says whose and what it is: (self, "udp", out),
         # (self, "tcp", client) or (self, "srv", None)
@@ -163,7 +195,7 @@ class Adapter:
             srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             try:
                 srv.bind((tcp_host, int(tcp_port)))
-                srv.listen(8)
+                srv.listen(LISTEN_BACKLOG)
             except OSError as e:
                 srv.close()
                 self.close()
@@ -173,6 +205,9 @@ class Adapter:
             self.tcp_server = srv
             self._sel.register(srv, selectors.EVENT_READ, (self, "srv", None))
         self.rx_datagrams = 0
+        use = getattr(core, "use_tx_space", None)
+        if use is not None:
+            use(self.tx_space)
 
     # ------------------------------------------------------------------------- info
     def exposure(self) -> list[str]:
@@ -189,13 +224,24 @@ class Adapter:
     def tcp_port(self) -> int | None:
         return self.tcp_server.getsockname()[1] if self.tcp_server else None
 
+    def tx_space(self, peer) -> float:
+        """Bytes that may still be queued for ``peer`` now: a TCP client's room before it is dropped as
+        too slow; inf for UDP (the kernel's buffer; nothing known)."""
+        if isinstance(peer, tuple) and peer and peer[0] == "tcp":
+            c = self.tcp_clients.get(peer[1])
+            return 0.0 if c is None else float(MAX_TCP_BACKLOG - len(c.out))
+        return math.inf
+
     # ------------------------------------------------------------------------- send
     def send(self, outputs) -> None:
         """Send ``[(peer | None, frame)]`` (None: every output, the GCSs learned on it and every TCP
-        client). The frames of one call for one UDP address go out together, packed into as few
+        client; ``("udp", output, None)``: that output's HOST:PORT and the GCSs learned on it). The
+        frames of one call for one UDP address go out together, packed into as few
         datagrams of at most ``MAX_DATAGRAM`` bytes as they fit in, in order (MAVLink over UDP
         allows several frames per datagram, as ArduPilot sends them): one system call per address
         per poll instead of one per frame."""
+        if self._accept_resume is not None:
+            self._resume_accept()
         if not outputs:
             return
         batches: dict = {}          # (out index, address) -> frames, in order
@@ -211,7 +257,13 @@ class Adapter:
             elif peer[0] == "udp":
                 _, idx, addr = peer
                 if 0 <= idx < len(self.outs):
-                    batches.setdefault((idx, addr), []).append(frame)
+                    if addr is not None:
+                        batches.setdefault((idx, addr), []).append(frame)
+                        continue
+                    o = self.outs[idx]
+                    batches.setdefault((idx, o.target), []).append(frame)
+                    for a in o.learned:
+                        batches.setdefault((idx, a), []).append(frame)
             elif peer[0] == "tcp":
                 c = tcp.get(peer[1])
                 if c is not None:
@@ -309,33 +361,68 @@ class Adapter:
                 if self.refused == 1:
                     log.warning("datagrams from %s:%d ignored: not a host this vehicle talks to (--allow)", *addr[:2])
                 continue
-            o.learn(addr)
+            now = self.clock()
+            o.learn(addr, now)
             self.rx_datagrams += 1
-            self.core.receive(data, ("udp", o.index, addr), self.clock(), sim_time)
+            self.core.receive(data, ("udp", o.index, addr), now, sim_time)
             n += 1
         return n
 
     def _accept(self) -> None:
+        """Accept what waits (at most ACCEPT_BATCH): refuse a client from elsewhere or over the cap;
+        on a shortage of descriptors or memory, log once and leave the server alone for a while."""
+        for _ in range(ACCEPT_BATCH):
+            try:
+                sock, addr = self.tcp_server.accept()
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError as e:
+                if e.errno in (errno.EMFILE, errno.ENFILE, errno.ENOBUFS, errno.ENOMEM):
+                    self._pause_accept(e)
+                return
+            try:
+                a = ipaddress.ip_address(addr[0])
+            except ValueError:
+                a = None
+            if a is None or not (a.is_loopback or any(a in net for net in self.allow)):
+                self.refused += 1
+                sock.close()
+                continue
+            if len(self.tcp_clients) >= self.max_tcp_clients:
+                self.tcp_refused += 1
+                if self.tcp_refused == 1:
+                    log.warning("TCP client %s refused: %d clients connected already (--tcp-clients); "
+                                "further refusals are not logged", addr, len(self.tcp_clients))
+                sock.close()
+                continue
+            sock.setblocking(False)
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self._next_cid += 1
+            c = _TcpClient(self._next_cid, sock, addr)
+            self.tcp_clients[c.cid] = c
+            c.events = selectors.EVENT_READ
+            self._sel.register(sock, c.events, (self, "tcp", c))
+            log.info("TCP client %s connected", addr)
+
+    def _pause_accept(self, e: OSError) -> None:
+        self.accept_failures += 1
+        if self.accept_failures == 1:
+            log.warning("TCP accept failed (%s) with %d clients connected: accepting again every %g s; "
+                        "further failures are not logged", e.strerror or e, len(self.tcp_clients), ACCEPT_BACKOFF_S)
         try:
-            sock, addr = self.tcp_server.accept()
-        except OSError:
+            self._sel.unregister(self.tcp_server)
+        except (KeyError, ValueError, OSError):
+            pass
+        self._accept_resume = time.monotonic() + ACCEPT_BACKOFF_S
+
+    def _resume_accept(self) -> None:
+        if time.monotonic() < self._accept_resume or self.tcp_server is None:
             return
+        self._accept_resume = None
         try:
-            a = ipaddress.ip_address(addr[0])
-        except ValueError:
-            a = None
-        if a is None or not (a.is_loopback or any(a in net for net in self.allow)):
-            self.refused += 1
-            sock.close()
-            return
-        sock.setblocking(False)
-        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self._next_cid += 1
-        c = _TcpClient(self._next_cid, sock, addr)
-        self.tcp_clients[c.cid] = c
-        c.events = selectors.EVENT_READ
-        self._sel.register(sock, c.events, (self, "tcp", c))
-        log.info("TCP client %s connected", addr)
+            self._sel.register(self.tcp_server, selectors.EVENT_READ, (self, "srv", None))
+        except (KeyError, ValueError, OSError):
+            pass
 
     def _read_tcp(self, c: _TcpClient, sim_time: float) -> int:
         try:
@@ -367,6 +454,7 @@ class Adapter:
         for c in list(self.tcp_clients.values()):
             self._tcp_close(c)
         if self.tcp_server is not None:
+            self._accept_resume = None
             try:
                 self._sel.unregister(self.tcp_server)
             except (KeyError, ValueError, OSError):

@@ -246,6 +246,9 @@ class CommandService:
     def _set_home(self, cmd: Command) -> Result:
         if cmd.p[0] == 1.0:
             return self.vehicle.set_home(None)
+        why = C.lat_lon_problem(*cmd.lat_lon_alt()[:2])
+        if why:
+            return Result.denied(f"DO_SET_HOME: {why}")
         enu = self._position(cmd, long_frame=mav.MAV_FRAME_GLOBAL)  # spec: altitude AMSL
         if enu is None:
             return Result.denied("DO_SET_HOME: position is not a finite latitude/longitude/altitude")
@@ -264,6 +267,9 @@ class CommandService:
         return Result.denied(f"DO_CHANGE_SPEED: speed {speed:g} m/s must be > 0, -1 (no change) or -2 (default)")
 
     def _reposition(self, cmd: Command) -> Result:
+        why = C.lat_lon_problem(*cmd.lat_lon_alt()[:2])
+        if why:
+            return Result.denied(f"DO_REPOSITION: {why}")
         enu = self._position(cmd, long_frame=mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, allow_current=True)
         if enu is None:
             return Result.denied("DO_REPOSITION: target is not a finite latitude/longitude/altitude")

@@ -346,6 +346,16 @@ def valid_lat_lon(lat: float, lon: float) -> bool:
     return finite(lat, lon) and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0
 
 
+def lat_lon_problem(lat: float, lon: float) -> str:
+    """Why a latitude/longitude a command gives (deg; NaN: not given) is no position, or "" (a COMMAND_INT
+    x of INT32_MIN is latitude -214.7483648: refused, not taken as "not given")."""
+    if not math.isnan(lat) and not -90.0 <= lat <= 90.0:
+        return f"latitude {lat:.7f} is outside [-90, 90]"
+    if not math.isnan(lon) and not -180.0 <= lon <= 180.0:
+        return f"longitude {lon:.7f} is outside [-180, 180]"
+    return ""
+
+
 # ----------------------------------------------------------------------------------- strings
 def param_id_to_str(pid) -> str:
     """PARAM_* param_id (bytes or str, NUL padded, up to 16 chars) -> str."""

@@ -16,7 +16,7 @@ drops our own frames echoed back, and hands every message to the microservice th
 * :mod:`gcs_bridge.gcs_link`: GCS heartbeats, FS_GCS_TIMEOUT in wall time;
 * :mod:`gcs_bridge.params_server`: PARAM_REQUEST_LIST / _READ / PARAM_SET;
 * :mod:`gcs_bridge.mission_server`: the mission transfer protocol;
-* :mod:`gcs_bridge.ftp`: MAVLink FTP (``@PARAM/param.pck``).
+* :mod:`gcs_bridge.ftp`: MAVLink FTP (what it serves: :mod:`gcs_bridge.ftp_files`).
 
 They share the outgoing side (:class:`gcs_bridge.outbox.Outbox`: encoders, signing clock, queue) and
 one telemetry snapshot per poll (:class:`gcs_bridge.snapshot.TelemetrySnapshot`); no service calls
@@ -40,8 +40,10 @@ from collections import OrderedDict
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from gcs_bridge.admission import BULK, CLASS_BY_ID, PEER_RATE_HZ, PeerBudget, split_frames
 from gcs_bridge.commands import CommandService
 from gcs_bridge.ftp import FtpServer
+from gcs_bridge.ftp_files import vehicle_files
 from gcs_bridge.gcs_link import GcsLinkWatchdog
 from gcs_bridge.identity import LOAD_COMPID, load_sysid_for
 from gcs_bridge.mission_server import MissionServer
@@ -50,22 +52,20 @@ from gcs_bridge.params_server import ParamServer
 from gcs_bridge.position_targets import PositionTargetService
 from gcs_bridge.signing import SigningState
 from gcs_bridge.snapshot import TelemetrySnapshot
+from gcs_bridge.storage import StorageHealth
 from gcs_bridge.streams import TelemetryStreams
 
 log = logging.getLogger(__name__)
 
 MAX_PEERS = 64
-# per-peer budget of UDP datagrams (wall time): a flood from one peer is dropped unparsed beyond it,
-# so it cannot starve another peer's heartbeats and commands (a GCS sends far less: heartbeats,
-# commands, one request per mission item / FTP chunk)
-PEER_RATE_HZ = 400.0
-PEER_BURST = 400.0
+BEATING_S = 5.0      # wall s a peer's last HEARTBEAT protects it from eviction by newcomers
 
 
 class _Peer:
-    """One link partner: its own parser (a frame may span TCP reads). Signature checks go to the
-    vehicle's one :class:`gcs_bridge.signing.SigningState`: replay protection is per signing stream
-    (link id, system, component), whatever socket or source port a frame comes from."""
+    """One link partner: its own parser (a frame may span TCP reads) and its budget
+    (:class:`gcs_bridge.admission.PeerBudget`). Signature checks go to the vehicle's one
+    :class:`gcs_bridge.signing.SigningState`: replay protection is per signing stream (link id,
+    system, component), whatever socket or source port a frame comes from."""
 
     def __init__(self, key, signing: SigningState | None):
         self.key = key
@@ -74,20 +74,9 @@ class _Peer:
         if signing is not None:
             signing.install(self.parser)
         self.last_wall = 0.0
-        self.tokens = PEER_BURST
-        self.refilled: float | None = None
-        self.limited = 0      # datagrams dropped by the rate limit since the last report
-
-    def admit(self, wall_time: float) -> bool:
-        """Take one datagram from this peer's budget (token bucket, PEER_RATE_HZ, PEER_BURST)."""
-        if self.refilled is not None:
-            self.tokens = min(PEER_BURST, self.tokens + max(0.0, wall_time - self.refilled) * PEER_RATE_HZ)
-        self.refilled = wall_time
-        if self.tokens >= 1.0:
-            self.tokens -= 1.0
-            return True
-        self.limited += 1
-        return False
+        self.last_beat = -math.inf    # wall time of its last HEARTBEAT
+        self.budget = PeerBudget()
+        self.limited = 0              # frames dropped by the budget
 
 
 class MavlinkCore:
@@ -127,6 +116,9 @@ class MavlinkCore:
         self.health = getattr(vehicle, "storage_faults", None)
         if not isinstance(self.health, dict):
             self.health = {}
+        #: every store that fails says so (SYS_STATUS's LOGGING bit, a STATUSTEXT): the telemetry log's
+        #: and the flight reports' writers report to it (``storage.report``, from any thread)
+        self.storage = StorageHealth(self.health, self.outbox)
         # the microservices
         out = self.outbox
         self.streams = TelemetryStreams(vehicle, out, self.telemetry, origin, self.sysid,
@@ -142,7 +134,7 @@ class MavlinkCore:
         self.gcs_link = GcsLinkWatchdog(vehicle, out)
         self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz, health=self.health)
         self.missions = MissionServer(vehicle, out)
-        self.ftp = FtpServer(vehicle.params, out)
+        self.ftp = FtpServer(vehicle_files(vehicle.params), out)
         ours, ftp = self._for_us, self._for_us_ftp
         # message type -> (addressing check or None, handler(msg, peer, wall_time, sim_time));
         # everything else (GCS telemetry, RADIO_STATUS, SYSTEM_TIME, ...) is ignored
@@ -170,28 +162,59 @@ class MavlinkCore:
             "FILE_TRANSFER_PROTOCOL": (ftp, self.ftp.on_message),
         }
         # services with timers, polled in this order
-        self.pollers = (self.streams, self.params, self.missions, self.gcs_link)
+        self.pollers = (self.storage, self.streams, self.params, self.ftp, self.missions, self.gcs_link)
 
     # ==================================================================== input
     def _peer(self, key) -> _Peer:
         p = self.peers.get(key)
         if p is None:
+            if len(self.peers) >= MAX_PEERS:
+                self._evict()
             p = _Peer(key, self.signing)
             self.peers[key] = p
-            while len(self.peers) > MAX_PEERS:
-                old, _ = self.peers.popitem(last=False)
-                self.gcs_link.forget(old)
         else:
             self.peers.move_to_end(key)
         return p
+
+    def _evict(self) -> None:
+        """Make room for a newcomer: the least recently heard peer that has not beaten for
+        BEATING_S (a GCS that keeps beating is never evicted by newcomers), else the least recently heard."""
+        victim = next(iter(self.peers))
+        for key, q in self.peers.items():
+            if self.wall_time - q.last_beat > BEATING_S:
+                victim = key
+                break
+        self._forget(victim)
 
     def _forget(self, key) -> None:
         self.peers.pop(key, None)
         self.gcs_link.forget(key)
 
+    def _admitted(self, p: _Peer, data: bytes) -> bytes:
+        """The part of a UDP datagram the peer's budget takes (:mod:`gcs_bridge.admission`): all of it,
+        the frames of the classes it takes, or nothing. The rest is counted in ``rx_rate_limited``."""
+        spans = split_frames(data)
+        budget, wall = p.budget, self.wall_time
+        if spans is None:    # not whole frames: bulk, as one
+            if budget.admit(BULK, wall):
+                return data
+            kept, dropped = (), 1
+        else:
+            kept = [s for s in spans if budget.admit(CLASS_BY_ID.get(s[2], BULK), wall)]
+            if len(kept) == len(spans):
+                return data
+            dropped = len(spans) - len(kept)
+        self.stats["rx_rate_limited"] += dropped
+        p.limited += dropped
+        if p.limited == dropped:
+            log.warning("peer %r exceeds its budget of %g frames/s: shedding bulk frames first, never "
+                        "its heartbeats", p.key, PEER_RATE_HZ)
+        return b"".join(data[a:b] for a, b, _ in kept)
+
     def receive(self, data: bytes, peer, wall_time: float, sim_time: float, stream: bool = False) -> None:
-        """Feed bytes received from ``peer``. Never raises. A UDP peer beyond its datagram budget
-        (:data:`PEER_RATE_HZ`) is dropped unparsed (``stats["rx_rate_limited"]``).
+        """Feed bytes received from ``peer``. Never raises. A UDP peer beyond its budget
+        (:mod:`gcs_bridge.admission`) has its bulk frames, then its control frames, dropped unparsed
+        (``stats["rx_rate_limited"]``), never its heartbeats.
 
         ``stream=False`` (UDP): ``data`` is one datagram, which holds whole frames only, so an
         incomplete frame left from an earlier datagram is discarded first (garbage cannot swallow
@@ -202,15 +225,14 @@ class MavlinkCore:
         try:
             p = self._peer(peer)
             p.last_wall = self.wall_time
-            if not stream and not p.admit(self.wall_time):
-                self.stats["rx_rate_limited"] += 1
-                if p.limited == 1:
-                    log.warning("peer %r exceeds %g datagrams/s: dropping the excess", peer, PEER_RATE_HZ)
-                return
-            if not stream and p.parser.buf_len() > 0:
-                p.parser.buf = bytearray()
-                p.parser.buf_index = 0
-                p.parser.expected_length = mav.HEADER_LEN_V1 + 2
+            if not stream:
+                data = self._admitted(p, data)
+                if not data:
+                    return
+                if p.parser.buf_len() > 0:
+                    p.parser.buf = bytearray()
+                    p.parser.buf_index = 0
+                    p.parser.expected_length = mav.HEADER_LEN_V1 + 2
             before = p.parser.signing.reject_count
             msgs = p.parser.parse_buffer(bytes(data)) or []
             self.stats["rx_rejected_signature"] += p.parser.signing.reject_count - before
@@ -240,6 +262,8 @@ class MavlinkCore:
                 if (m.get_srcSystem(), m.get_srcComponent()) in ((self.sysid, self.compid),
                                                                  (self.load_sysid, self.load_compid)):
                     continue  # our own frames echoed back
+                if t == "HEARTBEAT":
+                    p.last_beat = self.wall_time
                 route = self.routes.get(t)
                 if route is None:
                     continue
@@ -310,6 +334,10 @@ class MavlinkCore:
                 s, w = nd()
                 sim, wall = min(sim, s), min(wall, w)
         return sim, wall
+
+    def use_tx_space(self, space_of) -> None:
+        """The adapter's ``peer -> bytes the link can take now``, which bulk answers respect."""
+        self.outbox.space_of = space_of
 
     @property
     def gcs_link_lost(self) -> bool:

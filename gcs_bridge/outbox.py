@@ -13,6 +13,7 @@ raised: one bad value must not break the link.
 from __future__ import annotations
 
 import logging
+import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
@@ -25,6 +26,15 @@ log = logging.getLogger(__name__)
 #: stream of external inputs triggers the same way: first at once, repeats suppressed for 5 s)
 REPEAT_S = 5.0
 MAX_REMEMBERED_TEXTS = 256
+
+
+def link_of(peer):
+    """The link a peer is on, as a peer to send to: for a UDP peer of the adapter (``("udp", output,
+    address)``) its output's every GCS (``("udp", output, None)``: the output's HOST:PORT and the
+    GCSs learned on it); any other peer (a TCP client, a test's name) is a link of its own."""
+    if isinstance(peer, tuple) and len(peer) == 3 and peer[0] == "udp":
+        return ("udp", peer[1], None)
+    return peer
 
 
 class _Sink:
@@ -66,6 +76,13 @@ class Outbox:
         self._statustext_id = 0
         self._recent: dict = {}    # (peer, severity, text) -> [wall time sent, repeats held back since]
         self.wall_time = 0.0
+        #: the adapter's ``peer -> bytes that may still be queued for it`` (a TCP client's room), which
+        #: bulk answers (FTP bursts, parameter lists) respect; None: no limit known (UDP)
+        self.space_of = None
+
+    def tx_space(self, peer) -> float:
+        """Bytes the link to ``peer`` can take now (inf: unknown, as for UDP)."""
+        return math.inf if self.space_of is None else self.space_of(peer)
 
     def _sign_clock(self, enc) -> None:
         """Signing timestamps follow the wall clock and never go backwards (the shared state's)."""

@@ -1,17 +1,26 @@
 """PARAM protocol server over an :class:`autopilot.params.ParamStore` (sans-IO).
 
-* PARAM_REQUEST_LIST: the whole table is queued and streamed over wall time (``rate_hz`` per
-  second, at most ``burst`` per poll), never in one burst; a new request restarts the stream.
+* PARAM_REQUEST_LIST: **one stream per link** (:func:`gcs_bridge.outbox.link_of`: a UDP output and the
+  GCSs on it, a TCP client), as ArduPilot keeps one per channel, sent to every GCS of the link. A
+  request on a link whose stream runs does not restart it: every index is sent once more from where
+  it is (the stream wraps), so each requester has the whole table ``len(store) / rate_hz`` wall
+  seconds after its request, however many others asked before (1,000 source ports each asking once
+  cost one table's worth, not 1,000). The links' streams share ``rate_hz`` values a wall second
+  round robin (at most ``burst`` a poll), and a link that cannot take more now (a TCP client's full
+  queue, ``Outbox.tx_space``) is skipped until it can.
 * PARAM_REQUEST_READ: by index (``param_index >= 0``) or by name (``param_index == -1``).
 * PARAM_SET: range checked by ``ParamStore.set``; always answered by PARAM_VALUE carrying the value
   in force (the new one, or the old one with a STATUSTEXT saying why the set was refused).
   Unknown names get only the STATUSTEXT (there is no value to report). A parameter read at start
   (``ParamDef.reboot``) is stored, and a STATUSTEXT says that it takes effect at the next start.
-* Saving: sets are coalesced; the file is written (atomically) at most every :data:`SAVE_PERIOD_S`
-  wall seconds while something changed, and at :meth:`ParamServer.flush` (exit). A flood of sets is
-  one write per period, not one fsync per set. A write that fails is said at once
-  (STATUSTEXT at ERROR, "Parameters not saved: ..."), marks ``health["parameters"]`` (the vehicle's
-  storage health, SYS_STATUS) and is retried every period; a later success clears it and says so.
+* Saving: **an accepted value is answered once it is on disk**: sets are coalesced, the file is
+  written (atomically) at the first poll after a set, then at most every :data:`SAVE_PERIOD_S` wall
+  seconds while sets keep coming, and the PARAM_VALUEs of the sets it holds go out after the write
+  (one per parameter, however often it was set meanwhile). A flood of sets is ten writes a second,
+  not one fsync per set, and a kill -9 after an answer loses nothing answered. A write that fails is
+  said at once (STATUSTEXT at ERROR, "Parameters not saved: ...", and the vehicle's storage health:
+  :class:`gcs_bridge.storage.StorageHealth`), the values in force are answered anyway, and it is
+  retried every period; a later success says so.
 
 Values go on the wire "C-cast" as ArduPilot does: a float whose value is the parameter's value;
 ``param_type`` is MAV_PARAM_TYPE_INT32 for integer parameters and REAL32 for the rest.
@@ -19,30 +28,44 @@ Values go on the wire "C-cast" as ArduPilot does: a float whose value is the par
 from __future__ import annotations
 
 import math
-from collections import deque
+from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.params import ParamError
 from gcs_bridge import convert as C
+from gcs_bridge.admission import TokenBucket
+from gcs_bridge.outbox import link_of
+from gcs_bridge.storage import StorageHealth
 
-SAVE_PERIOD_S = 1.0   # wall seconds between two writes of the parameter file
+SAVE_PERIOD_S = 0.1   # wall seconds between two writes of the parameter file while sets keep coming
+MAX_STREAMS = 64      # links with a list download at once (outputs and TCP clients: a handful)
+MIN_SPACE = 1024      # bytes a link must be able to take for its stream to go on
+
+
+@dataclass
+class _Stream:
+    dest: object          # the link, as a peer to send to
+    cursor: int = 0       # the next index
+    remaining: int = 0    # values still owed to the link
 
 
 class ParamServer:
     def __init__(self, store, outbox, rate_hz: float = 1000.0, burst: int = 40, health: dict | None = None):
         """``outbox``: the shared :class:`gcs_bridge.outbox.Outbox`; ``rate_hz``: PARAM_VALUEs per wall
-        second of a list download, at most ``burst`` per poll; ``health``: the vehicle's storage
-        faults (what -> reason), where a failed save is recorded."""
+        second of the list downloads, at most ``burst`` per poll; ``health``: the vehicle's storage
+        faults (what -> why), where a failed save is recorded."""
         self.store = store
-        self.health = health if health is not None else {}
+        self.storage = StorageHealth(health if health is not None else {}, outbox)
+        self.health = self.storage.faults
         self._last_save_wall: float | None = None
         self.out = outbox
         self.rate_hz = float(rate_hz)
         self.burst = int(burst)
-        self._queue: deque = deque()  # (peer, index)
-        self._tokens = float(self.burst)
-        self._last_wall: float | None = None
+        self._bucket = TokenBucket(self.rate_hz, self.burst)
+        self._streams: dict = {}      # link -> _Stream, the least recently served first (round robin)
+        self._answers: dict = {}      # (peer, index) -> None: PARAM_VALUEs held until the value is saved
+        self._wall = 0.0
 
     # -- encoding -----------------------------------------------------------------------------
     def value_msg(self, index: int):
@@ -55,8 +78,13 @@ class ParamServer:
 
     # -- requests -----------------------------------------------------------------------------
     def on_request_list(self, msg, peer, wall_time: float, sim_time: float) -> None:
-        self._queue = deque(item for item in self._queue if item[0] != peer)
-        self._queue.extend((peer, i) for i in range(len(self.store)))
+        link = link_of(peer)
+        s = self._streams.get(link)
+        if s is None:
+            if len(self._streams) >= MAX_STREAMS:
+                return
+            s = self._streams[link] = _Stream(link)
+        s.remaining = len(self.store)
 
     def on_request_read(self, msg, peer, wall_time: float, sim_time: float) -> None:
         idx = int(msg.param_index)
@@ -79,8 +107,8 @@ class ParamServer:
             self.out.statustext(f"Param set refused: {e}", mav.MAV_SEVERITY_WARNING, peer)
             self.out.send(self.value_msg(self.store.index(name)), peer)
             return
-        # an accepted change is announced to every GCS (as ArduPilot does)
-        self.out.send(self.value_msg(self.store.index(name)), None)
+        # an accepted change is announced to every GCS (as ArduPilot does), once it is saved
+        self._answers[(None, self.store.index(name))] = None
         d = self.store.definition(name)
         if getattr(d, "reboot", False):
             self.out.statustext(f"{name} set to {self.store[name]:g}: takes effect at the next start "
@@ -89,42 +117,67 @@ class ParamServer:
     # -- saving ---------------------------------------------------------------------------------
     def flush(self) -> None:
         """Write deferred changes now; a failure is reported (STATUSTEXT at ERROR, health)."""
-        err = self.store.flush()
+        self._report(self.store.flush())
+
+    def _report(self, err: str | None) -> None:
         if err:
-            if self.health.get("parameters") != err:
-                self.out.statustext(f"Parameters not saved: {err}", mav.MAV_SEVERITY_ERROR)
-            self.health["parameters"] = err
-        elif "parameters" in self.health and not self.store.dirty:
-            del self.health["parameters"]
-            self.out.statustext("Parameters saved", mav.MAV_SEVERITY_INFO)
+            self.storage.fault("parameters", f"Parameters not saved: {err}")
+        elif not self.store.dirty:
+            self.storage.cleared("parameters", "Parameters saved")
+
+    def _save(self, wall_time: float) -> None:
+        """Write what changed when a write is due; then release the answers it holds (the values are
+        on disk, or the write failed: the answers first, then the text that says so)."""
+        err, wrote = None, False
+        if self.store.dirty and (self._last_save_wall is None or wall_time - self._last_save_wall >= SAVE_PERIOD_S):
+            self._last_save_wall = wall_time
+            err, wrote = self.store.flush(), True
+        if self._answers and (not self.store.dirty or err or "parameters" in self.health):
+            answers, self._answers = self._answers, {}
+            for peer, index in answers:
+                self.out.send(self.value_msg(index), peer)
+        if wrote:
+            self._report(err)
 
     # -- pacing ---------------------------------------------------------------------------------
     def poll(self, wall_time: float, sim_time: float) -> None:
-        if self.store.dirty and (self._last_save_wall is None or wall_time - self._last_save_wall >= SAVE_PERIOD_S):
-            self._last_save_wall = wall_time
-            self.flush()
-        if self._last_wall is None:
-            self._last_wall = wall_time
-        dt = max(0.0, wall_time - self._last_wall)
-        self._last_wall = wall_time
-        if not self._queue:
-            self._tokens = float(self.burst)
-            return
-        self._tokens = min(float(self.burst), self._tokens + dt * self.rate_hz)
-        while self._queue and self._tokens >= 1.0:
-            peer, idx = self._queue.popleft()
-            if idx < len(self.store):
-                self.out.send(self.value_msg(idx), peer)
-            self._tokens -= 1.0
+        self._wall = wall_time
+        self._save(wall_time)
+        tokens = self._bucket.refill(wall_time)
+        active = [s for s in self._streams.values() if s.remaining]
+        n = len(self.store)
+        while active and tokens >= 1.0:
+            for s in list(active):
+                if tokens < 1.0:
+                    break
+                if s.remaining <= 0 or self.out.tx_space(s.dest) < MIN_SPACE:
+                    active.remove(s)
+                    continue
+                if s.cursor >= n:
+                    s.cursor = 0
+                self.out.send(self.value_msg(s.cursor), s.dest)
+                s.cursor += 1
+                s.remaining -= 1
+                tokens -= 1.0
+                self._streams[s.dest] = self._streams.pop(s.dest)   # served last: last in line
+        self._bucket.tokens = tokens
+        for link in [k for k, s in self._streams.items() if not s.remaining]:
+            del self._streams[link]
 
     def next_due(self) -> tuple[float, float]:
-        """(sim s, wall s) of the next poll with work: while a list download streams, when about
-        half a burst of tokens has accrued (at most 20 ms of wall time away)."""
-        if not self._queue:
-            return math.inf, math.inf
-        wait = max(1.0 / self.rate_hz, min(0.5 * self.burst / self.rate_hz, 0.02))
-        return math.inf, (self._last_wall or 0.0) + wait
+        """(sim s, wall s) of the next poll with work: a save (or the answers it holds) due; while a
+        list download streams, when about half a burst of tokens has accrued (at most 20 ms away)."""
+        wall = math.inf
+        if self.store.dirty:
+            wall = self._wall if self._last_save_wall is None else self._last_save_wall + SAVE_PERIOD_S
+        elif self._answers:
+            wall = self._wall
+        if self.pending:
+            wait = max(1.0 / self.rate_hz, min(0.5 * self.burst / self.rate_hz, 0.02))
+            wall = min(wall, (self._bucket.refilled or 0.0) + wait)
+        return math.inf, wall
 
     @property
     def pending(self) -> int:
-        return len(self._queue)
+        """PARAM_VALUEs the list downloads still owe."""
+        return sum(s.remaining for s in self._streams.values())

@@ -13,6 +13,12 @@ matter. With ``--speedup max`` it advances as
 fast as it can, servicing the sockets every ``SERVICE_PERIOD_S`` of wall time. When it cannot keep
 pace it says so (log and STATUSTEXT, at most every 10 s) and re-bases its schedule instead of trying
 to catch up with a burst.
+
+**Input before judgement**: when the sockets have not been read for :data:`STALL_S` of wall time (the
+process was stopped, or starved of CPU), every wake reads what waited in them before the core judges
+a wall-clock timeout (the GCS's heartbeats of those seconds are in the socket buffers, not lost), and
+the stall is reported as such ("Sim cannot keep pace ... the process did not run for N s"), not as a
+GCS link loss.
 """
 from __future__ import annotations
 
@@ -23,7 +29,7 @@ import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from gcs_bridge.adapter import DEFAULT_OUTS, Adapter
+from gcs_bridge.adapter import DEFAULT_OUTS, MAX_TCP_CLIENTS, Adapter
 from gcs_bridge.core import MavlinkCore
 
 log = logging.getLogger(__name__)
@@ -43,6 +49,8 @@ CATCH_UP_PERIODS = 10      # navigation periods per vehicle.advance while catchi
 MAX_SLEEP_S = 0.1          # the longest sleep (a stop request is seen within it)
 MIN_SLEEP_S = 0.001        # the shortest: at most ~1000 wakes per wall second at a high speed-up
 LAG_WARN_S = 0.25          # sim seconds behind schedule before we call it "cannot keep pace"
+STALL_S = 0.5              # wall seconds without reading the sockets that count as a stall of the process
+DRAIN_ROUNDS = 32          # reads of every ready socket after a stall (each at most 256 datagrams a socket)
 
 
 def parse_speedup(s) -> float:
@@ -131,15 +139,19 @@ class Runner(_PacedLoop):
     THREAD_NAME = "slung-sitl-runner"
 
     def __init__(self, vehicle, core=None, adapter=None, speedup=1.0, outs=None, tcp_port=None,
-                 sysid: int = 1, tlog=None, signing_key=None, signing_path=None, allow=()):
+                 sysid: int = 1, tlog=None, signing_key=None, signing_path=None, allow=(),
+                 tcp_clients: int = MAX_TCP_CLIENTS):
         self.vehicle = vehicle
         self.tlog = tlog
         if core is None:
             core = MavlinkCore(vehicle, sysid=sysid, origin=vehicle.origin, signing_key=signing_key,
                                frame_sink=tlog, signing_path=signing_path, wall_time=time.time())
         self.core = core
+        if tlog is not None and hasattr(tlog, "on_fault") and hasattr(core, "storage"):
+            tlog.on_fault = lambda why: core.storage.report("tlog", f"Telemetry log stopped: {why}")
         if adapter is None:
-            adapter = Adapter(core, outs=DEFAULT_OUTS if outs is None else outs, tcp_port=tcp_port, allow=allow)
+            adapter = Adapter(core, outs=DEFAULT_OUTS if outs is None else outs, tcp_port=tcp_port, allow=allow,
+                              tcp_clients=tcp_clients)
         self.adapter = adapter
         self.speedup = parse_speedup(speedup)
         # SIM_SPEEDUP mirrors the pace and a PARAM_SET of it changes the pace live (0 = max)
@@ -159,6 +171,8 @@ class Runner(_PacedLoop):
         self._wake_at = -math.inf     # monotonic time of the next wake (step)
         self._last_lag_warn = -math.inf
         self.lag_warnings = 0
+        self._read_at = time.monotonic()   # when the sockets were last read
+        self._stall = 0.0             # wall s of a stall of the process not yet reported
 
     def _param_changed(self, name: str, value: float) -> None:
         if name == "SIM_SPEEDUP":
@@ -180,15 +194,21 @@ class Runner(_PacedLoop):
         if now >= self._wake_at or self._want_rebase or math.isinf(self.speedup):
             sleep = self.wake(now)
             self._wake_at = time.monotonic() + sleep
-        if self.adapter.service(max(0.0, self._wake_at - time.monotonic()), self.vehicle.time_s):
+        got = self._service(max(0.0, self._wake_at - time.monotonic()))
+        if got:
             self._wake_at = time.monotonic() + self.answer()
 
     def wake(self, now: float) -> float:
         """The work of one wake at monotonic time ``now``: advance the vehicle to its schedule (flat
         out: for SERVICE_PERIOD_S), poll the core and send; returns the seconds to sleep."""
+        if self._base_wall is None:
+            self._read_at = now           # (the loop starts now, however long ago it was built)
         if self._base_wall is None or self._want_rebase:
             self._want_rebase = False
             self._rebase(now)
+        late = now - max(self._read_at, self._wake_at)   # the process did not run that long
+        if late > STALL_S:
+            self._stall = max(self._stall, late)
         v = self.vehicle
         chunk = self.chunk_ticks * self.dt
         speedup = self.speedup            # (a PARAM_SET of SIM_SPEEDUP may change it meanwhile)
@@ -202,13 +222,36 @@ class Runner(_PacedLoop):
                     break
                 if mono >= look:
                     look = mono + INPUT_CHECK_S
-                    if self.adapter.service(0.0, v.time_s) and self.core.outbox.pending:
+                    got = self._service(0.0)
+                    if got and self.core.outbox.pending:
                         self.answer()
-            self.adapter.send(self.core.poll(time.time(), v.time_s))
+            self._poll()
+            self._stall = 0.0          # (flat out there is no schedule to fall behind)
             return 0.0
         self._catch_up(now, chunk, speedup)
-        self.adapter.send(self.core.poll(time.time(), v.time_s))
+        self._poll()
         return self._sleep_s(chunk, speedup)
+
+    def _poll(self) -> None:
+        """Poll the core and send; the sockets read first when they waited longer than STALL_S (the
+        core judges the GCS's heartbeat timeout against what has been read)."""
+        gap = time.monotonic() - self._read_at
+        if gap > STALL_S:
+            self._stall = max(self._stall, gap)
+            for _ in range(DRAIN_ROUNDS):
+                if not self._service(0.0):
+                    break
+        self.adapter.send(self.core.poll(time.time(), self.vehicle.time_s))
+
+    def _service(self, timeout: float) -> int:
+        """Wait up to ``timeout`` for input and read it; remember when the sockets were read: the
+        return of a wait that found nothing only counts up to its timeout (a wait that returns 10 s
+        late, after a SIGSTOP, read none of what arrived meanwhile)."""
+        t0 = time.monotonic()
+        got = self.adapter.service(timeout, self.vehicle.time_s)
+        t1 = time.monotonic()
+        self._read_at = t1 if got else min(t1, t0 + timeout)
+        return got
 
     def answer(self) -> float:
         """After input was fed to the core: if it asked for an answer, catch the vehicle up to the
@@ -220,10 +263,10 @@ class Runner(_PacedLoop):
         if not self.core.outbox.pending:
             return 0.0 if math.isinf(speedup) or self._base_wall is None else self._sleep_s(chunk, speedup)
         if math.isinf(speedup) or self._base_wall is None:
-            self.adapter.send(self.core.poll(time.time(), v.time_s))
+            self._poll()
             return 0.0
         self._catch_up(time.monotonic(), chunk, speedup)
-        self.adapter.send(self.core.poll(time.time(), v.time_s))
+        self._poll()
         return self._sleep_s(chunk, speedup)
 
     def _catch_up(self, now: float, chunk: float, speedup: float) -> None:
@@ -256,20 +299,29 @@ class Runner(_PacedLoop):
         return min(MAX_SLEEP_S, max(MIN_SLEEP_S, at - mono))
 
     def _warn_lag(self, now: float, lag: float) -> None:
-        if now - self._last_lag_warn < 10.0:
+        stalled, self._stall = self._stall, 0.0
+        if now - self._last_lag_warn < 10.0 and not stalled:
             return
         self._last_lag_warn = now
         self.lag_warnings += 1
         msg = f"Sim cannot keep pace with speedup {self.speedup:g} (behind {lag:.2f} s)"
+        if stalled:
+            msg = f"Sim cannot keep pace with speedup {self.speedup:g}: the process did not run for {stalled:.1f} s"
         log.warning(msg)
         self.core.statustext(msg, mav.MAV_SEVERITY_WARNING)
 
     def close(self) -> None:
+        """Stop, flush what persists (deferred parameter saves, the signing timestamp), close the
+        sockets and the telemetry log; each step runs whatever the one before did (a full disk is
+        logged, never raised)."""
         self.stop()
-        self.core.close()      # deferred parameter saves, the signing timestamp
-        self.adapter.close()
-        if self.tlog is not None:
-            self.tlog.close()
+        for step in (self.core.close, self.adapter.close, getattr(self.tlog, "close", None)):
+            if step is None:
+                continue
+            try:
+                step()
+            except Exception as e:
+                log.error("closing the vehicle's link: %s", e)
 
 
 class FanOut:
@@ -279,6 +331,10 @@ class FanOut:
 
     def __init__(self, cores):
         self.cores = list(cores)
+
+    def use_tx_space(self, space_of) -> None:
+        for core in self.cores:
+            core.use_tx_space(space_of)
 
     def receive(self, data: bytes, peer, wall_time: float, sim_time: float, stream: bool = False) -> None:
         for core in self.cores:
@@ -312,10 +368,15 @@ class FleetRunner(_PacedLoop):
             if nxt[i] <= now:
                 nxt[i] = time.monotonic() + r.wake(time.monotonic())
         timeout = max(0.0, min(nxt) - time.monotonic()) if nxt else MAX_SLEEP_S
+        wait = min(MAX_SLEEP_S, timeout)
+        t0 = time.monotonic()
         try:
-            events = self.selector.select(min(MAX_SLEEP_S, timeout))
+            events = self.selector.select(wait)
         except (OSError, ValueError):
             return
+        read_at = time.monotonic() if events else min(time.monotonic(), t0 + wait)   # (see Runner._service)
+        for r in self.runners:
+            r._read_at = read_at
         touched = {}
         for key, mask in events:
             adapter = key.data[0]

@@ -38,7 +38,14 @@ log = logging.getLogger(__name__)
 HEARTBEAT_INTERVAL_S = 1.0
 LOAD_NAMED_VALUE_INTERVAL_S = 0.5
 MIN_INTERVAL_S = 0.001     # the fastest interval a SET_MESSAGE_INTERVAL may ask for
+MAX_INTERVAL_S = 60.0      # the slowest: a longer one is 60 s, as ArduPilot clamps it (GCS_Common.cpp)
 DUE_EPS_S = 1e-6           # a timer is due this close before its time (sums of intervals drift by ulps)
+
+
+def clamp_interval(iv: float) -> float:
+    """A stream interval (s; 0 = off) within [MIN_INTERVAL_S, MAX_INTERVAL_S], as ArduPilot bounds one:
+    SET_MESSAGE_INTERVAL(30, 1e30 us) is a minute, so that GET_MESSAGE_INTERVAL can report it (int32 us)."""
+    return 0.0 if not iv > 0 else min(max(float(iv), MIN_INTERVAL_S), MAX_INTERVAL_S)
 
 
 def next_slot(now: float, interval: float) -> float:
@@ -135,8 +142,6 @@ class TelemetryStreams:
         iv = C.interval_us_to_s(interval_us)
         if iv is None:
             iv = self.default_intervals.get(name, 0.0)
-        elif iv > 0:
-            iv = max(iv, MIN_INTERVAL_S)
         self._set_interval(name, iv, cmd.sim_time)
         return Result.accepted()
 
@@ -156,14 +161,15 @@ class TelemetryStreams:
         if (cmd.command == mav.MAV_CMD_SET_MESSAGE_INTERVAL and not cmd.frame
                 and C.finite(cmd.p[0], cmd.p[1]) and int(cmd.p[0]) == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT):
             iv = C.interval_us_to_s(cmd.p[1])
-            self.load_gpi_interval = 0.0 if iv is None else (max(iv, MIN_INTERVAL_S) if iv > 0 else 0.0)
+            self.load_gpi_interval = 0.0 if iv is None else clamp_interval(iv)
             self._next_load = None
             self._wake = -math.inf
             return Result.accepted()
         return Result.unsupported("")
 
     def _set_interval(self, name: str, iv: float, sim_time: float) -> None:
-        self.intervals[name] = float(iv)
+        iv = clamp_interval(iv)
+        self.intervals[name] = iv
         if iv > 0:
             self._next_due[name] = float(sim_time)  # start now
         else:

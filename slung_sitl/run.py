@@ -18,7 +18,7 @@ from concurrent.futures import ProcessPoolExecutor, wait
 
 from autopilot.control import table
 from autopilot.sitl import build_vehicle as _build_vehicle
-from gcs_bridge.adapter import DEFAULT_OUTS, instance_ports, parse_allow, parse_out
+from gcs_bridge.adapter import DEFAULT_OUTS, MAX_TCP_CLIENTS, instance_ports, parse_allow, parse_out
 from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
 from gcs_bridge.tlog import TlogWriter
@@ -37,6 +37,8 @@ def configure(p) -> None:
     p.add_argument("--out", action="append", metavar="udp:HOST:PORT", default=None,
                    help="UDP output (repeatable; replaces the defaults 127.0.0.1:14550 and :14540)")
     p.add_argument("--tcp", type=int, metavar="PORT", default=None, help="also serve MAVLink on TCP PORT (like SITL 5760)")
+    p.add_argument("--tcp-clients", type=int, metavar="N", default=MAX_TCP_CLIENTS,
+                   help=f"TCP clients served at once (default {MAX_TCP_CLIENTS}; one more is refused)")
     p.add_argument("--instance", "-I", type=int, default=0, metavar="N",
                    help="add 10*N to every port; sysid N+1 unless SYSID_THISMAV is set (state dir / --config)")
     p.add_argument("--home", metavar="LAT,LON,ALT,HDG", default=None, help="home / EKF origin (deg, deg, m AMSL, deg)")
@@ -94,13 +96,17 @@ def speedup_of(args, vehicle) -> float:
 class FlightReportWriter:
     """A vehicle flight-end hook writing ``flight-N.{png,md,json}`` (atomically, the JSON last) into
     ``report_dir`` **off the flight loop**: in a worker process (rendering the figure takes 0.5-3 s, which
-    in the loop paused telemetry), one report after the other. :meth:`close` waits for the pending ones."""
+    in the loop paused telemetry), one report after the other. :meth:`close` waits for the pending ones.
+    A report that cannot be written is said on the console and to ``on_fault(what, text | None,
+    cleared)`` (the vehicle's storage health, :meth:`gcs_bridge.storage.StorageHealth.report`: the GCS
+    gets a STATUSTEXT and SYS_STATUS's LOGGING bit; the next report written clears it)."""
 
-    def __init__(self, report_dir):
+    def __init__(self, report_dir, on_fault=None):
         self.report_dir = report_dir
         self.count = 0
         self._pool: ProcessPoolExecutor | None = None
         self.pending: list = []
+        self.on_fault = on_fault
 
     def __call__(self, vehicle, rec, summary) -> None:
         self.count += 1
@@ -114,15 +120,26 @@ class FlightReportWriter:
         fut.add_done_callback(self._done)
         self.pending.append(fut)
 
-    @staticmethod
-    def _done(fut) -> None:
+    def _done(self, fut) -> None:
+        """(In a thread of the pool.)"""
         try:
             paths = fut.result()
         except Exception as e:  # a report that cannot be written must not stop the vehicle
+            why = getattr(e, "strerror", None) or e
             log.warning("could not write the flight report: %s", e)
+            print(f"slung-sitl: flight report not written: {e}", flush=True)
+            self._tell(f"Flight report not written: {getattr(e, 'filename', None) or self.report_dir}: {why}")
             return
         log.info("flight report: %s", paths["md"])
         print(f"slung-sitl: flight report {paths['json']}", flush=True)
+        self._tell(None)
+
+    def _tell(self, text) -> None:
+        if self.on_fault is not None:
+            try:
+                self.on_fault("report", text, "Flight report written")
+            except Exception:
+                pass
 
     def close(self, timeout: float = 60.0) -> None:
         """Wait (at most ``timeout`` s) for the reports still being written, then stop the worker."""
@@ -133,8 +150,8 @@ class FlightReportWriter:
         self._pool = None
 
 
-def flight_report_writer(report_dir) -> FlightReportWriter:
-    return FlightReportWriter(report_dir)
+def flight_report_writer(report_dir, on_fault=None) -> FlightReportWriter:
+    return FlightReportWriter(report_dir, on_fault)
 
 
 def run(args) -> int:
@@ -143,6 +160,8 @@ def run(args) -> int:
         outs = [parse_out(o) for o in args.out] if args.out else list(DEFAULT_OUTS)
         if args.speedup is not None:
             parse_speedup(args.speedup)
+        if args.tcp_clients < 1:
+            raise ValueError(f"--tcp-clients {args.tcp_clients}: at least 1")
         parse_home(args.home)
         allow = [parse_allow(a) for a in args.allow]
     except ValueError as e:
@@ -165,7 +184,7 @@ def run(args) -> int:
     try:
         tlog = TlogWriter(args.tlog) if args.tlog else None
         runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog,
-                        signing_key=key, signing_path=signing_path, allow=allow)
+                        signing_key=key, signing_path=signing_path, allow=allow, tcp_clients=args.tcp_clients)
     except (ValueError, OSError) as e:   # a busy --tcp port, an output no interface reaches, a bad --tlog
         if tlog is not None:
             tlog.close()
@@ -178,7 +197,7 @@ def run(args) -> int:
               flush=True)
         log.warning("reachable from %s without signing", ", ".join(exposed))
     report_dir = args.report_dir or (f"{args.state_dir}/reports" if args.state_dir else "reports")
-    reports = flight_report_writer(report_dir)
+    reports = flight_report_writer(report_dir, runner.core.storage.report)
     vehicle.flight_end_hooks.append(reports)
 
     def _terminate(signum, frame):
@@ -195,6 +214,12 @@ def run(args) -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        runner.close()
-        reports.close()
+        for close in (runner.close, reports.close):   # each whatever the other did (a full disk is said, not raised)
+            try:
+                close()
+            except KeyboardInterrupt:
+                pass
+            except Exception as e:
+                log.error("at exit: %s", e)
+                print(f"slung-sitl: at exit: {e}", file=sys.stderr, flush=True)
     return 0

@@ -169,3 +169,29 @@ def test_mission_items_outside_the_envelope_are_refused_naming_the_field(where, 
     ack = _upload(gcs, [(16, hlat, hlon, 0), (22, hlat, hlon, 5), (16, lat, lon, alt)])
     assert ack is not None and ack.type == result
     assert v.get_mission() == [] and "item 2" in _reason(gcs)
+
+
+def test_reposition_to_an_impossible_latitude_is_denied_not_taken_as_here(flying):
+    """Issue 30, part 9: COMMAND_INT DO_REPOSITION with x = INT32_MIN (latitude -214.7 deg) was
+    ACCEPTED as "the current position"."""
+    v, gcs = flying
+    goal = tuple(v.shaper.goal)
+    for x, y, bad in ((-2 ** 31, 0, "latitude -214.7483648"), (-2 ** 31 + 7, 85455938, "latitude -214.7483641"),
+                      (473977419, 2 ** 31 - 2, "longitude 214.7483646")):
+        gcs.send(gcs.mav.command_int_encode(1, 1, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_CMD_DO_REPOSITION,
+                                            0, 0, -1, 1, 0, float("nan"), x, y, 5))
+        ack = gcs.wait_type("COMMAND_ACK", command=mav.MAV_CMD_DO_REPOSITION)
+        why = _reason(gcs)
+        assert ack.result == DENIED and f"DO_REPOSITION: {bad} is outside" in why, why
+    assert tuple(v.shaper.goal) == goal
+
+
+def test_a_message_interval_beyond_a_minute_is_a_minute_and_reported(flying):
+    """Issue 30, part 9: SET_MESSAGE_INTERVAL(30, 1e30 us) was ACCEPTED, and GET_MESSAGE_INTERVAL was then
+    ACKed without a MESSAGE_INTERVAL (the int32 overflowed in the encoder). ArduPilot clamps it to 60 s."""
+    v, gcs = flying
+    assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 1e30).result == ACCEPTED
+    assert gcs.command(mav.MAV_CMD_GET_MESSAGE_INTERVAL, 30).result == ACCEPTED
+    mi = gcs.wait_type("MESSAGE_INTERVAL", message_id=30)
+    assert mi is not None and mi.interval_us == 60_000_000
+    assert gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 0).result == ACCEPTED    # back to the default

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.modes import Mode
-from gcs_bridge.core import MAX_PEERS, MavlinkCore
+from gcs_bridge.core import BEATING_S, MAX_PEERS, MavlinkCore
 from gcs_bridge.signing import SIGNING_EPOCH
 from conftest import MemGcs
 
@@ -86,7 +86,7 @@ def test_datagrams_hold_whole_frames_streams_continue(core, vehicle):
     assert vehicle.mode == Mode.GUIDED
 
 
-def test_peer_table_is_bounded_and_an_evicted_gcs_is_greeted_again(core, vehicle):
+def test_peer_table_is_bounded_keeps_a_beating_gcs_and_an_evicted_gcs_is_greeted_again(core, vehicle):
     enc = mav.MAVLink(None, 255, 190)
     beat = enc.heartbeat_encode(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(enc)
 
@@ -96,9 +96,12 @@ def test_peer_table_is_bounded_and_an_evicted_gcs_is_greeted_again(core, vehicle
     core.receive(beat, "first", 1.0, 0.0)
     core.receive(beat, "first", 1.0, 0.0)
     assert greetings() == ["first"]
-    for i in range(MAX_PEERS):
-        core.receive(b"", ("other", i), 1.0, 0.0)
+    for i in range(2 * MAX_PEERS):                  # newcomers while it beats: it stays
+        core.receive(b"", ("other", i), 2.0, 0.0)
+    assert len(core.peers) == MAX_PEERS and "first" in core.peers
+    for i in range(MAX_PEERS):                      # silent for more than BEATING_S: it may go
+        core.receive(b"", ("later", i), 1.0 + BEATING_S + 0.1, 0.0)
     assert len(core.peers) == MAX_PEERS and "first" not in core.peers
     greetings()
-    core.receive(beat, "first", 1.0, 0.0)
+    core.receive(beat, "first", 10.0, 0.0)
     assert greetings() == ["first"]

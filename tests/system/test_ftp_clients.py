@@ -1,0 +1,175 @@
+"""MAVLink FTP with the clients that use it (issue 24, part 4), against `slung-sitl run` in its own
+process over real UDP:
+
+* a parameter download as QGroundControl's FTPManager makes it (``src/Vehicle/FTPManager.cc``):
+  OpenFileRO ``@PARAM/param.pck?withdefaults=1``, BurstReadFile, its sequence checks (a packet numbered
+  below the one expected is dropped, a burst must end with burst_complete or a NAK EOF numbered as
+  expected), ResetSessions; ParameterManager's check that the file holds every parameter. Before:
+  every packet of a burst had the same number, QGC dropped all but the first, retried and fell back to
+  PARAM_REQUEST_LIST (~18 s for 142 parameters). Now well under 2 s;
+* MAVProxy's ``ftp list`` (its own module, typed into its console);
+* MAVSDK-Python's ``examples/ftp_list_dir.py``, byte for byte (tests/system/clients/third_party).
+"""
+from __future__ import annotations
+
+import os
+import socket
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from gcs_view import GcsView
+from MAVProxy.modules.lib.param_ftp import ftp_param_decode
+
+from slung_sitl.testing.mavproxy import MavproxyConsole, mavproxy_available
+
+pytestmark = pytest.mark.sitl(speedup=1)
+THIRD_PARTY = Path(__file__).parent / "clients" / "third_party"
+OPEN, BURST, RESET, ACK, NAK = 4, 15, 2, 128, 129
+ACK_TIMEOUT_S = 1.0           # FTPManager's _ackOrNakTimeoutMsecs
+
+
+@pytest.fixture
+def vehicle(sitl):
+    """The vehicle (`slung-sitl run` at real time, the test kit's ``sitl``)."""
+    return sitl
+
+
+class QgcFtp:
+    """QGroundControl's FTPManager download state machine, over a :class:`GcsView`'s socket."""
+
+    def __init__(self, view: GcsView):
+        self.view = view
+        self.expected = 0              # _expectedIncomingSeqNumber
+        self.retries = 0
+        view.keep = {"FILE_TRANSFER_PROTOCOL"}
+        self.seen = 0
+
+    def _request(self, opcode, session=0, size=0, offset=0, data=b"", retry=False):
+        if retry:
+            self.expected -= 2
+            self.retries += 1
+        seq = self.expected + 1         # outgoing is one past the last incoming
+        self.expected += 2
+        hdr = struct.pack("<HBBBBBBI", seq & 0xFFFF, session, opcode, size, 0, 0, 0, offset)
+        self.view.send(self.view.mav.file_transfer_protocol_encode(0, 1, 1, list((hdr + data).ljust(251, b"\0"))))
+
+    def _next(self, timeout=ACK_TIMEOUT_S):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            got = self.view.other[self.seen:]
+            for i, (_, m) in enumerate(got):
+                raw = bytes(m.payload)
+                seq, ses, op, size, req, bc, _, ofs = struct.unpack("<HBBBBBBI", raw[:12])
+                if ((self.expected - 1) - seq) & 0xFFFF < 0x7FFF:   # an old packet: disregarded
+                    continue
+                self.seen += i + 1
+                return seq, ses, op, size, req, bc, ofs, raw[12:12 + size]
+            self.seen += len(got)
+            time.sleep(0.002)
+        return None
+
+    def download(self, path: bytes) -> bytes:
+        self._request(OPEN, size=len(path), data=path)
+        r = self._next()
+        assert r is not None and r[2] == ACK and r[4] == OPEN and r[0] == self.expected, r
+        session, size = r[1], struct.unpack("<I", r[7][:4])[0]
+        data = bytearray()
+        self._request(BURST, session, 239, 0)
+        while True:
+            r = self._next()
+            if r is None:                                  # _burstReadFileTimeout: the same request again
+                assert self.retries < 3, "retries exceeded"
+                self._request(BURST, session, 239, len(data), retry=True)
+                continue
+            seq, _, op, n, req, complete, ofs, payload = r
+            if req != BURST:
+                continue
+            if op == NAK:
+                assert payload[:1] == b"\x06" and seq == self.expected, r   # EOF, in sequence
+                break
+            assert seq >= self.expected and ofs == len(data), (r, self.expected, len(data))
+            data += payload
+            if complete:
+                self.expected = seq
+                self._request(BURST, session, 239, len(data))
+            else:
+                self.expected = seq + 1
+        self._request(RESET)
+        r = self._next()
+        assert r is not None and r[2] == ACK and r[4] == RESET
+        assert len(data) == size
+        return bytes(data)
+
+
+def test_a_qgc_style_ftp_parameter_download_takes_well_under_2s(vehicle):
+    with GcsView(vehicle.port) as view:
+        view.wait_vehicle()
+        t0 = time.monotonic()
+        data = QgcFtp(view).download(b"@PARAM/param.pck?withdefaults=1")
+        took = time.monotonic() - t0
+    magic, num, total = struct.unpack("<HHH", data[:6])
+    pdata = ftp_param_decode(data)
+    assert magic == 0x671C and num == total and pdata is not None and len(pdata.params) == total
+    assert {n.decode() for n, _, _ in pdata.params} >= {"SYSID_THISMAV", "RTL_ALT", "FS_GCS_ENABLE"}
+    assert took < 2.0, took
+    print(f"QGC-style FTP download of {total} parameters ({len(data)} bytes) in {took:.3f} s")
+
+
+@pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy is not installed beside this interpreter")
+def test_mavproxy_ftp_list(vehicle, tmp_path):
+    with MavproxyConsole(vehicle.url, tmp_path) as mp:
+        mp.expect("Received", 60)                         # its parameters (over FTP): connected
+        mp.send("ftp list /")
+        mp.expect(" D @PARAM", 20)
+        mp.send("ftp list @PARAM")
+        line = mp.expect("param.pck", 20)
+        assert int(line.split()[-1]) > 1000, line
+        mp.send("ftp crc @PARAM/param.pck")
+        mp.expect("crc: @PARAM/param.pck 0x", 20)
+
+
+def test_mavsdk_pythons_ftp_list_dir_example_runs_unchanged(vehicle, tmp_path):
+    pytest.importorskip("mavsdk_grpc")
+    import mavsdk_grpc
+    server = Path(mavsdk_grpc.__file__).parent / "bin" / "mavsdk_server"
+    with socket.socket() as s:             # the example talks to a mavsdk_server on localhost:50051
+        if s.connect_ex(("127.0.0.1", 50051)) == 0:
+            pytest.skip("port 50051 (the example's mavsdk_server) is in use")
+    log = open(tmp_path / "mavsdk_server.log", "w")
+    srv = subprocess.Popen([str(server), "-p", "50051", f"udpin://127.0.0.1:{vehicle.port}"], stdout=log,
+                           stderr=subprocess.STDOUT)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(THIRD_PARTY / "mavsdk_shim"),
+                                                        os.environ.get("PYTHONPATH", "")]))
+    try:
+        r = subprocess.run([sys.executable, str(THIRD_PARTY / "mavsdk_python" / "ftp_list_dir.py")],
+                           capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+        # what the example printed as reprs, by name, through the same server
+        names = subprocess.run([sys.executable, "-c", LIST_NAMES], capture_output=True, text=True, timeout=120,
+                               env=env, cwd=tmp_path)
+    finally:
+        srv.terminate()
+        srv.wait(10)
+        log.close()
+    out = r.stdout + r.stderr
+    assert r.returncode == 0 and "-- Connected to drone!" in out, out[-3000:]
+    assert out.count("directory list ListDirectoryData: [entries: [<mavsdk_grpc.ftp.FilesystemEntry") == 1, out
+    assert names.stdout.split() == ["/", "@PARAM", "DIRECTORY", "/@PARAM", "param.pck", "FILE"], \
+        names.stdout + names.stderr[-2000:]
+    print(out.strip().splitlines()[-1])
+
+
+LIST_NAMES = """
+import asyncio
+from mavsdk import System
+async def run():
+    drone = System(mavsdk_server_address="localhost", port=50051)
+    await drone.connect()
+    for d in ("/", "/@PARAM"):
+        data = await drone.ftp.list_directory(d)
+        print(d, *[f"{e.name} {e.entry_type.name}" for e in data.entries])
+asyncio.run(run())
+"""
