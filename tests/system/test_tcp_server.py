@@ -53,6 +53,7 @@ def test_clients_beyond_the_cap_are_closed_and_back_to_back_connects_wait_no_syn
         s.close()
     assert slowest < 0.9, slowest
     assert _served(_connect(port), 3.0) == "data"     # and it still serves
+    print(f"200 back-to-back connects: the slowest took {slowest * 1000:.1f} ms")
 
 
 def _cpu_s(pid: int) -> float:
