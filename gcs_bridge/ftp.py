@@ -242,13 +242,12 @@ class FtpServer:
     # ------------------------------------------------------------------------------- pacing
     def poll(self, wall_time: float, sim_time: float) -> None:
         """Send the running burst's next packets (paced), close a session idle for KILL_S."""
-        self._wall = float(wall_time)
-        s = self._session
-        if s is not None and self._burst is None and self._wall - s.last_wall > KILL_S:
-            self._close()
+        self._wall = wall_time
         b = self._burst
         if b is None:
-            self._bucket.refill(self._wall)
+            s = self._session
+            if s is not None and self._wall - s.last_wall > KILL_S:
+                self._close()
             return
         tokens = self._bucket.refill(self._wall)
         while tokens >= 1.0 and self._burst is b and self.out.tx_space(b.client[0]) >= MIN_SPACE:

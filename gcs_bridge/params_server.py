@@ -142,6 +142,8 @@ class ParamServer:
     # -- pacing ---------------------------------------------------------------------------------
     def poll(self, wall_time: float, sim_time: float) -> None:
         self._wall = wall_time
+        if not (self._streams or self._answers or self.store.dirty):
+            return                             # (most polls: nothing to stream or to save)
         self._save(wall_time)
         tokens = self._bucket.refill(wall_time)
         active = [s for s in self._streams.values() if s.remaining]
@@ -167,6 +169,8 @@ class ParamServer:
     def next_due(self) -> tuple[float, float]:
         """(sim s, wall s) of the next poll with work: a save (or the answers it holds) due; while a
         list download streams, when about half a burst of tokens has accrued (at most 20 ms away)."""
+        if not (self._streams or self._answers or self.store.dirty):
+            return math.inf, math.inf
         wall = math.inf
         if self.store.dirty:
             wall = self._wall if self._last_save_wall is None else self._last_save_wall + SAVE_PERIOD_S
