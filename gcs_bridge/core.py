@@ -313,6 +313,10 @@ class MavlinkCore:
                 log.warning("poll of %s failed: %s", type(service).__name__, e, exc_info=True)
         if self.signing is not None:
             self.signing.poll(self.wall_time)
+            if self.signing.save_error:
+                self.storage.fault("signing", f"Signing timestamp not saved: {self.signing.save_error}")
+            elif "signing" in self.health:
+                self.storage.cleared("signing", "Signing timestamp saved")
         return self.outbox.drain()
 
     def close(self) -> None:

@@ -74,6 +74,7 @@ class SigningState:
         self.timestamp = max(wall_to_timestamp(wall_time), stored + RESTART_LEAP if stored else 0)
         self._saved = stored
         self._last_save_wall: float | None = None
+        self.save_error: str | None = None    # why the last save failed (the vehicle's storage health)
 
     # -- persistence ---------------------------------------------------------------------------
     def _load(self) -> int:
@@ -97,9 +98,12 @@ class SigningState:
         try:
             atomic_write_text(self.path, json.dumps({"timestamp": int(self.timestamp)}) + "\n")
         except OSError as e:
-            log.error("could not save the signing timestamp to %s: %s", self.path, e)
+            if self.save_error is None:
+                log.error("could not save the signing timestamp to %s: %s", self.path, e)
+            self.save_error = f"{self.path.name}: {e.strerror or e}"
             return False
         self._saved = self.timestamp
+        self.save_error = None
         return True
 
     def poll(self, wall_time: float) -> None:

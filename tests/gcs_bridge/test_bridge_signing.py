@@ -116,6 +116,16 @@ def test_the_timestamp_is_saved_periodically_so_a_hard_kill_leaves_one_period_op
     assert vehicle.mode != Mode.GUIDED
 
 
+def test_a_timestamp_that_cannot_be_saved_is_told_to_the_gcs(vehicle, tmp_path):
+    """Issue 30, part 7: every storage failure reaches the GCS (before: only the log)."""
+    (tmp_path / "state").write_text("a file where the folder should be")
+    core = signed_core(vehicle, signing_path=tmp_path / "state" / "signing.json")
+    out = core.poll(WALL, 0.0)
+    texts = [m.text for _, f in out for m in mav.MAVLink(None).parse_buffer(f) or [] if m.get_type() == "STATUSTEXT"]
+    assert any(t.startswith("Signing timestamp not saved: signing.json") for t in texts), texts
+    assert "signing" in core.health                        # SYS_STATUS: LOGGING unhealthy
+
+
 def test_a_forged_frame_cannot_lock_the_real_gcs_out(vehicle):
     """pymavlink moves a stream's timestamp before it checks the signature; here a frame with a bad
     signature and a far-future timestamp changes nothing."""

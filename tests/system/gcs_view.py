@@ -175,6 +175,14 @@ class GcsView(threading.Thread):
             time.sleep(0.02)
 
 
+def rss_mb(pid: int) -> float:
+    """The resident set of process ``pid`` (MB, from /proc)."""
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    raise AssertionError(f"no VmRSS for {pid}")
+
+
 def vehicle_socket(client) -> tuple[str, int]:
     """The address of the vehicle's socket that talks to the kit's ``client`` (what its udpin learned)."""
     return next(iter(client.conn.clients))

@@ -13,7 +13,7 @@ import textwrap
 import time
 
 import pytest
-from gcs_view import ATTACKER_PRELUDE, GcsView
+from gcs_view import ATTACKER_PRELUDE, GcsView, rss_mb
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 
@@ -172,6 +172,7 @@ MANY_PORTS_LIST = """
 def test_a_thousand_ports_asking_for_parameters_leave_the_gcs_list_complete_in_5s(vehicle, view):
     """Part 3: 1,000 source ports each send one PARAM_REQUEST_LIST, then the real GCS asks for its own
     list. Before: one queue for every peer, the GCS's list waited behind ~142k values (> 60 s)."""
+    rss0 = rss_mb(vehicle.proc.pid)
     t0 = time.monotonic()
     _finish(_attacker(MANY_PORTS_LIST, *view.vehicle, 1000))
     view.params.clear()
@@ -183,6 +184,8 @@ def test_a_thousand_ports_asking_for_parameters_leave_the_gcs_list_complete_in_5
     assert took < 5.0, took
     time.sleep(3.0)
     figures = view.link_ok(t0, time.monotonic(), "while 1000 ports ask for the parameter list")
+    figures["rss_growth_mb"] = round(rss_mb(vehicle.proc.pid) - rss0, 1)
+    assert figures["rss_growth_mb"] < 20, figures       # per-peer state is bounded
     print(f"1000 ports x PARAM_REQUEST_LIST: the GCS's {view.param_count} parameters in {took:.2f} s;", figures)
 
 
@@ -211,6 +214,7 @@ def test_a_second_gcs_is_not_evicted_by_newcomers(vehicle, view):
     with GcsView(vehicle=view.vehicle, sysid=254) as second:
         second.wait_vehicle(10.0)
         time.sleep(1.0)
+        rss0 = rss_mb(vehicle.proc.pid)
         churn = _attacker(CHURN, *view.vehicle, 10, 12)
         t0 = time.monotonic()
         n = int(_finish(churn, 40))
@@ -218,6 +222,8 @@ def test_a_second_gcs_is_not_evicted_by_newcomers(vehicle, view):
         figures = second.link_ok(t0 + 0.5, t1, "the second GCS while 20 new ports/s beat")
         time.sleep(3.0)
         after = second.link_ok(t1, time.monotonic(), "the second GCS after the churn")
+        after["rss_growth_mb"] = round(rss_mb(vehicle.proc.pid) - rss0, 1)
+        assert after["rss_growth_mb"] < 20, after
     print("churn", n, "ports;", figures, after)
 
 
