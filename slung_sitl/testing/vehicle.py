@@ -31,6 +31,8 @@ from slung_sitl.testing.client import GroundClient, SitlError
 
 START_TIMEOUT_S = 120.0   # wall s to the first heartbeat (a cold numba cache compiles for about a minute)
 TCP_START_TRIES = 5
+REPORT_TIMEOUT_S = 60.0   # wall s for a flight report: a worker process is spawned, imports matplotlib and
+                          # renders the figure (2-4 s idle; over 10 s on a machine busy with other jobs)
 SIM_SPEEDUP_MAX = 1000.0  # the SIM_SPEEDUP parameter's range (autopilot/params.py): (0, 1000]
 
 
@@ -308,7 +310,7 @@ class SitlVehicle:
     def reports(self) -> list[dict]:
         return [json.loads(p.read_text()) for p in self.report_paths()]
 
-    def report(self, timeout: float = 10.0) -> dict:
+    def report(self, timeout: float = REPORT_TIMEOUT_S) -> dict:
         """The last flight report (the vehicle writes it when it disarms after a flight: landed, samples,
         phases, failsafes, messages ...); waits up to ``timeout`` wall s for one to appear."""
         deadline = time.monotonic() + timeout

@@ -60,7 +60,8 @@ def test_a_full_disk_stops_the_tlog_says_so_and_sigterm_still_exits_cleanly(tmp_
             c.arm()
             c.disarm()
     finally:
-        status = vehicle.stop()
+        status = vehicle.stop(timeout=120)   # (SIGTERM; the report being written is waited for, which on
+                                             # a busy machine takes longer than the kit's default 10 s)
     log = vehicle.log_text()
     assert status == 0 and "Traceback" not in log, log[-3000:]
     assert (tmp_path / "state" / "reports" / "flight-1.json").exists(), log[-2000:]

@@ -52,7 +52,17 @@ def test_clients_beyond_the_cap_are_closed_and_back_to_back_connects_wait_no_syn
         slowest = max(slowest, time.monotonic() - t0)
         s.close()
     assert slowest < 0.9, slowest
-    assert _served(_connect(port), 3.0) == "data"     # and it still serves
+    # and it still serves, once it has seen those 200 go (on a busy machine the last of them may still
+    # count against the cap for a moment: a newcomer is then closed, as it should be)
+    end = time.monotonic() + 20
+    while True:
+        s = _connect(port)
+        state = _served(s, 3.0)
+        s.close()
+        if state == "data" or time.monotonic() > end:
+            break
+        time.sleep(0.5)
+    assert state == "data"
     print(f"200 back-to-back connects: the slowest took {slowest * 1000:.1f} ms")
 
 

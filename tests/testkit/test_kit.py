@@ -7,6 +7,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
+from gcs_bridge.runner import LAG_WARN_S
 from mission.builtin import builtin_mission_items
 from mission.items import Cmd, MissionItem
 from slung_sitl.testing import SitlError, SitlVehicle
@@ -25,7 +26,11 @@ def test_a_wait_counts_simulated_seconds_whatever_the_speedup(speedup, sitl_fact
     # 3 s, a little later on a loaded machine, never the 3 wall seconds (~300 simulated s) a wall wait takes
     assert waited_sim < (4.5 if speedup == 5 else 15.0)
     if speedup == 5:
-        assert waited_wall >= 3.0 / 5 * 0.9      # paced: 3 simulated s cannot pass sooner at 5x
+        # paced: 3 simulated s cannot pass much sooner than 0.6 wall s at 5x (flat out they take ~0.01 s).
+        # "Much": when the wait starts the vehicle may trail its schedule by up to the runner's
+        # LAG_WARN_S (a loaded machine descheduled it) and catch up at once, and the last message the
+        # client has is up to a stream interval older than the vehicle's clock
+        assert waited_wall >= (3.0 - LAG_WARN_S - 0.2) / 5
         assert c.get_param("SIM_SPEEDUP") == 5   # booted fast, then set to the pace asked for
 
 
