@@ -44,10 +44,14 @@ def _conn(port):
                                       dialect="ardupilotmega")
 
 
-def _heartbeats(m, seconds: float) -> set[int]:
-    """The sysids of the vehicles (compid 1, an autopilot) heard on ``m`` within ``seconds``."""
-    seen, end = set(), time.monotonic() + seconds
+def _heartbeats(m, seconds: float, start_timeout: float = 0.0) -> set[int]:
+    """The sysids of the vehicles (compid 1, an autopilot) heard on ``m`` within ``seconds`` from the
+    first one heard, which is waited for up to ``start_timeout`` more (a process starting on a busy machine)."""
+    seen, end = set(), time.monotonic() + seconds + start_timeout
+    started = start_timeout <= 0
     while time.monotonic() < end:
+        if not started and seen:
+            started, end = True, time.monotonic() + seconds
         hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
         if hb is not None and hb.get_srcComponent() == 1 and hb.autopilot != mavutil.mavlink.MAV_AUTOPILOT_INVALID:
             seen.add(hb.get_srcSystem())
@@ -147,11 +151,13 @@ def test_processes_split_the_instances(tmp_path):
     base = _free_port_block(3)
     conns = [_conn(base + 10 * k) for k in range(3)]
     proc = subprocess.Popen([sys.executable, "-m", "slung_sitl.cli", "fleet", "--count", "3", "--processes", "2",
-                             "--out", f"udp:127.0.0.1:{base}", "--state-dir", str(tmp_path), "--duration", "20"],
+                             "--out", f"udp:127.0.0.1:{base}", "--state-dir", str(tmp_path), "--duration", "180"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
+        # each child loads the kernels first (2 s idle, far longer on a busy machine, a minute on a cold
+        # cache): wait for each vehicle's first heartbeat, then 3 s in which only its own may be heard
         for k, m in enumerate(conns):
-            assert _heartbeats(m, 15.0 if k == 0 else 3.0) == {k + 1}
+            assert _heartbeats(m, 3.0, start_timeout=120.0) == {k + 1}
     finally:
         proc.terminate()
         out = proc.communicate(timeout=30)[0]
