@@ -186,7 +186,7 @@ def test_signed_link_over_udp_refuses_a_replay_from_another_socket(live):
     enc, sink = signer(wall=time.time())
     frame = mode_frame(enc, sink)
     gcs.sendto(frame, vaddr)
-    deadline = time.time() + 3
+    deadline = time.time() + 10               # (a loaded machine may take a while to run the vehicle's loop)
     while r.vehicle.mode != Mode.GUIDED and time.time() < deadline:
         time.sleep(0.02)
     assert r.vehicle.mode == Mode.GUIDED
@@ -194,7 +194,9 @@ def test_signed_link_over_udp_refuses_a_replay_from_another_socket(live):
     other = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     other.bind(("127.0.0.1", 0))
     other.sendto(frame, vaddr)
-    time.sleep(0.3)
+    deadline = time.time() + 10               # until the replay has been read (and refused)
+    while r.core.signing.rejected["replay"] == 0 and time.time() < deadline:
+        time.sleep(0.02)
     assert r.vehicle.mode == Mode.STABILIZE and r.core.signing.rejected["replay"] == 1
     gcs.close()
     other.close()
