@@ -16,7 +16,8 @@ drops our own frames echoed back, and hands every message to the microservice th
 * :mod:`gcs_bridge.gcs_link`: GCS heartbeats, FS_GCS_TIMEOUT in wall time;
 * :mod:`gcs_bridge.params_server`: PARAM_REQUEST_LIST / _READ / PARAM_SET;
 * :mod:`gcs_bridge.mission_server`: the mission transfer protocol;
-* :mod:`gcs_bridge.ftp`: MAVLink FTP (what it serves: :mod:`gcs_bridge.ftp_files`).
+* :mod:`gcs_bridge.ftp`: MAVLink FTP (what it serves: :mod:`gcs_bridge.ftp_files`);
+* :mod:`gcs_bridge.log_server`: the log download (LOG_REQUEST_LIST / _DATA / _END, LOG_ERASE).
 
 They share the outgoing side (:class:`gcs_bridge.outbox.Outbox`: encoders, signing clock, queue) and
 one telemetry snapshot per poll (:class:`gcs_bridge.snapshot.TelemetrySnapshot`); no service calls
@@ -46,6 +47,7 @@ from gcs_bridge.ftp import FtpServer
 from gcs_bridge.ftp_files import vehicle_files
 from gcs_bridge.gcs_link import GcsLinkWatchdog
 from gcs_bridge.identity import LOAD_COMPID, load_sysid_for
+from gcs_bridge.log_server import LogServer
 from gcs_bridge.mission_server import MissionServer
 from gcs_bridge.outbox import Outbox
 from gcs_bridge.params_server import ParamServer
@@ -87,12 +89,15 @@ class MavlinkCore:
     ``frame_sink(wall_time, frame)``: sees every frame sent and received (the .tlog writer);
     ``signing_path``: where the signing timestamp persists (the restart rule of
     :mod:`gcs_bridge.signing`; None = not persisted); ``param_rate_hz``: PARAM_VALUEs per wall second of a list download; ``default_rates_hz``: stream
-    name -> Hz when nobody asked; ``load_position_hz``: the canister's GLOBAL_POSITION_INT rate."""
+    name -> Hz when nobody asked; ``load_position_hz``: the canister's GLOBAL_POSITION_INT rate;
+    ``logs``: the onboard logs' :class:`gcs_bridge.dataflash.store.LogStore` (the log download and FTP
+    ``/APM/LOGS``; None: no logs)."""
 
     def __init__(self, vehicle, sysid: int, compid: int = 1, origin=None, signing_key: bytes | None = None,
                  load_compid: int = LOAD_COMPID, frame_sink=None, param_rate_hz: float = 1000.0,
                  default_rates_hz: dict | None = None, load_position_hz: float = 5.0,
-                 load_sysid: int | None = None, signing_path=None, wall_time: float | None = None):
+                 load_sysid: int | None = None, signing_path=None, wall_time: float | None = None,
+                 logs=None):
         if origin is None:
             origin = vehicle.origin
         self.vehicle = vehicle
@@ -135,7 +140,8 @@ class MavlinkCore:
         self.gcs_link = GcsLinkWatchdog(vehicle, out)
         self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz, health=self.health)
         self.missions = MissionServer(vehicle, out, self.telemetry, origin)
-        self.ftp = FtpServer(vehicle_files(vehicle.params), out)
+        self.ftp = FtpServer(vehicle_files(vehicle.params, logs), out)
+        self.logs = LogServer(logs, out, self.telemetry)
         ours, ftp = self._for_us, self._for_us_ftp
         # message type -> (addressing check or None, handler(msg, peer, wall_time, sim_time));
         # everything else (GCS telemetry, RADIO_STATUS, SYSTEM_TIME, ...) is ignored
@@ -162,9 +168,14 @@ class MavlinkCore:
             "MISSION_ACK": (ours, self.missions.on_ack),
             "MISSION_CLEAR_ALL": (ours, self.missions.on_clear_all),
             "FILE_TRANSFER_PROTOCOL": (ftp, self.ftp.on_message),
+            "LOG_REQUEST_LIST": (ours, self.logs.on_request_list),
+            "LOG_REQUEST_DATA": (ours, self.logs.on_request_data),
+            "LOG_REQUEST_END": (ours, self.logs.on_request_end),
+            "LOG_ERASE": (ours, self.logs.on_erase),
         }
         # services with timers, polled in this order
-        self.pollers = (self.storage, self.streams, self.params, self.ftp, self.missions, self.gcs_link)
+        self.pollers = (self.storage, self.streams, self.params, self.ftp, self.logs, self.missions,
+                        self.gcs_link)
 
     # ==================================================================== input
     def _peer(self, key) -> _Peer:

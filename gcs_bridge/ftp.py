@@ -1,6 +1,7 @@
 """MAVLink FTP as ArduPilot serves it (``libraries/GCS_MAVLink/GCS_FTP.cpp``), read-only, sans-IO.
 
-What it serves is :mod:`gcs_bridge.ftp_files` (``/@PARAM/param.pck``, with ``?withdefaults=1``).
+What it serves is :mod:`gcs_bridge.ftp_files` (``/@PARAM/param.pck``, with ``?withdefaults=1``; the
+onboard logs under ``/APM/LOGS``).
 
 * Opcodes: ResetSessions, TerminateSession, OpenFileRO, ReadFile, BurstReadFile, ListDirectory
   (``D<name>`` / ``F<name>\\t<size>`` entries from the request's entry offset, NAK EndOfFile past the
@@ -20,7 +21,7 @@ What it serves is :mod:`gcs_bridge.ftp_files` (``/@PARAM/param.pck``, with ``?wi
   with that reply again, as ArduPilot does when a GCS lost it.
 * **Paced by the link**: a burst goes out from :meth:`FtpServer.poll`, at most :data:`PER_POLL`
   packets a poll and :data:`RATE_HZ` a wall second, and only while the link has room
-  (``Outbox.tx_space``: a TCP client's queue). A request costs a bounded amount of work per tick, so
+  (``Outbox.tx_space``: a TCP client's queue; :class:`gcs_bridge.pacing.Pacer`). A request costs a bounded amount of work per tick, so
   no request, nor twenty a second, can crowd out telemetry; a new request of the session replaces its
   burst. (ArduPilot runs FTP in a thread of its own, a burst paced by free TX space and a third of a
   serial link's bandwidth.)
@@ -31,9 +32,9 @@ import math
 import struct
 from dataclasses import dataclass
 
-from gcs_bridge.admission import TokenBucket
 from gcs_bridge.ftp_files import (ERR_EOF, ERR_FAIL, ERR_INVALID_DATA_SIZE, ERR_INVALID_SESSION, ERR_NO_SESSIONS,
-                                  ERR_UNKNOWN_COMMAND, FtpFileError)
+                                  ERR_UNKNOWN_COMMAND, FtpFileError, release)
+from gcs_bridge.pacing import Pacer
 
 OP_None, OP_TerminateSession, OP_ResetSessions, OP_ListDirectory, OP_OpenFileRO, OP_ReadFile = 0, 1, 2, 3, 4, 5
 OP_CalcFileCRC32, OP_BurstReadFile = 14, 15
@@ -93,7 +94,7 @@ class FtpServer:
         self._session: _Session | None = None
         self._burst: _Burst | None = None
         self._last: tuple | None = None       # (client, session, seq, reply args) of the last single reply
-        self._bucket = TokenBucket(RATE_HZ, PER_POLL)
+        self._pace = Pacer(outbox, RATE_HZ, PER_POLL, MIN_SPACE)
         self._wall = 0.0
 
     # ------------------------------------------------------------------------------- replies
@@ -159,8 +160,10 @@ class FtpServer:
         return s is not None and s.client != client and self._wall - s.last_wall < SESSION_TIMEOUT_S
 
     def _close(self) -> None:
-        self._session = None
+        s, self._session = self._session, None
         self._burst = None
+        if s is not None:
+            release(s.data)
 
     def _none(self, client, req):
         self._ack(client, req)
@@ -182,7 +185,7 @@ class FtpServer:
         data = self._named(client, req, self.files.open)
         if data is _REFUSED:
             return
-        self._burst = None
+        self._close()                                     # (an idle session of another client's)
         self._session = _Session(client, req.session, data, self._wall)
         self._ack(client, req, struct.pack("<I", len(data)))
 
@@ -249,11 +252,9 @@ class FtpServer:
             if s is not None and self._wall - s.last_wall > KILL_S:
                 self._close()
             return
-        tokens = self._bucket.refill(self._wall)
-        while tokens >= 1.0 and self._burst is b and self.out.tx_space(b.client[0]) >= MIN_SPACE:
+        self._pace.refill(self._wall)
+        while self._burst is b and self._pace.take(b.client[0]):
             self._burst_packet(b)
-            tokens -= 1.0
-        self._bucket.tokens = tokens
 
     def _burst_packet(self, b: _Burst) -> None:
         data = self._session.data
@@ -275,7 +276,7 @@ class FtpServer:
     def next_due(self) -> tuple[float, float]:
         """(sim s, wall s) of the next poll with work: a burst's next packets, an idle session's end."""
         if self._burst is not None:
-            return math.inf, self._wall + max(1.0 / RATE_HZ, 0.5 * PER_POLL / RATE_HZ)
+            return math.inf, self._pace.next_wall(self._wall)
         if self._session is not None:
             return math.inf, self._session.last_wall + KILL_S
         return math.inf, math.inf

@@ -1,27 +1,31 @@
 """What the MAVLink FTP server (:mod:`gcs_bridge.ftp`) serves: a small tree of directories and files.
 
 A node is a :class:`Directory` (named children) or a file: anything with ``size()`` (bytes, for a
-listing) and ``open(query)`` (the contents as a read-only buffer: ``bytes``, or an ``mmap`` of a real
-file; the server slices it, so a file is read once per open, never re-packed between the packets of
-a transfer). Paths are ArduPilot's: ``@PARAM/param.pck`` or ``/@PARAM/param.pck``, an optional
-``?query`` after a file's name.
+listing) and ``open(query)`` (the contents as a read-only buffer the server slices: ``bytes``, or a
+:class:`gcs_bridge.dataflash.store.FileView` of a real file, read by ``pread`` at the size it had when
+opened; so a file is packed once per open, never re-packed between the packets of a transfer). Paths
+are ArduPilot's: ``@PARAM/param.pck`` or ``/@PARAM/param.pck``, an optional ``?query`` after a file's
+name.
 
 Served now (:func:`vehicle_files`):
 
 * ``/@PARAM/param.pck``: the parameter table packed as ArduPilot's ``AP_Filesystem_Param`` packs it
   (:func:`pack_params`), with its query options ``withdefaults=1`` (magic 0x671c, the default after
   each value that differs from it, as QGroundControl and Mission Planner ask for it), ``start=N`` and
-  ``count=C``.
+  ``count=C``;
+* ``/APM/LOGS``: the onboard logs, ``00000001.BIN`` ... and ``LASTLOG.TXT``, as an ArduPilot board's SD
+  card holds them (:class:`LogDirectory`: the log folder listed at each request; QGroundControl's
+  FTP log page lists ``@MAV_LOG`` first, and on its NAK, ArduPilot's ``/APM/LOGS``).
 
-To serve a directory of real files (e.g. DataFlash logs under ``/APM/LOGS``): a ``Directory`` subclass
-whose ``children()`` lists the folder (``os.scandir``) as files whose ``size()`` is their ``st_size``
-and whose ``open()`` returns an ``mmap`` of the file (an empty file: ``b""``); mount it in
-:func:`vehicle_files`. Nothing in the server changes.
+Another directory of real files is a ``Directory`` subclass like :class:`LogDirectory` mounted in
+:func:`vehicle_files`; nothing in the server changes.
 """
 from __future__ import annotations
 
 import struct
 import zlib
+
+from gcs_bridge.dataflash.store import FileView
 
 PARAM_MAGIC = 0x671B
 PARAM_MAGIC_DEFAULTS = 0x671C
@@ -80,10 +84,17 @@ def pack_params(store, with_defaults: bool = False, start: int = 0, count: int =
     return bytes(out)
 
 
+CRC_CHUNK = 1 << 20     # bytes of a file read at a time for its CRC
+
+
 def crc32(data) -> int:
     """ArduPilot's ``crc_crc32`` of ``data`` (the reflected CRC-32 table from a zero seed, no final
-    inversion), what MAVProxy's ``ftp crc`` and MAVSDK compare with their own."""
-    return zlib.crc32(data, 0xFFFFFFFF) ^ 0xFFFFFFFF
+    inversion), what MAVProxy's ``ftp crc`` and MAVSDK compare with their own; ``data``: bytes or a
+    buffer read by slices (a :class:`FileView`), a megabyte at a time."""
+    crc = 0xFFFFFFFF
+    for ofs in range(0, len(data), CRC_CHUNK):
+        crc = zlib.crc32(data[ofs:ofs + CRC_CHUNK], crc)
+    return crc ^ 0xFFFFFFFF
 
 
 class Directory:
@@ -120,6 +131,36 @@ class ParamFile:
         return pack_params(self.store, bool(opts["withdefaults"]), opts["start"], opts["count"])
 
 
+class RealFile:
+    """A file on disk: its size now; opened, a :class:`FileView` of it (FileNotFound once it went)."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def size(self) -> int:
+        try:
+            return self.path.stat().st_size
+        except OSError:
+            return 0
+
+    def open(self, query: str) -> FileView:
+        try:
+            return FileView(self.path)
+        except OSError as e:
+            raise FtpFileError(ERR_FILE_NOT_FOUND, f"{self.path.name}: {e.strerror or e}") from None
+
+
+class LogDirectory(Directory):
+    """The onboard logs (a :class:`gcs_bridge.dataflash.store.LogStore`): what its folder holds now."""
+
+    def __init__(self, store):
+        super().__init__()
+        self.store = store
+
+    def children(self) -> list[tuple[str, object]]:
+        return [(name, RealFile(path)) for name, path in self.store.files()]
+
+
 class FtpFiles:
     """The served tree: :meth:`open` a file, :meth:`listing` a directory, :meth:`crc32` of a file."""
 
@@ -153,9 +194,24 @@ class FtpFiles:
                 for name, child in node.children()]
 
     def crc32(self, path: str) -> int:
-        return crc32(self.open(path))
+        data = self.open(path)
+        try:
+            return crc32(data)
+        finally:
+            release(data)
 
 
-def vehicle_files(store) -> FtpFiles:
-    """What the vehicle serves: ``/@PARAM/param.pck`` of its parameter table."""
-    return FtpFiles(Directory({"@PARAM": Directory({"param.pck": ParamFile(store)})}))
+def release(data) -> None:
+    """Give back what an opened file holds (a :class:`FileView`'s descriptor; bytes hold nothing)."""
+    close = getattr(data, "close", None)
+    if close is not None:
+        close()
+
+
+def vehicle_files(store, logs=None) -> FtpFiles:
+    """What the vehicle serves: ``/@PARAM/param.pck`` of its parameter table ``store``, and with a log
+    store ``logs`` (:class:`gcs_bridge.dataflash.store.LogStore`) its logs under ``/APM/LOGS``."""
+    tree = {"@PARAM": Directory({"param.pck": ParamFile(store)})}
+    if logs is not None:
+        tree["APM"] = Directory({"LOGS": LogDirectory(logs)})
+    return FtpFiles(Directory(tree))

@@ -34,8 +34,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.params import ParamError
 from gcs_bridge import convert as C
-from gcs_bridge.admission import TokenBucket
 from gcs_bridge.outbox import link_of
+from gcs_bridge.pacing import Pacer
 from gcs_bridge.storage import StorageHealth
 
 SAVE_PERIOD_S = 0.1   # wall seconds between two writes of the parameter file while sets keep coming
@@ -62,7 +62,7 @@ class ParamServer:
         self.out = outbox
         self.rate_hz = float(rate_hz)
         self.burst = int(burst)
-        self._bucket = TokenBucket(self.rate_hz, self.burst)
+        self._pace = Pacer(outbox, self.rate_hz, self.burst, MIN_SPACE)
         self._streams: dict = {}      # link -> _Stream, the least recently served first (round robin)
         self._answers: dict = {}      # (peer, index) -> None: PARAM_VALUEs held until the value is saved
         self._wall = 0.0
@@ -145,14 +145,15 @@ class ParamServer:
         if not (self._streams or self._answers or self.store.dirty):
             return                             # (most polls: nothing to stream or to save)
         self._save(wall_time)
-        tokens = self._bucket.refill(wall_time)
+        pace = self._pace
+        pace.refill(wall_time)
         active = [s for s in self._streams.values() if s.remaining]
         n = len(self.store)
-        while active and tokens >= 1.0:
+        while active and pace.has_token:
             for s in list(active):
-                if tokens < 1.0:
+                if not pace.has_token:
                     break
-                if s.remaining <= 0 or self.out.tx_space(s.dest) < MIN_SPACE:
+                if s.remaining <= 0 or not pace.take(s.dest):
                     active.remove(s)
                     continue
                 if s.cursor >= n:
@@ -160,9 +161,7 @@ class ParamServer:
                 self.out.send(self.value_msg(s.cursor), s.dest)
                 s.cursor += 1
                 s.remaining -= 1
-                tokens -= 1.0
                 self._streams[s.dest] = self._streams.pop(s.dest)   # served last: last in line
-        self._bucket.tokens = tokens
         for link in [k for k, s in self._streams.items() if not s.remaining]:
             del self._streams[link]
 
@@ -177,8 +176,7 @@ class ParamServer:
         elif self._answers:
             wall = self._wall
         if self.pending:
-            wait = max(1.0 / self.rate_hz, min(0.5 * self.burst / self.rate_hz, 0.02))
-            wall = min(wall, (self._bucket.refilled or 0.0) + wait)
+            wall = min(wall, self._pace.next_wall(0.0))
         return math.inf, wall
 
     @property

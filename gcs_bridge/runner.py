@@ -148,12 +148,13 @@ class Runner(_PacedLoop):
 
     def __init__(self, vehicle, core=None, adapter=None, speedup=1.0, outs=None, tcp_port=None,
                  sysid: int = 1, tlog=None, signing_key=None, signing_path=None, allow=(), restart=None,
-                 tcp_clients: int = MAX_TCP_CLIENTS):
+                 tcp_clients: int = MAX_TCP_CLIENTS, logs=None):
         """``restart(old_vehicle) -> new_vehicle``: how the vehicle is rebuilt when it asks for a
-        restart (None: it cannot be restarted, and says so)."""
+        restart (None: it cannot be restarted, and says so); ``logs``: the onboard logs' store
+        (:class:`gcs_bridge.dataflash.store.LogStore`), served to the GCSs across restarts."""
         self.vehicle = vehicle
         self.tlog = tlog
-        self._core_kwargs = dict(signing_key=signing_key, frame_sink=tlog, signing_path=signing_path)
+        self._core_kwargs = dict(signing_key=signing_key, frame_sink=tlog, signing_path=signing_path, logs=logs)
         if core is None:
             core = MavlinkCore(vehicle, sysid=sysid, origin=vehicle.origin, wall_time=time.time(),
                                **self._core_kwargs)

@@ -4,7 +4,7 @@ Builds the vehicle (:func:`autopilot.sitl.build_vehicle`), loads every numerical
 on a first start) *before* the link opens, puts the vehicle behind the MAVLink bridge
 (:class:`gcs_bridge.runner.Runner`: protocol core, UDP outputs / TCP server, pacing to the wall clock),
 gives it its onboard log (:func:`attach_onboard_log`: DataFlash logs in ``STATE_DIR/logs``, written by
-a thread off the flight loop) and hooks a flight-report writer (:mod:`slung_sitl.report`, in a worker
+a thread off the flight loop, downloaded by the GCSs through the bridge) and hooks a flight-report writer (:mod:`slung_sitl.report`, in a worker
 process, off the flight loop) to the end of every flight. Runs until ``--duration`` wall seconds have
 passed, Ctrl-C or SIGTERM.
 """
@@ -23,6 +23,7 @@ from autopilot.onboard_log import OnboardLog
 from autopilot.sitl import build_vehicle as _build_vehicle
 from autopilot.sitl import restart as _restart
 from gcs_bridge.adapter import DEFAULT_OUTS, MAX_TCP_CLIENTS, instance_ports, parse_allow, parse_out
+from gcs_bridge.dataflash.store import LogStore
 from gcs_bridge.dataflash.writer import DataflashLog
 from gcs_bridge.signing import signing_key_from_passphrase
 from gcs_bridge.runner import Runner, parse_speedup
@@ -149,11 +150,16 @@ def flight_report_writer(report_dir, on_fault=None) -> FlightReportWriter:
     return FlightReportWriter(report_dir, on_fault)
 
 
-def attach_onboard_log(vehicle, folder, epoch: float | None = None) -> DataflashLog:
-    """Give ``vehicle`` its onboard log: DataFlash logs in ``folder`` (LOG_MAX_FILES of them), dated
-    from ``epoch`` (UTC s since 1970 at simulation time 0; None: undated). Returns the writer: call
-    :func:`detach_onboard_log` when the vehicle stops."""
-    sink = DataflashLog(folder, max_files=int(vehicle.params["LOG_MAX_FILES"]), epoch=epoch)
+def log_store(vehicle, folder) -> LogStore:
+    """The log folder of ``vehicle`` (LOG_MAX_FILES logs): what its writer writes and the GCSs download."""
+    return LogStore(folder, max_files=int(vehicle.params["LOG_MAX_FILES"]))
+
+
+def attach_onboard_log(vehicle, folder, epoch: float | None = None, store: LogStore | None = None) -> DataflashLog:
+    """Give ``vehicle`` its onboard log: DataFlash logs in ``folder`` (LOG_MAX_FILES of them; ``store``:
+    its :func:`log_store` when made already), dated from ``epoch`` (UTC s since 1970 at simulation time
+    0; None: undated). Returns the writer: call :func:`detach_onboard_log` when the vehicle stops."""
+    sink = DataflashLog(folder, max_files=int(vehicle.params["LOG_MAX_FILES"]), epoch=epoch, store=store)
     vehicle.onboard_log = OnboardLog(vehicle, sink)
     return sink
 
@@ -195,11 +201,14 @@ def run(args) -> int:
     key = signing_key_from_passphrase(args.signing_passphrase) if args.signing_passphrase else None
     signing_path = f"{args.state_dir}/signing.json" if (key is not None and args.state_dir) else None
     tlog = None
+    log_dir = f"{args.state_dir}/logs" if args.state_dir else "logs"
+    store = log_store(vehicle, log_dir)     # (written by the onboard log, served by the log download)
     try:
         tlog = TlogWriter(args.tlog) if args.tlog else None
         runner = Runner(vehicle, speedup=speedup, outs=outs, tcp_port=tcp, sysid=sysid, tlog=tlog,
                         signing_key=key, signing_path=signing_path, allow=allow, tcp_clients=args.tcp_clients,
-                        restart=lambda old: _restart(old, lambda stored: build_vehicle(args, stored)))
+                        restart=lambda old: _restart(old, lambda stored: build_vehicle(args, stored)),
+                        logs=store)
     except (ValueError, OSError) as e:   # a busy --tcp port, an output no interface reaches, a bad --tlog
         if tlog is not None:
             tlog.close()
@@ -215,8 +224,7 @@ def run(args) -> int:
     reports = flight_report_writer(report_dir, runner.core.storage.report)
     vehicle.flight_end_hooks.append(reports)
     # the logs are dated as ArduPilot SITL's: simulation time 0 is the wall clock's now
-    log_dir = f"{args.state_dir}/logs" if args.state_dir else "logs"
-    logs = attach_onboard_log(vehicle, log_dir, epoch=time.time() - vehicle.time_s)
+    logs = attach_onboard_log(vehicle, log_dir, epoch=time.time() - vehicle.time_s, store=store)
     print(f"slung-sitl: onboard logs (one per flight) in {log_dir}", flush=True)
 
     def _terminate(signum, frame):

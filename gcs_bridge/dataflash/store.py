@@ -5,10 +5,11 @@ log is discarded at the next start unless the vehicle arms, LOG_DISARMED 3); an 
 reused; at a log's start the oldest logs are deleted while the disk has less free space than
 LOG_FILE_MB_FREE.
 
-For a log download (LOG_REQUEST_LIST / LOG_REQUEST_DATA / LOG_ERASE, MAVLink FTP ``/APM/LOGS``) the
-store answers :meth:`LogStore.entries` (ArduPilot's list: id 1 is the oldest log, then in number order
-through the wrap), :meth:`LogStore.read` (any byte range, of a log being written too) and
-:meth:`LogStore.erase_all`; a protocol server needs nothing else.
+For a log download (LOG_REQUEST_LIST / LOG_REQUEST_DATA / LOG_ERASE: :mod:`gcs_bridge.log_server`;
+MAVLink FTP ``/APM/LOGS``: :mod:`gcs_bridge.ftp_files`) the store answers :meth:`LogStore.entries`
+(ArduPilot's list: id 1 is the oldest log, then in number order through the wrap), :meth:`LogStore.open`
+(a log as a :class:`FileView`: any byte range, of a log being written too), :meth:`LogStore.files`
+(what the folder shows) and :meth:`LogStore.erase_all`; a protocol server needs nothing else.
 """
 from __future__ import annotations
 
@@ -23,6 +24,45 @@ from mission.fileio import atomic_write_text, remove_stale_temporaries
 LASTLOG = "LASTLOG.TXT"
 _NAME = re.compile(r"^(\d{1,8})\.BIN$")
 MB = 1_000_000
+
+
+class FileView:
+    """A real file as a read-only buffer of the size it had when opened: ``len()``, and slices read
+    with ``pread`` (a file that shrinks or is deleted meanwhile reads short or as it was, never faults as
+    an ``mmap`` of a truncated file would). ``OSError`` if it cannot be opened; :meth:`close` (or
+    ``with``) gives the descriptor back."""
+
+    def __init__(self, path):
+        self._fd = os.open(path, os.O_RDONLY)
+        self.size = os.fstat(self._fd).st_size
+
+    def __len__(self) -> int:
+        return self.size
+
+    def __getitem__(self, key) -> bytes:
+        if not isinstance(key, slice) or key.step not in (None, 1):
+            raise TypeError("a FileView is read by slices")
+        start, stop, _ = key.indices(self.size)
+        if stop <= start or self._fd < 0:
+            return b""
+        return os.pread(self._fd, stop - start, start)
+
+    def close(self) -> None:
+        fd, self._fd = self._fd, -1
+        if fd >= 0:
+            os.close(fd)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except OSError:
+            pass
 
 
 @dataclass(frozen=True)
@@ -156,15 +196,31 @@ class LogStore:
             out.append(LogEntry(i, n, int(st.st_size), int(st.st_mtime), p))
         return out
 
+    def open(self, log_id: int) -> tuple[LogEntry, FileView]:
+        """Log ``log_id`` (of :meth:`entries`) and its contents as they are now (a :class:`FileView`:
+        close it). KeyError: no such log (also: it went meanwhile)."""
+        for e in self.entries():
+            if e.id == log_id:
+                try:
+                    return e, FileView(e.path)
+                except OSError:
+                    break
+        raise KeyError(log_id)
+
     def read(self, log_id: int, offset: int, count: int) -> bytes:
         """``count`` bytes of log ``log_id`` from ``offset`` (fewer at its end, none past it).
         KeyError: no such log."""
-        for e in self.entries():
-            if e.id == log_id:
-                with open(e.path, "rb") as f:
-                    f.seek(max(0, int(offset)))
-                    return f.read(max(0, int(count)))
-        raise KeyError(log_id)
+        _, view = self.open(log_id)
+        with view:
+            offset = max(0, int(offset))
+            return view[offset:offset + max(0, int(count))]
+
+    def files(self) -> list[tuple[str, Path]]:
+        """What the folder holds for a GCS to see (MAVLink FTP ``/APM/LOGS``): the logs in number order,
+        then ``LASTLOG.TXT``, as (name, path)."""
+        out = [(self.path(n).name, self.path(n)) for n in self._numbers()]
+        last = self.folder / LASTLOG
+        return out + ([(LASTLOG, last)] if last.is_file() else [])
 
     def erase_all(self) -> int:
         """Delete every log but the one being written, and ``LASTLOG.TXT`` when nothing is; returns how

@@ -40,11 +40,12 @@ FSYNC_BYTES = 64 * 1024      # fsync after this much written (and at the log's c
 class DataflashLog:
     """Logs into ``folder`` (a :class:`gcs_bridge.dataflash.store.LogStore` of ``max_files`` logs,
     LOG_MAX_FILES). ``epoch``: UTC (s since 1970) of simulation time 0, for the GPS message's time
-    (None: GPS time 0). ``disk_free`` as the store's."""
+    (None: GPS time 0). ``disk_free`` as the store's; ``store``: the folder's store when one is made
+    already (the log download serves the same one: it knows the log being written)."""
 
     def __init__(self, folder, max_files: int = 500, epoch: float | None = None, disk_free=None,
-                 queue_blocks: int = QUEUE_BLOCKS):
-        self.store = LogStore(folder, max_files, disk_free=disk_free)
+                 queue_blocks: int = QUEUE_BLOCKS, store: LogStore | None = None):
+        self.store = store if store is not None else LogStore(folder, max_files, disk_free=disk_free)
         self.epoch = epoch
         self.failure: str | None = None
         self.failures = 0

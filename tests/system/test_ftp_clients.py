@@ -1,8 +1,8 @@
 """MAVLink FTP with the clients that use it (issue 24, part 4), against `slung-sitl run` in its own
 process over real UDP:
 
-* a parameter download as QGroundControl's FTPManager makes it (``src/Vehicle/FTPManager.cc``):
-  OpenFileRO ``@PARAM/param.pck?withdefaults=1``, BurstReadFile, its sequence checks (a packet numbered
+* a parameter download as QGroundControl's FTPManager makes it (``src/Vehicle/FTPManager.cc``,
+  :class:`qgc.QgcFtp`): OpenFileRO ``@PARAM/param.pck?withdefaults=1``, BurstReadFile, its sequence checks (a packet numbered
   below the one expected is dropped, a burst must end with burst_complete or a NAK EOF numbered as
   expected), ResetSessions; ParameterManager's check that the file holds every parameter. Before:
   every packet of a burst had the same number, QGC dropped all but the first, retried and fell back to
@@ -22,87 +22,19 @@ from pathlib import Path
 import pytest
 import third_party
 from gcs_view import GcsView
+from qgc import QgcFtp
 from MAVProxy.modules.lib.param_ftp import ftp_param_decode
 
 from slung_sitl.testing.mavproxy import MavproxyConsole, mavproxy_available
 
 pytestmark = pytest.mark.sitl(speedup=1)
 RUN = Path(__file__).resolve().parents[1] / "third_party" / "run.py"   # (--mavsdk-grpc: import mavsdk = mavsdk_grpc)
-OPEN, BURST, RESET, ACK, NAK = 4, 15, 2, 128, 129
-ACK_TIMEOUT_S = 1.0           # FTPManager's _ackOrNakTimeoutMsecs
 
 
 @pytest.fixture
 def vehicle(sitl):
     """The vehicle (`slung-sitl run` at real time, the test kit's ``sitl``)."""
     return sitl
-
-
-class QgcFtp:
-    """QGroundControl's FTPManager download state machine, over a :class:`GcsView`'s socket."""
-
-    def __init__(self, view: GcsView):
-        self.view = view
-        self.expected = 0              # _expectedIncomingSeqNumber
-        self.retries = 0
-        view.keep = {"FILE_TRANSFER_PROTOCOL"}
-        self.seen = 0
-
-    def _request(self, opcode, session=0, size=0, offset=0, data=b"", retry=False):
-        if retry:
-            self.expected -= 2
-            self.retries += 1
-        seq = self.expected + 1         # outgoing is one past the last incoming
-        self.expected += 2
-        hdr = struct.pack("<HBBBBBBI", seq & 0xFFFF, session, opcode, size, 0, 0, 0, offset)
-        self.view.send(self.view.mav.file_transfer_protocol_encode(0, 1, 1, list((hdr + data).ljust(251, b"\0"))))
-
-    def _next(self, timeout=ACK_TIMEOUT_S):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            got = self.view.other[self.seen:]
-            for i, (_, m) in enumerate(got):
-                raw = bytes(m.payload)
-                seq, ses, op, size, req, bc, _, ofs = struct.unpack("<HBBBBBBI", raw[:12])
-                if ((self.expected - 1) - seq) & 0xFFFF < 0x7FFF:   # an old packet: disregarded
-                    continue
-                self.seen += i + 1
-                return seq, ses, op, size, req, bc, ofs, raw[12:12 + size]
-            self.seen += len(got)
-            time.sleep(0.002)
-        return None
-
-    def download(self, path: bytes) -> bytes:
-        self._request(OPEN, size=len(path), data=path)
-        r = self._next()
-        assert r is not None and r[2] == ACK and r[4] == OPEN and r[0] == self.expected, r
-        session, size = r[1], struct.unpack("<I", r[7][:4])[0]
-        data = bytearray()
-        self._request(BURST, session, 239, 0)
-        while True:
-            r = self._next()
-            if r is None:                                  # _burstReadFileTimeout: the same request again
-                assert self.retries < 3, "retries exceeded"
-                self._request(BURST, session, 239, len(data), retry=True)
-                continue
-            seq, _, op, n, req, complete, ofs, payload = r
-            if req != BURST:
-                continue
-            if op == NAK:
-                assert payload[:1] == b"\x06" and seq == self.expected, r   # EOF, in sequence
-                break
-            assert seq >= self.expected and ofs == len(data), (r, self.expected, len(data))
-            data += payload
-            if complete:
-                self.expected = seq
-                self._request(BURST, session, 239, len(data))
-            else:
-                self.expected = seq + 1
-        self._request(RESET)
-        r = self._next()
-        assert r is not None and r[2] == ACK and r[4] == RESET
-        assert len(data) == size
-        return bytes(data)
 
 
 def test_a_qgc_style_ftp_parameter_download_takes_well_under_2s(vehicle):
