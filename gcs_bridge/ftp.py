@@ -45,8 +45,8 @@ MAX_DATA = PAYLOAD - HDR.size      # 239
 SESSION_TIMEOUT_S = 3.0            # ArduPilot's FTP_SESSION_TIMEOUT: in use while active this recently
 KILL_S = 20.0                      # ArduPilot's FTP_SESSION_KILL_TIMEOUT
 BURST_PACKETS = 2000               # ArduPilot's transfer_size: packets of one BurstReadFile
-RATE_HZ = 500.0                    # burst packets a wall second (~130 kB/s)
-PER_POLL = 10                      # burst packets a poll at most
+RATE_HZ = 2000.0                   # burst packets a wall second (~480 kB/s: a 1 MB log in ~2 s)
+PER_POLL = 20                      # burst packets a poll at most
 MIN_SPACE = 4 * (PAYLOAD + 25)     # bytes the link must be able to take for a burst to go on
 _REFUSED = object()
 

@@ -89,7 +89,10 @@ def test_mavsdk_pythons_ftp_list_dir_example_runs_unchanged(vehicle, tmp_path):
     out = r.stdout + r.stderr
     assert r.returncode == 0 and "-- Connected to drone!" in out, out[-3000:]
     assert out.count("directory list ListDirectoryData: [entries: [<mavsdk_grpc.ftp.FilesystemEntry") == 1, out
-    assert names.stdout.split() == ["/", "@PARAM", "DIRECTORY", "/@PARAM", "param.pck", "FILE"], \
+    assert names.stdout.split() == ["/", "@PARAM", "DIRECTORY", "APM", "DIRECTORY", "/@PARAM", "param.pck", "FILE",
+                                    "/APM/LOGS", "LASTLOG.TXT", "FILE"] or \
+        names.stdout.split() == ["/", "@PARAM", "DIRECTORY", "APM", "DIRECTORY", "/@PARAM", "param.pck", "FILE",
+                                 "/APM/LOGS"], \
         names.stdout + names.stderr[-2000:]
     print(out.strip().splitlines()[-1])
 
@@ -100,7 +103,7 @@ from mavsdk import System
 async def run():
     drone = System(mavsdk_server_address="localhost", port=50051)
     await drone.connect()
-    for d in ("/", "/@PARAM"):
+    for d in ("/", "/@PARAM", "/APM/LOGS"):
         data = await drone.ftp.list_directory(d)
         print(d, *[f"{e.name} {e.entry_type.name}" for e in data.entries])
 asyncio.run(run())

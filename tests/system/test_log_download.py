@@ -99,8 +99,8 @@ def test_qgc_downloads_the_log_within_2s_while_heartbeats_telemetry_and_commands
         for _ in range(3):                                      # three downloads: a window long enough
             a = time.monotonic()                                # to measure the telemetry's rate
             # a command in the middle of it, answered as at any time
+            n, sent = len(view.acks), time.monotonic()             # (before: its ACK may come within 1 ms)
             view.send(view.mav.command_long_encode(1, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0))   # AUTOPILOT_VERSION
-            sent, n = time.monotonic(), len(view.acks)
             data = qgc.download(1, len(disk))
             took.append(time.monotonic() - a)
             assert data == disk                                 # byte-identical
@@ -114,7 +114,7 @@ def test_qgc_downloads_the_log_within_2s_while_heartbeats_telemetry_and_commands
           f"{min(gaps):.3f}..{max(gaps):.3f} s; {figures}; command answered in "
           f"{', '.join(f'{a * 1e3:.0f} ms' for a in acks if a is not None)}")
     assert all(a is not None and a < 0.5 for a in acks), acks
-    assert min(took) < 6.0, took               # paced at 10,000 LOG_DATA/s: ~1.2 s; generous on a busy machine
+    assert min(took) <= 2.0 * len(disk) / 1e6, took    # <= 2 s a megabyte (paced at 10,000 LOG_DATA/s: 1.1 s)
 
 
 def test_lost_packets_are_asked_again_as_qgc_does_and_the_log_still_arrives_whole(flown):
