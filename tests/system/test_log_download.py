@@ -194,3 +194,18 @@ def test_our_mavsdk_python_log_files_client(flown, tmp_path):
     assert r.returncode == 0 and "DONE" in out, out[-3000:]
     disk = _on_disk(flown)
     assert f"ENTRY 1 {len(disk)}" in out and (tmp_path / "log-1.bin").read_bytes() == disk, out[-2000:]
+
+
+@pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy is not installed beside this interpreter")
+def test_mavproxy_log_erase_empties_the_folder_and_the_list_says_no_logs(flown, tmp_path):
+    """(Last in this module: it erases the flight's log the tests above download.)"""
+    logs = flown.state_dir / "logs"
+    assert (logs / "00000001.BIN").exists()
+    with MavproxyConsole(flown.url, tmp_path) as mp:
+        mp.expect("Received", 60)
+        mp.send("log erase")
+        said = mp.expect("Logs erased", 20)
+        assert "Logs erased: 1" in said, said
+        mp.send("log list")
+        mp.expect("No logs", 20)
+    assert sorted(p.name for p in logs.iterdir()) == [], list(logs.iterdir())
