@@ -5,8 +5,9 @@ own process over real UDP, after a real flight whose log is on disk (``STATE_DIR
   a ~1 MB log chunk by chunk, byte-identical, within a couple of seconds, while the heartbeats keep
   their 1 s spacing, GLOBAL_POSITION_INT its 5 Hz and a command is answered at once; with packets lost
   on the way, the gaps asked again;
-* MAVProxy's ``log list`` / ``log download 1`` (its own module, typed into its console) and its
-  ``ftp get`` of ``/APM/LOGS/00000001.BIN``; QGC's FTP log page (``@MAV_LOG``, then ``/APM/LOGS``);
+* MAVProxy's ``log list`` / ``log download 1`` (its own module, typed into its console), over UDP and
+  TCP, its ``ftp get`` of ``/APM/LOGS/00000001.BIN`` and ``log erase``; QGC's FTP log page
+  (``@MAV_LOG``, then ``/APM/LOGS``);
 * MAVSDK-Python's ``examples/logfile_download.py`` unchanged (from a checkout: ``third_party.script``;
   its fixed ports, UDP 14540 and gRPC 50051), and our own MAVSDK-Python client of ``log_files`` (CI has
   no checkout).
@@ -55,7 +56,7 @@ def flown(tmp_path_factory):
     """A vehicle at real time (also sending to the MAVSDK example's port 14540) after one flight: take-off,
     a hop, a hover, land; its log, 00000001.BIN, on disk."""
     state = tmp_path_factory.mktemp("logdl")
-    v = SitlVehicle(state, speedup=1, args=["--out", f"udp:127.0.0.1:{MAVSDK_UDP}"]).start()
+    v = SitlVehicle(state, speedup=1, tcp=True, args=["--out", f"udp:127.0.0.1:{MAVSDK_UDP}"]).start()
     try:
         c = v.mavlink()
         c.set_param("SIM_SPEEDUP", 50)              # the flight fast, the downloads at real time
@@ -194,6 +195,21 @@ def test_our_mavsdk_python_log_files_client(flown, tmp_path):
     assert r.returncode == 0 and "DONE" in out, out[-3000:]
     disk = _on_disk(flown)
     assert f"ENTRY 1 {len(disk)}" in out and (tmp_path / "log-1.bin").read_bytes() == disk, out[-2000:]
+
+
+@pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy is not installed beside this interpreter")
+def test_mavproxy_over_tcp_downloads_the_log_in_one_pass_paced_by_its_socket(flown, tmp_path):
+    """Over TCP nothing is lost: the download goes at the pace MAVProxy reads (the link's room)."""
+    disk = _on_disk(flown)
+    with MavproxyConsole(flown.tcp_url, tmp_path) as mp:
+        mp.expect("Received", 60)
+        mp.send("log list")
+        mp.expect("Log 1 ", 20)
+        mp.send("log download 1")
+        done = mp.expect("Finished downloading log1.bin", 120)
+    assert (tmp_path / "log1.bin").read_bytes() == disk, done
+    assert "0 retries" in done, done
+    print(done.strip())
 
 
 @pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy is not installed beside this interpreter")
