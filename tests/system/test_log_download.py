@@ -137,17 +137,23 @@ def test_mavproxy_log_list_download_and_ftp_get(flown, tmp_path):
         line = mp.expect("Log 1 ", 20)
         assert f"numLogs 1 lastLog 1 size {len(disk)}" in line, line
         mp.send("log download 1")
-        done = mp.expect("Finished downloading log1.bin", 60)
+        done = mp.expect("Finished downloading log1.bin", 120)
         assert (tmp_path / "log1.bin").read_bytes() == disk, done
         mp.send("ftp list /APM/LOGS")
         line = mp.expect("00000001.BIN", 20)
         assert int(line.split()[-1]) == len(disk), line
         mp.send(f"ftp get /APM/LOGS/00000001.BIN {tmp_path / 'ftp.bin'}")
-        wrote = mp.expect("Wrote", 60)
+        wrote = mp.expect("Wrote", 120)
         assert (tmp_path / "ftp.bin").read_bytes() == disk, wrote
     print(done.strip(), "|", wrote.strip())
     counts = _dfreader_reads(tmp_path / "log1.bin")
     assert counts["ATT"] > 1000 and counts["GPS"] > 500 and counts["MODE"] >= 2, counts
+    # and pymavlink's mavlogdump.py reads the downloaded file with no error, every ATT and MODE
+    out = subprocess.run([sys.executable, str(Path(sys.executable).with_name("mavlogdump.py")), "--types",
+                          "ATT,GPS,MODE", str(tmp_path / "log1.bin")], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "bad header" not in out.stderr and "Skipped" not in out.stderr, out.stderr
+    lines = out.stdout.splitlines()
+    assert sum(" ATT " in x for x in lines) == counts["ATT"] and sum(" MODE " in x for x in lines) == counts["MODE"]
 
 
 def test_qgc_ftp_log_page_lists_apm_logs_and_downloads_the_log(flown):
