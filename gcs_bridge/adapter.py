@@ -29,12 +29,16 @@ import logging
 import math
 import selectors
 import socket
+import termios
 import time
+from fcntl import ioctl
 
 log = logging.getLogger(__name__)
 
 DEFAULT_OUTS = (("127.0.0.1", 14550), ("127.0.0.1", 14540))
 MAX_TCP_BACKLOG = 1 << 20  # bytes queued for a slow TCP client before it is dropped
+BULK_TCP_QUEUE = 32 * 1024 # bytes waiting for a TCP client (ours and the kernel's unsent) beyond which bulk waits
+TCP_SNDBUF = 32 * 1024     # a TCP client's kernel send buffer: what is queued stays where bulk can see it
 MAX_TCP_CLIENTS = 16       # TCP clients at once (--tcp-clients)
 LISTEN_BACKLOG = 128       # connections the kernel queues before accept(): a burst of connects waits no SYN retry
 ACCEPT_BATCH = 64          # accepts per readiness of the server socket
@@ -144,6 +148,14 @@ class _UdpOut:
                 log.debug("udp send to %s failed: %s", addr, e)
 
 
+def _unsent(sock) -> int:
+    """Bytes the kernel holds for ``sock`` not yet taken by the other end (Linux TIOCOUTQ; 0 unknown)."""
+    try:
+        return int.from_bytes(ioctl(sock.fileno(), termios.TIOCOUTQ, b"\0\0\0\0"), "little", signed=True)
+    except (OSError, ValueError):
+        return 0
+
+
 class _TcpClient:
     def __init__(self, cid: int, sock: socket.socket, addr):
         self.cid = cid
@@ -225,11 +237,14 @@ class Adapter:
         return self.tcp_server.getsockname()[1] if self.tcp_server else None
 
     def tx_space(self, peer) -> float:
-        """Bytes that may still be queued for ``peer`` now: a TCP client's room before it is dropped as
-        too slow; inf for UDP (the kernel's buffer; nothing known)."""
+        """Bytes a bulk answer (a log download, an FTP burst, a parameter list) may still queue for
+        ``peer`` now: for a TCP client, :data:`BULK_TCP_QUEUE` less what waits for it (in our queue and
+        unsent in the kernel's), so that its heartbeat and telemetry queue behind little (a client
+        reading 200 kB/s: 0.3 s) and never push it past :data:`MAX_TCP_BACKLOG`; inf for UDP (nothing
+        queues: the kernel's buffer)."""
         if isinstance(peer, tuple) and peer and peer[0] == "tcp":
             c = self.tcp_clients.get(peer[1])
-            return 0.0 if c is None else float(MAX_TCP_BACKLOG - len(c.out))
+            return 0.0 if c is None else float(BULK_TCP_QUEUE - len(c.out) - _unsent(c.sock))
         return math.inf
 
     # ------------------------------------------------------------------------- send
@@ -397,6 +412,7 @@ class Adapter:
                 continue
             sock.setblocking(False)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, TCP_SNDBUF)
             self._next_cid += 1
             c = _TcpClient(self._next_cid, sock, addr)
             self.tcp_clients[c.cid] = c

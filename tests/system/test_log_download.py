@@ -7,7 +7,7 @@ own process over real UDP, after a real flight whose log is on disk (``STATE_DIR
   on the way, the gaps asked again;
 * MAVProxy's ``log list`` / ``log download 1`` (its own module, typed into its console), over UDP and
   TCP, its ``ftp get`` of ``/APM/LOGS/00000001.BIN`` and ``log erase``; QGC's FTP log page
-  (``@MAV_LOG``, then ``/APM/LOGS``);
+  (``@MAV_LOG``, then ``/APM/LOGS``); a slow TCP client whose heartbeats keep their spacing;
 * MAVSDK-Python's ``examples/logfile_download.py`` unchanged (from a checkout: ``third_party.script``;
   its fixed ports, UDP 14540 and gRPC 50051), and our own MAVSDK-Python client of ``log_files`` (CI has
   no checkout).
@@ -26,6 +26,7 @@ import pytest
 import third_party
 from gcs_view import GcsView
 from pymavlink import DFReader
+from pymavlink.dialects.v20 import ardupilotmega as mav
 from qgc import QgcFtp, QgcLogDownload
 
 from slung_sitl.testing import free_port
@@ -216,6 +217,45 @@ def test_mavproxy_over_tcp_downloads_the_log_in_one_pass_paced_by_its_socket(flo
     assert (tmp_path / "log1.bin").read_bytes() == disk, done
     assert "0 retries" in done, done
     print(done.strip())
+
+
+def test_a_slow_tcp_client_downloads_the_log_and_its_heartbeats_keep_their_spacing(flown):
+    """A GCS over TCP that reads 200 kB/s (MAVProxy's pace): the download waits for its socket, and the
+    heartbeat never queues behind more than a little of the log (before: behind up to 1 MB, 5.5 s)."""
+    disk = _on_disk(flown)
+    rate = 200e3
+    s = socket.create_connection(("127.0.0.1", flown.tcp_port))
+    enc, parser = mav.MAVLink(None, 255, 190), mav.MAVLink(None)
+    parser.robust_parsing = True
+    try:
+        s.sendall(enc.heartbeat_encode(6, 8, 0, 0, 0).pack(enc))
+        s.sendall(enc.log_request_data_encode(1, 1, 1, 0, 0xFFFFFFFF).pack(enc))
+        beats, got, nread, t0, beat = [], {}, 0, time.monotonic(), 0.0
+        while sum(map(len, got.values())) < len(disk):
+            now = time.monotonic()
+            assert now - t0 < 120, f"{sum(map(len, got.values()))} of {len(disk)} bytes in 120 s"
+            if now - beat >= 1.0:
+                s.sendall(enc.heartbeat_encode(6, 8, 0, 0, 0).pack(enc))
+                beat = now
+            allowed = int(rate * (now - t0)) - nread
+            if allowed < 1024:
+                time.sleep(0.005)
+                continue
+            data = s.recv(min(allowed, 65536))
+            nread += len(data)
+            for m in parser.parse_buffer(data) or []:
+                if m.get_type() == "HEARTBEAT" and (m.get_srcSystem(), m.get_srcComponent()) == (1, 1):
+                    beats.append(time.monotonic())
+                elif m.get_type() == "LOG_DATA" and m.id == 1:
+                    got[m.ofs] = bytes(m.data[:m.count])
+        took = time.monotonic() - t0
+    finally:
+        s.close()
+    assert b"".join(got[k] for k in sorted(got)) == disk
+    gaps = [b - a for a, b in zip(beats, beats[1:])]
+    print(f"TCP client reading {rate / 1e3:.0f} kB/s: {len(disk)} bytes in {took:.1f} s, {len(beats)} heartbeats, "
+          f"gaps {min(gaps):.2f}..{max(gaps):.2f} s")
+    assert len(beats) >= took - 2 and max(gaps) <= 1.5, gaps
 
 
 @pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy is not installed beside this interpreter")
