@@ -323,8 +323,10 @@ class Runner(_PacedLoop):
             v.advance(k * chunk)
             done += k
         lag = target - v.time_s
-        if lag > max(LAG_WARN_S, 4 * chunk):
+        behind = lag > max(LAG_WARN_S, 4 * chunk)
+        if behind or self._stall:      # a stall is told even when the catch-up made it good
             self._warn_lag(now, lag)
+        if behind:
             self._rebase(time.monotonic())
 
     def _sleep_s(self, chunk: float, speedup: float) -> float:

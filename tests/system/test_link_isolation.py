@@ -95,8 +95,8 @@ def test_ftp_burst_reads_cannot_black_out_telemetry(vehicle, view):
     t0 = time.monotonic()
     time.sleep(10.5)
     during = view.link_ok(t0 + 0.5, time.monotonic(), "during 20 FTP bursts/s")
+    asked = time.monotonic()        # (before the send: the view's thread may record the ACK first)
     view.send(view.mav.command_long_encode(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, 9, 0, 0, 0, 0, 0))
-    asked = time.monotonic()
     sent, frames = map(int, _finish(attack).split())
     ack = view.wait(lambda: [a for t, a in view.acks if t >= asked and a.command == mav.MAV_CMD_DO_SET_MODE],
                     3.0, "the LAND's COMMAND_ACK")
