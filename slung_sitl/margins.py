@@ -6,8 +6,12 @@ The linear models are taken from the code that flies, not from a model of it:
 * the **plant** is the physics' RK4 step (``physics.integrator.rk4_steps``, the control period's physics
   steps under held voltages) linearised by central differences about the hover trim, in calm air:
   quad position, velocity, Euler angles, body rates, the four rotor speeds (so the 44 ms motor lag is
-  in the loop) and the hanging load's horizontal offset from the attachment point and its rate (the
-  cable's constraint keeps the vertical one); input the four motor voltages;
+  in the loop) and the hanging load's offset from the attachment point and its rate (horizontal only
+  on the rigid cable, whose constraint keeps the vertical one; all three on the elastic one); input the
+  four motor voltages. Two plants (``PLANTS``): ``flown``, the plant the emulator flies (the
+  configuration's ``plant:`` section at its ``sim.physics_hz``; the embedded default unless
+  ``--config`` names a file: rotor inflow, gyroscopic inertia, rotor drag, the elastic cable ...), and
+  ``seed``, ``PlantParams.from_seed()`` at 1 kHz (the chapter-4 experiments' plant);
 * the **sensors** are ideal plus a latency of ``latency`` control ticks (a pure delay on the whole
   estimate, as ``autopilot.control.sensors`` does it);
 * the **controller** is its own numba step kernel (``autopilot.control.table``) linearised the same
@@ -24,7 +28,7 @@ extra pure delay the loop tolerates, the minimum of PM_i / w_i over all gain cro
 time at the control rate (500 Hz), so the zero-order hold and the sampling are in.
 
     slung-sitl margins [--controller pid,adrc,lqr] [--latency 0,1,5] [--fill empty,full] [--swing 0,1]
-                       [--markdown FILE]
+                       [--plant flown,seed] [--config FILE] [--markdown FILE]
 
 ``--swing``: the vehicle's anti-swing term (``SWING_DAMP``, 1/s) in the loop: a slow attitude loop
 turns it into positive feedback at the pendulum frequency, so it is part of what is checked.
@@ -57,6 +61,8 @@ REQUIRED_DM = 0.020            # s
 SWINGS = (0.0,)                # 1/s: the anti-swing gains every default tuning is checked with (SWING_DAMP's
                                # default 0; with 1/s the PID and PD-ADRC loops are unstable, docs/control.md)
 HOME = (0.0, 0.0, 2.0)
+PLANTS = ("flown", "seed")     # the plant the emulator flies (its configuration's) and the seed's
+SEED_PHYSICS_HZ = 1000         # the seed plant's step (PlantParams.from_seed(): the experiments' 1 kHz)
 
 
 @dataclass
@@ -67,21 +73,46 @@ class OperatingPoint:
     x0: np.ndarray           # full plant state (physics.layout.X)
     v0: np.ndarray           # trim voltages
     fill: float              # m^3 of water in the canister
+    name: str = "seed"       # "flown" or "seed" (PLANTS)
+
+    @property
+    def n_x(self) -> int:
+        """Size of the reduced state (:func:`linear_plant`): the elastic cable adds the load's vertical
+        offset and its rate."""
+        return N_X + (2 if self.params.cable_elastic else 0)
 
 
-def operating_point(fill: str = "empty") -> OperatingPoint:
-    """Calm-air hover at 2 m with the canister ``empty`` (0.1 kg) or ``full`` (0.617 kg)."""
+def flown_params(config_path=None) -> PlantParams:
+    """The plant the emulator flies: the configuration's (``config_path``, else the embedded default's)
+    ``plant:`` section, at its ``sim.physics_hz`` step (as ``autopilot.sitl.build_vehicle`` builds it)."""
+    from autopilot import config as cfgmod        # (slung_sitl may read the autopilot's configuration)
+    return cfgmod.load(config_path).plant
+
+
+def plant_params(plant: str = "flown", config_path=None) -> PlantParams:
+    """``PlantParams`` of one of :data:`PLANTS`."""
+    if plant == "flown":
+        return flown_params(config_path)
+    if plant == "seed":
+        return PlantParams.from_seed()
+    raise ValueError(f"plant {plant!r}: one of {', '.join(PLANTS)}")
+
+
+def operating_point(fill: str = "empty", plant: str = "seed", params: PlantParams | None = None) -> OperatingPoint:
+    """Calm-air hover at 2 m with the canister ``empty`` (0.1 kg) or ``full`` (0.617 kg), of the plant
+    ``plant`` (:data:`PLANTS`; ``params``: its parameters, e.g. :func:`plant_params` of a config)."""
     if fill not in ("empty", "full"):
         raise ValueError(f"fill {fill!r}: 'empty' or 'full'")
-    p = PlantParams.from_seed()
-    plant = Plant(p, Environment())
+    p = params if params is not None else plant_params(plant)
+    pl = Plant(p, Environment())
     vol = p.canister_volume if fill == "full" else 0.0
-    s0, v0 = plant.trim_hover(HOME, fill_volume=vol)
-    return OperatingPoint(p, plant, s0.as_array().copy(), np.asarray(v0, dtype=float), vol)
+    s0, v0 = pl.trim_hover(HOME, fill_volume=vol)
+    return OperatingPoint(p, pl, s0.as_array().copy(), np.asarray(v0, dtype=float), vol, plant)
 
 
 # ---- the plant ----------------------------------------------------------------------------------
-# reduced state: quad pos, vel, euler, omega (12), rotor speeds (4), load offset a, b and rates (4)
+# reduced state: quad pos, vel, euler, omega (12), rotor speeds (4), load offset a, b and rates (4);
+# on the elastic cable the offset and its rate in all three axes (22)
 N_X = 20
 
 
@@ -98,6 +129,10 @@ def _embed(z, op: OperatingPoint):
     x[0:16] = z[0:16]
     L, r_pen = op.params.cable_length, op.params.cable_r_pen
     ap, av = _attach(x, r_pen)
+    if op.params.cable_elastic:
+        x[Lx.X.LPOS:Lx.X.LPOS + 3] = ap + z[16:19]
+        x[Lx.X.LVEL:Lx.X.LVEL + 3] = av + z[19:22]
+        return x
     a, b, da, db = z[16:20]
     zeta = -math.sqrt(L * L - a * a - b * b)
     x[Lx.X.LPOS:Lx.X.LPOS + 3] = ap + np.array([a, b, zeta])
@@ -106,20 +141,27 @@ def _embed(z, op: OperatingPoint):
 
 
 def _reduce(x, op: OperatingPoint):
-    z = np.empty(N_X)
+    z = np.empty(op.n_x)
     z[0:16] = x[0:16]
     ap, av = _attach(x, op.params.cable_r_pen)
     rel, vrel = x[Lx.X.LPOS:Lx.X.LPOS + 3] - ap, x[Lx.X.LVEL:Lx.X.LVEL + 3] - av
-    z[16:20] = rel[0], rel[1], vrel[0], vrel[1]
+    if op.params.cable_elastic:
+        z[16:19], z[19:22] = rel, vrel
+    else:
+        z[16:20] = rel[0], rel[1], vrel[0], vrel[1]
     return z
 
 
 def linear_plant(op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ):
     """(A, B, C) of one control period of the plant about ``op``: z+ = A z + B dV, y = C z (y: the
     estimate's pos, vel, euler, omega and the load's offset from the attachment point and its rate
-    (``LREL``, ``LVREL``; vertical parts 0 to first order); z the reduced state above)."""
+    (``LREL``, ``LVREL``; on the rigid cable the vertical parts are 0 to first order); z the reduced
+    state above)."""
     plant = op.plant
     n = int(round(dt / plant.dt))
+    if n < 1 or not math.isclose(n * plant.dt, dt, rel_tol=1e-9):
+        raise ValueError(f"the control period {dt} s is not a whole number of the plant's {plant.dt} s steps")
+    N = op.n_x
     pv = plant.kernel_vectors
     xb, aux = np.zeros(Lx.X.SIZE), np.zeros(Lx.AUX.SIZE)
     noise = np.zeros(3)
@@ -128,19 +170,22 @@ def linear_plant(op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ):
     def f(z, V):
         rk4_steps(0.0, _embed(z, op), V, plant.dt, n, *pv, noise, xb, aux)
         return _reduce(xb, op)
-    A, B = np.zeros((N_X, N_X)), np.zeros((N_X, 4))
-    for j in range(N_X):
+    A, B = np.zeros((N, N)), np.zeros((N, 4))
+    for j in range(N):
         h = 1e-6 * (1.0 + abs(z0[j]))
-        e = np.zeros(N_X)
+        e = np.zeros(N)
         e[j] = h
         A[:, j] = (f(z0 + e, op.v0) - f(z0 - e, op.v0)) / (2 * h)
     for j in range(4):
         e = np.zeros(4)
         e[j] = 1e-5
         B[:, j] = (f(z0, op.v0 + e) - f(z0, op.v0 - e)) / 2e-5
-    C = np.zeros((N_Y, N_X))
+    C = np.zeros((N_Y, N))
     C[0:12, 0:12] = np.eye(12)
-    C[12, 16], C[13, 17], C[15, 18], C[16, 19] = 1.0, 1.0, 1.0, 1.0     # LREL x, y; LVREL x, y
+    if op.params.cable_elastic:
+        C[12:18, 16:22] = np.eye(6)                                    # LREL, LVREL
+    else:
+        C[12, 16], C[13, 17], C[15, 18], C[16, 19] = 1.0, 1.0, 1.0, 1.0     # LREL x, y; LVREL x, y
     return A, B, C
 
 
@@ -330,9 +375,11 @@ def margins(L) -> dict:
     return {"gm_db": gm_db, "pm_deg": best[1], "dm_s": best[0], "wc": best[2]}
 
 
-def table_rows(kinds=None, latencies=(0, 1, 5), fill: str = "empty", swing: float = 0.0, **gains) -> list[dict]:
-    """One row per (controller, latency, loop): closed loop stable, and the margins."""
-    op = operating_point(fill)
+def table_rows(kinds=None, latencies=(0, 1, 5), fill: str = "empty", swing: float = 0.0, plant: str = "seed",
+               params: PlantParams | None = None, **gains) -> list[dict]:
+    """One row per (controller, latency, loop): closed loop stable, and the margins, on ``plant``
+    (:data:`PLANTS`; ``params``: its parameters)."""
+    op = operating_point(fill, plant, params)
     pm_ = linear_plant(op)
     rows = []
     for kind in kinds or table.names():
@@ -342,19 +389,72 @@ def table_rows(kinds=None, latencies=(0, 1, 5), fill: str = "empty", swing: floa
             for loop in LOOPS:
                 m = margins(ll.loop_gain(loop)) if st else {"gm_db": math.nan, "pm_deg": math.nan,
                                                             "dm_s": math.nan, "wc": math.nan}
-                rows.append({"controller": ll.kind, "latency_ticks": lat, "latency_ms": lat * 1000 / CONTROL_HZ,
-                             "fill": fill, "swing": swing, "loop": loop, "stable": st, **m})
+                rows.append({"plant": plant, "controller": ll.kind, "latency_ticks": lat,
+                             "latency_ms": lat * 1000 / CONTROL_HZ, "fill": fill, "swing": swing, "loop": loop,
+                             "stable": st, **m})
     return rows
 
 
+def onset_latency(kind, op: OperatingPoint, plant_model=None, max_ticks: int = 60, **gains) -> int:
+    """The smallest sensor latency (whole control ticks) at which the linearised closed loop of
+    controller ``kind`` is unstable (``max_ticks`` + 1 if none up to it): what a closed-loop latency
+    sweep of the flying code finds (``tests/autopilot/test_control_margins.py``)."""
+    pm_ = plant_model if plant_model is not None else linear_plant(op)
+    lo, hi = 0, max_ticks + 1              # stable at lo (checked), unstable at hi (assumed)
+    if not build_loop(kind, op, 0, plant_model=pm_, **gains).stable():
+        return 0
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if build_loop(kind, op, mid, plant_model=pm_, **gains).stable():
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def flies_unstable(kind, op: OperatingPoint, latency: int, duration: float = 8.0, kick: float = 0.02,
+                   **gains) -> bool:
+    """Whether the flying code (``autopilot.loop.ControlLoop``: the nonlinear plant ``op.params`` at its
+    own step, controller ``kind``'s kernels, ideal sensors with ``latency`` ticks) diverges from the
+    hover trim after a kick of ``kick`` rad/s on every body rate: the body rates' RMS over the run's
+    last quarter exceeds that over its second quarter (a growing oscillation), or the attitude passes
+    0.5 rad. The closed-loop counterpart of :func:`onset_latency`."""
+    from autopilot.loop import ControlLoop          # (the loop that flies; imported when needed)
+    plant = Plant(op.params, Environment())
+    sens = Sensors(plant, SensorConfig(latency=int(latency)))
+    loop = ControlLoop(plant, make_controller(kind, **gains), sens, physics_hz=round(1.0 / plant.dt),
+                       control_hz=CONTROL_HZ)
+    s0 = State(0.0, op.x0.copy())
+    loop.reset(s0.replace(omega=(kick, kick, kick)), volts=op.v0)
+    sp = Setpoint(pos=np.array(HOME), vel=np.zeros(3), acc=np.zeros(3), yaw=0.0)
+    n = int(round(duration * CONTROL_HZ))
+    w = np.empty(n)
+    for k in range(n):
+        loop.tick(sp)
+        st = loop.state
+        if max(abs(st.euler[0]), abs(st.euler[1])) > 0.5 or not np.all(np.isfinite(st.omega)):
+            return True
+        w[k] = float(np.dot(st.omega, st.omega))
+    q = n // 4
+    return bool(np.sqrt(np.mean(w[3 * q:])) > np.sqrt(np.mean(w[q:2 * q])))
+
+
 def markdown(rows: list[dict]) -> str:
-    L = ["| controller | canister | anti-swing (1/s) | latency (ms) | loop | closed loop | GM (dB) | PM (deg) | DM (ms) | crossover (rad/s) |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+    L = ["| plant | controller | canister | anti-swing (1/s) | latency (ms) | loop | closed loop | GM (dB) | PM (deg) | DM (ms) | crossover (rad/s) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        L.append(f"| {r['controller']} | {r['fill']} | {r['swing']:g} | {r['latency_ms']:g} | {r['loop']} | "
+        L.append(f"| {r.get('plant', 'seed')} | {r['controller']} | {r['fill']} | {r['swing']:g} | {r['latency_ms']:g} | {r['loop']} | "
                  f"{'stable' if r['stable'] else 'UNSTABLE'} | {_f(r['gm_db'], 1)} | {_f(r['pm_deg'], 1)} | "
                  f"{_f(r['dm_s'] * 1000, 1)} | {_f(r['wc'], 1)} |")
     return "\n".join(L) + "\n"
+
+
+def _check_rate(config_path) -> None:
+    """The margins are computed at CONTROL_HZ: a configuration flying another control rate is refused."""
+    from autopilot import config as cfgmod
+    hz = cfgmod.load(config_path).control_hz
+    if hz != CONTROL_HZ:
+        raise ValueError(f"{config_path}: sim.control_hz {hz} Hz; the margins are computed at {CONTROL_HZ:g} Hz")
 
 
 def _f(v, nd):
@@ -371,6 +471,10 @@ def configure(p) -> None:
     p.add_argument("--fill", default="empty,full", help="canister empty and/or full (default both)")
     p.add_argument("--swing", default="0", help="anti-swing gains in the loop, 1/s (default 0: the vehicle's "
                    "SWING_DAMP default; e.g. 0,1 to see what the anti-swing term does)")
+    p.add_argument("--plant", default="flown,seed", help="flown (the configuration's plant, what the emulator "
+                   "flies) and/or seed (PlantParams.from_seed(), the chapter-4 experiments'); default both")
+    p.add_argument("--config", default=None, metavar="FILE", help="the configuration whose plant is 'flown' "
+                   "(default: the embedded default configuration)")
     p.add_argument("--markdown", default=None, metavar="FILE", help="also write the table there (atomically)")
 
 
@@ -387,13 +491,21 @@ def run(args) -> int:
         for f in fills:
             if f not in ("empty", "full"):
                 raise ValueError(f"--fill {f!r}: 'empty' or 'full'")
-    except ValueError as e:
-        print(f"margins: {e}", file=sys.stderr)
+        plants = [x.strip() for x in str(args.plant).split(",") if x.strip()]
+        for x in plants:
+            if x not in PLANTS:
+                raise ValueError(f"--plant {x!r}: one of {', '.join(PLANTS)}")
+        params = {x: plant_params(x, getattr(args, "config", None)) for x in plants}
+        if "flown" in params:
+            _check_rate(getattr(args, "config", None))
+    except (ValueError, OSError) as e:       # (physics.ConfigError is a ValueError)
+        print(f"margins: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     rows = []
-    for sw in swings:
-        for f in fills:
-            rows += table_rows(kinds, lats, f, sw)
+    for x in plants:
+        for sw in swings:
+            for f in fills:
+                rows += table_rows(kinds, lats, f, sw, plant=x, params=params[x])
     md = markdown(rows)
     print(md, end="")
     if args.markdown:

@@ -6,7 +6,12 @@ constraints, the same optimiser and evaluation budget from the same kind of star
 reproduces the shipped defaults of ``autopilot/control/params.py`` (docs/control.md, "Tuning"): the
 command prints them rounded to 3 significant digits, as they are written there. No hand edits after.
 
-Scenarios (sim time only, 500 Hz control, 1 kHz RK4 plant, the emulator's sensor noise and bias with
+Everything is flown and linearised on **the plant the emulator flies** (``--plant flown``, the default:
+the embedded default configuration's ``plant:`` section at its 2 ms step, or that of ``--config FILE``;
+``slung_sitl.margins.flown_params``); ``--plant seed`` tunes on ``PlantParams.from_seed()`` at 1 kHz
+instead (the chapter-4 experiments' plant, what the tuner used before issue 31).
+
+Scenarios (sim time only, 500 Hz control, the emulator's sensor noise and bias with
 **10 ms latency** (5 ticks), seeded; the **full canister** 0.617 kg except in ``step``):
 
 * ``transit``: thesis wind, from hover at 2 m; a minimum-jerk move (2, -1) m over 0-3 s with its velocity/acceleration as
@@ -18,9 +23,9 @@ Scenarios (sim time only, 500 Hz control, 1 kHz RK4 plant, the emulator's sensor
 
 Cost per scenario: sum over X, Y, Z of IAE/0.1 m + IAE(yaw)/0.1 rad + 5 integral tan^2(swing)
 + 1e-3 integral sum_i (V_i - mean V)^2 (differential effort), + 1e3 (+ 100 per s left) if it diverges
-(error > 3 m, tilt > 1.2 rad, on the water). **Constraint** (penalty 20 per degree / per ms short):
+(error > 3 m, tilt > 1.2 rad, landed or ditched). **Constraint** (penalty 20 per degree / per ms short):
 every loop's phase margin >= 32 deg and delay margin >= 22 ms (the 30 deg / 20 ms of the requirement
-plus a little) at 1 tick of latency, canister empty and full, with the anti-swing gains of
+plus a little) at 1 tick of latency, canister empty and full, on the tuned plant, with the anti-swing gains of
 ``slung_sitl.margins.SWINGS`` (the vehicle's default, 0); an unstable linearised loop costs 1e4.
 
 Optimiser: Nelder-Mead over the logarithms of the gains (T_d as log(T_d + 0.02)), ``--starts`` starts
@@ -43,7 +48,7 @@ from autopilot.control import SensorConfig, Sensors, Setpoint, make_controller, 
 from autopilot.control.params import defaults
 from autopilot.loop import ControlLoop
 from mission.fileio import atomic_write_text
-from physics import Environment, Plant, PlantParams, box_water
+from physics import Environment, Plant, box_water
 from physics.environment import THESIS_CURRENT, THESIS_WIND
 from slung_sitl import margins as M
 from slung_sitl.experiments.scenarios import min_jerk
@@ -112,9 +117,22 @@ def _reference(name: str, t: float):
     return np.zeros(3), np.zeros(3), np.zeros(3), (0.5 if t >= 2.0 else 0.0)
 
 
-def scenario_cost(kind: str, gains: dict, scn: TuneScenario, seed: int = 1) -> float:
-    """The cost (module docstring) of one scenario flown by ``kind`` with ``gains`` (overrides)."""
-    p = PlantParams.from_seed()
+_PARAMS: dict = {}
+
+
+def plant_params(plant: str = "flown", config: str | None = None):
+    """The tuned plant's ``PlantParams`` (``slung_sitl.margins.plant_params``), built once."""
+    key = (plant, config)
+    if key not in _PARAMS:
+        _PARAMS[key] = M.plant_params(plant, config)
+    return _PARAMS[key]
+
+
+def scenario_cost(kind: str, gains: dict, scn: TuneScenario, seed: int = 1, plant: str = "flown",
+                  config: str | None = None) -> float:
+    """The cost (module docstring) of one scenario flown by ``kind`` with ``gains`` (overrides) on
+    ``plant`` (``config``: the configuration whose plant is "flown")."""
+    p = plant_params(plant, config)
     if scn.water:
         pool = box_water(-500, 500, -500, 500, surface_z=-0.25, bottom_z=-20.0)
         env = Environment(wind=THESIS_WIND, current=THESIS_CURRENT, water=(pool,))
@@ -123,7 +141,7 @@ def scenario_cost(kind: str, gains: dict, scn: TuneScenario, seed: int = 1) -> f
     plant = Plant(p, env, rng=np.random.default_rng(seed))
     cfg = SensorConfig.from_params({"SENS_LATENCY": LATENCY_TICKS})
     sens = Sensors(plant, cfg, rng=np.random.default_rng(seed + 1000))
-    h = ControlLoop(plant, make_controller(kind, **gains), sens)
+    h = ControlLoop(plant, make_controller(kind, **gains), sens, physics_hz=round(1.0 / p.integration_dt))
     s0, v0 = plant.trim_hover((0.0, 0.0, 0.0 if scn.water else 2.0),
                               fill_volume=0.0 if scn.name == "step" else p.canister_volume)
     h.reset(s0, volts=v0)
@@ -143,7 +161,8 @@ def scenario_cost(kind: str, gains: dict, scn: TuneScenario, seed: int = 1) -> f
         sw2 = (d[0] ** 2 + d[1] ** 2) / max(d[2] ** 2, 1e-6)
         v = h.volts
         J += EVERY * dt * (e + 5.0 * sw2 + 1e-3 * float(np.sum((v - v.mean()) ** 2)))
-        if (err.max() > 3.0 or not np.isfinite(e) or max(abs(eul[0]), abs(eul[1])) > 1.2 or s.landed):
+        if (err.max() > 3.0 or not np.isfinite(e) or max(abs(eul[0]), abs(eul[1])) > 1.2 or s.landed
+                or plant.events().ditched):
             return J + 1e3 + (n - k) * dt * 100.0
     return J
 
@@ -151,14 +170,15 @@ def scenario_cost(kind: str, gains: dict, scn: TuneScenario, seed: int = 1) -> f
 _PLANTS: dict = {}
 
 
-def margin_penalty(kind: str, gains: dict) -> tuple[float, dict]:
-    """(penalty, {fill/loop: (pm, dm)}) of the margin constraint (module docstring)."""
+def margin_penalty(kind: str, gains: dict, plant: str = "flown", config: str | None = None) -> tuple[float, dict]:
+    """(penalty, {fill/loop: (pm, dm)}) of the margin constraint (module docstring) on ``plant``."""
     pen, seen = 0.0, {}
     for fill in ("empty", "full"):
-        if fill not in _PLANTS:
-            op = M.operating_point(fill)
-            _PLANTS[fill] = (op, M.linear_plant(op))
-        op, pm_ = _PLANTS[fill]
+        key = (plant, config, fill)
+        if key not in _PLANTS:
+            op = M.operating_point(fill, plant, plant_params(plant, config))
+            _PLANTS[key] = (op, M.linear_plant(op))
+        op, pm_ = _PLANTS[key]
         for sw in M.SWINGS:
             ll = M.build_loop(kind, op, 1, plant_model=pm_, swing=sw, **gains)
             if not ll.stable():
@@ -173,11 +193,11 @@ def margin_penalty(kind: str, gains: dict) -> tuple[float, dict]:
     return pen, seen
 
 
-def total_cost(kind: str, gains: dict) -> float:
-    pen, _ = margin_penalty(kind, gains)
+def total_cost(kind: str, gains: dict, plant: str = "flown", config: str | None = None) -> float:
+    pen, _ = margin_penalty(kind, gains, plant, config)
     if pen >= 1e4:
         return 1e4 + pen
-    return pen + sum(scenario_cost(kind, gains, s) for s in SCENARIOS)
+    return pen + sum(scenario_cost(kind, gains, s, plant=plant, config=config) for s in SCENARIOS)
 
 
 def to_gains(kind: str, x) -> dict:
@@ -202,15 +222,15 @@ def rounded(g: dict) -> dict:
 
 
 def _eval(args):
-    kind, g = args
+    kind, g, plant, config = args
     try:
-        return total_cost(kind, g)
+        return total_cost(kind, g, plant, config)
     except Exception:  # pragma: no cover - a numerical blow-up is a bad point, not a crash
         return 1e6
 
 
 def tune(kind: str, starts: int = 3, maxfev: int = 40, seed: int = 11, workers: int = 1, log=print,
-         start: dict | None = None) -> dict:
+         start: dict | None = None, plant: str = "flown", config: str | None = None) -> dict:
     """Multi-start Nelder-Mead (module docstring); the best rounded gains, their cost, per start."""
     base = defaults()
     base.update(START)
@@ -226,11 +246,12 @@ def tune(kind: str, starts: int = 3, maxfev: int = 40, seed: int = 11, workers: 
         def f(x):
             key = tuple(np.round(x, 6))
             if key not in cache:
-                cache[key] = _eval((kind, rounded(to_gains(kind, x))))
+                cache[key] = _eval((kind, rounded(to_gains(kind, x)), plant, config))
             return cache[key]
         simplex = [xs0] + [xs0 + 0.35 * np.eye(len(xs0))[i] for i in range(len(xs0))]
         if pool:
-            for s, v in zip(simplex, pool.map(_eval, [(kind, rounded(to_gains(kind, s))) for s in simplex])):
+            for s, v in zip(simplex, pool.map(_eval, [(kind, rounded(to_gains(kind, s)), plant, config)
+                                                    for s in simplex])):
                 cache[tuple(np.round(s, 6))] = v
         c0 = f(xs0)
         res = minimize(f, xs0, method="Nelder-Mead",
@@ -243,10 +264,10 @@ def tune(kind: str, starts: int = 3, maxfev: int = 40, seed: int = 11, workers: 
         pool.shutdown()
     win = min(runs, key=lambda r: r["cost"])
     g = win["gains"]
-    pen, seen = margin_penalty(kind, g)
-    return {"controller": table.TABLE[table.parse(kind)].name, "seed": seed, "starts": runs,
+    pen, seen = margin_penalty(kind, g, plant, config)
+    return {"controller": table.TABLE[table.parse(kind)].name, "seed": seed, "plant": plant, "starts": runs,
             "cost": win["cost"], "gains": g, "margin_penalty": pen, "margins": seen,
-            "scenario_costs": {s.name: scenario_cost(kind, g, s) for s in SCENARIOS}}
+            "scenario_costs": {s.name: scenario_cost(kind, g, s, plant=plant, config=config) for s in SCENARIOS}}
 
 
 def main(argv=None) -> int:
@@ -256,16 +277,20 @@ def main(argv=None) -> int:
     ap.add_argument("--maxfev", type=int, default=40, help="evaluations per start")
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--plant", default="flown", choices=M.PLANTS,
+                    help="flown (default: the configuration's plant, what the emulator flies) or seed")
+    ap.add_argument("--config", default=None, metavar="FILE", help="the configuration whose plant is 'flown'")
     ap.add_argument("--out", default="tuning.json")
     a = ap.parse_args(argv)
     if a.maxfev < 1 or a.workers < 1 or a.starts < 1:
         ap.error("--maxfev, --starts and --workers must be >= 1")
     try:
         kinds = list(table.names()) if a.controller.lower() == "all" else [table.TABLE[table.parse(a.controller)].name]
-    except ValueError as e:
-        print(f"tuning: {e}", file=sys.stderr)
+        plant_params(a.plant, a.config)
+    except (ValueError, OSError) as e:
+        print(f"tuning: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
-    results = [tune(k, a.starts, a.maxfev, a.seed, a.workers) for k in kinds]
+    results = [tune(k, a.starts, a.maxfev, a.seed, a.workers, plant=a.plant, config=a.config) for k in kinds]
     atomic_write_text(a.out, json.dumps(results, indent=1))
     for r in results:
         print(r["controller"], f"cost {r['cost']:.3f}", json.dumps(r["gains"]))

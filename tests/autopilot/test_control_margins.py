@@ -1,7 +1,13 @@
 """Loop margins of the default tunings (issue 11): from the linearised closed loop of the code that
 flies (the physics step, each controller's step kernel, the rotor lag, the sensor latency), every loop
 of every controller keeps >= 30 deg phase margin and >= 20 ms delay margin at the default latency
-(1 tick), canister empty and full, and every controller is stable at 10 ms of latency."""
+(1 tick), canister empty and full, and every controller is stable at 10 ms of latency.
+
+Issue 31: the margins of the plant the emulator flies (the embedded default configuration's: rotor
+inflow, gyroscopic inertia, the elastic cable ...) as well as the seed's, and the delay margin checked
+against what the flying code does: the latency at which the nonlinear closed loop
+(``autopilot.loop.ControlLoop``) starts to diverge is the default latency plus the predicted delay
+margin, within two control ticks."""
 import math
 
 import pytest
@@ -10,6 +16,61 @@ from autopilot.control import table
 from slung_sitl import margins as M
 
 KINDS = table.names()
+TICK = 1.0 / M.CONTROL_HZ
+
+
+@pytest.fixture(scope="module")
+def flown():
+    out = {}
+    for fill in ("empty", "full"):
+        op = M.operating_point(fill, "flown")
+        out[fill] = (op, M.linear_plant(op))
+    return out
+
+
+def _predicted_onset(op, pm, kind) -> float:
+    """Ticks of latency at which the loop goes unstable by the delay margin: the default 1 tick plus the
+    smallest delay margin over every loop."""
+    ll = M.build_loop(kind, op, 1, plant_model=pm)
+    return 1.0 + min(M.margins(ll.loop_gain(loop))["dm_s"] for loop in M.LOOPS) / TICK
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_flown_plant_diverges_where_its_delay_margin_says(flown, kind):
+    """The fast sibling of the latency sweep below: on the plant the emulator flies, with the canister
+    empty and full, the flying code is stable two ticks short of the predicted onset and diverges two
+    ticks past it."""
+    for fill in ("empty", "full"):
+        op, pm = flown[fill]
+        pred = _predicted_onset(op, pm, kind)
+        assert not M.flies_unstable(kind, op, math.floor(pred) - 2), (fill, pred)
+        assert M.flies_unstable(kind, op, math.ceil(pred) + 2), (fill, pred)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_flown_plant_tolerates_more_latency_than_the_seed(flown, kind):
+    """What the rotors' inflow damping (and the physical gyroscopic inertia) buys on the plant that flies:
+    the flying code tolerates at least 46 ms of sensor latency with every controller (the seed's plant:
+    30-40 ms); a rotor-inflow rate term of the wrong sign takes it below 36 ms."""
+    op, _pm = flown["empty"]
+    assert not M.flies_unstable(kind, op, 23)          # 46 ms
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plant", M.PLANTS)
+@pytest.mark.parametrize("kind", KINDS)
+def test_latency_sweep_onset_matches_the_delay_margin(kind, plant):
+    """A closed-loop latency sweep of the flying code (every tick around the prediction) finds the first
+    unstable latency within two ticks of 1 tick + the smallest delay margin, canister empty and full,
+    on both plants; and the linearised loop's own onset agrees with it."""
+    for fill in ("empty", "full"):
+        op = M.operating_point(fill, plant)
+        pm = M.linear_plant(op)
+        pred = _predicted_onset(op, pm, kind)
+        onset = next(L for L in range(max(0, math.floor(pred) - 4), math.ceil(pred) + 6)
+                     if M.flies_unstable(kind, op, L))
+        assert abs(onset - pred) <= 2.0, (fill, onset, pred)
+        assert abs(M.onset_latency(kind, op, plant_model=pm) - onset) <= 1, (fill, onset)
 
 
 @pytest.fixture(scope="module")
@@ -71,8 +132,38 @@ def test_the_anti_swing_term_destabilises_the_slow_attitude_loops(plants):
     assert M.build_loop("LQR", op, 1, plant_model=pm, swing=1.0).stable()
 
 
+def test_the_flown_plant_is_the_configuration_s():
+    """``flown`` is what ``build_vehicle`` flies: the embedded default's realistic terms at its 2 ms step
+    (the elastic cable's linear model keeps the canister's vertical offset); ``seed`` is the seed's."""
+    from autopilot import config as cfgmod
+    f, s = M.plant_params("flown"), M.plant_params("seed")
+    assert f == cfgmod.load().plant and f.rotor_inflow and f.cable_elastic and f.integration_dt == 0.002
+    assert s == M.PlantParams.from_seed()
+    assert M.operating_point("empty", "flown").n_x == 22 and M.operating_point("empty", "seed").n_x == 20
+
+
+def test_margins_command_reports_both_plants_and_reads_a_config(capsys, tmp_path):
+    import argparse
+    cfg = tmp_path / "seedish.yaml"
+    cfg.write_text("plant: seed\n")
+    p = argparse.ArgumentParser()
+    M.configure(p)
+    assert M.run(p.parse_args(["--controller", "pid", "--latency", "1", "--fill", "empty",
+                               "--config", str(cfg)])) == 0
+    rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith("| flown") or r.startswith("| seed")]
+    flown_rows = [r.split("|")[2:] for r in rows if r.startswith("| flown")]
+    seed_rows = [r.split("|")[2:] for r in rows if r.startswith("| seed")]
+    # ``plant: seed`` at the config's 2 ms step: not the seed's 1 kHz plant, but its margins within a hair
+    assert len(flown_rows) == len(seed_rows) == len(M.LOOPS)
+    for a, b in zip(flown_rows, seed_rows):
+        assert a[:6] == b[:6]
+        assert float(a[8]) == pytest.approx(float(b[8]), rel=0.05)
+
+
 @pytest.mark.parametrize("argv, expect", [(["--latency", "99"], "--latency"), (["--controller", "fuzzy"], "fuzzy"),
-                                          (["--fill", "half"], "half"), (["--swing", "9"], "--swing")])
+                                          (["--fill", "half"], "half"), (["--swing", "9"], "--swing"),
+                                          (["--plant", "wooden"], "wooden"),
+                                          (["--config", "/nonexistent/x.yaml"], "x.yaml")])
 def test_margins_command_rejects_bad_input_in_one_line(capsys, argv, expect):
     import argparse
     p = argparse.ArgumentParser()
