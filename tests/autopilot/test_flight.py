@@ -103,6 +103,41 @@ def test_pd_only_cannot_reject_the_disturbance():
     assert np.abs(r["euler"][r["t"] > 3.0]).max() > 0.005
 
 
+def _swing_after(kind, axis, deg=10.0, until=6.0):
+    """Hovering at HOME with the empty canister let go at ``deg`` from the vertical along world ``axis``
+    ("x" or "y"): the largest swing (deg) in each second of the flight."""
+    import math
+    h = make(kind)
+    s = h.state
+    a, L = math.radians(deg), 0.25
+    off = np.zeros(3)
+    off["xy".index(axis)] = L * math.sin(a)
+    off[2] = -L * math.cos(a)
+    h.reset(s.replace(load_pos=s.pos + np.array([0.0, 0.0, -0.05]) + off))
+    sp = Setpoint(pos=HOME.copy(), vel=np.zeros(3), acc=np.zeros(3), yaw=0.0)
+    sw = []
+    for _ in range(int(until * 500)):
+        h.tick(sp)
+        d = h.state.load_pos - h.state.pos
+        sw.append(math.degrees(math.atan2(math.hypot(d[0], d[1]), -d[2])))
+    sw = np.array(sw)
+    return [float(sw[k * 500:(k + 1) * 500].max()) for k in range(int(until))]
+
+
+def test_every_controller_damps_a_swing_alike_on_both_axes_and_the_lqr_fastest():
+    """A canister let go at 10 deg beside the hovering quad: every controller damps the swing, the same
+    along x as along y (a sign of one axis' feedback flipped breaks the symmetry: the LQR's swing feedback
+    on one axis reversed leaves 1.9 deg after 5 s there instead of 1.0), and the LQR, which feeds the swing
+    back, fastest (after 5 s: PID 1.7, PD-ADRC 2.8, LQR 1.0 deg)."""
+    late = {}
+    for kind in KINDS:
+        x, y = _swing_after(kind, "x"), _swing_after(kind, "y")
+        assert x == pytest.approx(y, rel=0.03, abs=0.05), (kind, x, y)
+        assert x[-1] < 0.4 * x[0], (kind, x)
+        late[kind] = x[-1]
+    assert late["LQR"] < 1.3 and late["LQR"] < 0.7 * min(late["PID"], late["ADRC"]), late
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_attitude_mode_roll_sign(kind):
     """phi_d = +0.1 rad with X/Y loops off: the vehicle rolls to +0.1 and accelerates to -y (FLU)."""

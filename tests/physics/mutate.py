@@ -1,12 +1,14 @@
-"""Mutation check of the physics tests: each coefficient of the plant changed by +-20 % (or its sign flipped)
-must make its test fail. Not a test itself (pytest does not collect it): a tool that prints the table kept in
-docs/physics.md ("Mutation check").
+"""Mutation check of the physics and control tests: each coefficient of the plant changed by +-20 % (or its
+sign flipped), and the signs of the controllers' feedback that no other test pinned, must make their test
+fail. Not a test itself (pytest does not collect it): a tool that prints the table kept in docs/physics.md
+("Mutation check").
 
     python tests/physics/mutate.py [NAME ...]        # all mutations, or those whose name contains NAME
 
-Each mutation is applied to a copy of ``physics/`` and ``tests/physics/`` in a temporary directory (the
-working tree is never touched), which runs the named tests with its own numba cache; a mutation "is
-killed" when they fail. About a minute per mutation (numba recompiles the mutated kernel).
+Each mutation is applied to a copy of the code packages (``physics/``, ``mission/``, ``autopilot/``,
+``gcs_bridge/``, ``slung_sitl/``) and of the named tests' folders in a temporary directory (the working tree
+is never touched), which runs the named tests with its own numba cache; a mutation "is killed" when they
+fail. About a minute per mutation (numba recompiles the mutated kernel).
 """
 from __future__ import annotations
 
@@ -28,8 +30,13 @@ CAB = "tests/physics/test_physics_cable.py"
 LAND = "tests/physics/test_physics_landing.py"
 DITCH = "tests/physics/test_physics_ditching.py"
 SHORE = "tests/physics/test_physics_shores.py"
+FLIGHT_SWING = "tests/autopilot/test_flight.py::test_every_controller_damps_a_swing_alike_on_both_axes_and_the_lqr_fastest"
+LIFTOFF = "tests/system/test_swing_shaping.py::test_the_lqr_damps_the_lift_off_swing"
+LATENCY = "tests/autopilot/test_control_margins.py::test_the_flown_plant_tolerates_more_latency_than_the_seed"
 D_, C_, E_ = "physics/dynamics.py", "physics/canister.py", "physics/events.py"
 R_, H_, T_, P_ = "physics/rotor.py", "physics/hull.py", "physics/terrain.py", "physics/params.py"
+LQR_ = "autopilot/control/lqr.py"
+PACKAGES = ("physics", "mission", "autopilot", "gcs_bridge", "slung_sitl")
 MUTATIONS = [
     ("water drag x1.2", C_, "kw = 0.5 * cd_w * rho_w * un", "kw = 0.6 * cd_w * rho_w * un", WATER),
     ("water drag x0.8", C_, "kw = 0.5 * cd_w * rho_w * un", "kw = 0.4 * cd_w * rho_w * un", WATER),
@@ -56,6 +63,25 @@ MUTATIONS = [
     ("inflow momentum 2 lam_c x1.2", R_, "bq = 2.0 * lam_c + k", "bq = 2.4 * lam_c + k", ROT),
     ("inflow lift slope x1.2", P_, "LIFT_SLOPE = 5.73", "LIFT_SLOPE = 6.876", ROT),
     ("inflow axial velocity sign", D_, "vbz = R02 * ra0 + R12 * ra1 + R22 * ra2", "vbz = -(R02 * ra0 + R12 * ra1 + R22 * ra2)", ROT),
+    ("inflow pitch-rate sign", D_, "        T1 *= inflow_factor(vbz - qr * l, om1, Rr, ik, ith, ict0)\n"
+     "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
+     "        T3 *= inflow_factor(vbz + qr * l, om3, Rr, ik, ith, ict0)",
+     "        T1 *= inflow_factor(vbz + qr * l, om1, Rr, ik, ith, ict0)\n"
+     "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
+     "        T3 *= inflow_factor(vbz - qr * l, om3, Rr, ik, ith, ict0)", ROT),
+    ("inflow pitch-rate sign (the flown plant's latency tolerance)", D_,
+     "        T1 *= inflow_factor(vbz - qr * l, om1, Rr, ik, ith, ict0)\n"
+     "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
+     "        T3 *= inflow_factor(vbz + qr * l, om3, Rr, ik, ith, ict0)",
+     "        T1 *= inflow_factor(vbz + qr * l, om1, Rr, ik, ith, ict0)\n"
+     "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
+     "        T3 *= inflow_factor(vbz - qr * l, om3, Rr, ik, ith, ict0)", LATENCY),
+    ("inflow roll-rate sign", D_, "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
+     "        T3 *= inflow_factor(vbz + qr * l, om3, Rr, ik, ith, ict0)\n"
+     "        T4 *= inflow_factor(vbz + pr * l, om4, Rr, ik, ith, ict0)",
+     "        T2 *= inflow_factor(vbz + pr * l, om2, Rr, ik, ith, ict0)\n"
+     "        T3 *= inflow_factor(vbz + qr * l, om3, Rr, ik, ith, ict0)\n"
+     "        T4 *= inflow_factor(vbz - pr * l, om4, Rr, ik, ith, ict0)", ROT),
     ("rotor drag x1.2", D_, "k_sum = krd * (om1 + om2 + om3 + om4)", "k_sum = 1.2 * krd * (om1 + om2 + om3 + om4)", ROT),
     ("rotor drag sign", D_, "k_sum = krd * (om1 + om2 + om3 + om4)", "k_sum = -krd * (om1 + om2 + om3 + om4)", ROT),
     ("gyro inertia x1.2", P_, "return self.motor_jp + self.motor_gear_sign * self.motor_gear_ratio * self.motor_jm",
@@ -82,6 +108,10 @@ MUTATIONS = [
     ("frame buoyancy x1.2", H_, "b = rho * g * p[P.FRAME_V] * share * f", "b = 1.2 * rho * g * p[P.FRAME_V] * share * f", DITCH),
     ("frame drag x1.2", H_, "kd = 0.5 * rho * p[P.FRAME_CDA]", "kd = 0.6 * rho * p[P.FRAME_CDA]", DITCH),
     ("frame hub share x1.2", H_, "FRAME_HUB_SHARE = 0.6", "FRAME_HUB_SHARE = 0.72", DITCH),
+    ("frame current direction sign", H_, "        ux = cx - (v0 + R00 * wb0 + R01 * wb1 + R02 * wb2)\n"
+     "        uy = cy - (v1 + R10 * wb0 + R11 * wb1 + R12 * wb2)",
+     "        ux = -cx - (v0 + R00 * wb0 + R01 * wb1 + R02 * wb2)\n"
+     "        uy = -cy - (v1 + R10 * wb0 + R11 * wb1 + R12 * wb2)", DITCH),
     ("propeller water torque x1.2", D_, "tw = p[P.ROTOR_WATER] * fw * om", "tw = 1.2 * p[P.ROTOR_WATER] * fw * om", DITCH),
     ("bank slope x1.2 (run per rise)", T_, "    sa = -(zsb - zb) * cot        # the bank meets the bottom\n"
      "    sb = (ztop - zsb) * cot       # the bank meets the ground",
@@ -89,6 +119,13 @@ MUTATIONS = [
      "    sb = (ztop - zsb) * 1.2 * cot       # the bank meets the ground", SHORE),
     ("bank normal sign", T_, "        ns, nz = (s - qs) / dist, (pz - qz) / dist", "        ns, nz = -(s - qs) / dist, (pz - qz) / dist",
      SHORE),
+    # ---- the controllers' signs no other test pinned (issue 31)
+    ("LQR swing feedback sign, pitch axis", LQR_, "th - thr, dth, a, da, Um2, ix)", "th - thr, dth, -a, -da, Um2, ix)",
+     FLIGHT_SWING),
+    ("LQR swing feedback sign, pitch axis (lift-off)", LQR_, "th - thr, dth, a, da, Um2, ix)",
+     "th - thr, dth, -a, -da, Um2, ix)", LIFTOFF),
+    ("LQR swing feedback sign, roll axis", LQR_, "-phi - phr, -dphi, b, db, -Um1, iy)", "-phi - phr, -dphi, -b, -db, -Um1, iy)",
+     FLIGHT_SWING),
 ]
 
 
@@ -102,9 +139,12 @@ def run(names: list[str]) -> int:
         for name, rel, old, new, tests in todo:
             if work.exists():
                 shutil.rmtree(work)
-            shutil.copytree(ROOT / "physics", work / "physics", ignore=shutil.ignore_patterns("__pycache__"))
-            shutil.copytree(ROOT / "tests" / "physics", work / "tests" / "physics",
-                            ignore=shutil.ignore_patterns("__pycache__"))
+            for pkg in PACKAGES:
+                shutil.copytree(ROOT / pkg, work / pkg, ignore=shutil.ignore_patterns("__pycache__"))
+            test_dirs = {"tests/physics", str(Path(tests.split("::")[0]).parent)}
+            for d in sorted(test_dirs):
+                shutil.copytree(ROOT / d, work / d, ignore=shutil.ignore_patterns("__pycache__"))
+            shutil.copy(ROOT / "pyproject.toml", work / "pyproject.toml")     # (markers; not the root conftest)
             path = work / rel
             text = path.read_text()
             if text.count(old) < 1:
@@ -113,9 +153,10 @@ def run(names: list[str]) -> int:
             path.write_text(text.replace(old, new))
             t0 = time.perf_counter()
             r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "--rootdir",
-                                str(work), str(work / tests)], cwd=work, env=env, capture_output=True, text=True)
+                                str(work), str(work) + "/" + tests], cwd=work, env=env, capture_output=True, text=True)
             last = (r.stdout.strip().splitlines() or [""])[-1]
-            verdict = "killed" if r.returncode != 0 else "SURVIVED"
+            # killed: a test failed (an error collecting or running them is no kill: the copy is broken)
+            verdict = ("killed" if " failed" in last else "ERROR (not a kill)") if r.returncode != 0 else "SURVIVED"
             rows.append((name, rel, f"{verdict}: {last} ({time.perf_counter() - t0:.0f} s)"))
             print(f"{name:36s} {rel:20s} {rows[-1][2]}", flush=True)
     finally:

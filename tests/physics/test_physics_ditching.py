@@ -63,6 +63,25 @@ def test_the_default_frame_sinks_at_its_drag_terminal_speed():
     assert p.outputs(s).frame_submerged_fraction == pytest.approx(1.0, rel=1e-12) and p.events().ditched
 
 
+def test_a_sunk_frame_drifts_downstream_with_the_current():
+    """The thesis' 0.7 m/s current (azimuth 30 deg, where the water goes) on the default frame sinking
+    through the pond: the water drags it downstream, at once (the drag 1/2 rho C_dA |u| u on the wet frame,
+    0.0097 N at rest: 0.0097 m/s^2 on 1 kg) and within a second at the current's own velocity (the
+    drag's time constant M / (rho C_dA |u|) is 72 ms), never upstream."""
+    from physics import FluidLaw
+    cur = FluidLaw(speed=0.7, azimuth_deg=30.0, polar_deg=90.0)
+    p = Plant(PlantParams.from_dict({**WET, "cable": {"length": 20.0}}), Environment(current=cur, water=(POOL,)))
+    P = p.params
+    c = 0.7 * np.array([math.cos(math.radians(30)), math.sin(math.radians(30))])
+    s = State.make(pos=(0, 0, -0.5), load_pos=_canister_floating_beside(), taut=False)
+    a = p.derivatives(0.0, s, np.zeros(4)).vel[:2]
+    expect = 0.5 * RHO * P.frame_water_cda * 0.7 * c / P.vehicle_mass
+    assert a == pytest.approx(expect, rel=1e-9) and float(a @ c) > 0.0
+    s = p.steps(s, np.zeros(4), 1500)                     # 1.5 s: sunk 0.8 m further, still off the bottom
+    assert s.pos[2] > -8.0 and s.vel[:2] == pytest.approx(c, abs=5e-3)
+    assert float(s.pos[:2] @ c) > 0.7 * 0.7 * 1.0        # it went downstream, about the current's way
+
+
 def test_submerged_propellers_stall_and_lift_nothing():
     """Under water a propeller makes no thrust and the water's torque c_w Omega (5e-3 N m s) brakes the
     motor to the speed where the motor torque balances it with its own drag: 67.9 rad/s at the hover's

@@ -116,6 +116,28 @@ def test_roll_rate_damps_through_the_rotors_inflow():
     assert 0.24 * (T[3] - T[1]) < -0.02         # U2 = l (T4 - T2) opposes p > 0
 
 
+def test_pitch_rate_damps_through_the_rotors_inflow_as_much_as_roll():
+    """Pitching at q = 2 rad/s (nose up) the front rotor (motor 1, +x) descends through the air at q l and
+    lifts more, the rear one (motor 3) climbs and lifts less: U3 = l (T3 - T1) opposes q, with the same
+    damping as the roll's (the rotors sit at the same arm). This is what lets the flown plant tolerate
+    ~50 ms of sensor latency (tests/autopilot/test_control_margins.py): a pitch-rate term of the wrong
+    sign takes it below 36 ms."""
+    p = _plant({"rotor": {"inflow": 1}})
+    sq = _state(omega=(0.0, 2.0, 0.0))
+    r = _thrust_ratio(p, sq)
+    assert r[0] == pytest.approx(_bemt_ratio(-2.0 * 0.24, 223.0), rel=1e-9)
+    assert r[2] == pytest.approx(_bemt_ratio(2.0 * 0.24, 223.0), rel=1e-9)
+    assert r[1] == pytest.approx(1.0, abs=1e-12) and r[3] == pytest.approx(1.0, abs=1e-12)
+    Tq = p.outputs(sq).rotor_thrusts
+    Tp = p.outputs(_state(omega=(2.0, 0.0, 0.0))).rotor_thrusts
+    u3, u2 = 0.24 * (Tq[2] - Tq[0]), 0.24 * (Tp[3] - Tp[1])
+    assert u3 < -0.02 and u3 == pytest.approx(u2, rel=1e-12)
+    # the body's angular acceleration opposes the rate on both axes, equally (I_xx ~ I_yy)
+    dq = p.derivatives(0.0, sq, p.trim_hover()[1]).omega
+    dp = p.derivatives(0.0, _state(omega=(2.0, 0.0, 0.0)), p.trim_hover()[1]).omega
+    assert dq[1] < 0.0 and dp[0] < 0.0 and dq[1] == pytest.approx(dp[0], rel=2e-3)
+
+
 def test_rotor_drag_is_linear_in_the_in_plane_airspeed():
     """Rotor drag / blade flapping F = -k_rd sum(Omega) v_air in the rotor plane: with k_rd = 3.4e-4 and the
     hover's 4 x 223 rad/s a 2 m/s side wind pushes the level quad with 0.607 N (0.30 N per m/s) on top of

@@ -103,3 +103,26 @@ def test_the_shaper_retunes_as_the_canister_fills():
     assert out == pytest.approx(out_want, rel=1e-6) and out == pytest.approx(1.048, abs=0.001)
     assert back == pytest.approx(back_want, rel=1e-3) and back == pytest.approx(0.947, abs=0.002)
     assert v.flights[-1]["samples"][0]["outcome"] == "filled"
+
+
+def test_the_lqr_damps_the_lift_off_swing():
+    """The canister rests 0.2 m beside the landed quad and swings in under it as the quad lifts off
+    (GUIDED take-off to 5 m, default config): with the LQR's swing feedback the swing 3-4 s after the
+    canister leaves the ground is 11 deg (the PID, without one, 22 deg); the LQR's swing feedback of the
+    wrong sign on the pitch axis leaves 19 deg there."""
+    v = build_vehicle(controller="lqr")
+    v.advance(1.3)
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok
+    v.advance(0.3)
+    assert v.takeoff(5.0).ok
+    t_off, rows = None, []
+    while t_off is None or v.time_s < t_off + 4.0:
+        v.advance(0.02)
+        o = v.loop.outputs()
+        if t_off is None and not o.load_on_ground:
+            t_off = v.time_s
+        rows.append((v.time_s, math.degrees(o.cable_angle)))
+        assert v.time_s < 20.0, "the canister never left the ground"
+    t, swing = np.array(rows).T
+    late = swing[(t >= t_off + 3.0) & (t < t_off + 4.0)].max()
+    assert late < 14.0, late
