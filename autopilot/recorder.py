@@ -12,7 +12,8 @@ import numpy as np
 from autopilot.watch import NW_EPS_T
 
 FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "lx", "ly", "lz", "swing", "tension", "taut", "fill_ml",
-          "submerged", "batt_v", "batt_a", "energy_wh", "mah", "armed", "landed", "load_ground")
+          "submerged", "batt_v", "batt_a", "energy_wh", "mah", "armed", "landed", "load_ground",
+          "goal_x", "goal_y")     # the commanded position (the navigation target's goal), local ENU m
 
 
 #: samples kept as taken (the state and the plant's outputs, both read-only) before their rows are made:
@@ -25,7 +26,7 @@ class FlightRecorder:
         self.dt = 1.0 / rate_hz
         self._next = 0.0
         self._rows: list[tuple] = []
-        self._taken: list[tuple] = []      # (t, state, truth, armed) not yet in _rows
+        self._taken: list[tuple] = []      # (t, state, truth, armed, goal x, goal y) not yet in _rows
         self.phases: list[tuple[float, str]] = []   # (t, phase label) changes
         self.modes: list[tuple[float, str]] = []
         self.messages: list[tuple[float, int, str]] = []
@@ -45,7 +46,8 @@ class FlightRecorder:
         if t + NW_EPS_T < self._next and not force:
             return
         self._next = t + self.dt
-        self._taken.append((t, vehicle.loop.state, vehicle.truth, float(vehicle.armed)))
+        goal = vehicle.shaper.goal
+        self._taken.append((t, vehicle.loop.state, vehicle.truth, float(vehicle.armed), float(goal[0]), float(goal[1])))
         if len(self._taken) >= BATCH:
             self._make_rows()
         ex = vehicle.executor
@@ -64,12 +66,12 @@ class FlightRecorder:
                 self.failsafes.append((t, fs))
 
     def _make_rows(self) -> None:
-        for t, st, tr, armed in self._taken:
+        for t, st, tr, armed, gx, gy in self._taken:
             self._rows.append((
                 t, *map(float, st.pos), *map(float, st.vel), *map(float, tr.load_pos), float(tr.cable_angle),
                 float(tr.tension), float(tr.taut), float(tr.fill_ml), float(tr.submerged_fraction),
                 float(tr.battery_voltage), float(tr.battery_current), float(tr.energy_drawn_wh),
-                float(tr.charge_drawn_mah), armed, float(st.landed), float(tr.load_on_ground),
+                float(tr.charge_drawn_mah), armed, float(st.landed), float(tr.load_on_ground), gx, gy,
             ))
         self._taken.clear()
 
@@ -104,15 +106,18 @@ class FlightRecorder:
         out["sample_volume_ml"] = float(a["fill_ml"][-1])
         fill_t = [s for s in spans if s["phase"].endswith(":fill")]
         out["fill_time_s"] = round(sum(s["duration_s"] for s in fill_t), 2)
-        # station keeping during fill-wait
+        # station keeping during the fill: the horizontal error from the commanded point (the sample
+        # point: the navigation target's goal), and separately its spread about its own mean
         mask = np.zeros_like(t, dtype=bool)
         for s in fill_t:
-            mask |= (t >= s["start_s"]) & (t <= s["start_s"] + s["duration_s"])
+            mask |= (t >= s["start_s"] - 1e-9) & (t < s["start_s"] + s["duration_s"] - 1e-9)   # (the next phase starts there)
         if mask.any():
-            cx, cy = np.mean(a["x"][mask]), np.mean(a["y"][mask])
-            err = np.hypot(a["x"][mask] - cx, a["y"][mask] - cy)
+            x, y = a["x"][mask], a["y"][mask]
+            err = np.hypot(x - a["goal_x"][mask], y - a["goal_y"][mask])
             out["fill_station_rms_m"] = float(np.sqrt(np.mean(err ** 2)))
             out["fill_station_max_m"] = float(np.max(err))
+            spread = np.hypot(x - np.mean(x), y - np.mean(y))
+            out["fill_station_spread_m"] = float(np.sqrt(np.mean(spread ** 2)))
         dip_start = min((s["start_s"] for s in spans if s["phase"].endswith(":dip")), default=None)
         swing = np.degrees(a["swing"])
         taut = a["taut"] > 0.5

@@ -143,9 +143,11 @@ def _claim_42a(results) -> dict:
         P, A = _pair(results, f"4.2-x{x:g}")
         for ax in ("X", "Y", "Z"):
             rr = _ratio(P["axes"][ax]["iae"], A["axes"][ax]["iae"])
-            # on par: IAE within a factor 1.5, or peak errors differing by < 10 % of the step (the
-            # difference is then invisible at the scale of the thesis' plots)
-            par.append(1 / ON_PAR <= rr <= ON_PAR or abs(P["axes"][ax]["max"] - A["axes"][ax]["max"]) < 0.1 * x)
+            # on par: IAE within a factor 1.5, or the peaks differing by < 10 % of the step (the
+            # difference is then invisible at the scale of the thesis' plots). The peak of the stepped
+            # axis is its overshoot (its largest error is the step itself, at the start, for both);
+            # of the others, the largest error
+            par.append(1 / ON_PAR <= rr <= ON_PAR or _peaks_close(P["axes"][ax], A["axes"][ax], x, ax == "X"))
             detail.append((ax == "X") == (rr > 1.0))
             nums.append(f"x {x:g}, {ax}: IAE PID {P['axes'][ax]['iae']:.3g} vs ADRC {A['axes'][ax]['iae']:.3g} m s "
                         f"(PID/ADRC {rr:.2f}; max {P['axes'][ax]['max']:.3g} vs {A['axes'][ax]['max']:.3g} m)")
@@ -156,6 +158,15 @@ def _claim_42a(results) -> dict:
     return _claim("4.2a", "at 0.1 and 0.3 m both are on par (PID worse in X, better in Y and Z)",
                   _verdict(par) + ("" if all(detail) else "; the finer X-worse/Y,Z-better ranking: "
                                    + _verdict(detail)), nums)
+
+
+def _peaks_close(P: dict, A: dict, step: float, stepped: bool) -> bool:
+    """The two axes' peaks (metrics ``P``, ``A``) within VISIBLE of the ``step`` (m): the overshoots of the
+    stepped axis (its largest error is the step itself, for both), the largest errors of the others."""
+    if stepped:
+        a, b = P["overshoot"], A["overshoot"]
+        return bool(math.isfinite(a) and math.isfinite(b) and abs(a - b) < VISIBLE)
+    return bool(abs(P["max"] - A["max"]) < VISIBLE * step)
 
 
 def _claim_42b(results) -> dict:
@@ -352,16 +363,22 @@ def _claims_matrix(matrix: list[dict]) -> list[dict]:
         out.append(_claim("G1", "every controller is stable at 10 ms latency (matrix, every seed)", _verdict(flags), nums))
     if any(c == "dipped" for c, _ in cells):
         nums, best = [], (math.inf, "")
+        win = next((r.get("window", "") for r in matrix if r["cell"] == "dipped"), "")
+        over = f" over {win} (settled)" if win else " over the whole run"
         for k in ctrls:
             v = cells.get(("dipped", k))
             if v:
                 m, lo, hi = v["h_rms"]
-                nums.append(f"{k}: horizontal RMS {m * 100:.2f} cm [95 % CI {lo * 100:.2f}, {hi * 100:.2f}], "
-                            f"stable {v['stable']}/{v['n']}")
+                starts = [r["h_rms_start"] for r in matrix if r["cell"] == "dipped" and r["ctrl"] == k
+                          and r["stable"] and math.isfinite(r.get("h_rms_start", math.nan))]
+                start = (f"; the start-up transient (first 10 s after the start at the trim) "
+                         f"{np.mean(starts) * 100:.2f} cm" if starts and win else "")
+                nums.append(f"{k}: horizontal RMS{over} {m * 100:.2f} cm [95 % CI {lo * 100:.2f}, {hi * 100:.2f}], "
+                            f"stable {v['stable']}/{v['n']}{start}")
                 if v["stable"] == v["n"] and np.isfinite(hi) and hi < best[0]:
                     best = (hi, k)
         out.append(_claim("G2", "station keeping over the sample point, canister dipped in the 0.7 m/s current: "
-                                "horizontal RMS <= 5 cm (best controller, upper 95 % bound)",
+                                "horizontal RMS <= 5 cm once settled (best controller, upper 95 % bound)",
                           "reproduced" if best[0] <= 0.05 else "not reproduced",
                           nums + [f"best: {best[1] or '-'} (upper bound {best[0] * 100:.2f} cm)"]))
     if any(c == "full canister" for c, _ in cells):

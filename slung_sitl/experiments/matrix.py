@@ -2,14 +2,17 @@
 nominal flight, Monte Carlo over seeds *and* parameter draws, 95 % confidence intervals and a paired
 test behind every "better".
 
-Nominal flight (10 s of sim time, 500 Hz control, 1 kHz plant): hover at 2 m with the empty canister
+The plant is the one the emulator flies (``slung_sitl.margins.flown_params``: the embedded default
+configuration's, with its realistic terms, at its 2 ms step; the chapter-4 scenarios fly the seed's).
+Nominal flight (10 s of sim time, 500 Hz control): hover at 2 m with the empty canister
 (0.1 kg) in the thesis wind, the emulator's sensors (noise, gyro bias) with 1 tick (2 ms) of latency,
 a minimum-jerk 2 m transit in X over 0-3 s (velocity/acceleration feed-forward), then hold. Cells:
 latency 0 / 10 / 20 ms, load +30 % (a heavier canister the estimate does not know of), cable x2
 (the controllers keep the nominal length), b0 error +-30 % (the plant's inertia 1.3x / 0.7x the
 nominal the controllers use: ADRC's b0, the LQR's model, the PID's tuning alike), wind x2, the full
 canister (0.617 kg), and ``dipped``: hold over the sample point with the full canister dipped in the
-0.7 m/s current (no transit). Per seed the parameter draws (the same for every controller: paired):
+0.7 m/s current (no transit) for 60 s, its horizontal error measured over the settled 30-60 s (the
+first seconds after the start at the calm-air trim are the start-up transient of the current's drag). Per seed the parameter draws (the same for every controller: paired):
 canister mass +-10 %, cable length +-10 %, inertia +-10 %, wind speed +-20 % (uniform), and the
 sensor noise and plant seeds. Beyond the matrix (:data:`SHAPING`): the full-canister transit with
 the anti-swing option (the velocity set-point moves with the canister's velocity relative to the quad,
@@ -17,7 +20,8 @@ gain 1/s, the vehicle's ``SWING_DAMP`` former default) against ZV and ZVD input 
 transit longer by half / one pendulum period, 0.55 / 1.1 s).
 
 Metrics per run: stable (no divergence: tilt < 1.2 rad, position error < 2 m, not on the ground or
-water), Z peak error (m), horizontal RMS error (m, whole run), max swing (rad) and the max swing
+ditched), Z peak error (m), horizontal RMS error (m, over the cell's window: the whole run, or from
+``Cell.settle`` on), max swing (rad) and the max swing
 from 3 s after the transit's end (t >= 6 s unshaped). Per cell and controller: the stable fraction and the mean
 with its 95 % CI (Student t) of each metric over the stable runs; per pair of controllers: the mean
 paired difference, its 95 % CI and the Wilcoxon signed-rank p-value (two-sided) over the seeds both
@@ -41,6 +45,7 @@ from autopilot.navigator import impulses
 from physics import Environment, Plant, PlantParams, box_water
 from physics.environment import THESIS_CURRENT, THESIS_WIND
 from slung_sitl.experiments.scenarios import min_jerk
+from slung_sitl.margins import flown_params
 
 DURATION = 10.0
 EVERY = 5
@@ -58,12 +63,14 @@ class Cell:
     full: bool = False
     dipped: bool = False
     shaping: str = ""           # "", "antiswing", "zv", "zvd": the transit's anti-swing option
+    duration: float = DURATION  # s of sim time
+    settle: float = 0.0         # s: the horizontal RMS is measured from here (the settled window)
 
 
 CELLS = (Cell("nominal"), Cell("latency 0 ms", latency=0), Cell("latency 10 ms", latency=5),
          Cell("latency 20 ms", latency=10), Cell("load +30 %", load=1.3), Cell("cable x2", cable=2.0),
          Cell("b0 +30 %", inertia=1 / 1.3), Cell("b0 -30 %", inertia=1 / 0.7), Cell("wind x2", wind=2.0),
-         Cell("full canister", full=True), Cell("dipped", full=True, dipped=True))
+         Cell("full canister", full=True), Cell("dipped", full=True, dipped=True, duration=60.0, settle=30.0))
 #: the anti-swing option against input shaping, on the full-canister transit
 SHAPING = (Cell("full, anti-swing", full=True, shaping="antiswing"), Cell("full, ZV shaper", full=True, shaping="zv"),
            Cell("full, ZVD shaper", full=True, shaping="zvd"))
@@ -102,7 +109,7 @@ def reference(cell: Cell, t: float, shape=((0.0, 1.0),)):
 def fly(cell: Cell, kind: str, seed: int) -> dict:
     """One run: its metrics (module docstring) and why it stopped, if it did."""
     d = draws(seed)
-    p0 = PlantParams.from_seed()
+    p0 = flown_params()
     f = cell.inertia * d["inertia"]
     p = replace(p0, canister_mass=p0.canister_mass * cell.load * d["load"],
                 cable_length=p0.cable_length * cell.cable * d["cable"],
@@ -115,14 +122,15 @@ def fly(cell: Cell, kind: str, seed: int) -> dict:
         env = Environment(wind=wind)
     plant = Plant(p, env, rng=np.random.default_rng(seed))
     sens = Sensors(plant, SensorConfig.from_params({"SENS_LATENCY": cell.latency}), rng=np.random.default_rng(seed + 1000))
-    h = ControlLoop(plant, make_controller(kind), sens)
+    h = ControlLoop(plant, make_controller(kind), sens, physics_hz=round(1.0 / p.integration_dt))
     s0, v0 = plant.trim_hover((0.0, 0.0, 0.0 if cell.dipped else 2.0),
                               fill_volume=p.canister_volume if cell.full else 0.0)
     h.reset(s0, volts=v0)
-    n = int(round(DURATION / h.dt))
+    n = int(round(cell.duration / h.dt))
     shape = shaper(cell.shaping, p0)
     t_late = 3.0 + shape[-1][0] + 3.0          # 3 s after the (shaped) transit's end
     zp, h2, k2, sw, swl, reason = 0.0, 0.0, 0, 0.0, 0.0, ""
+    h0, k0 = 0.0, 0                              # the start-up window (before ``settle``, at most 10 s)
     for k in range(n):
         pos_d, vel_d, acc_d = reference(cell, h.t, shape)
         vel_sp = vel_d
@@ -135,20 +143,33 @@ def fly(cell: Cell, kind: str, seed: int) -> dict:
         s = h.state
         e = s.pos - pos_d
         eul = s.euler
-        if not np.all(np.isfinite(e)) or max(abs(eul[0]), abs(eul[1])) > 1.2 or np.abs(e).max() > 2.0 or s.landed:
-            reason = "on the water/ground" if s.landed else "diverged"
+        ditched = plant.events().ditched
+        if (not np.all(np.isfinite(e)) or max(abs(eul[0]), abs(eul[1])) > 1.2 or np.abs(e).max() > 2.0 or s.landed
+                or ditched):
+            reason = "ditched" if ditched else ("on the ground" if s.landed else "diverged")
             break
         zp = max(zp, abs(e[2]))
-        h2 += e[0] ** 2 + e[1] ** 2
-        k2 += 1
+        if h.t >= cell.settle:
+            h2 += e[0] ** 2 + e[1] ** 2
+            k2 += 1
+        elif h.t < DURATION:
+            h0 += e[0] ** 2 + e[1] ** 2
+            k0 += 1
         dd = s.load_pos - s.pos
         a = math.atan2(math.hypot(dd[0], dd[1]), -dd[2])
         sw = max(sw, a)
         if h.t >= t_late:
             swl = max(swl, a)
     out = {"cell": cell.name, "ctrl": table.TABLE[table.parse(kind)].name, "seed": seed, "stable": not reason,
-           "reason": reason, "z_peak": zp, "h_rms": math.sqrt(h2 / max(k2, 1)), "swing_max": sw, "swing_late": swl}
+           "reason": reason, "z_peak": zp, "h_rms": math.sqrt(h2 / max(k2, 1)) if k2 else math.nan,
+           "swing_max": sw, "swing_late": swl, "window": window(cell),
+           "h_rms_start": math.sqrt(h0 / k0) if k0 else math.nan}
     return out
+
+
+def window(cell: Cell) -> str:
+    """The horizontal RMS's window of ``cell``, in words ("" for the whole run)."""
+    return f"{cell.settle:g}-{cell.duration:g} s" if cell.settle > 0 else ""
 
 
 def _fly(args):
@@ -236,10 +257,12 @@ def _ci(t, scale=1.0, nd=1):
 def matrix_md(results: list[dict]) -> str:
     """The matrix (per cell and controller) and the paired comparisons, Markdown."""
     s = summarise(results)
+    windows = {r["cell"]: r.get("window", "") for r in results}
     L = ["| cell | controller | stable | Z peak (cm) | horizontal RMS (cm) | max swing (deg) | swing 3 s after the transit (deg) |",
          "|---|---|---|---|---|---|---|"]
     for (c, k), v in s["cells"].items():
-        L.append(f"| {c} | {k} | {v['stable']}/{v['n']} | {_ci(v['z_peak'], 100)} | {_ci(v['h_rms'], 100)} | "
+        win = f" ({windows[c]})" if windows.get(c) else ""
+        L.append(f"| {c} | {k} | {v['stable']}/{v['n']} | {_ci(v['z_peak'], 100)} | {_ci(v['h_rms'], 100)}{win} | "
                  f"{_ci(v['swing_max'], 180 / math.pi, 0)} | {_ci(v['swing_late'], 180 / math.pi, 1)} |")
     L += ["", "Paired differences (a - b, mean [95 % CI], Wilcoxon p; **bold**: a significant difference):", "",
           "| cell | a vs b | Z peak (cm) | horizontal RMS (cm) | swing 3 s after the transit (deg) |", "|---|---|---|---|---|"]

@@ -143,3 +143,18 @@ def test_full_set_two_workers(tmp_path):
     for cid in ("4.1a", "4.1b", "4.1c", "4.2a", "4.2b", "4.2c", "4.3a", "4.3b", "4.3c", "4.3d", "4.4",
                 "G1", "G2", "G3"):
         assert f"**{cid}**" in text
+
+
+def test_on_par_in_4_2a_can_fail_on_the_stepped_axis():
+    """4.2a's "on par" (IAE within 1.5x, or peaks within 10 % of the step) compares the stepped axis'
+    overshoots, not its largest errors (the step itself for both, so that clause always held): X with
+    IAE 2x apart and overshoots 5 % vs 60 % is not on par; with overshoots 5 % vs 10 % it is."""
+    def res(x, ctrl, iae, over):
+        r = _step_result(f"4.2-x{x:g}", ctrl)
+        ax = r["metrics"]["axes"]["X"]
+        ax["iae"], ax["overshoot"], ax["max"] = iae, over, x      # the largest error: the step, for both
+        return r
+    for a_over, verdict in ((0.60, "partly reproduced (4/6 comparisons)"), (0.10, "reproduced")):
+        rs = [res(x, c, 1.0 if c == "PID" else 2.0, 0.05 if c == "PID" else a_over)
+              for x in (0.1, 0.3, 0.4) for c in scenarios.CONTROLLERS]
+        assert {c["id"]: c for c in claims.claims(rs)}["4.2a"]["verdict"].startswith(verdict)

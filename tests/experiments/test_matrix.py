@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from slung_sitl.experiments import matrix as X
+from slung_sitl.experiments import claims
 
 
 def test_mean_ci_of_known_data():
@@ -49,3 +50,16 @@ def test_one_nominal_run_is_stable_and_reports_its_metrics():
     r = X.fly(X.CELLS[0], "PID", 1)
     assert r["stable"] and r["reason"] == ""
     assert 0.0 < r["h_rms"] < 0.5 and 0.0 <= r["z_peak"] < 0.1 and 0.0 < r["swing_max"] < 1.0
+
+
+def test_station_keeping_is_measured_once_settled():
+    """G2's cell holds 60 s over the sample point with the full canister in the current and measures the
+    horizontal error over the settled 30-60 s, not the start-up transient of its first seconds (PID:
+    7.5 cm over the first 10 s, 2.0 cm over 30-60 s on the seed plant, issue 31); the claim says which."""
+    dipped = next(c for c in X.CELLS if c.name == "dipped")
+    assert (dipped.duration, dipped.settle, X.window(dipped)) == (60.0, 30.0, "30-60 s")
+    r = X.fly(dipped, "PID", 1)
+    assert r["stable"] and r["window"] == "30-60 s"
+    assert r["h_rms"] < 0.05 and r["h_rms"] < 0.6 * r["h_rms_start"], r
+    g2 = {c["id"]: c for c in claims.claims([], [r])}["G2"]
+    assert "over 30-60 s (settled)" in g2["numbers"][0] and "start-up transient" in g2["numbers"][0]
