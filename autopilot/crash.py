@@ -9,9 +9,16 @@ navigation tick, as the vehicle must react to it (ArduCopter's crash check, with
 * **Tipped over** — on the ground and tilted beyond the plant's tip angle: a crash, the same reaction.
 * **Hard landing** — a touchdown above ``contact.hard_landing_speed`` / ``contact.hard_landing_load``:
   a STATUSTEXT at WARNING and a line in the report (every touchdown is recorded with its speed and load).
-* **Snatch** — the cable went taut with a jerk whose peak tension exceeds five times the load's weight:
-  a STATUSTEXT at WARNING; the largest peak goes in the report.  (A lift-off jerks the load to about three
-  times its weight; the elastic cable records many small slack -> taut events in a mission.)
+* **Snatch** — the cable went taut with a jerk whose peak tension exceeds twice the weight of the quad
+  and its load together (a pull the rotors cannot answer: twice the empty pair's weight, 21.6 N, is more
+  than the four rotors' thrust at full throttle on a full battery, 19.9 N):
+  a STATUSTEXT at WARNING that gives the peak as a multiple of the load's **dry** weight (its mass times
+  g: what the cable holds in air; buoyancy does not make a cord weaker). The warnings are rate-limited
+  like ArduPilot's repeated texts (a pre-arm failure every 30 s): the first at once, later ones at most
+  every 30 s, each saying how many were held back since and the largest of them. Every slack -> taut
+  event (time, peak, multiple of the dry weight, announced or not) is kept for the flight report. (A
+  lift-off jerks the empty canister to 10-12x its dry weight, about 12 N, and the elastic cord records
+  ~25 slack -> taut episodes in the sampling mission: none is announced.)
 
 Pure: it compares :class:`physics.plant.PlantEvents` between ticks; simulation time is passed in.
 """
@@ -21,7 +28,8 @@ from dataclasses import dataclass, field
 
 from mission.status import Severity
 
-SNATCH_WARN_FACTOR = 5.0   # a snatch above this many times the load's weight is announced (a lift-off jerks ~3x)
+SNATCH_LOAD_FACTOR = 2.0   # a snatch above this many times the weight of quad + load is announced
+SNATCH_TEXT_PERIOD = 30.0  # s: at most one snatch STATUSTEXT this often (ArduPilot's PREARM_DISPLAY_PERIOD)
 
 
 @dataclass(frozen=True)
@@ -39,6 +47,11 @@ class CrashMonitor:
     crashed: str = ""                                   # "" or why ("ditched", "tipped over")
     touchdowns: list = field(default_factory=list)      # (t, speed m/s, peak load N, hard)
     snatch_peak_n: float = 0.0
+    quad_mass: float = 1.0                              # kg, the frame's (what the vehicle knows of it)
+    snatches: list = field(default_factory=list)        # (t, peak N, x the load's dry weight, above the limit)
+    _snatch_text_t: float = -1e9                        # s, the last snatch STATUSTEXT
+    _held: int = 0                                      # snatches above the limit not announced since
+    _held_peak: float = 0.0
     pending_touchdown: float | None = None             # s, a touchdown reported at the next check
     _seen_touchdowns: int = 0
     _seen_snatches: int = 0
@@ -64,13 +77,33 @@ class CrashMonitor:
             self.pending_touchdown = t
         if events.snatches > self._seen_snatches:
             self._seen_snatches = events.snatches
-            peak = float(events.snatch_peak_tension)
-            self.snatch_peak_n = max(self.snatch_peak_n, peak)
-            load_weight_n = float(outputs.load_mass) * gravity - float(outputs.buoyancy)   # apparent weight
-            if load_weight_n > 0 and peak > SNATCH_WARN_FACTOR * load_weight_n:
-                out.append(Finding("snatch", f"Cable snatch: {peak:.1f} N peak ({peak / load_weight_n:.1f} x the "
-                                             f"load's weight)", Severity.WARNING))
+            self._snatch(t, float(events.snatch_peak_tension), float(outputs.load_mass) * gravity, gravity, out)
+        elif self._held and t - self._snatch_text_t >= SNATCH_TEXT_PERIOD:
+            out.append(Finding("snatch", f"Cable snatch: {self._held} more, up to {self._held_peak:.1f} N peak, "
+                                         f"since t = {self._snatch_text_t:.0f} s", Severity.WARNING))
+            self._snatch_text_t, self._held, self._held_peak = t, 0, 0.0
         return out
+
+    def snatch_limit(self, dry_weight_n: float, gravity: float) -> float:
+        """N: the peak above which a snatch is announced (SNATCH_LOAD_FACTOR x the all-up weight)."""
+        return SNATCH_LOAD_FACTOR * (self.quad_mass * gravity + dry_weight_n)
+
+    def _snatch(self, t: float, peak: float, dry: float, gravity: float, out: list[Finding]) -> None:
+        self.snatch_peak_n = max(self.snatch_peak_n, peak)
+        limit = self.snatch_limit(dry, gravity)
+        above = peak > limit
+        self.snatches.append((round(t, 2), round(peak, 2), round(peak / dry, 1) if dry > 0 else 0.0, above))
+        if not above:
+            return
+        if t - self._snatch_text_t < SNATCH_TEXT_PERIOD:
+            self._held += 1
+            self._held_peak = max(self._held_peak, peak)
+            return
+        more = (f"; {self._held} more since t = {self._snatch_text_t:.0f} s, up to {self._held_peak:.1f} N"
+                if self._held else "")
+        out.append(Finding("snatch", f"Cable snatch: {peak:.1f} N peak ({peak / dry:.1f} x the load's dry weight, "
+                                     f"limit {limit:.0f} N){more}", Severity.WARNING))
+        self._snatch_text_t, self._held, self._held_peak = t, 0, 0.0
 
     def _touchdown(self, t: float, events, out: list[Finding]) -> None:
         speed, load, hard = float(events.touchdown_speed), float(events.peak_leg_load), bool(events.hard_landing)
@@ -83,6 +116,7 @@ class CrashMonitor:
         """A new flight (arming): the report counts its own touchdowns and snatches."""
         self.touchdowns = []
         self.snatch_peak_n = 0.0
+        self.snatches = []
 
     def summary(self) -> dict:
         """What goes into the flight report."""
@@ -90,4 +124,6 @@ class CrashMonitor:
                 "touchdowns": [{"t": t, "speed_mps": v, "peak_load_n": f, "hard": h}
                                for t, v, f, h in self.touchdowns],
                 "hard_landings": sum(1 for *_, h in self.touchdowns if h),
-                "max_snatch_tension_n": round(self.snatch_peak_n, 2)}
+                "max_snatch_tension_n": round(self.snatch_peak_n, 2),
+                "snatches": [{"t": t, "peak_n": f, "x_dry_weight": k, "above_limit": a}
+                             for t, f, k, a in self.snatches]}

@@ -69,7 +69,7 @@ class Vehicle:
                                    g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]))
         self.nav = FlightPhases(self.shaper, params, self.say)
         self.fs = Failsafes(params)
-        self.crash = CrashMonitor()
+        self.crash = CrashMonitor(quad_mass=frame.mass)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
         self._mission_items: list[MissionItem] = []

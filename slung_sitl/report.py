@@ -51,6 +51,16 @@ def markdown(summary: dict, title: str = "Flight report") -> str:
         for td in s["touchdowns"]:
             lines.append(f"| {td['t']:.1f} | {td['speed_mps']:.2f} | {td['peak_load_n']:.0f} | "
                          f"{'yes' if td['hard'] else 'no'} |")
+    if s.get("snatches"):
+        sn = s["snatches"]
+        top = sorted(sn, key=lambda x: -x["peak_n"])[:10]
+        lines += ["", "## Cable snatches", "",
+                  f"{len(sn)} slack -> taut events, {sum(1 for x in sn if x['above_limit'])} above the warning limit "
+                  f"(twice the weight of quad and load); the largest {len(top)}:", "",
+                  "| t s | peak N | x the load's dry weight | above the limit |", "|---|---|---|---|"]
+        for x in top:
+            lines.append(f"| {x['t']:.1f} | {x['peak_n']:.1f} | {x['x_dry_weight']:.1f} | "
+                         f"{'yes' if x['above_limit'] else 'no'} |")
     if s.get("samples"):
         lines += ["", "## Samples", "", "| item | target mL | volume mL | outcome |", "|---|---|---|---|"]
         for smp in s["samples"]:

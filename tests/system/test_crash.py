@@ -71,3 +71,23 @@ def test_a_fast_touchdown_is_a_hard_landing():
     assert s["hard_landings"] >= 1, s["touchdowns"]
     assert any(m["severity"] == Severity.WARNING and m["text"].startswith("Hard landing") for m in s["messages"])
     assert v.crash.crashed == ""
+
+
+def test_the_sampling_mission_keeps_its_snatches_in_the_report_not_in_statustexts():
+    """The built-in sampling mission (default config): the lift-off jerks the empty canister to 10-12x its
+    dry weight (about 12 N) and the elastic cord records some 25 slack -> taut events; none comes near
+    twice the weight of quad and load, so no STATUSTEXT says "Cable snatch" (issue 31: 11-14 of them, half
+    of all texts, each divided by the buoyancy-reduced weight) while the report keeps every one."""
+    from mission.builtin import builtin_mission_items
+    v = build_vehicle(controller="adrc")
+    v.advance(1.5)
+    assert v.set_mission(builtin_mission_items()).ok
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.mission_start().ok
+    _until_disarmed(v, 300.0)
+    s = v.flights[-1]
+    assert not any("snatch" in m["text"].lower() for m in s["messages"]), [m["text"] for m in s["messages"]]
+    sn = s["snatches"]
+    assert len(sn) >= 10 and not any(x["above_limit"] for x in sn)
+    assert max(x["x_dry_weight"] for x in sn) > 8.0 and s["max_snatch_tension_n"] == max(x["peak_n"] for x in sn)
+    from slung_sitl.report import markdown
+    assert "## Cable snatches" in markdown(s) and f"{len(sn)} slack -> taut events, 0 above" in markdown(s)
