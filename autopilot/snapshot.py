@@ -30,7 +30,10 @@ def range_down(quad_z: float, ground_z: float, phi: float, theta: float) -> floa
 
 
 def landed_state(landed: bool, armed: bool, phase: str) -> LandedState:
-    if landed:
+    """EXTENDED_SYS_STATE's landed state, as ArduCopter's (``GCS_MAVLINK_Copter::landed_state`` over its land
+    detector, which counts a disarmed vehicle as landed): disarmed is ON_GROUND wherever the vehicle lies
+    (a ditched quad on the pond's bottom too, not IN_AIR)."""
+    if landed or not armed:
         return LandedState.TAKEOFF if (armed and phase == Phase.TAKEOFF) else LandedState.ON_GROUND
     if phase == Phase.TAKEOFF:
         return LandedState.TAKEOFF

@@ -267,6 +267,15 @@ class Vehicle:
     def _over_water(self, pos) -> bool:
         return any(w.contains(pos[0], pos[1]) for w in self.water)
 
+    def shore_clearance(self, pos) -> float:
+        """m between the quad's frame at ``pos`` (local ENU) and the site's ground or banks (< 0: touching)."""
+        return self.loop.plant.body_clearance(*pos)
+
+    def _dip_clearance(self, e: float, n: float) -> float:
+        """:meth:`shore_clearance` at the lowest a dip goes over the water at (e, n) (SAMPLE_MIN_RNG)."""
+        surf = next((w.surface_z for w in self.water if w.contains(e, n)), None)
+        return math.inf if surf is None else self.shore_clearance((e, n, surf + self.params.si("SAMPLE_MIN_RNG")))
+
     # ------------------------------------------------------------------ the mode context
     def say(self, text: str, severity: int = Severity.INFO) -> None:
         """A STATUSTEXT for the GCS (and a line of the flight report)."""
@@ -477,7 +486,7 @@ class Vehicle:
         o = self.origin
         return validate.check_mission(list(items), self.params, self._max_fill(v), v,
                                       to_en=lambda lat, lon: o.to_enu(lat, lon, o.alt0)[:2],
-                                      over_water=self._over_water)
+                                      over_water=self._over_water, dip_clearance=self._dip_clearance)
 
     def set_mission(self, items: Sequence[MissionItem]) -> Result:
         r = self.check_mission(items)

@@ -227,16 +227,17 @@ def validate_items(items: Sequence[MissionItem], params: Mapping[str, float] | N
 
 def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | None = None,
                   liftable_ml: float | None = None, battery_voltage: float | None = None, *,
-                  to_en: Callable | None = None, over_water: Callable | None = None):
+                  to_en: Callable | None = None, over_water: Callable | None = None,
+                  dip_clearance: Callable | None = None):
     """A :class:`mission.status.Result` for ``VehicleAPI.check_mission``: accepted, or refused with the
     first problem as the reason and its MAV_MISSION_RESULT as the code (lower case without the
     ``MAV_MISSION_`` prefix: ``"invalid_param5_x"``, ``"unsupported_frame"``, ``"unsupported"`` ...).
     Given the vehicle's ``to_en(lat, lon) -> (e, n)`` (m east and north of its origin) and ``over_water((e, n)) -> bool``, the
-    site's rules too (:func:`site_problem`)."""
+    site's rules too (:func:`site_problem`; ``dip_clearance`` for its shores)."""
     errs = mission_errors(items, params, liftable_ml, battery_voltage)
     if not errs:
         if to_en is not None and over_water is not None:
-            return site_problem(items, to_en, over_water)
+            return site_problem(items, to_en, over_water, dip_clearance)
         return Result.accepted()
     e = errs[0]
     more = f" (+{len(errs) - 1} more)" if len(errs) > 1 else ""
@@ -244,10 +245,14 @@ def check_mission(items: Sequence[MissionItem], params: Mapping[str, float] | No
     return Result(False, str(e) + more, e.mav_result.lower().removeprefix("mav_mission_"))
 
 
-def site_problem(items: Sequence[MissionItem], to_en: Callable, over_water: Callable) -> Result:
+def site_problem(items: Sequence[MissionItem], to_en: Callable, over_water: Callable,
+                 dip_clearance: Callable | None = None) -> Result:
     """The rules of the vehicle's site: every positioned item within the envelope's range of the
     origin (:func:`mission.bounds.range_problem`), every SAMPLE's dip point (the NAV_WAYPOINT before it)
-    over water. ``to_en(lat, lon) -> (e, n)`` is the local frame's conversion, ``over_water((e, n))``."""
+    over water and far enough from the shore that the quad's own frame clears the bank at the dip's
+    lowest height (``dip_clearance(e, n)``: m of clearance there, < 0 where it would touch; a propeller
+    resting on a kerb snags on the climb). ``to_en(lat, lon) -> (e, n)`` is the local frame's
+    conversion, ``over_water((e, n))``."""
     items = list(items)
     for it in items[1:]:
         if int(it.command) in NAV_COMMANDS and int(it.command) not in (Cmd.NAV_DELAY, Cmd.NAV_RETURN_TO_LAUNCH) \
@@ -264,6 +269,12 @@ def site_problem(items: Sequence[MissionItem], to_en: Callable, over_water: Call
                 return Result(False, f"item {at.seq} ({command_name(at.command)}) x: the SAMPLE "
                               f"at item {it.seq} dips here, {e:.1f} m E, {n:.1f} m N of the origin, "
                               f"which is not over water", "invalid_param5_x")
+            c = dip_clearance(e, n) if dip_clearance is not None else math.inf
+            if c < 0.0:
+                return Result(False, f"item {at.seq} ({command_name(at.command)}) x: the SAMPLE "
+                              f"at item {it.seq} dips here, {e:.1f} m E, {n:.1f} m N of the origin, "
+                              f"so near the shore that the quad's frame would touch the bank ({-c:.2f} m "
+                              f"into it at the dip's lowest height, SAMPLE_MIN_RNG)", "invalid_param5_x")
     return Result.accepted()
 
 

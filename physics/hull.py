@@ -156,3 +156,21 @@ def frame_hydro(x, p, R00, R01, R02, R10, R11, R12, R20, R21, R22, zs, cx, cy, c
         T1 += -bx * fb2
         T2 += bx * fb1 - by * fb0
     return F0, F1, F2, T0, T1, T2, f1, f2, f3, f4, wet, buoy
+
+
+def body_clearance(x, y, z, params, water, headings: int = 16) -> float:
+    """The smallest clearance (m; negative: they would touch) between a level quad with its CM at (x, y, z)
+    and the ground with its banks (not the water: the frame in water is a ditching): its propellers, each
+    a sphere of the rotor radius about a motor pod (``vehicle.arm_length`` from the CM at its height), and
+    its feet (``contact.leg_spread`` out, ``vehicle.leg_height`` down), at ``headings`` yaw angles (any
+    heading: a GCS's target does not fix it). Python, for the vehicle's checks of a target or a sample
+    point near a shore (``water``: the plant's water table)."""
+    p = params
+    worst = math.inf
+    for k in range(headings):
+        a = 2.0 * math.pi * k / headings
+        c, s = math.cos(a), math.sin(a)
+        for r, dz, rad in ((p.vehicle_arm_length, 0.0, p.rotor_radius), (p.contact_leg_spread, -p.vehicle_leg_height, 0.0)):
+            pen = terrain(x + r * c, y + r * s, z + dz, rad, 2.0, water, p.contact_ground_z)[0]
+            worst = min(worst, -pen)
+    return float(worst)

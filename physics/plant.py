@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from physics import dynamics, integrator
+from physics import dynamics, hull, integrator
 from physics import layout as Lx
 from physics.environment import Environment
 from physics.geometry import rotation
@@ -430,6 +430,11 @@ class Plant:
         _pen, _nx, _ny, _nz, zt, zs, _c = terrain(float(x), float(y), float(z), 0.0, dynamics.REACH_QUAD,
                                                   self._water, self.params.contact_ground_z)
         return zs if zs > OFF_WATER else zt
+
+    def body_clearance(self, x: float, y: float, z: float) -> float:
+        """m between a level quad at (x, y, z) and the ground or a bank, any heading (< 0: it would touch;
+        :func:`physics.hull.body_clearance`)."""
+        return hull.body_clearance(float(x), float(y), float(z), self.params, self._water)
 
     def trim_hover(self, pos=(0.0, 0.0, 2.0), yaw: float = 0.0, fill_volume: float = 0.0):
         """Hover equilibrium in calm air with the load hanging still below the attachment point.

@@ -76,6 +76,8 @@ class ModeContext(Protocol):
 
     def nav_state(self) -> "NavState": ...                # the mission executor's view now
 
+    def shore_clearance(self, pos) -> float: ...          # m from the frame at pos to the ground/banks
+
 
 class FlightMode:
     """One flight mode. Class attributes describe it (ArduCopter's ``Mode`` virtuals); the hooks'

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 from autopilot.flight import Phase
 from autopilot.modes.base import HoldingMode
 from mission import bounds
-from mission.status import Result
+from mission.status import Result, Severity
 from physics.geometry import wrap_pi
 
 if TYPE_CHECKING:
@@ -71,6 +71,10 @@ def fly_target(v, target: "PositionTarget") -> Result:
         return Result.denied(f"target refused: {problem}")
     if target.pos_enu is not None:
         v.shaper.set_goal(target.pos_enu)
+        clear = v.shore_clearance(target.pos_enu)
+        if clear < 0.0:     # accepted, as ArduCopter would (it has no map of the banks), but said
+            v.say(f"Target near the shore: the frame would touch the bank there ({-clear:.2f} m into it); "
+                  f"keep farther from the shore or higher", Severity.WARNING)
     elif target.vel_enu is not None:
         v.shaper.set_velocity(target.vel_enu)
     f = v.flight

@@ -39,6 +39,10 @@ def test_land_over_water_ditches_stops_the_motors_and_reports_emergency():
     tel = v.telemetry()
     assert tel.system_status == SystemStatus.EMERGENCY
     assert T.SYSTEM_STATUS[tel.system_status] == mav.MAV_STATE_EMERGENCY
+    # disarmed on the pond's bottom: ON_GROUND, as ArduCopter's land detector says of any disarmed vehicle
+    from autopilot.interface import LandedState
+    assert not v.loop.state.landed and tel.landed_state == LandedState.ON_GROUND
+    assert T.LANDED_STATE[tel.landed_state] == mav.MAV_LANDED_STATE_ON_GROUND
     msgs = v.flights[-1]["messages"]
     assert any(m["severity"] == Severity.CRITICAL and m["text"].startswith("Crash: ditched") for m in msgs)
     assert v.flights[-1]["crash"] == "ditched"

@@ -85,6 +85,9 @@ class FakeVehicle:
     def say(self, text, severity=6):
         self.texts.append(text)
 
+    def shore_clearance(self, pos):
+        return float("inf")          # (no shore anywhere near)
+
     def hold_here(self, phase=Phase.HOLD):
         self.calls.append(("hold_here",))
         self.flight = Flight(phase, self.time_s, yaw=self.flight.yaw)
