@@ -6,8 +6,10 @@ steps them once per navigation tick with ArduCopter's rules:
 
 - **take-off**: climb vertically to the requested height above home; complete within 0.05 m (target
   and its shaped reference) and 0.3 m (vehicle).
-- **land**: descend at ``LAND_SPEED_HIGH`` (0 = ``WPNAV_SPEED_DN``) above ``LAND_ALT_LOW`` (downward
-  rangefinder), ``LAND_SPEED`` below, holding x/y; the vehicle disarms after touch-down.
+- **land**: descend at ``LAND_SPEED_HIGH`` (0 = ``WPNAV_SPEED_DN``, never slower than ``LAND_SPEED``)
+  above ``LAND_ALT_LOW`` (downward rangefinder), ``LAND_SPEED`` below, holding x/y; the vehicle disarms
+  after touch-down. As ArduCopter's ``land_run_vertical_control``, ``WPNAV_SPEED_DN`` does not limit
+  ``LAND_SPEED`` (the two are independent: a ``LAND_SPEED`` of 2 m/s lands at 2 m/s).
 - **RTL**: climb to max(present target altitude, home + ``RTL_ALT``) (``RTL_ALT`` 0: stay at the
   present altitude), return over home at ``RTL_SPEED`` (0 = ``WPNAV_SPEED``), each leg "reached" when
   the target and its shaped reference have arrived and the vehicle is within ``WPNAV_RADIUS`` of it,
@@ -143,11 +145,18 @@ class FlightPhases:
         return (self.shaper.at_goal(RTL_TARGET_TOL)
                 and math.dist(est.pos, self.shaper.goal) <= self.params.si("WPNAV_RADIUS"))
 
-    def _descend(self, est, h: float) -> None:
+    def land_speeds(self) -> tuple[float, float]:
+        """(m/s above LAND_ALT_LOW, m/s below it) of a landing, as ArduCopter's
+        ``Mode::land_run_vertical_control``: ``LAND_SPEED_HIGH`` (0: ``WPNAV_SPEED_DN``) but "don't speed up
+        for landing" (never slower than ``LAND_SPEED``), then ``LAND_SPEED``, neither limited by
+        ``WPNAV_SPEED_DN``."""
         p = self.params
-        low = p.si("LAND_ALT_LOW")
         v_low = p.si("LAND_SPEED")
-        v_high = p.si("LAND_SPEED_HIGH") or p.si("WPNAV_SPEED_DN")
+        return max(p.si("LAND_SPEED_HIGH") or p.si("WPNAV_SPEED_DN"), v_low), v_low
+
+    def _descend(self, est, h: float) -> None:
+        low = self.params.si("LAND_ALT_LOW")
+        v_high, v_low = self.land_speeds()
         v = v_high if (not math.isnan(h) and h > low) else v_low
         sh = self.shaper
         xy = self.flight.land_xy or (sh.pos[0], sh.pos[1])
@@ -161,13 +170,16 @@ class FlightPhases:
             sh.pos[2] = est.pos[2] - LAND_TARGET_LEAD
 
     # -- speeds ----------------------------------------------------------------------------------
-    def speeds(self, speed_override: float | None, returning: bool) -> tuple[float, float, float, float]:
+    def speeds(self, speed_override: float | None, returning: bool,
+               landing: bool = False) -> tuple[float, float, float, float]:
         """The shaper's limits (m/s, m/s, m/s, m/s^2): horizontal, climb, descent, acceleration.
         Horizontal: ``RTL_SPEED`` (0 = ``WPNAV_SPEED``) while ``returning`` (RTL), else the
-        override (DO_CHANGE_SPEED, the mission's speed) or ``WPNAV_SPEED``."""
+        override (DO_CHANGE_SPEED, the mission's speed) or ``WPNAV_SPEED``. Descent: ``WPNAV_SPEED_DN``,
+        while ``landing`` the landing's own (:meth:`land_speeds`)."""
         p = self.params
         if returning:
             v_xy = p.si("RTL_SPEED") or p.si("WPNAV_SPEED")
         else:
             v_xy = speed_override or p.si("WPNAV_SPEED")
-        return v_xy, p.si("WPNAV_SPEED_UP"), p.si("WPNAV_SPEED_DN"), p.si("WPNAV_ACCEL")
+        v_dn = self.land_speeds()[0] if landing else p.si("WPNAV_SPEED_DN")
+        return v_xy, p.si("WPNAV_SPEED_UP"), v_dn, p.si("WPNAV_ACCEL")

@@ -85,8 +85,8 @@ class Vehicle:
         self._max_fill = LiftLimit(plant_params)   # mL liftable at a battery voltage (V)
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
-        # the shaper's limits (nav.speeds) for (speed override, returning): read at every control call,
-        # they change only with those two or a parameter (_param_changed drops them)
+        # the shaper's limits (nav.speeds) for (speed override, returning, landing): read at every control
+        # call, they change only with those three or a parameter (_param_changed drops them)
         self._speeds_cache = None
         params.on_change(self._param_changed)
         #: run the navigation periods in which the navigation tick has nothing to do in one call of the
@@ -252,7 +252,7 @@ class Vehicle:
 
     def _speeds(self):
         c = self._speeds_cache
-        key = (self.speed_override, self.flight.phase in RTL_PHASES)
+        key = (self.speed_override, self.flight.phase in RTL_PHASES, self.flight.phase == Phase.LAND)
         if c is None or c[0] != key:
             c = self._speeds_cache = (key, self.nav.speeds(*key))
         return c[1]

@@ -4,6 +4,7 @@ MAV_STATE_EMERGENCY, says so at CRITICAL, marks the flight report and refuses to
 touchdown is a hard landing in the messages and the report."""
 from __future__ import annotations
 
+import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.interface import PositionTarget, SystemStatus
@@ -95,3 +96,32 @@ def test_the_sampling_mission_keeps_its_snatches_in_the_report_not_in_statustext
     assert max(x["x_dry_weight"] for x in sn) > 8.0 and s["max_snatch_tension_n"] == max(x["peak_n"] for x in sn)
     from slung_sitl.report import markdown
     assert "## Cable snatches" in markdown(s) and f"{len(sn)} slack -> taut events, 0 above" in markdown(s)
+
+
+def test_land_speed_is_not_capped_by_wpnav_speed_dn():
+    """As ArduCopter (Mode::land_run_vertical_control): LAND_SPEED 2 m/s with the default WPNAV_SPEED_DN
+    (0.8 m/s) descends at 2 m/s ("don't speed up for landing": not slower up high either) and touches
+    down hard (it touched down at 0.65 m/s when the descent was min(LAND_SPEED, WPNAV_SPEED_DN)); a
+    LAND_SPEED below WPNAV_SPEED_DN is kept below LAND_ALT_LOW."""
+    v = build_vehicle(controller="pid")
+    v.params.set("LAND_SPEED", 200, persist=False)
+    assert v.params["WPNAV_SPEED_DN"] == 80
+    _fly(v, 8.0)
+    assert v.land().ok
+    rows = []
+    while v.armed and len(rows) < 3000:
+        v.advance(0.02)
+        rows.append((v.time_s, -float(v.loop.state.vel[2])))
+    s = v.flights[-1]
+    t_td = s["touchdowns"][0]["t"]
+    last = [vz for t, vz in rows if t_td - 0.8 <= t < t_td - 0.1]      # the final descent, on its way down
+    assert sum(last) / len(last) == pytest.approx(2.0, abs=0.2)
+    assert s["touchdowns"][0]["speed_mps"] > 1.5 and s["hard_landings"] >= 1
+    # and a slow LAND_SPEED under a fast WPNAV_SPEED_DN: LAND_SPEED near the ground
+    v = build_vehicle(controller="pid")
+    v.params.set("LAND_SPEED", 30, persist=False)
+    v.params.set("WPNAV_SPEED_DN", 300, persist=False)
+    _fly(v, 8.0)
+    assert v.land().ok
+    _until_disarmed(v)
+    assert v.flights[-1]["touchdowns"][0]["speed_mps"] == pytest.approx(0.3, abs=0.1)
