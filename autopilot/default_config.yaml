@@ -15,7 +15,7 @@ environment:
 # A --config file's `plant:` keys override these one by one; `plant: seed` flies the seed's model.
 plant:
   motor: {gyro_inertia: 1}                 # gyroscopic inertia J_P - N J_M (the seed's J_TP is 56 % larger)
-  rotor: {ground_effect: 1, inflow: 1, drag: 3.4e-4}   # ground/water-surface effect, thrust vs inflow, rotor drag
+  rotor: {ground_effect: 1, inflow: 1, drag: 3.4e-4}   # the quadrotor's ground/water-surface effect, thrust vs inflow, rotor drag
   cable: {elastic: 1}                      # a 2 kN nylon cord: snatch peaks show in the tension telemetry
   contact: {legs: 1, water_is_ground: 0}   # compliant legs (bounce, tip-over); the water holds nothing up
 sim:

@@ -108,12 +108,13 @@ def _motor(p, om, vi):
 
 
 @kernel(inline="always")
-def _rotor_thrusts(b, l, ge_on, in_on, Rr, inflow, om, rel_air, pq, R, qz, zsurf, frame, fw):
+def _rotor_thrusts(b, l, ge_on, in_on, Rr, ground, inflow, om, rel_air, pq, R, qz, zsurf, frame, fw):
     """Thrust of each rotor (N) and the inputs U1..U3 (thrust N, roll and pitch torques N m): the seed's
     mixer b Omega^2, or per rotor with ground effect, axial inflow (air velocity relative to the body
     ``rel_air``, world) and submersion (``fw``: each propeller's wetted share while the ``frame`` is in
-    water). ``b``: thrust coefficient, ``l``: arm, ``Rr``: rotor radius, ``inflow``: the inflow model's
-    (k, theta, C_T0); ``om``: rotor speeds, ``pq``: body rates (p, q), ``qz``: the CM's height,
+    water). ``b``: thrust coefficient, ``l``: arm, ``Rr``: rotor radius, ``ground``: the ground-effect
+    model's (rotor spacing d, 0 for each rotor alone; body coefficient K_b), ``inflow``: the inflow
+    model's (k, theta, C_T0); ``om``: rotor speeds, ``pq``: body rates (p, q), ``qz``: the CM's height,
     ``zsurf``: what is below the rotors."""
     om1, om2, om3, om4 = om
     pr, qr = pq
@@ -128,10 +129,11 @@ def _rotor_thrusts(b, l, ge_on, in_on, Rr, inflow, om, rel_air, pq, R, qz, zsurf
     ra0, ra1, ra2 = rel_air
     vbz = R02 * ra0 + R12 * ra1 + R22 * ra2    # body z of the air velocity relative to the body, R^T (v - w)
     if ge_on:   # rotor k at l (c_k, s_k, 0): height above the surface under the CM
-        T1 *= ground_effect(qz + R20 * l - zsurf, Rr)
-        T2 *= ground_effect(qz - R21 * l - zsurf, Rr)
-        T3 *= ground_effect(qz - R20 * l - zsurf, Rr)
-        T4 *= ground_effect(qz + R21 * l - zsurf, Rr)
+        gd, gk = ground
+        T1 *= ground_effect(qz + R20 * l - zsurf, Rr, gd, gk)
+        T2 *= ground_effect(qz - R21 * l - zsurf, Rr, gd, gk)
+        T3 *= ground_effect(qz - R20 * l - zsurf, Rr, gd, gk)
+        T4 *= ground_effect(qz + R21 * l - zsurf, Rr, gd, gk)
     if in_on:   # axial velocity of rotor k: v_bz + (w x r_k)_z = v_bz + p r_y - q r_x
         ik, ith, ict0 = inflow
         T1 *= inflow_factor(vbz - qr * l, om1, Rr, ik, ith, ict0)
@@ -369,7 +371,7 @@ def derivatives(t, x, V, p, env, water, noise, dx, aux):
     rel_air = (vq[0] - wind[0], vq[1] - wind[1], vq[2] - wind[2])
     T1, T2, T3, T4, U1, U2, U3 = _rotor_thrusts(
         p[P.B], p[P.L_ARM], p[P.GROUND_EFFECT] > 0.5, p[P.INFLOW] > 0.5, p[P.ROTOR_R],
-        (p[P.INFLOW_K], p[P.INFLOW_TH], p[P.INFLOW_CT0]), om, rel_air, (w[0], w[1]), R, q[2], zsurf_q, frame,
+        (p[P.GE_SPACING], p[P.GE_KB]), (p[P.INFLOW_K], p[P.INFLOW_TH], p[P.INFLOW_CT0]), om, rel_air, (w[0], w[1]), R, q[2], zsurf_q, frame,
         (fw1, fw2, fw3, fw4))
     aux[AUX.U1] = U1
     aux[AUX.THRUST], aux[AUX.THRUST + 1], aux[AUX.THRUST + 2], aux[AUX.THRUST + 3] = T1, T2, T3, T4

@@ -111,6 +111,7 @@ P = layout(
     ("HOLD_QUAD", 1), ("HOLD_ATT", 1), ("ADDED_MASS", 1), ("ROTOR_REACTION", 1), ("GYRO", 1),
     ("JGYRO", 1),                    # inertia of the gyroscopic and rotor-reaction torques, kg m^2
     ("ROTOR_R", 1), ("GROUND_EFFECT", 1),                      # rotor radius, switch
+    ("GE_SPACING", 1), ("GE_KB", 1),  # ground effect: adjacent rotors' spacing (0: each rotor alone), body K_b
     ("INFLOW", 1), ("INFLOW_K", 1), ("INFLOW_TH", 1), ("INFLOW_CT0", 1),  # switch, sigma a/4, 2 theta0/3, C_T0
     ("ROTOR_DRAG", 1),               # rotor drag coefficient k_rd, N s/(m rad)
     ("WATER_GROUND", 1),             # 1: a water surface is ground for the quad (seed contact)

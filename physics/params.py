@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from physics import layout as Lx
-from physics.rotor import inflow_ct
+from physics.rotor import ground_effect, inflow_ct
 from physics.schema import ConfigError, Field, read_yaml_file
 
 
@@ -67,7 +67,11 @@ _ROWS: list[tuple[str, str, float, float, float, str, str]] = [
      "gyroscopic and rotor-reaction inertia: 0 = J_TP (seed), 1 = J_P + gear_sign N J_M (physical)"),
     ("motor", "gear_sign", -1, -1, 1, "", "+1: the motor turns with the propeller, -1: against it (spur gear)"),
     ("rotor", "radius", 0.15, 0.01, 2.0, "m", "propeller radius R (OS4's 0.3 m propellers; assumed)"),
-    ("rotor", "ground_effect", 0, 0, 1, "", "1: ground and water-surface effect on each rotor (Cheeseman-Bennett)"),
+    ("rotor", "ground_effect", 0, 0, 1, "", "1: ground and water-surface effect on each rotor"),
+    ("rotor", "ground_model", 1, 0, 1, "",
+     "ground effect: 1 = the quadrotor's (Sanchez-Cuevas et al. 2017), 0 = each rotor alone (Cheeseman-Bennett)"),
+    ("rotor", "ground_kb", 2.0, 0.0, 10.0, "",
+     "body-lift coefficient K_b of the quadrotor ground effect (2: measured on a quadrotor, Sanchez-Cuevas 2017)"),
     ("rotor", "inflow", 0, 0, 1, "", "1: thrust against axial inflow (blade-element momentum theory)"),
     ("rotor", "solidity", 0.1, 0.01, 0.5, "", "blade solidity sigma of the inflow model (lift slope 5.73 /rad)"),
     ("rotor", "drag", 0.0, 0.0, 0.01, "N s/(m rad)",
@@ -90,7 +94,7 @@ _ROWS: list[tuple[str, str, float, float, float, str, str]] = [
     ("frame", "water_cda", 0.04, 0.0, 1.0, "m^2", "drag area C_d A of the frame in water"),
 ]
 _INT_KEYS = {("battery", "cells"), ("motor", "gyro_inertia"), ("motor", "gear_sign"), ("rotor", "ground_effect"),
-             ("rotor", "inflow"), ("cable", "elastic"), ("contact", "legs"), ("contact", "water_is_ground")}
+             ("rotor", "ground_model"), ("rotor", "inflow"), ("cable", "elastic"), ("contact", "legs"), ("contact", "water_is_ground")}
 # lift-curve slope of the blade sections (thin aerofoil 2 pi, less 9 % for real sections; Leishman 2006)
 LIFT_SLOPE = 5.73
 
@@ -149,6 +153,8 @@ class PlantParams:
     motor_gear_sign: int
     rotor_radius: float
     rotor_ground_effect: int
+    rotor_ground_model: int
+    rotor_ground_kb: float
     rotor_inflow: int
     rotor_solidity: float
     rotor_drag: float
@@ -186,6 +192,14 @@ class PlantParams:
                 raise ConfigError(
                     f"'contact.leg_stiffness' = {self.contact_leg_stiffness:g} N/m: leg frequency "
                     f"{w:.0f} rad/s needs 'integration.dt' <= {0.6 / w:.2e} s (is {dt:g} s)")
+        if self.rotor_ground_effect and self.rotor_ground_model:
+            g = self.ground_effect_factor(0.5 * self.rotor_radius)       # the largest factor (held below R/2)
+            if not (0.0 < g <= 4.0):
+                raise ConfigError(
+                    f"'rotor.radius' {self.rotor_radius:g} m, 'vehicle.arm_length' {self.vehicle_arm_length:g} m "
+                    f"and 'rotor.ground_kb' {self.rotor_ground_kb:g}: the quadrotor ground effect at R/2 "
+                    f"would multiply the thrust by {'more than 4' if g > 4.0 or g <= 0.0 else g} (rotors too "
+                    f"large for their spacing, or K_b too large): use 'rotor.ground_model' 0 or fit K_b")
 
     def _contact_mobility(self) -> float:
         """Largest 1/mass (1/kg) a contact point of the quad sees, four points acting together:
@@ -288,6 +302,19 @@ class PlantParams:
         return k, ct0 / k + math.sqrt(ct0 / 2.0)
 
     @property
+    def rotor_spacing(self) -> float:
+        """Distance between adjacent rotor axes, m (plus layout: sqrt(2) l = 0.339 m for the seed)."""
+        return math.sqrt(2.0) * self.vehicle_arm_length
+
+    def ground_effect_factor(self, z: float) -> float:
+        """T / T_free of a rotor ``z`` (m) above the surface below it, by ``rotor.ground_model`` (1 with
+        ``rotor.ground_effect`` off): ``physics.rotor.ground_effect``."""
+        if not self.rotor_ground_effect:
+            return 1.0
+        return float(ground_effect(float(z), self.rotor_radius,
+                                   self.rotor_spacing if self.rotor_ground_model else 0.0, self.rotor_ground_kb))
+
+    @property
     def leg_rest_sag(self) -> float:
         """Static compression of the four feet under the quad's weight, m (compliant legs)."""
         return self.vehicle_mass * self.vehicle_gravity / (4.0 * self.contact_leg_stiffness)
@@ -359,6 +386,8 @@ class PlantParams:
         p[Lx.P.JGYRO] = self.j_gyro
         p[Lx.P.ROTOR_R] = self.rotor_radius
         p[Lx.P.GROUND_EFFECT] = float(self.rotor_ground_effect)
+        p[Lx.P.GE_SPACING] = self.rotor_spacing if self.rotor_ground_model else 0.0
+        p[Lx.P.GE_KB] = self.rotor_ground_kb
         p[Lx.P.INFLOW] = float(self.rotor_inflow)
         k, th = self.rotor_inflow_constants
         p[Lx.P.INFLOW_K] = k

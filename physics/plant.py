@@ -18,7 +18,6 @@ from physics import layout as Lx
 from physics.environment import Environment
 from physics.geometry import rotation
 from physics.params import PlantParams
-from physics.rotor import ground_effect
 from physics.state import State
 from physics.terrain import OFF_WATER, terrain
 
@@ -449,7 +448,7 @@ class Plant:
         om = self.hover_speed(m_load)
         pos = np.asarray(pos, dtype=np.float64)
         if p.rotor_ground_effect:
-            om /= math.sqrt(ground_effect(float(pos[2]) - self.surface_below(*pos), p.rotor_radius))
+            om /= math.sqrt(p.ground_effect_factor(float(pos[2]) - self.surface_below(*pos)))
         v = p.motor_steady_voltage(om)
         hang = p.cable_length
         if p.cable_elastic:

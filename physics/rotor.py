@@ -1,5 +1,5 @@
-"""Rotor aerodynamics beyond U1 = b sum Omega^2: ground (and water-surface) effect and thrust against
-axial inflow. Scalar numba kernels, inlined into ``physics.dynamics.derivatives`` and callable from Python
+"""Rotor aerodynamics beyond U1 = b sum Omega^2: ground (and water-surface) effect of a multirotor and
+thrust against axial inflow. Scalar numba kernels, inlined into ``physics.dynamics.derivatives`` and callable from Python
 (the tests check them against their formulas). Sources and numbers: docs/physics.md, "Rotor aerodynamics".
 """
 # slung-sitl: kernel source
@@ -11,13 +11,29 @@ from physics.jit import kernel
 
 
 @kernel(inline="always")
-def ground_effect(z, radius):
-    """Thrust ratio in ground effect (Cheeseman & Bennett 1955): T / T_free = 1 / (1 - (R / 4 z)^2), z the
-    rotor's height above the surface below it (ground or water), m. Held at z = R / 2 below that
-    (factor 4/3): the formula is singular at z = R / 4 and not meant for z < R / 2."""
+def ground_effect(z, radius, spacing, kb):
+    """Thrust ratio T / T_free of a rotor of a quadrotor at the height ``z`` (m) above the surface below it
+    (ground or water), Sanchez-Cuevas, Heredia & Ollero (2017), eq. (4): the rotor's own image (Cheeseman &
+    Bennett 1955), the images of its two neighbours at ``spacing`` d (the distance between adjacent rotor
+    axes) and of the opposite rotor at sqrt(2) d, and the lift of the fountain between the rotors on the
+    body (``kb`` K_b, measured 2 for a quadrotor):
+
+        T / T_free = 1 / (1 - (R/4z)^2 - R^2 z / (d^2 + 4 z^2)^(3/2) - (R^2/2) z / (2 d^2 + 4 z^2)^(3/2)
+                            - 2 K_b R^2 z / (2 d^2 + 4 z^2)^(3/2))
+
+    ``spacing`` 0: the rotor alone (Cheeseman & Bennett, 1 / (1 - (R/4z)^2)). Held at z = R / 2 below that
+    (the formulas are singular near R / 4 and not meant for z < R / 2)."""
     zz = max(z, 0.5 * radius)
     q = radius / (4.0 * zz)
-    return 1.0 / (1.0 - q * q)
+    s = q * q
+    if spacing > 0.0:
+        r2z = radius * radius * zz
+        d2 = spacing * spacing
+        z2 = 4.0 * zz * zz
+        near = d2 + z2                    # a neighbour's image, d away
+        far = 2.0 * d2 + z2               # the opposite rotor's image and the body, sqrt(2) d away
+        s += r2z / (near * math.sqrt(near)) + (0.5 + 2.0 * kb) * r2z / (far * math.sqrt(far))
+    return 1.0 / (1.0 - s)
 
 
 @kernel(inline="always")

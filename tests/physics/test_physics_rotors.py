@@ -32,10 +32,67 @@ def cheeseman_bennett(z):
     return 1.0 / (1.0 - (RADIUS / (4.0 * max(z, RADIUS / 2))) ** 2)
 
 
+ALONE = {"rotor": {"ground_effect": 1, "ground_model": 0}}      # each rotor alone (Cheeseman-Bennett)
+QUAD = {"rotor": {"ground_effect": 1}}                          # the quadrotor's (the default model)
+
+
+def sanchez_cuevas(z, arm=0.24, kb=2.0):
+    """Sanchez-Cuevas, Heredia & Ollero (2017), eq. (4), written out here from the paper's terms: the
+    rotor's own image, its two neighbours' at d (adjacent rotor axes, sqrt(2) l in the plus layout), the
+    opposite rotor's at b = 2 l = sqrt(2) d and the body's fountain lift K_b at b."""
+    z = max(z, RADIUS / 2)
+    R, d, b = RADIUS, math.sqrt(2.0) * arm, 2.0 * arm
+    return 1.0 / (1.0 - (R / (4 * z)) ** 2 - R ** 2 * z / math.sqrt(d ** 2 + 4 * z ** 2) ** 3
+                  - R ** 2 / 2 * z / math.sqrt(2 * d ** 2 + 4 * z ** 2) ** 3
+                  - 2 * R ** 2 * kb * z / math.sqrt(b ** 2 + 4 * z ** 2) ** 3)
+
+
+def test_quadrotor_ground_effect_follows_sanchez_cuevas():
+    """The default model: a level quad's rotors z above flat ground each lift b Omega^2 times eq. (4) of
+    Sanchez-Cuevas et al. (2017): +22.3 % at z = R (0.15 m), +14.2 % at 1.67 R (the dip's 0.25 m),
+    +11.5 % at 2 R, +2.7 % at 5 R (Cheeseman-Bennett for one rotor: +6.7, +2.3, +1.6, +0.25 %); held at
+    R/2 below that. The numbers pin every coefficient: each of (R/4z)^2, the neighbours', the opposite
+    rotor's and the body's term changed by 20 % moves one of them by more than 0.1 %."""
+    p = _plant(QUAD)
+    for z, expect in ((0.15, 1.22332), (0.25, 1.14156), (0.30, 1.11506), (0.75, 1.02730), (0.05, 1.52145)):
+        assert sanchez_cuevas(z) == pytest.approx(expect, rel=2e-5)
+        assert _thrust_ratio(p, _state(z)) == pytest.approx([sanchez_cuevas(z)] * 4, rel=1e-12)
+        assert p.params.ground_effect_factor(z) == pytest.approx(sanchez_cuevas(z), rel=1e-12)
+    for z in (0.15, 0.3, 0.75):       # more than each rotor alone, everywhere
+        assert sanchez_cuevas(z) > cheeseman_bennett(z) * 1.015
+    # K_b scales the body's fountain only; the arm sets the spacing
+    assert _thrust_ratio(_plant({"rotor": {"ground_effect": 1, "ground_kb": 0.0}}), _state(0.3)) == \
+        pytest.approx([sanchez_cuevas(0.3, kb=0.0)] * 4, rel=1e-12)
+    assert _thrust_ratio(_plant({"rotor": {"ground_effect": 1}, "vehicle": {"arm_length": 0.4}}), _state(0.3)) == \
+        pytest.approx([sanchez_cuevas(0.3, arm=0.4)] * 4, rel=1e-12)
+
+
+def test_quadrotor_ground_effect_trims_the_dip_lower_throttle():
+    """What the model changes where the quad dips the canister (rotors 0.25 m above the water): the hover
+    trim's rotor speed drops by 1/sqrt(G), G = 1.1416 (Cheeseman-Bennett 1.0230): 6.4 % below the free
+    air's instead of 1.1 %; and a trim in ground effect holds (0.6 m: 2 s open loop, within 1 um)."""
+    pool = box_water(-10, 10, -10, 10, surface_z=0.0, bottom_z=-1.2)
+    for extra, G in ((QUAD, sanchez_cuevas(0.25)), (ALONE, cheeseman_bennett(0.25))):
+        p = _plant(extra, water=[pool])
+        s, v = p.trim_hover(pos=(0, 0, 0.25))
+        assert s.rotor_speeds[0] == pytest.approx(p.hover_speed() / math.sqrt(G), rel=1e-12)
+        s, v = p.trim_hover(pos=(0, 0, 0.6))
+        assert np.max(np.abs(p.steps(s, v, 2000).pos - s.pos)) < 1e-6
+    assert 1 - 1 / math.sqrt(sanchez_cuevas(0.25)) == pytest.approx(0.0641, abs=1e-4)
+
+
+def test_a_quadrotor_ground_effect_too_strong_for_its_geometry_is_refused():
+    from physics import ConfigError
+    with pytest.raises(ConfigError, match="rotor.ground_kb"):
+        PlantParams.from_dict({"rotor": {"ground_effect": 1, "radius": 0.3, "ground_kb": 10.0}})
+    PlantParams.from_dict({"rotor": {"ground_effect": 1, "ground_model": 0, "radius": 0.3, "ground_kb": 10.0}})
+
+
 def test_ground_effect_follows_cheeseman_bennett():
-    """Level quad with its rotors z above flat ground: every rotor's thrust is b Omega^2 / (1 - (R/4z)^2):
-    +6.67 % at z = R (the landed height, 0.15 m), +1.59 % at 2 R, 4/3 held below R/2; 1 with it off."""
-    p = _plant({"rotor": {"ground_effect": 1}})
+    """``rotor.ground_model`` 0, each rotor alone: a level quad with its rotors z above flat ground has every
+    rotor's thrust b Omega^2 / (1 - (R/4z)^2): +6.67 % at z = R (the landed height, 0.15 m), +1.59 % at
+    2 R, 4/3 held below R/2; 1 with it off."""
+    p = _plant(ALONE)
     for z, expect in ((0.15, 1.0666667), (0.30, 1.0158730), (0.05, 4 / 3), (0.6, 1.0039216), (20.0, 1.0000035)):
         assert cheeseman_bennett(z) == pytest.approx(expect, rel=1e-6)
         assert _thrust_ratio(p, _state(z)) == pytest.approx([cheeseman_bennett(z)] * 4, rel=1e-12)
@@ -47,8 +104,10 @@ def test_water_surface_effect_below_the_hovering_quad():
     0.25 m cable dips the canister from there) the thrust is 2.3 % higher, more than the full canister's
     lift margin. trim_hover includes it: 2 s open loop from the trim stays within 1 um."""
     pool = box_water(-10, 10, -10, 10, surface_z=0.0, bottom_z=-1.2)
-    p = _plant({"rotor": {"ground_effect": 1}}, water=[pool])
+    p = _plant(ALONE, water=[pool])
     assert _thrust_ratio(p, _state(0.25)) == pytest.approx([cheeseman_bennett(0.25)] * 4, rel=1e-12)
+    assert _thrust_ratio(_plant(QUAD, water=[pool]), _state(0.25)) == pytest.approx([sanchez_cuevas(0.25)] * 4,
+                                                                                    rel=1e-12)
     assert cheeseman_bennett(0.25) == pytest.approx(1.0230, abs=1e-4)
     s, v = p.trim_hover(pos=(0, 0, 0.6))
     assert s.rotor_speeds[0] == pytest.approx(p.hover_speed() / math.sqrt(cheeseman_bennett(0.6)), rel=1e-12)
@@ -58,12 +117,12 @@ def test_water_surface_effect_below_the_hovering_quad():
 
 def test_ground_effect_of_a_tilted_quad_uses_each_rotors_height():
     """Rolled by 0.2 rad 0.2 m above the ground, the rotor on the low side is nearer to it and lifts more:
-    each rotor's factor is that of its own hub height, z + e_z . (R r_k)."""
-    p = _plant({"rotor": {"ground_effect": 1}})
+    each rotor's factor is that of its own hub height, z + e_z . (R r_k) (both models)."""
     s = _state(0.2, euler=(0.2, 0.0, 0.3))
     R = rotation_matrix(0.2, 0.0, 0.3)
     heights = 0.2 + (R @ (0.24 * ARMS.T))[2]
-    assert _thrust_ratio(p, s) == pytest.approx([cheeseman_bennett(z) for z in heights], rel=1e-12)
+    assert _thrust_ratio(_plant(ALONE), s) == pytest.approx([cheeseman_bennett(z) for z in heights], rel=1e-12)
+    assert _thrust_ratio(_plant(QUAD), s) == pytest.approx([sanchez_cuevas(z) for z in heights], rel=1e-12)
     assert heights[1] < 0.2 < heights[3]    # a positive roll lowers the right arm (motor 2)
 
 
