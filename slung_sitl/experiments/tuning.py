@@ -23,9 +23,9 @@ Scenarios (sim time only, 500 Hz control, the emulator's sensor noise and bias w
 
 Cost per scenario: sum over X, Y, Z of IAE/0.1 m + IAE(yaw)/0.1 rad + 5 integral tan^2(swing)
 + 1e-3 integral sum_i (V_i - mean V)^2 (differential effort), + 1e3 (+ 100 per s left) if it diverges
-(error > 3 m, tilt > 1.2 rad, landed or ditched). **Constraint** (penalty 20 per degree / per ms short):
-every loop's phase margin >= 32 deg and delay margin >= 22 ms (the 30 deg / 20 ms of the requirement
-plus a little) at 1 tick of latency, canister empty and full, on the tuned plant, with the anti-swing gains of
+(error > 3 m, tilt > 1.2 rad, landed or ditched). **Constraint** (penalty 20 per degree / per ms / per dB short):
+every loop's phase margin >= 32 deg, delay margin >= 22 ms and gain margin >= 4 dB (the 30 deg / 20 ms /
+3 dB of the requirement, tests/autopilot/test_control_margins.py, plus a little) at 1 tick of latency, canister empty and full, on the tuned plant, with the anti-swing gains of
 ``slung_sitl.margins.SWINGS`` (the vehicle's default, 0); an unstable linearised loop costs 1e4.
 
 Optimiser: Nelder-Mead over the logarithms of the gains (T_d as log(T_d + 0.02)), ``--starts`` starts
@@ -54,7 +54,7 @@ from slung_sitl import margins as M
 from slung_sitl.experiments.scenarios import min_jerk
 
 LATENCY_TICKS = 5          # 10 ms at 500 Hz
-PM_MIN, DM_MIN = 32.0, 0.022
+PM_MIN, DM_MIN, GM_MIN = 32.0, 0.022, 4.0      # deg, s, dB (the requirement: 30 deg, 20 ms, 3 dB)
 MARGIN_LOOPS = ("Z", "roll", "yaw", "X")     # pitch and Y are the same as roll and X by symmetry
 EVERY = 5                  # ticks per cost sample
 
@@ -185,11 +185,11 @@ def margin_penalty(kind: str, gains: dict, plant: str = "flown", config: str | N
                 return 1e4, {f"{fill}/swing {sw:g}": "unstable"}
             for loop in MARGIN_LOOPS:
                 m = M.margins(ll.loop_gain(loop))
-                pm, dm = m["pm_deg"], m["dm_s"]
+                pm, dm, gm = m["pm_deg"], m["dm_s"], m["gm_db"]
                 if not np.isfinite(pm):
                     pm, dm = 90.0, 1.0          # no gain crossover: nothing to lose
-                seen[f"{fill}/swing {sw:g}/{loop}"] = (round(pm, 1), round(dm * 1000, 1))
-                pen += 20.0 * max(0.0, PM_MIN - pm) + 20.0 * max(0.0, (DM_MIN - dm) * 1000.0)
+                seen[f"{fill}/swing {sw:g}/{loop}"] = (round(pm, 1), round(dm * 1000, 1), round(gm, 1))
+                pen += 20.0 * (max(0.0, PM_MIN - pm) + max(0.0, (DM_MIN - dm) * 1000.0) + max(0.0, GM_MIN - gm))
     return pen, seen
 
 

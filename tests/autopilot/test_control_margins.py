@@ -48,12 +48,20 @@ def test_the_flown_plant_diverges_where_its_delay_margin_says(flown, kind):
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_the_flown_plant_tolerates_more_latency_than_the_seed(flown, kind):
+def test_the_flown_plant_tolerates_more_latency_than_the_seed(plants, flown, kind):
     """What the rotors' inflow damping (and the physical gyroscopic inertia) buys on the plant that flies:
-    the flying code tolerates at least 46 ms of sensor latency with every controller (the seed's plant:
-    30-40 ms); a rotor-inflow rate term of the wrong sign takes it below 36 ms."""
-    op, _pm = flown["empty"]
-    assert not M.flies_unstable(kind, op, 23)          # 46 ms
+    its roll and pitch loops tolerate 6-16 ms more delay than the seed plant's with every controller
+    (roll, empty / full canister: PID 48 / 45 ms against 37 / 33, PD-ADRC 50 / 41 against 35 / 25, LQR
+    40 / 39 against 34 / 32); and the flying PID, roll-limited there, flies with 44 ms of sensor latency
+    (the seed's plant: unstable from 34 ms). A rotor-inflow rate term of the wrong sign takes that away."""
+    for fill in ("empty", "full"):
+        for loop in ("roll", "pitch"):
+            dm = {}
+            for name, (op, pm) in (("flown", flown[fill]), ("seed", plants[fill])):
+                dm[name] = M.margins(M.build_loop(kind, op, 1, plant_model=pm).loop_gain(loop))["dm_s"]
+            assert dm["flown"] > dm["seed"] + 0.005, (fill, loop, dm)
+    if kind == "PID":
+        assert not M.flies_unstable(kind, flown["empty"][0], 22)          # 44 ms
 
 
 @pytest.mark.slow
@@ -84,8 +92,8 @@ def plants():
 
 @pytest.mark.parametrize("fill", ["empty", "full"])
 @pytest.mark.parametrize("kind", KINDS)
-def test_default_tuning_keeps_30_deg_and_20_ms_on_every_loop(plants, kind, fill):
-    op, pm = plants[fill]
+def test_default_tuning_keeps_30_deg_and_20_ms_on_every_loop(flown, kind, fill):
+    op, pm = flown[fill]
     ll = M.build_loop(kind, op, 1, plant_model=pm)
     assert ll.stable()
     for loop in M.LOOPS:
@@ -98,10 +106,10 @@ def test_default_tuning_keeps_30_deg_and_20_ms_on_every_loop(plants, kind, fill)
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_every_controller_is_stable_with_10_ms_latency(plants, kind):
+def test_every_controller_is_stable_with_10_ms_latency(plants, flown, kind):
     for fill in ("empty", "full"):
-        op, pm = plants[fill]
-        assert M.build_loop(kind, op, 5, plant_model=pm).stable(), fill
+        for op, pm in (plants[fill], flown[fill]):
+            assert M.build_loop(kind, op, 5, plant_model=pm).stable(), (fill, op.name)
 
 
 def test_the_former_pd_adrc_tuning_fails_the_requirement(plants):

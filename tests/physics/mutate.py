@@ -31,7 +31,6 @@ LAND = "tests/physics/test_physics_landing.py"
 DITCH = "tests/physics/test_physics_ditching.py"
 SHORE = "tests/physics/test_physics_shores.py"
 FLIGHT_SWING = "tests/autopilot/test_flight.py::test_every_controller_damps_a_swing_alike_on_both_axes_and_the_lqr_fastest"
-LIFTOFF = "tests/system/test_swing_shaping.py::test_the_lqr_damps_the_lift_off_swing"
 LATENCY = "tests/autopilot/test_control_margins.py::test_the_flown_plant_tolerates_more_latency_than_the_seed"
 D_, C_, E_ = "physics/dynamics.py", "physics/canister.py", "physics/events.py"
 R_, H_, T_, P_ = "physics/rotor.py", "physics/hull.py", "physics/terrain.py", "physics/params.py"
@@ -129,8 +128,6 @@ MUTATIONS = [
     # ---- the controllers' signs no other test pinned (issue 31)
     ("LQR swing feedback sign, pitch axis", LQR_, "th - thr, dth, a, da, Um2, ix)", "th - thr, dth, -a, -da, Um2, ix)",
      FLIGHT_SWING),
-    ("LQR swing feedback sign, pitch axis (lift-off)", LQR_, "th - thr, dth, a, da, Um2, ix)",
-     "th - thr, dth, -a, -da, Um2, ix)", LIFTOFF),
     ("LQR swing feedback sign, roll axis", LQR_, "-phi - phr, -dphi, b, db, -Um1, iy)", "-phi - phr, -dphi, -b, -db, -Um1, iy)",
      FLIGHT_SWING),
 ]
