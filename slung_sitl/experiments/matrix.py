@@ -3,8 +3,10 @@ nominal flight, Monte Carlo over seeds *and* parameter draws, 95 % confidence in
 test behind every "better".
 
 The plant is the one the emulator flies (``slung_sitl.margins.flown_params``: the embedded default
-configuration's, with its realistic terms, at its 2 ms step; the chapter-4 scenarios fly the seed's).
-Nominal flight (10 s of sim time, 500 Hz control): hover at 2 m with the empty canister
+configuration's, with its realistic terms) at a 1 ms step (the parameter draws below make the elastic
+cord's axial mode too fast for the emulator's 2 ms; the 1 ms step changes nothing a user sees,
+docs/physics.md); the chapter-4 scenarios fly the seed's. Nominal flight (10 s of sim time, 500 Hz
+control): hover at 2 m with the empty canister
 (0.1 kg) in the thesis wind, the emulator's sensors (noise, gyro bias) with 1 tick (2 ms) of latency,
 a minimum-jerk 2 m transit in X over 0-3 s (velocity/acceleration feed-forward), then hold. Cells:
 latency 0 / 10 / 20 ms, load +30 % (a heavier canister the estimate does not know of), cable x2
@@ -109,7 +111,9 @@ def reference(cell: Cell, t: float, shape=((0.0, 1.0),)):
 def fly(cell: Cell, kind: str, seed: int) -> dict:
     """One run: its metrics (module docstring) and why it stopped, if it did."""
     d = draws(seed)
-    p0 = flown_params()
+    # the flown plant's terms at a 1 ms step: a drawn lighter canister or shorter cord makes the elastic
+    # cord's axial mode faster than the emulator's 2 ms step integrates (PlantParams refuses it)
+    p0 = replace(flown_params(), integration_dt=1e-3)
     f = cell.inertia * d["inertia"]
     p = replace(p0, canister_mass=p0.canister_mass * cell.load * d["load"],
                 cable_length=p0.cable_length * cell.cable * d["cable"],
