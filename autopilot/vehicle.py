@@ -73,7 +73,7 @@ class Vehicle(Actions, Preflight, Missions):
                                    g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]))
         self.nav = FlightPhases(self.shaper, params, self.say)
         self.fs = Failsafes(params)
-        self.crash = CrashMonitor()
+        self.crash = CrashMonitor(quad_mass=frame.mass)
         self.rc_pulses = rc.idle_pulses()   # s, what the receiver reads (autopilot.rc: no transmitter yet)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
@@ -91,8 +91,8 @@ class Vehicle(Actions, Preflight, Missions):
         self._max_fill = LiftLimit(plant_params)   # mL liftable at a battery voltage (V)
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
-        # the shaper's limits (nav.speeds) for (speed override, returning): read at every control call,
-        # they change only with those two or a parameter (_param_changed drops them)
+        # the shaper's limits (nav.speeds) for (speed override, returning, landing): read at every control
+        # call, they change only with those three or a parameter (_param_changed drops them)
         self._speeds_cache = None
         params.on_change(self._param_changed)
         #: run the navigation periods in which the navigation tick has nothing to do in one call of the
@@ -267,7 +267,7 @@ class Vehicle(Actions, Preflight, Missions):
 
     def _speeds(self):
         c = self._speeds_cache
-        key = (self.speed_override, self.flight.phase in RTL_PHASES)
+        key = (self.speed_override, self.flight.phase in RTL_PHASES, self.flight.phase == Phase.LAND)
         if c is None or c[0] != key:
             c = self._speeds_cache = (key, self.nav.speeds(*key))
         return c[1]
@@ -281,6 +281,15 @@ class Vehicle(Actions, Preflight, Missions):
 
     def _over_water(self, pos) -> bool:
         return any(w.contains(pos[0], pos[1]) for w in self.water)
+
+    def shore_clearance(self, pos) -> float:
+        """m between the quad's frame at ``pos`` (local ENU) and the site's ground or banks (< 0: touching)."""
+        return self.loop.plant.body_clearance(*pos)
+
+    def _dip_clearance(self, e: float, n: float) -> float:
+        """:meth:`shore_clearance` at the lowest a dip goes over the water at (e, n) (SAMPLE_MIN_RNG)."""
+        surf = next((w.surface_z for w in self.water if w.contains(e, n)), None)
+        return math.inf if surf is None else self.shore_clearance((e, n, surf + self.params.si("SAMPLE_MIN_RNG")))
 
     # ------------------------------------------------------------------ the mode context
     def say(self, text: str, severity: int = Severity.INFO) -> None:

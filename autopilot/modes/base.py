@@ -78,6 +78,7 @@ class ModeContext(Protocol):
     def nav_state(self) -> "NavState": ...                # the mission executor's view now
 
     def do_action(self, action) -> Result: ...            # a mission DO item's effect (mission.nav.DoAction)
+    def shore_clearance(self, pos) -> float: ...          # m from the frame at pos to the ground/banks
 
 
 class FlightMode:
