@@ -53,6 +53,7 @@ STILL_PHASES = (Phase.IDLE, Phase.HOLD, Phase.FLY)   # phases :meth:`FlightPhase
 TAKEOFF_TARGET_TOL = 0.05     # m, the take-off target has reached its altitude
 TAKEOFF_VEHICLE_TOL = 0.3     # m, ... and the vehicle is this close to it
 RTL_TARGET_TOL = 0.1          # m, an RTL leg's target has arrived (and stopped)
+RTL_ALT_MIN = 0.3             # m, the lowest an RTL returns at over home (ArduCopter's RTL_ALT_MIN 30 cm)
 LAND_XY_GAIN = 0.1            # per navigation tick: the landing target's pull back to its x/y
 LAND_TARGET_LEAD = 1.0        # m, the landing target stays at most this far below the vehicle
 
@@ -149,9 +150,8 @@ class FlightPhases:
         if landed:
             self.flight = Flight(Phase.LAND, t, yaw=float(est.euler[2]))
             return
-        rtl_alt = self.params.si("RTL_ALT")
-        z0 = float(self.shaper.pos[2])
-        z = max(z0, home[2] + rtl_alt) if rtl_alt > 0 else z0
+        rtl_alt = max(self.params.si("RTL_ALT"), RTL_ALT_MIN)      # (ArduCopter's: 0 = the current altitude)
+        z = max(float(self.shaper.pos[2]), home[2] + rtl_alt)
         z = min(z, home[2] + ceiling(self.params))     # never above the envelope (mission.bounds)
         self.shaper.set_goal((self.shaper.pos[0], self.shaper.pos[1], z))
         self.flight = Flight(Phase.RTL_CLIMB, t, yaw=self._yaw(est))

@@ -46,7 +46,7 @@ CORE_PARAMS: list[ParamDef] = [
     P("LAND_SPEED", "float", 50, 20, 200, "cm/s", "Final descent speed when landing"),
     P("LAND_SPEED_HIGH", "float", 0, 0, 500, "cm/s", "Descent speed above LAND_ALT_LOW (0 = WPNAV_SPEED_DN)"),
     P("LAND_ALT_LOW", "float", 300, 100, 10000, "cm", "Altitude below which LAND_SPEED is used"),
-    P("RTL_ALT", "float", 1000, 200, 8000, "cm", "Minimum altitude above home RTL climbs to before returning"),
+    P("RTL_ALT", "float", 1000, 0, 8000, "cm", "Minimum altitude above home RTL climbs to before returning (0 = return at the current altitude, at least 30 cm)"),
     P("RTL_LOIT_TIME", "float", 2000, 0, 60000, "ms", "Time to loiter over home before landing in RTL"),
     P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED), in RTL mode and for a mission's RETURN_TO_LAUNCH"),
     P("RTL_ALT_FINAL", "float", 0, 0, 1000, "cm", "RTL's final altitude above home: after RTL_LOIT_TIME the vehicle descends to it and hovers there in RTL (a mission's RETURN_TO_LAUNCH then never completes, as ArduCopter's); 0 = land"),

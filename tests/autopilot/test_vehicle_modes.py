@@ -75,3 +75,14 @@ def test_rtl_after_alt_hold_starts_where_the_vehicle_drifted(hovering):
     est = v.estimate.pos
     assert v.set_mode(Mode.RTL).ok and v.flight.phase == Phase.RTL_CLIMB
     assert abs(v.shaper.goal[0] - est[0]) < 1e-9 and abs(v.shaper.goal[1] - est[1]) < 1e-9
+
+
+@pytest.mark.parametrize("rtl_alt_cm, climb_to", [(1000, 10.0), (0, 5.0), (300, 5.0)])
+def test_rtl_climbs_to_rtl_alt_or_returns_at_the_current_altitude(hovering, rtl_alt_cm, climb_to):
+    """RTL_ALT 0 is QGroundControl's "Return at current altitude" (ArduCopter takes it): accepted, and an RTL
+    from a 5 m hover returns at 5 m; a lower RTL_ALT does not descend first; 10 m climbs to 10 m."""
+    v = hovering
+    v.params.set("RTL_ALT", rtl_alt_cm)
+    assert v.params["RTL_ALT"] == rtl_alt_cm
+    assert v.set_mode(Mode.RTL).ok and v.flight.phase == Phase.RTL_CLIMB
+    assert abs(v.shaper.goal[2] - v.home[2] - climb_to) < 0.1, v.shaper.goal
