@@ -147,7 +147,7 @@ def test_a_set_that_cannot_be_saved_is_answered_and_said(server, vehicle, outbox
 
 
 def test_set_refused_only_to_the_sender_at_once(server, vehicle, outbox, gcs_enc):
-    server.on_set(as_received(gcs_enc.param_set_encode(1, 1, b"RTL_ALT", 5, 9)), "a", 0.0, 0.0)
+    server.on_set(as_received(gcs_enc.param_set_encode(1, 1, b"RTL_ALT", 9000, 9)), "a", 0.0, 0.0)   # > max 8000
     *texts, (peer, pv) = drained(outbox)
     assert {p for p, _ in texts} == {"a"} and peer == "a"
     assert "RTL_ALT" in "".join(m.text for _, m in texts) and {m.get_type() for _, m in texts} == {"STATUSTEXT"}
