@@ -25,7 +25,7 @@ LOG_TIMEOUT_S = 0.5           # LogDownloadController::kTimeOutMs
 class QgcFtp:
     """QGroundControl's FTPManager download state machine, over a :class:`GcsView`'s socket."""
 
-    def __init__(self, view: GcsView):
+    def __init__(self, view):
         self.view = view
         self.expected = 0              # _expectedIncomingSeqNumber
         self.retries = 0
@@ -87,7 +87,6 @@ class QgcFtp:
         assert r is not None and r[2] == ACK and r[4] == RESET
         assert len(data) == size
         return bytes(data)
-
 
     def list_directory(self, path: bytes) -> list[bytes] | int:
         """FTPManager's ListDirectory from entry 0 on: the entries, or the NAK's error code."""
