@@ -77,6 +77,16 @@ def _on_disk(v, number: int = 1) -> bytes:
     return (v.state_dir / "logs" / f"{number:08d}.BIN").read_bytes()
 
 
+def _file_when_closed(path: Path, want: bytes, timeout: float = 10.0) -> bytes:
+    """The bytes at ``path`` once they are ``want`` (or after ``timeout`` s of wall time: what is there)."""
+    end = time.monotonic() + timeout
+    while True:
+        got = path.read_bytes()
+        if got == want or time.monotonic() > end:
+            return got
+        time.sleep(0.1)
+
+
 def _dfreader_reads(path) -> dict:
     """Message counts of the log at ``path`` as pymavlink's DFReader reads it (MAVExplorer's reader)."""
     r = DFReader.DFReader_binary(str(path))
@@ -145,7 +155,9 @@ def test_mavproxy_log_list_download_and_ftp_get(flown, tmp_path):
         assert int(line.split()[-1]) == len(disk), line
         mp.send(f"ftp get /APM/LOGS/00000001.BIN {tmp_path / 'ftp.bin'}")
         wrote = mp.expect("Wrote", 120)
-        assert (tmp_path / "ftp.bin").read_bytes() == disk, wrote
+        # (MAVProxy's ftp module prints "Wrote" before it closes the file: its last buffered bytes follow)
+        got = _file_when_closed(tmp_path / "ftp.bin", disk)
+        assert got == disk, wrote
     print(done.strip(), "|", wrote.strip())
     counts = _dfreader_reads(tmp_path / "log1.bin")
     assert counts["ATT"] > 1000 and counts["GPS"] > 500 and counts["MODE"] >= 2, counts
