@@ -103,6 +103,15 @@ def ground_force(kg, mu, dt, pen, nl, vl, F, mass, meff):
 
 
 @kernel(inline="always")
+def snag_force(k, meff, xl, vl, anchor):
+    """Force (world, N) of a snag holding the canister (at ``xl``, velocity ``vl``; mass with its added
+    mass ``meff``) at the point ``anchor``: a spring of stiffness ``k``, critically damped."""
+    c = 2.0 * math.sqrt(k * meff)
+    return (-k * (xl[0] - anchor[0]) - c * vl[0], -k * (xl[1] - anchor[1]) - c * vl[1],
+            -k * (xl[2] - anchor[2]) - c * vl[2])
+
+
+@kernel(inline="always")
 def fill_rate(g, r, vint, cd_inlet, a_inlet, zs, zl, fill):
     """dV/dt (m^3/s) of the canister's water (radius r, volume vint): the orifice law through its bottom
     inlet (discharge coefficient cd_inlet, area a_inlet; at ``zl`` - r, below the surface ``zs``) against

@@ -336,12 +336,16 @@ def derivatives(t, x, V, p, env, water, noise, dx, aux):
     aux[AUX.FRAME_SUB] = wet
     aux[AUX.FRAME_BUOY] = fbuoy
 
-    # battery and motors (1.13); a submerged propeller's viscous water torque yaws the body
-    e0 = ocv(1.0 - x[X.CHG] / p[P.CAP_C], p[P.CELLS])
-    vbus = _bus_voltage(e0, p[P.R_INT], p[P.KE], p[P.NG], p[P.RM], (V[0], V[1], V[2], V[3]), om)
+    # battery and motors (1.13); a submerged propeller's viscous water torque yaws the body. Each motor
+    # gets MOT_MUL of its commanded voltage (1: healthy; SIM_ENGINE_MUL on a failed one), the battery's
+    # state of charge is less SOC_OFS (SIM_BATT_VOLTAGE); both exact no-ops at their defaults (x 1, - 0)
+    e0 = ocv(1.0 - x[X.CHG] / p[P.CAP_C] - p[P.SOC_OFS], p[P.CELLS])
+    mm = P.MOT_MUL
+    Vm = (V[0] * p[mm], V[1] * p[mm + 1], V[2] * p[mm + 2], V[3] * p[mm + 3])
+    vbus = _bus_voltage(e0, p[P.R_INT], p[P.KE], p[P.NG], p[P.RM], Vm, om)
     pwr = domr = tq_water = 0.0
     for i in range(4):
-        vi = min(max(V[i], 0.0), vbus)
+        vi = min(max(Vm[i], 0.0), vbus)
         torque, im = _motor(p, om[i], vi)
         aux[AUX.VM + i] = vi
         aux[AUX.IMOT + i] = im
@@ -443,6 +447,17 @@ def derivatives(t, x, V, p, env, water, noise, dx, aux):
         Fp0 += gf0
         Fp1 += gf1
         Fp2 += gf2
+    # a snag (SIM_SLNG_SNAG: weed, the bottom) holds the canister where it caught it: a critically damped
+    # spring to that point, until the pull passes the breaking force (physics.events.snag_step)
+    pull = 0.0
+    if p[P.SNAG_ON] > 0.5:
+        Fs0, Fs1, Fs2 = canister.snag_force(p[P.K_SNAG], meff, xl, vl,
+                                            (p[P.SNAG_X], p[P.SNAG_X + 1], p[P.SNAG_X + 2]))
+        Fp0 += Fs0
+        Fp1 += Fs1
+        Fp2 += Fs2
+        pull = math.sqrt(Fs0 * Fs0 + Fs1 * Fs1 + Fs2 * Fs2)
+    aux[AUX.SNAG_PULL] = pull
     aux[AUX.LOADFH] = fh
     aux[AUX.LOADGND] = fn
     aux[AUX.LOADVT] = vt
@@ -488,7 +503,9 @@ def derivatives(t, x, V, p, env, water, noise, dx, aux):
         dx[X.LPOS + 1] = 0.0
     aux[AUX.SF], aux[AUX.SF + 1], aux[AUX.SF + 2] = _specific_force(
         R, (0.0, 0.0, 0.0) if hold_quad else (aq0, aq1, aq2), g)
-    dx[X.FILL] = canister.fill_rate(g, r, p[P.V_INT], p[P.CD_INLET], p[P.A_INLET], zs, xl[2], x[X.FILL])
+    # (a clogged inlet passes FILL_MUL of the orifice's flow: 1 - SIM_SLNG_CLOG)
+    dx[X.FILL] = canister.fill_rate(g, r, p[P.V_INT], p[P.CD_INLET] * p[P.FILL_MUL], p[P.A_INLET], zs, xl[2],
+                                    x[X.FILL])
 
 
 # ---- one classical RK4 step (no events) -----------------------------------------------------------

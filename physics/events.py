@@ -241,6 +241,35 @@ def canister_rest(xout, aux, p, dt):
     return False
 
 
+@kernel
+def snag_step(xout, aux, p, t):
+    """An armed snag (``P.SNAG_F`` > 0: its breaking force) at the end of a step (time ``t``; ``aux``
+    holds the derivatives there): it catches the canister where it is once the canister touches the
+    ground or the bottom or is in the water (held from then on by the spring of
+    :func:`physics.canister.snag_force`), and lets it go for good once the pull on it exceeds the
+    breaking force (the snag disarms). Writes the plant's parameter vector (the snag's state) and the
+    event registers; returns whether the state's derivatives changed. Called only with a snag armed."""
+    if p[P.LOAD_FREE] > 0.5:
+        return False
+    if p[P.SNAG_ON] < 0.5:
+        if aux[AUX.LOADGND] > 0.0 or aux[AUX.SUBFRAC] > 0.0:
+            p[P.SNAG_ON] = 1.0
+            for k in range(3):
+                p[P.SNAG_X + k] = xout[X.LPOS + k]
+            aux[AUX.SNAG_E] += 1.0
+            return True
+        return False
+    pull = aux[AUX.SNAG_PULL]
+    if pull > p[P.SNAG_F]:
+        p[P.SNAG_ON] = 0.0
+        p[P.SNAG_F] = 0.0
+        aux[AUX.SNAG_N] += 1.0
+        aux[AUX.SNAG_AT] = t
+        aux[AUX.SNAG_PK] = pull
+        return True
+    return False
+
+
 # ---- the event records ------------------------------------------------------------------------------
 
 @kernel(inline="always")

@@ -10,7 +10,8 @@ import math
 import numpy as np
 
 from physics.dynamics import clamp, derivatives, rk4_plain
-from physics.events import canister_rest, cable_dist, impulse_taut, locate_taut, record_step, snap_taut, touchdown
+from physics.events import (canister_rest, cable_dist, impulse_taut, locate_taut, record_step, snag_step, snap_taut,
+                            touchdown)
 from physics.jit import kernel
 from physics.layout import AUX, P, X
 
@@ -88,6 +89,8 @@ def _rk4_core(t, V, dt, p, env, water, noise, xout, aux, k1, have_k1, buf, R):
     derivatives(t + dt, xout, V, p, env, water, noise, k1, aux)
     changed = touchdown(t + dt, xout, k1, p, aux, R, water, vz_start, was_landed)
     if canister_rest(xout, aux, p, dt):
+        changed = True
+    if p[P.SNAG_F] > 0.0 and snag_step(xout, aux, p, t + dt):   # (a snag armed: SIM_SLNG_SNAG)
         changed = True
     psi = xout[X.EUL + 2]   # wrap yaw to (-pi, pi]
     if psi > math.pi or psi <= -math.pi:

@@ -79,6 +79,7 @@ AUX = layout(
     ("LEGLOAD", 1),  # total normal force of the ground on the quad's contact points, N
     ("NCONTACT", 1), # number of the quad's contact points touching the ground
     ("WIND", 3),     # the wind at the time (uniform in space), m/s ENU
+    ("SNAG_PULL", 1),  # N, the pull on a snag holding the canister (0: not snagged)
     # ---- event registers: written only by the step (physics.integrator, physics.events), never by the
     # derivatives; they persist across calls in the plant's aux vector (Plant.events / Plant.clear_events)
     ("TD_N", 1),     # landings so far (ground contact after > events.BOUNCE_T s airborne; bounces belong to it)
@@ -94,6 +95,10 @@ AUX = layout(
     ("DITCHED", 1),  # 1 once the quad's frame touched the water (or, seed contact, landed on it)
     ("DITCH_T", 1),  # simulation time of that, s
     ("EV_INIT", 1),  # 1 after the first step: the episode flags know the state (the first step counts nothing)
+    ("SNAG_E", 1),   # snags so far: the canister caught by an armed snag (P.SNAG_F)
+    ("SNAG_N", 1),   # snags broken free so far
+    ("SNAG_AT", 1),  # simulation time of the last break, s
+    ("SNAG_PK", 1),  # the pull at the last break, N
 )
 EV_FIRST = AUX.TD_N  # the event registers are AUX[EV_FIRST:]
 
@@ -120,6 +125,14 @@ P = layout(
     ("CABLE_ELASTIC", 1), ("K_CABLE", 1), ("C_CABLE", 1),
     ("DT", 1),                       # the fixed integration step, s
     ("LOAD_FREE", 1),                # 1: the load is detached (gripper released, cable parted): no cable
+    # ---- faults (SIM_* parameters, autopilot.faults): every default leaves the plant as it was
+    ("MOT_MUL", 4),                  # each motor's drive: the fraction of the commanded voltage it gets (1)
+    ("FILL_MUL", 1),                 # the inlet's flow: 1 - SIM_SLNG_CLOG (1: clear)
+    ("SOC_OFS", 1),                  # state of charge taken off the battery's (SIM_BATT_VOLTAGE), 0..1 (0)
+    ("SNAG_F", 1),                   # N, an armed snag's breaking force (0: none)
+    ("SNAG_ON", 1),                  # 1 while the canister is held by the snag
+    ("SNAG_X", 3),                   # m, ENU: where the snag holds it
+    ("K_SNAG", 1),                   # N/m, the snag's stiffness (contact.snag_stiffness)
 )
 
 # --- one fluid law (FluidLaw.pack): t_on, speed0, (A, w, phase) x3, az0, (A, w, phase) x3, polar ----

@@ -88,6 +88,8 @@ _ROWS: list[tuple[str, str, float, float, float, str, str]] = [
     ("frame", "volume", 4e-4, 0.0, 0.1, "m^3", "closed volume of frame, battery and motors (buoyancy when ditched)"),
     ("frame", "height", 0.06, 0.005, 1.0, "m", "vertical extent of that volume, about the CM and the motor pods"),
     ("frame", "water_cda", 0.04, 0.0, 1.0, "m^2", "drag area C_d A of the frame in water"),
+    ("contact", "snag_stiffness", 500.0, 10.0, 1e5, "N/m",
+     "stiffness of what holds a snagged canister (weed, the bottom: SIM_SLNG_SNAG), critically damped"),
 ]
 _INT_KEYS = {("battery", "cells"), ("motor", "gyro_inertia"), ("motor", "gear_sign"), ("rotor", "ground_effect"),
              ("rotor", "inflow"), ("cable", "elastic"), ("contact", "legs"), ("contact", "water_is_ground")}
@@ -167,6 +169,7 @@ class PlantParams:
     frame_volume: float
     frame_height: float
     frame_water_cda: float
+    contact_snag_stiffness: float
 
     def __post_init__(self) -> None:
         """Cross-checks of values that are each in range but do not fit together."""
@@ -186,6 +189,12 @@ class PlantParams:
                 raise ConfigError(
                     f"'contact.leg_stiffness' = {self.contact_leg_stiffness:g} N/m: leg frequency "
                     f"{w:.0f} rad/s needs 'integration.dt' <= {0.6 / w:.2e} s (is {dt:g} s)")
+        w = math.sqrt(self.contact_snag_stiffness / self.canister_mass)
+        if w * dt > 0.6:
+            raise ConfigError(
+                f"'contact.snag_stiffness' = {self.contact_snag_stiffness:g} N/m with 'canister.mass' "
+                f"{self.canister_mass:g} kg: frequency {w:.0f} rad/s needs 'integration.dt' <= {0.6 / w:.2e} s "
+                f"(is {dt:g} s)")
 
     def _contact_mobility(self) -> float:
         """Largest 1/mass (1/kg) a contact point of the quad sees, four points acting together:
@@ -382,6 +391,9 @@ class PlantParams:
         p[Lx.P.K_CABLE] = self.cable_stiffness
         p[Lx.P.C_CABLE] = self.cable_damping
         p[Lx.P.DT] = self.integration_dt
+        p[Lx.P.MOT_MUL:Lx.P.MOT_MUL + 4] = 1.0     # faults off: every motor healthy, the inlet clear
+        p[Lx.P.FILL_MUL] = 1.0
+        p[Lx.P.K_SNAG] = self.contact_snag_stiffness
         return p
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from physics import dynamics, integrator
 from physics import layout as Lx
 from physics.environment import Environment
+from physics.faults import FaultInputs
 from physics.geometry import rotation
 from physics.params import PlantParams
 from physics.rotor import ground_effect
@@ -146,7 +147,9 @@ class Outputs:
         p = self._plant.params
         return p.canister_mass + p.water_density * self.fill_volume
     @_lazy
-    def battery_soc(self): return max(0.0, 1.0 - float(self._x[Lx.X.CHG]) / (self._plant.params.battery_capacity_mah * 3.6))
+    def battery_soc(self):
+        p = self._plant._p          # (the capacity and state-of-charge offset in force: Plant.set_battery)
+        return min(1.0, max(0.0, 1.0 - float(self._x[Lx.X.CHG]) / float(p[Lx.P.CAP_C]) - float(p[Lx.P.SOC_OFS])))
     @_lazy
     def charge_drawn_mah(self): return float(self._x[Lx.X.CHG]) / 3.6
     @_lazy
@@ -251,9 +254,13 @@ class PlantEvents:
     snatch_impulse: float     # N s, the last snatch's impulse (rigid cable; 0 for the elastic one)
     ditched: bool             # the frame touched the water (seed contact: the quad "landed" on it)
     ditched_at: float         # s, when (nan if not)
+    snags: int = 0            # times an armed snag caught the canister (Plant.snag)
+    snag_breaks: int = 0      # times it broke free
+    snag_broke_at: float = math.nan   # s, the last break
+    snag_break_pull: float = 0.0      # N, the pull on the snag when it broke
 
 
-class Plant:
+class Plant(FaultInputs):
     """Pure dynamics. ``environment`` is an :class:`Environment` or a preset name ("calm", "thesis").
 
     ``rng`` (a seeded ``numpy.random.Generator``) drives the angular-acceleration noise; the same
@@ -321,7 +328,10 @@ class Plant:
             peak_leg_load=float(a[Lx.AUX.TD_F]), hard_landing=bool(a[Lx.AUX.TD_HARD] > 0.5),
             snatches=int(a[Lx.AUX.SN_N]), snatch_peak_tension=float(a[Lx.AUX.SN_F]),
             snatch_impulse=float(a[Lx.AUX.SN_J]), ditched=bool(a[Lx.AUX.DITCHED] > 0.5),
-            ditched_at=float(a[Lx.AUX.DITCH_T]) if a[Lx.AUX.DITCHED] > 0.5 else math.nan)
+            ditched_at=float(a[Lx.AUX.DITCH_T]) if a[Lx.AUX.DITCHED] > 0.5 else math.nan,
+            snags=int(a[Lx.AUX.SNAG_E]), snag_breaks=int(a[Lx.AUX.SNAG_N]),
+            snag_broke_at=float(a[Lx.AUX.SNAG_AT]) if a[Lx.AUX.SNAG_N] > 0.5 else math.nan,
+            snag_break_pull=float(a[Lx.AUX.SNAG_PK]))
         self._events_cache = (key, ev)
         return ev
 

@@ -28,6 +28,7 @@ CAB = "tests/physics/test_physics_cable.py"
 LAND = "tests/physics/test_physics_landing.py"
 DITCH = "tests/physics/test_physics_ditching.py"
 SHORE = "tests/physics/test_physics_shores.py"
+FAULT = "tests/physics/test_physics_faults.py"
 D_, C_, E_ = "physics/dynamics.py", "physics/canister.py", "physics/events.py"
 R_, H_, T_, P_ = "physics/rotor.py", "physics/hull.py", "physics/terrain.py", "physics/params.py"
 MUTATIONS = [
@@ -89,6 +90,16 @@ MUTATIONS = [
      "    sb = (ztop - zsb) * 1.2 * cot       # the bank meets the ground", SHORE),
     ("bank normal sign", T_, "        ns, nz = (s - qs) / dist, (pz - qz) / dist", "        ns, nz = -(s - qs) / dist, (pz - qz) / dist",
      SHORE),
+    ("motor multiplier x1.2", D_, "Vm = (V[0] * p[mm], V[1] * p[mm + 1], V[2] * p[mm + 2], V[3] * p[mm + 3])",
+     "Vm = (V[0] * 1.2 * p[mm], V[1] * 1.2 * p[mm + 1], V[2] * 1.2 * p[mm + 2], V[3] * 1.2 * p[mm + 3])", FAULT),
+    ("motor multiplier to the wrong motor", D_, "V[1] * p[mm + 1], V[2] * p[mm + 2]", "V[1] * p[mm + 2], V[2] * p[mm + 1]",
+     FAULT),
+    ("state-of-charge offset sign", D_, "/ p[P.CAP_C] - p[P.SOC_OFS]", "/ p[P.CAP_C] + p[P.SOC_OFS]", FAULT),
+    ("inlet clog x1.2", D_, "p[P.CD_INLET] * p[P.FILL_MUL]", "p[P.CD_INLET] * 1.2 * p[P.FILL_MUL]", FAULT),
+    ("snag stiffness x1.2", C_, "return (-k * (xl[0] - anchor[0])", "k = 1.2 * k\n    return (-k * (xl[0] - anchor[0])",
+     FAULT),
+    ("snag damping x0", C_, "c = 2.0 * math.sqrt(k * meff)", "c = 0.0 * math.sqrt(k * meff)", FAULT),
+    ("snag breaking force x1.2", E_, "if pull > p[P.SNAG_F]:", "if pull > 1.2 * p[P.SNAG_F]:", FAULT),
 ]
 
 
