@@ -13,16 +13,23 @@ navigation tick, as the vehicle must react to it (ArduCopter's crash check, with
 * **Snatch** — the cable went taut with a jerk whose peak tension exceeds five times the load's weight:
   a STATUSTEXT at WARNING; the largest peak goes in the report.  (A lift-off jerks the load to about three
   times its weight; the elastic cable records many small slack -> taut events in a mission.)
+* **Crash check** — ArduCopter's crash_check.cpp (:meth:`CrashMonitor.attitude`): in flight, the attitude
+  error over 30 deg while the filtered acceleration stays under 3 m/s^2 for 2 s (a vehicle tumbling on a
+  dead motor): a crash, disarm, "Crash: Disarming: AngErr=..>30, Accel=..<3.0" at EMERGENCY.
 
 Pure: it compares :class:`physics.plant.PlantEvents` between ticks; simulation time is passed in.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from mission.status import Severity
 
 SNATCH_WARN_FACTOR = 5.0   # a snatch above this many times the load's weight is announced (a lift-off jerks ~3x)
+# ArduCopter's crash_check.cpp: an attitude error over 30 deg with the 1 Hz filtered acceleration (1 g taken
+# off) under 3 m/s^2 for 2 s disarms
+CRASH_ANGLE_DEG, CRASH_ACCEL_MAX, CRASH_TRIGGER_S, CRASH_ACCEL_HZ = 30.0, 3.0, 2.0, 1.0
 
 
 @dataclass(frozen=True)
@@ -43,6 +50,9 @@ class CrashMonitor:
     pending_touchdown: float | None = None             # s, a touchdown reported at the next check
     _seen_touchdowns: int = 0
     _seen_snatches: int = 0
+    _att_since: float | None = None                     # s, the attitude error has been over 30 deg since
+    _att_accel: tuple | None = None                     # the 1 Hz filtered acceleration meanwhile (m/s^2)
+    _att_t: float = 0.0
 
     def check(self, t: float, events, outputs, gravity: float, stop_motors: bool = True) -> list[Finding]:
         """What is new in the plant's ``events`` and ``outputs`` at ``t`` (``gravity``, m/s^2, weighs the
@@ -80,6 +90,31 @@ class CrashMonitor:
         if hard:
             out.append(Finding("hard_landing", f"Hard landing: {speed:.2f} m/s, {load:.0f} N peak leg load",
                                Severity.WARNING))
+
+    def attitude(self, t: float, flying: bool, angle_error_deg: float, accel) -> Finding | None:
+        """ArduCopter's crash check (crash_check.cpp) at ``t``: while ``flying`` (armed, not landed), an
+        attitude error (the angle between the desired and the actual thrust axis, deg) over 30 deg with
+        the acceleration ``accel`` (earth frame, 1 g taken off, m/s^2; None below 30 deg; filtered at
+        1 Hz, the filter started when the error first passes 30 deg) under 3 m/s^2 for 2 s is a crash:
+        "Crash: Disarming: AngErr=..>30, Accel=..<3.0"."""
+        if not flying or angle_error_deg <= CRASH_ANGLE_DEG or self.crashed or accel is None:
+            self._att_since = self._att_accel = None
+            return None
+        if self._att_accel is None:
+            self._att_since, self._att_accel, self._att_t = t, tuple(accel), t
+        else:
+            k = 1.0 - math.exp(-2.0 * math.pi * CRASH_ACCEL_HZ * (t - self._att_t))
+            self._att_accel = tuple(f + (a - f) * k for f, a in zip(self._att_accel, accel))
+            self._att_t = t
+        acc = math.sqrt(sum(a * a for a in self._att_accel))
+        if acc >= CRASH_ACCEL_MAX:
+            self._att_since = t                  # (ArduCopter's counter restarts while accelerating)
+            return None
+        if t - self._att_since + 1e-9 < CRASH_TRIGGER_S:
+            return None
+        self.crashed = "crash check"
+        return Finding("crash_check", f"Crash: Disarming: AngErr={angle_error_deg:.0f}>{CRASH_ANGLE_DEG:.0f}, "
+                                      f"Accel={acc:.1f}<{CRASH_ACCEL_MAX:.1f}", Severity.EMERGENCY, crash=True)
 
     def start_flight(self) -> None:
         """A new flight (arming): the report counts its own touchdowns and snatches."""

@@ -4,7 +4,8 @@
 ``BATT_LOW_VOLT`` / ``BATT_CRT_VOLT`` for longer than ``BATT_LOW_TIMER`` s, or remaining capacity below
 ``BATT_LOW_MAH`` / ``BATT_CRT_MAH`` at once; the level only escalates), the geofence (``FENCE_*``: the
 circle around home and the ceiling FENCE_TYPE enables, re-armed once back inside 90 % of the radius)
-and the GCS link (the bridge judges the link; the vehicle reports loss and regain). Each trip is a
+the GCS link (the bridge judges the link; the vehicle reports loss and regain) and the EKF (ArduCopter's
+ekf_check: the navigation filter's test ratios against FS_EKF_THRESH, or no position). Each trip is a
 :class:`Trip` carrying the action its parameter asks for, read through the one table :data:`ACTIONS`
 (ArduCopter 4.5 numbering).
 
@@ -37,6 +38,7 @@ class FailsafeName(Label):
     BATTERY_CRITICAL = "battery_critical"
     FENCE = "fence"
     GCS = "gcs"
+    EKF = "ekf"
 
 
 class Action(str, Enum):
@@ -49,6 +51,7 @@ class Action(str, Enum):
     SMART_RTL_LAND = "smart_rtl_land"    # SMART_RTL, else LAND
     TERMINATE = "terminate"  # stop the motors
     AUTO_LAND_START = "auto_land_start"  # AUTO from the mission's DO_LAND_START (AUTO_RTL), else RTL, else LAND
+    ALT_HOLD = "alt_hold"    # ALT_HOLD, else LAND (the EKF failsafe's FS_EKF_ACTION 2)
 
 
 _A = Action
@@ -65,6 +68,8 @@ ACTIONS: dict[str, dict[int, Action]] = {
     "FS_GCS_ENABLE": {0: _A.NONE, 1: _A.RTL, 2: _A.RTL, 3: _A.SMART_RTL, 4: _A.SMART_RTL_LAND, 5: _A.LAND,
                       6: _A.AUTO_LAND_START, 7: _A.BRAKE},
     "SAMPLE_FS_GCS": {0: _A.CONTINUE, 1: _A.RTL},
+    # ArduCopter's FS_EKF_ACTION (ekf_check.cpp): 3 is LAND even in modes that need no position
+    "FS_EKF_ACTION": {1: _A.LAND, 2: _A.ALT_HOLD, 3: _A.LAND},
 }
 
 # the modes each flying action tries in turn until one accepts (ArduCopter's set_mode_X_or_Y chains;
@@ -76,6 +81,7 @@ ACTION_MODES = {
     Action.SMART_RTL: (Mode.SMART_RTL, Mode.RTL, Mode.LAND),
     Action.SMART_RTL_LAND: (Mode.SMART_RTL, Mode.LAND),
     Action.AUTO_LAND_START: (Mode.AUTO_RTL, Mode.RTL, Mode.LAND),
+    Action.ALT_HOLD: (Mode.ALT_HOLD, Mode.LAND),
 }
 # what ArduCopter says when the first mode of a chain is refused (events.cpp)
 FALLBACK_TEXT = {
@@ -98,6 +104,8 @@ class FsOption(IntFlag):
 
 
 FENCE_CLEAR = 0.9            # the fence failsafe re-arms inside this fraction of FENCE_RADIUS
+EKF_CHECK_S = 0.1            # s, ArduCopter's ekf_check runs at 10 Hz
+EKF_CHECK_ITERATIONS = 10    # EKF_CHECK_ITERATIONS_MAX: 1 s of bad checks trips the EKF failsafe
 FENCE_ALT_MAX_BIT, FENCE_CIRCLE_BIT = 1, 2   # FENCE_TYPE bits of the fences flown here (AC_FENCE_TYPE_*)
 
 
@@ -143,6 +151,7 @@ class Situation:
     landing: bool = False    # descending to land (LAND, RTL's or a mission's landing: ArduCopter is_landing)
     autopilot_mode: bool = True   # the mode is flown by the autopilot, not a pilot (ArduCopter is_autopilot)
     battery_lands: bool = False   # the battery failsafe in force asks for a landing (or to terminate)
+    requires_position: bool = True   # the mode needs a position estimate (ArduCopter requires_GPS)
 
 
 @dataclass(frozen=True)
@@ -154,6 +163,8 @@ class Response:
     outcome: str             # e.g. "RTL", "LAND", "reported only", "continuing the mission ..."
     critical: bool
     disarm: bool = False
+    text: str | None = None  # what is said instead of "Failsafe: <what>: <outcome>" (ArduCopter's own words)
+    after: str | None = None  # said once the mode has changed ("{mode}": its name)
 
     @property
     def mode(self) -> Mode | None:
@@ -166,6 +177,8 @@ def respond(trip: Trip, sit: Situation, params) -> Response:
     GCS and battery failsafes (events.cpp, with FS_OPTIONS), this vehicle's own where it differs
     (report only on the ground; a LAND over water flies RTL; SAMPLE_FS_GCS in a sampling mission; a
     landing is never interrupted by the fence)."""
+    if trip.name == FailsafeName.EKF:
+        return _respond_ekf(trip, sit, params)
     act = trip.action
     gcs = trip.name == FailsafeName.GCS
     if gcs and act != Action.NONE and sit.mission_active and sit.sampling_mission:
@@ -194,15 +207,30 @@ def respond(trip: Trip, sit: Situation, params) -> Response:
     if act == Action.TERMINATE:
         return Response((), "TERMINATE: motors stopped", True, disarm=True)
     modes = ACTION_MODES[act]
-    if sit.over_water and Mode.LAND in modes:     # (a landing over water is a ditching)
+    if sit.over_water and Mode.LAND in modes:     # (a landing over water is a ditching: LAND only if RTL refuses)
         if modes[0] == Mode.LAND:
             note += " (over water: RTL instead of LAND)"
-        modes = tuple(dict.fromkeys(Mode.RTL if m == Mode.LAND else m for m in modes))
+        modes = tuple(dict.fromkeys([*(Mode.RTL if m == Mode.LAND else m for m in modes), Mode.LAND]))
     first = modes[0]
     if sit.mode == first or (trip.name == FailsafeName.FENCE and (
             sit.mode == Mode.LAND or (sit.mode == Mode.RTL and first != Mode.LAND))):
         return Response((), f"{first.value} (already in {sit.mode.value}){note}", True)
     return Response(modes, first.value + note, True)
+
+
+def _respond_ekf(trip: Trip, sit: Situation, params) -> Response:
+    """ArduCopter's failsafe_ekf_event: "EKF variance" said in any case; on the ground nothing more; in
+    LAND it lands on (without the position); a mode that needs no position is kept unless FS_EKF_ACTION is
+    3; else LAND, or ALT_HOLD (else LAND); "EKF Failsafe: changed to <MODE> Mode" once changed."""
+    said = "EKF variance"
+    if not sit.flying:
+        return Response((), "no action on the ground", False, text=said)
+    if sit.mode == Mode.LAND:
+        return Response((), "LAND (already in LAND, landing without the position)", True, text=said)
+    if not sit.requires_position and int(params["FS_EKF_ACTION"]) != 3:
+        return Response((), f"reported only ({sit.mode.value} needs no position)", True, text=said)
+    modes = ACTION_MODES[Action.ALT_HOLD if trip.action == Action.ALT_HOLD else Action.LAND]
+    return Response(modes, modes[0].value, True, text=said, after="EKF Failsafe: changed to {mode} Mode")
 
 
 def apply(r: Response, v) -> None:
@@ -213,6 +241,8 @@ def apply(r: Response, v) -> None:
         return
     for i, mode in enumerate(r.modes):
         if v.change_mode(mode).ok:
+            if r.after:
+                v.say(r.after.format(mode=v.flight_mode.name), Severity.CRITICAL)
             return
         text = FALLBACK_TEXT.get((mode, r.modes[i + 1])) if i + 1 < len(r.modes) else None
         if text:
@@ -233,6 +263,11 @@ class Failsafes:
         self.level = 0                                  # 0 none, 1 low, 2 critical (only escalates)
         self.low_since: float | None = None
         self.crt_since: float | None = None
+        self.ekf_count = 0                              # ArduCopter's ekf_check_state.fail_count
+        self.ekf_bad = False                            # ... bad_variance (the EKF failsafe in force)
+        self.ekf_cleared = False                        # set once when it clears ("EKF Failsafe Cleared")
+        self._ekf_ever = False                          # ... has_ever_passed
+        self._ekf_next: float | None = None             # s, the next 10 Hz check
 
     # -- battery -------------------------------------------------------------------------------
     def battery(self, t: float, voltage: float, consumed_mah: float) -> Trip | None:
@@ -318,6 +353,54 @@ class Failsafes:
             return False
         self.active.discard(FailsafeName.GCS)
         return True
+
+    # -- the EKF (ArduCopter's ekf_check.cpp) ------------------------------------------------------
+    def ekf(self, t: float, nav) -> Trip | None:
+        """ArduCopter's EKF check at 10 Hz (``nav``: the navigation filter's
+        :class:`autopilot.ekf.NavStatus` now): its test ratios over FS_EKF_THRESH (two of compass,
+        velocity and position, or the velocity's over twice the threshold, or the position's with one
+        other) or no position, for 10 checks in a row, trip it ("EKF variance"); as many good checks
+        clear it (:attr:`ekf_cleared` says "EKF Failsafe Cleared" once). Counts only once the checks
+        have passed once (``has_ever_passed``)."""
+        if self._ekf_next is not None and t + 1e-9 < self._ekf_next:
+            return None
+        self._ekf_next = t + EKF_CHECK_S
+        thresh = self.params.si("FS_EKF_THRESH")
+        if thresh <= 0.0:
+            self.ekf_count, self.ekf_bad = 0, False
+            self._ekf_clear()
+            return None
+        vel, pos, _hgt, mag, _terr = nav.variances
+        over = 1 if mag >= thresh else 0
+        over += 2 if vel >= 2.0 * thresh else (1 if vel >= thresh else 0)
+        over_threshold = (pos >= thresh and over >= 1) or over >= 2
+        passed = not over_threshold and ("horiz_pos_abs" in nav.flags or "horiz_pos_rel" in nav.flags)
+        self._ekf_ever |= passed
+        if not self._ekf_ever:
+            return None
+        if not passed:
+            if not self.ekf_bad:
+                self.ekf_count += 1
+                if self.ekf_count >= EKF_CHECK_ITERATIONS:
+                    self.ekf_count, self.ekf_bad = EKF_CHECK_ITERATIONS, True
+                    self.active.add(FailsafeName.EKF)
+                    return Trip(FailsafeName.EKF, "EKF variance", action(self.params, "FS_EKF_ACTION"))
+        elif self.ekf_count > 0:
+            self.ekf_count -= 1
+            if self.ekf_bad and self.ekf_count == 0:
+                self.ekf_bad = False
+                self._ekf_clear()
+        return None
+
+    def _ekf_clear(self) -> None:
+        if FailsafeName.EKF in self.active:
+            self.active.discard(FailsafeName.EKF)
+            self.ekf_cleared = True
+
+    @property
+    def ekf_idle(self) -> bool:
+        """The EKF check has nothing counting (nothing it could do before the next navigation tick)."""
+        return self.ekf_count == 0 and not self.ekf_bad
 
     @property
     def battery_failsafe(self) -> bool:

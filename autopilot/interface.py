@@ -103,6 +103,9 @@ class Telemetry:
     nav_target_enu: tuple[float, float, float] | None = None   # m, the navigation target (None: none)
     nav_reference_enu: tuple[float, float, float] | None = None  # m, its input-shaped reference (tracked now)
     wind_enu: tuple[float, float, float] = (0.0, 0.0, 0.0)    # m/s, the air's velocity at the vehicle (truth)
+    # the navigation filter's report (autopilot.ekf.NavStatus: EKF flags and test ratios, the GPS's fix and
+    # reading, the barometer's and compass's health); None: a snapshot made without one (all healthy)
+    navigation: object = None
 
 
 @dataclass(frozen=True)
@@ -230,6 +233,11 @@ class VehicleAPI(Protocol):
 
     def reboot(self) -> Result:
         """PREFLIGHT_REBOOT_SHUTDOWN param1 = 1: a restart of the vehicle (``reboot_requested``)."""
+        ...
+
+    def inject_fault(self, name: str, value, source: str) -> Result:
+        """A named fault (``autopilot.faults.FAULTS``: "gps" "off", "motor" {...}) from ``source`` (for the
+        log): its SIM_* parameters set; refused with the reason if the value is not one."""
         ...
 
     def gcs_heartbeat(self, sysid: int) -> None:

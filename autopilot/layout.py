@@ -201,6 +201,19 @@ SN = layout(
     ("VBAT", 1), ("HAS_VBAT", 1),   # V, the battery voltage last refreshed
     ("QN", 1),         # estimates pushed into the latency queue since the reset
     ("BUOY", 1),       # N, the canister's buoyancy at the last refresh (its depth sensor)
+    # the navigation filter's errors (autopilot.ekf: GPS, baro or compass faults), added to the
+    # measurement while EST is 1 (0: none, the estimate is the noisy truth above)
+    ("EST", 1),        # 1: add the errors below
+    ("EST_DT", 1),     # s, the control period they grow over
+    ("EST_DR", 1),     # 1: dead reckoning: the velocity error grows with EB, the position error with it
+    ("EP", 3),         # m, ENU: position error
+    ("EV", 3),         # m/s, ENU: velocity error
+    ("EB", 3),         # m/s^2, ENU: the accelerometer bias left uncorrected (dead reckoning)
+    ("EPR", 3),        # m/s, ENU: position drift of a height source (SIM_BARO_DRIFT)
+    ("EPSI", 1),       # rad, yaw error
+    ("EPSIR", 1),      # rad/s, its rate (the gyro's z bias, no compass)
+    ("EFRZ", 1),       # 1: no aiding: the horizontal position held at EFZ, its velocity 0 (EKF3 AID_NONE)
+    ("EFZ", 2),        # m, ENU x/y of the held position
 )
 
 # ---- the control loop's kernel (autopilot.loop): what the caller commands, and its in/out slots ------

@@ -21,6 +21,8 @@ from pathlib import Path
 from typing import Iterable
 
 from autopilot.control.params import CONTROL_PARAMS
+from autopilot.ekf import NAV_PARAMS
+from autopilot.faults import SIM_PARAMS
 from autopilot.rc import RC_PARAMS
 from mission.fileio import atomic_write_text
 from mission.params import MISSION_PARAMS, P, ParamDef
@@ -57,8 +59,8 @@ CORE_PARAMS: list[ParamDef] = [
     P("FS_THR_ENABLE", "int", 0, 0, 7, "", "Throttle (RC) failsafe (no RC in SITL: kept 0)"),
     P("FS_THR_VALUE", "int", 975, 910, 1100, "PWM", "Throttle pulse width below which the throttle failsafe trips (RC input arrives with the RC issue)"),
     P("FS_OPTIONS", "int", 16, 0, 63, "", "Failsafe options bitmask (ArduCopter's): 1 continue in AUTO on RC failsafe, 2 continue in AUTO on GCS failsafe, 4 continue in GUIDED on RC failsafe, 8 continue landing on any failsafe, 16 continue in pilot-controlled modes (STABILIZE, ALT_HOLD, LOITER, POSHOLD, BRAKE) on GCS failsafe, 32 release the gripper; the RC and gripper bits come with their features"),
-    P("FS_EKF_ACTION", "int", 1, 0, 3, "", "EKF failsafe action: 0 report, 1 LAND in modes that need a position, 2 ALT_HOLD in those, 3 LAND in all modes (the estimator does not fail yet: arrives with fault injection)"),
-    P("FS_EKF_THRESH", "float", 0.8, 0, 1, "", "EKF failsafe variance threshold (0 off, 0.6 strict, 0.8 default, 1.0 relaxed; informational until fault injection)"),
+    P("FS_EKF_ACTION", "int", 1, 1, 3, "", "EKF failsafe action (ArduCopter's): 1 LAND, 2 ALT_HOLD (else LAND), in modes that need a position; 3 LAND in every mode"),
+    P("FS_EKF_THRESH", "float", 0.8, 0, 1, "", "EKF failsafe variance threshold (ArduCopter's: 0 off, 0.6 strict, 0.8 default, 1.0 relaxed): two of the compass, velocity and position test ratios over it, the velocity's over twice it, or no position, for 1 s trips it"),
     P("FS_CRASH_CHECK", "int", 1, 0, 1, "", "Crash check: 1 the motors stop when the vehicle crashes (ditched, tipped over), 0 they do not (the crash is still announced and reported)"),
     P("FS_VIBE_ENABLE", "int", 1, 0, 1, "", "Vibration failsafe (informational: no vibration failsafe yet)"),
     P("BATT_MONITOR", "int", 4, 0, 30, "", "Battery monitor type (4 = analog voltage and current)", reboot=True),
@@ -132,9 +134,9 @@ READ_AT_START = frozenset({"SCHED_LOOP_RATE", "SENS_GYRO_NOISE", "SENS_GYRO_BIAS
 
 
 def all_params() -> list[ParamDef]:
-    """The whole table in its fixed order (core, controllers, sampling, RC input)."""
+    """The whole table in its fixed order (core, controllers, sampling, RC input, navigation filter, faults)."""
     defs = list(CORE_PARAMS) + [replace(d, reboot=True) if d.name in READ_AT_START else d
-                                for d in CONTROL_PARAMS] + MISSION_PARAMS + RC_PARAMS
+                                for d in CONTROL_PARAMS] + MISSION_PARAMS + RC_PARAMS + NAV_PARAMS + SIM_PARAMS
     seen: set[str] = set()
     for d in defs:
         if d.name in seen:

@@ -16,6 +16,7 @@ from autopilot.control.sensors import SensorConfig, Sensors
 from autopilot.control.switching import SwitchingController
 from autopilot.loop import ControlLoop
 from autopilot.params import ParamStore
+from autopilot.scenario import Scenario
 from mission.fileio import atomic_write_text, remove_stale_temporaries
 from mission.status import Result, Severity
 from autopilot.vehicle import Vehicle
@@ -51,7 +52,7 @@ class SimVehicle(Vehicle):
 
 def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, home=None, state_dir=None,
                   sysid: int | None = None, config: cfgmod.SimConfig | None = None,
-                  sensors: str = "realistic", stored: dict | None = None) -> SimVehicle:
+                  sensors: str = "realistic", stored: dict | None = None, faults=None) -> SimVehicle:
     """The emulated vehicle, landed at home with the canister beside it, motors off.
 
     Parameters come from the table's defaults, then the state dir's stored values, then the config
@@ -59,7 +60,8 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     SYSID_THISMAV when given (None: the parameter's value stands), ``seed`` the config's ``sim.seed``.
     ``home`` = (lat, lon, alt_amsl, heading_deg) overrides the site's home; the water bodies keep
     their geodetic place. ``sensors`` "realistic" (parameter defaults) or "ideal" (truth). ``stored``:
-    parameter values as a state dir holds them, for a restart without one (:func:`restart`)."""
+    parameter values as a state dir holds them, for a restart without one (:func:`restart`); ``faults``: a
+    fault file's path or a :class:`autopilot.scenario.Scenario` (applied in simulation time)."""
     cfg = config or cfgmod.load(config_path)
     site = cfg.site
     if home is not None:
@@ -67,7 +69,8 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
         cfg = replace(cfg, site=site, environment=cfg.environment.with_water(site.water_bodies()))
     seed = cfg.seed if seed is None else int(seed)
     ss = np.random.SeedSequence(seed)
-    rng_plant, rng_sensors = (np.random.default_rng(s) for s in ss.spawn(2))
+    rng_plant, rng_sensors, rng_faults = (np.random.default_rng(s) for s in ss.spawn(3))  # (the first two as ever)
+    scenario = Scenario.load(faults) if isinstance(faults, (str, Path)) else faults
     plant = Plant(cfg.plant, cfg.environment, rng=rng_plant)
     state_dir = Path(state_dir) if state_dir else None
     removed = remove_stale_temporaries(state_dir) if state_dir else []
@@ -99,7 +102,7 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     params.set("SCHED_LOOP_RATE", control_hz, persist=False)
     loop = ControlLoop(plant, ctrl, sens, cfg.physics_hz, control_hz, state=state0)
     v = SimVehicle(loop, params, site.frame, nav_hz=cfg.nav_hz, plant_params=cfg.plant,
-                   water=cfg.environment.water)
+                   water=cfg.environment.water, rng=rng_faults, configured_params=set(cfg.params), scenario=scenario)
     if rate_note:
         v.say(rate_note, 4)
     v.site = site

@@ -53,7 +53,8 @@ def system_status(armed: bool, landed: bool, phase: str, failsafes, crashed: boo
 def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, landed: bool, failsafes,
               home, quad_z: float, prearm: bool, fence_enabled: bool, executor, mission_count: int,
               crashed: bool = False, servo_outputs: tuple = (), mag_cal: tuple = (),
-              rc_pulses: tuple = (), shaper=None, control=None, level: bool = False) -> Telemetry:
+              rc_pulses: tuple = (), shaper=None, control=None, level: bool = False, navigation=None,
+              accel_offset=None) -> Telemetry:
     """The GCS's snapshot: estimated state, battery, motors, canister sensors, mission progress.
 
     ``est`` (the estimate), ``truth`` (the plant's outputs) and ``state`` are read-only and kept;
@@ -62,13 +63,16 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     that sends only the attitude reads six of them. ``quad_z``: the quad's true height now (m), for
     the rangefinder (:func:`range_down`); ``rc_pulses`` the receiver's (s); ``shaper`` the navigation
     target shaper and ``control`` the controller's last output (None: it did not run), copied now
-    (:func:`targets`); ``level``: a level-attitude mode is flying (no position target)."""
+    (:func:`targets`); ``level``: a level-attitude mode is flying (no position target); ``navigation``
+    the navigation filter's report (:class:`autopilot.ekf.NavStatus`: the GPS's fix and reading, the
+    sensors' health), ``accel_offset`` the accelerometer's added noise (m/s^2, SIM_ACC1_RND; None)."""
     ex = executor
     fs = tuple(sorted(failsafes))
     tel = _Telemetry.__new__(_Telemetry)
     d = tel.__dict__
     d["_src"] = _Sources(t, est, truth, state, armed, phase, landed, frozenset(fs), quad_z, prearm, fence_enabled,
-                         bool(crashed))
+                         bool(crashed), accel_offset)
+    d["navigation"] = navigation
     d["time_s"], d["armed"], d["mode"], d["home_enu"] = t, armed, mode, home
     d["rangefinder_max"] = RANGEFINDER_MAX
     d["mission_current"] = ex.current_seq if ex is not None else 0
@@ -110,6 +114,7 @@ class _Sources(NamedTuple):
     prearm: bool
     fence_enabled: bool
     crashed: bool
+    accel_offset: object     # m/s^2 added to the accelerometer (SIM_ACC1_RND), or None
 
 
 def _mv(tel) -> list:
@@ -131,9 +136,19 @@ def _airspeed(tel) -> float:
 
 def _sensors(tel) -> dict:
     src = tel._src
-    return {"gyro": True, "accel": True, "mag": True, "baro": True, "gps": src.t >= GPS_READY_S,
+    nav = tel.navigation
+    gps = src.t >= GPS_READY_S if nav is None else nav.gps_fix >= 3
+    mag, baro = (True, True) if nav is None else (nav.mag_ok, nav.baro_ok)
+    return {"gyro": True, "accel": True, "mag": mag, "baro": baro, "gps": gps,
             "rangefinder": True, "battery": "battery_critical" not in src.failsafes,
             "prearm": src.prearm, "geofence_enabled": src.fence_enabled}
+
+
+def _accel(tel) -> tuple:
+    """What the accelerometer reads (body, m/s^2): the plant's specific force, with SIM_ACC1_RND's noise."""
+    a = tuple(tel._src.truth.specific_force.tolist())
+    off = tel._src.accel_offset
+    return a if off is None else (a[0] + off[0], a[1] + off[1], a[2] + off[2])
 
 
 def _range(tel) -> float:
@@ -158,7 +173,7 @@ _COMPUTED = {
     "system_status": lambda tel: system_status(tel.armed, tel._src.landed, tel._src.phase, tel._src.failsafes,
                                                tel._src.crashed),
     "pos_enu": _vec("est", "pos"), "vel_enu": _vec("est", "vel"), "euler": _vec("est", "euler"),
-    "omega_body": _vec("est", "omega"), "accel_body": _vec("truth", "specific_force"),
+    "omega_body": _vec("est", "omega"), "accel_body": lambda tel: _accel(tel),
     "battery_voltage": _truth("battery_voltage"), "battery_current": _truth("battery_current"),
     "battery_remaining": _truth("battery_soc"), "battery_consumed_mah": _truth("charge_drawn_mah"),
     "battery_energy_wh": _truth("energy_drawn_wh"),

@@ -19,11 +19,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from autopilot import rc, snapshot
 from autopilot.actions import Actions
 from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure
-from autopilot.crash import CrashMonitor
+from autopilot.crash import CRASH_ANGLE_DEG, CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, apply, battery_lands, respond
+from autopilot.health import Health
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
 from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
@@ -45,13 +48,13 @@ from physics.lift import LiftLimit
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
 
-class Vehicle(Actions, Preflight, Missions):
+class Vehicle(Actions, Preflight, Missions, Health):
     """The emulated ArduCopter-like vehicle. ``loop`` steps plant + sensors + controller (see
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store (read in SI with
     ``params.si``)."""
 
     def __init__(self, loop, params: ParamStore, origin: LocalFrame, nav_hz: float = 50.0,
-                 plant_params=None, water=()):
+                 plant_params=None, water=(), rng=None, configured_params=(), scenario=None):
         self.loop = loop
         self.water = tuple(water)
         self.params = params
@@ -100,6 +103,7 @@ class Vehicle(Actions, Preflight, Missions):
         self._tip_angle = float(loop.plant.params.tip_angle)
         self._init_actions()
         self._init_preflight()
+        self._init_health(rng if rng is not None else np.random.default_rng(0), configured_params, scenario)
         self._refresh()
 
     def _param_changed(self, name: str, value: float) -> None:
@@ -141,11 +145,6 @@ class Vehicle(Actions, Preflight, Missions):
     @property
     def landed(self) -> bool:
         return self.loop.landed
-
-    @property
-    def position_ok(self) -> bool:
-        """The estimate has a usable position (every sensor model here always gives one)."""
-        return True
 
     @property
     def truth(self):
@@ -192,22 +191,25 @@ class Vehicle(Actions, Preflight, Missions):
                              attitude=f.attitude or (0.0, 0.0), test_volts=test, watch=watch)
 
     def _level_attitude(self) -> bool:
-        return (self.flight_mode.level_attitude and self.armed
-                and self.flight.phase in (Phase.HOLD, Phase.FLY))
+        """Level attitude, the altitude held: ALT_HOLD's; a LAND without a position (ArduCopter's)."""
+        phase = self.flight.phase
+        return self.armed and ((self.flight_mode.level_attitude and phase in (Phase.HOLD, Phase.FLY))
+                               or (phase == Phase.LAND and not self.position_ok))
 
     def _watch(self):
         """The navigation watch for the periods after this navigation tick (:mod:`autopilot.watch`), or
         None when the tick has work at every period."""
-        if self._actions_busy or self._preflight_busy:    # (armed or not: an output, a test, a calibration)
-            return None
+        if self._actions_busy or self._preflight_busy or not self._health_quiet():   # (armed or not: an output,
+            return None                                   # a test, a calibration, a fault: autopilot.health)
         armed = self.armed
         rec = self.recorder
         return self.watch.bounds(
             armed=armed, fs=self.fs, crash=self.crash, events=self._truth.events, tip_angle=self._tip_angle,
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
                        and self.flight_mode.watchable(self)),
-            landed=self.landed, home=self.home, disarm_due=self._disarm_due(),
-            recorder_due=rec.next_due if armed and rec is not None else math.inf)
+            landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
+            recorder_due=rec.next_due if armed and rec is not None else math.inf,
+            att_err=math.radians(CRASH_ANGLE_DEG) if self.params.si("FS_CRASH_CHECK") >= 1 else math.inf)
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
@@ -226,6 +228,7 @@ class Vehicle(Actions, Preflight, Missions):
                 self._landed_since = t
         else:
             self._landed_since = None
+        self._health_step(t)
         self._check_failsafes()
         self._check_crash(t)
         self._actions_step(t)
@@ -310,7 +313,7 @@ class Vehicle(Actions, Preflight, Missions):
         v = float(self._truth.battery_voltage)
         return snapshot.nav_state(t=self.time_s, est=self.loop.estimate, truth=self._truth, home=self.home,
                                   armed=self.armed, landed=self.landed, range_m=self._range_down(),
-                                  max_liftable_fill_ml=self._max_fill(v))
+                                  max_liftable_fill_ml=self._max_fill(v))._replace(load_attached=not self.load_lost)
 
     def change_mode(self, mode) -> Result:
         """Switch to ``mode`` (a :class:`Mode` or its name) as ArduCopter does: the same mode again
@@ -363,7 +366,9 @@ class Vehicle(Actions, Preflight, Missions):
         """The plant's events since the last tick (autopilot.crash): a crash stops the motors."""
         tr = self._truth
         stop = self.params.si("FS_CRASH_CHECK") >= 1
-        for f in self.crash.check(t, tr.events, tr, self._gravity, stop_motors=stop):
+        found = self.crash.check(t, tr.events, tr, self._gravity, stop_motors=stop)
+        att = self._crash_attitude(t)
+        for f in found + ([att] if att is not None else []):
             self.say(f.text, f.severity)
             if f.crash and self.armed and stop:
                 self.disarm_now(f"crash: {f.kind.replace('_', ' ')}")
@@ -371,7 +376,7 @@ class Vehicle(Actions, Preflight, Missions):
     def _check_failsafes(self) -> None:
         tr = self._truth
         for trip in (self.fs.battery(self.time_s, float(tr.battery_voltage), float(tr.charge_drawn_mah)),
-                     self.fs.fence(self.armed, self.loop.estimate.pos, self.home)):
+                     self.fs.fence(self.armed, self.loop.estimate.pos, self.home), self._health_failsafes(self.time_s)):
             if trip is not None:
                 self._failsafe(trip)
 
@@ -384,9 +389,10 @@ class Vehicle(Actions, Preflight, Missions):
                         sampling_mission=mission and ex.has_samples,
                         over_water=(mission and ex.sampling) or self._over_water(self.loop.estimate.pos),
                         landing=self.flight.phase == Phase.LAND, autopilot_mode=self.flight_mode.is_autopilot,
-                        battery_lands=battery_lands(self.fs, self.params))
+                        battery_lands=battery_lands(self.fs, self.params),
+                        requires_position=self.flight_mode.requires_position)
         r = respond(trip, sit, self.params)
-        self.say(f"Failsafe: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
+        self.say(r.text or f"Failsafe: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
         apply(r, self)
 
     def gcs_heartbeat(self, sysid: int) -> None:
@@ -409,7 +415,7 @@ class Vehicle(Actions, Preflight, Missions):
     def _prearm(self, mode_check: bool = True) -> str:
         return prearm_failure(self.time_s, self.landed, self.flight_mode, self.params,
                               float(self._truth.battery_voltage), self.fs.battery_failsafe, self.crash.crashed,
-                              mode_check)
+                              mode_check) or self._nav_prearm()
 
     def prearm_ok(self) -> bool:
         return self._prearm() == ""
@@ -438,6 +444,7 @@ class Vehicle(Actions, Preflight, Missions):
                            controller=getattr(self.loop.controller, "name", "?"), seed=getattr(self, "seed", 0),
                            samples=self.executor.samples if self.executor is not None else None)
         s.update(self.crash.summary())
+        s.update(self.faults.summary())
         return s
 
     def disarm(self, force: bool = False) -> Result:
@@ -506,5 +513,6 @@ class Vehicle(Actions, Preflight, Missions):
             fence_enabled=self.params.si("FENCE_ENABLE") >= 1, executor=self.executor,
             mission_count=len(self._mission_items), crashed=bool(self.crash.crashed),
             servo_outputs=tuple(self.outputs.servo), mag_cal=self.mag_cal.state(self.time_s), rc_pulses=self.rc_pulses,
-            shaper=self.shaper, control=self.loop.last_output, level=self._level_attitude())
+            shaper=self.shaper, control=self.loop.last_output, level=self._level_attitude(),
+            navigation=self.nav_status(), accel_offset=self.faults.accel_offset(self.time_s))
         return self._tel

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from autopilot.failsafe import FENCE_CLEAR, FailsafeName, fence_kinds
-from autopilot.layout import E, IO
+from autopilot.layout import E, IO, OUT
 from autopilot.ticks import held_noise, ticks
 from physics import layout as Lx
 from physics.dynamics import derivatives
@@ -48,21 +48,23 @@ NW = layout(
     ("TD_N", 1), ("SN_N", 1), ("DITCHED", 1),   # the event registers at the last tick (a change stops it)
     ("TIP", 1),        # rad, a tilt on the ground beyond this stops the run (inf: not watched)
     ("WHY", 1),        # out: which bound stopped the run (WATCH_*; 0: none)
+    ("ATT_ERR", 1),    # rad, an attitude error (desired against estimated thrust axis) beyond this stops the run
 )
 NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
 NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold
 # NW.WHY: which bound of the navigation watch stopped a watched run
 WATCH_DUE, WATCH_VOLTS, WATCH_CHARGE, WATCH_FENCE, WATCH_LANDED, WATCH_EVENTS, WATCH_TIP = 1, 2, 3, 4, 5, 6, 7
+WATCH_ATTITUDE = 8
 WATCH_MAX_PERIODS = 50    # navigation periods in one watched call at most (1 s: bounds the noise drawn ahead)
 
 
 # ---- the kernels --------------------------------------------------------------------------------
 
 @kernel
-def _watch_broken(W, t, x, aux, est):
+def _watch_broken(W, t, x, aux, est, out):
     """0 if the state at a navigation boundary (``t``, plant state ``x``, the plant's outputs ``aux``
-    there, the estimate ``est`` of the tick before) is inside the navigation watch ``W``
-    (:data:`NW`), else the WATCH_* code of the bound it left."""
+    there, the estimate ``est`` of the tick before and the controller's output ``out``) is inside the
+    navigation watch ``W`` (:data:`NW`), else the WATCH_* code of the bound it left."""
     v = aux[Lx.AUX.VBUS]
     for o in (NW.V_LOW, NW.V_CRT):
         thr = W[o]
@@ -85,6 +87,12 @@ def _watch_broken(W, t, x, aux, est):
         r22 = np.cos(x[Lx.X.EUL + 1]) * np.cos(x[Lx.X.EUL])
         if np.arccos(max(-1.0, min(1.0, r22))) > W[NW.TIP]:
             return WATCH_TIP
+    if W[NW.ATT_ERR] < np.inf:           # the crash check: the desired and the estimated thrust axes
+        fd, td, fe, te = out[OUT.ATT_D], out[OUT.ATT_D + 1], est[E.EUL], est[E.EUL + 1]
+        dot = (np.sin(td) * np.cos(fd) * np.sin(te) * np.cos(fe) + np.sin(fd) * np.sin(fe)
+               + np.cos(td) * np.cos(fd) * np.cos(te) * np.cos(fe))
+        if np.arccos(max(-1.0, min(1.0, dot))) > W[NW.ATT_ERR]:
+            return WATCH_ATTITUDE
     if t + NW_EPS_T >= W[NW.T_DUE]:      # (last: a stop for a timer alone is inside every bound)
         return WATCH_DUE
     return 0
@@ -111,7 +119,7 @@ def watched_ticks(i0, k, W, L, T, sh, xs, auxs):
     before the boundary's tick (``io[IO.DONE]``, ``W[NW.WHY]``) once the state has left the watch's
     bounds (:func:`_watch_broken`), for the vehicle's navigation tick to run there. Stops for a
     controller's preparation as :func:`ticks` does (and resumes past the boundary's check)."""
-    _cmd, _sp, est, x, V, io, _out, _u0, _xb, dx, aux = L
+    _cmd, _sp, est, x, V, io, out, _u0, _xb, dx, aux = L
     _Ss, _Gs, _kinds, _sn, _Q, _N, p, env, water, NZ, k0, nz_ts, _noisy, _pdt, _n, _cdt = T
     nd = int(W[NW.PERIOD])
     W[NW.WHY] = 0.0
@@ -121,7 +129,7 @@ def watched_ticks(i0, k, W, L, T, sh, xs, auxs):
             t = io[IO.T]
             _outputs_at(t, x, V, p, env, water, NZ, k0, nz_ts, dx, aux, xs, auxs)
             io[IO.NAV_T] = t
-            why = _watch_broken(W, t, x, aux, est)
+            why = _watch_broken(W, t, x, aux, est, out)
             if why != 0:
                 W[NW.WHY] = why
                 io[IO.DONE] = i
@@ -147,12 +155,13 @@ class NavigationWatch:
         self.W[NW.PERIOD] = period
 
     def bounds(self, *, armed: bool, watchable: bool, fs, crash, events, tip_angle: float, landed: bool,
-               home, disarm_due: float, recorder_due: float) -> np.ndarray | None:
+               home, disarm_due: float, recorder_due: float, att_err: float = math.inf) -> np.ndarray | None:
         """The watch for the periods after a navigation tick, or None when the tick has work at every
         period (``watchable`` False: a phase that steps, a mode's step, a velocity target). ``fs``: the
         :class:`autopilot.failsafe.Failsafes`; ``crash``: the :class:`autopilot.crash.CrashMonitor`
         and the plant's ``events``, ``tip_angle`` (rad); ``disarm_due``: when the auto-disarm falls due
-        (s, inf: never); ``recorder_due``: the flight recorder's next sample (s, inf: not recording)."""
+        (s, inf: never); ``recorder_due``: the flight recorder's next sample (s, inf: not recording);
+        ``att_err``: the attitude error (rad) past which the crash check counts (inf: it does not)."""
         if armed and not watchable:
             return None
         W = self.W
@@ -161,6 +170,7 @@ class NavigationWatch:
             return None
         W[NW.LANDED] = 1.0 if landed else 0.0
         W[NW.T_DUE] = min(due, disarm_due, recorder_due)
+        W[NW.ATT_ERR] = att_err * (1.0 - NW_MARGIN) if armed and not landed else math.inf
         return W
 
     @staticmethod

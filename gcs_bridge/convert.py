@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from typing import Iterable, Sequence
 
+from mission.items import MOTOR_OF_CHANNEL
 from physics.geo import heading_to_yaw
 from physics.geometry import wrap_pi
 
@@ -304,11 +305,16 @@ def cm_to_m(cm: float) -> float:
     return float(cm) / 100.0
 
 
+def hdop_to_eph(hdop: float) -> int:
+    """A GPS's HDOP -> GPS_RAW_INT eph (HDOP x 100, uint16; UINT16_MAX unknown)."""
+    return clamp_int(float(hdop) * 100.0 if finite(hdop) else float("nan"), 0, UINT16_MAX - 1, UINT16_MAX)
+
+
 # ----------------------------------------------------------------------------- motor outputs
 # ArduPilot QUAD-PLUS output channel k (1-based) is driven by our motor MOTOR_FOR_AP_CHANNEL[k-1]
 # (ours -> AP: 1->3, 2->1, 3->4, 4->2).
-OURS_TO_AP = {1: 3, 2: 1, 3: 4, 4: 2}
-MOTOR_FOR_AP_CHANNEL = tuple(sorted(OURS_TO_AP, key=lambda m: OURS_TO_AP[m]))  # (2, 4, 1, 3)
+MOTOR_FOR_AP_CHANNEL = MOTOR_OF_CHANNEL                                        # (2, 4, 1, 3)
+OURS_TO_AP = {m: k + 1 for k, m in enumerate(MOTOR_FOR_AP_CHANNEL)}            # {1: 3, 2: 1, 3: 4, 4: 2}
 
 
 def motor_voltage_to_pwm(v: float, v_max: float, pwm_min: int, pwm_max: int) -> int:

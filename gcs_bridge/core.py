@@ -41,6 +41,7 @@ from collections import OrderedDict
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge.commands import CommandService
+from gcs_bridge.failure_injection import FailureInjection
 from gcs_bridge.ftp import FtpServer
 from gcs_bridge.gcs_link import GcsLinkWatchdog
 from gcs_bridge.identity import LOAD_COMPID, load_sysid_for
@@ -137,7 +138,8 @@ class MavlinkCore:
                                        self.load_sysid, self.load_compid,
                                        send_mission_current=self.streams.send_mission_current,
                                        load_command=self.streams.load_command)
-        for command, handler in (self.streams.command_handlers() | SetupCommands(vehicle).handlers()).items():
+        for command, handler in (self.streams.command_handlers() | SetupCommands(vehicle).handlers()
+                                 | FailureInjection(vehicle).handlers()).items():
             self.commands.register(command, handler)
         self.targets = PositionTargetService(vehicle, out, self.telemetry, origin)
         self.gcs_link = GcsLinkWatchdog(vehicle, out)

@@ -12,6 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from autopilot.modes import number_of
 from autopilot.interface import LandedState, SystemStatus, Telemetry
 from gcs_bridge import convert as C
+from gcs_bridge.nav_telemetry import ekf_status_report, gps_raw_int
 
 # ---- HEARTBEAT ------------------------------------------------------------------------------
 SYSTEM_STATUS = {
@@ -150,16 +151,6 @@ def global_position_int(enc, tel: Telemetry, origin, pos=None, vel=None, psi=Non
         C.s_to_ms_u32(tel.time_s), C.deg_to_e7(lat), C.deg_to_e7(lon), C.m_to_mm(alt),
         C.m_to_mm(pos[2] - tel.home_enu[2]), C.mps_to_cms_i16(vn[0]), C.mps_to_cms_i16(vn[1]),
         C.mps_to_cms_i16(vn[2]), C.heading_cdeg(psi))
-
-
-def gps_raw_int(enc, tel: Telemetry, origin):
-    ok = tel.sensors_healthy.get("gps", False)
-    lat, lon, alt = _geo(origin, tel.pos_enu)
-    return enc.gps_raw_int_encode(
-        C.s_to_us(tel.time_s), mav.GPS_FIX_TYPE_3D_FIX if ok else mav.GPS_FIX_TYPE_NO_FIX,
-        C.deg_to_e7(lat), C.deg_to_e7(lon), C.m_to_mm(alt), 121, 200,
-        C.mps_to_cms_u16(tel.groundspeed), C.ground_course_cdeg(tel.vel_enu), 10 if ok else 0,
-        C.m_to_mm(alt), 300, 500, 100, 0, 0)
 
 
 def local_position_ned(enc, tel: Telemetry):
@@ -308,30 +299,7 @@ def wind(enc, tel: Telemetry):
     return enc.wind_encode(*C.wind_report(tel.wind_enu))
 
 
-# ---- estimator, power, vibration, rangefinder (what ArduCopter streams and clients wait for) ----
-EKF_OK_FLAGS = (mav.EKF_ATTITUDE | mav.EKF_VELOCITY_HORIZ | mav.EKF_VELOCITY_VERT | mav.EKF_POS_HORIZ_REL
-                | mav.EKF_POS_HORIZ_ABS | mav.EKF_POS_VERT_ABS | mav.EKF_POS_VERT_AGL | mav.EKF_PRED_POS_HORIZ_REL
-                | mav.EKF_PRED_POS_HORIZ_ABS)
-#: before convergence ArduPilot's EKF holds a constant position and knows only its attitude
-EKF_INIT_FLAGS = mav.EKF_ATTITUDE | mav.EKF_CONST_POS_MODE
-EKF_VARIANCES_OK = (0.02, 0.02, 0.02, 0.02, 0.0)    # velocity, pos horiz, pos vert, compass, terrain (test ratios)
-EKF_VARIANCES_INIT = (1.0, 1.0, 1.0, 1.0, 0.0)
-
-
-def ekf_converged(tel: Telemetry) -> bool:
-    """The estimator has converged: the GPS is healthy, the same instant the pre-arm check "waiting for
-    the estimator" clears (``autopilot.arming.BOOT_READY_S``)."""
-    return bool(tel.sensors_healthy.get("gps", False))
-
-
-def ekf_status_report(enc, tel: Telemetry):
-    """ArduPilot's EKF_STATUS_REPORT: flags and normalised test ratios (< 0.5 is good). dronekit's
-    ``ekf_ok``/``is_armable`` read EKF_POS_HORIZ_ABS / EKF_PRED_POS_HORIZ_ABS; MAVProxy's EKF status the ratios."""
-    ok = ekf_converged(tel)
-    return enc.ekf_status_report_encode(EKF_OK_FLAGS if ok else EKF_INIT_FLAGS,
-                                        *(EKF_VARIANCES_OK if ok else EKF_VARIANCES_INIT), 0.0)
-
-
+# ---- power, vibration, rangefinder (what ArduCopter streams and clients wait for) ------------------
 def rangefinder(enc, tel: Telemetry):
     """ArduPilot's RANGEFINDER (m, V) of the downward rangefinder: out of range reads its maximum."""
     d = tel.range_down if C.finite(tel.range_down) and tel.range_down <= tel.rangefinder_max else tel.rangefinder_max

@@ -116,7 +116,8 @@ class MissionExecutor:
         self._last_target: Vec3 | None = None
         self._t_last: float | None = None
         self._ground_warned = False
-        self._handover: NavCommand | None = None  # RTL asked of the vehicle after a snag
+        self._handover: NavCommand | None = None  # RTL asked of the vehicle after a snag, a lost canister
+        self._load_lost = False                   # the canister came off the cable (seen once)
         self._sample_ctx = SampleContext(self.params, self._say, self._pos_cmd,
                                          lambda: self._speeds()["speed_up"])
 
@@ -304,6 +305,10 @@ class MissionExecutor:
         if self.state == MissionState.PAUSED:
             return self._handover or self._hold(s)
         # active
+        if not s.load_attached and not self._load_lost and self.has_samples:
+            lost = self._lose_load(s)
+            if lost is not None:
+                return lost
         for _ in range(MAX_CHAIN):
             if self._run is None:
                 self._run = _Run(self.current_seq, s.time_s, self.items[self.current_seq])
@@ -526,6 +531,29 @@ class MissionExecutor:
         else:
             self._jumps[seq] = left
 
+    def _lose_load(self, s: NavState) -> NavCommand | None:
+        """The canister came off the cable in a sampling mission: a SAMPLE item running fails by itself
+        (:meth:`mission.sample.SampleRun.step`: abort, climb, RTL); otherwise the last sample taken is
+        lost with it and the vehicle returns (RTL)."""
+        self._load_lost = True
+        if self._run is not None and self._run.sample is not None:
+            return None
+        ahead = next((k for k in range(self.current_seq, len(self.items)) if int(self.items[k].command) == Cmd.SAMPLE),
+                     None)
+        if ahead is not None:          # the next SAMPLE fails before it starts
+            it = self.items[ahead]
+            why = "the canister is off the cable (lost) before the sample"
+            self.samples.append(SampleResult(ahead, 0.0, it.param1 if it.param1 > 0 else self.params.si("SAMPLE_VOLUME"),
+                                             "load_lost", why))
+            self._say(f"SAMPLE {ahead}: failed: {why}", Severity.CRITICAL, outcome="load_lost")
+        elif self.samples and self.samples[-1].outcome != "load_lost":
+            last = self.samples[-1]
+            self.samples[-1] = with_fields(last, outcome="load_lost",
+                                           text=f"{last.text}; lost with the canister afterwards".lstrip("; "))
+            self._say(f"SAMPLE {last.seq}: sample lost: the canister is off the cable", Severity.CRITICAL)
+        self._say("Mission: the canister is off the cable: RTL", Severity.CRITICAL, failsafe="load_lost")
+        return self._return(s, "canister lost", "load_lost", advance=False)
+
     # -- SAMPLE ------------------------------------------------------------------------------------
     def _begin_sample(self, s: NavState, it: MissionItem) -> SampleRun:
         """The item's params 1-4 (> 0) override SAMPLE_VOLUME, _DEPTH, _TIME_MAX and _RADIUS; the sample
@@ -550,11 +578,19 @@ class MissionExecutor:
         if cmd is not None:
             return cmd
         self.samples.append(run.result)
+        if run.then_rtl and run.outcome == "load_lost":
+            self._say(f"SAMPLE {run.seq}: RTL, the canister is lost", Severity.CRITICAL, failsafe="load_lost")
+            return self._return(s, "canister lost", "load_lost")
         if run.then_rtl:
             self._say(f"SAMPLE {run.seq}: RTL after the snag (SAMPLE_SNAG_ACT 1)", Severity.CRITICAL, failsafe="snag")
-            self._handover = NavCommand(NavKind.RTL, reason="snag: dip aborted", failsafe="snag")
-            if self._advance(s):
-                self.state = MissionState.PAUSED
-            self._hold_pos = None
-            return self._handover
+            return self._return(s, "snag: dip aborted", "snag")
         return None
+
+    def _return(self, s: NavState, reason: str, failsafe: str, advance: bool = True) -> NavCommand:
+        """Hand the vehicle over to RTL (``reason``), the mission paused past the item (``advance``) or
+        at it."""
+        self._handover = NavCommand(NavKind.RTL, reason=reason, failsafe=failsafe)
+        if not advance or self._advance(s):
+            self.state = MissionState.PAUSED
+        self._hold_pos = None
+        return self._handover

@@ -89,6 +89,8 @@ POINT_COMMANDS: frozenset[int] = frozenset({Cmd.DO_SET_ROI_LOCATION, Cmd.DO_SET_
 #: SERVOn_FUNCTION is a motor's: ArduCopter refuses DO_SET_SERVO on them), and the relays (0-based).
 SERVO_CHANNELS = 16
 MOTOR_CHANNELS = 4
+#: our motor (1 front, 2 right, 3 rear, 4 left) on ArduPilot's QUAD-PLUS output channel k (1-based): k - 1
+MOTOR_OF_CHANNEL = (2, 4, 1, 3)
 RELAYS = 6
 
 

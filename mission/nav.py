@@ -54,6 +54,7 @@ class NavState(NamedTuple):
     fill_ml: float = 0.0                     # mL, canister fill sensor
     battery_voltage: float = 12.6            # V
     max_liftable_fill_ml: float = math.inf   # mL the vehicle can lift at the present voltage (vehicle computes)
+    load_attached: bool = True               # the canister hangs on the cable (False: it reports itself off it)
 
 
 class NavKind(Label):

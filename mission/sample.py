@@ -54,6 +54,7 @@ class SampleResult:
     volume_ml: float          # fill when the canister left the water (fill sensor)
     target_ml: float
     outcome: str              # "filled" | "timeout" | "lift_limit" | "snag" | "not_settled" | "no_water" | "no_range"
+    #                           | "load_lost" (the canister came off the cable: during the item, or afterwards)
     text: str
 
 
@@ -139,6 +140,11 @@ class SampleRun:
     def step(self, s: NavState, dt: float) -> NavCommand | None:
         """What to fly now; None when the item is finished (see :attr:`result`)."""
         self._sense(s, dt)
+        if not s.load_attached and self.outcome != "load_lost":
+            # the canister reports itself off the cable (it parted, or the gripper let go): no sample
+            self._abort(s, "load_lost", "the canister is off the cable (lost): sample failed, climbing, then RTL",
+                        Severity.CRITICAL, then_rtl=True)
+            return self._again(s)
         self._watch_snag(s)
         if self.phase == SamplePhase.APPROACH:
             return self._approach(s)

@@ -55,6 +55,9 @@ def configure(p) -> None:
                    help="also accept MAVLink from this address or network (repeatable; by default only the "
                         "hosts of the --out outputs and, for TCP, the loopback are heard)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S wall seconds")
+    p.add_argument("--faults", metavar="FILE.yaml", default=None,
+                   help="a fault scenario: faults applied at a time, a phase, a mode or a mission item, in "
+                        "simulation time (docs/vehicle.md, Faults)")
     p.add_argument("--report-dir", metavar="DIR", default=None,
                    help="where each flight's report goes (JSON, Markdown, PNG; default STATE_DIR/reports "
                         "or ./reports)")
@@ -67,7 +70,8 @@ def build_vehicle(args, stored: dict | None = None):
     ``-I N``); a SYSID_THISMAV set over MAVLink is stored and used from the next start (or restart:
     ``stored``, the values a vehicle without a state dir keeps, :func:`autopilot.sitl.restart`)."""
     v = _build_vehicle(config_path=args.config, controller=args.controller, seed=args.seed,
-                       home=parse_home(args.home), state_dir=args.state_dir, stored=stored)
+                       home=parse_home(args.home), state_dir=args.state_dir, stored=stored,
+                       faults=getattr(args, "faults", None))
     d = v.params.definition("SYSID_THISMAV")
     if int(v.params["SYSID_THISMAV"]) == int(d.default) and args.instance:
         v.params.set("SYSID_THISMAV", args.instance + 1, persist=False)

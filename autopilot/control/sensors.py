@@ -84,6 +84,30 @@ def sense_noisy(x, bias, scale, n, est):
 
 
 @kernel
+def nav_errors(sn, row):
+    """The navigation filter's errors (autopilot.ekf) added to one measurement ``row`` (layout E), after
+    growing them over one control period: the height source's drift and the yaw error's rate always,
+    the velocity error by the uncorrected accelerometer bias and the position error by it while dead
+    reckoning; with no aiding at all (EKF3's AID_NONE) the horizontal position is held and the horizontal
+    velocity reads 0. docs/control.md, "The navigation filter"."""
+    dt = sn[SN.EST_DT]
+    dr = sn[SN.EST_DR] != 0.0
+    for j in range(3):
+        if dr:
+            sn[SN.EV + j] += sn[SN.EB + j] * dt
+            sn[SN.EP + j] += sn[SN.EV + j] * dt
+        sn[SN.EP + j] += sn[SN.EPR + j] * dt
+        row[E.POS + j] += sn[SN.EP + j]
+        row[E.VEL + j] += sn[SN.EV + j]
+    sn[SN.EPSI] += sn[SN.EPSIR] * dt
+    row[E.EUL + 2] = wrap_pi(row[E.EUL + 2] + sn[SN.EPSI])
+    if sn[SN.EFRZ] != 0.0:
+        for j in range(2):
+            row[E.POS + j] = sn[SN.EFZ + j]
+            row[E.VEL + j] = 0.0
+
+
+@kernel
 def sense(t, x, V, sn, Q, nz, p, env, water, noise, dx, aux, est):
     """One sensors step at time ``t`` (s) of the plant state ``x`` under the held voltages ``V``:
     the battery voltage refreshed when due (the plant's derivatives with its held noise ``noise``;
@@ -106,6 +130,8 @@ def sense(t, x, V, sn, Q, nz, p, env, water, noise, dx, aux, est):
     else:
         for j in range(12):
             row[E.POS + j] = x[j]
+    if sn[SN.EST] != 0.0:
+        nav_errors(sn, row)
     row[E.T] = t
     row[E.VBUS] = vb
     if sn[SN.PAYLOAD] != 0.0 and p[Lx.P.LOAD_FREE] != 0.0:

@@ -7,7 +7,8 @@ Fixtures:
   on free ports, its state in the test's ``tmp_path``), stopped and reaped after the test, also when
   it fails. Options come from the marker ``@pytest.mark.sitl(controller="pid", speedup=10, seed=0,
   home=(lat, lon, alt), config="my.yaml" or {...}, params={"RTL_ALT": 1500}, tcp=True,
-  wait_armable=True, args=[...], start_timeout=120)``; a marker on the module or class applies to each
+  wait_armable=True, args=[...], start_timeout=120, faults="scenario.yaml" or [{"phase": "fill", "after": 10,
+  "gps": "off"}, ...])``; a marker on the module or class applies to each
   test, the closest one wins key by key.
 * ``sitl_factory`` -- ``sitl_factory(**options)`` starts one more vehicle (same options as the marker),
   for tests that need several or decide the options at run time; all are stopped after the test.
@@ -26,15 +27,15 @@ import pytest
 from slung_sitl.testing.vehicle import SitlVehicle, VehicleStartError
 
 OPTIONS = ("controller", "speedup", "seed", "home", "config", "params", "tcp", "wait_armable", "args",
-           "start_timeout")
+           "start_timeout", "faults")
 _VEHICLES = pytest.StashKey[list]()
 
 
 def pytest_configure(config) -> None:
     config.addinivalue_line(
         "markers", "sitl(controller='adrc', speedup='max', seed=0, home=None, config=None, params=None, "
-                   "tcp=False, wait_armable=True, args=(), start_timeout=120): the vehicle of the `sitl` "
-                   "fixture (slung-sitl, docs/testing.md)")
+                   "tcp=False, wait_armable=True, args=(), start_timeout=120, faults=None): the vehicle of the "
+                   "`sitl` fixture (slung-sitl, docs/testing.md)")
 
 
 def marker_options(node) -> dict:
@@ -66,6 +67,9 @@ def check_options(opts: dict) -> None:
     if "config" in opts and opts["config"] is not None and not isinstance(opts["config"], (str, Path, Mapping)):
         pytest.fail(f"@pytest.mark.sitl: config must be a YAML path or a mapping, got {opts['config']!r}",
                     pytrace=False)
+    if "faults" in opts and opts["faults"] is not None and not isinstance(opts["faults"], (str, Path, list, Mapping)):
+        pytest.fail(f"@pytest.mark.sitl: faults must be a fault file's path, a list of entries or a mapping, "
+                    f"got {opts['faults']!r}", pytrace=False)
     if "args" in opts and isinstance(opts["args"], str):
         pytest.fail(f"@pytest.mark.sitl: args must be a list of arguments, got the string {opts['args']!r}",
                     pytrace=False)

@@ -27,6 +27,9 @@ from pathlib import Path
 
 import yaml
 
+from autopilot.faults import fault_params
+from autopilot.params import ParamStore
+from mission.fileio import atomic_write_text
 from slung_sitl.testing.client import GroundClient, SitlError
 
 START_TIMEOUT_S = 120.0   # wall s to the first heartbeat (a cold numba cache compiles for about a minute)
@@ -77,11 +80,12 @@ class SitlVehicle:
     path, or a dict written to ``state_dir/config.yaml``), ``params`` ({name: value} set by PARAM_SET
     before the vehicle is handed over), ``tcp`` (also serve TCP: :attr:`tcp_url`), ``wait_armable``
     (return from :meth:`start` only once the pre-arm checks pass), ``args`` (more ``slung-sitl run``
-    arguments), ``start_timeout`` (wall s)."""
+    arguments), ``start_timeout`` (wall s), ``faults`` (a fault scenario: a YAML path, or its entries as a
+    list (or a mapping with ``faults``) written to ``state_dir/faults.yaml``: ``--faults``)."""
 
     def __init__(self, state_dir, *, controller: str = "adrc", speedup="max", seed: int = 0, home=None,
                  config=None, params: dict | None = None, tcp: bool = False, wait_armable: bool = True,
-                 report_dir=None, args=(), start_timeout: float = START_TIMEOUT_S):
+                 report_dir=None, args=(), start_timeout: float = START_TIMEOUT_S, faults=None):
         self.state_dir = Path(state_dir)
         self.controller = controller
         self.speedup = speedup
@@ -94,6 +98,7 @@ class SitlVehicle:
         self.report_dir = Path(report_dir) if report_dir is not None else self.state_dir / "reports"
         self.args = list(args)
         self.start_timeout = float(start_timeout)
+        self.faults = faults
         self.log_path = self.state_dir / "vehicle.log"
         self.proc: subprocess.Popen | None = None
         self.returncode: int | None = None
@@ -154,7 +159,30 @@ class SitlVehicle:
             cmd.append(f"--home={home}")          # (a southern latitude starts with "-")
         if self.config is not None:
             cmd += ["--config", str(self._config_path())]
+        if self.faults is not None:
+            cmd += ["--faults", str(self._faults_path())]
         return cmd + [str(a) for a in self.args]
+
+    def _faults_path(self) -> Path:
+        if isinstance(self.faults, (list, Mapping)):
+            data = {"faults": list(self.faults)} if isinstance(self.faults, list) else dict(self.faults)
+            path = self.state_dir / "faults.yaml"
+            atomic_write_text(path, yaml.safe_dump(data, sort_keys=False))
+            return path
+        return Path(self.faults)
+
+    def inject(self, fault: str, value=True) -> dict[str, float]:
+        """Inject the named fault now (docs/vehicle.md, "Faults": ``"gps", "off"``, ``"wind", {"speed": 8}``,
+        ``"motor", {"motor": 1, "thrust": 0}`` ...): its SIM_* parameters set over MAVLink (PARAM_SET, each
+        echoed); returns them. A bad name or value raises :class:`SitlError` with the reason."""
+        try:
+            values = fault_params(fault, value, ParamStore())
+        except ValueError as e:
+            raise SitlError(f"inject({fault!r}, {value!r}): {e}") from None
+        c = self.client()
+        for name, v in values.items():
+            c.set_param(name, v)
+        return values
 
     def _config_path(self) -> Path:
         if isinstance(self.config, Mapping):

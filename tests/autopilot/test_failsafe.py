@@ -112,7 +112,7 @@ RTL_CHAIN = (Mode.RTL, Mode.LAND)
     (Trip("battery_low", "b", Action.RTL), sit(Mode.AUTO, mission=True, sampling=True), P, RTL_CHAIN, "RTL"),
     (Trip("battery_low", "b", Action.RTL), sit(flying=False), P, (), "no action on the ground"),
     (Trip("battery_low", "b", Action.NONE), sit(), P, (), "reported only"),
-    (Trip("battery_critical", "b", Action.LAND), sit(water=True), P, (Mode.RTL,),
+    (Trip("battery_critical", "b", Action.LAND), sit(water=True), P, (Mode.RTL, Mode.LAND),   # (LAND: if RTL refuses)
      "RTL (over water: RTL instead of LAND)"),
     (Trip("battery_critical", "b", Action.LAND), sit(Mode.RTL), P, (Mode.LAND,), "LAND"),          # escalates an RTL
     # ArduCopter: a failsafe interrupts a landing unless FS_OPTIONS bit 3 (8) says continue
@@ -136,7 +136,7 @@ RTL_CHAIN = (Mode.RTL, Mode.LAND)
     (Trip("gcs", "g", Action.RTL), sit(Mode.LOITER), NO_OPTIONS, RTL_CHAIN, "RTL"),
     (Trip("battery_low", "b", Action.RTL), sit(Mode.LOITER), P, RTL_CHAIN, "RTL"),   # the option is the GCS's only
     (Trip("gcs", "g", Action.SMART_RTL), sit(), P, (Mode.SMART_RTL, Mode.RTL, Mode.LAND), "SMART_RTL"),
-    (Trip("gcs", "g", Action.SMART_RTL_LAND), sit(water=True), P, (Mode.SMART_RTL, Mode.RTL), "SMART_RTL"),
+    (Trip("gcs", "g", Action.SMART_RTL_LAND), sit(water=True), P, (Mode.SMART_RTL, Mode.RTL, Mode.LAND), "SMART_RTL"),
     (Trip("gcs", "g", Action.AUTO_LAND_START), sit(), P, (Mode.AUTO_RTL, Mode.RTL, Mode.LAND), "AUTO_RTL"),
     (Trip("gcs", "g", Action.BRAKE), sit(Mode.RTL), P, (Mode.BRAKE, Mode.LAND), "BRAKE"),
 ])

@@ -12,7 +12,7 @@ import pytest
 import autopilot.loop as loop
 import autopilot.watch as L
 from autopilot.interface import PositionTarget
-from autopilot.layout import E
+from autopilot.layout import E, OUT
 from autopilot.watch import NW
 from autopilot.modes import Mode
 from autopilot.sitl import build_vehicle
@@ -202,6 +202,7 @@ def _state():
     W[NW.CHG_MAX] = 100.0
     W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, 30.0, 60.0
     W[NW.TIP] = 1.0
+    W[NW.ATT_ERR] = math.radians(30.0)
     x = np.zeros(Lx.X.SIZE)
     aux = np.zeros(Lx.AUX.SIZE)
     aux[Lx.AUX.VBUS] = 12.0
@@ -209,9 +210,12 @@ def _state():
     return W, x, aux, est
 
 
+OUT0 = np.zeros(OUT.SIZE)     # the controller's output at a boundary: level desired attitude
+
+
 def test_each_bound_of_the_watch_stops_the_run():
     W, x, aux, est = _state()
-    assert L._watch_broken(W, 1.0, x, aux, est) == 0
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == 0
     cases = {
         L.WATCH_DUE: lambda W, x, aux, est: W.__setitem__(NW.T_DUE, 1.0 + 5e-10),
         L.WATCH_VOLTS: lambda W, x, aux, est: aux.__setitem__(Lx.AUX.VBUS, 10.4),
@@ -225,17 +229,24 @@ def test_each_bound_of_the_watch_stops_the_run():
     for why, change in cases.items():
         W, x, aux, est = _state()
         change(W, x, aux, est)
-        assert L._watch_broken(W, 1.0, x, aux, est) == why, why
+        assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == why, why
     # a voltage back above its threshold is a change too; so is the height above home
     W, x, aux, est = _state()
     W[NW.V_LOW_BELOW] = 1.0
-    assert L._watch_broken(W, 1.0, x, aux, est) == L.WATCH_VOLTS
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == L.WATCH_VOLTS
     W, x, aux, est = _state()
     est[E.POS + 2] = 61.0
-    assert L._watch_broken(W, 1.0, x, aux, est) == L.WATCH_FENCE
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == L.WATCH_FENCE
     W, x, aux, est = _state()
     x[Lx.X.EUL] = 1.2                             # tilted in the air is no tip-over
-    assert L._watch_broken(W, 1.0, x, aux, est) == 0
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == 0
+    # the crash check: the estimate's thrust axis 31 deg off the desired one (29 deg: inside)
+    for deg, why in ((29.0, 0), (31.0, L.WATCH_ATTITUDE)):
+        W, x, aux, est = _state()
+        out = OUT0.copy()
+        out[OUT.ATT_D + 1] = math.radians(10.0)
+        est[E.EUL + 1] = math.radians(10.0 + deg)
+        assert L._watch_broken(W, 1.0, x, aux, est, out) == why, deg
 
 
 def test_draws_given_back_are_the_next_ones():
@@ -274,3 +285,55 @@ def test_an_attribute_set_while_a_run_is_under_way_is_not_lost():
     assert poked and not v.failsafes
     v.advance(0.02)
     assert "fence" in v.failsafes
+
+
+FAULTS = """\
+faults:
+  - mode: LOITER
+    after: 3
+    gps: "off"
+"""
+
+
+def _fault_flight(watched: bool, scenario_text: str, motor: bool = False):
+    """GUIDED take-off, LOITER; the fault file's GPS loss 3 s later (the EKF failsafe lands the vehicle);
+    or (``motor``) a hover with a motor failing: the fall, the crash check. 0.5 s per advance."""
+    import yaml
+    from autopilot.scenario import Scenario
+    v = build_vehicle(controller="adrc", faults=Scenario.from_data(yaml.safe_load(scenario_text)))
+    v.watch_periods = watched
+    trace = []
+
+    def fly(seconds):
+        for _ in range(int(round(seconds / 0.5))):
+            v.advance(0.5)
+            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.mode.value, v.flight.phase,
+                          sorted(v.failsafes), [(e.kind, e.text) for e in v.drain_events()], v.armed,
+                          v.nav_status()))
+    fly(1.0)
+    v.set_mode(Mode.GUIDED)
+    assert v.arm().ok and v.takeoff(6.0).ok
+    fly(8.0)
+    if motor:
+        v.params.set("SIM_ENGINE_FAIL", 4, persist=False)       # motor 3 (front) dead
+        fly(6.0)
+        return trace
+    v.set_mode(Mode.LOITER)
+    fly(30.0)
+    return trace
+
+
+@pytest.mark.parametrize("motor", [False, True], ids=["gps-loss", "motor-failure"])
+def test_a_flight_with_faults_is_the_same_watched_or_not(motor):
+    """While a fault is in force (the navigation filter dead-reckoning, the EKF check counting, a motor
+    dead) the navigation watch does not run: the flight is the one of one call per period."""
+    ta = _fault_flight(True, FAULTS, motor)
+    tb = _fault_flight(False, FAULTS, motor)
+    assert len(ta) == len(tb)
+    for x, y in zip(ta, tb):
+        assert x == y, f"the flights part at t = {y[0]:.2f} s"
+    texts = " | ".join(t for r in ta for _, t in r[5])
+    if motor:
+        assert "Crash:" in texts
+    else:
+        assert "EKF variance" in texts and "EKF Failsafe: changed to LAND Mode" in texts

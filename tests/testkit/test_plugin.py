@@ -74,6 +74,13 @@ def test_a_wait_says_what_it_waited_for(sitl):
 
 def test_no_report_before_a_flight(sitl):
     sitl.report(timeout=0.2)
+
+@pytest.mark.sitl(faults=[{"at": 5, "gps": "off", "colour": "red"}])
+def test_bad_fault_file(sitl):
+    pass
+
+def test_bad_inject(sitl):
+    sitl.inject("gpz", "off")
 '''
 
 
@@ -82,7 +89,7 @@ def test_bad_use_fails_at_once_with_a_clear_message(tmp_path):
     r, problems = run_user_tests(tmp_path, "-n", "2")
     out = r.stdout
     assert r.returncode == 1, out
-    assert len(problems) == 9, (sorted(problems), out[-3000:])
+    assert len(problems) == 11, (sorted(problems), out[-3000:])
     for name in problems:
         assert "Traceback" not in problems[name].splitlines()[0], problems[name]
     # the CLI's own one-line messages, from a vehicle that exited at once (not a start timeout)
@@ -102,6 +109,9 @@ def test_bad_use_fails_at_once_with_a_clear_message(tmp_path):
     msg = problems["test_a_wait_says_what_it_waited_for"]
     assert "waited 2 s of simulated time for mode AUTO" in msg and "modes seen: LOITER" in msg
     assert "no flight report" in problems["test_no_report_before_a_flight"]
+    # a fault file's unknown key: the CLI's one line; a fault that does not exist: its name and the known ones
+    assert "slung-sitl run: " in problems["test_bad_fault_file"] and "'colour'" in problems["test_bad_fault_file"]
+    assert "unknown fault 'gpz'" in problems["test_bad_inject"] and "gps_glitch" in problems["test_bad_inject"]
 
 
 def _running(pid: int) -> bool:
