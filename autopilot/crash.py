@@ -53,6 +53,7 @@ class CrashMonitor:
     _att_since: float | None = None                     # s, the attitude error has been over 30 deg since
     _att_accel: tuple | None = None                     # the 1 Hz filtered acceleration meanwhile (m/s^2)
     _att_t: float = 0.0
+    idle: bool = True                                   # the attitude check counts nothing (no error over 30 deg)
 
     def check(self, t: float, events, outputs, gravity: float, stop_motors: bool = True) -> list[Finding]:
         """What is new in the plant's ``events`` and ``outputs`` at ``t`` (``gravity``, m/s^2, weighs the
@@ -99,9 +100,11 @@ class CrashMonitor:
         "Crash: Disarming: AngErr=..>30, Accel=..<3.0"."""
         if not flying or angle_error_deg <= CRASH_ANGLE_DEG or self.crashed or accel is None:
             self._att_since = self._att_accel = None
+            self.idle = True
             return None
         if self._att_accel is None:
             self._att_since, self._att_accel, self._att_t = t, tuple(accel), t
+            self.idle = False
         else:
             k = 1.0 - math.exp(-2.0 * math.pi * CRASH_ACCEL_HZ * (t - self._att_t))
             self._att_accel = tuple(f + (a - f) * k for f, a in zip(self._att_accel, accel))

@@ -97,6 +97,10 @@ class NavStatus(NamedTuple):
         return "horiz_pos_abs" in self.flags
 
 
+#: the filter's fault inputs (:mod:`autopilot.faults` sets them): setting one ends :attr:`NavFilter.idle`
+FAULT_INPUTS = frozenset(("gps_enabled", "glitch", "numsats", "hdop", "baro_enabled", "baro_drift", "mag_enabled"))
+
+
 class NavFilter:
     """The navigation filter of one vehicle. ``sn`` the sensors' vector it writes its error state into,
     ``dt`` the control period, ``gyro_bias_z`` (rad/s) the sensors' drawn z bias, ``rng`` the generator
@@ -109,6 +113,7 @@ class NavFilter:
 
     def __init__(self, sn: np.ndarray, dt: float, gyro_bias_z: float, rng: np.random.Generator, params,
                  nav_dt: float = 0.02):
+        self.idle = False
         self.sn, self.dt, self.gyro_bias_z, self.rng, self.params = sn, float(dt), float(gyro_bias_z), rng, params
         self.nav_dt = float(nav_dt)
         sn[SN.EST_DT] = self.dt
@@ -134,6 +139,10 @@ class NavFilter:
         self._pass_since: float | None = None
         self._last_t: float | None = None
         self._was_nominal = False           # nominal after the last step: nothing to remember since
+        # nominal after the last step and no fault input set since: a step would change nothing but its
+        # clocks, so the vehicle skips it and the report is the one kept (no fault: no CPU)
+        self.idle = False
+        self._idle_report: NavStatus | None = None
 
     # -- what the vehicle asks -------------------------------------------------------------------
     @property
@@ -149,8 +158,15 @@ class NavFilter:
         nothing) and no rule of this filter changes anything before the next navigation tick."""
         return self.healthy and self.sn[SN.EST] == 0.0 and not self.glitching
 
+    def __setattr__(self, name, value) -> None:
+        if name in FAULT_INPUTS:           # a fault set or cleared: the next navigation tick steps the filter
+            object.__setattr__(self, "idle", False)
+        object.__setattr__(self, name, value)
+
     def report(self, t: float) -> NavStatus:
         """What the filter reports at ``t`` (s): flags, test ratios, the GPS's fix."""
+        if self.idle:
+            return self._idle_report
         sn = self.sn
         gps = self._gps_fix()
         sats = self.numsats if self.gps_enabled else 3      # (ArduPilot SITL's GPS without a lock reports 3)
@@ -186,6 +202,8 @@ class NavFilter:
 
     def position_ok(self, t: float) -> bool:
         """An absolute horizontal position at ``t`` (ArduCopter's position_ok; EKF3 POS_HORIZ_ABS)."""
+        if self.idle:
+            return True
         if t < BOOT_READY_S:
             return False
         if self.sn[SN.EST] == 0.0 and not self.glitching and (self.aligned or (self._gps_fix() and not self._align_problem())):
@@ -283,6 +301,9 @@ class NavFilter:
         self._yaw(dt)
         self._settle()
         self._was_nominal = self.aligned and self.aiding and self.nominal
+        if self._was_nominal:
+            self._idle_report = self.report(t)
+            self.idle = True
         return said
 
     def _fuse(self, t: float, dt: float, nu) -> None:

@@ -268,6 +268,7 @@ class Failsafes:
         self.ekf_cleared = False                        # set once when it clears ("EKF Failsafe Cleared")
         self._ekf_ever = False                          # ... has_ever_passed
         self._ekf_next: float | None = None             # s, the next 10 Hz check
+        self.ekf_settled = False                        # passed once, nothing counting: a passing check changes nothing
 
     # -- battery -------------------------------------------------------------------------------
     def battery(self, t: float, voltage: float, consumed_mah: float) -> Trip | None:
@@ -357,7 +358,7 @@ class Failsafes:
     # -- the EKF (ArduCopter's ekf_check.cpp) ------------------------------------------------------
     def ekf(self, t: float, nav) -> Trip | None:
         """ArduCopter's EKF check at 10 Hz (``nav``: the navigation filter's
-        :class:`autopilot.ekf.NavStatus` now): its test ratios over FS_EKF_THRESH (two of compass,
+        :class:`autopilot.ekf.NavStatus` now, or a function returning it, called at the checks only): its test ratios over FS_EKF_THRESH (two of compass,
         velocity and position, or the velocity's over twice the threshold, or the position's with one
         other) or no position, for 10 checks in a row, trip it ("EKF variance"); as many good checks
         clear it (:attr:`ekf_cleared` says "EKF Failsafe Cleared" once). Counts only once the checks
@@ -370,6 +371,8 @@ class Failsafes:
             self.ekf_count, self.ekf_bad = 0, False
             self._ekf_clear()
             return None
+        if callable(nav):
+            nav = nav()
         vel, pos, _hgt, mag, _terr = nav.variances
         over = 1 if mag >= thresh else 0
         over += 2 if vel >= 2.0 * thresh else (1 if vel >= thresh else 0)
@@ -390,6 +393,7 @@ class Failsafes:
             if self.ekf_bad and self.ekf_count == 0:
                 self.ekf_bad = False
                 self._ekf_clear()
+        self.ekf_settled = passed and self.ekf_count == 0 and not self.ekf_bad
         return None
 
     def _ekf_clear(self) -> None:

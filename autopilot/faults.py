@@ -222,6 +222,8 @@ class Faults:
         self.rc_fail = 0
         self.accel_noise = 0.0
         self.cable_parted = False
+        self.plant_faults = False            # a motor weakened or a snag armed (the rules between ticks have work)
+        self.snag_watch = False              # a snag was ever armed: its events are watched
         self.log: list[dict] = []            # what was applied when (the flight report's fault log)
         self.source = "parameter"            # who sets the rows now ("parameter", "fault file", "command")
         world = world_values(plant)
@@ -242,8 +244,7 @@ class Faults:
     def quiet(self) -> bool:
         """No rule that acts between navigation ticks has work from a fault: the navigation filter is
         nominal and no motor is weakened, no snag armed (the navigation watch may run)."""
-        return (self.nav.nominal and self.plant.motor_multipliers == (1.0, 1.0, 1.0, 1.0)
-                and float(self.params["SIM_SLNG_SNAG"]) == 0.0 and not self.plant.snagged)
+        return (self.nav.idle or self.nav.nominal) and not self.plant_faults
 
     def accel_offset(self, t: float) -> tuple[float, float, float] | None:
         """The accelerometer's added noise at ``t`` (SIM_ACC1_RND, m/s^2), None without: a function of
@@ -324,6 +325,8 @@ class Faults:
                 self.say("SIM_SLNG_BREAK 0: the cable stays parted (nothing re-attaches the canister)", Severity.WARNING)
         elif name == "SIM_SLNG_CLOG":
             plant.set_inlet_clog(v)
+        self.plant_faults = plant.motor_multipliers != (1.0, 1.0, 1.0, 1.0) or float(p["SIM_SLNG_SNAG"]) != 0.0
+        self.snag_watch = self.snag_watch or float(p["SIM_SLNG_SNAG"]) != 0.0
         self.log.append({"t": round(t, 3), "param": name, "value": v,
                          "by": "start" if at_start else self.source})
         if self.source != "parameter" and not at_start:

@@ -19,6 +19,8 @@ from mission.executor import MissionState
 from mission.status import Result, Severity
 from physics.schema import ConfigError
 
+_CRASH_ANGLE_RAD = math.radians(CRASH_ANGLE_DEG)
+
 
 class Health:
     """Mixin: needs the vehicle's ``loop``, ``params``, ``origin``, ``say``, ``fs``, ``crash``, ``grip``,
@@ -29,6 +31,11 @@ class Health:
         self.scenario = scenario
         self.load_lost = False                 # the canister is off the cable while the gripper holds
         self._snags_seen = (0, 0)
+        self.params.on_change(self._health_param)
+
+    def _health_param(self, name: str, value: float) -> None:
+        if name == "FS_EKF_THRESH":        # a new threshold: the EKF check runs again (it may fail now)
+            self.fs.ekf_settled = False
 
     # -- what the rest of the vehicle reads ----------------------------------------------------------
     @property
@@ -57,9 +64,8 @@ class Health:
     def _health_quiet(self) -> bool:
         """No fault, filter or check has work between navigation ticks (the watch may run)."""
         sc = self.scenario
-        return self.faults.quiet and self.fs.ekf_idle and self.crash._att_since is None and \
-            (sc is None or not any(e.due is None and e.kind != "at" and not e.done for e in sc.entries)
-             or not sc.pending)
+        return self.crash.idle and self.faults.quiet and self.fs.ekf_idle and \
+            (sc is None or not sc.pending or not any(e.due is None and e.kind != "at" and not e.done for e in sc.entries))
 
     def _health_due(self) -> float:
         """s, when the fault file's next entry falls due (inf: none)."""
@@ -76,14 +82,21 @@ class Health:
             for e in sc.due(t, str(self.flight.phase), ex.sample_phase if ex is not None else "", self.mode.value,
                             ex.current_seq if active else 0, self.armed):
                 self.faults.apply(e.values, f"fault file {e.label}")
-        for text, severity in self.faults.nav.step(t, self.loop.estimate):
-            self.say(text, severity)
-        mass = self.loop.estimate.payload_mass
-        if (not self.load_lost and mass is not None and mass == 0.0
-                and self.grip.state in (GripperState.GRABBED, GripperState.GRABBING)):
-            self.load_lost = True
-            self.say("Payload lost: the canister is off the cable", Severity.CRITICAL)
-            self.faults.log.append({"t": round(t, 3), "event": "payload lost"})
+        faults = self.faults
+        if not faults.nav.idle:                       # (idle: no fault, nothing a step would change)
+            for text, severity in faults.nav.step(t, self.loop.estimate):
+                self.say(text, severity)
+        if faults.cable_parted and not self.load_lost:
+            mass = self.loop.estimate.payload_mass
+            if mass is not None and mass == 0.0 and self.grip.state in (GripperState.GRABBED, GripperState.GRABBING):
+                self.load_lost = True
+                self.say("Payload lost: the canister is off the cable", Severity.CRITICAL)
+                faults.log.append({"t": round(t, 3), "event": "payload lost"})
+        if faults.snag_watch:
+            self._snag_events(t)
+
+    def _snag_events(self, t: float) -> None:
+        """What the plant's snag registers say happened since the last tick (said, logged)."""
         ev = self._truth.events
         seen = (ev.snags, ev.snag_breaks)
         if seen != self._snags_seen:
@@ -98,7 +111,9 @@ class Health:
 
     def _health_failsafes(self, t: float):
         """The EKF failsafe's trip (or None); says "EKF Failsafe Cleared" when it clears."""
-        trip = self.fs.ekf(t, self.nav_status())
+        if self.fs.ekf_settled and self.faults.nav.idle:
+            return None                               # (the check would pass: nothing counts, nothing clears)
+        trip = self.fs.ekf(t, self.nav_status)
         if self.fs.ekf_cleared:
             self.fs.ekf_cleared = False
             self.say("EKF Failsafe Cleared", Severity.CRITICAL)
@@ -107,6 +122,8 @@ class Health:
     def _crash_attitude(self, t: float):
         """ArduCopter's attitude crash check's finding now (or None): the controller's desired attitude
         against the estimate's, the accelerometer (the plant's specific force) in the earth frame."""
+        if self.crash.idle and self.loop.tilt_error_bound() <= _CRASH_ANGLE_RAD:
+            return None                   # (no error near 30 deg and nothing counting: the check is a no-op)
         out = self.loop.last_output
         if not (self.armed and not self.landed and out is not None) or self.params.si("FS_CRASH_CHECK") < 1:
             return self.crash.attitude(t, False, 0.0, None)

@@ -105,6 +105,9 @@ class ControlLoop:
         self._aux = plant.registers()    # the plant's: the events recorded in the kernel are the plant's
         self._vectors = (self._cmd, self._sp, self._est, self._x, self._V, self._io, self._out,   # ticks' L
                          self._u0, self._xb, self._dx, self._aux)
+        # the crash check's cheap read (tilt_error_bound): Python floats from the vectors without numpy scalars
+        self._tilt_views = (memoryview(self._io), memoryview(self._out), memoryview(self._est),
+                            IO.MODE, float(MODE_FLY), OUT.ATT_D, E.EUL)
         self._xs = np.zeros(Lx.X.SIZE)   # a watched run's snapshot at its last navigation boundary
         self._auxs = np.zeros_like(self._aux)
         self._no_shaper = np.zeros(SH.SIZE)
@@ -312,6 +315,15 @@ class ControlLoop:
             o = self._cache["output"] = ControlOutput(v[OUT.VOLTS:OUT.VOLTS + 4].copy(), v[OUT.U:OUT.U + 4].copy(),
                                                       v[OUT.ATT_D:OUT.ATT_D + 3].copy())
         return o
+
+    def tilt_error_bound(self) -> float:
+        """rad, an upper bound of the angle between the thrust axis the controller's last tick asked for
+        and the estimate's (|roll error| + |pitch error|; 0 when the controller did not run): cheap, for a
+        check to skip its work below a threshold."""
+        io, o, e, mode, fly, d, a = self._tilt_views
+        if io[mode] != fly:
+            return 0.0
+        return abs(o[d] - e[a]) + abs(o[d + 1] - e[a + 1])
 
     @property
     def volts(self) -> np.ndarray:

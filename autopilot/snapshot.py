@@ -203,8 +203,9 @@ class _Telemetry(Telemetry):
 
 
 def nav_state(*, t: float, est, truth, home, armed: bool, landed: bool, range_m: float,
-              max_liftable_fill_ml: float) -> NavState:
-    """The mission executor's view: position, rangefinder, cable, canister sensors, battery."""
+              max_liftable_fill_ml: float, load_attached: bool = True) -> NavState:
+    """The mission executor's view: position, rangefinder, cable, canister sensors, battery;
+    ``load_attached`` False: the canister reports itself off the cable."""
     tr = truth
     load_pos = tuple(tr.load_pos.tolist())
     surface = tr.water_surface
@@ -216,5 +217,5 @@ def nav_state(*, t: float, est, truth, home, armed: bool, landed: bool, range_m:
         load_submerged_fraction=float(tr.submerged_fraction),
         load_immersion_depth=max(0.0, surface - load_pos[2]) if not math.isnan(surface) else 0.0,
         fill_ml=float(tr.fill_ml), battery_voltage=float(tr.battery_voltage),
-        max_liftable_fill_ml=max_liftable_fill_ml,
+        max_liftable_fill_ml=max_liftable_fill_ml, load_attached=load_attached,
     )

@@ -313,7 +313,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
         v = float(self._truth.battery_voltage)
         return snapshot.nav_state(t=self.time_s, est=self.loop.estimate, truth=self._truth, home=self.home,
                                   armed=self.armed, landed=self.landed, range_m=self._range_down(),
-                                  max_liftable_fill_ml=self._max_fill(v))._replace(load_attached=not self.load_lost)
+                                  max_liftable_fill_ml=self._max_fill(v), load_attached=not self.load_lost)
 
     def change_mode(self, mode) -> Result:
         """Switch to ``mode`` (a :class:`Mode` or its name) as ArduCopter does: the same mode again

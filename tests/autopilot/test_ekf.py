@@ -267,3 +267,41 @@ def test_a_lost_gps_in_loiter_lands_the_vehicle_without_its_position():
     assert not v.armed and v.landed
     assert any(f["name"] == "ekf" for f in v.flights[-1]["failsafes"]), v.flights[-1]["failsafes"]
     assert said
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_crash_checks_cheap_bound_is_never_below_the_attitude_error(seed):
+    """ControlLoop.tilt_error_bound (the check skips its work at or below 30 deg by it) is at least the angle
+    between the desired and the estimated thrust axes (health.thrust_angle_deg), for any attitudes."""
+    from autopilot.health import thrust_angle_deg
+    from autopilot.layout import E, IO, OUT
+    from autopilot.ticks import MODE_FLY
+    v = build_vehicle(seed=0)
+    lp = v.loop
+    rng = np.random.default_rng(seed)
+    lp._io[IO.MODE] = MODE_FLY
+    for _ in range(200):
+        fd, td, fe, te = rng.uniform(-1.5, 1.5, 4)
+        lp._out[OUT.ATT_D], lp._out[OUT.ATT_D + 1], lp._est[E.EUL], lp._est[E.EUL + 1] = fd, td, fe, te
+        assert math.degrees(lp.tilt_error_bound()) >= thrust_angle_deg(fd, td, fe, te) - 1e-9
+
+
+def test_the_vehicle_runs_the_crash_check_when_the_attitude_is_30_deg_off():
+    """Hovering, the controller asking for 46 deg of roll that the estimate does not show (a motor that
+    cannot follow) while the acceleration stays under 3 m/s^2: 2 s later the vehicle's crash check finds
+    the crash (the cheap bound lets it through); within 30 deg it finds nothing."""
+    from autopilot.layout import OUT
+    v = build_vehicle(seed=0)
+    v.advance(1.0)
+    assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(5.0).ok
+    v.advance(10.0)
+    t0, lp = v.time_s, v.loop
+    roll = float(v.loop.estimate.euler[0])
+    lp._out[OUT.ATT_D], lp._out[OUT.ATT_D + 1] = roll + 0.4, float(v.loop.estimate.euler[1])
+    lp._cache.clear()
+    assert all(v._crash_attitude(t0 + k * 0.02) is None for k in range(150))          # 23 deg: never
+    lp._out[OUT.ATT_D] = roll + 0.8
+    lp._cache.clear()
+    found = [v._crash_attitude(t0 + 3.0 + k * 0.02) for k in range(101)]
+    assert all(f is None for f in found[:99]) and found[100] is not None
+    assert found[100].text.startswith("Crash: Disarming: AngErr=46>30")
