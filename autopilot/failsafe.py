@@ -221,7 +221,9 @@ def respond(trip: Trip, sit: Situation, params) -> Response:
 def _respond_ekf(trip: Trip, sit: Situation, params) -> Response:
     """ArduCopter's failsafe_ekf_event: "EKF variance" said in any case; on the ground nothing more; in
     LAND it lands on (without the position); a mode that needs no position is kept unless FS_EKF_ACTION is
-    3; else LAND, or ALT_HOLD (else LAND); "EKF Failsafe: changed to <MODE> Mode" once changed."""
+    3; else LAND, or ALT_HOLD (else LAND); "EKF Failsafe: changed to <MODE> Mode" once changed. Over water
+    (this vehicle's rule: a landing there is a ditching, and RTL needs the position the filter lost) ALT_HOLD
+    instead of LAND: it holds its height until the GPS is back or the battery failsafe decides."""
     said = "EKF variance"
     if not sit.flying:
         return Response((), "no action on the ground", False, text=said)
@@ -229,8 +231,10 @@ def _respond_ekf(trip: Trip, sit: Situation, params) -> Response:
         return Response((), "LAND (already in LAND, landing without the position)", True, text=said)
     if not sit.requires_position and int(params["FS_EKF_ACTION"]) != 3:
         return Response((), f"reported only ({sit.mode.value} needs no position)", True, text=said)
-    modes = ACTION_MODES[Action.ALT_HOLD if trip.action == Action.ALT_HOLD else Action.LAND]
-    return Response(modes, modes[0].value, True, text=said, after="EKF Failsafe: changed to {mode} Mode")
+    wet = sit.over_water and trip.action != Action.ALT_HOLD
+    modes = ACTION_MODES[Action.ALT_HOLD if trip.action == Action.ALT_HOLD or wet else Action.LAND]
+    note = " (over water: ALT_HOLD instead of LAND)" if wet else ""
+    return Response(modes, modes[0].value + note, True, text=said, after="EKF Failsafe: changed to {mode} Mode")
 
 
 def apply(r: Response, v) -> None:

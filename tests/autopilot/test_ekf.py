@@ -178,8 +178,8 @@ def test_fs_ekf_thresh_zero_disables_the_check():
     assert _checks(fs, _status(flags=("attitude",)), 0.1, 30) == []
 
 
-def _sit(mode, requires_position=True, flying=True):
-    return Situation(mode=mode, flying=flying, mission_active=False, sampling_mission=False, over_water=False,
+def _sit(mode, requires_position=True, flying=True, over_water=False):
+    return Situation(mode=mode, flying=flying, mission_active=False, sampling_mission=False, over_water=over_water,
                      requires_position=requires_position)
 
 
@@ -199,6 +199,21 @@ def test_fs_ekf_action_per_mode(action, mode, needs, modes, text):
         assert r.after == "EKF Failsafe: changed to {mode} Mode"
     grounded = respond(Trip(FailsafeName.EKF, "EKF variance", act(p, "FS_EKF_ACTION")), _sit(mode, needs, False), p)
     assert grounded.modes == () and grounded.text == "EKF variance"
+
+
+@pytest.mark.parametrize("action,mode,needs,modes,text", [
+    (1, Mode.AUTO, True, (Mode.ALT_HOLD, Mode.LAND), "ALT_HOLD (over water: ALT_HOLD instead of LAND)"),
+    (2, Mode.LOITER, True, (Mode.ALT_HOLD, Mode.LAND), "ALT_HOLD"),
+    (3, Mode.ALT_HOLD, False, (Mode.ALT_HOLD, Mode.LAND), "ALT_HOLD (over water: ALT_HOLD instead of LAND)"),
+    (1, Mode.LAND, False, (), "LAND (already in LAND, landing without the position)"),
+])
+def test_over_water_the_ekf_failsafe_holds_the_height_instead_of_ditching(action, mode, needs, modes, text):
+    """A LAND over water is a ditching and RTL needs the lost position: ALT_HOLD instead (a LAND the GCS
+    chose goes on)."""
+    p = ParamStore(overrides={"FS_EKF_ACTION": action})
+    from autopilot.failsafe import action as act
+    r = respond(Trip(FailsafeName.EKF, "EKF variance", act(p, "FS_EKF_ACTION")), _sit(mode, needs, over_water=True), p)
+    assert r.modes == modes and r.outcome == text
 
 
 def test_prearm_reasons_follow_arducopters_gps_checks():

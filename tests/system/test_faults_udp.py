@@ -237,6 +237,41 @@ def test_a_snag_trips_the_sample_snag_rule_and_the_report_names_it(sitl):
     assert {"snagged"} <= {f.get("event") for f in rep["faults"]}
 
 
+@pytest.mark.sitl(faults=[{"phase": "fill", "after": 10, "gps": "off"}])
+def test_gps_lost_10_s_into_the_fill_the_gcs_sees_the_ekf_failsafe_and_the_vehicle_holds_over_the_water(sitl):
+    """The issue's example: the GPS lost 10 s into the fill; 8 s later "EKF variance" and the EKF failsafe;
+    over the water a LAND would ditch and RTL needs the lost position, so ALT_HOLD: HEARTBEAT ALT_HOLD and
+    CRITICAL, EKF_STATUS_REPORT without POS_HORIZ_ABS, still flying 10 s on. The GPS back, RTL lands home."""
+    c = sitl.mavlink()
+    _mission(c)
+    t0 = _since(c)
+    c.wait_statustext(r"^SAMPLE 4: fill: ", 80, since=t0)
+    c.wait_statustext(r"^SIM: SIM_GPS_DISABLE 1 \(fault file .*faults.yaml #0\)$", 15, since=t0)
+    c.wait_for("GPS_RAW_INT without a fix", {"GPS_RAW_INT"}, lambda m: m.fix_type <= 1, 3)
+    c.wait_statustext(r"^EKF variance$", 12, since=t0)
+    c.wait_statustext(r"^EKF Failsafe: changed to ALT_HOLD Mode$", 3, since=t0)
+    hb = c.wait_for("HEARTBEAT ALT_HOLD, CRITICAL", {"HEARTBEAT"},
+                    lambda m: m.custom_mode == 2 and m.system_status == mavlink.MAV_STATE_CRITICAL, 3)
+    assert hb
+    ek = c.wait_for("EKF_STATUS_REPORT", {"EKF_STATUS_REPORT"}, None, 3)
+    assert not ek.flags & mavlink.EKF_POS_HORIZ_ABS
+    c.sleep(10.0)
+    assert c.armed
+    assert not any(t.startswith("Crash") for ts, _sev, t in c.texts if ts >= t0)
+    sitl.inject("gps", "on")
+    c.wait_statustext(r"^EKF3 IMU0 is using GPS$", 10, since=t0)
+    for _ in range(20):                                   # (the filter's position back: RTL accepted)
+        try:
+            c.set_mode("RTL")
+            break
+        except SitlError:
+            c.sleep(0.5)
+    c.wait_landed(timeout=120)
+    rep = sitl.report()
+    assert any(f["name"] == "ekf" for f in rep["failsafes"]), rep["failsafes"]
+    assert rep["crash"] is None and rep["final_distance_from_home_m"] < 1.5
+
+
 # ---- bad input ------------------------------------------------------------------------------------------
 def test_a_sim_value_out_of_range_is_refused_with_its_range(sitl):
     c = sitl.client()
