@@ -30,7 +30,8 @@ class Missions:
         o = self.origin
         r = validate.check_mission(list(items), self.params, self._max_fill(v), v,
                                    to_en=lambda lat, lon: o.to_enu(lat, lon, o.alt0)[:2],
-                                   over_water=self._over_water, home=o.to_geodetic(*self.home))
+                                   over_water=self._over_water, home=o.to_geodetic(*self.home),
+                                   dip_clearance=self._dip_clearance)
         return auto.replace_problem(self, items) if r.ok else r
 
     def set_mission(self, items: Sequence[MissionItem]) -> Result:

@@ -32,6 +32,7 @@ from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
 from autopilot.missions import Missions
 from autopilot.navigator import TargetShaper
+from autopilot.onboard_log import NO_LOG
 from autopilot.params import ParamStore
 from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
@@ -75,7 +76,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
                                    g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]))
         self.nav = FlightPhases(self.shaper, params, self.say)
         self.fs = Failsafes(params)
-        self.crash = CrashMonitor()
+        self.crash = CrashMonitor(quad_mass=frame.mass)
         self.rc_pulses = rc.idle_pulses()   # s, what the receiver reads (autopilot.rc: no transmitter yet)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
@@ -83,6 +84,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
         self.executor: MissionExecutor | None = None
         self.speed_override: float | None = None
         self.storage_faults: dict[str, str] = {}   # what could not be saved ("parameters", "mission") -> why
+        self.onboard_log = NO_LOG              # autopilot.onboard_log.OnboardLog when one is composed
         self._landed_since: float | None = 0.0
         self._armed_at = 0.0
         # the telemetry snapshot of this navigation tick: made at the first telemetry() after a tick
@@ -92,8 +94,8 @@ class Vehicle(Actions, Preflight, Missions, Health):
         self._max_fill = LiftLimit(plant_params)   # mL liftable at a battery voltage (V)
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
-        # the shaper's limits (nav.speeds) for (speed override, returning): read at every control call,
-        # they change only with those two or a parameter (_param_changed drops them)
+        # the shaper's limits (nav.speeds) for (speed override, returning, landing): read at every control
+        # call, they change only with those three or a parameter (_param_changed drops them)
         self._speeds_cache = None
         params.on_change(self._param_changed)
         #: run the navigation periods in which the navigation tick has nothing to do in one call of the
@@ -171,6 +173,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
             self._ticks += done
             n -= done
             if watch is not None:
+                self.onboard_log.watched(self.loop, watch)
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
                     self._truth = tr
@@ -209,6 +212,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
             recorder_due=rec.next_due if armed and rec is not None else math.inf,
+            log_rows=self.onboard_log.recording,
             att_err=math.radians(CRASH_ANGLE_DEG) if self.params.si("FS_CRASH_CHECK") >= 1 else math.inf)
 
     def _refresh(self) -> None:
@@ -221,6 +225,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
         """The navigation tick: failsafes, crash checks, the recorder, the phases, the mode's step,
         the auto-disarm."""
         self._refresh()
+        self.onboard_log.tick(self)
         t = self.time_s
         landed = self.landed
         if landed:
@@ -243,6 +248,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
                               self.params.si("DISARM_DELAY"))
             if why:
                 self.disarm_now(why)
+        self.onboard_log.navigated(self)
         self._tel = None
 
     def _disarm_due(self) -> float:
@@ -264,7 +270,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
 
     def _speeds(self):
         c = self._speeds_cache
-        key = (self.speed_override, self.flight.phase in RTL_PHASES)
+        key = (self.speed_override, self.flight.phase in RTL_PHASES, self.flight.phase == Phase.LAND)
         if c is None or c[0] != key:
             c = self._speeds_cache = (key, self.nav.speeds(*key))
         return c[1]
@@ -278,6 +284,15 @@ class Vehicle(Actions, Preflight, Missions, Health):
 
     def _over_water(self, pos) -> bool:
         return any(w.contains(pos[0], pos[1]) for w in self.water)
+
+    def shore_clearance(self, pos) -> float:
+        """m between the quad's frame at ``pos`` (local ENU) and the site's ground or banks (< 0: touching)."""
+        return self.loop.plant.body_clearance(*pos)
+
+    def _dip_clearance(self, e: float, n: float) -> float:
+        """:meth:`shore_clearance` at the lowest a dip goes over the water at (e, n) (SAMPLE_MIN_RNG)."""
+        surf = next((w.surface_z for w in self.water if w.contains(e, n)), None)
+        return math.inf if surf is None else self.shore_clearance((e, n, surf + self.params.si("SAMPLE_MIN_RNG")))
 
     # ------------------------------------------------------------------ the mode context
     def say(self, text: str, severity: int = Severity.INFO) -> None:
@@ -351,6 +366,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
                 hook(self, rec, summary)
 
     def drain_events(self) -> list[Event]:
+        self.onboard_log.events(self)          # (it reads the events before they go)
         ev, self._events = self._events, []
         if self.executor is not None:
             mev = self.executor.drain_events()

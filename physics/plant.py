@@ -13,13 +13,12 @@ from typing import Sequence
 
 import numpy as np
 
-from physics import dynamics, integrator
+from physics import dynamics, hull, integrator
 from physics import layout as Lx
 from physics.environment import Environment
 from physics.faults import FaultInputs
 from physics.geometry import rotation
 from physics.params import PlantParams
-from physics.rotor import ground_effect
 from physics.state import State
 from physics.terrain import OFF_WATER, terrain
 
@@ -220,6 +219,12 @@ class Outputs:
 
     @_lazy
     def events(self): return self._plant._events_of(self._a)
+
+    @property
+    def output_vector(self) -> np.ndarray:
+        """The derivative's outputs this object was made from (layout ``physics.layout.AUX``), for a
+        kernel that reads them (the onboard log's row): the object's own copy, read it, never write it."""
+        return self._a
 
     # ---- the environment ----
     def _fluid(self, off, which):
@@ -459,6 +464,11 @@ class Plant(FaultInputs):
                                                   self._water, self.params.contact_ground_z)
         return zs if zs > OFF_WATER else zt
 
+    def body_clearance(self, x: float, y: float, z: float) -> float:
+        """m between a level quad at (x, y, z) and the ground or a bank, any heading (< 0: it would touch;
+        :func:`physics.hull.body_clearance`)."""
+        return hull.body_clearance(float(x), float(y), float(z), self.params, self._water)
+
     def trim_hover(self, pos=(0.0, 0.0, 2.0), yaw: float = 0.0, fill_volume: float = 0.0):
         """Hover equilibrium in calm air with the load hanging still below the attachment point.
 
@@ -472,7 +482,7 @@ class Plant(FaultInputs):
         om = self.hover_speed(m_load)
         pos = np.asarray(pos, dtype=np.float64)
         if p.rotor_ground_effect:
-            om /= math.sqrt(ground_effect(float(pos[2]) - self.surface_below(*pos), p.rotor_radius))
+            om /= math.sqrt(p.ground_effect_factor(float(pos[2]) - self.surface_below(*pos)))
         v = p.motor_steady_voltage(om)
         hang = p.cable_length
         if p.cable_elastic:

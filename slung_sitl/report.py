@@ -24,8 +24,9 @@ def markdown(summary: dict, title: str = "Flight report") -> str:
         ("duration_s", "flight duration", "{:.1f} s"),
         ("sample_volume_ml", "sample volume", "{:.0f} mL"),
         ("fill_time_s", "fill time", "{:.1f} s"),
-        ("fill_station_rms_m", "station keeping during fill (RMS)", "{:.3f} m"),
-        ("fill_station_max_m", "station keeping during fill (max)", "{:.3f} m"),
+        ("fill_station_rms_m", "station keeping during fill (RMS error from the sample point)", "{:.3f} m"),
+        ("fill_station_max_m", "station keeping during fill (max error from the sample point)", "{:.3f} m"),
+        ("fill_station_spread_m", "station keeping during fill (RMS spread about its own mean)", "{:.3f} m"),
         ("max_swing_liftoff_deg", "max swing at lift-off (first 5 s)", "{:.1f} deg"),
         ("max_swing_transit_deg", "max swing in transit", "{:.1f} deg"),
         ("max_swing_after_dip_deg", "max swing after the dip", "{:.1f} deg"),
@@ -50,6 +51,16 @@ def markdown(summary: dict, title: str = "Flight report") -> str:
         for td in s["touchdowns"]:
             lines.append(f"| {td['t']:.1f} | {td['speed_mps']:.2f} | {td['peak_load_n']:.0f} | "
                          f"{'yes' if td['hard'] else 'no'} |")
+    if s.get("snatches"):
+        sn = s["snatches"]
+        top = sorted(sn, key=lambda x: -x["peak_n"])[:10]
+        lines += ["", "## Cable snatches", "",
+                  f"{len(sn)} slack -> taut events, {sum(1 for x in sn if x['above_limit'])} above the warning limit "
+                  f"(twice the weight of quad and load); the largest {len(top)}:", "",
+                  "| t s | peak N | x the load's dry weight | above the limit |", "|---|---|---|---|"]
+        for x in top:
+            lines.append(f"| {x['t']:.1f} | {x['peak_n']:.1f} | {x['x_dry_weight']:.1f} | "
+                         f"{'yes' if x['above_limit'] else 'no'} |")
     if s.get("samples"):
         lines += ["", "## Samples", "", "| item | target mL | volume mL | outcome |", "|---|---|---|---|"]
         for smp in s["samples"]:
