@@ -43,20 +43,23 @@ def test_gps_off_in_loiter_lands_with_arducopters_texts(sitl):
     assert sitl.inject("gps", "off") == {"SIM_GPS_DISABLE": 1}
     m = c.wait_for("GPS_RAW_INT without a fix", {"GPS_RAW_INT"}, lambda m: m.fix_type <= 1, 3)
     assert m.satellites_visible == 3 and m.eph == 65535
-    t_lost = m.time_usec / 1e6                                  # (the vehicle's clock: flat out, wall time
-    c.wait_for("SYS_STATUS with the GPS unhealthy", {"SYS_STATUS"},   # between two messages is sim seconds)
+    c.wait_for("SYS_STATUS with the GPS unhealthy", {"SYS_STATUS"},
                lambda m: not m.onboard_control_sensors_health & GPS_BIT and m.onboard_control_sensors_present & GPS_BIT, 3)
+    ek = c.wait_for("EKF_STATUS_REPORT still with POS_HORIZ_ABS", {"EKF_STATUS_REPORT"}, None, 3)
+    assert ek.flags & mavlink.EKF_POS_HORIZ_ABS                 # (dead reckoning: 7 s before it times out)
     ek = c.wait_for("EKF_STATUS_REPORT without POS_HORIZ_ABS", {"EKF_STATUS_REPORT"},
                     lambda m: not m.flags & mavlink.EKF_POS_HORIZ_ABS, 15)
-    assert 6.0 < _since(c) - t_lost < 8.5 and ek.flags & mavlink.EKF_ATTITUDE
+    assert ek.flags & mavlink.EKF_ATTITUDE
     c.wait_statustext(r"^EKF variance$", 5, since=t0)
     c.wait_statustext(r"^EKF Failsafe: changed to LAND Mode$", 5, since=t0)
     c.wait_mode("LAND", 5)
     hb = c.wait_for("HEARTBEAT CRITICAL", {"HEARTBEAT"}, lambda m: m.system_status == mavlink.MAV_STATE_CRITICAL, 3)
     assert hb.custom_mode == 9
     c.wait_landed(timeout=60)
-    rep = sitl.report()
-    assert any(f["name"] == "ekf" for f in rep["failsafes"]), rep["failsafes"]
+    rep = sitl.report()                        # (the vehicle's clock: flat out, the GCS's view lags it)
+    t_set = next(f["t"] for f in rep["faults"] if f.get("param") == "SIM_GPS_DISABLE")
+    t_trip = next(f["t"] for f in rep["failsafes"] if f["name"] == "ekf")
+    assert 7.8 <= t_trip - t_set <= 8.3                         # 7 s to the timeout, 10 checks at 10 Hz
     assert {"param": "SIM_GPS_DISABLE", "value": 1.0} in [{k: f[k] for k in ("param", "value")} for f in rep["faults"]
                                                           if "param" in f]
     with pytest.raises(SitlError, match="requires position"):
