@@ -315,7 +315,7 @@ def _fault_flight(watched: bool, scenario_text: str, motor: bool = False):
     assert v.arm().ok and v.takeoff(6.0).ok
     fly(8.0)
     if motor:
-        v.params.set("SIM_ENGINE_FAIL", 4, persist=False)       # motor 3 (front) dead
+        v.params.set("SIM_ENGINE_FAIL", 1, persist=False)       # ArduPilot's motor 1 (right) dead
         fly(6.0)
         return trace
     v.set_mode(Mode.LOITER)
