@@ -196,14 +196,18 @@ def _quad_torque(p, U2, U3, om, w, domr):
 
 
 @kernel(inline="always")
-def _cable_tension(cable, M, Ixx, Iyy, R, q, vq, w, xl, vl, aq, wd, al, meff, taut, hold_quad, hold_att):
+def _cable_tension(cable, line, M, Ixx, Iyy, R, q, vq, w, xl, vl, aq, wd, al, meff, taut, hold_quad, hold_att):
     """Cable tension T (N) and its direction: the closed-form tension of the rigid rod (ERRATA §2) while
     ``taut``, or the elastic cable's tension-only spring-damper (EA/L on the stretch, damping on its
     rate). From the quad's position ``q``, velocity ``vq``, body rates ``w``, the canister's ``xl``,
     ``vl`` and the accelerations with T = 0 (quad ``aq``, its angular ``wd`` (p, q), canister ``al``).
-    ``cable``: (elastic, attachment offset r_pen, length L, EA/L, damping); M, Ixx, Iyy: the quad's mass
-    and inertia. Returns (T, n (unit, attachment -> canister), s_B x n_B (body, x and y))."""
+    ``cable``: (elastic, attachment offset r_pen, length L, EA/L, damping); ``line``: (winch fitted, dL/dt,
+    d2L/dt2) of the winch's length L(t) (docs/physics.md, "The winch": the rod's constraint |d| = L(t)
+    adds (|d_dot|^2 - L_dot^2)/L - L_ddot, the elastic cable stretches by |d| - L at the rate n.d_dot -
+    L_dot); M, Ixx, Iyy: the quad's mass and inertia. Returns (T, n (unit, attachment -> canister),
+    s_B x n_B (body, x and y))."""
     elastic, rpen, L, k_cable, c_cable = cable
+    winch, ldot, lddot = line
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = R
     pr, qr, rr = w
     xp0, xp1, xp2 = xl
@@ -233,7 +237,10 @@ def _cable_tension(cable, M, Ixx, Iyy, R, q, vq, w, xl, vl, aq, wd, al, meff, ta
     T = 0.0
     if elastic:
         if dist > L:
-            T = k_cable * (dist - L) + c_cable * (n0 * dd0 + n1 * dd1 + n2 * dd2)
+            if winch:
+                T = k_cable * (dist - L) + c_cable * (n0 * dd0 + n1 * dd1 + n2 * dd2 - ldot)
+            else:
+                T = k_cable * (dist - L) + c_cable * (n0 * dd0 + n1 * dd1 + n2 * dd2)
             if T < 0.0:
                 T = 0.0
     else:
@@ -254,8 +261,56 @@ def _cable_tension(cable, M, Ixx, Iyy, R, q, vq, w, xl, vl, aq, wd, al, meff, ta
             denom += 1.0 / M
             if not hold_att:
                 denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
-        T = (nd0 + vd2 / dist) / denom
+        if winch:
+            T = (nd0 + (vd2 - ldot * ldot) / dist - lddot) / denom
+        else:
+            T = (nd0 + vd2 / dist) / denom
     return T, n0, n1, n2, sxn0, sxn1
+
+
+@kernel(inline="always")
+def winch_accel(wset, L, ldot, tau, lmin, lmax):
+    """d2L/dt2 of the winch's drum: its speed loop, a first-order lag of time constant ``tau`` towards the
+    set-point ``wset`` (m/s, payout positive; already within the rate limit and zero while stalled), which
+    near the ends of the cable becomes a critically damped approach, (lmax - L)/(4 tau) paying out and
+    -(L - lmin)/(4 tau) reeling in (tau L_ddot + L_dot + (L - end)/(4 tau) = 0: no overshoot), so the
+    drum never pays out past ``lmax`` nor reels in past ``lmin``."""
+    u = wset
+    if u > 0.0:
+        u = min(u, (lmax - L) / (4.0 * tau))
+    elif u < 0.0:
+        u = max(u, (lmin - L) / (4.0 * tau))
+    return (u - ldot) / tau
+
+
+@kernel(inline="always")
+def _cable_air_drag(cda, rpen, R, q, vq, w, xl, vl, wind, zs):
+    """Half the cable's cross-flow air drag (N, world), the share of each end (the canister's and the
+    attachment's: a uniform load on a straight line): ``cda`` = 1/2 rho_air C_d d per metre, the air's
+    velocity normal to the line relative to its middle (the mean of both ends' velocities), over the
+    line's dry length (its part above the water surface ``zs`` under the canister)."""
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = R
+    pr, qr, rr = w
+    sB2 = -rpen
+    a0, a1, a2 = q[0] + R02 * sB2, q[1] + R12 * sB2, q[2] + R22 * sB2
+    d0, d1, d2 = xl[0] - a0, xl[1] - a1, xl[2] - a2
+    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if dist < 1e-9:
+        return 0.0, 0.0, 0.0
+    n0, n1, n2 = d0 / dist, d1 / dist, d2 / dist
+    wxs0, wxs1 = qr * sB2, -pr * sB2      # w x s_B (body)
+    u0 = wind[0] - 0.5 * (vq[0] + R00 * wxs0 + R01 * wxs1 + vl[0])
+    u1 = wind[1] - 0.5 * (vq[1] + R10 * wxs0 + R11 * wxs1 + vl[1])
+    u2 = wind[2] - 0.5 * (vq[2] + R20 * wxs0 + R21 * wxs1 + vl[2])
+    un = u0 * n0 + u1 * n1 + u2 * n2
+    u0 -= un * n0
+    u1 -= un * n1
+    u2 -= un * n2
+    dry = dist
+    if xl[2] < zs:     # the line enters the water: its wet part feels no air
+        dry = 0.0 if a2 <= zs else dist * (a2 - zs) / (a2 - xl[2])
+    k = 0.5 * cda * dry * math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    return k * u0, k * u1, k * u2
 
 
 @kernel(inline="always")
@@ -453,11 +508,38 @@ def derivatives(t, x, V, p, env, water, noise, dx, aux):
     if x[X.LREST] > 0.5:  # held by static friction (step-level latch)
         ap0 = ap1 = 0.0
 
+    # the cable's own air drag (with the winch: a long line; docs/physics.md, "The winch"), half at each end
+    winch = p[P.WINCH] > 0.5
+    if winch and p[P.CABLE_CDA] > 0.0 and p[P.LOAD_FREE] < 0.5:
+        cf0, cf1, cf2 = _cable_air_drag(p[P.CABLE_CDA], p[P.R_PEN], R, q, vq, w, xl, vl, wind, zs)
+        ap0 += cf0 / meff
+        ap1 += cf1 / meff
+        ap2 += cf2 / meff
+        Fq0 += cf0
+        Fq1 += cf1
+        aux[AUX.LIFT] += cf2
+        if not hold_quad:
+            aq0 += cf0 / M
+            aq1 += cf1 / M
+            aq2 += cf2 / M
+            if not hold_att:   # at the attachment s_B = (0, 0, -r_pen): s_B x R^T f = r_pen (f_b1, -f_b0, 0)
+                fb0 = R00 * cf0 + R10 * cf1 + R20 * cf2
+                fb1 = R01 * cf0 + R11 * cf1 + R21 * cf2
+                wd0 += p[P.R_PEN] * fb1 / p[P.IXX]
+                wd1 -= p[P.R_PEN] * fb0 / p[P.IYY]
+
     # the cable pulls the pair together (unless the load was released: Plant.release_load)
     T = n0 = n1 = n2 = sxn0 = sxn1 = 0.0
+    L, k_cable, ldot, lddot = p[P.L_CABLE], p[P.K_CABLE], 0.0, 0.0
+    if winch:   # the cable's length L(t) is the drum's (docs/physics.md, "The winch")
+        L = x[X.LEN]
+        k_cable = p[P.CABLE_EA] / L
+        if x[X.WBRAKE] < 0.5:
+            ldot = x[X.LDOT]
+            lddot = winch_accel(x[X.WSET], L, ldot, p[P.WINCH_TAU], p[P.WINCH_LMIN], p[P.WINCH_LMAX])
     if p[P.LOAD_FREE] < 0.5:
-        cable = (p[P.CABLE_ELASTIC] > 0.5, p[P.R_PEN], p[P.L_CABLE], p[P.K_CABLE], p[P.C_CABLE])
-        T, n0, n1, n2, sxn0, sxn1 = _cable_tension(cable, M, p[P.IXX], p[P.IYY], R, q, vq, w, xl, vl,
+        cable = (p[P.CABLE_ELASTIC] > 0.5, p[P.R_PEN], L, k_cable, p[P.C_CABLE])
+        T, n0, n1, n2, sxn0, sxn1 = _cable_tension(cable, (winch, ldot, lddot), M, p[P.IXX], p[P.IYY], R, q, vq, w, xl, vl,
                                                    (aq0, aq1, aq2), (wd0, wd1), (ap0, ap1, ap2), meff,
                                                    x[X.TAUT] > 0.5, hold_quad, hold_att)
     if T != 0.0:
@@ -491,6 +573,10 @@ def derivatives(t, x, V, p, env, water, noise, dx, aux):
     aux[AUX.SF], aux[AUX.SF + 1], aux[AUX.SF + 2] = _specific_force(
         R, (0.0, 0.0, 0.0) if hold_quad else (aq0, aq1, aq2), g)
     dx[X.FILL] = canister.fill_rate(g, r, p[P.V_INT], p[P.CD_INLET], p[P.A_INLET], zs, xl[2], x[X.FILL])
+    if winch:
+        dx[X.LEN] = ldot
+        dx[X.LDOT] = lddot
+        dx[X.WWORK] = -T * ldot     # the winch's power into the quad and the canister (reeling in: > 0)
 
 
 # ---- one classical RK4 step (no events) -----------------------------------------------------------
@@ -517,10 +603,17 @@ def rk4_plain(t, x0, k1, h, V, p, env, water, noise, out, aux, buf):
 
 @kernel(inline="always")
 def clamp(x, p):
-    """Rotor speeds stay >= 0, the fill at most the canister's volume."""
+    """Rotor speeds stay >= 0, the fill at most the canister's volume, the winch's length within its drum."""
     for i in range(4):
         if x[X.ROT + i] < 0.0:
             x[X.ROT + i] = 0.0
     vint = p[P.V_INT]
     if x[X.FILL] > vint:
         x[X.FILL] = vint
+    if p[P.WINCH] > 0.5:       # the drum's ends (rounding only: winch_accel stops it before them)
+        if x[X.LEN] > p[P.WINCH_LMAX]:
+            x[X.LEN] = p[P.WINCH_LMAX]
+            x[X.LDOT] = min(x[X.LDOT], 0.0)
+        elif x[X.LEN] < p[P.WINCH_LMIN]:
+            x[X.LEN] = p[P.WINCH_LMIN]
+            x[X.LDOT] = max(x[X.LDOT], 0.0)

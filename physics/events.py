@@ -20,6 +20,9 @@ from physics.terrain import water_index
 REST_V, REST_W, REST_A, REST_WD = 2e-3, 2e-2, 0.05, 0.5
 # a touchdown less than this after the last ground contact is a bounce of the same landing, s
 BOUNCE_T = 1.0
+# the winch's brake engages when the drum's set-point is zero and the line slower than this, m/s
+BRAKE_V = 1e-3
+
 
 
 # ---- the cable ------------------------------------------------------------------------------------
@@ -36,15 +39,28 @@ def cable_dist(x, p, R):
     return math.sqrt(dist2)
 
 
+@kernel(inline="always")
+def cable_len(x, p):
+    """The cable's length L: the parameter's, or with the winch fitted the drum's state L(t)."""
+    return x[X.LEN] if p[P.WINCH] > 0.5 else p[P.L_CABLE]
+
+
+@kernel(inline="always")
+def cable_rate(x, p):
+    """dL/dt of the cable's length (0 without the winch or with its brake on)."""
+    return x[X.LDOT] if p[P.WINCH] > 0.5 and x[X.WBRAKE] < 0.5 else 0.0
+
+
 @kernel
 def impulse_taut(x, p, R, water):
-    """Make the relative velocity along the cable zero with an impulse along it (momentum-conserving),
-    after projecting the load onto |d| = L (``R``: the rotation of ``x``). The load's inertia includes
+    """Make the relative velocity along the cable its length's rate dL/dt (zero without a winch) with an
+    impulse along it (momentum-conserving), after projecting the load onto |d| = L (``R``: the rotation
+    of ``x``). The load's inertia includes
     the added mass of its wetted part, as in :func:`physics.dynamics.derivatives`. Returns (impulse N s
     (>= 0 pulls the pair together), 1 / reduced mass of the pair along the cable, 1/kg)."""
     wpoly, wstart, wsurf, wtab = water
     rpen = p[P.R_PEN]
-    L = p[P.L_CABLE]
+    L = cable_len(x, p)
     M = p[P.M]
     Ixx, Iyy = p[P.IXX], p[P.IYY]
     hold_quad = p[P.HOLD_QUAD] > 0.5 or x[X.LANDED] > 0.5
@@ -88,7 +104,10 @@ def impulse_taut(x, p, R, water):
         denom += 1.0 / M
         if not hold_att:
             denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
-    J = vrel / denom
+    if p[P.WINCH] > 0.5:
+        J = (vrel - cable_rate(x, p)) / denom
+    else:
+        J = vrel / denom
     x[X.LVEL] -= J * n0 / mass
     x[X.LVEL + 1] -= J * n1 / mass
     x[X.LVEL + 2] -= J * n2 / mass
@@ -105,19 +124,19 @@ def impulse_taut(x, p, R, water):
 @kernel
 def locate_taut(t, x0, k10, dt, d0, d1, V, p, env, water, noise, xe, aux, buf, R):
     """The instant tau in (0, dt] at which |d| = L (the cable snaps taut) inside a step from ``x0`` (k10 =
-    f(t, x0)) whose start is slack (|d| = ``d0`` < L) and end taut (``d1`` > L): Illinois regula falsi
+    f(t, x0)) whose start is slack (|d| - L = ``d0`` < 0) and end taut (``d1`` = |d| - L > 0; with the
+    winch, L = L(t) is integrated with the rest, so the root is of |d(t)| - L(t)): Illinois regula falsi
     on RK4 sub-steps from the step start. ``xe`` receives the state there. Where rounding far from the
     origin stops it short of |d| = L with the last iterate past it, the bracket's near end is taken
     instead, so that the projection never moves the load far."""
-    L = p[P.L_CABLE]
-    lo, flo, hi, fhi = 0.0, d0 - L, dt, d1 - L
+    lo, flo, hi, fhi = 0.0, d0, dt, d1
     side = 0
     fe = flo
     tau = lo
     for _ in range(40):
         tau = lo - flo * (hi - lo) / (fhi - flo)
         rk4_plain(t, x0, k10, tau, V, p, env, water, noise, xe, aux, buf)
-        fe = cable_dist(xe, p, R) - L
+        fe = cable_dist(xe, p, R) - cable_len(xe, p)
         if abs(fe) < 1e-13 or hi - lo < 1e-15:
             break
         if fe > 0.0:
@@ -152,7 +171,7 @@ def snap_taut(ts, h, xe, k1, V, p, env, water, noise, xout, aux, buf, R):
         xe[X.TAUT] = 1.0
     derivatives(ts, xe, V, p, env, water, noise, k1, aux)
     if J > 0.0:
-        _record_snatch(aux, J, den, p)
+        _record_snatch(aux, J, den, p, cable_len(xe, p))
     if xe[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
         xe[X.TAUT] = 0.0
         derivatives(ts, xe, V, p, env, water, noise, k1, aux)
@@ -241,16 +260,57 @@ def canister_rest(xout, aux, p, dt):
     return False
 
 
+@kernel(inline="always")
+def winch_mode(x, p, tension, aux):
+    """The winch's drum at the start of a step (``tension``: the cable's there): its set-point ``X.WSET`` is
+    the command (``P.WINCH_CMD``; NaN is 0) within the rate limit, zero at the drum's ends (closer than
+    4 tau BRAKE_V, where their approach, :func:`physics.dynamics.winch_accel`, is slower than BRAKE_V) and once the
+    motor has stalled (reeling in against more than ``P.WINCH_FMAX``: ``AUX.WSTALL``, latched until the
+    command is no longer a reel-in or is changed, :meth:`physics.plant.Plant.winch`); the brake engages once
+    the set-point is zero and the line slower than BRAKE_V (the line then stops: L_dot = 0) and releases
+    when it is not. Returns whether the state changed."""
+    cmd = p[P.WINCH_CMD]
+    vmax = p[P.WINCH_VMAX]
+    if not (cmd == cmd):
+        cmd = 0.0
+    cmd = min(max(cmd, -vmax), vmax)
+    L = x[X.LEN]
+    near = 4.0 * p[P.WINCH_TAU] * BRAKE_V     # within this of an end the approach is slower than BRAKE_V
+    if cmd > 0.0 and L >= p[P.WINCH_LMAX] - near:
+        cmd = 0.0
+    elif cmd < 0.0 and L <= p[P.WINCH_LMIN] + near:
+        cmd = 0.0
+    if cmd < 0.0:   # the stall latches: the drum stays stopped until the command is no longer that reel-in
+        if aux[AUX.WSTALL] < 0.5 and tension > p[P.WINCH_FMAX]:
+            aux[AUX.WSTALL] = 1.0
+        if aux[AUX.WSTALL] > 0.5:
+            cmd = 0.0
+    else:
+        aux[AUX.WSTALL] = 0.0
+    changed = cmd != x[X.WSET]
+    x[X.WSET] = cmd
+    if cmd == 0.0:
+        if x[X.WBRAKE] < 0.5 and abs(x[X.LDOT]) < BRAKE_V:
+            x[X.WBRAKE] = 1.0
+            x[X.LDOT] = 0.0
+            changed = True
+    elif x[X.WBRAKE] > 0.5:
+        x[X.WBRAKE] = 0.0
+        changed = True
+    return changed
+
+
 # ---- the event records ------------------------------------------------------------------------------
 
 @kernel(inline="always")
-def _record_snatch(aux, J, denom, p):
+def _record_snatch(aux, J, denom, p, xe_len):
     """Event registers of a rigid-cable snap: the impulse and its equivalent peak force, the catch of
-    a cable of stiffness EA/L acting on the pair's reduced mass, J sqrt(k denom), on top of the tension
+    a cable of stiffness EA/L (L: ``xe_len``) acting on the pair's reduced mass, J sqrt(k denom), on top of the tension
     just after the snap (``aux`` then holds the derivatives there)."""
     aux[AUX.SN_N] += 1.0
     aux[AUX.SN_J] = J
-    aux[AUX.SN_F] = J * math.sqrt(p[P.K_CABLE] * denom) + max(aux[AUX.TENSION], 0.0)
+    k = p[P.CABLE_EA] / xe_len if p[P.WINCH] > 0.5 else p[P.K_CABLE]
+    aux[AUX.SN_F] = J * math.sqrt(k * denom) + max(aux[AUX.TENSION], 0.0)
 
 
 @kernel(inline="always")

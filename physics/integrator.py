@@ -10,7 +10,9 @@ import math
 import numpy as np
 
 from physics.dynamics import clamp, derivatives, rk4_plain
-from physics.events import canister_rest, cable_dist, impulse_taut, locate_taut, record_step, snap_taut, touchdown
+from physics.events import (canister_rest, cable_dist, cable_len, impulse_taut, locate_taut, record_step, snap_taut,
+                            touchdown, winch_mode)
+from physics.geometry import rotation
 from physics.jit import kernel
 from physics.layout import AUX, P, X
 
@@ -43,6 +45,13 @@ def _rk4_core(t, V, dt, p, env, water, noise, xout, aux, k1, have_k1, buf, R):
     # mode switches decided on the state at the start of the step
     if not have_k1:
         derivatives(t, xout, V, p, env, water, noise, k1, aux)
+    if p[P.WINCH] > 0.5:
+        braked = xout[X.WBRAKE] > 0.5
+        if winch_mode(xout, p, aux[AUX.TENSION] if xout[X.TAUT] > 0.5 or not rigid else 0.0, aux):
+            if rigid and xout[X.TAUT] > 0.5 and not free and xout[X.WBRAKE] > 0.5 and not braked:
+                rotation(xout[X.EUL], xout[X.EUL + 1], xout[X.EUL + 2], R)
+                impulse_taut(xout, p, R, water)   # the line stopped: the pair's radial motion with it
+            derivatives(t, xout, V, p, env, water, noise, k1, aux)
     if rigid and xout[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
         xout[X.TAUT] = 0.0  # the cable goes slack
         derivatives(t, xout, V, p, env, water, noise, k1, aux)
@@ -63,17 +72,16 @@ def _rk4_core(t, V, dt, p, env, water, noise, xout, aux, k1, have_k1, buf, R):
         rk4_plain(t, x0, k10, dt, V, p, env, water, noise, xout, aux, buf)
     clamp(xout, p)
     # ---- cable events -----------------------------------------------------------------------
-    L = p[P.L_CABLE]
-    d1 = cable_dist(xout, p, R)
+    d1 = cable_dist(xout, p, R) - cable_len(xout, p)     # > 0: beyond the cable's length
     if not rigid:
-        xout[X.TAUT] = 1.0 if d1 > L and not free else 0.0   # (a flag only: the elastic force is continuous)
+        xout[X.TAUT] = 1.0 if d1 > 0.0 and not free else 0.0   # (a flag only: the elastic force is continuous)
     elif xout[X.TAUT] > 0.5:
         impulse_taut(xout, p, R, water)  # constraint projection (removes integration drift)
-    elif d1 > L and not free:
+    elif d1 > 0.0 and not free:
         # slack -> taut: the cable snaps taut, an inelastic jerk conserving the pair's momentum, at the
         # instant |d| = L inside the step; the rest of the step is on the taut branch
-        d0 = cable_dist(x0, p, R)
-        if d0 < L:
+        d0 = cable_dist(x0, p, R) - cable_len(x0, p)
+        if d0 < 0.0:
             tau = locate_taut(t, x0, k10, dt, d0, d1, V, p, env, water, noise, xe, aux,
                               buf, R)
             clamp(xe, p)

@@ -48,8 +48,15 @@ X = layout(
     ("TAUT", 1),     # 1 = cable taut (rigid-rod branch), 0 = slack (mode flag, not integrated)
     ("LANDED", 1),   # 1 = quad resting on the ground (mode flag)
     ("LREST", 1),    # 1 = canister stuck by static friction on the ground (mode flag)
+    # ---- the winch (read only with P.WINCH on; appended so that the entries above keep their offsets)
+    ("LEN", 1),      # cable length paid out l, attachment to the canister's centre, m (integrated)
+    ("LDOT", 1),     # its rate dl/dt, m/s (payout positive; integrated)
+    ("WWORK", 1),    # work the winch has done on the quad and the canister, J (integrated: -T dl/dt)
+    ("WSET", 1),     # the drum's speed set-point over the step, m/s (the command after its limits; held)
+    ("WBRAKE", 1),   # 1 = the drum's brake holds it (mode flag)
 )
-N_INTEGRATED = X.TAUT  # entries before the mode flags are integrated
+N_INTEGRATED = X.TAUT  # entries before the mode flags are integrated (and LEN, LDOT, WWORK after them)
+WINCH_FIRST = X.LEN    # the winch's entries are X[WINCH_FIRST:]
 
 # --- auxiliary outputs of the derivative function ------------------------------------------------
 AUX = layout(
@@ -94,6 +101,7 @@ AUX = layout(
     ("DITCHED", 1),  # 1 once the quad's frame touched the water (or, seed contact, landed on it)
     ("DITCH_T", 1),  # simulation time of that, s
     ("EV_INIT", 1),  # 1 after the first step: the episode flags know the state (the first step counts nothing)
+    ("WSTALL", 1),   # 1 while the winch is stalled: reeling in against more than winch.max_tension
 )
 EV_FIRST = AUX.TD_N  # the event registers are AUX[EV_FIRST:]
 
@@ -121,6 +129,11 @@ P = layout(
     ("CABLE_ELASTIC", 1), ("K_CABLE", 1), ("C_CABLE", 1),
     ("DT", 1),                       # the fixed integration step, s
     ("LOAD_FREE", 1),                # 1: the load is detached (gripper released, cable parted): no cable
+    # the winch: switch, the commanded line speed (the actuator input, m/s, payout positive; Plant.winch),
+    # rate limit, speed-loop time constant, stall tension, length limits, the cable's EA (elastic: EA/l)
+    ("WINCH", 1), ("WINCH_CMD", 1), ("WINCH_VMAX", 1), ("WINCH_TAU", 1), ("WINCH_FMAX", 1),
+    ("WINCH_LMAX", 1), ("WINCH_LMIN", 1), ("CABLE_EA", 1),
+    ("CABLE_CDA", 1),                # the cable's air drag per metre, 1/2 rho_air C_d d (kg/m^2; with the winch)
 )
 
 # --- one fluid law (FluidLaw.pack): t_on, speed0, (A, w, phase) x3, az0, (A, w, phase) x3, polar ----

@@ -92,9 +92,19 @@ _ROWS: list[tuple[str, str, float, float, float, str, str]] = [
     ("frame", "volume", 4e-4, 0.0, 0.1, "m^3", "closed volume of frame, battery and motors (buoyancy when ditched)"),
     ("frame", "height", 0.06, 0.005, 1.0, "m", "vertical extent of that volume, about the CM and the motor pods"),
     ("frame", "water_cda", 0.04, 0.0, 1.0, "m^2", "drag area C_d A of the frame in water"),
+    # ---- the winch (docs/physics.md, "The winch"): off by default, the cable's length is then fixed
+    ("winch", "enabled", 0, 0, 1, "", "1: a winch drum pays the cable out and reels it in (cable.length: its length at the start)"),
+    ("winch", "max_length", 20.0, 0.05, 100.0, "m", "cable on the drum: the length it cannot pay out past"),
+    ("winch", "min_length", 0.1, 0.01, 100.0, "m", "length fully reeled in (the canister against the drum's fairlead)"),
+    ("winch", "rate_max", 1.0, 0.01, 10.0, "m/s", "largest line speed, out or in (ArduPilot's WINCH_RATE_MAX default)"),
+    ("winch", "time_constant", 0.1, 0.005, 10.0, "s", "time constant of the drum's speed loop (line speed to its set-point)"),
+    ("winch", "max_tension", 30.0, 0.1, 1e4, "N", "line pull at the motor's torque limit: reeling in above it stalls the drum"),
+    ("cable", "diameter", 0.001, 0.0001, 0.02, "m", "cable diameter (its air drag, with the winch)"),
+    ("cable", "air_cd", 1.2, 0.0, 2.0, "", "cross-flow drag coefficient of the cable in air (a cylinder at Re ~ 300; with the winch)"),
 ]
 _INT_KEYS = {("battery", "cells"), ("motor", "gyro_inertia"), ("motor", "gear_sign"), ("rotor", "ground_effect"),
-             ("rotor", "ground_model"), ("rotor", "inflow"), ("cable", "elastic"), ("contact", "legs"), ("contact", "water_is_ground")}
+             ("rotor", "ground_model"), ("rotor", "inflow"), ("cable", "elastic"), ("contact", "legs"), ("contact", "water_is_ground"),
+             ("winch", "enabled")}
 # lift-curve slope of the blade sections (thin aerofoil 2 pi, less 9 % for real sections; Leishman 2006)
 LIFT_SLOPE = 5.73
 
@@ -173,17 +183,32 @@ class PlantParams:
     frame_volume: float
     frame_height: float
     frame_water_cda: float
+    winch_enabled: int
+    winch_max_length: float
+    winch_min_length: float
+    winch_rate_max: float
+    winch_time_constant: float
+    winch_max_tension: float
+    cable_diameter: float
+    cable_air_cd: float
 
     def __post_init__(self) -> None:
         """Cross-checks of values that are each in range but do not fit together."""
         if self.motor_gear_sign not in (-1, 1):
             raise ConfigError(f"'motor.gear_sign' = {self.motor_gear_sign!r} must be +1 or -1")
         dt = self.integration_dt
+        if self.winch_enabled and not (self.winch_min_length <= self.cable_length <= self.winch_max_length):
+            raise ConfigError(
+                f"'cable.length' = {self.cable_length:g} m must lie within the winch's 'winch.min_length' "
+                f"{self.winch_min_length:g} m and 'winch.max_length' {self.winch_max_length:g} m")
         if self.cable_elastic:
-            w = math.sqrt(self.cable_stiffness * (1.0 / self.canister_mass + 1.0 / self.vehicle_mass))
+            short = self.winch_min_length if self.winch_enabled else self.cable_length
+            w = math.sqrt(self.cable_ea / short * (1.0 / self.canister_mass + 1.0 / self.vehicle_mass))
             if w * dt > 0.6:
                 raise ConfigError(
-                    f"'cable.ea' = {self.cable_ea:g} N on 'cable.length' {self.cable_length:g} m with "
+                    f"'cable.ea' = {self.cable_ea:g} N on "
+                    f"{'the shortest winch length (winch.min_length)' if self.winch_enabled else 'cable.length'} "
+                    f"{short:g} m with "
                     f"'canister.mass' {self.canister_mass:g} kg: axial frequency {w:.0f} rad/s needs "
                     f"'integration.dt' <= {0.6 / w:.2e} s (is {dt:g} s) or a softer elastic cable")
         if self.contact_legs:
@@ -411,6 +436,17 @@ class PlantParams:
         p[Lx.P.K_CABLE] = self.cable_stiffness
         p[Lx.P.C_CABLE] = self.cable_damping
         p[Lx.P.DT] = self.integration_dt
+        p[Lx.P.WINCH] = float(self.winch_enabled)
+        p[Lx.P.WINCH_VMAX] = self.winch_rate_max
+        p[Lx.P.WINCH_TAU] = self.winch_time_constant
+        p[Lx.P.WINCH_FMAX] = self.winch_max_tension
+        p[Lx.P.WINCH_LMAX] = self.winch_max_length
+        p[Lx.P.WINCH_LMIN] = self.winch_min_length
+        p[Lx.P.CABLE_EA] = self.cable_ea
+        # the cable's air drag acts with the winch only (on the fixed 0.25 m cable it is < 0.2 % of the
+        # quad's drag: docs/physics.md, "The winch")
+        p[Lx.P.CABLE_CDA] = (0.5 * self.air_density * self.cable_air_cd * self.cable_diameter
+                             if self.winch_enabled else 0.0)
         return p
 
 

@@ -91,7 +91,10 @@ class Outputs:
     ``frame_submerged_fraction`` (0..1 of frame.volume), ``frame_buoyancy`` (N), ``frame_in_water``,
     ``leg_load`` (N, the ground's normal force on the quad), ``contact_points`` (compliant legs
     touching), ``tilt`` (rad, body z from the vertical), ``tipped_over`` (on the ground and tilted
-    beyond params.tip_angle), ``events`` (:class:`PlantEvents`, the integrator's registers then)."""
+    beyond params.tip_angle), ``events`` (:class:`PlantEvents`, the integrator's registers then); the
+    winch's: ``line_length`` (m, the cable's length l: cable.length without a winch), ``line_speed`` (m/s,
+    dl/dt, payout positive), ``winch_braked``, ``winch_stalled`` (reeling in against more than
+    winch.max_tension), ``winch_work`` (J, the winch's work on quad and canister so far)."""
 
     FIELDS = ("t", "pos", "vel", "euler", "omega", "rotor_speeds", "load_pos", "load_vel", "cable_angle",
               "cable_length", "tension", "taut", "landed", "load_on_ground", "submerged_fraction", "buoyancy",
@@ -99,7 +102,8 @@ class Outputs:
               "charge_drawn_mah", "energy_drawn_wh", "motor_voltages", "thrust", "specific_force",
               "water_surface", "ground_z", "wind", "current", "rotor_thrusts", "terrain_z",
               "quad_water_surface", "frame_submerged_fraction", "frame_buoyancy", "frame_in_water",
-              "leg_load", "contact_points", "tilt", "tipped_over", "events")
+              "leg_load", "contact_points", "tilt", "tipped_over", "events",
+              "line_length", "line_speed", "winch_braked", "winch_stalled", "winch_work")
 
     def __init__(self, t: float, x: np.ndarray, aux: np.ndarray, plant: Plant):
         d = self.__dict__
@@ -183,13 +187,26 @@ class Outputs:
         p = self._plant.params
         if not p.cable_elastic:
             return float(self._x[Lx.X.TAUT]) > 0.5
-        return self.cable_length > p.cable_length and not self._plant.load_released
+        return self.cable_length > self.line_length and not self._plant.load_released
     @_lazy
     def tension(self):
         T = float(self._a[Lx.AUX.TENSION])
         if self._plant.params.cable_elastic:
             return T
         return max(0.0, T) if self.taut else 0.0
+    # ---- the winch (docs/physics.md, "The winch") ----
+    @_lazy
+    def line_length(self):
+        return float(self._x[Lx.X.LEN]) if self._plant.params.winch_enabled else self._plant.params.cable_length
+    @_lazy
+    def line_speed(self):
+        return float(self._x[Lx.X.LDOT]) if self._plant.params.winch_enabled else 0.0
+    @_lazy
+    def winch_braked(self): return bool(self._plant.params.winch_enabled and self._x[Lx.X.WBRAKE] > 0.5)
+    @_lazy
+    def winch_stalled(self): return bool(self._plant.params.winch_enabled and self._a[Lx.AUX.WSTALL] > 0.5)
+    winch_work = _scalar("_x", Lx.X.WWORK)
+
     @_lazy
     def tipped_over(self):
         return bool((self.landed or self.leg_load > 0.0) and self.tilt > self._plant.params.tip_angle)
@@ -308,6 +325,30 @@ class Plant:
         (``layout.P.LOAD_FREE``), so that a caller stepping the plant in its own kernel (the control
         loop: :attr:`kernel_vectors`) sees it at its next step. There is no re-attaching."""
         self._p[Lx.P.LOAD_FREE] = 1.0
+
+    # ---- the winch's command --------------------------------------------------------------------
+    @property
+    def winch_rate(self) -> float:
+        """The line speed (m/s, payout positive) the winch is commanded: held until changed, as the
+        motor voltages are over a step."""
+        return float(self._p[Lx.P.WINCH_CMD])
+
+    def winch(self, rate: float) -> None:
+        """Command the winch's drum to pay out (``rate`` > 0) or reel in (< 0) the cable at ``rate`` m/s, or
+        to stop and brake (0), from the next step on (the actuator input beside the motor voltages: one
+        entry of the parameter vector, ``layout.P.WINCH_CMD``, so that a caller stepping the plant in its own
+        kernel sees it at its next step). The drum limits it: the rate to +-winch.rate_max, the length to
+        [winch.min_length, winch.max_length]; reeling in against more than winch.max_tension stalls it
+        (it stops and brakes until the command changes: ``Outputs.winch_stalled``).
+        Refused (ValueError, naming the value) without a winch or for a rate that is not a finite number."""
+        if not self.params.winch_enabled:
+            raise ValueError("no winch fitted (plant parameter 'winch.enabled' is 0): the cable's length is fixed")
+        r = float(rate)
+        if not math.isfinite(r):
+            raise ValueError(f"winch rate {rate!r} is not a finite number of m/s")
+        if r != self._p[Lx.P.WINCH_CMD]:
+            self._aux[Lx.AUX.WSTALL] = 0.0      # a new command re-arms a stalled drum
+        self._p[Lx.P.WINCH_CMD] = r
 
     # ---- event registers ------------------------------------------------------------------------
     def events(self) -> PlantEvents:
@@ -479,7 +520,7 @@ class Plant:
             hang += m_load * p.vehicle_gravity / p.cable_stiffness
         load = pos + np.array([0.0, 0.0, -p.cable_r_pen - hang])
         state = State.make(pos=pos, euler=(0.0, 0.0, yaw), rotor_speeds=(om,) * 4, load_pos=load,
-                           fill_volume=fill_volume, taut=True)
+                           fill_volume=fill_volume, taut=True, line_length=p.cable_length, winch_brake=True)
         return state, np.full(4, v)
 
     def on_ground(self, xy=(0.0, 0.0), yaw: float = 0.0, load_offset=(-0.2, 0.0)) -> State:
@@ -491,7 +532,8 @@ class Plant:
         load = np.array([xy[0] + load_offset[0], xy[1] + load_offset[1],
                          gz + p.canister_radius - p.canister_mass * p.vehicle_gravity / p.contact_load_stiffness])
         s = State.make(pos=pos, euler=(0.0, 0.0, yaw), load_pos=load, landed=True, load_resting=True,
-                       charge_drawn=(1.0 - p.battery_initial_soc) * p.battery_capacity_mah * 3.6)
+                       charge_drawn=(1.0 - p.battery_initial_soc) * p.battery_capacity_mah * 3.6,
+                       line_length=p.cable_length, winch_brake=True)
         if np.linalg.norm(load - (pos + np.array([0, 0, -p.cable_r_pen]))) > p.cable_length:
             raise ValueError("load_offset puts the canister beyond the cable's reach")
         return s

@@ -9,8 +9,10 @@ _FIELDS = {
     "pos": (Lx.X.POS, 3), "vel": (Lx.X.VEL, 3), "euler": (Lx.X.EUL, 3), "omega": (Lx.X.OMG, 3),
     "rotor_speeds": (Lx.X.ROT, 4), "load_pos": (Lx.X.LPOS, 3), "load_vel": (Lx.X.LVEL, 3),
 }
-_SCALARS = {"fill_volume": Lx.X.FILL, "charge_drawn": Lx.X.CHG, "energy_drawn": Lx.X.NRG}
-_FLAGS = {"taut": Lx.X.TAUT, "landed": Lx.X.LANDED, "load_resting": Lx.X.LREST}
+_SCALARS = {"fill_volume": Lx.X.FILL, "charge_drawn": Lx.X.CHG, "energy_drawn": Lx.X.NRG,
+            "line_length": Lx.X.LEN, "line_speed": Lx.X.LDOT, "winch_work": Lx.X.WWORK,
+            "winch_setpoint": Lx.X.WSET}
+_FLAGS = {"taut": Lx.X.TAUT, "landed": Lx.X.LANDED, "load_resting": Lx.X.LREST, "winch_brake": Lx.X.WBRAKE}
 
 
 class State:
@@ -21,7 +23,11 @@ class State:
     3 rear, 4 left), ``load_pos``/``load_vel`` canister centre (m, m/s), ``fill_volume`` water in the
     canister (m^3), ``charge_drawn`` (C) and ``energy_drawn`` (J) from the battery, and the mode
     flags ``taut`` (cable on its rigid-rod branch), ``landed`` (quad resting on the ground) and
-    ``load_resting`` (canister held by static friction). Vector fields return copies.
+    ``load_resting`` (canister held by static friction). The winch's (read by the plant only with
+    ``winch.enabled``): ``line_length`` l (m, the cable paid out, attachment to the canister's centre),
+    ``line_speed`` dl/dt (m/s, payout positive), ``winch_work`` (J done by the winch on quad and
+    canister), ``winch_setpoint`` (m/s, the drum's speed set-point: the command after its limits) and the
+    flag ``winch_brake``. Vector fields return copies.
     """
 
     __slots__ = ("t", "_x")

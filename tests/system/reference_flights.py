@@ -58,10 +58,15 @@ def _f64(parts) -> bytes:
 
 def observe(v) -> bytes:
     """The behaviour of vehicle ``v`` as bytes: plant state, estimate, last controller output."""
+    from physics import layout as Lx
+
     lp = v.loop
     est = lp.estimate
     out = lp.last_output
-    parts = [[lp.state.t], lp.state.as_array(),
+    x = lp.state.as_array()
+    if not lp.plant.params.winch_enabled:     # no winch: its state entries are not the plant's (all recorded
+        x = x[:Lx.WINCH_FIRST]                # flights have none); with one they are hashed with the rest
+    parts = [[lp.state.t], x,
              [est.t], est.pos, est.vel, est.euler, est.omega, [est.battery_voltage],
              [math.nan if est.payload_mass is None else est.payload_mass], est.rotor_speeds]
     parts += [None] * 3 if out is None else [out.voltages, out.U, out.attitude_d]
