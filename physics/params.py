@@ -95,7 +95,8 @@ _ROWS: list[tuple[str, str, float, float, float, str, str]] = [
     # ---- the winch (docs/physics.md, "The winch"): off by default, the cable's length is then fixed
     ("winch", "enabled", 0, 0, 1, "", "1: a winch drum pays the cable out and reels it in (cable.length: its length at the start)"),
     ("winch", "max_length", 20.0, 0.05, 100.0, "m", "cable on the drum: the length it cannot pay out past"),
-    ("winch", "min_length", 0.1, 0.01, 100.0, "m", "length fully reeled in (the canister against the drum's fairlead)"),
+    ("winch", "min_length", 0.25, 0.01, 100.0, "m",
+     "length fully reeled in (0.25: the fixed cable's; shorter elastic cables need a finer step)"),
     ("winch", "rate_max", 1.0, 0.01, 10.0, "m/s", "largest line speed, out or in (ArduPilot's WINCH_RATE_MAX default)"),
     ("winch", "time_constant", 0.1, 0.005, 10.0, "s", "time constant of the drum's speed loop (line speed to its set-point)"),
     ("winch", "max_tension", 30.0, 0.1, 1e4, "N", "line pull at the motor's torque limit: reeling in above it stalls the drum"),

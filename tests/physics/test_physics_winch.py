@@ -343,8 +343,9 @@ def test_the_snap_onto_a_line_being_reeled_in_conserves_momentum():
 
 def test_the_elastic_cable_on_a_moving_length():
     """Elastic cable (EA = 2 kN), quad held: braked at l = 5 m the canister settles stretched by m g l / EA
-    (2.45 mm, stiffness EA/l: to 1 %); paying out steadily at 0.5 m/s the damping acts on the stretch's
-    rate n.d' - l' only, so the tension is m g (to 1 %), not m g + c l'."""
+    (2.45 mm, stiffness EA/l: to 1 %); paying out steadily at 0.5 m/s the tension is m g and the damping
+    acts on the stretch's rate n.d' - l' only, so the stretch stays m g l / EA at the growing l (to 1 %),
+    not (m g + c l') l / EA (25 % more)."""
     params = winch_params(cable={"elastic": 1}, winch={"min_length": 0.25})
     plant = Plant(params, environment=Environment(), hold_quad=True)
     s, v = hanging(plant, 5.0)
@@ -354,8 +355,11 @@ def test_the_elastic_cable_on_a_moving_length():
     assert abs(stretch - m * g * 5.0 / params.cable_ea) < 0.01 * m * g * 5.0 / params.cable_ea
     plant.winch(0.5)
     s = plant.steps(s, v, 2000)
-    assert abs(plant.outputs(s).tension - m * g) < 0.01 * m * g
-    assert abs(s.line_speed - 0.5) < 1e-6
+    o = plant.outputs(s)
+    assert abs(o.tension - m * g) < 0.01 * m * g
+    assert abs(s.line_speed - 0.5) < 1e-6 and s.line_length > 5.9
+    expect = m * g * s.line_length / params.cable_ea
+    assert abs((o.cable_length - s.line_length) - expect) < 0.01 * expect
 
 
 def test_a_braked_winch_is_the_fixed_cable_bit_for_bit():
