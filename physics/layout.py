@@ -101,7 +101,8 @@ AUX = layout(
     ("DITCHED", 1),  # 1 once the quad's frame touched the water (or, seed contact, landed on it)
     ("DITCH_T", 1),  # simulation time of that, s
     ("EV_INIT", 1),  # 1 after the first step: the episode flags know the state (the first step counts nothing)
-    ("WSTALL", 1),   # 1 while the winch is stalled: reeling in against more than winch.max_tension
+    ("WSTALL", 1),   # 1 while the winch is stalled: reeling in against more than winch.max_tension (latched;
+                     # Plant.winch re-arms it, Plant.clear_events keeps it: it is the drum's state)
 )
 EV_FIRST = AUX.TD_N  # the event registers are AUX[EV_FIRST:]
 

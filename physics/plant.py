@@ -378,8 +378,8 @@ class Plant:
         return self._aux
 
     def clear_events(self) -> None:
-        """Reset the event registers (counters to 0, no ditching)."""
-        self._aux[Lx.EV_FIRST:] = 0.0
+        """Reset the event registers (counters to 0, no ditching; a stalled winch stays stalled)."""
+        self._aux[Lx.EV_FIRST:Lx.AUX.WSTALL] = 0.0
 
     # ---- noise ----------------------------------------------------------------------------------
     def noise_at(self, t: float) -> np.ndarray:
@@ -472,7 +472,8 @@ class Plant:
 
     def energy(self, state: State) -> float:
         """Total mechanical energy of quad and canister (J): kinetic + gravitational potential.
-        (Rotor kinetic energy and contact springs are not included.)"""
+        (Rotor kinetic energy and contact springs are not included.) With the winch, its work on the pair
+        is ``state.winch_work``: with no other forces E(t) - E(0) equals it."""
         p = self.params
         m_load = p.canister_mass + p.water_density * state.fill_volume
         w = state.omega

@@ -276,8 +276,9 @@ def test_reeling_in_against_more_than_the_stall_tension_stops_and_brakes():
     plant, s, v = _reel_in(0.9 * peak)
     o = plant.outputs(s)
     assert o.winch_stalled and s.winch_brake and s.line_length > 2.0 - 1e-3
+    plant.clear_events()             # (the stall is the drum's state, not an event record)
     s = plant.steps(s, v, 500)
-    assert plant.outputs(s).winch_stalled and s.winch_brake
+    assert plant.outputs(s).winch_stalled and s.winch_brake and s.line_length > 2.0 - 1e-3
     plant.winch(-0.05)               # m (g + 0.5) = 1.03 N < 0.9 peak = 1.15 N
     s = plant.steps(s, v, 1000)
     assert not plant.outputs(s).winch_stalled and s.line_length < 2.0 - 0.02
