@@ -30,6 +30,7 @@ from physics.layout import ENV, LAW, WB, P, X
 from physics.layout import AUX
 from physics.rotor import ground_effect, inflow_factor
 from physics.terrain import BANK_MARGIN, FAR, OFF_WATER, inner_box, terrain
+from physics.winch import cable_air_drag, winch_accel
 
 # the terrain under the quad's CM is resolved (banks) while the CM is less than this above the bank top, m
 REACH_QUAD = 2.0
@@ -269,51 +270,6 @@ def _cable_tension(cable, line, M, Ixx, Iyy, R, q, vq, w, xl, vl, aq, wd, al, me
 
 
 @kernel(inline="always")
-def winch_accel(wset, L, ldot, tau, lmin, lmax):
-    """d2L/dt2 of the winch's drum: its speed loop, a first-order lag of time constant ``tau`` towards the
-    set-point ``wset`` (m/s, payout positive; already within the rate limit and zero while stalled), which
-    near the ends of the cable becomes a critically damped approach, (lmax - L)/(4 tau) paying out and
-    -(L - lmin)/(4 tau) reeling in (tau L_ddot + L_dot + (L - end)/(4 tau) = 0: no overshoot), so the
-    drum never pays out past ``lmax`` nor reels in past ``lmin``."""
-    u = wset
-    if u > 0.0:
-        u = min(u, (lmax - L) / (4.0 * tau))
-    elif u < 0.0:
-        u = max(u, (lmin - L) / (4.0 * tau))
-    return (u - ldot) / tau
-
-
-@kernel(inline="always")
-def _cable_air_drag(cda, rpen, R, q, vq, w, xl, vl, wind, zs):
-    """Half the cable's cross-flow air drag (N, world), the share of each end (the canister's and the
-    attachment's: a uniform load on a straight line): ``cda`` = 1/2 rho_air C_d d per metre, the air's
-    velocity normal to the line relative to its middle (the mean of both ends' velocities), over the
-    line's dry length (its part above the water surface ``zs`` under the canister)."""
-    R00, R01, R02, R10, R11, R12, R20, R21, R22 = R
-    pr, qr, rr = w
-    sB2 = -rpen
-    a0, a1, a2 = q[0] + R02 * sB2, q[1] + R12 * sB2, q[2] + R22 * sB2
-    d0, d1, d2 = xl[0] - a0, xl[1] - a1, xl[2] - a2
-    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    if dist < 1e-9:
-        return 0.0, 0.0, 0.0
-    n0, n1, n2 = d0 / dist, d1 / dist, d2 / dist
-    wxs0, wxs1 = qr * sB2, -pr * sB2      # w x s_B (body)
-    u0 = wind[0] - 0.5 * (vq[0] + R00 * wxs0 + R01 * wxs1 + vl[0])
-    u1 = wind[1] - 0.5 * (vq[1] + R10 * wxs0 + R11 * wxs1 + vl[1])
-    u2 = wind[2] - 0.5 * (vq[2] + R20 * wxs0 + R21 * wxs1 + vl[2])
-    un = u0 * n0 + u1 * n1 + u2 * n2
-    u0 -= un * n0
-    u1 -= un * n1
-    u2 -= un * n2
-    dry = dist
-    if xl[2] < zs:     # the line enters the water: its wet part feels no air
-        dry = 0.0 if a2 <= zs else dist * (a2 - zs) / (a2 - xl[2])
-    k = 0.5 * cda * dry * math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
-    return k * u0, k * u1, k * u2
-
-
-@kernel(inline="always")
 def _euler_rates(phi, th, w):
     """Euler-angle rates Theta_dot = T_Theta w of the body rates ``w``."""
     pr, qr, rr = w
@@ -511,7 +467,7 @@ def derivatives(t, x, V, p, env, water, noise, dx, aux):
     # the cable's own air drag (with the winch: a long line; docs/physics.md, "The winch"), half at each end
     winch = p[P.WINCH] > 0.5
     if winch and p[P.CABLE_CDA] > 0.0 and p[P.LOAD_FREE] < 0.5:
-        cf0, cf1, cf2 = _cable_air_drag(p[P.CABLE_CDA], p[P.R_PEN], R, q, vq, w, xl, vl, wind, zs)
+        cf0, cf1, cf2 = cable_air_drag(p[P.CABLE_CDA], p[P.R_PEN], R, q, vq, w, xl, vl, wind, zs)
         ap0 += cf0 / meff
         ap1 += cf1 / meff
         ap2 += cf2 / meff

@@ -20,8 +20,6 @@ from physics.terrain import water_index
 REST_V, REST_W, REST_A, REST_WD = 2e-3, 2e-2, 0.05, 0.5
 # a touchdown less than this after the last ground contact is a bounce of the same landing, s
 BOUNCE_T = 1.0
-# the winch's brake engages when the drum's set-point is zero and the line slower than this, m/s
-BRAKE_V = 1e-3
 
 
 
@@ -258,46 +256,6 @@ def canister_rest(xout, aux, p, dt):
             xout[X.LVEL + 1] = 0.0
             return True
     return False
-
-
-@kernel(inline="always")
-def winch_mode(x, p, tension, aux):
-    """The winch's drum at the start of a step (``tension``: the cable's there): its set-point ``X.WSET`` is
-    the command (``P.WINCH_CMD``; NaN is 0) within the rate limit, zero at the drum's ends (closer than
-    4 tau BRAKE_V, where their approach, :func:`physics.dynamics.winch_accel`, is slower than BRAKE_V) and once the
-    motor has stalled (reeling in against more than ``P.WINCH_FMAX``: ``AUX.WSTALL``, latched until the
-    command is no longer a reel-in or is changed, :meth:`physics.plant.Plant.winch`); the brake engages once
-    the set-point is zero and the line slower than BRAKE_V (the line then stops: L_dot = 0) and releases
-    when it is not. Returns whether the state changed."""
-    cmd = p[P.WINCH_CMD]
-    vmax = p[P.WINCH_VMAX]
-    if not (cmd == cmd):
-        cmd = 0.0
-    cmd = min(max(cmd, -vmax), vmax)
-    L = x[X.LEN]
-    near = 4.0 * p[P.WINCH_TAU] * BRAKE_V     # within this of an end the approach is slower than BRAKE_V
-    if cmd > 0.0 and L >= p[P.WINCH_LMAX] - near:
-        cmd = 0.0
-    elif cmd < 0.0 and L <= p[P.WINCH_LMIN] + near:
-        cmd = 0.0
-    if cmd < 0.0:   # the stall latches: the drum stays stopped until the command is no longer that reel-in
-        if aux[AUX.WSTALL] < 0.5 and tension > p[P.WINCH_FMAX]:
-            aux[AUX.WSTALL] = 1.0
-        if aux[AUX.WSTALL] > 0.5:
-            cmd = 0.0
-    else:
-        aux[AUX.WSTALL] = 0.0
-    changed = cmd != x[X.WSET]
-    x[X.WSET] = cmd
-    if cmd == 0.0:
-        if x[X.WBRAKE] < 0.5 and abs(x[X.LDOT]) < BRAKE_V:
-            x[X.WBRAKE] = 1.0
-            x[X.LDOT] = 0.0
-            changed = True
-    elif x[X.WBRAKE] > 0.5:
-        x[X.WBRAKE] = 0.0
-        changed = True
-    return changed
 
 
 # ---- the event records ------------------------------------------------------------------------------

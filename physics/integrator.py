@@ -11,10 +11,11 @@ import numpy as np
 
 from physics.dynamics import clamp, derivatives, rk4_plain
 from physics.events import (canister_rest, cable_dist, cable_len, impulse_taut, locate_taut, record_step, snap_taut,
-                            touchdown, winch_mode)
+                            touchdown)
 from physics.geometry import rotation
 from physics.jit import kernel
 from physics.layout import AUX, P, X
+from physics.winch import winch_mode
 
 
 @kernel

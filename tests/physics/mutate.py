@@ -35,6 +35,7 @@ FLIGHT_SWING = "tests/autopilot/test_flight.py::test_every_controller_damps_a_sw
 LATENCY = "tests/autopilot/test_control_margins.py::test_the_flown_plant_tolerates_more_latency_than_the_seed"
 D_, C_, E_ = "physics/dynamics.py", "physics/canister.py", "physics/events.py"
 R_, H_, T_, P_ = "physics/rotor.py", "physics/hull.py", "physics/terrain.py", "physics/params.py"
+W_ = "physics/winch.py"
 LQR_ = "autopilot/control/lqr.py"
 PACKAGES = ("physics", "mission", "autopilot", "gcs_bridge", "slung_sitl")
 MUTATIONS = [
@@ -131,21 +132,21 @@ MUTATIONS = [
      "T = (nd0 + (vd2 - 1.2 * ldot * ldot) / dist - lddot) / denom", WIN + "::test_production_matches_the_lagrangian_with_a_prescribed_length"),
     ("winch: rod tension's l_ddot x1.2", D_, "T = (nd0 + (vd2 - ldot * ldot) / dist - lddot) / denom",
      "T = (nd0 + (vd2 - ldot * ldot) / dist - 1.2 * lddot) / denom", WIN + "::test_production_matches_the_lagrangian_with_a_prescribed_length"),
-    ("winch: speed loop tau x1.2", D_, "return (u - ldot) / tau", "return (u - ldot) / (1.2 * tau)",
+    ("winch: speed loop tau x1.2", W_, "return (u - ldot) / tau", "return (u - ldot) / (1.2 * tau)",
      WIN + "::test_the_drums_speed_loop_and_rate_limit"),
-    ("winch: speed loop tau x0.8", D_, "return (u - ldot) / tau", "return (u - ldot) / (0.8 * tau)",
+    ("winch: speed loop tau x0.8", W_, "return (u - ldot) / tau", "return (u - ldot) / (0.8 * tau)",
      WIN + "::test_the_drums_speed_loop_and_rate_limit"),
-    ("winch: payout end approach 1/(4 tau) x1.2", D_, "u = min(u, (lmax - L) / (4.0 * tau))",
+    ("winch: payout end approach 1/(4 tau) x1.2", W_, "u = min(u, (lmax - L) / (4.0 * tau))",
      "u = min(u, (lmax - L) / (4.8 * tau))", WIN + "::test_the_drum_stops_at_its_ends"),
-    ("winch: payout end approach 1/(4 tau) x0.8", D_, "u = min(u, (lmax - L) / (4.0 * tau))",
+    ("winch: payout end approach 1/(4 tau) x0.8", W_, "u = min(u, (lmax - L) / (4.0 * tau))",
      "u = min(u, (lmax - L) / (3.2 * tau))", WIN + "::test_the_drum_stops_at_its_ends"),
-    ("winch: reel-in end approach 1/(4 tau) x1.2", D_, "u = max(u, (lmin - L) / (4.0 * tau))",
+    ("winch: reel-in end approach 1/(4 tau) x1.2", W_, "u = max(u, (lmin - L) / (4.0 * tau))",
      "u = max(u, (lmin - L) / (4.8 * tau))", WIN + "::test_the_drum_stops_at_its_ends"),
-    ("winch: rate limit x1.2", E_, "cmd = min(max(cmd, -vmax), vmax)", "cmd = min(max(cmd, -1.2 * vmax), 1.2 * vmax)",
+    ("winch: rate limit x1.2", W_, "cmd = min(max(cmd, -vmax), vmax)", "cmd = min(max(cmd, -1.2 * vmax), 1.2 * vmax)",
      WIN + "::test_the_drums_speed_loop_and_rate_limit"),
-    ("winch: stall tension x1.2", E_, "tension > p[P.WINCH_FMAX]", "tension > 1.2 * p[P.WINCH_FMAX]",
+    ("winch: stall tension x1.2", W_, "tension > p[P.WINCH_FMAX]", "tension > 1.2 * p[P.WINCH_FMAX]",
      WIN + "::test_reeling_in_against_more_than_the_stall_tension_stops_and_brakes"),
-    ("winch: stall tension x0.8", E_, "tension > p[P.WINCH_FMAX]", "tension > 0.8 * p[P.WINCH_FMAX]",
+    ("winch: stall tension x0.8", W_, "tension > p[P.WINCH_FMAX]", "tension > 0.8 * p[P.WINCH_FMAX]",
      WIN + "::test_reeling_in_against_more_than_the_stall_tension_stops_and_brakes"),
     ("winch: the jerk's target l_dot x1.2", E_, "J = (vrel - cable_rate(x, p)) / denom",
      "J = (vrel - 1.2 * cable_rate(x, p)) / denom", WIN + "::test_the_snap_onto_a_line_being_reeled_in_conserves_momentum"),
@@ -161,9 +162,9 @@ MUTATIONS = [
      "p[Lx.P.CABLE_CDA] = (0.6 * self.air_density", WIN + "::test_the_cables_air_drag"),
     ("winch: cable air drag 1/2 rho C_d d x0.8", P_, "p[Lx.P.CABLE_CDA] = (0.5 * self.air_density",
      "p[Lx.P.CABLE_CDA] = (0.4 * self.air_density", WIN + "::test_the_cables_air_drag"),
-    ("winch: cable air drag's share at each end x1.2", D_, "k = 0.5 * cda * dry *", "k = 0.6 * cda * dry *",
+    ("winch: cable air drag's share at each end x1.2", W_, "k = 0.5 * cda * dry *", "k = 0.6 * cda * dry *",
      WIN + "::test_the_cables_air_drag"),
-    ("winch: cable air drag's dry length x1.2", D_, "dist * (a2 - zs) / (a2 - xl[2])", "1.2 * dist * (a2 - zs) / (a2 - xl[2])",
+    ("winch: cable air drag's dry length x1.2", W_, "dist * (a2 - zs) / (a2 - xl[2])", "1.2 * dist * (a2 - zs) / (a2 - xl[2])",
      WIN + "::test_the_cables_air_drag"),
     # ---- the controllers' signs no other test pinned (issue 31)
     ("LQR swing feedback sign, pitch axis", LQR_, "th - thr, dth, a, da, Um2, ix)", "th - thr, dth, -a, -da, Um2, ix)",
