@@ -22,6 +22,7 @@ REST_V, REST_W, REST_A, REST_WD = 2e-3, 2e-2, 0.05, 0.5
 BOUNCE_T = 1.0
 
 
+
 # ---- the cable ------------------------------------------------------------------------------------
 
 @kernel(inline="always")
@@ -36,15 +37,28 @@ def cable_dist(x, p, R):
     return math.sqrt(dist2)
 
 
+@kernel(inline="always")
+def cable_len(x, p):
+    """The cable's length L: the parameter's, or with the winch fitted the drum's state L(t)."""
+    return x[X.LEN] if p[P.WINCH] > 0.5 else p[P.L_CABLE]
+
+
+@kernel(inline="always")
+def cable_rate(x, p):
+    """dL/dt of the cable's length (0 without the winch or with its brake on)."""
+    return x[X.LDOT] if p[P.WINCH] > 0.5 and x[X.WBRAKE] < 0.5 else 0.0
+
+
 @kernel
 def impulse_taut(x, p, R, water):
-    """Make the relative velocity along the cable zero with an impulse along it (momentum-conserving),
-    after projecting the load onto |d| = L (``R``: the rotation of ``x``). The load's inertia includes
+    """Make the relative velocity along the cable its length's rate dL/dt (zero without a winch) with an
+    impulse along it (momentum-conserving), after projecting the load onto |d| = L (``R``: the rotation
+    of ``x``). The load's inertia includes
     the added mass of its wetted part, as in :func:`physics.dynamics.derivatives`. Returns (impulse N s
     (>= 0 pulls the pair together), 1 / reduced mass of the pair along the cable, 1/kg)."""
     wpoly, wstart, wsurf, wtab = water
     rpen = p[P.R_PEN]
-    L = p[P.L_CABLE]
+    L = cable_len(x, p)
     M = p[P.M]
     Ixx, Iyy = p[P.IXX], p[P.IYY]
     hold_quad = p[P.HOLD_QUAD] > 0.5 or x[X.LANDED] > 0.5
@@ -88,7 +102,10 @@ def impulse_taut(x, p, R, water):
         denom += 1.0 / M
         if not hold_att:
             denom += sxn0 * sxn0 / Ixx + sxn1 * sxn1 / Iyy
-    J = vrel / denom
+    if p[P.WINCH] > 0.5:
+        J = (vrel - cable_rate(x, p)) / denom
+    else:
+        J = vrel / denom
     x[X.LVEL] -= J * n0 / mass
     x[X.LVEL + 1] -= J * n1 / mass
     x[X.LVEL + 2] -= J * n2 / mass
@@ -105,19 +122,19 @@ def impulse_taut(x, p, R, water):
 @kernel
 def locate_taut(t, x0, k10, dt, d0, d1, V, p, env, water, noise, xe, aux, buf, R):
     """The instant tau in (0, dt] at which |d| = L (the cable snaps taut) inside a step from ``x0`` (k10 =
-    f(t, x0)) whose start is slack (|d| = ``d0`` < L) and end taut (``d1`` > L): Illinois regula falsi
+    f(t, x0)) whose start is slack (|d| - L = ``d0`` < 0) and end taut (``d1`` = |d| - L > 0; with the
+    winch, L = L(t) is integrated with the rest, so the root is of |d(t)| - L(t)): Illinois regula falsi
     on RK4 sub-steps from the step start. ``xe`` receives the state there. Where rounding far from the
     origin stops it short of |d| = L with the last iterate past it, the bracket's near end is taken
     instead, so that the projection never moves the load far."""
-    L = p[P.L_CABLE]
-    lo, flo, hi, fhi = 0.0, d0 - L, dt, d1 - L
+    lo, flo, hi, fhi = 0.0, d0, dt, d1
     side = 0
     fe = flo
     tau = lo
     for _ in range(40):
         tau = lo - flo * (hi - lo) / (fhi - flo)
         rk4_plain(t, x0, k10, tau, V, p, env, water, noise, xe, aux, buf)
-        fe = cable_dist(xe, p, R) - L
+        fe = cable_dist(xe, p, R) - cable_len(xe, p)
         if abs(fe) < 1e-13 or hi - lo < 1e-15:
             break
         if fe > 0.0:
@@ -152,7 +169,7 @@ def snap_taut(ts, h, xe, k1, V, p, env, water, noise, xout, aux, buf, R):
         xe[X.TAUT] = 1.0
     derivatives(ts, xe, V, p, env, water, noise, k1, aux)
     if J > 0.0:
-        _record_snatch(aux, J, den, p)
+        _record_snatch(aux, J, den, p, cable_len(xe, p))
     if xe[X.TAUT] > 0.5 and aux[AUX.TENSION] < 0.0:
         xe[X.TAUT] = 0.0
         derivatives(ts, xe, V, p, env, water, noise, k1, aux)
@@ -273,13 +290,14 @@ def snag_step(xout, aux, p, t):
 # ---- the event records ------------------------------------------------------------------------------
 
 @kernel(inline="always")
-def _record_snatch(aux, J, denom, p):
+def _record_snatch(aux, J, denom, p, xe_len):
     """Event registers of a rigid-cable snap: the impulse and its equivalent peak force, the catch of
-    a cable of stiffness EA/L acting on the pair's reduced mass, J sqrt(k denom), on top of the tension
+    a cable of stiffness EA/L (L: ``xe_len``) acting on the pair's reduced mass, J sqrt(k denom), on top of the tension
     just after the snap (``aux`` then holds the derivatives there)."""
     aux[AUX.SN_N] += 1.0
     aux[AUX.SN_J] = J
-    aux[AUX.SN_F] = J * math.sqrt(p[P.K_CABLE] * denom) + max(aux[AUX.TENSION], 0.0)
+    k = p[P.CABLE_EA] / xe_len if p[P.WINCH] > 0.5 else p[P.K_CABLE]
+    aux[AUX.SN_F] = J * math.sqrt(k * denom) + max(aux[AUX.TENSION], 0.0)
 
 
 @kernel(inline="always")

@@ -48,8 +48,15 @@ X = layout(
     ("TAUT", 1),     # 1 = cable taut (rigid-rod branch), 0 = slack (mode flag, not integrated)
     ("LANDED", 1),   # 1 = quad resting on the ground (mode flag)
     ("LREST", 1),    # 1 = canister stuck by static friction on the ground (mode flag)
+    # ---- the winch (read only with P.WINCH on; appended so that the entries above keep their offsets)
+    ("LEN", 1),      # cable length paid out l, attachment to the canister's centre, m (integrated)
+    ("LDOT", 1),     # its rate dl/dt, m/s (payout positive; integrated)
+    ("WWORK", 1),    # work the winch has done on the quad and the canister, J (integrated: -T dl/dt)
+    ("WSET", 1),     # the drum's speed set-point over the step, m/s (the command after its limits; held)
+    ("WBRAKE", 1),   # 1 = the drum's brake holds it (mode flag)
 )
-N_INTEGRATED = X.TAUT  # entries before the mode flags are integrated
+N_INTEGRATED = X.TAUT  # entries before the mode flags are integrated (and LEN, LDOT, WWORK after them)
+WINCH_FIRST = X.LEN    # the winch's entries are X[WINCH_FIRST:]
 
 # --- auxiliary outputs of the derivative function ------------------------------------------------
 AUX = layout(
@@ -99,6 +106,8 @@ AUX = layout(
     ("SNAG_N", 1),   # snags broken free so far
     ("SNAG_AT", 1),  # simulation time of the last break, s
     ("SNAG_PK", 1),  # the pull at the last break, N
+    ("WSTALL", 1),   # 1 while the winch is stalled: reeling in against more than winch.max_tension (latched;
+                     # Plant.winch re-arms it, Plant.clear_events keeps it: it is the drum's state)
 )
 EV_FIRST = AUX.TD_N  # the event registers are AUX[EV_FIRST:]
 
@@ -134,6 +143,11 @@ P = layout(
     ("SNAG_ON", 1),                  # 1 while the canister is held by the snag
     ("SNAG_X", 3),                   # m, ENU: where the snag holds it
     ("K_SNAG", 1),                   # N/m, the snag's stiffness (contact.snag_stiffness)
+    # the winch: switch, the commanded line speed (the actuator input, m/s, payout positive; Plant.winch),
+    # rate limit, speed-loop time constant, stall tension, length limits, the cable's EA (elastic: EA/l)
+    ("WINCH", 1), ("WINCH_CMD", 1), ("WINCH_VMAX", 1), ("WINCH_TAU", 1), ("WINCH_FMAX", 1),
+    ("WINCH_LMAX", 1), ("WINCH_LMIN", 1), ("CABLE_EA", 1),
+    ("CABLE_CDA", 1),                # the cable's air drag per metre, 1/2 rho_air C_d d (kg/m^2; with the winch)
 )
 
 # --- one fluid law (FluidLaw.pack): t_on, speed0, (A, w, phase) x3, az0, (A, w, phase) x3, polar ----
