@@ -4,13 +4,15 @@
 ``BATT_LOW_VOLT`` / ``BATT_CRT_VOLT`` for longer than ``BATT_LOW_TIMER`` s, or remaining capacity below
 ``BATT_LOW_MAH`` / ``BATT_CRT_MAH`` at once; the level only escalates), the geofence (``FENCE_*``: the
 circle around home and the ceiling FENCE_TYPE enables, re-armed once back inside 90 % of the radius)
-and the GCS link (the bridge judges the link; the vehicle reports loss and regain). Each trip is a
+the GCS link (the bridge judges the link; the vehicle reports loss and regain) and the radio
+(:class:`autopilot.rc.Radio` judges the throttle and the RC input, ``FS_THR_ENABLE``). Each trip is a
 :class:`Trip` carrying the action its parameter asks for, read through the one table :data:`ACTIONS`
 (ArduCopter 4.5 numbering).
 
 :func:`respond` is the one place that decides what a requested action becomes in the present situation:
-ArduCopter's rules for the GCS and battery failsafes (``FS_OPTIONS``: continue a landing, the AUTO
-mission, a pilot-controlled mode; a landing kept when the battery failsafe lands), and this vehicle's
+ArduCopter's rules for the GCS, battery and radio failsafes (``FS_OPTIONS``: continue a landing, the AUTO
+mission, a pilot-controlled mode, GUIDED on RC loss; a landing kept when the battery failsafe lands; the
+radio failsafe disarms on the ground, with ArduCopter's texts), and this vehicle's
 own (report only on the ground, a LAND over water flown as RTL, ``SAMPLE_FS_GCS`` in a sampling
 mission, the fence never interrupting a landing). :func:`apply` does the answer on the vehicle: the
 first mode of the action's chain that accepts (SMART_RTL, then RTL, then LAND ...), or the motors
@@ -37,6 +39,7 @@ class FailsafeName(Label):
     BATTERY_CRITICAL = "battery_critical"
     FENCE = "fence"
     GCS = "gcs"
+    RADIO = "radio"
 
 
 class Action(str, Enum):
@@ -65,10 +68,13 @@ ACTIONS: dict[str, dict[int, Action]] = {
     "FS_GCS_ENABLE": {0: _A.NONE, 1: _A.RTL, 2: _A.RTL, 3: _A.SMART_RTL, 4: _A.SMART_RTL_LAND, 5: _A.LAND,
                       6: _A.AUTO_LAND_START, 7: _A.BRAKE},
     "SAMPLE_FS_GCS": {0: _A.CONTINUE, 1: _A.RTL},
+    # FS_THR_ENABLE (radio.cpp / events.cpp failsafe_radio_on_event): 2, the old "continue in AUTO", is RTL
+    "FS_THR_ENABLE": {0: _A.NONE, 1: _A.RTL, 2: _A.RTL, 3: _A.SMART_RTL, 4: _A.SMART_RTL_LAND, 5: _A.LAND,
+                      6: _A.AUTO_LAND_START, 7: _A.BRAKE},
 }
 
-# the modes each flying action tries in turn until one accepts (ArduCopter's set_mode_X_or_Y chains;
-# SMART_RTL and AUTO_RTL are refused on this vehicle, so their fallback flies)
+# the modes each flying action tries in turn until one accepts (ArduCopter's set_mode_X_or_Y chains:
+# SMART_RTL without a path and AUTO_RTL without a landing sequence are refused, so their fallback flies)
 ACTION_MODES = {
     Action.RTL: (Mode.RTL, Mode.LAND),
     Action.LAND: (Mode.LAND,),
@@ -143,6 +149,9 @@ class Situation:
     landing: bool = False    # descending to land (LAND, RTL's or a mission's landing: ArduCopter is_landing)
     autopilot_mode: bool = True   # the mode is flown by the autopilot, not a pilot (ArduCopter is_autopilot)
     battery_lands: bool = False   # the battery failsafe in force asks for a landing (or to terminate)
+    armed: bool = True
+    manual_throttle: bool = False  # the mode's throttle is the pilot's (STABILIZE: ArduCopter has_manual_throttle)
+    throttle_zero: bool = False    # the pilot's throttle stick is at its bottom
 
 
 @dataclass(frozen=True)
@@ -154,6 +163,8 @@ class Response:
     outcome: str             # e.g. "RTL", "LAND", "reported only", "continuing the mission ..."
     critical: bool
     disarm: bool = False
+    announce: str = ""       # ArduCopter's words for it (the radio failsafe: "Radio Failsafe - Disarming")
+    disarm_why: str = "failsafe: terminate"
 
     @property
     def mode(self) -> Mode | None:
@@ -163,9 +174,11 @@ class Response:
 
 def respond(trip: Trip, sit: Situation, params) -> Response:
     """The one decision of what failsafe ``trip`` does in situation ``sit``: ArduCopter's rules for the
-    GCS and battery failsafes (events.cpp, with FS_OPTIONS), this vehicle's own where it differs
+    GCS, battery and radio failsafes (events.cpp, with FS_OPTIONS), this vehicle's own where it differs
     (report only on the ground; a LAND over water flies RTL; SAMPLE_FS_GCS in a sampling mission; a
     landing is never interrupted by the fence)."""
+    if trip.name == FailsafeName.RADIO:
+        return _radio(trip, sit, params)
     act = trip.action
     gcs = trip.name == FailsafeName.GCS
     if gcs and act != Action.NONE and sit.mission_active and sit.sampling_mission:
@@ -191,8 +204,14 @@ def respond(trip: Trip, sit: Situation, params) -> Response:
         if sit.mission_active:
             return Response((), "continuing the mission", False)
         act = Action.RTL
+    return _fly(trip, act, sit, note)
+
+
+def _fly(trip: Trip, act: Action, sit: Situation, note: str, announce: str = "") -> Response:
+    """The action ``act`` in flight: the mode chain (a LAND over water flies RTL), or nothing if the
+    vehicle is already in the mode asked for."""
     if act == Action.TERMINATE:
-        return Response((), "TERMINATE: motors stopped", True, disarm=True)
+        return Response((), "TERMINATE: motors stopped", True, disarm=True, announce=announce)
     modes = ACTION_MODES[act]
     if sit.over_water and Mode.LAND in modes:     # (a landing over water is a ditching)
         if modes[0] == Mode.LAND:
@@ -201,15 +220,38 @@ def respond(trip: Trip, sit: Situation, params) -> Response:
     first = modes[0]
     if sit.mode == first or (trip.name == FailsafeName.FENCE and (
             sit.mode == Mode.LAND or (sit.mode == Mode.RTL and first != Mode.LAND))):
-        return Response((), f"{first.value} (already in {sit.mode.value}){note}", True)
-    return Response(modes, first.value + note, True)
+        return Response((), f"{first.value} (already in {sit.mode.value}){note}", True, announce=announce)
+    return Response(modes, first.value + note, True, announce=announce)
+
+
+def _radio(trip: Trip, sit: Situation, params) -> Response:
+    """The radio failsafe, as ArduCopter's ``failsafe_radio_on_event``: on the ground (or in STABILIZE
+    with the throttle at zero) it disarms; a landing goes on when the battery failsafe asks for it or
+    FS_OPTIONS bit 3 is set; FS_OPTIONS bit 0 continues AUTO, bit 2 GUIDED; else FS_THR_ENABLE's action."""
+    opts = FsOption(int(params["FS_OPTIONS"]) & 63)
+    act = trip.action
+    if act == Action.NONE:
+        return Response((), "reported only", False, announce="Radio Failsafe")
+    if not sit.flying or (sit.manual_throttle and sit.throttle_zero):
+        return Response((), "disarming" if sit.armed else "disarmed", False, disarm=sit.armed,
+                        announce="Radio Failsafe - Disarming", disarm_why="radio failsafe")
+    if sit.landing and sit.battery_lands:
+        return _fly(trip, Action.LAND, sit, "", "Radio + Battery Failsafe - Continuing Landing")
+    if sit.landing and FsOption.CONTINUE_IF_LANDING in opts:
+        return _fly(trip, Action.LAND, sit, "", "Radio Failsafe - Continuing Landing")
+    if sit.mode == Mode.AUTO and FsOption.RC_CONTINUE_IF_AUTO in opts:
+        return Response((), "continuing the mission (FS_OPTIONS)", False, announce="Radio Failsafe - Continuing Auto")
+    if sit.mode == Mode.GUIDED and FsOption.RC_CONTINUE_IF_GUIDED in opts:
+        return Response((), "continuing in GUIDED (FS_OPTIONS)", False,
+                        announce="Radio Failsafe - Continuing Guided Mode")
+    return _fly(trip, act, sit, "", "Radio Failsafe")
 
 
 def apply(r: Response, v) -> None:
     """Do what :func:`respond` decided on the vehicle ``v`` (its mode context): stop the motors, or
     switch to the first mode of ``r.modes`` that accepts, saying ArduCopter's words for a refused one."""
     if r.disarm:
-        v.disarm_now("failsafe: terminate")
+        v.disarm_now(r.disarm_why)
         return
     for i, mode in enumerate(r.modes):
         if v.change_mode(mode).ok:
@@ -317,6 +359,22 @@ class Failsafes:
         if FailsafeName.GCS not in self.active:
             return False
         self.active.discard(FailsafeName.GCS)
+        return True
+
+    # -- radio ---------------------------------------------------------------------------------
+    def radio_lost(self, why: str) -> Trip | None:
+        """The radio failsafe tripped (:meth:`autopilot.rc.Radio.read` said why): a trip (once until it
+        clears), with FS_THR_ENABLE's action."""
+        if FailsafeName.RADIO in self.active:
+            return None
+        self.active.add(FailsafeName.RADIO)
+        return Trip(FailsafeName.RADIO, why, action(self.params, "FS_THR_ENABLE"))
+
+    def radio_regained(self) -> bool:
+        """The radio failsafe cleared: True if it had tripped."""
+        if FailsafeName.RADIO not in self.active:
+            return False
+        self.active.discard(FailsafeName.RADIO)
         return True
 
     @property

@@ -66,8 +66,10 @@ class Flight:
     takeoff_alt: float = 0.0       # m above home
     land_xy: tuple[float, float] | None = None
     target: str = ""               # GUIDED: the kind of target flown ("position", "velocity", "attitude")
-    attitude: tuple[float, float] | None = None   # rad, (roll, pitch) flown with the altitude (GUIDED angle)
+    attitude: tuple[float, float] | None = None   # rad, (roll, pitch) flown with the altitude (GUIDED angle, a pilot's lean)
     t_target: float = 0.0          # s, when the last attitude target came
+    thrust: float | None = None    # N, a pilot's throttle as the vertical force (STABILIZE; None: the altitude is flown)
+    speeds: tuple | None = None    # the shaper's limits under a pilot (m/s xy, up, down, m/s^2 xy, z); None: the phase's
 
 
 class FlightPhases:
@@ -129,12 +131,35 @@ class FlightPhases:
             f.yaw, f.yaw_rate = None, float(yaw_rate)
         self.shaper.set_velocity((0.0, 0.0, float(climb)))
 
+    def pilot(self, est, t: float, *, lean=None, thrust: float | None = None, vel_xy=(0.0, 0.0), climb: float = 0.0,
+              yaw_rate: float = 0.0, speeds=None) -> None:
+        """A pilot's sticks this tick (ArduCopter's ALT_HOLD, STABILIZE, POSHOLD and LOITER runs): the
+        ``lean`` (roll, pitch rad) flown with the altitude moving at ``climb`` m/s, or with the vertical
+        force ``thrust`` N instead (STABILIZE), the horizontal target following the vehicle; without a
+        lean, the horizontal velocity ``vel_xy`` (m/s ENU: LOITER's sticks, or 0 to brake) with the
+        climb. The yaw turns at ``yaw_rate`` (rad/s; 0 holds it); ``speeds`` are the shaper's limits
+        (m/s horizontal, up, down, m/s^2 horizontal, vertical)."""
+        f = self.flight
+        if f.target != "pilot":
+            self.heading = None
+            f = self.flight = Flight(Phase.FLY, t, target="pilot")
+        f.attitude = None if lean is None else (float(lean[0]), float(lean[1]))
+        f.thrust = None if thrust is None else float(thrust)
+        f.yaw, f.yaw_rate = None, float(yaw_rate)
+        f.speeds = speeds
+        self.shaper.set_velocity((float(vel_xy[0]), float(vel_xy[1]), float(climb)))
+        if lean is not None:
+            self._attitude_step(est, t)
+
     def _attitude_step(self, est, t: float) -> None:
-        """An attitude flight's tick: the horizontal target follows the vehicle; after GUID_TIMEOUT
-        without a new target, level, hold the altitude and the yaw (ArduCopter's angle_control_run)."""
+        """An attitude flight's tick: the horizontal target follows the vehicle (with a pilot's thrust
+        the vertical too); a GUIDED target after GUID_TIMEOUT without a new one levels, holds the
+        altitude and the yaw (ArduCopter's angle_control_run)."""
         f, sh = self.flight, self.shaper
-        for i in (0, 1):
+        for i in (0, 1, 2) if f.thrust is not None else (0, 1):
             sh.pos[i], sh.vel[i] = float(est.pos[i]), float(est.vel[i])
+        if f.target != "attitude":
+            return
         if f.attitude != (0.0, 0.0) and t - f.t_target > self.params.si("GUID_TIMEOUT"):
             f.attitude = (0.0, 0.0)
             if f.yaw is None:

@@ -53,8 +53,9 @@ SP = layout(
     ("YAW_RATE", 1),   # rad/s
     ("ATT", 2),        # rad, (phi_d, theta_d): attitude mode (X/Y loops off)
     ("TILT", 1),       # rad, tilt limit overriding ANGLE_MAX
+    ("THRUST", 1),     # N, the vertical force flown instead of the altitude loop's (a pilot's throttle)
 )
-SPF = flag_bits("SPF", "POS", "VEL", "ACC", "YAW", "YAW_RATE", "ATT", "TILT")
+SPF = flag_bits("SPF", "POS", "VEL", "ACC", "YAW", "YAW_RATE", "ATT", "TILT", "THRUST")
 
 # ---- a controller step's output -----------------------------------------------------------------
 OUT = layout(
@@ -219,6 +220,8 @@ CMD = layout(
     ("ROLL", 1), ("PITCH", 1),             # rad, the attitude with ALT_HOLD (GUIDED's attitude targets)
     ("TEST", 1),       # 1: the motor test: the voltages TEST_V on the ground, whatever else is asked
     ("TEST_V", 4),     # V, each motor's (our numbering)
+    ("A_Z", 1),        # m/s^2, the shaper's vertical acceleration limit (PILOT_ACCEL_Z under a pilot)
+    ("THRUST", 1), ("HAS_THRUST", 1),      # N, a pilot's throttle as the vertical force (STABILIZE)
 )
 IO = layout(
     "IO",

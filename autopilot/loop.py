@@ -163,15 +163,18 @@ class ControlLoop:
 
     def fly(self, k: int, *, armed: bool, idle: bool, idle_volts: float, shaper, speeds, swing: float,
             yaw: float | None, yaw_rate: float | None, alt_hold: bool, watch: np.ndarray | None = None,
-            attitude: tuple[float, float] = (0.0, 0.0), test_volts=None) -> int:
+            attitude: tuple[float, float] = (0.0, 0.0), test_volts=None, a_z: float = 2.0,
+            thrust: float | None = None) -> int:
         """``k`` control periods as the vehicle commands them: motors off unless ``armed``; the idle
         voltage ``idle_volts`` (V) while ``idle`` and landed; else the target ``shaper``
         (:class:`autopilot.navigator.TargetShaper`, advanced every tick with ``speeds`` = (v_xy, v_up,
         v_dn, a_xy), m/s and m/s^2, and input-shaped at the pendulum frequency) as the set-point with the
         anti-swing gain ``swing`` (1/s), the yaw
         ``yaw`` (rad) or ``yaw_rate`` (rad/s) or holding it; ``alt_hold``: the ``attitude`` (roll,
-        pitch, rad; default level) with the altitude flown instead; ``test_volts`` (V, 4, armed): the
-        motor test's voltages on the ground instead of anything else.
+        pitch, rad; default level) with the altitude flown instead; ``thrust`` (N): that vertical force
+        instead of the altitude loop's (a pilot's throttle); ``a_z`` (m/s^2): the shaper's vertical
+        acceleration limit; ``test_volts`` (V, 4, armed): the motor test's voltages on the ground
+        instead of anything else.
         With a navigation ``watch`` (:data:`autopilot.watch.NW`; ``k`` starts a navigation period) the
         run stops at the first period boundary outside its bounds (:func:`autopilot.watch.watched_ticks`).
         Returns the ticks run."""
@@ -186,6 +189,8 @@ class ControlLoop:
         cmd[CMD.YAW], cmd[CMD.HAS_YAW] = (0.0, 0.0) if yaw is None else (yaw, 1.0)
         cmd[CMD.YAW_RATE], cmd[CMD.HAS_YAW_RATE] = (0.0, 0.0) if yaw_rate is None else (yaw_rate, 1.0)
         cmd[CMD.ROLL], cmd[CMD.PITCH] = attitude
+        cmd[CMD.A_Z] = a_z
+        cmd[CMD.THRUST], cmd[CMD.HAS_THRUST] = (0.0, 0.0) if thrust is None else (thrust, 1.0)
         if test_volts is None:
             cmd[CMD.TEST] = 0.0
         else:

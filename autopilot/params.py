@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Iterable
 
 from autopilot.control.params import CONTROL_PARAMS
+from autopilot.pilot import PILOT_PARAMS
 from autopilot.rc import RC_PARAMS
 from mission.fileio import atomic_write_text
 from mission.params import MISSION_PARAMS, P, ParamDef
@@ -34,7 +35,7 @@ class ParamError(ConfigError):
 # ArduPilot-named vehicle parameters (those a GCS looks for, and those whose concept we have).
 CORE_PARAMS: list[ParamDef] = [
     P("SYSID_THISMAV", "int", 1, 1, 255, "", "MAVLink system id of this vehicle (at its default, `run --instance N` uses N+1)", reboot=True),
-    P("SYSID_MYGCS", "int", 255, 1, 255, "", "Ground station system id (informational: a heartbeat from any GCS keeps the link, so that MAVSDK (245) and QGC/MAVProxy (255) both do)"),
+    P("SYSID_MYGCS", "int", 255, 1, 255, "", "Ground station system id: RC_CHANNELS_OVERRIDE and MANUAL_CONTROL are taken from this system only, as ArduPilot (QGC, MAVProxy, dronekit: 255; MAVSDK: 245); a heartbeat from any GCS keeps the link, so that MAVSDK and QGC/MAVProxy both do"),
     P("FRAME_CLASS", "int", 1, 0, 15, "", "ArduCopter frame class (1 = quad; informational: the frame is the plant's)", reboot=True),
     P("FRAME_TYPE", "int", 0, 0, 18, "", "ArduCopter frame type (0 = plus; informational)", reboot=True),
     P("WPNAV_SPEED", "float", 300, 20, 2000, "cm/s", "Horizontal speed in AUTO/GUIDED legs"),
@@ -48,15 +49,19 @@ CORE_PARAMS: list[ParamDef] = [
     P("RTL_ALT", "float", 1000, 200, 8000, "cm", "Minimum altitude above home RTL climbs to before returning"),
     P("RTL_LOIT_TIME", "float", 2000, 0, 60000, "ms", "Time to loiter over home before landing in RTL"),
     P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED), in RTL mode and for a mission's RETURN_TO_LAUNCH"),
+    P("CIRCLE_RADIUS", "float", 1000, 0, 200000, "cm", "CIRCLE: radius of the circle (its centre this far ahead of the nose when CIRCLE starts)"),
+    P("CIRCLE_RATE", "float", 20, -90, 90, "deg/s", "CIRCLE: turn rate (positive clockwise seen from above), limited by WPNAV_SPEED and WPNAV_ACCEL"),
+    P("SRTL_ACCURACY", "float", 2, 0, 10, "m", "SMART_RTL: a new point of the path is recorded once the vehicle is this far from the last"),
+    P("SRTL_POINTS", "int", 300, 0, 500, "", "SMART_RTL: points the path can hold (0: SMART_RTL off; read at arming); when full it is simplified, and when that frees nothing SMART_RTL is deactivated"),
     P("RTL_ALT_FINAL", "float", 0, 0, 1000, "cm", "RTL's final altitude above home: after RTL_LOIT_TIME the vehicle descends to it and hovers there in RTL (a mission's RETURN_TO_LAUNCH then never completes, as ArduCopter's); 0 = land"),
-    P("PILOT_TKOFF_ALT", "float", 250, 0, 1000, "cm", "Pilot take-off altitude (ArduCopter: what a throttle take-off climbs to; no RC here, so informational: a GCS's NAV_TAKEOFF flies its param7, as in ArduCopter; QGC offers this as its take-off default)"),
-    P("PILOT_SPEED_UP", "float", 150, 50, 500, "cm/s", "Pilot climb rate (informational: no RC; take-off climbs at WPNAV_SPEED_UP)"),
+    P("PILOT_TKOFF_ALT", "float", 250, 0, 1000, "cm", "Pilot take-off altitude: raising the throttle above mid-stick on the ground in ALT_HOLD, LOITER or POSHOLD climbs this far above the take-off point, then the sticks fly (0: the throttle's climb rate at once); a GCS's NAV_TAKEOFF flies its param7, as in ArduCopter; QGC offers this as its take-off default"),
+    P("PILOT_SPEED_UP", "float", 250, 50, 500, "cm/s", "Pilot climb rate at full throttle in ALT_HOLD, LOITER, POSHOLD (and the pilot take-off's climb)"),
     P("ANGLE_MAX", "float", 3000, 1000, 8000, "cdeg", "Maximum lean angle"),
     P("FS_GCS_ENABLE", "int", 1, 0, 7, "", "GCS failsafe (ArduCopter 4.5 numbering): 0 off, 1 RTL, 2 RTL (its old \"continue in AUTO\" is FS_OPTIONS bit 1), 3 SmartRTL or RTL, 4 SmartRTL or LAND, 5 LAND, 6 AUTO DO_LAND_START or RTL, 7 BRAKE or LAND (SMART_RTL and AUTO_RTL are refused here: their fallback flies); an AUTO sampling mission follows SAMPLE_FS_GCS instead"),
     P("FS_GCS_TIMEOUT", "float", 5, 2, 120, "s", "GCS heartbeat timeout (wall-clock seconds of the GCS)"),
-    P("FS_THR_ENABLE", "int", 0, 0, 7, "", "Throttle (RC) failsafe (no RC in SITL: kept 0)"),
-    P("FS_THR_VALUE", "int", 975, 910, 1100, "PWM", "Throttle pulse width below which the throttle failsafe trips (RC input arrives with the RC issue)"),
-    P("FS_OPTIONS", "int", 16, 0, 63, "", "Failsafe options bitmask (ArduCopter's): 1 continue in AUTO on RC failsafe, 2 continue in AUTO on GCS failsafe, 4 continue in GUIDED on RC failsafe, 8 continue landing on any failsafe, 16 continue in pilot-controlled modes (STABILIZE, ALT_HOLD, LOITER, POSHOLD, BRAKE) on GCS failsafe, 32 release the gripper; the RC and gripper bits come with their features"),
+    P("FS_THR_ENABLE", "int", 1, 0, 7, "", "Throttle (radio) failsafe (ArduCopter 4.5 numbering): 0 off, 1 RTL, 2 RTL (its old \"continue in AUTO\" is FS_OPTIONS bit 0), 3 SmartRTL or RTL, 4 SmartRTL or LAND, 5 LAND, 6 AUTO DO_LAND_START or RTL, 7 BRAKE or LAND; it trips on the throttle below FS_THR_VALUE, on no RC input, and when a pilot's stick overrides lapse (RC_OVERRIDE_TIME); on the ground it disarms"),
+    P("FS_THR_VALUE", "int", 975, 910, 1100, "PWM", "Throttle pulse width below which the throttle failsafe trips (three reads in a row)"),
+    P("FS_OPTIONS", "int", 16, 0, 63, "", "Failsafe options bitmask (ArduCopter's): 1 continue in AUTO on RC failsafe, 2 continue in AUTO on GCS failsafe, 4 continue in GUIDED on RC failsafe, 8 continue landing on any failsafe, 16 continue in pilot-controlled modes (STABILIZE, ALT_HOLD, LOITER, POSHOLD) on GCS failsafe, 32 release the gripper (comes with its feature)"),
     P("FS_EKF_ACTION", "int", 1, 0, 3, "", "EKF failsafe action: 0 report, 1 LAND in modes that need a position, 2 ALT_HOLD in those, 3 LAND in all modes (the estimator does not fail yet: arrives with fault injection)"),
     P("FS_EKF_THRESH", "float", 0.8, 0, 1, "", "EKF failsafe variance threshold (0 off, 0.6 strict, 0.8 default, 1.0 relaxed; informational until fault injection)"),
     P("FS_CRASH_CHECK", "int", 1, 0, 1, "", "Crash check: 1 the motors stop when the vehicle crashes (ditched, tipped over), 0 they do not (the crash is still announced and reported)"),
@@ -132,9 +137,9 @@ READ_AT_START = frozenset({"SCHED_LOOP_RATE", "SENS_GYRO_NOISE", "SENS_GYRO_BIAS
 
 
 def all_params() -> list[ParamDef]:
-    """The whole table in its fixed order (core, controllers, sampling, RC input)."""
+    """The whole table in its fixed order (core, controllers, sampling, RC input, the pilot's modes)."""
     defs = list(CORE_PARAMS) + [replace(d, reboot=True) if d.name in READ_AT_START else d
-                                for d in CONTROL_PARAMS] + MISSION_PARAMS + RC_PARAMS
+                                for d in CONTROL_PARAMS] + MISSION_PARAMS + RC_PARAMS + PILOT_PARAMS
     seen: set[str] = set()
     for d in defs:
         if d.name in seen:

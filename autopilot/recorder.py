@@ -39,11 +39,12 @@ class FlightRecorder:
         """s, the time from which :meth:`sample` takes the next sample (at ``t + NW_EPS_T >= next_due``)."""
         return self._next
 
-    def sample(self, vehicle, force: bool = False) -> None:
-        """Take a sample of ``vehicle`` if one is due (``force``: now, as at the disarm)."""
+    def sample(self, vehicle, force: bool = False) -> bool:
+        """Take a sample of ``vehicle`` if one is due (``force``: now, as at the disarm); True if it did
+        (SMART_RTL's path is sampled then too: :mod:`autopilot.srtl`)."""
         t = vehicle.time_s
         if t + NW_EPS_T < self._next and not force:
-            return
+            return False
         self._next = t + self.dt
         self._taken.append((t, vehicle.loop.state, vehicle.truth, float(vehicle.armed)))
         if len(self._taken) >= BATCH:
@@ -62,6 +63,7 @@ class FlightRecorder:
             if fs not in self._fs_seen:
                 self._fs_seen.add(fs)
                 self.failsafes.append((t, fs))
+        return True
 
     def _make_rows(self) -> None:
         for t, st, tr, armed in self._taken:

@@ -36,14 +36,15 @@ def _vehicle_setpoint(cmd, sh, sp, x, est, G, dt):
     and its input shaper at the pendulum frequency of the frame (gains ``G``: mass, g) with the hanging
     mass of the estimate ``est`` (else ``CTRL_LOAD_MASS``), from the state ``x`` and the estimate
     before the tick; the shaped reference is the set-point. Returns its flags."""
-    shaper_step(sh, dt, cmd[CMD.V_XY], cmd[CMD.V_UP], cmd[CMD.V_DN], cmd[CMD.A_XY], 2.0)
+    shaper_step(sh, dt, cmd[CMD.V_XY], cmd[CMD.V_UP], cmd[CMD.V_DN], cmd[CMD.A_XY], cmd[CMD.A_Z])
     m_load = est[E.MASS] if est[E.HAS_MASS] != 0.0 else G[GC.LOAD_MASS]
     input_shape(sh, dt, G[GC.G], G[GC.MASS], m_load)
     flags = SPF.POS | SPF.VEL
     for j in range(3):
         sp[SP.POS + j] = sh[SH.REF + j]
     if cmd[CMD.ALT_HOLD] != 0.0:
-        # ALT_HOLD with centred sticks (no RC): level attitude, altitude held; it drifts with the wind
+        # the attitude flown with the altitude (ALT_HOLD, a pilot's lean, GUIDED's angle control); level
+        # with centred sticks: it drifts with the wind
         sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = 0.0, 0.0, sh[SH.REF_VEL + 2]
         sp[SP.ATT], sp[SP.ATT + 1] = cmd[CMD.ROLL], cmd[CMD.PITCH]
         flags |= SPF.ATT
@@ -56,6 +57,10 @@ def _vehicle_setpoint(cmd, sh, sp, x, est, G, dt):
             vx += k * (x[Lx.X.LVEL] - x[Lx.X.VEL])
             vy += k * (x[Lx.X.LVEL + 1] - x[Lx.X.VEL + 1])
         sp[SP.VEL], sp[SP.VEL + 1], sp[SP.VEL + 2] = vx, vy, vz
+    if cmd[CMD.HAS_THRUST] != 0.0:
+        # a pilot's throttle (STABILIZE): the vertical force itself, no altitude hold
+        sp[SP.THRUST] = cmd[CMD.THRUST]
+        flags |= SPF.THRUST
     if cmd[CMD.HAS_YAW] != 0.0:
         sp[SP.YAW] = cmd[CMD.YAW]
         flags |= SPF.YAW

@@ -10,18 +10,19 @@ which the vehicle enters, exits and steps through the registry), the navigation 
 hold, land, RTL: :mod:`autopilot.flight`), the failsafes (:mod:`autopilot.failsafe`), the crash checks
 (:mod:`autopilot.crash`), the pre-arm checks (:mod:`autopilot.arming`), the telemetry and mission
 snapshots (:mod:`autopilot.snapshot`), the flight recorder and summary, and the watched navigation
-periods (:mod:`autopilot.watch`); two parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
-outputs, gripper, landing sequence) and :mod:`autopilot.preflight` (checks, calibrations, motor test,
-parameter reset, restart). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
+periods (:mod:`autopilot.watch`); parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
+outputs, gripper, landing sequence), :mod:`autopilot.preflight` (checks, calibrations, motor test,
+parameter reset, restart), :mod:`autopilot.missions` and :mod:`autopilot.sticks` (RC input, the pilot's
+sticks, the switches). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
 a mode may touch (``say``, ``hold_here``, ``begin_*``, ``change_mode``, ``nav_state`` ...).
 """
 from __future__ import annotations
 
 import math
 
-from autopilot import rc, snapshot
+from autopilot import snapshot
 from autopilot.actions import Actions
-from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure
+from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure, throttle_failure
 from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, apply, battery_lands, respond
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
@@ -32,6 +33,7 @@ from autopilot.navigator import TargetShaper
 from autopilot.params import ParamStore
 from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
+from autopilot.sticks import Sticks
 from autopilot.summary import flight_summary
 from autopilot.watch import WATCH_MAX_PERIODS, NavigationWatch
 from mission import bounds
@@ -45,7 +47,7 @@ from physics.lift import LiftLimit
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
 
-class Vehicle(Actions, Preflight, Missions):
+class Vehicle(Actions, Preflight, Missions, Sticks):
     """The emulated ArduCopter-like vehicle. ``loop`` steps plant + sensors + controller (see
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store (read in SI with
     ``params.si``)."""
@@ -73,7 +75,7 @@ class Vehicle(Actions, Preflight, Missions):
         self.nav = FlightPhases(self.shaper, params, self.say)
         self.fs = Failsafes(params)
         self.crash = CrashMonitor()
-        self.rc_pulses = rc.idle_pulses()   # s, what the receiver reads (autopilot.rc: no transmitter yet)
+        self._init_radio()                  # RC input (autopilot.sticks)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
         self._mission_items: list[MissionItem] = []
@@ -189,7 +191,8 @@ class Vehicle(Actions, Preflight, Missions):
                              speeds=self._speeds() if self.armed else (0.0,) * 4,
                              swing=self._swing_gain, yaw=f.yaw, yaw_rate=f.yaw_rate,
                              alt_hold=self._level_attitude() or (f.attitude is not None and self.armed),
-                             attitude=f.attitude or (0.0, 0.0), test_volts=test, watch=watch)
+                             attitude=f.attitude or (0.0, 0.0), test_volts=test, watch=watch,
+                             a_z=f.speeds[4] if f.speeds else 2.0, thrust=f.thrust)
 
     def _level_attitude(self) -> bool:
         return (self.flight_mode.level_attitude and self.armed
@@ -198,8 +201,8 @@ class Vehicle(Actions, Preflight, Missions):
     def _watch(self):
         """The navigation watch for the periods after this navigation tick (:mod:`autopilot.watch`), or
         None when the tick has work at every period."""
-        if self._actions_busy or self._preflight_busy:    # (armed or not: an output, a test, a calibration)
-            return None
+        if self._actions_busy or self._preflight_busy or self._radio_busy:   # (armed or not: an output, a
+            return None                                                     # test, a calibration, a switch)
         armed = self.armed
         rec = self.recorder
         return self.watch.bounds(
@@ -207,7 +210,7 @@ class Vehicle(Actions, Preflight, Missions):
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=self._disarm_due(),
-            recorder_due=rec.next_due if armed and rec is not None else math.inf)
+            recorder_due=min(rec.next_due if armed and rec is not None else math.inf, self._radio_due()))
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
@@ -226,18 +229,19 @@ class Vehicle(Actions, Preflight, Missions):
                 self._landed_since = t
         else:
             self._landed_since = None
+        self._radio_step(t)
         self._check_failsafes()
         self._check_crash(t)
         self._actions_step(t)
         self._preflight_step(t)
-        if self.recorder is not None and self.armed:
-            self.recorder.sample(self)
+        if self.recorder is not None and self.armed and self.recorder.sample(self):
+            self._sample_path()
         if self.armed:
             self.nav.step(self.loop.estimate, landed, t, self.home, self._range_down)
             self._keep_in_envelope()
             self.flight_mode.step(self)
             why = auto_disarm(t, self.flight.phase, self._landed_since, self._armed_at,
-                              self.params.si("DISARM_DELAY"))
+                              self.params.si("DISARM_DELAY"), self._throttle_low())
             if why:
                 self.disarm_now(why)
         self._tel = None
@@ -246,7 +250,8 @@ class Vehicle(Actions, Preflight, Missions):
         """s, when the auto-disarm falls due (inf: not counting)."""
         if not (self.armed and self.landed):
             return math.inf
-        return auto_disarm_due(self.flight.phase, self._landed_since, self._armed_at, self.params.si("DISARM_DELAY"))
+        return auto_disarm_due(self.flight.phase, self._landed_since, self._armed_at, self.params.si("DISARM_DELAY"),
+                               self._throttle_low())
 
     def _keep_in_envelope(self) -> None:
         """A velocity target flies only inside the envelope (mission.bounds): at its edge the target
@@ -260,6 +265,8 @@ class Vehicle(Actions, Preflight, Missions):
         self.say("Velocity target stopped at the flight envelope's limit", Severity.WARNING)
 
     def _speeds(self):
+        if self.flight.speeds is not None:          # a pilot's (the stick-flown modes)
+            return self.flight.speeds[:4]
         c = self._speeds_cache
         key = (self.speed_override, self.flight.phase in RTL_PHASES)
         if c is None or c[0] != key:
@@ -384,9 +391,12 @@ class Vehicle(Actions, Preflight, Missions):
                         sampling_mission=mission and ex.has_samples,
                         over_water=(mission and ex.sampling) or self._over_water(self.loop.estimate.pos),
                         landing=self.flight.phase == Phase.LAND, autopilot_mode=self.flight_mode.is_autopilot,
-                        battery_lands=battery_lands(self.fs, self.params))
+                        battery_lands=battery_lands(self.fs, self.params), armed=self.armed,
+                        manual_throttle=self.flight_mode.manual_throttle,
+                        throttle_zero=self.pilot is not None and self.pilot.throttle_zero)
         r = respond(trip, sit, self.params)
-        self.say(f"Failsafe: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
+        lead = r.announce or "Failsafe"           # (ArduCopter's words where it has them: the radio's)
+        self.say(f"{lead}: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
         apply(r, self)
 
     def gcs_heartbeat(self, sysid: int) -> None:
@@ -398,6 +408,8 @@ class Vehicle(Actions, Preflight, Missions):
             return                   # ArduCopter turns the GCS failsafe off for the motor test
         trip = self.fs.gcs_lost()
         if trip is not None:
+            if int(self.params["FS_GCS_ENABLE"]) != 0:
+                self.rc.clear_overrides()   # ArduCopter's failsafe_gcs_on_event: the GCS's sticks are gone
             self._failsafe(trip)
 
     @property
@@ -409,7 +421,7 @@ class Vehicle(Actions, Preflight, Missions):
     def _prearm(self, mode_check: bool = True) -> str:
         return prearm_failure(self.time_s, self.landed, self.flight_mode, self.params,
                               float(self._truth.battery_voltage), self.fs.battery_failsafe, self.crash.crashed,
-                              mode_check)
+                              mode_check, radio=self.rc)
 
     def prearm_ok(self) -> bool:
         return self._prearm() == ""
@@ -419,7 +431,7 @@ class Vehicle(Actions, Preflight, Missions):
             return Result.accepted()
         if self.motor_testing:
             return Result.failed("Arm: motor test running")
-        why = "" if force else self._prearm()
+        why = "" if force else (self._prearm() or throttle_failure(self.pilot, self.flight_mode, self.params))
         if why:   # the GCS hears the reason with the refusal (one STATUSTEXT, not two)
             return Result.failed(why)
         self.armed = True
@@ -429,6 +441,7 @@ class Vehicle(Actions, Preflight, Missions):
         self.recorder.sample(self)
         self.flight = Flight(Phase.IDLE, self.time_s, yaw=float(self.loop.estimate.euler[2]))
         self.shaper.reset(self.loop.estimate.pos)
+        self.smart_rtl.start(self.loop.estimate.pos)
         self._events.append(Event(EventKind.ARMED))
         self.say("Arming motors", Severity.INFO)
         return Result.accepted()

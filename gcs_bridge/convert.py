@@ -453,6 +453,21 @@ def pulse_s_to_us(t: float) -> int:
     return clamp_int(float(t) * 1e6 if finite(t) else 0.0, 0, UINT16_MAX, 0)
 
 
+def pulse_us_to_s(us: float) -> float:
+    """An RC pulse width in µs (RC_CHANNELS_OVERRIDE) -> s."""
+    return float(us) * 1e-6
+
+
+def manual_axis_to_pulse_us(value: int, lo_us: int, hi_us: int, offset: int, scaler: float,
+                            reverse: bool = False) -> int:
+    """A MANUAL_CONTROL axis onto an RC channel as ArduPilot's ``GCS_MAVLINK::manual_override``:
+    RCn_MIN + (RCn_MAX - RCn_MIN) (value + offset) / scaler µs (x, y, r: offset 1000, scaler 2000 for
+    -1000..1000; z: offset 0, scaler 1000 for 0..1000), the value negated first when ``reverse`` (x onto
+    the pitch channel: forward is a low pulse), truncated to whole µs as ArduPilot's int16."""
+    v = -int(value) if reverse else int(value)
+    return int(lo_us + (hi_us - lo_us) * (v + offset) / scaler)
+
+
 def rssi_to_mavlink(f: float) -> int:
     """Receiver signal 0..1 -> RC_CHANNELS.rssi 0..254 (ArduPilot's scale); nan (no RSSI source) -> 255."""
     return 255 if not finite(f) else clamp_int(float(f) * 254.0, 0, 254)

@@ -14,6 +14,7 @@ drops our own frames echoed back, and hands every message to the microservice th
 * :mod:`gcs_bridge.streams`: HEARTBEAT, telemetry streams and their rates, AUTOPILOT_VERSION, the
   canister, the vehicle's events, TIMESYNC;
 * :mod:`gcs_bridge.gcs_link`: GCS heartbeats, FS_GCS_TIMEOUT in wall time;
+* :mod:`gcs_bridge.rc_input`: RC_CHANNELS_OVERRIDE / MANUAL_CONTROL, RC_OVERRIDE_TIME in wall time;
 * :mod:`gcs_bridge.params_server`: PARAM_REQUEST_LIST / _READ / PARAM_SET;
 * :mod:`gcs_bridge.mission_server`: the mission transfer protocol;
 * :mod:`gcs_bridge.ftp`: MAVLink FTP (``@PARAM/param.pck``).
@@ -48,6 +49,7 @@ from gcs_bridge.mission_server import MissionServer
 from gcs_bridge.outbox import Outbox
 from gcs_bridge.params_server import ParamServer
 from gcs_bridge.position_targets import PositionTargetService
+from gcs_bridge.rc_input import RcInputService
 from gcs_bridge.setup_commands import SetupCommands
 from gcs_bridge.signing import SigningState
 from gcs_bridge.snapshot import TelemetrySnapshot
@@ -144,6 +146,7 @@ class MavlinkCore:
         self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz, health=self.health)
         self.missions = MissionServer(vehicle, out, self.telemetry, origin)
         self.ftp = FtpServer(vehicle.params, out)
+        self.rc = RcInputService(vehicle, out, self.sysid)
         ours, ftp = self._for_us, self._for_us_ftp
         # message type -> (addressing check or None, handler(msg, peer, wall_time, sim_time));
         # everything else (GCS telemetry, RADIO_STATUS, SYSTEM_TIME, ...) is ignored
@@ -170,9 +173,11 @@ class MavlinkCore:
             "MISSION_ACK": (ours, self.missions.on_ack),
             "MISSION_CLEAR_ALL": (ours, self.missions.on_clear_all),
             "FILE_TRANSFER_PROTOCOL": (ftp, self.ftp.on_message),
+            "RC_CHANNELS_OVERRIDE": (ours, self.rc.on_override),
+            "MANUAL_CONTROL": (None, self.rc.on_manual_control),     # addressing: its target field
         }
         # services with timers, polled in this order
-        self.pollers = (self.streams, self.params, self.missions, self.gcs_link)
+        self.pollers = (self.streams, self.params, self.missions, self.gcs_link, self.rc)
 
     # ==================================================================== input
     def _peer(self, key) -> _Peer:

@@ -85,6 +85,8 @@ def step(S, G, est, sp, flags, dt, out):
     u0 = G[GADRC.K1 + 3] * (x2d - S[_EZ + ESO.X2]) + azd
     fz = (u0 - S[_EZ + ESO.X3]) / b0
     fz = 0.0 if 0.0 > fz else fz    # max(fz, 0.0)
+    if flags & SPF.THRUST:          # a pilot's throttle: the vertical force given (STABILIZE)
+        fz = sp[SP.THRUST]
 
     # ---- horizontal / attitude set-point; U1 from the vertical force and the tilt
     phi_d, th_d, _ = horizontal(S, G, x, y, vx, vy, m_tot, fz, psi_d, max_tilt, sp, flags, dt)

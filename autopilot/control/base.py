@@ -127,6 +127,7 @@ class Setpoint:
     yaw_rate: float | None = None
     attitude: tuple[float, float] | None = None
     max_tilt: float | None = None   # rad, overrides the parameter (e.g. gentle landing)
+    thrust: float | None = None     # N, the vertical force instead of the altitude loop's (a pilot's throttle)
 
     def pack(self, v: np.ndarray) -> int:
         """The given values into the set-point vector ``v`` (layout ``SP``; the others are left as they
@@ -160,6 +161,10 @@ class Setpoint:
         if x is not None:
             v[SP.TILT] = x
             f |= SPF.TILT
+        x = self.thrust
+        if x is not None:
+            v[SP.THRUST] = x
+            f |= SPF.THRUST
         return f
 
 

@@ -98,6 +98,8 @@ def step(S, G, est, sp, flags, dt, out):
         az += sp[SP.ACC + 2]
     fz = G[GC.MASS] * g + w_load + m_tot * az
     fz = 0.0 if 0.0 > fz else fz
+    if flags & SPF.THRUST:          # a pilot's throttle: the vertical force given (STABILIZE)
+        fz = sp[SP.THRUST]
     U1 = fz / cc
 
     # ---- horizontal, in the heading frame

@@ -56,6 +56,8 @@ def step(S, G, est, sp, flags, dt, out):
     uz = lim if lim > uz else uz
     S[SPID.MTOT] = m_tot
     fz = G[GC.MASS] * g + payload_weight(G, est) + m_tot * uz
+    if flags & SPF.THRUST:          # a pilot's throttle: the vertical force given (STABILIZE)
+        fz = sp[SP.THRUST]
 
     # ---- horizontal / attitude set-point
     phi_d, th_d, U1 = horizontal(S, G, x, y, vx, vy, m_tot, fz, psi_d, max_tilt, sp, flags, dt)

@@ -14,11 +14,11 @@ from autopilot.modes import (alt_hold, auto, auto_rtl, brake, circle, guided, la
 from autopilot.modes.base import FlightMode, ModeContext, unavailable
 from mission.status import Label
 
-_RC = "needs RC input"
+_RATES = "rate control is not offered: this vehicle's controllers fly attitudes (use STABILIZE)"
 
 REGISTRY: tuple[type[FlightMode], ...] = (
     stabilize.Stabilize,
-    unavailable(1, "ACRO", _RC, allows_arming=True, requires_position=False),
+    unavailable(1, "ACRO", _RATES, allows_arming=True, requires_position=False),
     alt_hold.AltHold,
     auto.Auto,
     guided.Guided,
@@ -26,9 +26,9 @@ REGISTRY: tuple[type[FlightMode], ...] = (
     rtl.Rtl,
     circle.Circle,
     land.Land,
-    unavailable(11, "DRIFT", _RC, allows_arming=True),
-    unavailable(13, "SPORT", _RC, allows_arming=True, requires_position=False),
-    unavailable(14, "FLIP", _RC, requires_position=False),
+    unavailable(11, "DRIFT", "not offered on this vehicle (use LOITER or STABILIZE)", allows_arming=True),
+    unavailable(13, "SPORT", _RATES, allows_arming=True, requires_position=False),
+    unavailable(14, "FLIP", "a flip would wrap the canister's cable round the frame", requires_position=False),
     unavailable(15, "AUTOTUNE", "it tunes ArduCopter's ATC_* gains, which this vehicle's controllers do "
                                 "not have (CTRL_TYPE selects PID, PD-ADRC or LQR)", requires_position=False),
     poshold.PosHold,
@@ -39,7 +39,7 @@ REGISTRY: tuple[type[FlightMode], ...] = (
     smart_rtl.SmartRtl,
     unavailable(22, "FLOWHOLD", "no optical-flow sensor", allows_arming=True, requires_position=False),
     unavailable(23, "FOLLOW", "no target to follow is simulated"),
-    unavailable(24, "ZIGZAG", _RC, allows_arming=True),
+    unavailable(24, "ZIGZAG", "not offered on this vehicle", allows_arming=True),
     unavailable(25, "SYSTEMID", "not offered on this vehicle", requires_position=False),
     unavailable(26, "AUTOROTATE", "traditional helicopters only", requires_position=False),
     auto_rtl.AutoRtl,

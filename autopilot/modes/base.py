@@ -11,6 +11,9 @@ take-off), what it needs (a position estimate), and four hooks the vehicle calls
 * :meth:`FlightMode.step` — once per navigation tick while armed, after the shared navigation phases
   (take-off, land, RTL: :mod:`autopilot.flight`) have stepped.
 
+The stick-flown modes (ALT_HOLD, STABILIZE, LOITER, POSHOLD) share :class:`PilotMode`: the pilot's
+sticks (``ModeContext.pilot``, an :class:`autopilot.pilot.Demand`, None without a pilot) fly them.
+
 A mode touches the vehicle only through :class:`ModeContext` (the vehicle implements it; the unit tests
 use a small fake). Modes keep per-vehicle state on ``self`` (one instance per vehicle).
 """
@@ -39,6 +42,9 @@ class ModeContext(Protocol):
     executor: "MissionExecutor | None"        # the mission's sequencer (None: no mission)
     speed_override: float | None              # m/s, DO_CHANGE_SPEED / the mission's speed
     heading: object                           # what points the nose (autopilot.heading), None: held
+    pilot: object                             # the pilot's sticks this tick (autopilot.pilot.Demand), None: no pilot
+    smart_rtl: object                         # the path SMART_RTL retraces (autopilot.srtl.SmartRtlPath)
+    nav_dt: float                             # s, the navigation period
 
     @property
     def landed(self) -> bool: ...
@@ -61,6 +67,9 @@ class ModeContext(Protocol):
     @property
     def flight_mode(self) -> "FlightMode": ...   # the present mode
 
+    @property
+    def hover_thrust(self) -> float: ...      # N, the weight of the frame with its empty canister
+
     def say(self, text: str, severity: int = Severity.INFO) -> None: ...
 
     def hold_here(self, phase: Phase = Phase.HOLD) -> None: ...
@@ -79,6 +88,10 @@ class ModeContext(Protocol):
 
     def do_action(self, action) -> Result: ...            # a mission DO item's effect (mission.nav.DoAction)
 
+    def fly_pilot(self, **sticks) -> None: ...            # a pilot's sticks this tick (FlightPhases.pilot)
+
+    def idle_on_ground(self) -> None: ...                 # touched down under a pilot: motors to ground idle
+
 
 class FlightMode:
     """One flight mode. Class attributes describe it (ArduCopter's ``Mode`` virtuals); the hooks'
@@ -95,6 +108,9 @@ class FlightMode:
     is_autopilot: ClassVar[bool] = False      # the autopilot flies it, not a pilot (ArduCopter is_autopilot:
     #                                           FS_OPTIONS "continue in pilot-controlled modes")
     stepping: ClassVar[bool] = False          # step() has work at every tick (no watched periods)
+    stick_flown: ClassVar[bool] = False       # the pilot's sticks fly it (PilotMode; docs/vehicle.md's table)
+    manual_throttle: ClassVar[bool] = False   # the throttle stick is the motors' throttle (ArduCopter has_manual_throttle)
+    arms_throttle_up: ClassVar[bool] = False  # a GCS may arm it with the throttle up (allows_GCS_or_SCR_arming_with_throttle_high)
     summary: ClassVar[str] = ""               # one line for docs/vehicle.md
 
     def enter(self, v: ModeContext) -> Result:
@@ -129,6 +145,64 @@ class HoldingMode(FlightMode):
     def start(self, v: ModeContext, previous: FlightMode) -> None:
         if not v.landed or v.flight.phase != Phase.IDLE:
             v.hold_here()
+
+
+class PilotMode(HoldingMode):
+    """A mode the pilot's sticks fly (ArduCopter's ALT_HOLD, STABILIZE, LOITER, POSHOLD). Without a
+    pilot (``v.pilot`` None: no GCS overrides the sticks) it flies as with centred sticks: it holds.
+    On the ground a throttle above mid-stick takes off (PILOT_TKOFF_ALT above the take-off point, then
+    the sticks; 0: at once), a throttle below mid stops a pilot take-off; touching down with the
+    throttle low the motors go to ground idle; the auto-disarm waits while the throttle is up
+    (:func:`autopilot.arming.auto_disarm`). :meth:`fly` is the mode's own use of the sticks."""
+
+    stick_flown = True
+
+    def step(self, v) -> None:
+        d, f = v.pilot, v.flight
+        if d is None:
+            if f.target == "pilot":
+                self.release(v)
+            return
+        if v.landed and f.phase == Phase.IDLE:
+            if self.lifts(d):
+                self.take_off(v, d)
+            return
+        if f.phase == Phase.TAKEOFF:
+            if d.climb < 0.0:
+                v.hold_here()           # ArduCopter stops a pilot take-off on a descent demand
+            return
+        if f.phase not in (Phase.HOLD, Phase.FLY):
+            return
+        if v.landed and self.touched_down(d):
+            v.idle_on_ground()
+            return
+        self.fly(v, d)
+
+    def lifts(self, d) -> bool:
+        """On the ground, the sticks ask to leave it (the throttle above the dead zone)."""
+        return d.climb > 0.0
+
+    def touched_down(self, d) -> bool:
+        """Landed, the sticks do not ask to climb."""
+        return d.climb <= 0.0
+
+    def take_off(self, v, d) -> None:
+        alt = v.params.si("PILOT_TKOFF_ALT")
+        if alt > 0.0:
+            v.begin_takeoff(float(v.estimate.pos[2]) - v.home[2] + alt)
+        else:
+            self.fly(v, d)
+
+    def release(self, v) -> None:
+        """The pilot has gone (overrides released or lapsed): hold as with centred sticks."""
+        v.hold_here()
+
+    def fly(self, v, d) -> None:
+        """The sticks ``d`` this tick, in flight."""
+
+    def watchable(self, v) -> bool:
+        d = v.pilot
+        return d is None or (d.still and v.flight.target != "pilot")
 
 
 class Unavailable(FlightMode):

@@ -27,6 +27,7 @@ class Guided(HoldingMode):
     accepts_guided_targets = True
     user_takeoff = True
     auto_yaw = True
+    arms_throttle_up = True
     summary = "flies the GCS's position/velocity targets and take-off; holds when entered in flight"
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import re
+import threading
 import time
 from collections.abc import Sequence
 
@@ -313,3 +314,49 @@ class GroundClient(VehicleLink):
                                 + (f": {why[-1]}" if why else ""))
             return got
         raise SitlError(f"no PARAM_VALUE for {name} after {retries} PARAM_SETs of {timeout:g} s")
+
+    # ---------------------------------------------------------------------------- the pilot's sticks
+    def rc_override(self, **channels: int) -> None:
+        """One RC_CHANNELS_OVERRIDE, as MAVProxy's ``rc``: ``ch3=1700`` (µs), 0 releases a channel; the
+        channels not named are left as they are (UINT16_MAX for 1-8, 0 for 9-18). The vehicle drops the
+        override after RC_OVERRIDE_TIME (3 s) without a new one: send again (or use :meth:`joystick`)."""
+        ch = [65535] * 8 + [0] * 10
+        for k, v in channels.items():
+            ch[int(k.removeprefix("ch")) - 1] = int(v)
+        self.send("rc_channels_override_send", self.target_system, self.target_component, *ch)
+
+    def joystick(self, rate_hz: float = 25.0) -> "Joystick":
+        """A joystick sending MANUAL_CONTROL at ``rate_hz`` of wall time from a thread, as QGroundControl's
+        (25 Hz): x (pitch, forward +), y (roll, right +), r (yaw) -1000..1000, z (throttle) 0..1000,
+        centred with the throttle at mid until :meth:`Joystick.set`; :meth:`Joystick.stop` stops it."""
+        return Joystick(self, rate_hz)
+
+
+class Joystick:
+    """MANUAL_CONTROL at a fixed wall-clock rate (:meth:`GroundClient.joystick`)."""
+
+    def __init__(self, client: GroundClient, rate_hz: float):
+        self.client, self.period = client, 1.0 / rate_hz
+        self.axes = {"x": 0, "y": 0, "z": 500, "r": 0}
+        self.sent = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="joystick", daemon=True)
+        self._thread.start()
+
+    def set(self, **axes: int) -> None:
+        self.axes.update({k: int(v) for k, v in axes.items()})
+
+    def _run(self) -> None:
+        c = self.client
+        while not self._stop.wait(self.period):
+            a = self.axes
+            try:
+                c.send("manual_control_send", c.target_system, a["x"], a["y"], a["z"], a["r"], 0)
+                self.sent += 1
+            except (OSError, ValueError):
+                pass
+
+    def stop(self) -> None:
+        """Stop sending (a joystick unplugged): RC_OVERRIDE_TIME later the vehicle has lost its pilot."""
+        self._stop.set()
+        self._thread.join(timeout=2.0)

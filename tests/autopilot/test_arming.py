@@ -1,14 +1,18 @@
-"""Arming rules as units (autopilot.arming): the pre-arm reasons a GCS shows, and the auto-disarm."""
+"""Arming rules as units (autopilot.arming): the pre-arm reasons a GCS shows (the RC checks too), and the
+auto-disarm."""
 from __future__ import annotations
 
 import math
 
 import pytest
 
-from autopilot.arming import BOOT_READY_S, LANDED_DISARM_S, auto_disarm, auto_disarm_due, prearm_failure
+from autopilot.arming import (BOOT_READY_S, LANDED_DISARM_S, auto_disarm, auto_disarm_due, prearm_failure, rc_failure,
+                              throttle_failure)
 from autopilot.flight import Phase
 from autopilot.modes import Mode, make_modes
 from autopilot.params import ParamStore
+from autopilot.pilot import demand
+from autopilot.rc import Radio
 
 MODES = make_modes()
 
@@ -63,3 +67,56 @@ def test_the_auto_disarm_falls_due_when_it_acts():
     assert auto_disarm_due(Phase.HOLD, 3.0, 15.0, 10.0) == math.inf
     assert auto_disarm_due(Phase.IDLE, None, 15.0, 10.0) == math.inf
     assert auto_disarm_due(Phase.IDLE, 3.0, 15.0, 0.0) == math.inf
+
+
+# ---- RC: ARMING_CHECK's RC bit (ArduCopter's rc_checks_copter_sub, pilot_throttle_checks, arm_checks) ----
+
+def read(r, t=0.0, **pulses_us):
+    r.override({int(k[2:]): v * 1e-6 for k, v in pulses_us.items()})
+    r.read(t, False)
+    return r
+
+
+def test_sitls_receiver_passes_the_rc_checks(params):
+    assert rc_failure(read(Radio(params)), params) == ""
+
+
+def test_the_rc_checks_name_the_stick_and_its_parameter(params):
+    params.set("RC2_MIN", 1350, persist=False)
+    assert rc_failure(read(Radio(params)), params) == "PreArm: Pitch radio min too high (RC2_MIN 1350 us)"
+    params.set("RC2_MIN", 1000, persist=False)
+    params.set("RC4_MAX", 1650, persist=False)
+    assert rc_failure(read(Radio(params)), params) == "PreArm: Yaw radio max too low (RC4_MAX 1650 us)"
+    params.set("RC4_MAX", 2000, persist=False)
+    params.set("RC1_TRIM", 2100, persist=False)
+    assert rc_failure(read(Radio(params)), params) == "PreArm: Roll radio trim above max (RC1_TRIM 2100 us)"
+
+
+def test_a_throttle_below_fs_thr_value_and_the_radio_failsafe_refuse_arming(params):
+    r = read(Radio(params), ch3=950)
+    assert rc_failure(r, params) == "PreArm: Throttle below Failsafe (950 us, FS_THR_VALUE 975 us)"
+    for k in range(1, 4):
+        r.read(0.02 * k, False)                       # three reads below: the radio failsafe
+    assert r.failsafe and rc_failure(r, params) == "PreArm: Radio failsafe on"
+    params.set("ARMING_CHECK", 0, persist=False)
+    assert rc_failure(r, params) == ""
+    params.set("ARMING_CHECK", 64, persist=False)     # the RC bit alone
+    assert rc_failure(r, params) == "PreArm: Radio failsafe on"
+
+
+def test_arming_with_the_throttle_up_is_refused_but_not_for_a_gcs_in_guided(params):
+    up = demand(read(Radio(params), ch3=1700).sticks(), params)
+    mid = demand(read(Radio(params), ch3=1500).sticks(), params)
+    low = demand(read(Radio(params), ch3=1000).sticks(), params)
+    assert throttle_failure(up, MODES[Mode.LOITER], params) == "Arm: Throttle too high"
+    assert throttle_failure(mid, MODES[Mode.LOITER], params) == ""
+    assert throttle_failure(mid, MODES[Mode.STABILIZE], params) == "Arm: Throttle too high"   # manual: at zero
+    assert throttle_failure(low, MODES[Mode.STABILIZE], params) == ""
+    assert throttle_failure(up, MODES[Mode.GUIDED], params) == ""
+    assert throttle_failure(None, MODES[Mode.STABILIZE], params) == ""                       # no pilot
+
+
+def test_the_auto_disarm_waits_while_the_pilot_holds_the_throttle_up():
+    assert auto_disarm(20.0, Phase.IDLE, 5.0, 0.0, 10.0, throttle_low=False) == ""
+    assert auto_disarm(20.0, Phase.IDLE, 5.0, 0.0, 10.0, throttle_low=True) == "auto-disarm: no take-off"
+    assert auto_disarm_due(Phase.IDLE, 5.0, 0.0, 10.0, throttle_low=False) == math.inf

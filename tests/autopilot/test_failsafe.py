@@ -166,7 +166,7 @@ def test_arducopters_values_are_accepted_with_its_meaning(name, value, action):
 
 class _Ctx:
     """What apply() touches of the vehicle: change_mode (refusing SMART_RTL and AUTO_RTL, as this vehicle
-    does), say, disarm_now."""
+    does without a path or a landing sequence), say, disarm_now."""
 
     def __init__(self, refused=(Mode.SMART_RTL, Mode.AUTO_RTL)):
         self.refused, self.mode, self.texts, self.disarmed = refused, Mode.GUIDED, [], None
@@ -221,3 +221,49 @@ def test_fence_type_chooses_the_circle_and_the_ceiling():
     assert ceiling_only.fence(True, (500.0, 0.0, 59.0), home) is None and "fence" not in ceiling_only.active
     none, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_TYPE=4)            # polygons only: none flown yet
     assert none.fence(True, (1e4, 0.0, 1e3), home) is None
+
+
+# ---- the radio (throttle) failsafe: ArduCopter's failsafe_radio_on_event --------------------------
+
+def radio(mode=Mode.LOITER, flying=True, landing=False, armed=True, throttle_zero=False, battery_lands=False):
+    return Situation(mode=mode, flying=flying, mission_active=mode == Mode.AUTO, sampling_mission=False,
+                     over_water=False, landing=landing, autopilot_mode=mode_class(mode).is_autopilot,
+                     battery_lands=battery_lands, armed=armed, manual_throttle=mode_class(mode).manual_throttle,
+                     throttle_zero=throttle_zero)
+
+
+RC_AUTO = ParamStore(overrides={"FS_OPTIONS": 1})
+RC_GUIDED = ParamStore(overrides={"FS_OPTIONS": 4})
+
+
+@pytest.mark.parametrize("action,s,params,modes,announce,disarm", [
+    (Action.RTL, radio(), P, RTL_CHAIN, "Radio Failsafe", False),
+    (Action.LAND, radio(Mode.ALT_HOLD), P, (Mode.LAND,), "Radio Failsafe", False),
+    (Action.SMART_RTL, radio(), P, (Mode.SMART_RTL, Mode.RTL, Mode.LAND), "Radio Failsafe", False),
+    (Action.RTL, radio(flying=False), P, (), "Radio Failsafe - Disarming", True),           # on the ground
+    (Action.RTL, radio(flying=False, armed=False), P, (), "Radio Failsafe - Disarming", False),
+    (Action.RTL, radio(Mode.STABILIZE, throttle_zero=True), P, (), "Radio Failsafe - Disarming", True),
+    (Action.RTL, radio(Mode.ALT_HOLD, throttle_zero=True), P, RTL_CHAIN, "Radio Failsafe", False),
+    (Action.RTL, radio(Mode.LAND, landing=True, battery_lands=True), P, (),
+     "Radio + Battery Failsafe - Continuing Landing", False),
+    (Action.RTL, radio(Mode.LAND, landing=True), LANDING_GOES_ON, (), "Radio Failsafe - Continuing Landing", False),
+    (Action.RTL, radio(Mode.LAND, landing=True), P, RTL_CHAIN, "Radio Failsafe", False),
+    (Action.RTL, radio(Mode.AUTO), RC_AUTO, (), "Radio Failsafe - Continuing Auto", False),
+    (Action.RTL, radio(Mode.AUTO), P, RTL_CHAIN, "Radio Failsafe", False),
+    (Action.RTL, radio(Mode.GUIDED), RC_GUIDED, (), "Radio Failsafe - Continuing Guided Mode", False),
+    (Action.RTL, radio(Mode.GUIDED), RC_AUTO, RTL_CHAIN, "Radio Failsafe", False),
+    (Action.RTL, radio(Mode.RTL), P, (), "Radio Failsafe", False),                          # already in RTL
+])
+def test_the_radio_failsafe_does_what_arducopter_does(action, s, params, modes, announce, disarm):
+    r = respond(Trip("radio", "no RC input for 0.5 s", action), s, params)
+    assert (r.modes, r.announce, r.disarm) == (modes, announce, disarm)
+    if disarm:
+        assert r.disarm_why == "radio failsafe"
+
+
+def test_the_radio_failsafe_trips_once_until_regained_with_fs_thr_enables_action():
+    fs, p = monitor(FS_THR_ENABLE=5)
+    trip = fs.radio_lost("throttle 900 us below FS_THR_VALUE 975 us")
+    assert trip.name == "radio" and trip.action == Action.LAND and "radio" in fs.active
+    assert fs.radio_lost("again") is None
+    assert fs.radio_regained() and not fs.radio_regained() and "radio" not in fs.active

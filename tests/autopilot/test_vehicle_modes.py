@@ -42,8 +42,8 @@ def test_a_refusal_changes_nothing(hovering):
     flight = v.flight
     r = v.set_mode(Mode.AUTO)
     assert not r.ok and r.reason == "Mode change to AUTO failed: no mission loaded"
-    r = v.set_mode(Mode.POSHOLD)
-    assert not r.ok and "POSHOLD (16)" in r.reason
+    r = v.set_mode(Mode.ACRO)
+    assert not r.ok and "ACRO (1)" in r.reason
     assert v.mode == Mode.GUIDED and v.flight is flight and mode_events(v) == []
     assert not v.set_mode("NO_SUCH_MODE").ok
 

@@ -274,3 +274,64 @@ def test_an_attribute_set_while_a_run_is_under_way_is_not_lost():
     assert poked and not v.failsafes
     v.advance(0.02)
     assert "fence" in v.failsafes
+
+
+def _pilot_flight(watched: bool, step: float):
+    """A pilot's flight by the sticks (RC overrides between calls, as the bridge hands them over): the
+    throttle take-off in LOITER, a stick forward and its brake, the centred hover, ALT_HOLD's lean, the
+    flight-mode switch, a lapsed override (the radio failsafe's RTL) with the sticks back, and SMART_RTL
+    on the path the watch sampled; what a user sees after each step."""
+    v = build_vehicle(controller="pid")
+    v.watch_periods = watched
+    us = 1e-6
+    trace = []
+
+    def fly(seconds):
+        for _ in range(int(round(seconds / step))):
+            v.advance(step)
+            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.mode.value, v.flight.phase,
+                          sorted(v.failsafes), [(e.kind, e.text) for e in v.drain_events()], v.armed,
+                          list(v.smart_rtl.points)))
+
+    fly(1.0)
+    v.rc_override({1: 1500 * us, 2: 1500 * us, 3: 1500 * us, 4: 1500 * us})
+    fly(0.5)
+    assert v.arm().ok
+    fly(2.0)
+    v.rc_override({3: 1850 * us})
+    fly(5.0)
+    v.rc_override({3: 1500 * us, 2: 1300 * us})
+    fly(3.0)
+    v.rc_override({2: 1500 * us})
+    fly(8.0)                                     # brakes, then holds: watched
+    v.set_mode(Mode.ALT_HOLD)
+    v.rc_override({1: 1650 * us})
+    fly(2.0)
+    v.rc_override({1: 1500 * us})
+    fly(3.0)
+    v.rc_override({5: 1685 * us})                # the mode switch: FLTMODE5 (LOITER), debounced
+    fly(2.0)
+    v.rc_override_timeout([1, 2, 3, 4])          # the stream stops: RC loss, RTL
+    fly(3.0)
+    v.rc_override({1: 1500 * us, 2: 1500 * us, 3: 1500 * us, 4: 1500 * us})
+    fly(1.0)
+    assert v.set_mode(Mode.SMART_RTL).ok
+    fly(12.0)
+    return v, trace
+
+
+@pytest.mark.parametrize("step", [0.5, 0.1])
+def test_a_pilots_flight_is_the_same_watched_or_not(reasons, step):
+    a, ta = _pilot_flight(True, step)
+    watched = sum(reasons.values())
+    reasons.clear()
+    b, tb = _pilot_flight(False, step)
+    assert not reasons
+    assert len(ta) == len(tb)
+    for x, y in zip(ta, tb):
+        assert x == y, f"the flights part at t = {y[0]:.2f} s"
+    texts = " | ".join(t for r in ta for _, t in r[5])
+    assert "Radio Failsafe: RC override" in texts and "Radio Failsafe Cleared" in texts
+    modes = [r[2] for r in ta]
+    assert {"LOITER", "ALT_HOLD", "RTL", "SMART_RTL"} <= set(modes)
+    assert watched > 0 and len(a.smart_rtl.points) == 0 and len(ta[-1][7]) == 0

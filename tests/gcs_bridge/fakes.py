@@ -265,6 +265,17 @@ class FakeVehicle:
     def gcs_link_lost(self) -> None:
         self.gcs_lost += 1
 
+    def rc_override(self, pulses) -> Result:
+        """RC input from the GCS (channel -> s, 0 releases), kept in ``rc`` (channel -> s) and ``calls``."""
+        self._note("rc_override", dict(pulses))
+        if float(self.params["RC_OVERRIDE_TIME"]) == 0.0:
+            return Result.denied("RC override ignored: RC_OVERRIDE_TIME is 0 (overrides disabled)")
+        self.rc = {**getattr(self, "rc", {}), **pulses}
+        return Result.accepted()
+
+    def rc_override_timeout(self, channels) -> None:
+        self._note("rc_override_timeout", tuple(channels))
+
     def drain_events(self) -> list[Event]:
         ev, self.events = self.events, []
         return ev

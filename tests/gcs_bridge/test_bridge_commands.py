@@ -65,10 +65,10 @@ def test_force_arm_and_set_mode_message(gcs, vehicle):
     ack = gcs.wait_type("COMMAND_ACK", command=mav.MAVLINK_MSG_ID_SET_MODE)
     assert ack.result == mav.MAV_RESULT_ACCEPTED and vehicle.mode == Mode.RTL
     n = len(gcs.received)
-    ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 7)  # CIRCLE
+    ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 14)  # FLIP
     assert ack.result == mav.MAV_RESULT_DENIED
     texts = [m.text for m in gcs.received[n:] if m.get_type() == "STATUSTEXT"]
-    assert texts and texts[0].startswith("Mode change to CIRCLE (7) failed")     # the mode named
+    assert texts and texts[0].startswith("Mode change to FLIP (14) failed")     # the mode named
     ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, 0, 4)
     assert ack.result == mav.MAV_RESULT_UNSUPPORTED
 

@@ -1,6 +1,6 @@
 """The failsafes' ArduCopter 4.5 values and options on the flying vehicle: FS_GCS_ENABLE 0..7 and
-BATT_FS_*_ACT 0..7 with their meanings (SMART_RTL and AUTO_RTL refused here, so their fallbacks fly,
-with ArduCopter's words), FS_OPTIONS (continue in a pilot-controlled mode, in AUTO, a landing), the
+BATT_FS_*_ACT 0..7 with their meanings (SMART_RTL without a path (SRTL_POINTS 0) and AUTO_RTL without
+a landing sequence are refused, so their fallbacks fly, with ArduCopter's words), FS_OPTIONS (continue in a pilot-controlled mode, in AUTO, a landing), the
 RTL's RTL_ALT_FINAL and FS_CRASH_CHECK. Sim time only."""
 from __future__ import annotations
 
@@ -24,16 +24,17 @@ def flying(tmp_path, alt=5.0, **params):
     return v
 
 
-@pytest.mark.parametrize("enable,mode,fallback", [
-    (2, Mode.RTL, None),                                        # ArduCopter 4.x: "continue in AUTO" became RTL
-    (3, Mode.RTL, "SmartRTL Unavailable, Trying RTL Mode"),
-    (4, Mode.LAND, "SmartRTL Unavailable, Using Land Mode"),
-    (5, Mode.LAND, None),
-    (6, Mode.RTL, "Trying RTL Mode"),                           # AUTO_RTL needs a DO_LAND_START: refused here
-    (7, Mode.BRAKE, None),
+@pytest.mark.parametrize("enable,mode,fallback,points", [
+    (2, Mode.RTL, None, 300),                                   # ArduCopter 4.x: "continue in AUTO" became RTL
+    (3, Mode.SMART_RTL, None, 300),                             # the path flown since arming
+    (3, Mode.RTL, "SmartRTL Unavailable, Trying RTL Mode", 0),  # no path (SRTL_POINTS 0)
+    (4, Mode.LAND, "SmartRTL Unavailable, Using Land Mode", 0),
+    (5, Mode.LAND, None, 300),
+    (6, Mode.RTL, "Trying RTL Mode", 300),                      # AUTO_RTL needs a DO_LAND_START: refused here
+    (7, Mode.BRAKE, None, 300),
 ])
-def test_fs_gcs_enable_values_fly_arducopters_action_and_fallback(enable, mode, fallback, tmp_path):
-    v = flying(tmp_path, FS_GCS_ENABLE=enable)
+def test_fs_gcs_enable_values_fly_arducopters_action_and_fallback(enable, mode, fallback, points, tmp_path):
+    v = flying(tmp_path, FS_GCS_ENABLE=enable, SRTL_POINTS=points)
     v.gcs_link_lost()
     msgs = texts(v)
     assert v.mode == mode, msgs

@@ -99,7 +99,7 @@ def test_guided_refusals(vehicle):
     assert not v.takeoff(float("nan")).ok
     v.set_mode(Mode.LOITER)
     assert not v.takeoff(5).ok
-    assert not v.set_mode(Mode.STABILIZE).ok         # no RC: not offered
+    assert not v.set_mode(Mode.ACRO).ok              # rate control: not offered
 
 
 def test_auto_disarm_when_no_takeoff(tmp_path):

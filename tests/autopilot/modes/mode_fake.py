@@ -5,6 +5,8 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 from autopilot.flight import Flight, Phase
+from autopilot.params import ParamStore
+from autopilot.pilot import Demand
 from mission.executor import MissionState
 from mission.nav import NavState
 from mission.status import Result
@@ -21,11 +23,49 @@ class FakeShaper:
 
     def set_goal(self, goal):
         self.goal = tuple(goal)
+        self.vel_goal = None
         self.calls.append(("set_goal", tuple(goal)))
 
-    def reset(self, pos):
+    def set_velocity(self, vel):
+        self.vel_goal = tuple(vel)
+        self.calls.append(("set_velocity", tuple(vel)))
+
+    def reset(self, pos, vel=None):
         self.pos = list(pos)
-        self.calls.append(("reset", tuple(pos)))
+        if vel is None:
+            self.calls.append(("reset", tuple(pos)))
+        else:
+            self.vel = list(vel)
+            self.calls.append(("reset", tuple(pos), tuple(vel)))
+
+    def at_goal(self, tol=0.05):
+        return max(abs(a - b) for a, b in zip(self.pos, self.goal)) < tol and max(map(abs, self.vel)) < 0.05
+
+
+def sticks(roll=0.0, pitch=0.0, climb=0.0, yaw_rate=0.0, throttle=0.35, forward=0.0, right=0.0,
+           throttle_zero=False):
+    """A pilot's :class:`autopilot.pilot.Demand` (lean from ``roll``/``pitch`` rad)."""
+    return Demand((roll, pitch), climb, yaw_rate, throttle, forward, right, throttle_zero)
+
+
+class FakePath:
+    """SMART_RTL's path (autopilot.srtl.SmartRtlPath's surface)."""
+
+    def __init__(self, points=(), why=""):
+        self.points = list(points)
+        self.why = why
+        self.given_back = None
+
+    @property
+    def active(self):
+        return not self.why
+
+    def take(self):
+        route, self.points = list(reversed(self.points)), []
+        return route
+
+    def give_back(self, route):
+        self.given_back = list(route)
 
 
 class FakeExecutor:
@@ -74,12 +114,16 @@ class FakeVehicle:
     """A ModeContext: armed, in flight at 5 m over (1, 2), 10 s into the flight."""
 
     def __init__(self, *, armed=True, landed=False, phase=Phase.HOLD, executor=None, mission_count=0,
-                 position_ok=True):
+                 position_ok=True, pilot=None, path=None):
         self.armed = armed
         self.landed = landed
         self.time_s = 10.0
         self.home = (0.0, 0.0, 0.0)
-        self.params = {}
+        self.params = ParamStore()
+        self.pilot = pilot
+        self.smart_rtl = path if path is not None else FakePath()
+        self.nav_dt = 0.02
+        self.hover_thrust = 10.0
         self.flight = Flight(phase, 0.0, yaw=0.5)
         self.shaper = FakeShaper()
         self.executor = executor
@@ -87,7 +131,7 @@ class FakeVehicle:
         self.position_ok = position_ok
         self.speed_override = None
         self.heading = None
-        self.estimate = SimpleNamespace(pos=(3.0, 4.0, 4.8), euler=(0.0, 0.0, 0.5))
+        self.estimate = SimpleNamespace(pos=(3.0, 4.0, 4.8), vel=(0.5, -0.3, 0.0), euler=(0.0, 0.0, 0.5))
         self.calls: list[tuple] = []
         self.texts: list[str] = []
 
@@ -124,6 +168,19 @@ class FakeVehicle:
     def do_action(self, action):
         self.calls.append(("do_action", action.kind, action.value))
         return Result.accepted()
+
+    def fly_pilot(self, **sticks):
+        self.calls.append(("fly_pilot", sticks))
+        f = self.flight
+        if f.target != "pilot":
+            f = self.flight = Flight(Phase.FLY, self.time_s, target="pilot")
+        f.attitude = sticks.get("lean")
+        f.thrust = sticks.get("thrust")
+        f.speeds = sticks.get("speeds")
+
+    def idle_on_ground(self):
+        self.calls.append(("idle_on_ground",))
+        self.flight = Flight(Phase.IDLE, self.time_s)
 
     def begin_attitude(self, roll, pitch, yaw, yaw_rate, climb):
         self.calls.append(("begin_attitude", roll, pitch, yaw, yaw_rate, climb))
