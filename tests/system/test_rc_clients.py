@@ -173,8 +173,10 @@ def test_dronekits_channel_overrides_example_runs_unchanged_and_reads_the_channe
     for ch, us in SITL_IDLE.items():                          # the channels as the vehicle reports them
         assert f" Ch{ch}: {us}" in out, out
     log = tlog(path)
-    sent = [m for w, m in log if m.get_type() == "RC_CHANNELS_OVERRIDE"]
-    assert [m.chan1_raw for m in sent][-2:] == [110, 0] and sent[-1].chan3_raw == 0   # set, then cleared
+    sent = [(m.chan1_raw, m.chan3_raw) for w, m in log if m.get_type() == "RC_CHANNELS_OVERRIDE"]
+    # dronekit sends the whole set each time (a channel not in it: 0, released): ch1 110 once set, then
+    # released by {'5': None, '6': None, '3': 500}, and everything released by {} last
+    assert (110, 310) in sent and sent[-2:] == [(0, 500), (0, 0)], sent
     assert v.rc.overridden == ()                               # cleared: the receiver's channels again
     texts = "".join(m.text for w, m in ours(log, "STATUSTEXT"))        # (the 50-byte chunks joined)
     assert "outside 800..2200 us" in texts, texts              # its 110..4100 us: taken as sent, said
