@@ -95,7 +95,7 @@ class Telemetry:
     servo_outputs: tuple[int, ...] = ()  # PWM us of servo channels 1..16 set by DO_SET_SERVO (0: not driven;
                                          # 1..4 are the motors: motor_voltages)
     mag_cal: tuple = ()                  # MagCalState of each compass being (or just) calibrated
-    # RC input (autopilot.rc: SITL's receiver without a transmitter until RC input is simulated)
+    # RC input (autopilot.rc: a GCS's overrides over SITL's idle receiver)
     rc_pulses: tuple[float, ...] = ()    # s, the pulse width read on each channel 1..16 (0 = no pulses)
     rc_rssi: float = math.nan            # receiver signal 0..1 (nan: no RSSI source, as SITL)
     # what the controllers aim at

@@ -66,7 +66,7 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
         self._ticks = 0
         self.armed = False
         self._modes: dict[Mode, FlightMode] = make_modes()
-        self.mode = Mode.LOITER  # no RC: boot in a mode that holds position
+        self.mode = Mode.LOITER  # boot in a mode that holds position (the mode switch is not read at boot)
         self._events: list[Event] = []
         self.recorder: FlightRecorder | None = None
         frame = loop.controller.frame       # what the autopilot knows of the pendulum (cable, masses)

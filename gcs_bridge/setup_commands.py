@@ -92,7 +92,7 @@ class SetupCommands:
 
     # ------------------------------------------------------------------------ motors
     def _motor_test(self, cmd) -> Result:
-        """param1 motor (test order), param2 throttle type (0 %, 1 PWM; 2 the pilot's throttle: no RC
+        """param1 motor (test order), param2 throttle type (0 %, 1 PWM; 2 the pilot's throttle: not offered
         here), param3 throttle, param4 timeout s, param5 motors in sequence."""
         bad = _nan(cmd, "DO_MOTOR_TEST", 1, 2, 3, 4, 5)
         if bad:
@@ -109,7 +109,7 @@ class SetupCommands:
             params = self.vehicle.params
             throttle = C.pwm_to_throttle(value, int(params["MOT_PWM_MIN"]), int(params["MOT_PWM_MAX"]))
         elif kind == mav.MOTOR_TEST_THROTTLE_PILOT:
-            return Result.failed("Motor Test: no RC throttle on this vehicle (use a percentage or a PWM)")
+            return Result.failed("Motor Test: the pilot's throttle pass-through (type 2) is not offered (use a percentage or a PWM)")
         else:
             return Result.unsupported(f"Motor Test: throttle type {kind:g} is not offered")
         return self.vehicle.motor_test(seq, throttle, timeout, count)

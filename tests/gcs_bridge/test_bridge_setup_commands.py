@@ -63,7 +63,7 @@ def test_motor_test_throttle_as_percent_or_pwm(gcs, vehicle):
     assert len(vehicle.calls) == n[1]
     texts = _texts(gcs, n[0])
     assert texts == ["Motor Test: throttle 150 % outside 0..100", "Motor Test: PWM 2500 outside 800..2200",
-                     "Motor Test: no RC throttle on this vehicle (use a percentage or a PWM)",
+                     "Motor Test: the pilot's throttle pass-through (type 2) is not offered (use a percentage or a PWM)",
                      "DO_MOTOR_TEST: param3 is not a number"]
 
 
