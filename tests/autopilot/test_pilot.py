@@ -50,6 +50,9 @@ def test_loiter_flies_the_stick_in_the_noses_frame():
     assert d.forward == 1.0 and d.horizontal and not d.still
     vx, vy = horizontal_velocity(d, math.pi / 2, 12.5)                 # nose north
     assert abs(vx) < 1e-12 and math.isclose(vy, 12.5)
+    d = demand(Sticks(1.0, 0.0, MID, 0.0, MID), P)                    # roll full right, nose north: east
+    vx, vy = horizontal_velocity(d, math.pi / 2, 12.5)
+    assert math.isclose(vx, 12.5) and abs(vy) < 1e-12
     d = demand(Sticks(1.0, -1.0, MID, 0.0, MID), P)                   # the diagonal: at most LOIT_SPEED
     assert math.isclose(math.hypot(*horizontal_velocity(d, 0.0, 12.5)), 12.5)
     assert demand(Sticks(0.0, 0.0, MID, 0.0, MID), P).still
