@@ -83,16 +83,7 @@ class MemGcs:
 
     def texts(self, start: int = 0) -> list[str]:
         """The STATUSTEXTs received from ``received[start]`` on, their 50-byte chunks joined (one id)."""
-        out, ids = [], {}
-        for m in self.received[start:]:
-            if m.get_type() != "STATUSTEXT":
-                continue
-            if m.id and m.id in ids:
-                out[ids[m.id]] += m.text
-            else:
-                ids[m.id] = len(out)
-                out.append(m.text)
-        return out
+        return joined_texts(self.received[start:])
 
     def command(self, cmd, *params, confirmation=0, target_component=1, target_system=1):
         p = list(params) + [0.0] * (7 - len(params))
@@ -102,6 +93,20 @@ class MemGcs:
 
 # ------------------------------------------------------------------ one service alone
 _GCS_ENC = mav.MAVLink(None, 255, 190)
+
+
+def joined_texts(messages) -> list[str]:
+    """The STATUSTEXTs among ``messages``, their 50-byte chunks joined (one id)."""
+    out, ids = [], {}
+    for m in messages:
+        if m.get_type() != "STATUSTEXT":
+            continue
+        if m.id and m.id in ids:
+            out[ids[m.id]] += m.text
+        else:
+            ids[m.id] = len(out)
+            out.append(m.text)
+    return out
 
 
 def as_received(msg, sysid: int = 255, compid: int = 190):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-from conftest import as_received, drained
+from conftest import as_received, drained, joined_texts
 from gcs_bridge import convert as C
 from gcs_bridge.rc_input import RcInputService
 
@@ -30,15 +30,7 @@ def svc(vehicle, outbox):
 
 def texts(outbox) -> list[str]:
     """The STATUSTEXTs queued, their 50-byte chunks joined (one id)."""
-    out, ids = [], {}
-    for _, m in drained(outbox):
-        if m.get_type() == "STATUSTEXT":
-            if m.id and m.id in ids:
-                out[ids[m.id]] += m.text
-            else:
-                ids[m.id] = len(out)
-                out.append(m.text)
-    return out
+    return joined_texts(m for _, m in drained(outbox))
 
 
 def calls(vehicle, kind="rc_override"):

@@ -26,6 +26,7 @@ from gcs_bridge.runner import Runner
 from gcs_bridge.tlog import TlogWriter
 from slung_sitl.testing import GroundClient, free_port
 from slung_sitl.testing.mavproxy import MavproxyConsole, mavproxy_available
+from test_third_party_scripts import _tlog
 
 L = mavutil.mavlink
 CLIENTS = Path(__file__).parent / "clients"
@@ -65,13 +66,7 @@ def tlog(path):
     w = _WRITERS.get(str(path))
     if w is not None:
         w.flush()
-    m = mavutil.mavlink_connection(str(path))
-    out = []
-    while True:
-        msg = m.recv_match()
-        if msg is None:
-            return out
-        out.append((msg._timestamp, msg))
+    return _tlog(path)
 
 
 def ours(log, kind):
@@ -172,14 +167,24 @@ def test_dronekits_channel_overrides_example_runs_unchanged_and_reads_the_channe
     assert code == 0 and out.rstrip().endswith("Completed"), out[-3000:]
     for ch, us in SITL_IDLE.items():                          # the channels as the vehicle reports them
         assert f" Ch{ch}: {us}" in out, out
+    # dronekit sends the whole set of ch1..8 each time (a channel left out: 0, released), in this order.
+    # dronekit2's close() stops its writer thread before the queue is drained, so on a busy machine the
+    # last ones may never be sent: what arrived must be a prefix of them, applied as sent
+    expected = [(0, 200, 0, 0, 0, 0, 0, 0), (0, 0, 300, 0, 0, 0, 0, 0), (110, 210, 310, 4100, 510, 610, 710, 810),
+                (110, 0, 310, 4100, 510, 610, 710, 810), (110, 0, 0, 4100, 510, 610, 710, 810),
+                (0, 0, 500, 0, 0, 0, 0, 0), (0,) * 8]
+    time.sleep(1.0)                                            # (its datagrams read by the runner)
     log = tlog(path)
-    sent = [(m.chan1_raw, m.chan3_raw) for w, m in log if m.get_type() == "RC_CHANNELS_OVERRIDE"]
-    # dronekit sends the whole set each time (a channel not in it: 0, released): ch1 110 once set, then
-    # released by {'5': None, '6': None, '3': 500}, and everything released by {} last
-    assert (110, 310) in sent and sent[-2:] == [(0, 500), (0, 0)], sent
-    assert v.rc.overridden == ()                               # cleared: the receiver's channels again
-    texts = "".join(m.text for w, m in ours(log, "STATUSTEXT"))        # (the 50-byte chunks joined)
-    assert "outside 800..2200 us" in texts, texts              # its 110..4100 us: taken as sent, said
+    got = [(w, tuple(getattr(m, f"chan{c}_raw") for c in range(1, 9))) for w, m in log
+           if m.get_type() == "RC_CHANNELS_OVERRIDE"]
+    assert got and [g for _, g in got] == expected[:len(got)], got
+    t_last, last = got[-1]
+    reported = next(m for w, m in ours(log, "RC_CHANNELS") if w > t_last + 0.1)   # within RC_OVERRIDE_TIME
+    assert [getattr(reported, f"chan{c}_raw") for c in range(1, 9)] == [
+        us or SITL_IDLE[str(c)] for c, us in enumerate(last, start=1)], (last, reported)
+    if any(any(g) for _, g in got):                            # its 110..4100 us: taken as sent, said
+        texts = "".join(m.text for w, m in ours(log, "STATUSTEXT"))        # (the 50-byte chunks joined)
+        assert "outside 800..2200 us" in texts, texts
 
 
 def test_our_mavsdk_client_flies_poshold_by_manual_control(vehicle_link):

@@ -15,25 +15,11 @@ import sys
 import time
 
 from dronekit import connect
-
-
-def say(*a):
-    print(*a, flush=True)
+from dronekit_client import say, wait
 
 
 def channels(vehicle):
     return {k: vehicle.channels[k] for k in "12345678"}
-
-
-def wait(pred, timeout, what):
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        if pred():
-            say("OK", what)
-            return
-        time.sleep(0.05)
-    say("TIMEOUT", what)
-    raise SystemExit(1)
 
 
 def main(port: int) -> int:
