@@ -30,6 +30,7 @@ from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
 from autopilot.missions import Missions
 from autopilot.navigator import TargetShaper
+from autopilot.onboard_log import NO_LOG
 from autopilot.params import ParamStore
 from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
@@ -74,7 +75,7 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
                                    g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]))
         self.nav = FlightPhases(self.shaper, params, self.say)
         self.fs = Failsafes(params)
-        self.crash = CrashMonitor()
+        self.crash = CrashMonitor(quad_mass=frame.mass)
         self._init_radio()                  # RC input (autopilot.sticks)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
@@ -82,6 +83,7 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
         self.executor: MissionExecutor | None = None
         self.speed_override: float | None = None
         self.storage_faults: dict[str, str] = {}   # what could not be saved ("parameters", "mission") -> why
+        self.onboard_log = NO_LOG              # autopilot.onboard_log.OnboardLog when one is composed
         self._landed_since: float | None = 0.0
         self._armed_at = 0.0
         # the telemetry snapshot of this navigation tick: made at the first telemetry() after a tick
@@ -91,8 +93,8 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
         self._max_fill = LiftLimit(plant_params)   # mL liftable at a battery voltage (V)
         self.flights: list[dict] = []          # summaries of finished flights (arm -> disarm)
         self.flight_end_hooks: list = []       # fn(vehicle, recorder, summary) after each disarm
-        # the shaper's limits (nav.speeds) for (speed override, returning): read at every control call,
-        # they change only with those two or a parameter (_param_changed drops them)
+        # the shaper's limits (nav.speeds) for (speed override, returning, landing): read at every control
+        # call, they change only with those three or a parameter (_param_changed drops them)
         self._speeds_cache = None
         params.on_change(self._param_changed)
         #: run the navigation periods in which the navigation tick has nothing to do in one call of the
@@ -174,6 +176,7 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
             self._ticks += done
             n -= done
             if watch is not None:
+                self.onboard_log.watched(self.loop, watch)
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
                     self._truth = tr
@@ -210,7 +213,8 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=self._disarm_due(),
-            recorder_due=min(rec.next_due if armed and rec is not None else math.inf, self._radio_due()))
+            recorder_due=min(rec.next_due if armed and rec is not None else math.inf, self._radio_due()),
+            log_rows=self.onboard_log.recording)
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
@@ -222,6 +226,7 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
         """The navigation tick: failsafes, crash checks, the recorder, the phases, the mode's step,
         the auto-disarm."""
         self._refresh()
+        self.onboard_log.tick(self)
         t = self.time_s
         landed = self.landed
         if landed:
@@ -244,6 +249,7 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
                               self.params.si("DISARM_DELAY"), self._throttle_low())
             if why:
                 self.disarm_now(why)
+        self.onboard_log.navigated(self)
         self._tel = None
 
     def _disarm_due(self) -> float:
@@ -268,7 +274,7 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
         if self.flight.speeds is not None:          # a pilot's (the stick-flown modes)
             return self.flight.speeds[:4]
         c = self._speeds_cache
-        key = (self.speed_override, self.flight.phase in RTL_PHASES)
+        key = (self.speed_override, self.flight.phase in RTL_PHASES, self.flight.phase == Phase.LAND)
         if c is None or c[0] != key:
             c = self._speeds_cache = (key, self.nav.speeds(*key))
         return c[1]
@@ -282,6 +288,15 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
 
     def _over_water(self, pos) -> bool:
         return any(w.contains(pos[0], pos[1]) for w in self.water)
+
+    def shore_clearance(self, pos) -> float:
+        """m between the quad's frame at ``pos`` (local ENU) and the site's ground or banks (< 0: touching)."""
+        return self.loop.plant.body_clearance(*pos)
+
+    def _dip_clearance(self, e: float, n: float) -> float:
+        """:meth:`shore_clearance` at the lowest a dip goes over the water at (e, n) (SAMPLE_MIN_RNG)."""
+        surf = next((w.surface_z for w in self.water if w.contains(e, n)), None)
+        return math.inf if surf is None else self.shore_clearance((e, n, surf + self.params.si("SAMPLE_MIN_RNG")))
 
     # ------------------------------------------------------------------ the mode context
     def say(self, text: str, severity: int = Severity.INFO) -> None:
@@ -355,6 +370,7 @@ class Vehicle(Actions, Preflight, Missions, Sticks):
                 hook(self, rec, summary)
 
     def drain_events(self) -> list[Event]:
+        self.onboard_log.events(self)          # (it reads the events before they go)
         ev, self._events = self._events, []
         if self.executor is not None:
             mev = self.executor.drain_events()
