@@ -222,6 +222,7 @@ CMD = layout(
     ("TEST_V", 4),     # V, each motor's (our numbering)
     ("A_Z", 1),        # m/s^2, the shaper's vertical acceleration limit (PILOT_ACCEL_Z under a pilot)
     ("THRUST", 1), ("HAS_THRUST", 1),      # N, a pilot's throttle as the vertical force (STABILIZE)
+    ("RC", 14),        # s, what RC channels 1..14 read (for the onboard log's RCIN; the ticks do not use it)
 )
 IO = layout(
     "IO",

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from autopilot.layout import E, OUT, SADRC, SH, SLQR, SP, SPID
+from autopilot.layout import CMD, E, OUT, SADRC, SH, SLQR, SP, SPID
 from physics import layout as Lx
 from physics.jit import kernel
 from physics.dynamics import fluid_velocity
@@ -43,14 +43,16 @@ LR = layout(
     ("MODE", 1),           # the last tick's mode: 0 motors off, 1 idle, 2 flying (autopilot.ticks)
     ("KIND", 1),           # CTRL_TYPE of the active controller
     ("CS", CS_SIZE),       # its state vector (SPID / SADRC / SLQR), zero-padded
+    ("RC", 14),            # s, what RC channels 1..14 read (autopilot.rc: overrides over the receiver)
 )
 
 
 @kernel
-def write_row(rows, j, t, x, aux, est, out, V, sp, sh, S, kind, mode, p, env):
+def write_row(rows, j, t, x, aux, est, out, V, sp, sh, S, kind, mode, p, env, cmd):
     """Row ``j`` of ``rows`` (layout :data:`LR`) from a navigation boundary's vectors (``S``: the
     active controller's state, of CTRL_TYPE ``kind``; ``mode``: the last tick's; ``p``, ``env``: the
-    plant's parameter and environment vectors, for gravity and the current)."""
+    plant's parameter and environment vectors, for gravity and the current; ``cmd``: the vehicle's
+    command vector, for the RC channels)."""
     r = rows[j]
     r[LR.T] = t
     for i in range(Lx.X.SIZE):
@@ -81,3 +83,5 @@ def write_row(rows, j, t, x, aux, est, out, V, sp, sh, S, kind, mode, p, env):
     n = S.shape[0]
     for i in range(CS_SIZE):
         r[LR.CS + i] = S[i] if i < n else 0.0
+    for i in range(14):
+        r[LR.RC + i] = cmd[CMD.RC + i]

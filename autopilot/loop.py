@@ -352,7 +352,11 @@ class ControlLoop:
         a = self._active()
         write_row(rows, j, float(self._io[IO.T]), self._x, truth.output_vector, self._est, self._out, self._V,
                   self._sp, self._sh, self._ctrls[a].S, float(self._kinds[a]), float(self._io[IO.MODE]), self._pv[0],
-                  self._pv[1])
+                  self._pv[1], self._cmd)
+
+    def set_rc(self, pulses) -> None:
+        """What RC channels 1..14 read now (s; the onboard log's RCIN, :mod:`autopilot.logrow`)."""
+        self._cmd[CMD.RC:CMD.RC + 14] = pulses[:14]
 
     def boundary_outputs(self):
         """The plant's outputs at the last navigation boundary the last watched run passed (what

@@ -35,6 +35,8 @@ class Sticks:
         self.rc = rc.Radio(self.params)
         self.pilot = None                  # the pilot's Demand this tick (None: no pilot)
         self.smart_rtl = SmartRtlPath(self.params)
+        self._rc_logged = self.rc.pulses
+        self.loop.set_rc(self._rc_logged)   # (the onboard log's RCIN)
 
     @property
     def rc_pulses(self) -> tuple[float, ...]:
@@ -65,6 +67,9 @@ class Sticks:
         """Read the radio: the throttle failsafe, the pilot's sticks, the switches; SMART_RTL's path."""
         r = self.rc
         event = r.read(t, self.armed)
+        if r.pulses != self._rc_logged:
+            self._rc_logged = r.pulses
+            self.loop.set_rc(r.pulses)
         if event == "on":
             trip = self.fs.radio_lost(r.failsafe_why)
             if trip is not None:

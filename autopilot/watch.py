@@ -116,7 +116,7 @@ def watched_ticks(i0, k, W, L, T, sh, xs, auxs, rows):
     controller's preparation as :func:`ticks` does (and resumes past the boundary's check). With
     ``W[NW.ROWS_ON]`` each boundary passed writes the onboard log's row into ``rows`` (at
     ``W[NW.ROWS_N]``, counted up; as the navigation tick would there, :mod:`autopilot.logrow`)."""
-    _cmd, sp, est, x, V, io, out, _u0, _xb, dx, aux = L
+    cmd, sp, est, x, V, io, out, _u0, _xb, dx, aux = L
     Ss, _Gs, kinds, _sn, _Q, _N, p, env, water, NZ, k0, nz_ts, _noisy, _pdt, _n, _cdt = T
     nd = int(W[NW.PERIOD])
     W[NW.WHY] = 0.0
@@ -134,7 +134,7 @@ def watched_ticks(i0, k, W, L, T, sh, xs, auxs, rows):
             m = int(W[NW.ROWS_N])
             if W[NW.ROWS_ON] != 0.0 and m < rows.shape[0]:
                 a = int(io[IO.ACTIVE])
-                write_row(rows, m, t, x, aux, est, out, V, sp, sh, Ss[a], kinds[a], io[IO.MODE], p, env)
+                write_row(rows, m, t, x, aux, est, out, V, sp, sh, Ss[a], kinds[a], io[IO.MODE], p, env, cmd)
                 W[NW.ROWS_N] = m + 1
         j = (i // nd + 1) * nd
         if j > k:

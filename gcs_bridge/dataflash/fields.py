@@ -278,7 +278,7 @@ FIELDS = {
     "BAT": (T + const(0) + r(LR.AUX + Lx.AUX.VBUS) + b("volt_rest") + r(LR.AUX + Lx.AUX.IBAT) + r(LR.X + Lx.X.CHG)
             + r(LR.X + Lx.X.NRG) + const(AIR_TEMP_C) + (("0", 0, 0.0, "r_int"),)),
     "MOTB": T + const(1.0) + (("R", LR.AUX + Lx.AUX.VBUS, "1/v_full", 0.0),) + const(1.0) * 2 + const(2),
-    "RCIN": T + const(0) * 14,
+    "RCIN": T + tuple(t for i in range(14) for t in r(LR.RC + i, 1e6)),   # s -> us
     "RCOU": T + vs("mot", range(1, 15)),
     "SLNG": (T + vs("load", (0, 1, 2)) + ned("load_rel", "B") + r(LR.AUX + Lx.AUX.SUBFRAC) + vs("load", (5, 3, 4))),
     "WCUR": T + ned(LR.CUR) + ned("water_rel", "B") + r(LR.AUX + Lx.AUX.SUBFRAC),

@@ -210,3 +210,34 @@ def test_log_bitmask_switches_messages_off_and_to_their_fast_rates(tmp_path):
     for off in ("CTUN", "PSCN", "BAT", "RCOU", "RCIN", "MOTB", "BARO", "ADRC"):
         assert off not in log, off
     assert "SLNG" in log and "XKF1" in log                    # (no bit: written whenever a log is open)
+
+
+def test_rcin_is_what_each_channel_reads_as_the_pilots_sticks_move(tmp_path):
+    """RCIN (ArduPilot's C1..C14, us) logs what each channel reads at the row's instant, watched periods
+    included: SITL's idle receiver, then a GCS's overrides (the throttle up for a pilot's take-off, then
+    the roll stick), as RC_CHANNELS reports them."""
+    v = build_vehicle(controller="pid", seed=2)
+    sink = Tee(tmp_path / "logs")
+    v.onboard_log = OnboardLog(v, sink)
+    v.advance(1.0)
+    assert v.arm().ok                                          # LOITER, no pilot: the receiver's channels
+    v.advance(1.0)
+    assert v.rc_override({1: 1500e-6, 2: 1500e-6, 3: 1800e-6, 4: 1500e-6}).ok
+    v.advance(3.0)
+    assert v.rc_override({1: 1700e-6, 3: 1500e-6}).ok
+    v.advance(2.0)
+    v.onboard_log.close()
+    sink.shutdown()
+    assert sink.failure is None
+    rows = {round(r[LR.T] * 1e6): r for r in np.concatenate(sink.rows)}
+    r = DFReader.DFReader_binary(str(tmp_path / "logs" / "00000001.BIN"))
+    rcin = []
+    while (m := r.recv_msg()) is not None:
+        if m.get_type() == "RCIN":
+            rcin.append(m)
+    chans = [tuple(getattr(m, f"C{i}") for i in range(1, 15)) for m in rcin]
+    idle = (1500, 1500, 1000, 1500, 1800, 1000, 1000, 1800) + (0,) * 6
+    assert chans[0] == idle and (1500, 1500, 1800, 1500) + idle[4:] in chans
+    assert chans[-1] == (1700, 1500, 1500, 1500) + idle[4:]
+    for m, c in zip(rcin, chans):
+        assert c == tuple(round(x * 1e6) for x in rows[m.TimeUS][LR.RC:LR.RC + 14])
