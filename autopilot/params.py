@@ -52,6 +52,7 @@ CORE_PARAMS: list[ParamDef] = [
     P("RTL_SPEED", "float", 0, 0, 2000, "cm/s", "RTL horizontal speed (0 = WPNAV_SPEED), in RTL mode and for a mission's RETURN_TO_LAUNCH"),
     P("CIRCLE_RADIUS", "float", 1000, 0, 200000, "cm", "CIRCLE: radius of the circle (its centre this far ahead of the nose when CIRCLE starts)"),
     P("CIRCLE_RATE", "float", 20, -90, 90, "deg/s", "CIRCLE: turn rate (positive clockwise seen from above), limited by WPNAV_SPEED and WPNAV_ACCEL"),
+    P("CIRCLE_OPTIONS", "int", 1, 0, 15, "", "CIRCLE options (ArduCopter's bitmask): bit 0 (1) the sticks steer the circle (pitch: radius, roll: rate); the other bits (face the direction of travel, start at the centre, mount ROI) are not offered"),
     P("SRTL_ACCURACY", "float", 2, 0, 10, "m", "SMART_RTL: a new point of the path is recorded once the vehicle is this far from the last"),
     P("SRTL_POINTS", "int", 300, 0, 500, "", "SMART_RTL: points the path can hold (0: SMART_RTL off; read at arming); when full it is simplified, and when that frees nothing SMART_RTL is deactivated"),
     P("RTL_ALT_FINAL", "float", 0, 0, 1000, "cm", "RTL's final altitude above home: after RTL_LOIT_TIME the vehicle descends to it and hovers there in RTL (a mission's RETURN_TO_LAUNCH then never completes, as ArduCopter's); 0 = land"),

@@ -41,3 +41,43 @@ def test_a_pilots_throttle_climbs_and_on_the_ground_it_waits():
     m.start(v, None)
     m.step(v)
     assert v.calls == [] and v.shaper.calls == []
+
+
+def test_the_sticks_steer_the_circle_pitch_the_radius_roll_the_rate():
+    """CIRCLE_OPTIONS bit 0 (the default), as ArduCopter's ModeCircle::run: full forward pitch for 1 s
+    shrinks the radius by WPNAV_SPEED x 1 s (3 m), full right roll for 2 s adds 2 deg/s; the target
+    stays on the circle about the same centre; CIRCLE_OPTIONS 0: the sticks do nothing."""
+    v = FakeVehicle()
+    m = Circle()
+    m.start(v, None)
+    centre = m.centre
+    v.pilot = sticks(forward=1.0)
+    for _ in range(50):
+        m.step(v)
+    assert math.isclose(m.radius, 7.0) and m.centre == centre
+    assert math.isclose(math.hypot(v.shaper.pos[0] - centre[0], v.shaper.pos[1] - centre[1]), 7.0)
+    v.pilot = sticks(forward=-0.5)                   # back: wider
+    for _ in range(50):
+        m.step(v)
+    assert math.isclose(m.radius, 8.5)
+    v.pilot = sticks(right=1.0)
+    for _ in range(100):
+        m.step(v)
+    assert math.isclose(m.rate_deg, 22.0)
+    v.pilot = sticks(right=-1.0)                     # left: slower, never reversing
+    for _ in range(2000):
+        m.step(v)
+    assert m.rate_deg == 0.0
+    v.pilot = sticks()                               # released, then left from 0: anticlockwise
+    m.step(v)
+    v.pilot = sticks(right=-1.0)
+    for _ in range(50):
+        m.step(v)
+    assert m.rate_deg < 0.0
+    v = FakeVehicle(pilot=sticks(forward=1.0, right=1.0))
+    v.params.set("CIRCLE_OPTIONS", 0, persist=False)
+    m = Circle()
+    m.start(v, None)
+    for _ in range(50):
+        m.step(v)
+    assert m.radius == 10.0 and m.rate_deg == 20.0
