@@ -78,19 +78,6 @@ def alt_at(log, t):
     return [m.relative_alt / 1000.0 for w, m in ours(log, "GLOBAL_POSITION_INT") if w <= t][-1]
 
 
-def _free(port, kind):
-    s = socket.socket(socket.AF_INET, kind)
-    if kind == socket.SOCK_STREAM:
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    try:
-        s.bind(("0.0.0.0", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
-
-
 def _run(cmd, timeout):
     """Run ``cmd``; every printed line with its wall time; killed after ``timeout`` wall s (an example
     that loops for ever is stopped so; the lines are read by a thread, a silent script never blocks)."""
@@ -207,26 +194,20 @@ def test_our_mavsdk_client_flies_poshold_by_manual_control(vehicle_link):
     assert v.armed and not v.crash.crashed
 
 
-def test_mavsdks_manual_control_example_runs_unchanged_and_flies_poshold(tmp_path):
+def test_mavsdks_manual_control_example_runs_unchanged_and_flies_poshold(vehicle_link):
+    """Its fixed ports (UDP 14540, gRPC 50051) moved to free ones by tests/third_party/run.py, so that it
+    runs beside a QGC or MAVSDK holding them."""
     pytest.importorskip("mavsdk_grpc")
     script = third_party.script("mavsdk", "manual_control.py")
-    if not (_free(14540, socket.SOCK_DGRAM) and _free(50051, socket.SOCK_STREAM)):
-        pytest.skip("UDP 14540 or TCP 50051 is in use (the example's fixed ports)")
-    v = build_vehicle(seed=0, state_dir=tmp_path / "state")
-    v.params.set("SYSID_MYGCS", 245, persist=False)           # MAVSDK's system id, as ArduPilot needs it
-    _WRITERS[str(tmp_path / "flight.tlog")] = w = TlogWriter(str(tmp_path / "flight.tlog"))
-    r = Runner(v, speedup=1.0, outs=[("127.0.0.1", 14540)], tlog=w)
-    r.start()
-    try:
-        # it loops for ever on random inputs: 25 s of it (seeded, so the same inputs every run)
-        code, lines = _run([sys.executable, str(RUN), "--seed", "1", "--mavsdk-grpc", str(script)], timeout=45)
-    finally:
-        r.close()
-        assert r.error is None, r.error
+    v, r, port, path = vehicle_link(1.0, SYSID_MYGCS=245)    # MAVSDK's system id, as ArduPilot needs it
+    grpc_port = free_port(socket.SOCK_STREAM)
+    # it loops for ever on random inputs: 25 s of it (seeded, so the same inputs every run)
+    code, lines = _run([sys.executable, str(RUN), "--seed", "1", "--mavsdk-grpc", "--mavsdk-ports", str(port),
+                        str(grpc_port), str(script)], timeout=45)
     out = "\n".join(t for _, t in lines)
     assert "-- Starting manual control" in out, out
     assert v.mode == Mode.POSHOLD and v.armed and not v.crash.crashed, (v.mode, out)
-    log = tlog(tmp_path / "flight.tlog")
+    log = tlog(path)
     t_manual = next(t for t, ln in lines if ln.startswith("-- Starting manual control"))
     sticks = [m for w, m in log if m.get_type() == "MANUAL_CONTROL" and w > t_manual]
     assert len(sticks) > 100 and {m.get_srcSystem() for m in sticks} == {245}
