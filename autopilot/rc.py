@@ -206,6 +206,8 @@ class Radio:
         self.signal = True                # the receiver has pulses (fault injection: False, SIM_RC_FAIL 1)
         self._override = [0.0] * RC_CHANNELS          # s, 0 = none
         self._fresh = False                           # overrides arrived since the last read
+        self._dirty = False                           # what the channels read must be merged again
+        self._merged_live = True                      # ... was merged with the receiver's pulses
         self.pulses: tuple[float, ...] = tuple(self.receiver)   # s, what each channel read last (radio_in)
         self.channels = {s: int(params[f"RCMAP_{s}"]) for s in STICKS}   # stick -> channel (read at start)
         self.pilot_lost = ""              # why the pilot's stick overrides stopped ("" they did not)
@@ -232,7 +234,7 @@ class Radio:
                 self._override[ch - 1] = p
                 if p and ch in sticks:
                     self.pilot_lost = ""
-        self._fresh = True
+        self._fresh = self._dirty = True
         return True
 
     def expire(self, channels) -> None:
@@ -245,18 +247,19 @@ class Radio:
         if sticks:
             self.pilot_lost = (f"RC override of channel{'s' * (len(sticks) > 1)} {', '.join(map(str, sticks))} "
                                f"stopped for RC_OVERRIDE_TIME {float(self.params['RC_OVERRIDE_TIME']):g} s")
-        self._fresh = True
+        self._fresh = self._dirty = True
 
     def clear_overrides(self) -> None:
         """Every override released at once (ArduCopter's GCS failsafe: ``RC_Channels::clear_overrides``);
         not RC loss."""
         self._override = [0.0] * RC_CHANNELS
         self.pilot_lost = ""
-        self._fresh = True
+        self._fresh = self._dirty = True
 
     def set_receiver(self, pulses) -> None:
         """What the receiver outputs (s per channel 1..16; fault injection)."""
         self.receiver = [float(p) for p in pulses][:RC_CHANNELS] + [0.0] * max(0, RC_CHANNELS - len(pulses))
+        self._dirty = True
 
     @property
     def overridden(self) -> tuple[int, ...]:
@@ -278,8 +281,10 @@ class Radio:
         self._fresh = False
         p = self.params
         if new:
-            rx = self.receiver if self.signal else self.pulses
-            self.pulses = tuple(o or r for o, r in zip(self._override, rx))
+            if self._dirty or not (self.signal and self._merged_live):   # (else the same as the last read)
+                rx = self.receiver if self.signal else self.pulses
+                self.pulses = tuple(o or r for o, r in zip(self._override, rx))
+                self._dirty, self._merged_live = False, self.signal
             self._last_input = t
             self.present = True
         if int(p["FS_THR_ENABLE"]) == 0:

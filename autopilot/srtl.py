@@ -96,10 +96,10 @@ class SmartRtlPath:
         """A sample of the position (m ENU); a text when the path is deactivated."""
         if not self.active:
             return ""
-        p = tuple(float(x) for x in pos)
         acc = self.params.si("SRTL_ACCURACY")
-        if math.dist(p, self.points[-1]) < acc:
+        if math.dist(pos, self.points[-1]) < acc:
             return ""
+        p = tuple(float(x) for x in pos)
         if len(self.points) >= self.capacity:
             self.points = prune_loops(simplify(self.points, 0.5 * acc), 0.99 * acc)
             if len(self.points) >= self.capacity:

@@ -36,6 +36,9 @@ class Sticks:
         self.pilot = None                  # the pilot's Demand this tick (None: no pilot)
         self.smart_rtl = SmartRtlPath(self.params)
         self._rc_logged = self.rc.pulses
+        self._aux_options = self._read_aux_options()
+        self._fm_pulse = -1.0                # s, the flight-mode channel's pulse at its last read
+        self.params.on_change(self._rc_param_changed)
         self.loop.set_rc(self._rc_logged)   # (the onboard log's RCIN)
 
     @property
@@ -87,17 +90,28 @@ class Sticks:
             if text:
                 self.say(text, Severity.WARNING)
 
+    def _read_aux_options(self) -> dict[int, int]:
+        """Channel -> RCn_OPTION of the channels that have one (ArduPilot reads no other switch)."""
+        return {n: int(self.params[f"RC{n}_OPTION"]) for n in range(1, rc.RC_CHANNELS + 1)
+                if int(self.params[f"RC{n}_OPTION"]) != 0}
+
+    def _rc_param_changed(self, name: str, value: float) -> None:
+        if name.startswith("RC") and name.endswith("_OPTION"):
+            self._aux_options = self._read_aux_options()
+
     def _switches(self, t: float) -> None:
-        r, p = self.rc, self.params
-        fm = int(p["FLTMODE_CH"])
-        if 1 <= fm <= rc.RC_CHANNELS:
-            pos = rc.mode_position(r.pulses[fm - 1])
-            if r.mode_switch.update(pos, t):
+        r = self.rc
+        fm = int(self.params["FLTMODE_CH"])
+        ms = r.mode_switch                   # (read again only when its pulse moved, it debounces or was reset)
+        if 1 <= fm <= rc.RC_CHANNELS and (r.pulses[fm - 1] != self._fm_pulse or not ms.settled or ms.current is None):
+            self._fm_pulse = r.pulses[fm - 1]
+            pos = rc.mode_position(self._fm_pulse)
+            if ms.update(pos, t):
                 self._mode_switch(pos)
-        for n, sw in r.switches.items():
-            pos = rc.switch_position(r.pulses[n - 1])
-            if sw.update(pos, t) and n != fm:
-                self._aux(n, int(p[f"RC{n}_OPTION"]), pos)
+        for n, option in self._aux_options.items():      # (a switch without a function is not read:
+            pos = rc.switch_position(r.pulses[n - 1])     # ArduPilot's read_aux)
+            if r.switches[n].update(pos, t) and n != fm:
+                self._aux(n, option, pos)
 
     def _mode_switch(self, pos: int) -> None:
         """The flight-mode switch moved to position ``pos`` (0..5): FLTMODE<pos+1>."""
