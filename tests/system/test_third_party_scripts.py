@@ -116,33 +116,21 @@ def test_dronekit_guided_set_speed_yaw_runs_unchanged(tmp_path):
     assert v.mode == "LAND"
 
 
-def _free(port, kind):
-    s = socket.socket(socket.AF_INET, kind)
-    if kind == socket.SOCK_STREAM:
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # (as gRPC binds: TIME_WAIT is no conflict)
-    try:
-        s.bind(("0.0.0.0", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
-
-
 def test_mavsdk_offboard_attitude_runs_unchanged(tmp_path):
-    """MAVSDK-Python's example as published (udpin://0.0.0.0:14540, mavsdk_server on gRPC 50051): arm,
-    offboard (GUIDED), 70 % thrust up, roll +-30 deg at 60 %, hover, stop (hold), land. Before: its ~160
+    """MAVSDK-Python's example as published (udpin://0.0.0.0:14540, mavsdk_server on gRPC 50051; both
+    moved to free ports by run.py --mavsdk-ports, the script unchanged: on a shared machine another
+    mavsdk_server on 14540 took half the vehicle's datagrams and the arming failed): arm, offboard
+    (GUIDED), 70 % thrust up, roll +-30 deg at 60 %, hover, stop (hold), land. Before: its ~160
     SET_ATTITUDE_TARGET were dropped silently and it never left the ground."""
     pytest.importorskip("mavsdk_grpc")
-    if not (_free(14540, socket.SOCK_DGRAM) and _free(50051, socket.SOCK_STREAM)):
-        pytest.skip("UDP 14540 or TCP 50051 is in use (the example's fixed ports)")
     v = build_vehicle(seed=0, state_dir=tmp_path / "state")
     tlog = TlogWriter(str(tmp_path / "flight.tlog"))
-    r = Runner(v, speedup=1.0, outs=[("127.0.0.1", 14540)], tlog=tlog)   # its waits: 2 s legs of real time
+    port, grpc = free_port(), free_port(socket.SOCK_STREAM)
+    r = Runner(v, speedup=1.0, outs=[("127.0.0.1", port)], tlog=tlog)   # its waits: 2 s legs of real time
     r.start()
     try:
-        code, lines = _run([sys.executable, str(RUN), "--mavsdk-grpc", str(third_party.script("mavsdk", "offboard_attitude.py"))],
-                           timeout=120)
+        code, lines = _run([sys.executable, str(RUN), "--mavsdk-grpc", "--mavsdk-ports", str(port), str(grpc),
+                            str(third_party.script("mavsdk", "offboard_attitude.py"))], timeout=120)
         time.sleep(1.0)
     finally:
         r.close()
