@@ -10,9 +10,10 @@ which the vehicle enters, exits and steps through the registry), the navigation 
 hold, land, RTL: :mod:`autopilot.flight`), the failsafes (:mod:`autopilot.failsafe`), the crash checks
 (:mod:`autopilot.crash`), the pre-arm checks (:mod:`autopilot.arming`), the telemetry and mission
 snapshots (:mod:`autopilot.snapshot`), the flight recorder and summary, and the watched navigation
-periods (:mod:`autopilot.watch`); two parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
-outputs, gripper, landing sequence) and :mod:`autopilot.preflight` (checks, calibrations, motor test,
-parameter reset, restart). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
+periods (:mod:`autopilot.watch`); parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
+outputs, gripper, landing sequence), :mod:`autopilot.preflight` (checks, calibrations, motor test,
+parameter reset, restart), :mod:`autopilot.missions` and :mod:`autopilot.sticks` (RC input, the pilot's
+sticks, the switches). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
 a mode may touch (``say``, ``hold_here``, ``begin_*``, ``change_mode``, ``nav_state`` ...).
 """
 from __future__ import annotations
@@ -21,9 +22,9 @@ import math
 
 import numpy as np
 
-from autopilot import rc, snapshot
+from autopilot import snapshot
 from autopilot.actions import Actions
-from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure
+from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure, throttle_failure
 from autopilot.crash import CRASH_ANGLE_DEG, CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, apply, battery_lands, respond
 from autopilot.health import Health
@@ -36,6 +37,7 @@ from autopilot.onboard_log import NO_LOG
 from autopilot.params import ParamStore
 from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
+from autopilot.sticks import Sticks
 from autopilot.summary import flight_summary
 from autopilot.watch import WATCH_MAX_PERIODS, NavigationWatch
 from mission import bounds
@@ -49,7 +51,7 @@ from physics.lift import LiftLimit
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
 
-class Vehicle(Actions, Preflight, Missions, Health):
+class Vehicle(Actions, Preflight, Missions, Health, Sticks):
     """The emulated ArduCopter-like vehicle. ``loop`` steps plant + sensors + controller (see
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store (read in SI with
     ``params.si``)."""
@@ -68,7 +70,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
         self._ticks = 0
         self.armed = False
         self._modes: dict[Mode, FlightMode] = make_modes()
-        self.mode = Mode.LOITER  # no RC: boot in a mode that holds position
+        self.mode = Mode.LOITER  # boot in a mode that holds position (the mode switch is not read at boot)
         self._events: list[Event] = []
         self.recorder: FlightRecorder | None = None
         frame = loop.controller.frame       # what the autopilot knows of the pendulum (cable, masses)
@@ -77,7 +79,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
         self.nav = FlightPhases(self.shaper, params, self.say)
         self.fs = Failsafes(params)
         self.crash = CrashMonitor(quad_mass=frame.mass)
-        self.rc_pulses = rc.idle_pulses()   # s, what the receiver reads (autopilot.rc: no transmitter yet)
+        self._init_radio()                  # RC input (autopilot.sticks)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
         self.home = tuple(float(v) for v in self.loop.estimate.pos)
         self._mission_items: list[MissionItem] = []
@@ -191,7 +193,8 @@ class Vehicle(Actions, Preflight, Missions, Health):
                              speeds=self._speeds() if self.armed else (0.0,) * 4,
                              swing=self._swing_gain, yaw=f.yaw, yaw_rate=f.yaw_rate,
                              alt_hold=self._level_attitude() or (f.attitude is not None and self.armed),
-                             attitude=f.attitude or (0.0, 0.0), test_volts=test, watch=watch)
+                             attitude=f.attitude or (0.0, 0.0), test_volts=test, watch=watch,
+                             a_z=f.speeds[4] if f.speeds else 2.0, thrust=f.thrust)
 
     def _level_attitude(self) -> bool:
         """Level attitude, the altitude held: ALT_HOLD's; a LAND without a position (ArduCopter's)."""
@@ -202,8 +205,9 @@ class Vehicle(Actions, Preflight, Missions, Health):
     def _watch(self):
         """The navigation watch for the periods after this navigation tick (:mod:`autopilot.watch`), or
         None when the tick has work at every period."""
-        if self._actions_busy or self._preflight_busy or not self._health_quiet():   # (armed or not: an output,
-            return None                                   # a test, a calibration, a fault: autopilot.health)
+        if (self._actions_busy or self._preflight_busy or self._radio_busy  # (armed or not: an output, a test,
+                or not self._health_quiet()):         # a calibration, a switch, a fault: autopilot.health)
+            return None
         armed = self.armed
         rec = self.recorder
         return self.watch.bounds(
@@ -211,7 +215,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
-            recorder_due=rec.next_due if armed and rec is not None else math.inf,
+            recorder_due=min(rec.next_due if armed and rec is not None else math.inf, self._radio_due()),
             log_rows=self.onboard_log.recording,
             att_err=math.radians(CRASH_ANGLE_DEG) if self.params.si("FS_CRASH_CHECK") >= 1 else math.inf)
 
@@ -234,18 +238,19 @@ class Vehicle(Actions, Preflight, Missions, Health):
         else:
             self._landed_since = None
         self._health_step(t)
+        self._radio_step(t)
         self._check_failsafes()
         self._check_crash(t)
         self._actions_step(t)
         self._preflight_step(t)
-        if self.recorder is not None and self.armed:
-            self.recorder.sample(self)
+        if self.recorder is not None and self.armed and self.recorder.sample(self):
+            self._sample_path()
         if self.armed:
             self.nav.step(self.loop.estimate, landed, t, self.home, self._range_down)
             self._keep_in_envelope()
             self.flight_mode.step(self)
             why = auto_disarm(t, self.flight.phase, self._landed_since, self._armed_at,
-                              self.params.si("DISARM_DELAY"))
+                              self.params.si("DISARM_DELAY"), self._throttle_low())
             if why:
                 self.disarm_now(why)
         self.onboard_log.navigated(self)
@@ -255,7 +260,8 @@ class Vehicle(Actions, Preflight, Missions, Health):
         """s, when the auto-disarm falls due (inf: not counting)."""
         if not (self.armed and self.landed):
             return math.inf
-        return auto_disarm_due(self.flight.phase, self._landed_since, self._armed_at, self.params.si("DISARM_DELAY"))
+        return auto_disarm_due(self.flight.phase, self._landed_since, self._armed_at, self.params.si("DISARM_DELAY"),
+                               self._throttle_low())
 
     def _keep_in_envelope(self) -> None:
         """A velocity target flies only inside the envelope (mission.bounds): at its edge the target
@@ -269,6 +275,8 @@ class Vehicle(Actions, Preflight, Missions, Health):
         self.say("Velocity target stopped at the flight envelope's limit", Severity.WARNING)
 
     def _speeds(self):
+        if self.flight.speeds is not None:          # a pilot's (the stick-flown modes)
+            return self.flight.speeds[:4]
         c = self._speeds_cache
         key = (self.speed_override, self.flight.phase in RTL_PHASES, self.flight.phase == Phase.LAND)
         if c is None or c[0] != key:
@@ -405,10 +413,13 @@ class Vehicle(Actions, Preflight, Missions, Health):
                         sampling_mission=mission and ex.has_samples,
                         over_water=(mission and ex.sampling) or self._over_water(self.loop.estimate.pos),
                         landing=self.flight.phase == Phase.LAND, autopilot_mode=self.flight_mode.is_autopilot,
-                        battery_lands=battery_lands(self.fs, self.params),
-                        requires_position=self.flight_mode.requires_position)
+                        battery_lands=battery_lands(self.fs, self.params), armed=self.armed,
+                        requires_position=self.flight_mode.requires_position,
+                        manual_throttle=self.flight_mode.manual_throttle,
+                        throttle_zero=self.pilot is not None and self.pilot.throttle_zero)
         r = respond(trip, sit, self.params)
-        self.say(r.text or f"Failsafe: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
+        lead = r.announce or "Failsafe"           # (ArduCopter's words where it has them: the radio's)
+        self.say(r.text or f"{lead}: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
         apply(r, self)
 
     def gcs_heartbeat(self, sysid: int) -> None:
@@ -420,6 +431,8 @@ class Vehicle(Actions, Preflight, Missions, Health):
             return                   # ArduCopter turns the GCS failsafe off for the motor test
         trip = self.fs.gcs_lost()
         if trip is not None:
+            if int(self.params["FS_GCS_ENABLE"]) != 0:
+                self.rc.clear_overrides()   # ArduCopter's failsafe_gcs_on_event: the GCS's sticks are gone
             self._failsafe(trip)
 
     @property
@@ -431,7 +444,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
     def _prearm(self, mode_check: bool = True) -> str:
         return prearm_failure(self.time_s, self.landed, self.flight_mode, self.params,
                               float(self._truth.battery_voltage), self.fs.battery_failsafe, self.crash.crashed,
-                              mode_check) or self._nav_prearm()
+                              mode_check, radio=self.rc) or self._nav_prearm()
 
     def prearm_ok(self) -> bool:
         return self._prearm() == ""
@@ -441,7 +454,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
             return Result.accepted()
         if self.motor_testing:
             return Result.failed("Arm: motor test running")
-        why = "" if force else self._prearm()
+        why = "" if force else (self._prearm() or throttle_failure(self.pilot, self.flight_mode, self.params))
         if why:   # the GCS hears the reason with the refusal (one STATUSTEXT, not two)
             return Result.failed(why)
         self.armed = True
@@ -451,6 +464,7 @@ class Vehicle(Actions, Preflight, Missions, Health):
         self.recorder.sample(self)
         self.flight = Flight(Phase.IDLE, self.time_s, yaw=float(self.loop.estimate.euler[2]))
         self.shaper.reset(self.loop.estimate.pos)
+        self.smart_rtl.start(self.loop.estimate.pos)
         self._events.append(Event(EventKind.ARMED))
         self.say("Arming motors", Severity.INFO)
         return Result.accepted()
