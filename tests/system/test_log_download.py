@@ -201,7 +201,9 @@ def test_mavsdk_pythons_logfile_download_example_runs_unchanged(flown, tmp_path)
                        timeout=180, cwd=tmp_path)
     out = r.stdout + r.stderr
     files = sorted(tmp_path.glob("log-*.ulog"))
-    assert r.returncode == 0 and "Downloading: log 1 from " in out and "100 %" in out, out[-3000:]
+    # (its last progress line is MAVSDK's last progress event: 99 % or 100 %, as the stream's timing has it;
+    # the file itself is the measure)
+    assert r.returncode == 0 and "Downloading: log 1 from " in out and " %" in out, out[-3000:]
     assert len(files) == 1 and files[0].read_bytes() == _on_disk(flown), (files, out[-2000:])
 
 
