@@ -1,8 +1,9 @@
 """The vehicle's actions besides flying to targets, as GCS commands and as the mission's DO items (one
 implementation for both: a command calls these, AUTO calls :meth:`Actions.do_action` with what the
 executor queued): where the nose points (CONDITION_YAW, ROI: :mod:`autopilot.heading`), the servo and
-relay outputs (:mod:`autopilot.outputs`), the canister's gripper (:mod:`autopilot.gripper`) and the
-landing sequence (DO_LAND_START: AUTO_RTL, :mod:`autopilot.modes.auto_rtl`).
+relay outputs (:mod:`autopilot.outputs`), the canister's gripper (:mod:`autopilot.gripper`), the
+landing sequence (DO_LAND_START: AUTO_RTL, :mod:`autopilot.modes.auto_rtl`) and, from a mission,
+DO_FENCE_ENABLE (:mod:`autopilot.fencing`).
 
 A mixin of :class:`autopilot.vehicle.Vehicle` (part of its VehicleAPI facade, split by job): it uses the
 vehicle's ``flight``, ``heading``, ``params``, ``time_s``, ``say``, ``change_mode`` and the loop's plant.
@@ -87,6 +88,8 @@ class Actions:
             r = self.repeat_relay(*v)
         elif a.kind == "gripper":
             r = self.gripper(v)
+        elif a.kind == "fence":
+            r = self.fence_enable(*v)
         else:
             r = Result.failed(f"unknown action {a.kind!r}")
         if not r.ok:

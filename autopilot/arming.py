@@ -2,7 +2,8 @@
 
 :func:`prearm_failure` is the reason arming is refused now ("" = armable): the estimator must have
 converged (``BOOT_READY_S`` of simulation time after boot), the vehicle be landed in a mode that
-allows arming (``FlightMode.allows_arming``) and, unless ``ARMING_CHECK`` is 0, the battery above ``BATT_ARM_VOLT`` with no battery failsafe.
+allows arming (``FlightMode.allows_arming``), not in breach of its geofence and, unless ``ARMING_CHECK``
+is 0, the battery above ``BATT_ARM_VOLT`` with no battery failsafe.
 """
 from __future__ import annotations
 
@@ -16,10 +17,11 @@ LANDED_DISARM_S = 1.0     # s after touch-down in a landing before the motors ar
 
 
 def prearm_failure(t: float, landed: bool, mode: FlightMode, params, battery_voltage: float,
-                   battery_failsafe: bool, crashed: str = "", mode_check: bool = True) -> str:
+                   battery_failsafe: bool, crashed: str = "", mode_check: bool = True, fence: str = "") -> str:
     """Why the vehicle may not arm at time ``t`` (s), or "" if it may (``crashed``: why it crashed);
     ``mode_check`` False: the pre-arm checks alone (MAV_CMD_RUN_PREARM_CHECKS: ArduCopter checks the
-    mode when arming, not before)."""
+    mode when arming, not before); ``fence``: the geofence's objection (:meth:`autopilot.fence.Fence.prearm`,
+    checked whatever ARMING_CHECK says, as ArduCopter's fence checks)."""
     if crashed:
         return f"PreArm: the vehicle has crashed ({crashed})"
     if t < BOOT_READY_S:
@@ -28,6 +30,8 @@ def prearm_failure(t: float, landed: bool, mode: FlightMode, params, battery_vol
         return "PreArm: not landed"
     if mode_check and not mode.allows_arming:
         return f"Arm: mode {mode.name} not armable"
+    if fence:
+        return f"PreArm: {fence}"
     if int(params["ARMING_CHECK"]) != 0:
         v = float(battery_voltage)
         if v < params.si("BATT_ARM_VOLT"):

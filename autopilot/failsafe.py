@@ -2,8 +2,8 @@
 
 :class:`Failsafes` watches the battery (ArduPilot's ``AP_BattMonitor`` rules: a voltage below
 ``BATT_LOW_VOLT`` / ``BATT_CRT_VOLT`` for longer than ``BATT_LOW_TIMER`` s, or remaining capacity below
-``BATT_LOW_MAH`` / ``BATT_CRT_MAH`` at once; the level only escalates), the geofence (``FENCE_*``: the
-circle around home and the ceiling FENCE_TYPE enables, re-armed once back inside 90 % of the radius)
+``BATT_LOW_MAH`` / ``BATT_CRT_MAH`` at once; the level only escalates), the geofence (its rules are
+:mod:`autopilot.fence`'s: a trip for the fences newly breached, with FENCE_ACTION, LAND beyond 100 m)
 and the GCS link (the bridge judges the link; the vehicle reports loss and regain). Each trip is a
 :class:`Trip` carrying the action its parameter asks for, read through the one table :data:`ACTIONS`
 (ArduCopter 4.5 numbering).
@@ -12,8 +12,8 @@ and the GCS link (the bridge judges the link; the vehicle reports loss and regai
 ArduCopter's rules for the GCS and battery failsafes (``FS_OPTIONS``: continue a landing, the AUTO
 mission, a pilot-controlled mode; a landing kept when the battery failsafe lands), and this vehicle's
 own (report only on the ground, a LAND over water flown as RTL, ``SAMPLE_FS_GCS`` in a sampling
-mission, the fence never interrupting a landing). :func:`apply` does the answer on the vehicle: the
-first mode of the action's chain that accepts (SMART_RTL, then RTL, then LAND ...), or the motors
+mission, the fence never interrupting a landing; a fence breach armed on the ground disarms, as
+ArduCopter's). :func:`apply` does the answer on the vehicle: the first mode of the action's chain that accepts (SMART_RTL, then RTL, then LAND ...), or the motors
 stopped. In AUTO the mission executor has no failsafes of its own: it is paused by the mode change and
 asked only whether a SAMPLE item runs (over water) and whether the mission samples.
 
@@ -21,10 +21,10 @@ Pure: simulation time is passed in, SI units (parameters read with ``ParamStore.
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum, IntFlag
 
+from autopilot.fence import GIVE_UP_M, Fence
 from autopilot.modes import Mode
 from mission.status import Label, Severity
 from physics.schema import to_si
@@ -97,9 +97,6 @@ class FsOption(IntFlag):
     RELEASE_GRIPPER = 32
 
 
-FENCE_CLEAR = 0.9            # the fence failsafe re-arms inside this fraction of FENCE_RADIUS
-FENCE_ALT_MAX_BIT, FENCE_CIRCLE_BIT = 1, 2   # FENCE_TYPE bits of the fences flown here (AC_FENCE_TYPE_*)
-
 
 def action(params, name: str) -> Action:
     """The action parameter ``name``'s present value as an :class:`Action`."""
@@ -115,12 +112,6 @@ def battery_lands(fs: "Failsafes", params) -> bool:
                                                                                          Action.TERMINATE)
 
 
-def fence_kinds(params) -> tuple[bool, bool]:
-    """(circle, ceiling): which of the fences flown here FENCE_TYPE enables (FENCE_ENABLE aside)."""
-    t = int(params["FENCE_TYPE"])
-    return bool(t & FENCE_CIRCLE_BIT), bool(t & FENCE_ALT_MAX_BIT)
-
-
 @dataclass(frozen=True)
 class Trip:
     """A failsafe that has just tripped: ``name`` (as in ``Telemetry.failsafes``), what happened
@@ -129,6 +120,7 @@ class Trip:
     name: FailsafeName
     what: str
     action: Action
+    notice: str = ""         # ArduCopter's own words, said first (a fence's "Polygon fence breached")
 
 
 @dataclass(frozen=True)
@@ -154,6 +146,8 @@ class Response:
     outcome: str             # e.g. "RTL", "LAND", "reported only", "continuing the mission ..."
     critical: bool
     disarm: bool = False
+    why: str = "failsafe: terminate"     # the disarm's reason
+    notice: str = ""                     # said first: the trip's own words (a fence's), unless on the ground
 
     @property
     def mode(self) -> Mode | None:
@@ -165,7 +159,12 @@ def respond(trip: Trip, sit: Situation, params) -> Response:
     """The one decision of what failsafe ``trip`` does in situation ``sit``: ArduCopter's rules for the
     GCS and battery failsafes (events.cpp, with FS_OPTIONS), this vehicle's own where it differs
     (report only on the ground; a LAND over water flies RTL; SAMPLE_FS_GCS in a sampling mission; a
-    landing is never interrupted by the fence)."""
+    landing is never interrupted by the fence). The trip's own words (``notice``) go with it in flight."""
+    r = _decide(trip, sit, params)
+    return replace(r, notice=trip.notice) if trip.notice and sit.flying else r
+
+
+def _decide(trip: Trip, sit: Situation, params) -> Response:
     act = trip.action
     gcs = trip.name == FailsafeName.GCS
     if gcs and act != Action.NONE and sit.mission_active and sit.sampling_mission:
@@ -175,6 +174,8 @@ def respond(trip: Trip, sit: Situation, params) -> Response:
     if act == Action.NONE:
         return Response((), "reported only", False)
     if not sit.flying:
+        if trip.name == FailsafeName.FENCE:   # (ArduCopter's fence_check: landed and armed, disarm)
+            return Response((), "disarming on the ground", True, disarm=True, why="fence breach")
         return Response((), "no action on the ground", False)
     note = ""
     if trip.name != FailsafeName.FENCE:
@@ -209,7 +210,7 @@ def apply(r: Response, v) -> None:
     """Do what :func:`respond` decided on the vehicle ``v`` (its mode context): stop the motors, or
     switch to the first mode of ``r.modes`` that accepts, saying ArduCopter's words for a refused one."""
     if r.disarm:
-        v.disarm_now("failsafe: terminate")
+        v.disarm_now(r.why)
         return
     for i, mode in enumerate(r.modes):
         if v.change_mode(mode).ok:
@@ -227,8 +228,9 @@ class Failsafes:
 
     LEVELS = ("", FailsafeName.BATTERY_LOW, FailsafeName.BATTERY_CRITICAL)
 
-    def __init__(self, params):
+    def __init__(self, params, fence: Fence | None = None):
         self.params = params
+        self.geofence = fence if fence is not None else Fence(params)   # (autopilot.fence)
         self.active: set[str] = set()
         self.level = 0                                  # 0 none, 1 low, 2 critical (only escalates)
         self.low_since: float | None = None
@@ -279,30 +281,22 @@ class Failsafes:
         return Trip(name, what, action(p, "BATT_FS_CRT_ACT" if level == 2 else "BATT_FS_LOW_ACT"))
 
     # -- geofence ------------------------------------------------------------------------------
-    def fence(self, armed: bool, pos, home) -> Trip | None:
-        """Check the geofence for the estimated position ``pos`` (ENU m) around ``home``: the circle
-        (FENCE_RADIUS) and the ceiling (FENCE_ALT_MAX) that FENCE_TYPE enables. A breach re-arms inside
-        FENCE_CLEAR of the radius (a ceiling alone: back below it)."""
-        p = self.params
-        if not (armed and p.si("FENCE_ENABLE") >= 1):
-            return None
-        circle, ceiling_on = fence_kinds(p)
-        if not (circle or ceiling_on):
-            return None
-        dh = math.hypot(pos[0] - home[0], pos[1] - home[1])
-        dz = pos[2] - home[2]
-        radius, ceiling = p.si("FENCE_RADIUS"), p.si("FENCE_ALT_MAX")
-        out_circle, out_top = circle and dh > radius, ceiling_on and dz > ceiling
-        if out_circle or out_top:
-            if FailsafeName.FENCE in self.active:
-                return None
+    def fence(self, armed: bool, pos, home, t: float = 0.0, landing: bool = False) -> Trip | None:
+        """Check the geofence (:mod:`autopilot.fence`) at the estimated position ``pos`` (ENU m) around
+        ``home`` at time ``t``; ``landing``: landing or landed. A :class:`Trip` for the fences newly
+        breached while armed: FENCE_ACTION, or LAND more than 100 m outside (as ArduCopter)."""
+        g = self.geofence
+        b = g.check(t, pos, home, landing or not armed)
+        if g.breached:
             self.active.add(FailsafeName.FENCE)
-            what = (f"geofence breached ({dh:.0f} m from home, FENCE_RADIUS {radius:g} m)" if out_circle else
-                    f"geofence breached ({dz:.0f} m above home, FENCE_ALT_MAX {ceiling:g} m)")
-            return Trip(FailsafeName.FENCE, what, action(p, "FENCE_ACTION"))
-        if FailsafeName.FENCE in self.active and (dh < FENCE_CLEAR * radius if circle else dz < ceiling):
+        else:
             self.active.discard(FailsafeName.FENCE)
-        return None
+        if b is None or not armed:
+            return None
+        act, what = action(self.params, "FENCE_ACTION"), b.what
+        if act != Action.NONE and b.distance > GIVE_UP_M:
+            act, what = Action.LAND, f"{what}; {b.distance:.0f} m out, more than {GIVE_UP_M:g} m"
+        return Trip(FailsafeName.FENCE, what, act, notice=b.text)
 
     # -- GCS link ------------------------------------------------------------------------------
     def gcs_lost(self) -> Trip | None:

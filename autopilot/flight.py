@@ -9,10 +9,12 @@ steps them once per navigation tick with ArduCopter's rules:
 - **land**: descend at ``LAND_SPEED_HIGH`` (0 = ``WPNAV_SPEED_DN``) above ``LAND_ALT_LOW`` (downward
   rangefinder), ``LAND_SPEED`` below, holding x/y; the vehicle disarms after touch-down.
 - **RTL**: climb to max(present target altitude, home + ``RTL_ALT``) (``RTL_ALT`` 0: stay at the
-  present altitude), return over home at ``RTL_SPEED`` (0 = ``WPNAV_SPEED``), each leg "reached" when
-  the target and its shaped reference have arrived and the vehicle is within ``WPNAV_RADIUS`` of it,
-  loiter ``RTL_LOIT_TIME``, then land at home, or, with ``RTL_ALT_FINAL`` > 0, descend to that height
-  above home and hover there (ArduCopter's FINAL_DESCENT: the RTL ends there, not on the ground).
+  present altitude; a rally point's altitude above home, if higher), return over home or the rally
+  point the vehicle chose (:meth:`autopilot.fencing.Fencing.rtl_destination`) at ``RTL_SPEED``
+  (0 = ``WPNAV_SPEED``), each leg "reached" when the target and its shaped reference have arrived and
+  the vehicle is within ``WPNAV_RADIUS`` of it, loiter ``RTL_LOIT_TIME``, then land there, or, with
+  ``RTL_ALT_FINAL`` > 0, descend to that height above home and hover there (ArduCopter's FINAL_DESCENT:
+  the RTL ends there, not on the ground).
 
 The target the phases move is the shaper's (``pos``, ``goal``); the controller tracks its input-shaped
 reference (``ref``, :mod:`autopilot.navigator`), which follows within one pendulum period: the phase
@@ -74,7 +76,8 @@ class FlightPhases:
     """Starts and steps the navigation phases over ``shaper``; ``params`` is the ParamStore, ``say``
     posts a status text. ``flight`` is the present :class:`Flight`; ``heading`` what points the nose
     (:mod:`autopilot.heading`: a CONDITION_YAW turn, a region of interest; None: the yaw is held),
-    dropped by every phase started here."""
+    dropped by every phase started here; ``on_takeoff()`` is called when a take-off completes (the
+    fence's FENCE_AUTOENABLE)."""
 
     def __init__(self, shaper: TargetShaper, params, say):
         self.shaper = shaper
@@ -82,6 +85,8 @@ class FlightPhases:
         self.say = say
         self.flight = Flight()
         self.heading: Heading | None = None
+        self.rtl_to: tuple | None = None     # the RTL's destination: (east, north, name); None: home
+        self.on_takeoff = lambda: None       # called when a take-off reaches its altitude
 
     def _yaw(self, est) -> float:
         return self.flight.yaw if self.flight.yaw is not None else float(est.euler[2])
@@ -141,15 +146,19 @@ class FlightPhases:
                 f.yaw, f.yaw_rate = float(est.euler[2]), None
             sh.set_velocity((0.0, 0.0, 0.0))
 
-    def rtl(self, est, landed: bool, t: float, home) -> None:
-        """Return to ``home`` and land there (on the ground: land at once)."""
+    def rtl(self, est, landed: bool, t: float, home, dest=None) -> None:
+        """Return to ``home`` and land there (on the ground: land at once); ``dest`` = (east, north,
+        altitude above home, name): return there instead (a rally point), at least at its altitude."""
         self.heading = None
+        self.rtl_to = None if dest is None else (float(dest[0]), float(dest[1]), str(dest[3]))
         if landed:
             self.flight = Flight(Phase.LAND, t, yaw=float(est.euler[2]))
             return
         rtl_alt = self.params.si("RTL_ALT")
         z0 = float(self.shaper.pos[2])
         z = max(z0, home[2] + rtl_alt) if rtl_alt > 0 else z0
+        if dest is not None:
+            z = max(z, home[2] + float(dest[2]))
         z = min(z, home[2] + ceiling(self.params))     # never above the envelope (mission.bounds)
         self.shaper.set_goal((self.shaper.pos[0], self.shaper.pos[1], z))
         self.flight = Flight(Phase.RTL_CLIMB, t, yaw=self._yaw(est))
@@ -166,12 +175,14 @@ class FlightPhases:
                     and abs(est.pos[2] - goal_z) < TAKEOFF_VEHICLE_TOL):
                 self.say(f"Takeoff complete at {f.takeoff_alt:.1f} m")
                 self.flight = Flight(Phase.HOLD, t, yaw=f.yaw)
+                self.on_takeoff()
         elif f.phase == Phase.LAND:
             if not landed:
                 self._descend(est, range_down())
         elif f.phase == Phase.RTL_CLIMB:
             if self._leg_done(est):
-                self.shaper.set_goal((home[0], home[1], self.shaper.goal[2]))
+                to = self.rtl_to or home
+                self.shaper.set_goal((to[0], to[1], self.shaper.goal[2]))
                 self.flight = Flight(Phase.RTL_RETURN, t, yaw=f.yaw)
         elif f.phase == Phase.RTL_RETURN:
             if self._leg_done(est):
@@ -179,14 +190,16 @@ class FlightPhases:
         elif f.phase == Phase.RTL_LOITER:
             if t - f.t_phase >= self.params.si("RTL_LOIT_TIME"):
                 final = self.params.si("RTL_ALT_FINAL")
+                to = self.rtl_to or (home[0], home[1], "home")
                 if final > 0:
                     z = min(home[2] + final, home[2] + ceiling(self.params))
-                    self.say(f"RTL: descending to RTL_ALT_FINAL {z - home[2]:.1f} m above home")
-                    self.shaper.set_goal((home[0], home[1], z))
+                    self.say(f"RTL: descending to RTL_ALT_FINAL {z - home[2]:.1f} m above home"
+                             + (f" over {to[2]}" if self.rtl_to else ""))
+                    self.shaper.set_goal((to[0], to[1], z))
                     self.flight = Flight(Phase.RTL_FINAL, t, yaw=f.yaw)
                 else:
-                    self.say("RTL: landing at home")
-                    self.land(est, landed, t, (home[0], home[1]))
+                    self.say(f"RTL: landing at {to[2]}")
+                    self.land(est, landed, t, (to[0], to[1]))
         h = self.heading
         if h is not None:
             g = self.flight

@@ -49,6 +49,19 @@ class MagCalState(NamedTuple):
     offsets: tuple
 
 
+class FenceStatus(NamedTuple):
+    """The geofence as the GCS sees it (SYS_STATUS's geofence bits, FENCE_STATUS): FENCE_TYPE bit masks
+    of the fences ``present`` (configured and existing), ``enabled`` (and on) and ``breached``; the
+    breaches counted since boot; when the present breach began (s); FENCE_ACTION (0: report only)."""
+
+    present: int = 0
+    enabled: int = 0
+    breached: int = 0
+    breach_count: int = 0
+    breach_time_s: float = 0.0
+    action: int = 0
+
+
 @dataclass(frozen=True)
 class Telemetry:
     """A snapshot of the vehicle for the bridge: estimated (what a real autopilot knows)."""
@@ -103,6 +116,7 @@ class Telemetry:
     nav_target_enu: tuple[float, float, float] | None = None   # m, the navigation target (None: none)
     nav_reference_enu: tuple[float, float, float] | None = None  # m, its input-shaped reference (tracked now)
     wind_enu: tuple[float, float, float] = (0.0, 0.0, 0.0)    # m/s, the air's velocity at the vehicle (truth)
+    fence: FenceStatus = FenceStatus()   # the geofence (autopilot.fence)
 
 
 @dataclass(frozen=True)

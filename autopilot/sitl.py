@@ -24,29 +24,50 @@ from physics import Plant
 
 
 class SimVehicle(Vehicle):
-    """A :class:`Vehicle` that persists its mission in the state dir.
+    """A :class:`Vehicle` that persists its mission, fence and rally points in the state dir
+    (``mission.json``, ``fence.json``, ``rally.json``).
 
-    Memory and disk agree: an accepted mission is written (atomically) *before* it replaces the one
-    in force; if it cannot be written it is refused (MAV_MISSION_ERROR, a STATUSTEXT at ERROR, the
-    storage fault in ``storage_faults``) and the previous mission stays in force."""
+    Memory and disk agree: an accepted list is written (atomically) *before* it replaces the one in
+    force; if it cannot be written it is refused (MAV_MISSION_ERROR, a STATUSTEXT at ERROR, the
+    storage fault in ``storage_faults``) and the previous list stays in force."""
 
     mission_path: Path | None = None
+    state_dir: Path | None = None
+    KINDS = ("mission", "fence", "rally")       # what is kept, each as STATE_DIR/<kind>.json
 
-    def set_mission(self, items):
-        if self.mission_path is None:
-            return super().set_mission(items)
-        r = self.check_mission(items)
+    def _persist(self, kind: str, check, store, items) -> Result:
+        path = self.mission_path if kind == "mission" else (self.state_dir / f"{kind}.json" if self.state_dir else None)
+        if path is None:
+            return store(self, items)
+        r = check(items)
         if not r.ok:
             return r
         try:
-            atomic_write_text(self.mission_path, json.dumps([asdict(i) for i in items], indent=1) + "\n")
+            atomic_write_text(path, json.dumps([asdict(i) for i in items], indent=1) + "\n")
         except OSError as e:
-            why = f"{self.mission_path.name}: {e.strerror or e}"
-            self.storage_faults["mission"] = why
-            self.say(f"Mission not saved, previous mission kept: {why}", Severity.ERROR)
-            return Result.failed(f"mission could not be saved ({why})")
-        self.storage_faults.pop("mission", None)
-        return super().set_mission(items)
+            why = f"{path.name}: {e.strerror or e}"
+            self.storage_faults[kind] = why
+            self.say(f"{kind.capitalize()} not saved, previous {kind} kept: {why}", Severity.ERROR)
+            return Result.failed(f"{kind} could not be saved ({why})")
+        self.storage_faults.pop(kind, None)
+        return store(self, items)
+
+    def set_mission(self, items):
+        return self._persist("mission", self.check_mission, Vehicle.set_mission, items)
+
+    def set_fence(self, items):
+        return self._persist("fence", self.check_fence, Vehicle.set_fence, items)
+
+    def set_rally(self, items):
+        return self._persist("rally", self.check_rally, Vehicle.set_rally, items)
+
+
+def _stored_items(path: Path) -> list[MissionItem]:
+    """The items a state dir's ``<kind>.json`` holds (ValueError/TypeError/OSError if unreadable)."""
+    data = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(data, list) or not all(isinstance(d, dict) for d in data):
+        raise ValueError("not a list of items")
+    return [MissionItem(**d) for d in data]
 
 
 def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, home=None, state_dir=None,
@@ -107,24 +128,27 @@ def build_vehicle(config_path=None, controller="adrc", seed: int | None = None, 
     v.seed = seed
     v.origin = site.frame
     if state_dir:
+        v.state_dir = state_dir
         v.mission_path = state_dir / "mission.json"
         for w in params.load_warnings:
             v.say(w, 4)
         if removed:
             v.say(f"Removed {len(removed)} stale temporary file(s) from {state_dir}", 6)
-        if v.mission_path.exists():
+        for kind in SimVehicle.KINDS:
+            path = state_dir / f"{kind}.json"
+            if not path.exists():
+                continue
             try:
-                data = json.loads(v.mission_path.read_text(encoding="utf-8"))
-                if not isinstance(data, list) or not all(isinstance(d, dict) for d in data):
-                    raise ValueError("not a list of items")
-                items, notes = upgrade_legacy_samples([MissionItem(**d) for d in data])  # stored before 0.2
-                for note in notes:
-                    v.say(f"Stored mission: {note}", 5)
-                r = Vehicle.set_mission(v, items)     # already on disk: do not rewrite it
+                items = _stored_items(path)
+                if kind == "mission":
+                    items, notes = upgrade_legacy_samples(items)  # stored before 0.2
+                    for note in notes:
+                        v.say(f"Stored mission: {note}", 5)
+                r = getattr(Vehicle, f"set_{kind}")(v, items)     # already on disk: do not rewrite it
                 if not r.ok:
-                    v.say(f"Stored mission refused: {r.reason}", 4)
+                    v.say(f"Stored {kind} refused: {r.reason}", 4)
             except (OSError, ValueError, TypeError, RecursionError) as e:
-                v.say(f"Stored mission unreadable, ignored: {e}", 4)
+                v.say(f"Stored {kind} unreadable, ignored: {e}", 4)
     return v
 
 
@@ -132,11 +156,14 @@ def restart(old: Vehicle, build) -> Vehicle:
     """The vehicle ``old`` restarted (PREFLIGHT_REBOOT_SHUTDOWN): ``build(stored)`` builds the new one
     from the state dir, as at a start; without a state dir ``stored`` is what the old one would have
     stored (its parameters as :meth:`ParamStore.stored_values` says: the defaults after a reset), and the
-    new one gets its mission too, as a board keeps its storage across a reboot. The flight-end hooks go
+    new one gets its mission, fence and rally points too, as a board keeps its storage across a reboot. The flight-end hooks go
     over to the new vehicle."""
     keep = old.params.path is None
     new = build(old.params.stored_values() if keep else None)
     if keep and len(old.get_mission()) > 1:
         Vehicle.set_mission(new, old.get_mission())
+    if keep:
+        Vehicle.set_fence(new, old.get_fence())
+        Vehicle.set_rally(new, old.get_rally())
     new.flight_end_hooks.extend(old.flight_end_hooks)
     return new

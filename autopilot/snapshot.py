@@ -53,7 +53,7 @@ def system_status(armed: bool, landed: bool, phase: str, failsafes, crashed: boo
 def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, landed: bool, failsafes,
               home, quad_z: float, prearm: bool, fence_enabled: bool, executor, mission_count: int,
               crashed: bool = False, servo_outputs: tuple = (), mag_cal: tuple = (),
-              rc_pulses: tuple = (), shaper=None, control=None, level: bool = False) -> Telemetry:
+              rc_pulses: tuple = (), shaper=None, control=None, level: bool = False, fence=None) -> Telemetry:
     """The GCS's snapshot: estimated state, battery, motors, canister sensors, mission progress.
 
     ``est`` (the estimate), ``truth`` (the plant's outputs) and ``state`` are read-only and kept;
@@ -62,7 +62,8 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     that sends only the attitude reads six of them. ``quad_z``: the quad's true height now (m), for
     the rangefinder (:func:`range_down`); ``rc_pulses`` the receiver's (s); ``shaper`` the navigation
     target shaper and ``control`` the controller's last output (None: it did not run), copied now
-    (:func:`targets`); ``level``: a level-attitude mode is flying (no position target)."""
+    (:func:`targets`); ``level``: a level-attitude mode is flying (no position target); ``fence`` the
+    geofence's :class:`autopilot.interface.FenceStatus`."""
     ex = executor
     fs = tuple(sorted(failsafes))
     tel = _Telemetry.__new__(_Telemetry)
@@ -81,6 +82,8 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     d["attitude_target"], d["nav_target_enu"], d["nav_reference_enu"] = targets(
         est, shaper, control, armed and not level and phase != Phase.IDLE)
     d["wind_enu"] = tuple(truth.wind.tolist())
+    if fence is not None:
+        d["fence"] = fence
     return tel
 
 

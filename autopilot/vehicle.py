@@ -10,9 +10,10 @@ which the vehicle enters, exits and steps through the registry), the navigation 
 hold, land, RTL: :mod:`autopilot.flight`), the failsafes (:mod:`autopilot.failsafe`), the crash checks
 (:mod:`autopilot.crash`), the pre-arm checks (:mod:`autopilot.arming`), the telemetry and mission
 snapshots (:mod:`autopilot.snapshot`), the flight recorder and summary, and the watched navigation
-periods (:mod:`autopilot.watch`); two parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
-outputs, gripper, landing sequence) and :mod:`autopilot.preflight` (checks, calibrations, motor test,
-parameter reset, restart). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
+periods (:mod:`autopilot.watch`); parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
+outputs, gripper, landing sequence), :mod:`autopilot.preflight` (checks, calibrations, motor test,
+parameter reset, restart), :mod:`autopilot.missions` and :mod:`autopilot.fencing` (fence, rally points,
+where RTL goes). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
 a mode may touch (``say``, ``hold_here``, ``begin_*``, ``change_mode``, ``nav_state`` ...).
 """
 from __future__ import annotations
@@ -24,6 +25,7 @@ from autopilot.actions import Actions
 from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure
 from autopilot.crash import CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, apply, battery_lands, respond
+from autopilot.fencing import Fencing
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
 from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
@@ -45,7 +47,7 @@ from physics.lift import LiftLimit
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
 
-class Vehicle(Actions, Preflight, Missions):
+class Vehicle(Actions, Preflight, Missions, Fencing):
     """The emulated ArduCopter-like vehicle. ``loop`` steps plant + sensors + controller (see
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store (read in SI with
     ``params.si``)."""
@@ -71,7 +73,8 @@ class Vehicle(Actions, Preflight, Missions):
         self.shaper = TargetShaper(self.loop.estimate.pos, length=frame.cable_length + frame.r_pen,
                                    g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]))
         self.nav = FlightPhases(self.shaper, params, self.say)
-        self.fs = Failsafes(params)
+        self._init_fencing()
+        self.fs = Failsafes(params, self.fence)
         self.crash = CrashMonitor()
         self.rc_pulses = rc.idle_pulses()   # s, what the receiver reads (autopilot.rc: no transmitter yet)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
@@ -207,7 +210,7 @@ class Vehicle(Actions, Preflight, Missions):
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=self._disarm_due(),
-            recorder_due=rec.next_due if armed and rec is not None else math.inf)
+            recorder_due=rec.next_due if armed and rec is not None else math.inf, pos=self.loop.estimate.pos)
 
     def _refresh(self) -> None:
         self._truth = self.loop.outputs()
@@ -303,7 +306,7 @@ class Vehicle(Actions, Preflight, Missions):
         self.nav.land(self.loop.estimate, self.landed, self.time_s, xy)
 
     def begin_rtl(self) -> None:
-        self.nav.rtl(self.loop.estimate, self.landed, self.time_s, self.home)
+        self.nav.rtl(self.loop.estimate, self.landed, self.time_s, self.home, self.rtl_destination())
 
     def nav_state(self) -> NavState:
         """The mission executor's view now (:mod:`mission.nav`)."""
@@ -338,6 +341,7 @@ class Vehicle(Actions, Preflight, Missions):
         self.flight = Flight(Phase.IDLE, self.time_s)
         self._events.append(Event(EventKind.DISARMED))
         self.say(f"Disarming motors ({why})", Severity.INFO)
+        self.fence.disarmed()
         rec = self.recorder
         if rec is not None:
             self._tel = None
@@ -371,7 +375,8 @@ class Vehicle(Actions, Preflight, Missions):
     def _check_failsafes(self) -> None:
         tr = self._truth
         for trip in (self.fs.battery(self.time_s, float(tr.battery_voltage), float(tr.charge_drawn_mah)),
-                     self.fs.fence(self.armed, self.loop.estimate.pos, self.home)):
+                     self.fs.fence(self.armed, self.loop.estimate.pos, self.home, self.time_s,
+                                   self.flight.phase == Phase.LAND or self.landed)):
             if trip is not None:
                 self._failsafe(trip)
 
@@ -386,6 +391,8 @@ class Vehicle(Actions, Preflight, Missions):
                         landing=self.flight.phase == Phase.LAND, autopilot_mode=self.flight_mode.is_autopilot,
                         battery_lands=battery_lands(self.fs, self.params))
         r = respond(trip, sit, self.params)
+        if r.notice:
+            self.say(r.notice, Severity.NOTICE)        # (ArduCopter's own words first)
         self.say(f"Failsafe: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
         apply(r, self)
 
@@ -409,7 +416,7 @@ class Vehicle(Actions, Preflight, Missions):
     def _prearm(self, mode_check: bool = True) -> str:
         return prearm_failure(self.time_s, self.landed, self.flight_mode, self.params,
                               float(self._truth.battery_voltage), self.fs.battery_failsafe, self.crash.crashed,
-                              mode_check)
+                              mode_check, self.fence.prearm(self.loop.estimate.pos, self.home))
 
     def prearm_ok(self) -> bool:
         return self._prearm() == ""
@@ -431,6 +438,7 @@ class Vehicle(Actions, Preflight, Missions):
         self.shaper.reset(self.loop.estimate.pos)
         self._events.append(Event(EventKind.ARMED))
         self.say("Arming motors", Severity.INFO)
+        self.fence.armed()
         return Result.accepted()
 
     def flight_summary(self, rec: FlightRecorder | None = None) -> dict:
@@ -503,8 +511,9 @@ class Vehicle(Actions, Preflight, Missions):
             armed=self.armed or self.motor_testing,
             mode=self.mode, phase=self.flight.phase, landed=self.landed, failsafes=self.fs.active,
             home=self.home, quad_z=self.loop.quad_z, prearm=self.armed or self.prearm_ok(),
-            fence_enabled=self.params.si("FENCE_ENABLE") >= 1, executor=self.executor,
+            fence_enabled=self.fence.enabled != 0, executor=self.executor,
             mission_count=len(self._mission_items), crashed=bool(self.crash.crashed),
             servo_outputs=tuple(self.outputs.servo), mag_cal=self.mag_cal.state(self.time_s), rc_pulses=self.rc_pulses,
-            shaper=self.shaper, control=self.loop.last_output, level=self._level_attitude())
+            shaper=self.shaper, control=self.loop.last_output, level=self._level_attitude(),
+            fence=self.fence.status())
         return self._tel

@@ -5,8 +5,8 @@ Most navigation ticks change nothing: hovering, flying to a GUIDED target or sit
 tick only checks the failsafes, the crash registers and the landed flag, and the flight recorder
 samples at 10 Hz. After such a tick :meth:`NavigationWatch.bounds` asks each rule for the bounds inside
 which it would do nothing (the failsafes: the voltage on the same side of ``BATT_LOW_VOLT`` /
-``BATT_CRT_VOLT``, the charge under the next capacity limit, the estimate inside the fence or outside
-its re-arm radius; the crash checks: the plant's event registers unchanged, no tilt past the tip angle
+``BATT_CRT_VOLT``, the charge under the next capacity limit, the estimate on the same side of every
+fence's limits; the crash checks: the plant's event registers unchanged, no tilt past the tip angle
 on the ground) and for the first time a timer falls due (a battery timer, the recorder's sample, the
 auto-disarm); :func:`watched_ticks` then runs the periods, evaluating the plant's outputs at each
 boundary as the tick would, and stops before the first boundary outside the bounds, where the Python
@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from autopilot.failsafe import FENCE_CLEAR, FailsafeName, fence_kinds
+from autopilot import fence as F
 from autopilot.layout import E, IO
 from autopilot.ticks import held_noise, ticks
 from physics import layout as Lx
@@ -43,7 +43,8 @@ NW = layout(
     ("CHG_MAX", 1),    # C, charge drawn above which a capacity limit trips
     ("HOME", 3),       # m, ENU
     ("DH_MIN", 1), ("DH_MAX", 1),       # m, the estimate's horizontal distance from HOME must stay inside
-    ("DZ_MAX", 1),     # m, ... and its height above HOME below this
+    ("DZ_MIN", 1), ("DZ_MAX", 1),       # m, ... its height above HOME inside this
+    ("FZ", 3),         # m, (x, y, r): ... and its horizontal distance from (x, y) at most r (the fence zones)
     ("LANDED", 1),     # the plant's landed flag at the last tick (a change stops the run)
     ("TD_N", 1), ("SN_N", 1), ("DITCHED", 1),   # the event registers at the last tick (a change stops it)
     ("TIP", 1),        # rad, a tilt on the ground beyond this stops the run (inf: not watched)
@@ -73,7 +74,11 @@ def _watch_broken(W, t, x, aux, est):
         return WATCH_CHARGE
     dx_, dy_ = est[E.POS] - W[NW.HOME], est[E.POS + 1] - W[NW.HOME + 1]
     dh = np.sqrt(dx_ * dx_ + dy_ * dy_)
-    if dh > W[NW.DH_MAX] or dh < W[NW.DH_MIN] or est[E.POS + 2] - W[NW.HOME + 2] > W[NW.DZ_MAX]:
+    dz = est[E.POS + 2] - W[NW.HOME + 2]
+    if dh > W[NW.DH_MAX] or dh < W[NW.DH_MIN] or dz > W[NW.DZ_MAX] or dz < W[NW.DZ_MIN]:
+        return WATCH_FENCE
+    fx, fy = est[E.POS] - W[NW.FZ], est[E.POS + 1] - W[NW.FZ + 1]
+    if fx * fx + fy * fy > W[NW.FZ + 2] * W[NW.FZ + 2]:
         return WATCH_FENCE
     landed = 1.0 if x[Lx.X.LANDED] > 0.5 else 0.0
     if landed != W[NW.LANDED]:
@@ -147,16 +152,18 @@ class NavigationWatch:
         self.W[NW.PERIOD] = period
 
     def bounds(self, *, armed: bool, watchable: bool, fs, crash, events, tip_angle: float, landed: bool,
-               home, disarm_due: float, recorder_due: float) -> np.ndarray | None:
+               home, disarm_due: float, recorder_due: float, pos=(0.0, 0.0, 0.0)) -> np.ndarray | None:
         """The watch for the periods after a navigation tick, or None when the tick has work at every
         period (``watchable`` False: a phase that steps, a mode's step, a velocity target). ``fs``: the
         :class:`autopilot.failsafe.Failsafes`; ``crash``: the :class:`autopilot.crash.CrashMonitor`
         and the plant's ``events``, ``tip_angle`` (rad); ``disarm_due``: when the auto-disarm falls due
-        (s, inf: never); ``recorder_due``: the flight recorder's next sample (s, inf: not recording)."""
+        (s, inf: never); ``recorder_due``: the flight recorder's next sample (s, inf: not recording);
+        ``pos``: the estimate at the tick (ENU m)."""
         if armed and not watchable:
             return None
         W = self.W
         due = self._failsafes(W, fs, armed, home)
+        self._fence(W, fs.geofence, armed, landed, home, pos)
         if not self._crash(W, crash, events, tip_angle):
             return None
         W[NW.LANDED] = 1.0 if landed else 0.0
@@ -165,10 +172,10 @@ class NavigationWatch:
 
     @staticmethod
     def _failsafes(W, fs, armed: bool, home) -> float:
-        """The failsafes' bounds: where neither ``fs.battery`` nor ``fs.fence`` would change anything at
-        a later navigation tick (the voltage on the same side of each threshold, the charge below the
-        next capacity limit, the estimate inside the fence or, once breached, outside its re-arm
-        radius); returns the time (s) at which a battery timer would trip (inf: none)."""
+        """The battery failsafe's bounds: where ``fs.battery`` would change nothing at a later navigation
+        tick (the voltage on the same side of each threshold, the charge below the next capacity limit;
+        the fence's are :meth:`_fence`'s); returns the time (s) at which a battery timer would trip
+        (inf: none)."""
         si = fs.params.si
         W[NW.V_LOW], W[NW.V_LOW_BELOW] = si("BATT_LOW_VOLT"), 0.0 if fs.low_since is None else 1.0
         W[NW.V_CRT], W[NW.V_CRT_BELOW] = si("BATT_CRT_VOLT"), 0.0 if fs.crt_since is None else 1.0
@@ -187,20 +194,56 @@ class NavigationWatch:
                     chg_max = min(chg_max, cap - c - NW_MARGIN * max(1.0, cap))
         W[NW.CHG_MAX] = chg_max
         W[NW.HOME:NW.HOME + 3] = home
-        W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, math.inf, math.inf
-        circle, ceiling_on = fence_kinds(fs.params)
-        if armed and si("FENCE_ENABLE") >= 1 and (circle or ceiling_on):
-            radius, ceiling = si("FENCE_RADIUS"), si("FENCE_ALT_MAX")
-            if FailsafeName.FENCE in fs.active:
-                # re-arms inside FENCE_CLEAR of the radius; a ceiling alone below the ceiling, which no
-                # bound watches: every period's tick checks it
-                W[NW.DH_MIN] = FENCE_CLEAR * radius + NW_MARGIN * max(1.0, radius) if circle else math.inf
-            else:
-                if circle:
-                    W[NW.DH_MAX] = radius - NW_MARGIN * max(1.0, radius)
-                if ceiling_on:
-                    W[NW.DZ_MAX] = ceiling - NW_MARGIN * max(1.0, ceiling)
         return due
+
+    @staticmethod
+    def _fence(W, g, armed: bool, landed: bool, home, pos) -> None:
+        """The geofence's bounds (:meth:`autopilot.fence.Fence.check`, which the tick just ran): the
+        height above home on the same side of every active altitude limit (and of its backup fence once
+        breached, and below the floor's auto-enable height while it waits), the distance from home on
+        the same side of the circle's (less the canister's reach), and the estimate within the zones'
+        clearance of where it is."""
+        W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MIN], W[NW.DZ_MAX] = -math.inf, math.inf, -math.inf, math.inf
+        W[NW.FZ:NW.FZ + 3] = (0.0, 0.0, math.inf)
+        si = g.params.si
+        cfg, auto = g.configured, int(g.params["FENCE_AUTOENABLE"])
+        if (not g.enabled and not auto and not cfg & F.ALT_MIN) or not cfg:
+            return
+
+        def eps(v):
+            return NW_MARGIN * max(1.0, abs(v))
+        lo, hi = -math.inf, math.inf                  # the height above home
+        act, br = g.active, g.breached
+        landing = landed or not armed                 # (a landing phase is never watched)
+        if act & F.ALT_MAX:
+            top = si("FENCE_ALT_MAX")
+            if br & F.ALT_MAX:
+                lo = max(lo, top + eps(top))
+                hi = min(hi, g.backup[F.ALT_MAX] - eps(g.backup[F.ALT_MAX]))
+            else:
+                hi = min(hi, top - eps(top))
+        floor = si("FENCE_ALT_MIN")
+        if act & F.ALT_MIN:
+            if br & F.ALT_MIN:
+                hi = min(hi, floor - eps(floor))
+                lo = max(lo, -g.backup[F.ALT_MIN] + eps(g.backup[F.ALT_MIN]))
+            else:
+                lo = max(lo, floor + eps(floor))
+        elif (cfg & F.ALT_MIN and g.auto_mask & F.ALT_MIN and not landing
+              and (int(g.params["FENCE_ENABLE"]) or auto not in (F.AUTO_OFF, F.AUTO_TAKEOFF))):
+            up = floor + si("FENCE_MARGIN")               # where the floor enables itself
+            hi = min(hi, up - eps(up))
+        W[NW.DZ_MIN], W[NW.DZ_MAX] = lo, hi
+        if act & F.CIRCLE:
+            r = si("FENCE_RADIUS") - g.reach
+            if br & F.CIRCLE:
+                W[NW.DH_MIN] = r + eps(r)
+                W[NW.DH_MAX] = g.backup[F.CIRCLE] - eps(g.backup[F.CIRCLE])
+            else:
+                W[NW.DH_MAX] = r - eps(r)
+        if act & F.POLYGON:
+            c = g.clearance
+            W[NW.FZ:NW.FZ + 3] = (float(pos[0]), float(pos[1]), c - eps(c))
 
     @staticmethod
     def _crash(W, crash, events, tip_angle: float) -> bool:

@@ -155,6 +155,7 @@ class CommandService:
             mav.MAV_CMD_DO_SET_ROI_NONE: lambda cmd: self.vehicle.set_roi(None),
             mav.MAV_CMD_DO_LAND_START: lambda cmd: self.vehicle.land_start(),
             mav.MAV_CMD_RUN_PREARM_CHECKS: lambda cmd: self.vehicle.run_prearm_checks(),
+            mav.MAV_CMD_DO_FENCE_ENABLE: lambda cmd: self.vehicle.fence_enable(cmd.p[0], cmd.p[1]),
         }
 
     def register(self, command: int, handler: Handler) -> None:

@@ -15,7 +15,8 @@ drops our own frames echoed back, and hands every message to the microservice th
   canister, the vehicle's events, TIMESYNC;
 * :mod:`gcs_bridge.gcs_link`: GCS heartbeats, FS_GCS_TIMEOUT in wall time;
 * :mod:`gcs_bridge.params_server`: PARAM_REQUEST_LIST / _READ / PARAM_SET;
-* :mod:`gcs_bridge.mission_server`: the mission transfer protocol;
+* :mod:`gcs_bridge.mission_server`: the mission transfer protocol (mission, fence, rally: one store
+  each, :mod:`gcs_bridge.mission_store`);
 * :mod:`gcs_bridge.ftp`: MAVLink FTP (``@PARAM/param.pck``).
 
 They share the outgoing side (:class:`gcs_bridge.outbox.Outbox`: encoders, signing clock, queue) and
@@ -45,6 +46,7 @@ from gcs_bridge.ftp import FtpServer
 from gcs_bridge.gcs_link import GcsLinkWatchdog
 from gcs_bridge.identity import LOAD_COMPID, load_sysid_for
 from gcs_bridge.mission_server import MissionServer
+from gcs_bridge.mission_store import FenceStore, MissionStore, RallyStore
 from gcs_bridge.outbox import Outbox
 from gcs_bridge.params_server import ParamServer
 from gcs_bridge.position_targets import PositionTargetService
@@ -142,7 +144,9 @@ class MavlinkCore:
         self.targets = PositionTargetService(vehicle, out, self.telemetry, origin)
         self.gcs_link = GcsLinkWatchdog(vehicle, out)
         self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz, health=self.health)
-        self.missions = MissionServer(vehicle, out, self.telemetry, origin)
+        self.missions = MissionServer(vehicle, out, self.telemetry, origin,
+                                      stores=[MissionStore(vehicle, self.telemetry, origin), FenceStore(vehicle),
+                                              RallyStore(vehicle)])
         self.ftp = FtpServer(vehicle.params, out)
         ours, ftp = self._for_us, self._for_us_ftp
         # message type -> (addressing check or None, handler(msg, peer, wall_time, sim_time));

@@ -2,9 +2,11 @@
 wall-clock timeouts (``libraries/GCS_MAVLink/MissionItemProtocol.cpp``, ``GCS_Common.cpp``).
 
 One transfer state machine for every mission type; what a type holds is its *store*
-(:mod:`gcs_bridge.mission_store`): MAV_MISSION_TYPE_MISSION is the vehicle's mission. A type without a
-store (fence, rally) is refused: uploads MAV_MISSION_UNSUPPORTED with the reason, downloads
-MISSION_COUNT 0, MISSION_CLEAR_ALL accepted (there is nothing to clear).
+(:mod:`gcs_bridge.mission_store`): MAV_MISSION_TYPE_MISSION is the vehicle's mission, _FENCE its
+fence, _RALLY its rally points. A type without a store is refused: uploads MAV_MISSION_UNSUPPORTED
+with the reason, downloads MISSION_COUNT 0, MISSION_CLEAR_ALL accepted (there is nothing to clear).
+MISSION_CLEAR_ALL of MAV_MISSION_TYPE_ALL clears every store (the mission first: a running mission
+refuses, and then nothing is cleared).
 
 Upload:   MISSION_COUNT -> MISSION_REQUEST(seq) ... -> MISSION_ITEM_INT or MISSION_ITEM -> MISSION_ACK.
           The vehicle always requests with MISSION_REQUEST, as ArduPilot (``queued_request_send``), and
@@ -104,8 +106,7 @@ class MissionServer:
         res = store.replace(items)
         if res.ok:
             self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, store.mission_type)
-            self.out.statustext("Flight plan received" if store.name == "Mission" else f"{store.name} received",
-                                mav.MAV_SEVERITY_INFO, peer)
+            self.out.statustext(getattr(store, "received_text", f"{store.name} received"), mav.MAV_SEVERITY_INFO, peer)
         else:
             self._refuse(peer, sysid, compid, mission_result_for(res.code), store.mission_type,
                          f"{store.name} refused: {res.reason or res.code}", repeat=False)
@@ -219,19 +220,20 @@ class MissionServer:
     def on_clear_all(self, msg, peer, wall_time: float, sim_time: float) -> None:
         sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
         mtype = int(getattr(msg, "mission_type", 0))
-        store = self.stores.get(mav.MAV_MISSION_TYPE_MISSION if mtype == mav.MAV_MISSION_TYPE_ALL else mtype)
-        if store is None:   # no fence or rally list: clearing it is trivially done
-            self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)
+        if mtype == mav.MAV_MISSION_TYPE_ALL:   # (the mission first: a running mission refuses the lot)
+            stores = sorted(self.stores.values(), key=lambda s: s.mission_type)
+        else:
+            stores = [self.stores[mtype]] if mtype in self.stores else []
+        if any(self._busy(store, peer, sysid, compid, "clear") for store in stores):
             return
-        if self._busy(store, peer, sysid, compid, "clear"):
-            return
-        self.uploads.pop(store.mission_type, None)           # the uploader's clear cancels its upload
-        res = store.clear()
-        if res.ok:
-            self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)
-        else:   # ArduPilot: MAV_MISSION_ERROR (AP_Mission::clear refuses a running mission)
-            self._refuse(peer, sysid, compid, mission_result_for(res.code), mtype, res.reason or "clear refused",
-                         repeat=False)
+        for store in stores:
+            self.uploads.pop(store.mission_type, None)       # the uploader's clear cancels its upload
+            res = store.clear()
+            if not res.ok:   # ArduPilot: MAV_MISSION_ERROR (AP_Mission::clear refuses a running mission)
+                self._refuse(peer, sysid, compid, mission_result_for(res.code), mtype,
+                             res.reason or f"{store.name} clear refused", repeat=False)
+                return
+        self._ack(peer, sysid, compid, mav.MAV_MISSION_ACCEPTED, mtype)   # (no store: nothing to clear)
 
     # -- download -------------------------------------------------------------------------------
     def _download_refused(self, store, msg, peer) -> bool:

@@ -12,8 +12,11 @@ upload or download when); a *store* is what it reads and writes for one mission 
 
 :class:`MissionStore` (MAV_MISSION_TYPE_MISSION) is the vehicle's mission as ArduPilot serves it: item
 0 is always the vehicle's current home, in the global frame (``AP_Mission::read_cmd_from_storage(0)``),
-whatever was uploaded there, so a download has at least one item even with no mission. A fence or
-rally type is another store with the same methods; without one the server refuses that type.
+whatever was uploaded there, so a download has at least one item even with no mission.
+:class:`FenceStore` (MAV_MISSION_TYPE_FENCE) and :class:`RallyStore` (MAV_MISSION_TYPE_RALLY) are the
+vehicle's fence and rally points (``check_fence``/``set_fence``/``get_fence``, ``..._rally``), item 0 an
+item like any other; their grammar and checks are :mod:`mission.geofence`'s. A type without a store is
+refused by the server.
 """
 from __future__ import annotations
 
@@ -21,6 +24,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
 from mission.bounds import MISSION_CAPACITY
+from mission.geofence import FENCE_CAPACITY, RALLY_CAPACITY, fence_item_problem, rally_item_problem
 from mission.items import Cmd, MissionItem, command_name
 from mission.status import Result
 
@@ -87,6 +91,7 @@ class MissionStore:
 
     mission_type = mav.MAV_MISSION_TYPE_MISSION
     name = "Mission"
+    received_text = "Flight plan received"
     capacity = MISSION_CAPACITY   # the vehicle's (mission.bounds); beyond it MAV_MISSION_NO_SPACE
     check_item = staticmethod(check_item)
 
@@ -128,3 +133,66 @@ class MissionStore:
 
     def clear(self) -> Result:
         return self.replace([])
+
+
+class _VehicleList:
+    """A store over one of the vehicle's item lists: ``check_<kind>``, ``set_<kind>``, ``get_<kind>``;
+    each item checked as it arrives by ``problem(item) -> (code, reason) | None``."""
+
+    kind = ""
+    problem = None
+
+    def __init__(self, vehicle):
+        self.vehicle = vehicle
+
+    def check_item(self, item: MissionItem) -> tuple[int, str]:
+        if item.frame not in C.GLOBAL_FRAMES | C.LOCAL_FRAMES | {mav.MAV_FRAME_MISSION}:
+            return (mav.MAV_MISSION_UNSUPPORTED_FRAME,
+                    f"item {item.seq} ({command_name(item.command)}) frame: {item.frame} is not a MAV_FRAME this "
+                    f"vehicle knows")
+        p = type(self).problem(item)
+        return (mav.MAV_MISSION_ACCEPTED, "") if p is None else (mission_result_for(p[0]), p[1])
+
+    def _stored(self) -> list:
+        try:
+            return list(getattr(self.vehicle, f"get_{self.kind}")())
+        except Exception:   # a vehicle bug must not kill the link
+            return []
+
+    def count(self) -> int:
+        return len(self._stored())
+
+    def item(self, seq: int) -> MissionItem | None:
+        stored = self._stored()
+        return stored[seq] if 0 <= seq < len(stored) else None
+
+    def replace(self, items) -> Result:
+        try:
+            return getattr(self.vehicle, f"set_{self.kind}")(items)
+        except Exception as e:  # a vehicle bug must not kill the link
+            return Result.failed(f"internal error {type(e).__name__}")
+
+    def clear(self) -> Result:
+        return self.replace([])
+
+
+class FenceStore(_VehicleList):
+    """MAV_MISSION_TYPE_FENCE: the vehicle's fence (polygons, circles, the return point)."""
+
+    mission_type = mav.MAV_MISSION_TYPE_FENCE
+    name = "Fence"
+    received_text = "Fence received"
+    capacity = FENCE_CAPACITY
+    kind = "fence"
+    problem = staticmethod(fence_item_problem)
+
+
+class RallyStore(_VehicleList):
+    """MAV_MISSION_TYPE_RALLY: the vehicle's rally points."""
+
+    mission_type = mav.MAV_MISSION_TYPE_RALLY
+    name = "Rally"
+    received_text = "Rally points received"   # (ArduPilot's MissionItemProtocol_Rally::complete)
+    capacity = RALLY_CAPACITY
+    kind = "rally"
+    problem = staticmethod(rally_item_problem)

@@ -12,6 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 from autopilot.modes import number_of
 from autopilot.interface import LandedState, SystemStatus, Telemetry
 from gcs_bridge import convert as C
+from gcs_bridge.fence_telemetry import fence_status, geofence_bits
 
 # ---- HEARTBEAT ------------------------------------------------------------------------------
 SYSTEM_STATUS = {
@@ -82,14 +83,8 @@ def sensor_bits(tel: Telemetry) -> tuple[int, int, int]:
     for name, bit in SENSOR_BITS.items():
         if tel.sensors_healthy.get(name, False):
             healthy |= bit
-    # geofence as ArduPilot: present/enabled when a fence is on, healthy unless breached
-    # (MAVProxy says "fence breach" when the health bit is clear)
-    if tel.sensors_healthy.get("geofence_enabled", False):
-        present |= mav.MAV_SYS_STATUS_GEOFENCE
-        enabled |= mav.MAV_SYS_STATUS_GEOFENCE
-    if "fence" not in tel.failsafes:
-        healthy |= mav.MAV_SYS_STATUS_GEOFENCE
-    return present, enabled, healthy
+    p, e, h = geofence_bits(tel.fence)
+    return present | p, enabled | e, healthy | h
 
 
 def sys_status(enc, tel: Telemetry, storage_ok: bool = True):
@@ -469,6 +464,7 @@ BUILDERS = {
     "WIND": (lambda e, t, o, p, w: wind(e, t), mav.MAVLINK_MSG_ID_WIND),
     "ATTITUDE_TARGET": (lambda e, t, o, p, w: attitude_target(e, t), mav.MAVLINK_MSG_ID_ATTITUDE_TARGET),
     "HIGHRES_IMU": (lambda e, t, o, p, w: highres_imu(e, t, o), mav.MAVLINK_MSG_ID_HIGHRES_IMU),
+    "FENCE_STATUS": (lambda e, t, o, p, w: fence_status(e, t), mav.MAVLINK_MSG_ID_FENCE_STATUS),
     # VIBRATION needs the filter state of the streams service: built there (streams.TelemetryStreams)
     "VIBRATION": (None, mav.MAVLINK_MSG_ID_VIBRATION),
 }
@@ -485,7 +481,7 @@ DEFAULT_RATES_HZ = {
     "SERVO_OUTPUT_RAW": 2.0, "DISTANCE_SENSOR": 2.0, "RAW_IMU": 2.0, "SCALED_PRESSURE": 1.0,
     "EKF_STATUS_REPORT": 2.0, "RANGEFINDER": 2.0, "POWER_STATUS": 1.0, "VIBRATION": 1.0,
     "MAG_CAL_PROGRESS": 2.0, "MAG_CAL_REPORT": 2.0,
-    "RC_CHANNELS": 2.0, "NAV_CONTROLLER_OUTPUT": 2.0, "WIND": 1.0,
+    "RC_CHANNELS": 2.0, "NAV_CONTROLLER_OUTPUT": 2.0, "WIND": 1.0, "FENCE_STATUS": 1.0,
     # ATTITUDE_TARGET and HIGHRES_IMU: on request only (SET_MESSAGE_INTERVAL, REQUEST_MESSAGE), as ArduCopter
     "ATTITUDE_TARGET": 0.0, "HIGHRES_IMU": 0.0,
 }
@@ -496,7 +492,7 @@ DEFAULT_RATES_HZ = {
 STREAM_GROUPS = {
     mav.MAV_DATA_STREAM_RAW_SENSORS: ("RAW_IMU", "SCALED_PRESSURE"),
     mav.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "POWER_STATUS", "MISSION_CURRENT", "GPS_RAW_INT",
-                                          "NAV_CONTROLLER_OUTPUT"),
+                                          "NAV_CONTROLLER_OUTPUT", "FENCE_STATUS"),
     mav.MAV_DATA_STREAM_RC_CHANNELS: ("SERVO_OUTPUT_RAW", "RC_CHANNELS"),
     mav.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
     mav.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),

@@ -37,7 +37,7 @@ MAX_CHAIN = 256          # instantaneous items processed in one tick at most
 ACTION_ITEMS = {
     Cmd.CONDITION_YAW: "yaw", Cmd.DO_SET_ROI_LOCATION: "roi", Cmd.DO_SET_ROI: "roi", Cmd.DO_SET_ROI_NONE: "roi",
     Cmd.DO_SET_SERVO: "servo", Cmd.DO_REPEAT_SERVO: "repeat_servo", Cmd.DO_SET_RELAY: "relay",
-    Cmd.DO_REPEAT_RELAY: "repeat_relay", Cmd.DO_GRIPPER: "gripper",
+    Cmd.DO_REPEAT_RELAY: "repeat_relay", Cmd.DO_GRIPPER: "gripper", Cmd.DO_FENCE_ENABLE: "fence",
 }
 
 
@@ -509,6 +509,8 @@ class MissionExecutor:
             value = (int(it.param1), int(it.param2), int(it.param3), float(it.param4))
         elif kind == "repeat_relay":
             value = (int(it.param1), int(it.param2), float(it.param3))
+        elif kind == "fence":
+            value = (float(it.param1), float(it.param2))
         else:
             value = int(it.param2)
         self._actions.append(DoAction(kind, value, it.seq))

@@ -8,10 +8,15 @@ Numbers are written like MAVProxy (``%f``) unless that would lose precision, in 
 exact decimal is written, so that a round trip is lossless.
 
 *.plan* is QGroundControl's JSON (``fileType: Plan``): home in ``mission.plannedHomePosition``, the
-other items as ``SimpleItem`` s with 7 params (NaN as ``null``), an optional inclusion geofence
-(circles and polygons) in ``geoFence``. A home altitude of ``null`` (PX4 plans, MAVSDK's
-``example-mission.plan``) reads as NaN: item 0 is never flown, so an unknown home altitude is no error.
-Rally points (``rallyPoints``) are not read: :attr:`MissionFile.ignored` says so, the rest is read.
+other items as ``SimpleItem`` s with 7 params (NaN as ``null``), the geofence in ``geoFence`` (QGC's
+GeoFenceController: ``polygons`` and ``circles``, each with its ``inclusion`` flag, an optional
+``breachReturn`` [lat, lon, alt]) and the rally points in ``rallyPoints`` (``points``: [lat, lon, alt
+above home]). A home altitude of ``null`` (PX4 plans, MAVSDK's ``example-mission.plan``) reads as NaN:
+item 0 is never flown, so an unknown home altitude is no error. A fence's shapes are read as they are;
+whether they make a fence (three vertices, no self-intersection ...) is :mod:`mission.geofence`'s check.
+
+A fence or rally list alone is written as QGC WPL 110 too (:func:`write_items_file`), with its own
+items from seq 0: what MAVProxy's ``fence load`` / ``rally load`` read.
 
 In both, every item's params 5/6 are latitude/longitude in degrees (x/y) and param 7 the altitude, as
 QGC, MAVSDK and MAVProxy read them; the location-less items (DO_*, RETURN_TO_LAUNCH, SAMPLE) have 0 there.
@@ -28,6 +33,7 @@ from pathlib import Path
 from typing import Sequence
 
 from mission.fileio import atomic_write_text
+from mission.geofence import GeoFence, RallyPoint, Zone, numbered
 from mission.items import (
     LOCATION_COMMANDS,
     RELATIVE_FRAMES,
@@ -46,27 +52,15 @@ class MissionFormatError(ConfigError):
     """A mission file could not be read; the message names the file and the line or key."""
 
 
-@dataclass(frozen=True)
-class Fence:
-    """Inclusion geofence: stay below ``alt_max_m`` (above home), inside every circle and polygon."""
-
-    alt_max_m: float | None = None
-    circles: tuple[tuple[float, float, float], ...] = ()               # (lat, lon, radius m)
-    polygons: tuple[tuple[tuple[float, float], ...], ...] = ()          # ((lat, lon), ...)
-
-    @property
-    def empty(self) -> bool:
-        return self.alt_max_m is None and not self.circles and not self.polygons
-
-
 @dataclass
 class MissionFile:
     items: list[MissionItem]
-    fence: Fence = field(default_factory=Fence)
+    fence: GeoFence = field(default_factory=GeoFence)
     cruise_speed: float | None = None
     hover_speed: float | None = None
     notes: list[str] = field(default_factory=list)   # what was converted on reading (old SAMPLE encoding)
-    ignored: list[str] = field(default_factory=list)  # what the file holds that is not read (rally points)
+    ignored: list[str] = field(default_factory=list)  # what the file holds that is not read
+    rally: list[RallyPoint] = field(default_factory=list)
 
 
 # -- WPL ---------------------------------------------------------------------------------------------
@@ -145,8 +139,8 @@ def _num_or_null(v: float):
     return None if math.isnan(v) else (int(v) if v.is_integer() and abs(v) < 2 ** 53 else v)
 
 
-def write_plan(items: Sequence[MissionItem], fence: Fence | None = None, cruise_speed: float = 3.0,
-               hover_speed: float = 3.0) -> str:
+def write_plan(items: Sequence[MissionItem], fence: GeoFence | None = None, cruise_speed: float = 3.0,
+               hover_speed: float = 3.0, rally: Sequence[RallyPoint] = ()) -> str:
     if not items:
         raise ValueError("a .plan needs at least the home item")
     home = items[0]
@@ -165,14 +159,16 @@ def write_plan(items: Sequence[MissionItem], fence: Fence | None = None, cruise_
             d["Altitude"] = _num_or_null(it.z)
             d["AltitudeMode"] = 1 if int(it.frame) in RELATIVE_FRAMES else 2
         out_items.append(dict(sorted(d.items())))
-    fence = fence or Fence()
+    fence = fence or GeoFence()
+    if any(z.centre is None for z in fence.circles):
+        raise ValueError("a .plan has no circle around home: give the circle a centre")
     doc = {
         "fileType": "Plan",
         "geoFence": {
-            "circles": [{"circle": {"center": [la, lo], "radius": r}, "inclusion": True, "version": 1}
-                        for la, lo, r in fence.circles],
-            "polygons": [{"inclusion": True, "polygon": [[la, lo] for la, lo in poly], "version": 1}
-                         for poly in fence.polygons],
+            "circles": [{"circle": {"center": list(z.centre), "radius": z.radius_m}, "inclusion": z.inclusion,
+                         "version": 1} for z in fence.circles],
+            "polygons": [{"inclusion": z.inclusion, "polygon": [[la, lo] for la, lo in z.vertices], "version": 1}
+                         for z in fence.polygons],
             "version": 2,
         },
         "groundStation": "slung-sitl",
@@ -186,9 +182,11 @@ def write_plan(items: Sequence[MissionItem], fence: Fence | None = None, cruise_
             "vehicleType": 2,           # MAV_TYPE_QUADROTOR
             "version": 2,
         },
-        "rallyPoints": {"points": [], "version": 2},
+        "rallyPoints": {"points": [[p.lat, p.lon, p.alt_m] for p in rally], "version": 2},
         "version": 1,
     }
+    if fence.return_point is not None:
+        doc["geoFence"]["breachReturn"] = list(fence.return_point)
     if fence.alt_max_m is not None:
         doc["geoFence"]["slungSitlAltMax"] = fence.alt_max_m  # QGC keeps the altitude in FENCE_ALT_MAX
     return json.dumps(doc, indent=4) + "\n"
@@ -255,55 +253,66 @@ def read_plan(text: str, source: str = "<plan>") -> MissionFile:
         x, y = _legacy_xy(cmd, p[4], p[5])
         items.append(MissionItem(len(items), cmd, frame, p[0], p[1], p[2], p[3], x, y, p[6],
                                  autocontinue=bool(d.get("autoContinue", True))))
+    cs, hs = m.get("cruiseSpeed"), m.get("hoverSpeed")
+    items, notes = upgrade_legacy_samples(items)
+    return MissionFile(items, _read_geofence(doc, source), None if cs is None else _finite(cs, f"{source}: mission.cruiseSpeed"),
+                       None if hs is None else _finite(hs, f"{source}: mission.hoverSpeed"), notes,
+                       rally=_read_rally(doc, source))
+
+
+def _latlon(v, where: str) -> tuple[float, float]:
+    if not (isinstance(v, list) and len(v) in (2, 3)):
+        raise MissionFormatError(f"{where}: expected [lat, lon], got {v!r}")
+    la, lo = _finite(v[0], f"{where}[0]"), _finite(v[1], f"{where}[1]")
+    if not (-90 <= la <= 90 and -180 <= lo <= 180):
+        raise MissionFormatError(f"{where}: ({la:g}, {lo:g}) is not a latitude/longitude")
+    return la, lo
+
+
+def _read_geofence(doc: dict, source: str) -> GeoFence:
+    """QGC's geoFence: polygons and circles with their inclusion flags, the breach return point, and
+    this project's ceiling (``slungSitlAltMax``)."""
     gf = doc.get("geoFence") or {}
     if not isinstance(gf, dict):
         raise MissionFormatError(f"{source}: geoFence: expected an object")
-    circles, polys = [], []
-    for k, c in enumerate(_list(gf.get("circles"), f"{source}: geoFence.circles")):
-        where = f"{source}: geoFence.circles[{k}]"
-        if not isinstance(c, dict) or not isinstance(c.get("circle", {}), dict):
-            raise MissionFormatError(f"{where}: expected {{\"circle\": {{\"center\": [lat, lon], \"radius\": m}}}}")
-        if not c.get("inclusion", True):
-            raise MissionFormatError(f"{where}: exclusion zones are not supported")
-        cc = c.get("circle", {})
-        center = cc.get("center")
-        if not (isinstance(center, list) and len(center) == 2):
-            raise MissionFormatError(f"{where}.circle.center: expected [lat, lon], got {center!r}")
-        la, lo, r = _finite(center[0], f"{where}.circle.center[0]"), _finite(center[1], f"{where}.circle.center[1]"), \
-            _finite(cc.get("radius"), f"{where}.circle.radius")
-        if not (-90 <= la <= 90 and -180 <= lo <= 180) or r <= 0:
-            raise MissionFormatError(f"{where}: center ({la:g}, {lo:g}) or radius {r:g} m out of range")
-        circles.append((la, lo, r))
+    zones: list[Zone] = []
     for k, pg in enumerate(_list(gf.get("polygons"), f"{source}: geoFence.polygons")):
         where = f"{source}: geoFence.polygons[{k}]"
         if not isinstance(pg, dict):
             raise MissionFormatError(f"{where}: expected an object")
-        if not pg.get("inclusion", True):
-            raise MissionFormatError(f"{where}: exclusion zones are not supported")
-        pts = []
-        for j, v in enumerate(_list(pg.get("polygon"), f"{where}.polygon")):
-            if not (isinstance(v, list) and len(v) == 2):
-                raise MissionFormatError(f"{where}.polygon[{j}]: expected [lat, lon], got {v!r}")
-            pts.append((_finite(v[0], f"{where}.polygon[{j}][0]"), _finite(v[1], f"{where}.polygon[{j}][1]")))
-        polys.append(tuple(pts))
+        pts = tuple(_latlon(v, f"{where}.polygon[{j}]") for j, v in enumerate(_list(pg.get("polygon"), f"{where}.polygon")))
+        zones.append(Zone(bool(pg.get("inclusion", True)), pts))
+    for k, c in enumerate(_list(gf.get("circles"), f"{source}: geoFence.circles")):
+        where = f"{source}: geoFence.circles[{k}]"
+        cc = c.get("circle") if isinstance(c, dict) else None
+        if not isinstance(cc, dict):
+            raise MissionFormatError(f"{where}: expected {{\"circle\": {{\"center\": [lat, lon], \"radius\": m}}}}")
+        r = _finite(cc.get("radius"), f"{where}.circle.radius")
+        zones.append(Zone(bool(c.get("inclusion", True)), centre=_latlon(cc.get("center"), f"{where}.circle.center"),
+                          radius_m=r, circle=True))
+    ret = gf.get("breachReturn")
+    if ret is not None:
+        la, lo = _latlon(ret, f"{source}: geoFence.breachReturn")
+        ret = (la, lo, _finite(ret[2], f"{source}: geoFence.breachReturn[2]") if len(ret) == 3 else 0.0)
     alt = gf.get("slungSitlAltMax")
-    fence = Fence(None if alt is None else _finite(alt, "geoFence.slungSitlAltMax"), tuple(circles), tuple(polys))
-    cs, hs = m.get("cruiseSpeed"), m.get("hoverSpeed")
-    items, notes = upgrade_legacy_samples(items)
-    return MissionFile(items, fence, None if cs is None else _finite(cs, f"{source}: mission.cruiseSpeed"),
-                       None if hs is None else _finite(hs, f"{source}: mission.hoverSpeed"), notes,
-                       _rally_ignored(doc, source))
+    return GeoFence(numbered(zones), ret, None if alt is None else _finite(alt, "geoFence.slungSitlAltMax"))
 
 
-def _rally_ignored(doc: dict, source: str) -> list[str]:
-    """A plan's rally points are not read (this vehicle keeps none yet): said, not refused."""
+def _read_rally(doc: dict, source: str) -> list[RallyPoint]:
+    """QGC's rallyPoints (version 2): [lat, lon, alt above home] each."""
     rp = doc.get("rallyPoints")
-    pts = rp.get("points") if isinstance(rp, dict) else None
-    if not pts:
+    if rp is None:
         return []
-    n = len(pts) if isinstance(pts, list) else 1
-    return [f"{source}: rallyPoints: {n} rally point(s) not read: this vehicle keeps no rally points "
-            f"(MAV_MISSION_TYPE_RALLY uploads are refused); the mission and the geofence are read"]
+    if not isinstance(rp, dict):
+        raise MissionFormatError(f"{source}: rallyPoints: expected an object")
+    out = []
+    for k, pt in enumerate(_list(rp.get("points"), f"{source}: rallyPoints.points")):
+        where = f"{source}: rallyPoints.points[{k}]"
+        if not (isinstance(pt, list) and len(pt) == 3):
+            raise MissionFormatError(f"{where}: expected [lat, lon, alt], got {pt!r}")
+        la, lo = _latlon(pt, where)
+        out.append(RallyPoint(la, lo, _finite(pt[2], f"{where}[2]"), k))
+    return out
 
 
 def _no_constant(name: str):
@@ -354,14 +363,20 @@ def read_mission_file(path: str | Path) -> MissionFile:
     raise MissionFormatError(f"{path}: neither a QGC WPL 110 file nor a .plan")
 
 
-def write_mission_file(path: str | Path, items: Sequence[MissionItem], fence: Fence | None = None,
-                       speed: float = 3.0) -> str:
-    """Write by extension: ``.plan`` = QGC JSON, anything else (``.waypoints``, ``.txt``) = WPL 110.
-    Atomic. Returns the format written ("plan" | "wpl")."""
+def write_mission_file(path: str | Path, items: Sequence[MissionItem], fence: GeoFence | None = None,
+                       speed: float = 3.0, rally: Sequence[RallyPoint] = ()) -> str:
+    """Write by extension: ``.plan`` = QGC JSON (mission, fence, rally points), anything else
+    (``.waypoints``, ``.txt``) = WPL 110 (the mission). Atomic. Returns the format written ("plan" | "wpl")."""
 
     path = Path(path)
     if path.suffix.lower() == ".plan":
-        atomic_write_text(path, write_plan(items, fence, cruise_speed=speed, hover_speed=speed))
+        atomic_write_text(path, write_plan(items, fence, cruise_speed=speed, hover_speed=speed, rally=rally))
         return "plan"
     atomic_write_text(path, write_wpl(items))
     return "wpl"
+
+
+def write_items_file(path: str | Path, items: Sequence[MissionItem]) -> None:
+    """A fence's or rally points' items as QGC WPL 110 (seq from 0, no home row): the files MAVProxy's
+    ``fence load`` and ``rally load`` read. Atomic."""
+    atomic_write_text(Path(path), write_wpl([it.with_seq(i) for i, it in enumerate(items)]))

@@ -18,7 +18,7 @@ NavCommand kinds (the vehicle's side of the contract)::
 Failsafes are not the executor's: the vehicle's failsafe module decides them and pauses the mission.
 
 DO items that act on the vehicle rather than the navigation (CONDITION_YAW, DO_SET_ROI*, DO_SET_SERVO,
-DO_SET_RELAY, DO_REPEAT_*, DO_GRIPPER) are :class:`DoAction` s the executor queues and the vehicle
+DO_SET_RELAY, DO_REPEAT_*, DO_GRIPPER, DO_FENCE_ENABLE) are :class:`DoAction` s the executor queues and the vehicle
 carries out (``MissionExecutor.drain_actions``), with the same implementation as the GCS's commands.
 """
 from __future__ import annotations
@@ -123,7 +123,7 @@ class DoAction(NamedTuple):
     "yaw" (``value``: a :class:`YawRequest`), "roi" (``value``: the point's (east, north), m, or None to clear it),
     "servo" (channel, PWM us), "relay" (relay 0.., 0 off / 1 on / other: toggle), "repeat_servo"
     (channel, PWM us, count, cycle s), "repeat_relay" (relay, count, cycle s), "gripper" (0 release,
-    1 grab); ``seq`` the item's."""
+    1 grab), "fence" (DO_FENCE_ENABLE's param1, param2); ``seq`` the item's."""
 
     kind: str
     value: object

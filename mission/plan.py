@@ -14,21 +14,23 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
-from mission.formats import Fence
-from mission.items import LOAD_CENTRE_M, MIN_TRANSIT_ALT_M, Cmd, Frame, MissionItem, sample_anchor
+from mission.geofence import (GeoFence, RallyPoint, Zone, breach_at, fence_problems, grown, local_zones, numbered,
+                              polygon_problem)
+from mission.items import LOAD_CENTRE_M, LOAD_HANG_M, MIN_TRANSIT_ALT_M, Cmd, Frame, MissionItem, sample_anchor
 from mission.params import MISSION_PARAMS
 from mission.validate import validate_items
 from physics.environment import WaterBody
 from physics.geo import LocalFrame
-from physics.geometry import point_in_polygon
 from physics.lift import max_fill_ml as default_max_fill
 from physics.schema import Field
 from physics.site import ALT, DEFAULT_SITE, DEPTH, LAT, LON
 
 TOP_KEYS = {"name", "home", "transit_alt_m", "takeoff_alt_m", "speed_mps", "battery_v", "fence", "water",
-            "samples", "return"}
+            "samples", "return", "rally"}
 SAMPLE_KEYS = {"name", "lat", "lon", "east_m", "north_m", "volume_ml", "depth_m", "max_time_s", "radius_m"}
-FENCE_KEYS = {"alt_max_m", "radius_m", "polygon"}
+FENCE_KEYS = {"alt_max_m", "radius_m", "polygon", "pond", "exclude"}
+ZONE_KEYS = {"polygon", "lat", "lon", "east_m", "north_m", "radius_m"}
+RALLY_KEYS = {"lat", "lon", "east_m", "north_m", "alt_m"}
 WATER_KEYS = {"name", "polygon", "surface_alt_m", "depth_m"}
 HOME_KEYS = {"lat", "lon", "alt"}
 DEFAULT_BATTERY_V = 11.5        # the voltage the lift margin is checked at: a 3S pack about half used, under load
@@ -38,6 +40,10 @@ WATER_MARGIN_M = 1.0            # besides the hold radius, keep this far from th
 # the plan format's values (with the site's LAT, LON, ALT, DEPTH and the SAMPLE_* parameters)
 F_FENCE_ALT = Field("fence.alt_max_m", "float", DEFAULT_FENCE_ALT, 2.0, 1000.0, "m", "fence altitude above home")
 F_FENCE_R = Field("fence.radius_m", "float", 300.0, 5.0, 10000.0, "m", "fence radius around home")
+F_ZONE_R = Field("radius_m", "float", 10.0, 0.0, 10000.0, "m", "circle radius", min_exclusive=True)
+F_POND = Field("fence.pond", "float", 20.0, 0.0, 1000.0, "m", "shore margin around the water")
+F_RALLY_ALT = Field("alt_m", "float", 10.0, -100.0, 1000.0, "m", "rally point altitude above home")
+POND_MARGIN_M = F_POND.default   # the shore kept inside a pond fence (home is 15 m off the Round Pond)
 F_TRANSIT = Field("transit_alt_m", "float", 8.0, MIN_TRANSIT_ALT_M, 1000.0, "m", "transit altitude above home")
 F_SPEED = Field("speed_mps", "float", 3.0, 0.2, 20.0, "m/s", "horizontal speed")
 F_BATTERY = Field("battery_v", "float", DEFAULT_BATTERY_V, 6.0, 60.0, "V", "battery voltage for the lift check")
@@ -58,8 +64,9 @@ class Plan:
     errors: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     items: list[MissionItem] = field(default_factory=list)
-    fence: Fence = field(default_factory=Fence)
+    fence: GeoFence = field(default_factory=GeoFence)
     speed_mps: float = 3.0
+    rally: list[RallyPoint] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -146,22 +153,26 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
     # fence
     fence_alt = DEFAULT_FENCE_ALT
     fence_r = None
-    fence_poly_ll: list[tuple[float, float]] = []
     fd = doc.get("fence")
+    pond = None
+    zones: list[Zone] = []
     if fd is not None:
         if not isinstance(fd, dict):
-            v.err("fence", "expected a mapping (alt_max_m, radius_m, polygon)")
+            v.err("fence", "expected a mapping (alt_max_m, radius_m, polygon, pond, exclude)")
         else:
             v.keys(fd, FENCE_KEYS, "fence")
             fence_alt = v.num(fd, "alt_max_m", "fence", F_FENCE_ALT, default=DEFAULT_FENCE_ALT)
             fence_r = v.num(fd, "radius_m", "fence", F_FENCE_R)
+            if fence_r:
+                zones.append(Zone(True, centre=(hlat, hlon), radius_m=fence_r, circle=True))
             if "polygon" in fd:
-                fence_poly_ll = _latlon_list(v, fd["polygon"], "fence.polygon")
-    fence_poly = [frame.to_enu(la, lo, halt)[:2] for la, lo in fence_poly_ll]
-    plan.fence = Fence(fence_alt if fd is not None else None,
-                       ((hlat, hlon, fence_r),) if fence_r else (),
-                       (tuple(fence_poly_ll),) if fence_poly_ll else ())
-
+                poly = _latlon_list(v, fd["polygon"], "fence.polygon")
+                if poly:
+                    zones.append(Zone(True, tuple(poly)))
+            if fd.get("pond") not in (None, False):
+                pond = POND_MARGIN_M if fd["pond"] is True else v.num(fd, "pond", "fence", F_POND)
+            for k, z in enumerate(_list_of_maps(v, fd.get("exclude"), "fence.exclude")):
+                zones += _exclusion(v, z, f"fence.exclude[{k}]", frame, halt)
     # water
     if "water" in doc:
         waters = []
@@ -183,6 +194,13 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
                                             surf - halt, surf - halt - depth))
     else:
         waters = list(site.water_bodies(frame))
+    if pond is not None:
+        try:
+            zones.insert(0, pond_zone(waters, frame, pond))
+        except ValueError as e:
+            v.err("fence.pond", str(e))
+    plan.fence = GeoFence(numbered(zones), alt_max_m=fence_alt if fd is not None else None)
+    fence_zones = _check_fence(v, plan.fence, frame, halt)
 
     # flight
     transit = v.num(doc, "transit_alt_m", "", F_TRANSIT, required=True)
@@ -274,14 +292,20 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
         if fence_r is not None and math.hypot(e, n) + (rad or 0.0) > fence_r:
             v.err(p, f"sample point {where} is {math.hypot(e, n):.0f} m from home, outside fence.radius_m "
                      f"{fence_r:g} m")
-        if fence_poly and not point_in_polygon(e, n, fence_poly):
-            v.err(p, f"sample point {where} is outside fence.polygon")
+        elif fence_zones is not None:
+            zone = breach_at(fence_zones, (e, n), (0.0, 0.0), (rad or 0.0) + LOAD_HANG_M)
+            if zone is not None:
+                v.err(p, f"sample point {where} is {'outside' if zone.inclusion else 'inside'} the fence's "
+                         f"{zone.describe()} (with its radius_m and the canister's {LOAD_HANG_M:g} m reach)")
         if len(v.errors) == n_err:  # degE7 resolution, as MISSION_ITEM_INT carries it
             sample_items.append((round(lat, 7), round(lon, 7), vol, depth, tmax, rad))
 
+    plan.rally = [_rally_point(v, r, f"rally[{k}]", frame, halt, transit)
+                  for k, r in enumerate(_list_of_maps(v, doc.get("rally"), "rally"))]
     plan.errors = v.errors
     if plan.errors:
         return plan
+    plan.rally = [RallyPoint(r.lat, r.lon, r.alt_m, k) for k, r in enumerate(plan.rally)]
     hlat, hlon = round(hlat, 7), round(hlon, 7)
     it: list[MissionItem] = [MissionItem(0, int(Cmd.NAV_WAYPOINT), int(Frame.GLOBAL), x=hlat, y=hlon, z=halt)]
 
@@ -303,6 +327,85 @@ def parse_plan(doc: Any, *, site=None, max_fill_ml: Callable[[float], float] | N
     return plan
 
 
+
+
+def _list_of_maps(v: _V, raw, path: str) -> list[dict]:
+    if raw is None:
+        return []
+    if not isinstance(raw, list) or not all(isinstance(x, dict) for x in raw):
+        v.err(path, "expected a list of mappings")
+        return []
+    return raw
+
+
+def _position(v: _V, d: dict, path: str, frame: LocalFrame, halt: float):
+    """(lat, lon) of a mapping with lat/lon or east_m/north_m (offsets from home), or None (said)."""
+    has_ll, has_en = "lat" in d or "lon" in d, "east_m" in d or "north_m" in d
+    if has_ll == has_en:
+        v.err(path, "give lat/lon or east_m/north_m (offsets from home)")
+        return None
+    if has_ll:
+        lat, lon = v.num(d, "lat", path, LAT, required=True), v.num(d, "lon", path, LON, required=True)
+        return None if lat is None or lon is None else (lat, lon)
+    e, n = v.num(d, "east_m", path, F_OFFSET, default=0.0), v.num(d, "north_m", path, F_OFFSET, default=0.0)
+    if e is None or n is None:
+        return None
+    lat, lon, _ = frame.to_geodetic(e, n, 0.0)
+    return round(lat, 7), round(lon, 7)
+
+
+def _exclusion(v: _V, d: dict, path: str, frame: LocalFrame, halt: float) -> list[Zone]:
+    """One ``fence.exclude`` entry: ``{polygon: [[lat, lon], ...]}`` or a circle (lat/lon or
+    east_m/north_m, radius_m)."""
+    v.keys(d, ZONE_KEYS, path)
+    if "polygon" in d:
+        poly = _latlon_list(v, d["polygon"], f"{path}.polygon")
+        return [Zone(False, tuple(poly))] if poly else []
+    at = _position(v, d, path, frame, halt)
+    r = v.num(d, "radius_m", path, F_ZONE_R, required=True)
+    return [Zone(False, centre=at, radius_m=r, circle=True)] if at is not None and r is not None else []
+
+
+def _rally_point(v: _V, d: dict, path: str, frame: LocalFrame, halt: float, transit) -> RallyPoint:
+    v.keys(d, RALLY_KEYS, path)
+    at = _position(v, d, path, frame, halt) or (0.0, 0.0)
+    alt = v.num(d, "alt_m", path, F_RALLY_ALT, default=transit if transit is not None else F_RALLY_ALT.default)
+    return RallyPoint(at[0], at[1], alt if alt is not None else 0.0)
+
+
+def pond_zone(waters, frame: LocalFrame, margin: float) -> Zone:
+    """The inclusion zone of a pond fence: the outline of the water body nearest home (``waters`` in
+    ``frame``, whose origin is home) grown by ``margin`` m of shore, in lat/lon. ValueError (why) without
+    water or if the grown outline folds."""
+    if not waters:
+        raise ValueError("the site has no water body to fence")
+    w = min(waters, key=lambda w: 0.0 if w.contains(0.0, 0.0) else w.distance_to_shore(0.0, 0.0))
+    pts = grown(w.polygon, margin)
+    why = polygon_problem(pts)
+    if why:
+        raise ValueError(f"{w.name}'s outline grown by {margin:g} m is no simple polygon ({why}): use a smaller "
+                         f"margin or draw the fence")
+    return Zone(True, tuple(tuple(round(c, 7) for c in frame.to_geodetic(x, y, 0.0)[:2]) for x, y in pts))
+
+
+def _check_fence(v: _V, fence: GeoFence, frame: LocalFrame, halt: float):
+    """The plan's fence as the vehicle would check its upload (:func:`mission.geofence.fence_problems`),
+    and home inside it; its zones in the plan's frame (None: no zones, or problems said)."""
+    if not fence.zones:
+        return None
+    to_en = (lambda la, lo: frame.to_enu(la, lo, halt)[:2])
+    problems = fence_problems(fence, to_en)
+    for _, why in problems:
+        v.err("fence", why)
+    if problems:
+        return None
+    local = local_zones(fence, to_en)
+    zone = breach_at(local, (0.0, 0.0), (0.0, 0.0), LOAD_HANG_M)
+    if zone is not None:
+        v.err("fence", f"home is {'outside' if zone.inclusion else 'inside'} the {zone.describe()} (the vehicle "
+                       f"could not arm: the canister reaches {LOAD_HANG_M:g} m)")
+        return None
+    return local
 
 
 def _latlon_list(v: _V, raw, path: str) -> list[tuple[float, float]]:

@@ -258,6 +258,13 @@ def _yaw_errors(it: MissionItem, err) -> None:
         err(it, field, why)
 
 
+def _fence_enable_errors(it: MissionItem, err) -> None:
+    if not (_finite(it.param1) and it.param1 in (0.0, 1.0, 2.0)):
+        err(it, "param1", f"{it.param1:g} must be 0 (disable), 1 (enable) or 2 (disable the floor)")
+    elif not (_finite(it.param2) and it.param2 == int(it.param2) and 0 <= it.param2 <= 15):
+        err(it, "param2", f"fences {it.param2:g} must be a FENCE_TYPE mask 0..15 (0: all)")
+
+
 def _gripper_errors(it: MissionItem, err) -> None:
     if not (_finite(it.param2) and it.param2 in (0.0, 1.0)):
         err(it, "param2", f"gripper action {it.param2:g} must be 0 (release) or 1 (grab)")
@@ -271,6 +278,7 @@ _DO_CHECKS: dict[int, Callable] = {
     Cmd.DO_SET_RELAY: lambda it, err: _relay_errors(it, err, False),
     Cmd.DO_REPEAT_RELAY: lambda it, err: _relay_errors(it, err, True),
     Cmd.DO_GRIPPER: _gripper_errors,
+    Cmd.DO_FENCE_ENABLE: _fence_enable_errors,
     **{c: _point_errors for c in POINT_COMMANDS},
 }
 

@@ -1,6 +1,7 @@
 """Geometry of the local ENU frame: the one point-in-polygon test (water bodies, fences, plans), the
-distance to a polygon's edge, the one angle wrap and the one body -> world rotation matrix. numba
-kernels, callable from Python too (polygons as (n, 2) float arrays, closed implicitly)."""
+distance to a polygon's edge, the geofence's zones test (:func:`zones_check`), the one angle wrap and
+the one body -> world rotation matrix. numba kernels, callable from Python too (polygons as (n, 2)
+float arrays, closed implicitly)."""
 # slung-sitl: kernel source
 from __future__ import annotations
 
@@ -121,6 +122,52 @@ def inside_closest(x, y, poly, i0, i1):
             bx_, by_ = qx, qy
         j = i
     return result, math.sqrt(best), bx_, by_
+
+
+ZONE_EXCLUSION, ZONE_INCLUSION, ZONE_HOME_INCLUSION = 0.0, 1.0, 2.0   # the kinds of a zones row (circles)
+
+
+@kernel(inline="always")
+def _zone_verdict(good, d, reach):
+    """(breached, clearance) of a zone whose boundary is ``d`` m away, on its good side or not."""
+    if good:
+        return d < reach, abs(d - reach)
+    return True, d + reach
+
+
+@kernel
+def zones_check(x, y, reach, verts, starts, incl, circ, hx, hy):
+    """The geofence's zones at (x, y) (m) for a body reaching ``reach`` (m) around that point: polygons
+    ``verts[starts[p]:starts[p + 1]]`` (inclusion where ``incl[p] != 0``, else exclusion) and circles,
+    rows of ``circ`` (cx, cy, radius, kind: :data:`ZONE_EXCLUSION`, :data:`ZONE_INCLUSION`, or
+    :data:`ZONE_HOME_INCLUSION`: centred on (hx, hy)). A zone is breached when a point within ``reach``
+    lies outside an inclusion zone or inside an exclusion zone.
+
+    Returns (the first zone breached: its index, the polygons first then the circles, -1 for none;
+    the clearance: how far (m) the point may move before any zone's verdict can change, inf without
+    zones). On a zone's good side at ``d`` m from its boundary that is ``|d - reach|``, on its bad
+    side ``d + reach`` (it must cross the boundary and then get ``reach`` away)."""
+    first = -1
+    clear = math.inf
+    for p in range(incl.shape[0]):
+        ins, d, _qx, _qy = inside_closest(x, y, verts, starts[p], starts[p + 1])
+        bad, c = _zone_verdict(ins if incl[p] != 0.0 else not ins, d, reach)
+        if bad and first < 0:
+            first = p
+        if c < clear:
+            clear = c
+    n = incl.shape[0]
+    for k in range(circ.shape[0]):
+        kind = circ[k, 3]
+        cx, cy = (hx, hy) if kind == ZONE_HOME_INCLUSION else (circ[k, 0], circ[k, 1])
+        dist = math.hypot(x - cx, y - cy)
+        r = circ[k, 2]
+        bad, c = _zone_verdict(dist <= r if kind != ZONE_EXCLUSION else dist >= r, abs(dist - r), reach)
+        if bad and first < 0:
+            first = n + k
+        if c < clear:
+            clear = c
+    return first, clear
 
 
 def as_polygon(points) -> np.ndarray:

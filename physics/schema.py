@@ -98,7 +98,8 @@ class Field:
 # 0.01, which is no binary fraction, it may be one bit off), an angle then multiplies by pi/180 as
 # math.radians does
 _SI = {"cm": (100.0, 1.0), "cm/s": (100.0, 1.0), "cm/s/s": (100.0, 1.0), "cdeg": (100.0, math.pi / 180.0),
-       "deg": (1.0, math.pi / 180.0), "ms": (1000.0, 1.0), "us": (1e6, 1.0), "%": (100.0, 1.0), "mAh": (1.0, 3.6)}
+       "deg": (1.0, math.pi / 180.0), "ms": (1000.0, 1.0), "us": (1e6, 1.0), "%": (100.0, 1.0), "mAh": (1.0, 3.6),
+       "km": (1.0, 1000.0)}
 
 
 def to_si(value: float, units: str) -> float:

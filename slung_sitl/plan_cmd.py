@@ -2,16 +2,26 @@
 
 FILE is a sampling-mission YAML (docs/missions.md), a QGC WPL 110 file or a QGC .plan. Problems are
 printed one a line naming the field (exit 1); an unreadable file is one clear line (exit 2), never a
-traceback. ``--example`` prints the built-in mission's YAML.
+traceback. ``--example`` prints the built-in mission's YAML. The fence and rally points (a .plan's
+``geoFence`` / ``rallyPoints``, the YAML's ``fence`` / ``rally``) are checked as the vehicle checks an
+upload and go into a .plan output; ``--fence-pond [MARGIN]`` adds the site's water outline grown by
+MARGIN m of shore as an inclusion fence; ``--fence-out`` / ``--rally-out`` write them as the QGC WPL
+110 files MAVProxy's ``fence load`` / ``rally load`` read.
 """
 from __future__ import annotations
 
 import sys
 
+from dataclasses import replace
+
+from autopilot.params import ParamStore
 from mission.builtin import builtin_mission_yaml
-from mission.formats import Fence, read_mission_file, sniff, write_mission_file
-from mission.items import Cmd, command_name, sample_anchor
-from mission.plan import check_items_over_water, parse_plan
+from mission.formats import read_mission_file, sniff, write_items_file, write_mission_file
+from mission.geofence import GeoFence, breach_at, fence_problems, local_zones, numbered, rally_limit_problems
+from mission.items import LOAD_HANG_M, Cmd, command_name, sample_anchor
+from mission.plan import POND_MARGIN_M, check_items_over_water, parse_plan, pond_zone
+from physics.geo import LocalFrame
+from physics.site import DEFAULT_SITE
 from physics.schema import ConfigError, parse_yaml, read_text_file, read_yaml_file
 from physics.site import Site
 
@@ -25,6 +35,11 @@ def configure(p) -> None:
                    help="site file (name, home: [lat, lon, alt], water: [...]) instead of the built-in Round Pond")
     p.add_argument("--battery-v", type=float, default=None,
                    help="check the lift margin at this battery voltage (default: the plan's battery_v, 11.5 V)")
+    p.add_argument("--fence-pond", nargs="?", type=float, const=POND_MARGIN_M, default=None, metavar="MARGIN",
+                   help=f"make the site's water outline grown by MARGIN m of shore (default {POND_MARGIN_M:g}) an "
+                        f"inclusion fence (with the plan's own fence)")
+    p.add_argument("--fence-out", metavar="FILE", help="write the fence as QGC WPL 110 (MAVProxy: fence load FILE)")
+    p.add_argument("--rally-out", metavar="FILE", help="write the rally points as QGC WPL 110 (MAVProxy: rally load FILE)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only problems")
 
 
@@ -54,6 +69,39 @@ def describe(items) -> list[str]:
     return out
 
 
+def describe_fence(fence: GeoFence, rally) -> list[str]:
+    out = [f"  fence: {z.describe()}" + (f", {len(z.vertices)} vertices" if not z.circle else f", radius {z.radius_m:g} m")
+           for z in fence.zones]
+    if fence.alt_max_m is not None:
+        out.append(f"  fence: ceiling {fence.alt_max_m:g} m above home")
+    out += [f"  rally point {p.seq}: {p.lat:.7f} {p.lon:.7f} {p.alt_m:g} m above home" for p in rally]
+    return out
+
+
+def _fence_and_rally(items, fence: GeoFence, rally, site, pond):
+    """The file's fence (with the pond's zone when asked) checked as the vehicle checks an upload, home
+    (item 0) inside it; the rally points' distance from home. (fence, errors, warnings)."""
+    lat, lon, alt = items[0].x, items[0].y, items[0].z
+    frame = LocalFrame(lat, lon, alt if alt == alt else 0.0)
+    to_en = (lambda la, lo: frame.to_enu(la, lo, frame.alt0)[:2])
+    errors = []
+    if pond is not None:
+        try:
+            zone = pond_zone((site or DEFAULT_SITE).water_bodies(frame), frame, pond)
+            fence = replace(fence, zones=numbered((zone,) + fence.zones))
+        except ValueError as e:
+            errors.append(f"--fence-pond: {e}")
+    errors += [f"fence: {why}" for _, why in (fence_problems(fence, to_en) if fence.zones else [])]
+    if fence.zones and not errors:
+        zone = breach_at(local_zones(fence, to_en), (0.0, 0.0), (0.0, 0.0), LOAD_HANG_M)
+        if zone is not None:
+            errors.append(f"fence: home is {'outside' if zone.inclusion else 'inside'} the {zone.describe()}")
+    limit = ParamStore().si("RALLY_LIMIT_KM")
+    warnings = [f"rally: {why} (RALLY_LIMIT_KM's default: the vehicle refuses it unless RALLY_LIMIT_KM is raised)"
+                for _, why in rally_limit_problems(rally, (lat, lon), limit, to_en)]
+    return fence, errors, warnings
+
+
 def run(args) -> int:
     if args.example:
         sys.stdout.write(builtin_mission_yaml())
@@ -66,21 +114,30 @@ def run(args) -> int:
         text = read_text_file(args.file)
         kind = sniff(text)
         warnings: list[str] = []
-        fence, speed = Fence(), 3.0
+        fence, speed, rally = GeoFence(), 3.0, []
         if kind == "yaml":
             doc = parse_yaml(text, args.file)
-            if args.battery_v is not None and isinstance(doc, dict):
-                doc = dict(doc, battery_v=args.battery_v)
+            if isinstance(doc, dict):
+                if args.battery_v is not None:
+                    doc = dict(doc, battery_v=args.battery_v)
+                if args.fence_pond is not None:
+                    fd = doc.get("fence") if isinstance(doc.get("fence"), dict) else {}
+                    doc = dict(doc, fence=dict(fd, pond=args.fence_pond))
             plan = parse_plan(doc, site=site)
             errors, warnings, items = plan.errors, plan.warnings, plan.items
-            fence, speed = plan.fence, plan.speed_mps
+            fence, speed, rally = plan.fence, plan.speed_mps, plan.rally
+            if not errors:
+                _, _, more = _fence_and_rally(items, GeoFence(), rally, site, None)
+                warnings = list(warnings) + more
         else:
             mf = read_mission_file(args.file)
-            items, fence = mf.items, mf.fence
+            items, fence, rally = mf.items, mf.fence, mf.rally
             warnings = list(mf.notes) + ([f"{args.file} is in the old SAMPLE encoding: write it out with -o "
                                           f"to upload it"] if mf.notes else []) + list(mf.ignored)
             speed = mf.cruise_speed or 3.0
             errors = check_items_over_water(items, site=site, battery_v=args.battery_v or 11.5)
+            fence, more_errors, more = _fence_and_rally(items, fence, rally, site, args.fence_pond)
+            errors, warnings = list(errors) + more_errors, warnings + more
     except ConfigError as e:
         print(f"plan: {e}", file=sys.stderr)
         return 2
@@ -93,13 +150,21 @@ def run(args) -> int:
         return 1
     if not args.quiet:
         print(f"{args.file}: OK, {len(items) - 1} items")
-        print("\n".join(describe(items)))
-    for out in args.output:
+        print("\n".join(describe(items) + describe_fence(fence, rally)))
+    outs = [(out, lambda out: write_mission_file(out, items, fence, speed, rally)) for out in args.output]
+    if args.fence_out:
+        outs.append((args.fence_out, lambda out: write_items_file(out, fence.items()) or "fence"))
+    if args.rally_out:
+        outs.append((args.rally_out, lambda out: write_items_file(out, [p.item(i) for i, p in enumerate(rally)])
+                     or "rally"))
+    for out, write in outs:
         try:
-            fmt = write_mission_file(out, items, fence, speed)
+            fmt = write(out)
         except OSError as e:
             print(f"plan: cannot write {out} ({e.strerror})", file=sys.stderr)
             return 2
         if not args.quiet:
-            print(f"wrote {out} ({'QGC plan JSON' if fmt == 'plan' else 'QGC WPL 110'})")
+            what = {"plan": "QGC plan JSON", "wpl": "QGC WPL 110", "fence": "the fence as QGC WPL 110",
+                    "rally": "the rally points as QGC WPL 110"}[fmt]
+            print(f"wrote {out} ({what})")
     return 0

@@ -64,17 +64,29 @@ def test_capacity_acts_at_once_and_critical_escalates_only():
     assert fs.active == {"battery_low", "battery_critical"}
 
 
-def test_fence_trips_once_and_rearms_inside_ninety_percent():
+def test_fence_trips_once_clears_inside_and_trips_again_twenty_metres_out():
+    """ArduCopter's circle: a breach at the radius (here less the canister's reach: none in this
+    monitor), not again while out, cleared once back inside; the backup fence 20 m beyond where it
+    breached trips afresh; the ceiling; nothing with FENCE_ENABLE 0."""
     fs, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_ACTION=4)
     home = (0.0, 0.0, 0.0)
     assert fs.fence(True, (49.0, 0.0, 5.0), home) is None
     trip = fs.fence(True, (51.0, 0.0, 5.0), home)
-    assert trip.name == "fence" and trip.action == Action.BRAKE and "FENCE_RADIUS 50 m" in trip.what
-    assert fs.fence(True, (60.0, 0.0, 5.0), home) is None                # once
-    assert fs.fence(True, (46.0, 0.0, 5.0), home) is None and "fence" in fs.active
-    assert fs.fence(True, (44.0, 0.0, 5.0), home) is None and "fence" not in fs.active
+    assert trip.name == "fence" and trip.action == Action.BRAKE and trip.notice == "Circle fence breached"
+    assert trip.what == "Circle fence breached (51.0 m from home, FENCE_RADIUS 50 m)"
+    assert fs.fence(True, (70.0, 0.0, 5.0), home) is None and "fence" in fs.active     # once
+    assert fs.fence(True, (71.5, 0.0, 5.0), home).notice == "Circle fence breached"   # 20 m past 51 m
+    assert fs.fence(True, (49.0, 0.0, 5.0), home) is None and "fence" not in fs.active  # back inside
     assert fs.fence(True, (0.0, 0.0, 61.0), home).what.endswith("FENCE_ALT_MAX 60 m)")
     assert monitor()[0].fence(True, (1e4, 0.0, 0.0), home) is None       # FENCE_ENABLE 0
+
+
+def test_fence_more_than_100_m_out_lands_and_on_the_ground_disarms():
+    fs, p = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_ACTION=1)
+    trip = fs.fence(True, (151.0, 0.0, 5.0), (0.0, 0.0, 0.0))          # 101 m outside
+    assert trip.action == Action.LAND and "more than 100 m" in trip.what
+    r = respond(Trip("fence", "f", Action.RTL), sit(Mode.LOITER, flying=False), p)
+    assert r.disarm and r.why == "fence breach"
 
 
 def test_gcs_loss_trips_once_until_regained():
@@ -213,11 +225,11 @@ def test_fence_type_chooses_the_circle_and_the_ceiling():
     home = (0.0, 0.0, 0.0)
     circle_only, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_TYPE=2)
     assert circle_only.fence(True, (0.0, 0.0, 500.0), home) is None          # no ceiling
-    assert circle_only.fence(True, (51.0, 0.0, 5.0), home).what.startswith("geofence breached (51 m")
+    assert circle_only.fence(True, (51.0, 0.0, 5.0), home).what.startswith("Circle fence breached (51.0 m")
     ceiling_only, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_TYPE=1)
     assert ceiling_only.fence(True, (500.0, 0.0, 5.0), home) is None          # no circle
     trip = ceiling_only.fence(True, (500.0, 0.0, 61.0), home)
     assert trip.what.endswith("FENCE_ALT_MAX 60 m)")
     assert ceiling_only.fence(True, (500.0, 0.0, 59.0), home) is None and "fence" not in ceiling_only.active
-    none, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_TYPE=4)            # polygons only: none flown yet
+    none, _ = monitor(FENCE_ENABLE=1, FENCE_RADIUS=50, FENCE_TYPE=4)            # polygons only: none uploaded
     assert none.fence(True, (1e4, 0.0, 1e3), home) is None

@@ -97,7 +97,7 @@ def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, ste
     assert a.recorder.rows == b.recorder.rows and a.recorder.phases == b.recorder.phases   # (the last flight's)
     texts = " | ".join(t for r in ta for _, t in r[6])
     assert a.loop.controller.switches and a.loop.controller.switches == b.loop.controller.switches
-    for what in ("no take-off", "BATT_LOW_MAH", "geofence breached", "Hard landing",
+    for what in ("no take-off", "BATT_LOW_MAH", "Circle fence breached", "Fence breach cleared", "Hard landing",
                  "Cable snatch"):
         assert what in texts
     # the runs were watched, and stopped where the rules' bounds were left (the recorder's 10 Hz
@@ -108,10 +108,12 @@ def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, ste
     assert watched.get(0, 0) > 0
 
 
-def _hover(watched: bool, fence_type: int = 7):
-    """Hovering at 12 m in GUIDED, the geofence on (30 m, 60 m up, BRAKE), 0.1 s per advance."""
+def _hover(watched: bool, fence_type: int = 7, fence=()):
+    """Hovering at 12 m in GUIDED, the geofence on (30 m, 60 m up, BRAKE; ``fence``: its items uploaded),
+    0.1 s per advance."""
     v = build_vehicle(controller="adrc")
     v.watch_periods = watched
+    assert v.set_fence(list(fence)).ok
     for name, value in dict(FENCE_ENABLE=1, FENCE_RADIUS=30, FENCE_ACTION=4, FENCE_TYPE=fence_type).items():
         v.params.set(name, value, persist=False)
     v.advance(2.0)
@@ -193,6 +195,63 @@ def test_a_ceiling_only_fence_is_watched_as_flown():
     assert any("above home" in t for t in texts) and not any("from home" in t for t in texts), texts
 
 
+def test_a_polygon_fence_is_watched_as_flown(reasons):
+    """FENCE_TYPE 4 | 8 (the uploaded zones and the floor), report only: a climbing leg from 12 to 20 m
+    through an exclusion square and out of the inclusion square around home, watched, is the same
+    flight as one call per period: the floor enables itself on the way up (FENCE_ALT_MIN 15 m +
+    FENCE_MARGIN), each zone breaches and clears at the same tick."""
+    from mission.geofence import GeoFence, Zone, numbered
+    o = build_vehicle().origin
+
+    def sq(e0, n0, size, inclusion):
+        return Zone(inclusion, tuple(o.to_geodetic(e, n, 0.0)[:2] for e, n in
+                                     ((e0, n0), (e0 + size, n0), (e0 + size, n0 + size), (e0, n0 + size))))
+    items = GeoFence(numbered((sq(-30, -30, 60, True), sq(8, -3, 6, False)))).items()
+
+    def fly(watched):
+        v = _hover(watched, fence_type=4, fence=items)
+        for name, value in dict(FENCE_ACTION=0, FENCE_ALT_MIN=15.0, FENCE_TYPE=4 | 8).items():
+            v.params.set(name, value, persist=False)                 # the floor: on from 17 m up
+        assert v.set_position_target(PositionTarget(pos_enu=(40.0, 0.0, 20.0))).ok
+        trace = []
+        for _ in range(25):
+            v.advance(1.0)
+            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.mode.value, sorted(v.failsafes),
+                          [(e.kind, e.text) for e in v.drain_events()]))
+        return trace + [v.recorder.messages]        # (each message with the time it was said)
+
+    ta = fly(True)
+    watched = dict(reasons)
+    tb = fly(False)
+    assert ta == tb
+    texts = [t for r in ta[:-1] for _, t in r[4]]
+    assert texts.count("Polygon fence breached") == 2 and texts.count("Fence breach cleared") == 1, texts
+    assert "Min Alt fence enabled (auto enable)" in texts
+    assert watched.get(L.WATCH_FENCE, 0) >= 3, watched        # entering, leaving, and out of the inclusion zone
+
+
+def test_the_floor_enabling_itself_is_watched_as_flown():
+    """The floor (FENCE_TYPE 8) waits until the vehicle is FENCE_MARGIN above FENCE_ALT_MIN: a climb
+    through that height in a watched call enables it at the tick it is crossed, as one call per period
+    does (the message's time says which tick), and a descent below the floor breaches it there too."""
+    def fly(watched):
+        v = _hover(watched, fence_type=1)
+        for name, value in dict(FENCE_ACTION=0, FENCE_ALT_MIN=14.3, FENCE_TYPE=1 | 8).items():
+            v.params.set(name, value, persist=False)
+        assert v.set_position_target(PositionTarget(pos_enu=(0.0, 0.0, 20.0))).ok
+        for _ in range(12):
+            v.advance(1.0)
+        assert v.set_position_target(PositionTarget(pos_enu=(0.0, 0.0, 12.0))).ok
+        for _ in range(12):
+            v.advance(1.0)
+        return [m for m in v.recorder.messages if "fence" in m[2]], v.loop.state.as_array().tolist()
+
+    (ma, sa), (mb, sb) = fly(True), fly(False)
+    assert ma == mb and sa == sb
+    assert [m[2] for m in ma] == ["Min Alt fence enabled (auto enable)", "Min Alt fence breached",
+                                  "Failsafe: Min Alt fence breached (14.3 m above home, FENCE_ALT_MIN 14.3 m): reported only"]
+
+
 def _state():
     """A watch with every bound open and a state inside it: landed flag 0, no events, level."""
     W = np.zeros(NW.SIZE)
@@ -200,7 +259,8 @@ def _state():
     W[NW.T_DUE] = math.inf
     W[NW.V_LOW], W[NW.V_CRT] = 10.5, 10.0
     W[NW.CHG_MAX] = 100.0
-    W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MAX] = -math.inf, 30.0, 60.0
+    W[NW.DH_MIN], W[NW.DH_MAX], W[NW.DZ_MIN], W[NW.DZ_MAX] = -math.inf, 30.0, -math.inf, 60.0
+    W[NW.FZ:NW.FZ + 3] = (0.0, 0.0, math.inf)
     W[NW.TIP] = 1.0
     x = np.zeros(Lx.X.SIZE)
     aux = np.zeros(Lx.AUX.SIZE)
@@ -233,6 +293,14 @@ def test_each_bound_of_the_watch_stops_the_run():
     W, x, aux, est = _state()
     est[E.POS + 2] = 61.0
     assert L._watch_broken(W, 1.0, x, aux, est) == L.WATCH_FENCE
+    W, x, aux, est = _state()
+    W[NW.DZ_MIN] = 2.0                            # under the floor
+    assert L._watch_broken(W, 1.0, x, aux, est) == L.WATCH_FENCE
+    W, x, aux, est = _state()
+    W[NW.FZ:NW.FZ + 3] = (3.0, 4.0, 4.99)        # farther from where the zones were checked than their clearance
+    assert L._watch_broken(W, 1.0, x, aux, est) == L.WATCH_FENCE
+    W[NW.FZ + 2] = 5.01
+    assert L._watch_broken(W, 1.0, x, aux, est) == 0
     W, x, aux, est = _state()
     x[Lx.X.EUL] = 1.2                             # tilted in the air is no tip-over
     assert L._watch_broken(W, 1.0, x, aux, est) == 0

@@ -240,6 +240,22 @@ class FakeVehicle:
     def get_mission(self) -> list:
         return list(self.mission)
 
+    def set_fence(self, items) -> Result:        # (the real vehicle's checks: tests/autopilot/test_fence.py)
+        self._note("set_fence", len(items))
+        self.fence = list(items)
+        return Result.accepted()
+
+    def get_fence(self) -> list:
+        return list(getattr(self, "fence", []))
+
+    def set_rally(self, items) -> Result:
+        self._note("set_rally", len(items))
+        self.rally = list(items)
+        return Result.accepted()
+
+    def get_rally(self) -> list:
+        return list(getattr(self, "rally", []))
+
     def mission_start(self, first: int = 0, last: int = 0) -> Result:
         self._note("mission_start", first, last)
         if len(self.mission) < 2:

@@ -239,15 +239,15 @@ def test_absurd_count_clear_and_types(gcs, vehicle):
     assert _upload(gcs, _items(gcs, vehicle)).type == mav.MAV_MISSION_ACCEPTED
     gcs.send(gcs.mav.mission_clear_all_encode(1, 1, 0))
     assert gcs.wait_type("MISSION_ACK").type == mav.MAV_MISSION_ACCEPTED and vehicle.mission == []
-    for mtype, name in ((mav.MAV_MISSION_TYPE_FENCE, "Fence"), (mav.MAV_MISSION_TYPE_RALLY, "Rally")):
-        n = len(gcs.received)
-        gcs.send(gcs.mav.mission_count_encode(1, 1, 2, mtype))
-        ack = gcs.wait_type("MISSION_ACK")
-        assert ack.type == mav.MAV_MISSION_UNSUPPORTED and ack.mission_type == mtype
-        assert _texts(gcs, n) == [f"{name} upload refused: this vehicle keeps no {name.lower()} items"]
-        gcs.send(gcs.mav.mission_request_list_encode(1, 1, mtype))
-        cnt = gcs.wait_type("MISSION_COUNT")
-        assert cnt.count == 0 and cnt.mission_type == mtype
+    # a mission type without a store (3 is none of MISSION, FENCE, RALLY) is refused with its reason
+    n = len(gcs.received)
+    gcs.send(gcs.mav.mission_count_encode(1, 1, 2, 3))
+    ack = gcs.wait_type("MISSION_ACK")
+    assert ack.type == mav.MAV_MISSION_UNSUPPORTED and ack.mission_type == 3
+    assert _texts(gcs, n) == ["Mission type 3 upload refused: this vehicle keeps no mission type 3 items"]
+    gcs.send(gcs.mav.mission_request_list_encode(1, 1, 3))
+    cnt = gcs.wait_type("MISSION_COUNT")
+    assert cnt.count == 0 and cnt.mission_type == 3
 
 
 def test_set_current_and_progress_events(gcs, vehicle):

@@ -136,10 +136,10 @@ def test_request_message_autopilot_version(gcs):
     for bit in (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2, mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT,
                 mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT, mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT,
                 mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED,
-                mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT, mav.MAV_PROTOCOL_CAPABILITY_FTP):
+                mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT, mav.MAV_PROTOCOL_CAPABILITY_FTP,
+                # (QGC's GeoFenceManager / RallyPointManager::supported() read these two)
+                mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE, mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY):
         assert av.capabilities & bit
-    assert not av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
-    assert not av.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     assert av.flight_sw_version >> 24 == 4
     # ArduPilot's git hash: 8 ASCII hex characters (QGC shows them as the firmware's git hash)
     custom = bytes(av.flight_custom_version).decode("ascii")

@@ -7,7 +7,8 @@ import math
 import pytest
 
 from mission.builtin import builtin_mission_items
-from mission.formats import (Fence, MissionFormatError, read_mission_file, read_plan, read_wpl, write_mission_file,
+from mission.geofence import GeoFence, RallyPoint, Zone, numbered
+from mission.formats import (MissionFormatError, read_mission_file, read_plan, read_wpl, write_mission_file,
                              write_plan, write_wpl)
 from mission.items import Cmd, Frame, MissionItem
 from mission_helpers import mk
@@ -72,15 +73,28 @@ def test_mavproxy_saved_file_reads(tmp_path):
 
 
 def test_plan_round_trip_lossless_and_shape():
+    """Mission, fence (an inclusion and an exclusion polygon, an exclusion circle, the breach return point,
+    the ceiling) and rally points go out in QGC's keys and come back as they were."""
     items = odd_items()
-    fence = Fence(30.0, ((51.5, -0.18, 150.0),), (((51.5, -0.18), (51.51, -0.18), (51.51, -0.19)),))
-    text = write_plan(items, fence, cruise_speed=3.0)
+    fence = GeoFence(numbered((Zone(True, ((51.5, -0.18), (51.51, -0.18), (51.51, -0.19))),
+                               Zone(False, ((51.502, -0.181), (51.503, -0.181), (51.503, -0.182))),
+                               Zone(False, centre=(51.5, -0.185), radius_m=12.5, circle=True))),
+                     return_point=(51.501, -0.182, 15.0), alt_max_m=30.0)
+    rally = [RallyPoint(51.5011, -0.1812, 12.0, 0), RallyPoint(51.5021, -0.1822, 0.0, 1)]
+    text = write_plan(items, fence, cruise_speed=3.0, rally=rally)
     doc = json.loads(text)
     assert doc["fileType"] == "Plan" and doc["mission"]["version"] == 2 and doc["version"] == 1
     assert doc["mission"]["plannedHomePosition"] == [items[0].x, items[0].y, items[0].z]
     assert all(len(i["params"]) == 7 and i["type"] == "SimpleItem" for i in doc["mission"]["items"])
+    gf = doc["geoFence"]
+    assert [p["inclusion"] for p in gf["polygons"]] == [True, False] and gf["version"] == 2
+    assert gf["circles"] == [{"circle": {"center": [51.5, -0.185], "radius": 12.5}, "inclusion": False, "version": 1}]
+    assert gf["breachReturn"] == [51.501, -0.182, 15.0]
+    assert doc["rallyPoints"] == {"points": [[51.5011, -0.1812, 12.0], [51.5021, -0.1822, 0.0]], "version": 2}
     mf = read_plan(text)
-    assert mf.items == items and mf.fence == fence and mf.cruise_speed == 3.0
+    assert mf.items == items and mf.fence == fence and mf.rally == rally and mf.cruise_speed == 3.0
+    assert [z.describe() for z in mf.fence.zones] == ["inclusion polygon (items 0-2)", "exclusion polygon (items 3-5)",
+                                                       "exclusion circle (item 6)"]
 
 
 def test_plan_nan_is_null():
@@ -154,9 +168,9 @@ def test_plan_with_null_home_altitude_reads():
         "mission"]["plannedHomePosition"][2] is None
 
 
-def test_a_plan_with_a_null_home_altitude_and_rally_points_is_read_and_says_what_it_leaves(tmp_path):
+def test_a_plan_with_a_null_home_altitude_and_rally_points_is_read(tmp_path):
     """MAVSDK-Python's examples/example-mission.plan, in shape: home altitude null, two rally points.
-    The mission is read (home altitude unknown), the rally points are reported as not read."""
+    The mission is read (home altitude unknown), and the rally points."""
     from mission.validate import mission_errors
     from mission_helpers import HOME_LAT, HOME_LON, ll
     lat, lon = ll(10.0, 20.0)
@@ -174,7 +188,8 @@ def test_a_plan_with_a_null_home_altitude_and_rally_points_is_read_and_says_what
     mf = read_mission_file(p)
     assert [i.command for i in mf.items] == [16, 22, 16] and math.isnan(mf.items[0].z)
     assert mission_errors(mf.items) == []                     # before: "home z = nan is not a finite value"
-    assert len(mf.ignored) == 1 and "2 rally point(s) not read" in mf.ignored[0]
-    doc["rallyPoints"]["points"] = []
+    assert mf.ignored == [] and mf.rally == [RallyPoint(lat, lon, 0.0, 0), RallyPoint(HOME_LAT, HOME_LON, 0.0, 1)]
+    doc["rallyPoints"]["points"] = [[lat, lon]]
     p.write_text(json.dumps(doc))
-    assert read_mission_file(p).ignored == []
+    with pytest.raises(MissionFormatError, match=r"rallyPoints.points\[0\]: expected \[lat, lon, alt\]"):
+        read_mission_file(p)
