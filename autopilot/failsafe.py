@@ -13,9 +13,10 @@ ArduCopter's rules for the GCS and battery failsafes (``FS_OPTIONS``: continue a
 mission, a pilot-controlled mode; a landing kept when the battery failsafe lands), and this vehicle's
 own (report only on the ground, a LAND over water flown as RTL, ``SAMPLE_FS_GCS`` in a sampling
 mission, the fence never interrupting a landing; a fence breach armed on the ground disarms, as
-ArduCopter's). :func:`apply` does the answer on the vehicle: the first mode of the action's chain that accepts (SMART_RTL, then RTL, then LAND ...), or the motors
-stopped. In AUTO the mission executor has no failsafes of its own: it is paused by the mode change and
-asked only whether a SAMPLE item runs (over water) and whether the mission samples.
+ArduCopter's). :func:`apply` does the answer on the vehicle: the first mode of the action's chain that
+accepts (SMART_RTL, then RTL, then LAND ...), or the motors stopped. In AUTO the mission executor has
+no failsafes of its own: it is paused by the mode change and asked only whether a SAMPLE item runs
+(over water) and whether the mission samples.
 
 Pure: simulation time is passed in, SI units (parameters read with ``ParamStore.si``).
 """
@@ -95,7 +96,6 @@ class FsOption(IntFlag):
     CONTINUE_IF_LANDING = 8
     GCS_CONTINUE_IF_PILOT_CONTROL = 16
     RELEASE_GRIPPER = 32
-
 
 
 def action(params, name: str) -> Action:

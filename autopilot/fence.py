@@ -325,7 +325,8 @@ class Fence:
         if fences & POLYGON:
             zone, _ = self.zones.check(pos[0], pos[1], self.reach, home)
             if zone is not None:
-                return f"Vehicle breaching Polygon fence ({'outside' if zone.inclusion else 'inside'} the {zone.describe()})"
+                side = "outside" if zone.inclusion else "inside"
+                return f"Vehicle breaching Polygon fence ({side} the {zone.describe()})"
         return ""
 
     def status(self) -> FenceStatus:

@@ -156,8 +156,8 @@ def restart(old: Vehicle, build) -> Vehicle:
     """The vehicle ``old`` restarted (PREFLIGHT_REBOOT_SHUTDOWN): ``build(stored)`` builds the new one
     from the state dir, as at a start; without a state dir ``stored`` is what the old one would have
     stored (its parameters as :meth:`ParamStore.stored_values` says: the defaults after a reset), and the
-    new one gets its mission, fence and rally points too, as a board keeps its storage across a reboot. The flight-end hooks go
-    over to the new vehicle."""
+    new one gets its mission, fence and rally points too, as a board keeps its storage across a reboot.
+    The flight-end hooks go over to the new vehicle."""
     keep = old.params.path is None
     new = build(old.params.stored_values() if keep else None)
     if keep and len(old.get_mission()) > 1:

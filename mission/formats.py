@@ -255,7 +255,8 @@ def read_plan(text: str, source: str = "<plan>") -> MissionFile:
                                  autocontinue=bool(d.get("autoContinue", True))))
     cs, hs = m.get("cruiseSpeed"), m.get("hoverSpeed")
     items, notes = upgrade_legacy_samples(items)
-    return MissionFile(items, _read_geofence(doc, source), None if cs is None else _finite(cs, f"{source}: mission.cruiseSpeed"),
+    return MissionFile(items, _read_geofence(doc, source),
+                       None if cs is None else _finite(cs, f"{source}: mission.cruiseSpeed"),
                        None if hs is None else _finite(hs, f"{source}: mission.hoverSpeed"), notes,
                        rally=_read_rally(doc, source))
 
@@ -280,7 +281,8 @@ def _read_geofence(doc: dict, source: str) -> GeoFence:
         where = f"{source}: geoFence.polygons[{k}]"
         if not isinstance(pg, dict):
             raise MissionFormatError(f"{where}: expected an object")
-        pts = tuple(_latlon(v, f"{where}.polygon[{j}]") for j, v in enumerate(_list(pg.get("polygon"), f"{where}.polygon")))
+        raw = _list(pg.get("polygon"), f"{where}.polygon")
+        pts = tuple(_latlon(v, f"{where}.polygon[{j}]") for j, v in enumerate(raw))
         zones.append(Zone(bool(pg.get("inclusion", True)), pts))
     for k, c in enumerate(_list(gf.get("circles"), f"{source}: geoFence.circles")):
         where = f"{source}: geoFence.circles[{k}]"

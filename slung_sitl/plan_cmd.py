@@ -39,7 +39,8 @@ def configure(p) -> None:
                    help=f"make the site's water outline grown by MARGIN m of shore (default {POND_MARGIN_M:g}) an "
                         f"inclusion fence (with the plan's own fence)")
     p.add_argument("--fence-out", metavar="FILE", help="write the fence as QGC WPL 110 (MAVProxy: fence load FILE)")
-    p.add_argument("--rally-out", metavar="FILE", help="write the rally points as QGC WPL 110 (MAVProxy: rally load FILE)")
+    p.add_argument("--rally-out", metavar="FILE",
+                   help="write the rally points as QGC WPL 110 (MAVProxy: rally load FILE)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only problems")
 
 
@@ -70,7 +71,7 @@ def describe(items) -> list[str]:
 
 
 def describe_fence(fence: GeoFence, rally) -> list[str]:
-    out = [f"  fence: {z.describe()}" + (f", {len(z.vertices)} vertices" if not z.circle else f", radius {z.radius_m:g} m")
+    out = [f"  fence: {z.describe()}, " + (f"radius {z.radius_m:g} m" if z.circle else f"{len(z.vertices)} vertices")
            for z in fence.zones]
     if fence.alt_max_m is not None:
         out.append(f"  fence: ceiling {fence.alt_max_m:g} m above home")

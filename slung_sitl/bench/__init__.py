@@ -24,6 +24,7 @@ FIGURES: dict[str, tuple[str, str]] = {
     "demo": ("slung_sitl.bench.demo", "bench_demo"),
     "kit": ("slung_sitl.testing.bench", "bench_kit"),
     "realtime": ("slung_sitl.bench.realtime", "bench_realtime"),
+    "realtime_fence": ("slung_sitl.bench.realtime", "bench_realtime_fence"),
     "fleet": ("slung_sitl.bench.fleet", "bench_fleet"),
     "experiments": ("slung_sitl.experiments.bench", "bench_experiments"),
 }

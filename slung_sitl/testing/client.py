@@ -242,16 +242,19 @@ class GroundClient(VehicleLink):
         self.wait_armed(True)
 
     # ---- missions ---------------------------------------------------------------------------------
-    def upload_mission(self, mission, timeout: float = 5.0, check: bool = True) -> int:
+    def upload_mission(self, mission, timeout: float = 5.0, check: bool = True,
+                       mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION) -> int:
         """Upload ``mission`` (``MissionItem``s with seq 0 = home, or the path of a plan YAML, .waypoints
         or .plan file) with MISSION_COUNT / MISSION_ITEM_INT; returns the MISSION_ACK type. With
         ``check``, a refusal raises :class:`SitlError` with the vehicle's reason. ``timeout``: wall s
-        without an answer."""
+        without an answer. ``mission_type``: MAV_MISSION_TYPE_FENCE or _RALLY uploads a fence or rally
+        points instead (items from seq 0, e.g. :meth:`mission.geofence.GeoFence.items`)."""
         items: Sequence = read_mission(mission) if isinstance(mission, (str, bytes)) or hasattr(mission, "__fspath__") \
             else mission
         n = len(items)
         first_text = len(self.texts)
-        self.send("mission_count_send", self.target_system, self.target_component, n, mavlink.MAV_MISSION_TYPE_MISSION)
+        what = {mavlink.MAV_MISSION_TYPE_FENCE: "fence", mavlink.MAV_MISSION_TYPE_RALLY: "rally"}.get(mission_type, "mission")
+        self.send("mission_count_send", self.target_system, self.target_component, n, mission_type)
         deadline = time.monotonic() + timeout + 0.5 * n
         asked: list[int] = []
         while time.monotonic() < deadline:
@@ -263,8 +266,8 @@ class GroundClient(VehicleLink):
                 if check and res != mavlink.MAV_MISSION_ACCEPTED:
                     self.drain()
                     why = _reasons(self.texts[first_text:])
-                    raise SitlError(f"mission upload ({n} items incl. home) refused: {mission_result_name(res)}"
-                                    + (f" ({' | '.join(why)})" if why else ""))
+                    raise SitlError(f"{what} upload ({n} items{' incl. home' if what == 'mission' else ''}) refused: "
+                                    f"{mission_result_name(res)}" + (f" ({' | '.join(why)})" if why else ""))
                 return res
             asked.append(m.seq)
             if not 0 <= m.seq < n:
@@ -272,9 +275,8 @@ class GroundClient(VehicleLink):
             it = items[m.seq]
             self.send("mission_item_int_send", self.target_system, self.target_component, it.seq, int(it.frame),
                       int(it.command), 1 if it.seq == 0 else 0, int(it.autocontinue), it.param1, it.param2,
-                      it.param3, it.param4, round(it.x * 1e7), round(it.y * 1e7), float(it.z),
-                      mavlink.MAV_MISSION_TYPE_MISSION)
-        raise SitlError(f"mission upload of {n} items timed out: the vehicle asked for items {asked[-10:]} "
+                      it.param3, it.param4, round(it.x * 1e7), round(it.y * 1e7), float(it.z), mission_type)
+        raise SitlError(f"{what} upload of {n} items timed out: the vehicle asked for items {asked[-10:]} "
                         f"and sent no MISSION_ACK")
 
     # ---- parameters ---------------------------------------------------------------------------------

@@ -1,0 +1,197 @@
+"""Fences and rally points with clients nobody here wrote, against the real vehicle behind the real bridge
+and UDP (in this process; each client in its own):
+
+* a flight: an AUTO mission whose leg strays into an exclusion polygon -> "Polygon fence breached" ->
+  RTL to the nearest rally point, landed there (pymavlink through the test kit's GroundClient);
+* MAVProxy 1.8.75's fence and rally modules: ``fence load`` (the file `slung-sitl plan --fence-out`
+  wrote, and MAVProxy's own old "lat lon" list with its return point), ``fence list``, ``fence
+  enable``, ``rally load``, ``rally list``;
+* MAVSDK-Python's geofence plugin (``mavsdk_grpc``, its bundled mavsdk_server): a polygon and a circle
+  uploaded, downloaded and cleared; a radius-0 circle (MAVSDK's geofence.py example sends one as
+  "no circle") refused, as ArduCopter refuses it;
+* MAVSDK-Python's ``mission_import`` example unchanged, with its own ``example-mission.plan`` (a
+  mission and two rally points, in Zurich: the vehicle's home is put there).
+"""
+from __future__ import annotations
+
+import json
+import math
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import third_party
+import yaml
+from pymavlink import mavutil
+
+from autopilot.sitl import build_vehicle
+from gcs_bridge.runner import Runner
+from mission.builtin import builtin_mission_yaml
+from mission.geofence import GeoFence, RallyPoint, Zone, numbered
+from mission.items import Cmd, Frame, MissionItem
+from slung_sitl.cli import main as cli_main
+from slung_sitl.testing import GroundClient, free_port
+from slung_sitl.testing.mavproxy import MavproxyConsole, mavproxy_available
+
+L = mavutil.mavlink
+CLIENTS = Path(__file__).parent / "clients"
+
+
+@pytest.fixture
+def vehicle_link(tmp_path):
+    """start(speedup, home=None) -> (vehicle, runner, port): the real vehicle behind the bridge, UDP to
+    ``port`` (or the port given)."""
+    made = []
+
+    def start(speedup="max", home=None, port=None):
+        v = build_vehicle(seed=0, state_dir=tmp_path / f"state{len(made)}", home=home)
+        port = port or free_port()
+        r = Runner(v, speedup=speedup, outs=[("127.0.0.1", port)])
+        made.append(r)
+        r.start()
+        return v, r, port
+
+    yield start
+    for r in made:
+        r.close()
+        assert r.error is None, r.error
+
+
+def _square(o, e0, n0, size, inclusion):
+    return Zone(inclusion, tuple(o.to_geodetic(e, n, 0.0)[:2] for e, n in
+                                 ((e0, n0), (e0 + size, n0), (e0 + size, n0 + size), (e0, n0 + size))))
+
+
+def test_an_auto_mission_straying_into_an_exclusion_zone_returns_to_the_nearest_rally_point(vehicle_link):
+    v, r, port = vehicle_link("max")
+    o = v.origin
+    fence = GeoFence(numbered((_square(o, -10.0, 25.0, 20.0, False),)))       # north of home, across the leg
+    rally = [RallyPoint(*o.to_geodetic(15.0, 20.0, 0.0)[:2], 9.0), RallyPoint(*o.to_geodetic(-40.0, -10.0, 0.0)[:2], 9.0)]
+    far = o.to_geodetic(0.0, 60.0, 0.0)
+    mission = [MissionItem(0, Cmd.NAV_WAYPOINT, Frame.GLOBAL, x=o.lat0, y=o.lon0, z=o.alt0),
+               MissionItem(1, Cmd.NAV_TAKEOFF, Frame.GLOBAL_RELATIVE_ALT, x=o.lat0, y=o.lon0, z=6.0),
+               MissionItem(2, Cmd.NAV_WAYPOINT, Frame.GLOBAL_RELATIVE_ALT, x=far[0], y=far[1], z=6.0),
+               MissionItem(3, Cmd.NAV_RETURN_TO_LAUNCH, Frame.MISSION)]
+    c = GroundClient(f"udpin:127.0.0.1:{port}")
+    try:
+        c.wait_heartbeat(20)
+        c.start_heartbeat()
+        c.upload_mission(mission)
+        c.upload_mission(fence.items(), mission_type=L.MAV_MISSION_TYPE_FENCE)
+        c.upload_mission([p.item(i) for i, p in enumerate(rally)], mission_type=L.MAV_MISSION_TYPE_RALLY)
+        c.set_param("FENCE_ENABLE", 1)
+        c.wait_armable()
+        c.start_mission()
+        c.wait_statustext("Polygon fence breached", timeout=120)
+        c.wait_mode("RTL", timeout=10)
+        c.wait_statustext("RTL: landing at rally point 0", timeout=120)
+        c.wait_landed(timeout=120)
+        st = c.messages.get("FENCE_STATUS")
+        assert st is not None and st.breach_count == 1
+    finally:
+        c.close()
+    texts = " | ".join(t for _, _, t in c.texts)
+    assert "Failsafe: Polygon fence breached (inside the exclusion polygon (items 0-3)" in texts, texts
+    x, y, _ = v.loop.state.pos
+    assert math.hypot(x - 15.0, y - 20.0) < 1.5, (x, y)         # landed at rally point 0, not at home
+    assert not v.armed
+
+
+@pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy not installed")
+def test_mavproxy_fence_and_rally_modules(vehicle_link, tmp_path):
+    v, r, port = vehicle_link(2.0)
+    d = yaml.safe_load(builtin_mission_yaml())
+    d["rally"] = [{"east_m": 10, "north_m": 12, "alt_m": 12}, {"east_m": -5, "north_m": -20, "alt_m": 9}]
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(d))
+    fence_file, rally_file = tmp_path / "fence.txt", tmp_path / "rally.txt"
+    assert cli_main(["plan", str(tmp_path / "m.yaml"), "-q", "--fence-pond", "--fence-out", str(fence_file),
+                     "--rally-out", str(rally_file)]) == 0
+    mp = MavproxyConsole(f"udpin:127.0.0.1:{port}", tmp_path)
+    try:
+        mp.expect("Received", timeout=60)                       # its parameter download
+        if not any("fence present" in line for line in mp.log):  # SYS_STATUS: FENCE_TYPE's ceiling and circle
+            mp.expect("fence present", timeout=20)
+        mp.send(f"fence load {fence_file}")
+        mp.expect("Loaded 48 fence items", timeout=20)
+        mp.expect("Fence received", timeout=30)                 # the vehicle's STATUSTEXT
+        assert len(v.get_fence()) == 48 and v.fence.fence.zones[0].inclusion
+        mp.send("fence list")
+        mp.expect("Saved 48 fence items", timeout=30)
+        mp.send("fence addhomecircle 250")                      # MAVProxy's home circle (5005), appended
+        mp.expect("Fence received", timeout=30)
+        assert len(v.get_fence()) == 49 and v.fence.fence.zones[-1].centre is None
+        mp.send(f"rally load {rally_file}")
+        mp.expect("Rally points received", timeout=30)
+        assert [round(i.z, 3) for i in v.get_rally()] == [12.0, 9.0]
+        mp.send("rally list")
+        mp.expect("Saved 2 rally items", timeout=30)
+        mp.send("fence enable")
+        mp.expect("fence enabled", timeout=20)                  # SYS_STATUS: enabled (FENCE_ACTION 1)
+        assert v.fence.active == 7
+        # MAVProxy's own old fence format: the return point, the vertices, the closing point
+        o = v.origin
+        pts = [(0, 0), (-60, -60), (60, -60), (60, 60), (-60, 60), (-60, -60)]
+        old = tmp_path / "old_fence.txt"
+        old.write_text("".join("%.7f %.7f\n" % o.to_geodetic(e, n, 0.0)[:2] for e, n in pts))
+        mp.send(f"fence load {old}")
+        mp.expect("Fence received", timeout=30)
+        assert [i.command for i in v.get_fence()] == [5000, 5001, 5001, 5001, 5001]
+        assert v.fence.fence.return_point is not None
+    finally:
+        mp.close()
+
+
+def _grpc_port() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def test_mavsdk_geofence_plugin_polygon_and_circle(vehicle_link):
+    pytest.importorskip("mavsdk_grpc")
+    v, r, port = vehicle_link(2.0)
+    p = subprocess.run([sys.executable, str(CLIENTS / "mavsdk_geofence_client.py"), str(port), str(_grpc_port())],
+                       capture_output=True, text=True, timeout=240)
+    out = p.stdout
+    assert p.returncode == 0 and "DONE" in out, out + p.stderr[-3000:]
+    uploaded = json.loads(next(line[9:] for line in out.splitlines() if line.startswith("UPLOADED ")))
+    assert uploaded == [[5001, 4], [5001, 4], [5001, 4], [5001, 4], [5004, 10.0]]
+    assert "REFUSED radius 0" in out and "KEPT 5" in out          # the stored fence unchanged by the refusal
+    assert v.get_fence() == []                                    # cleared at the end
+
+
+@pytest.fixture
+def fixed_ports():
+    def free(port, kind):
+        s = socket.socket(socket.AF_INET, kind)
+        if kind == socket.SOCK_STREAM:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind(("0.0.0.0", port))
+            return True
+        except OSError:
+            return False
+        finally:
+            s.close()
+    if not (free(14540, socket.SOCK_DGRAM) and free(50051, socket.SOCK_STREAM)):
+        pytest.skip("UDP 14540 or TCP 50051 is in use (the example's fixed ports)")
+
+
+def test_mavsdk_mission_import_example_runs_unchanged_with_its_rally_points(vehicle_link, fixed_ports):
+    pytest.importorskip("mavsdk_grpc")
+    script = third_party.script("mavsdk", "mission_import.py")
+    plan = json.loads((script.parent / "example-mission.plan").read_text())
+    lat, lon, _ = plan["mission"]["plannedHomePosition"]
+    v, r, port = vehicle_link(2.0, home=(lat, lon, 488.0, 0.0), port=14540)
+    run = Path(__file__).resolve().parents[1] / "third_party" / "run.py"
+    p = subprocess.run([sys.executable, str(run), "--mavsdk-grpc", str(script)], capture_output=True, text=True,
+                       timeout=180, cwd=str(script.parent))
+    assert p.returncode == 0 and "Mission uploaded" in p.stdout, p.stdout + p.stderr[-3000:]
+    assert "6 mission items and2 rally items imported." in p.stdout
+    assert [i.command for i in v.get_mission()] == [16, 22, 16, 16, 16, 20]
+    rally = [(round(i.x, 7), round(i.y, 7), i.z, i.frame) for i in v.get_rally()]
+    assert rally == [(round(la, 7), round(lo, 7), float(alt), 3) for la, lo, alt in plan["rallyPoints"]["points"]]
