@@ -120,7 +120,7 @@ def test_mavproxy_fence_and_rally_modules(vehicle_link, tmp_path):
         mp.send("fence list")
         mp.expect("Saved 48 fence items", timeout=30)
         mp.send("fence addhomecircle 250")                      # MAVProxy's home circle (5005), appended
-        mp.expect("Fence received", timeout=30)
+        mp.expect("TYPE_FENCE: ACCEPTED", timeout=30)           # (MAVProxy prints a repeated text once in 2 s)
         assert len(v.get_fence()) == 49 and v.fence.fence.zones[-1].centre is None
         mp.send(f"rally load {rally_file}")
         mp.expect("Rally points received", timeout=30)
@@ -136,7 +136,7 @@ def test_mavproxy_fence_and_rally_modules(vehicle_link, tmp_path):
         old = tmp_path / "old_fence.txt"
         old.write_text("".join("%.7f %.7f\n" % o.to_geodetic(e, n, 0.0)[:2] for e, n in pts))
         mp.send(f"fence load {old}")
-        mp.expect("Fence received", timeout=30)
+        mp.expect("TYPE_FENCE: ACCEPTED", timeout=30)
         assert [i.command for i in v.get_fence()] == [5000, 5001, 5001, 5001, 5001]
         assert v.fence.fence.return_point is not None
     finally:
