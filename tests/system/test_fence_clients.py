@@ -161,7 +161,13 @@ def test_mavsdk_geofence_plugin_polygon_and_circle(vehicle_link):
     uploaded = json.loads(next(line[9:] for line in out.splitlines() if line.startswith("UPLOADED ")))
     assert uploaded == [[5001, 4], [5001, 4], [5001, 4], [5001, 4], [5004, 10.0]]
     assert "REFUSED radius 0" in out and "KEPT 5" in out          # the stored fence unchanged by the refusal
-    assert v.get_fence() == []                                    # cleared at the end
+    assert v.get_fence() == []                                    # cleared
+    # mission_raw's rally points: what the vehicle stores is what MAVSDK sent and reads back
+    stored = [[int(i.command), int(i.frame), round(i.x * 1e7), round(i.y * 1e7), float(i.z)] for i in v.get_rally()]
+    rally = json.loads(next(line[6:] for line in out.splitlines() if line.startswith("RALLY [")))
+    assert len(stored) == 2 and [s[2:] for s in stored] == [r[2:] for r in rally], (stored, rally)
+    assert [r[0] for r in rally] == [5100, 5100] and [s[4] for s in stored] == [12.0, 9.0]
+    assert "REFUSED far rally" in out and "RALLY KEPT 2" in out   # 1 km out, beyond RALLY_LIMIT_KM 0.3
 
 
 @pytest.fixture
