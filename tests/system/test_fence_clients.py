@@ -26,37 +26,15 @@ import third_party
 import yaml
 from pymavlink import mavutil
 
-from autopilot.sitl import build_vehicle
-from gcs_bridge.runner import Runner
 from mission.builtin import builtin_mission_yaml
 from mission.geofence import GeoFence, RallyPoint, Zone, numbered
 from mission.items import Cmd, Frame, MissionItem
 from slung_sitl.cli import main as cli_main
-from slung_sitl.testing import GroundClient, free_port
+from slung_sitl.testing import GroundClient
 from slung_sitl.testing.mavproxy import MavproxyConsole, mavproxy_available
 
 L = mavutil.mavlink
 CLIENTS = Path(__file__).parent / "clients"
-
-
-@pytest.fixture
-def vehicle_link(tmp_path):
-    """start(speedup, home=None) -> (vehicle, runner, port): the real vehicle behind the bridge, UDP to
-    ``port`` (or the port given)."""
-    made = []
-
-    def start(speedup="max", home=None, port=None):
-        v = build_vehicle(seed=0, state_dir=tmp_path / f"state{len(made)}", home=home)
-        port = port or free_port()
-        r = Runner(v, speedup=speedup, outs=[("127.0.0.1", port)])
-        made.append(r)
-        r.start()
-        return v, r, port
-
-    yield start
-    for r in made:
-        r.close()
-        assert r.error is None, r.error
 
 
 def _square(o, e0, n0, size, inclusion):
@@ -172,19 +150,7 @@ def test_mavsdk_geofence_plugin_polygon_and_circle(vehicle_link):
 
 @pytest.fixture
 def fixed_ports():
-    def free(port, kind):
-        s = socket.socket(socket.AF_INET, kind)
-        if kind == socket.SOCK_STREAM:
-            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            s.bind(("0.0.0.0", port))
-            return True
-        except OSError:
-            return False
-        finally:
-            s.close()
-    if not (free(14540, socket.SOCK_DGRAM) and free(50051, socket.SOCK_STREAM)):
-        pytest.skip("UDP 14540 or TCP 50051 is in use (the example's fixed ports)")
+    third_party.need_mavsdk_example_ports()
 
 
 def test_mavsdk_mission_import_example_runs_unchanged_with_its_rally_points(vehicle_link, fixed_ports):

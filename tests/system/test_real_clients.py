@@ -59,25 +59,6 @@ def plan_files(tmp_path_factory):
     return d / "m.plan", d / "m.waypoints"
 
 
-@pytest.fixture
-def vehicle_link(tmp_path):
-    """start(speedup) -> (vehicle, runner, port): the real vehicle behind the bridge, UDP to ``port``."""
-    made = []
-
-    def start(speedup="max"):
-        v = build_vehicle(seed=0, state_dir=tmp_path / f"state{len(made)}")
-        port = free_port()
-        r = Runner(v, speedup=speedup, outs=[("127.0.0.1", port)])
-        made.append(r)
-        r.start()
-        return v, r, port
-
-    yield start
-    for r in made:
-        r.close()
-        assert r.error is None, r.error
-
-
 def _run_client(args, timeout):
     p = subprocess.run([sys.executable, *map(str, args)], capture_output=True, text=True, timeout=timeout)
     return p.returncode, p.stdout, p.stderr

@@ -9,7 +9,6 @@ skips. What they did is read back from the vehicle's .tlog
 from __future__ import annotations
 
 import math
-import socket
 import subprocess
 import sys
 import time
@@ -116,26 +115,12 @@ def test_dronekit_guided_set_speed_yaw_runs_unchanged(tmp_path):
     assert v.mode == "LAND"
 
 
-def _free(port, kind):
-    s = socket.socket(socket.AF_INET, kind)
-    if kind == socket.SOCK_STREAM:
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # (as gRPC binds: TIME_WAIT is no conflict)
-    try:
-        s.bind(("0.0.0.0", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
-
-
 def test_mavsdk_offboard_attitude_runs_unchanged(tmp_path):
     """MAVSDK-Python's example as published (udpin://0.0.0.0:14540, mavsdk_server on gRPC 50051): arm,
     offboard (GUIDED), 70 % thrust up, roll +-30 deg at 60 %, hover, stop (hold), land. Before: its ~160
     SET_ATTITUDE_TARGET were dropped silently and it never left the ground."""
     pytest.importorskip("mavsdk_grpc")
-    if not (_free(14540, socket.SOCK_DGRAM) and _free(50051, socket.SOCK_STREAM)):
-        pytest.skip("UDP 14540 or TCP 50051 is in use (the example's fixed ports)")
+    third_party.need_mavsdk_example_ports()
     v = build_vehicle(seed=0, state_dir=tmp_path / "state")
     tlog = TlogWriter(str(tmp_path / "flight.tlog"))
     r = Runner(v, speedup=1.0, outs=[("127.0.0.1", 14540)], tlog=tlog)   # its waits: 2 s legs of real time

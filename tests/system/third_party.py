@@ -7,6 +7,7 @@ variable and the repository (docs/testing.md, "Third-party scripts")."""
 from __future__ import annotations
 
 import os
+import socket
 from pathlib import Path
 
 import pytest
@@ -35,3 +36,23 @@ def script(project: str, relpath: str) -> Path:
     if not p.exists():
         pytest.skip(f"{p} not found (a checkout of {PROJECTS[project][1]} at another version?)")
     return p
+
+
+def _free(port: int, kind) -> bool:
+    s = socket.socket(socket.AF_INET, kind)
+    if kind == socket.SOCK_STREAM:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # (as gRPC binds: TIME_WAIT is no conflict)
+    try:
+        s.bind(("0.0.0.0", port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()
+
+
+def need_mavsdk_example_ports() -> None:
+    """MAVSDK-Python's examples listen on UDP 14540 and start mavsdk_server on gRPC 50051: skip the
+    test if either is taken."""
+    if not (_free(14540, socket.SOCK_DGRAM) and _free(50051, socket.SOCK_STREAM)):
+        pytest.skip("UDP 14540 or TCP 50051 is in use (the example's fixed ports)")

@@ -1,0 +1,29 @@
+"""Fixtures of the system tests."""
+from __future__ import annotations
+
+import pytest
+
+from autopilot.sitl import build_vehicle
+from gcs_bridge.runner import Runner
+from slung_sitl.testing import free_port
+
+
+@pytest.fixture
+def vehicle_link(tmp_path):
+    """start(speedup, home=None, port=None) -> (vehicle, runner, port): the real vehicle (its state in
+    ``tmp_path``) behind the bridge, UDP to ``port`` (a free one unless given); closed at the end, and
+    the runner must not have failed."""
+    made = []
+
+    def start(speedup="max", home=None, port=None):
+        v = build_vehicle(seed=0, state_dir=tmp_path / f"state{len(made)}", home=home)
+        port = port or free_port()
+        r = Runner(v, speedup=speedup, outs=[("127.0.0.1", port)])
+        made.append(r)
+        r.start()
+        return v, r, port
+
+    yield start
+    for r in made:
+        r.close()
+        assert r.error is None, r.error
