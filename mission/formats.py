@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Sequence
 
 from mission.fileio import atomic_write_text
-from mission.geofence import GeoFence, RallyPoint, Zone, numbered
+from mission.geofence import GeoFence, RallyPoint, Zone, items_kind, numbered
 from mission.items import (
     LOCATION_COMMANDS,
     RELATIVE_FRAMES,
@@ -359,6 +359,12 @@ def read_mission_file(path: str | Path) -> MissionFile:
     kind = sniff(text)
     if kind == "wpl":
         items, notes = _read_wpl(text, str(path))
+        what = items_kind(items)
+        if what != "mission":
+            raise MissionFormatError(f"{path}: a {what} file (only {'fence' if what == 'fence' else 'rally point'} "
+                                     f"items, as MAVProxy's `{what} save` writes), not a mission: give it to "
+                                     f"`slung-sitl plan MISSION --{what} {path}` or load it with MAVProxy's "
+                                     f"`{what} load`")
         return MissionFile(items, notes=notes)
     if kind == "plan":
         return read_plan(text, str(path))

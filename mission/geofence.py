@@ -163,6 +163,16 @@ def numbered(zones) -> tuple[Zone, ...]:
     return tuple(out)
 
 
+def items_kind(items) -> str:
+    """"fence" when every item is a fence item, "rally" when every one is a rally point, else "mission"."""
+    cmds = {int(it.command) for it in items}
+    if cmds and cmds <= {int(c) for c in FENCE_CMDS}:
+        return "fence"
+    if cmds == {int(FenceCmd.RALLY_POINT)}:
+        return "rally"
+    return "mission"
+
+
 def fence_item_problem(it: MissionItem) -> Problem | None:
     """The sanity of one uploaded fence item (what ArduPilot checks as it arrives): a fence command, a
     global frame, a finite param1, a vertex count of 3..255, a radius > 0, a position."""

@@ -96,7 +96,7 @@ def test_mavproxy_fence_and_rally_modules(vehicle_link, tmp_path):
         mp.expect("Fence received", timeout=30)                 # the vehicle's STATUSTEXT
         assert len(v.get_fence()) == 48 and v.fence.fence.zones[0].inclusion
         mp.send("fence list")
-        mp.expect("Saved 48 fence items", timeout=30)
+        saved_fence = mp.expect("Saved 48 fence items", timeout=30).split(" to ")[-1].strip()
         mp.send("fence addhomecircle 250")                      # MAVProxy's home circle (5005), appended
         mp.expect("TYPE_FENCE: ACCEPTED", timeout=30)           # (MAVProxy prints a repeated text once in 2 s)
         assert len(v.get_fence()) == 49 and v.fence.fence.zones[-1].centre is None
@@ -104,7 +104,7 @@ def test_mavproxy_fence_and_rally_modules(vehicle_link, tmp_path):
         mp.expect("Rally points received", timeout=30)
         assert [round(i.z, 3) for i in v.get_rally()] == [12.0, 9.0]
         mp.send("rally list")
-        mp.expect("Saved 2 rally items", timeout=30)
+        saved_rally = mp.expect("Saved 2 rally items", timeout=30).split(" to ")[-1].strip()
         mp.send("fence enable")
         mp.expect("fence enabled", timeout=20)                  # SYS_STATUS: enabled (FENCE_ACTION 1)
         assert v.fence.active == 7
@@ -119,6 +119,19 @@ def test_mavproxy_fence_and_rally_modules(vehicle_link, tmp_path):
         assert v.fence.fence.return_point is not None
     finally:
         mp.close()
+    # the files MAVProxy saved at `fence list` / `rally list` go into a plan: the vehicle's fence and
+    # rally points, downloaded by MAVProxy, in a .plan for QGC
+    out = tmp_path / "again.plan"
+    (tmp_path / "plain.yaml").write_text(builtin_mission_yaml())          # (no fence, no rally points)
+    assert cli_main(["plan", str(tmp_path / "plain.yaml"), "-q", "--fence", saved_fence, "--rally", saved_rally,
+                     "-o", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert [len(pg["polygon"]) for pg in doc["geoFence"]["polygons"]] == [48] and doc["geoFence"]["circles"] == []
+    fence_file_rows = [r.split("\t") for r in fence_file.read_text().splitlines()[1:]]
+    got = doc["geoFence"]["polygons"][0]["polygon"]
+    assert len(got) == len(fence_file_rows) and all(     # the same vertices (MAVProxy saves them as "%f")
+        abs(a - float(r[8])) < 6e-7 and abs(b - float(r[9])) < 6e-7 for (a, b), r in zip(got, fence_file_rows))
+    assert [pt[2] for pt in doc["rallyPoints"]["points"]] == [12.0, 9.0]
 
 
 def _grpc_port() -> int:
