@@ -71,7 +71,8 @@ def upload(gcs, rows, mtype):
     (x/y = degrees x 1e7 truncated as the C conversion does, current = seq 0); the final MISSION_ACK."""
     gcs.send(gcs.mav.mission_count_encode(1, 1, len(rows), mtype))
     while True:
-        m = gcs.wait(lambda m: m.get_type() in ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"))
+        m = gcs.wait(lambda m: m.get_type() in ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK")
+                     and m.mission_type == mtype)
         if m is None or m.get_type() == "MISSION_ACK":
             return m
         cmd, frame, p1, la, lo, alt = rows[m.seq]
@@ -254,3 +255,31 @@ def test_a_fence_that_cannot_be_saved_is_refused_over_the_link_and_the_previous_
     assert veh.fence.fence.zones[0].radius_m == 80.0                 # in force: what is on disk
     monkeypatch.undo()
     assert build_vehicle(seed=0, state_dir=tmp_path / "state").get_fence() == first
+
+
+def test_a_stalled_fence_upload_is_cancelled_and_the_stored_fence_stays(gcs, veh):
+    """The partial-failure rule of missions (ArduPilot's MissionItemProtocol, one per type): a fence upload
+    whose GCS stops answering is cancelled 8 wall s after its last item with "Fence upload timeout"; the
+    fence in force and on disk is the one before; a rally upload meanwhile is its own transfer."""
+    o = veh.origin
+    assert upload(gcs, [(5003, 0, 80.0, o.lat0, o.lon0, 0.0)], FENCE).type == mav.MAV_MISSION_ACCEPTED
+    before = veh.get_fence()
+    sq = [(mav.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, 0, 4.0, *ll(veh, e, n), 0.0)
+          for e, n in ((-50, -50), (50, -50), (50, 50), (-50, 50))]
+    gcs.send(gcs.mav.mission_count_encode(1, 1, 4, FENCE))
+    assert gcs.wait_type("MISSION_REQUEST", seq=0, mission_type=FENCE)
+    cmd, frame, p1, la, lo, alt = sq[0]
+    gcs.send(gcs.mav.mission_item_int_encode(1, 1, 0, frame, cmd, 1, 0, p1, 0, 0, 0, int(la * 1e7), int(lo * 1e7),
+                                             alt, FENCE))
+    assert upload(gcs, [(5100, 3, 0.0, *ll(veh, 20, 0), 10.0)], RALLY).type == mav.MAV_MISSION_ACCEPTED
+    n, ack = len(gcs.received), None
+    for _ in range(600):                                  # 12 s of wall time, fired by hand
+        ack = next((m for m in gcs.step(0.02, advance_sim=False)
+                    if m.get_type() == "MISSION_ACK" and m.mission_type == FENCE), None)
+        if ack:
+            break
+    assert ack is not None and ack.type == mav.MAV_MISSION_OPERATION_CANCELLED
+    assert any("Fence upload timeout" in t for t in texts(gcs, n)), texts(gcs, n)
+    assert veh.get_fence() == before and veh.fence.fence.zones[0].radius_m == 80.0
+    assert len(veh.get_rally()) == 1
+    assert upload(gcs, sq, FENCE).type == mav.MAV_MISSION_ACCEPTED and len(veh.get_fence()) == 4
