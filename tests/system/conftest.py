@@ -10,15 +10,15 @@ from slung_sitl.testing import free_port
 
 @pytest.fixture
 def vehicle_link(tmp_path):
-    """start(speedup, home=None, port=None) -> (vehicle, runner, port): the real vehicle (its state in
-    ``tmp_path``) behind the bridge, UDP to ``port`` (a free one unless given); closed at the end, and
-    the runner must not have failed."""
+    """start(speedup, home=None, port=None, tlog=None) -> (vehicle, runner, port): the real vehicle (its
+    state in ``tmp_path``) behind the bridge, UDP to ``port`` (a free one unless given), every frame in
+    the ``tlog`` (a TlogWriter) if given; closed at the end, and the runner must not have failed."""
     made = []
 
-    def start(speedup="max", home=None, port=None):
+    def start(speedup="max", home=None, port=None, tlog=None):
         v = build_vehicle(seed=0, state_dir=tmp_path / f"state{len(made)}", home=home)
         port = port or free_port()
-        r = Runner(v, speedup=speedup, outs=[("127.0.0.1", port)])
+        r = Runner(v, speedup=speedup, outs=[("127.0.0.1", port)], tlog=tlog)
         made.append(r)
         r.start()
         return v, r, port

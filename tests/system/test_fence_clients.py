@@ -7,8 +7,8 @@ and UDP (in this process; each client in its own):
   wrote, and MAVProxy's own old "lat lon" list with its return point), ``fence list``, ``fence
   enable``, ``rally load``, ``rally list``;
 * MAVSDK-Python's geofence plugin (``mavsdk_grpc``, its bundled mavsdk_server): a polygon and a circle
-  uploaded, downloaded and cleared; a radius-0 circle (MAVSDK's geofence.py example sends one as
-  "no circle") refused, as ArduCopter refuses it;
+  uploaded, downloaded and cleared, ``mission_raw``'s rally points; its examples/geofence.py unchanged
+  (its radius-0 "no circle" is refused by mavsdk_server itself: nothing reaches the vehicle);
 * MAVSDK-Python's ``mission_import`` example unchanged, with its own ``example-mission.plan`` (a
   mission and two rally points, in Zurich: the vehicle's home is put there).
 """
@@ -19,6 +19,8 @@ import math
 import socket
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -26,6 +28,7 @@ import third_party
 import yaml
 from pymavlink import mavutil
 
+from gcs_bridge.tlog import TlogWriter
 from mission.builtin import builtin_mission_yaml
 from mission.geofence import GeoFence, RallyPoint, Zone, numbered
 from mission.items import Cmd, Frame, MissionItem
@@ -151,7 +154,7 @@ def test_mavsdk_geofence_plugin_polygon_and_circle(vehicle_link):
     assert p.returncode == 0 and "DONE" in out, out + p.stderr[-3000:]
     uploaded = json.loads(next(line[9:] for line in out.splitlines() if line.startswith("UPLOADED ")))
     assert uploaded == [[5001, 4], [5001, 4], [5001, 4], [5001, 4], [5004, 10.0]]
-    assert "REFUSED radius 0" in out and "KEPT 5" in out          # the stored fence unchanged by the refusal
+    assert "REFUSED radius 0" in out and "KEPT 5" in out          # (mavsdk_server's own refusal: nothing sent)
     assert v.get_fence() == []                                    # cleared
     # mission_raw's rally points: what the vehicle stores is what MAVSDK sent and reads back
     stored = [[int(i.command), int(i.frame), round(i.x * 1e7), round(i.y * 1e7), float(i.z)] for i in v.get_rally()]
@@ -180,3 +183,37 @@ def test_mavsdk_mission_import_example_runs_unchanged_with_its_rally_points(vehi
     assert [i.command for i in v.get_mission()] == [16, 22, 16, 16, 16, 20]
     rally = [(round(i.x, 7), round(i.y, 7), i.z, i.frame) for i in v.get_rally()]
     assert rally == [(round(la, 7), round(lo, 7), float(alt), 3) for la, lo, alt in plan["rallyPoints"]["points"]]
+
+
+def test_mavsdk_geofence_example_runs_unchanged_and_its_radius_0_circle_never_leaves_mavsdk(vehicle_link,
+                                                                                        fixed_ports, tmp_path):
+    """MAVSDK-Python's examples/geofence.py as published: it waits for home, then uploads an inclusion
+    square around it with, "so if you don't want to set the circular geofence", a circle of radius 0 at
+    (0, 0). mavsdk_server refuses that itself (GeofenceError INVALID_ARGUMENT) and sends nothing: the
+    vehicle's tlog has no MISSION_COUNT, the stored fence is unchanged. (ArduCopter would refuse the
+    circle too, "Non-positive circle radius"; this vehicle's refusal of it is tested over pymavlink in
+    test_bridge_fence_rally.py.) Its asyncio loop then lingers on mavsdk_server: the process is stopped
+    once the error is out."""
+    pytest.importorskip("mavsdk_grpc")
+    script = third_party.script("mavsdk", "geofence.py")
+    v, r, _ = vehicle_link(2.0, port=14540, tlog=TlogWriter(str(tmp_path / "flight.tlog")))
+    run = Path(__file__).resolve().parents[1] / "third_party" / "run.py"
+    p = subprocess.Popen([sys.executable, str(run), "--mavsdk-grpc", str(script)], stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True, cwd=str(script.parent))
+    lines: list[str] = []
+    threading.Thread(target=lambda: lines.extend(p.stdout), daemon=True).start()
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and p.poll() is None and not any("GeofenceError" in x for x in lines):
+        time.sleep(0.2)
+    p.kill()
+    p.wait(timeout=10)
+    out = "".join(lines)
+    assert "Fetching home location coordinates..." in out and "Uploading geofence..." in out, out[-3000:]
+    assert "GeofenceError: INVALID_ARGUMENT" in out and "Geofence uploaded!" not in out, out[-3000:]
+    r.close()                                                     # (the tlog complete)
+    log = mavutil.mavlink_connection(str(tmp_path / "flight.tlog"))
+    got = set()
+    while (m := log.recv_match()) is not None:
+        got.add(m.get_type())
+    assert "HOME_POSITION" in got and "MISSION_COUNT" not in got, sorted(got)
+    assert v.get_fence() == []

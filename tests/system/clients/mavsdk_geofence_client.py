@@ -4,7 +4,8 @@ own process by tests/system/test_fence_clients.py (a hang is bounded by the subp
     python mavsdk_geofence_client.py UDP_PORT GRPC_PORT
 
 connect, home, upload an inclusion polygon around home and an exclusion circle, download it back, try
-a circle of radius 0 (as MAVSDK's examples/geofence.py sends for "no circle": refused), clear; then
+a circle of radius 0 (as MAVSDK's examples/geofence.py sends for "no circle": mavsdk_server refuses it
+itself, nothing is sent), clear; then
 ``mission_raw``'s rally points: upload two, download them, try one 1 km out (beyond RALLY_LIMIT_KM:
 refused, the stored ones kept). One line per step, "DONE" last.
 """
