@@ -230,3 +230,31 @@ def test_fence_auto_enabled_after_the_take_off_and_a_mission_do_fence_enable(v):
     bad = items[:1] + [MissionItem(1, Cmd.DO_FENCE_ENABLE, Frame.MISSION, param1=3.0)]
     r = v.check_mission(bad)
     assert not r.ok and "param1" in r.reason and "0 (disable), 1 (enable) or 2" in r.reason
+
+
+@pytest.mark.parametrize("action,mode,said", [
+    (0, Mode.GUIDED, None),                                     # report only: the vehicle flies on
+    (1, Mode.RTL, None),
+    (2, Mode.LAND, None),
+    (3, Mode.RTL, "SmartRTL Unavailable, Trying RTL Mode"),     # no SmartRTL here: ArduCopter's fallback
+    (4, Mode.BRAKE, None),
+    (5, Mode.LAND, "SmartRTL Unavailable, Using Land Mode"),
+])
+def test_a_polygon_breach_takes_fence_action(v, action, mode, said):
+    """A GUIDED flight into an exclusion polygon: ArduCopter's "Polygon fence breached" once, and
+    FENCE_ACTION's mode (its fallback where the mode is not offered, with ArduCopter's words)."""
+    assert v.set_fence(GeoFence(numbered((square(10, -5, 10, inclusion=False),))).items()).ok
+    v.params.set("FENCE_ENABLE", 1, persist=False)
+    v.params.set("FENCE_ACTION", action, persist=False)
+    v.set_mode(Mode.GUIDED)
+    assert v.arm().ok and v.takeoff(5.0).ok
+    _fly(v, 20.0, lambda v: v.flight.phase == "hold")
+    assert v.set_position_target(PositionTarget(pos_enu=(30.0, 0.0, 5.0))).ok
+    texts = _fly(v, 20.0, lambda v: v.fence.breached)
+    texts += _fly(v, 1.0)
+    assert texts.count("Polygon fence breached") == 1, texts
+    assert v.fence.breach_count == 1 and v.mode == mode, (v.mode, texts)
+    if said:
+        assert said in texts, texts
+    if action == 0:
+        assert not any(t.startswith("Failsafe:") and t.endswith(("RTL", "LAND")) for t in texts), texts
