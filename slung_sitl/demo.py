@@ -17,7 +17,7 @@ from pathlib import Path
 from autopilot.control import table
 from mission.builtin import builtin_mission_items
 from slung_sitl.report import markdown
-from slung_sitl.testing import SitlError, SitlVehicle, VehicleStartError
+from slung_sitl.testing import SitlError, SitlVehicle, VehicleStartError, mavlink
 
 FLIGHT_LIMIT_SIM_S = 3600.0   # simulated s a demo flight may last (the wall-clock limit is --timeout)
 
@@ -33,11 +33,12 @@ def configure(p) -> None:
 
 
 def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=None, out_dir="demo-report",
-                timeout=600.0, quiet=False, params=None, on_text=None) -> dict:
+                timeout=600.0, quiet=False, params=None, on_text=None, fence=None) -> dict:
     """Fly ``items`` (default: the built-in sampling mission) through a real UDP link. Returns
     ``ok``, ``summary`` (the vehicle's flight report), ``phases`` (sample phases seen in STATUSTEXT),
     ``texts``, ``wall_s``, ``sim_s``, ``report`` (paths). ``params`` are set by PARAM_SET before the
     flight; ``on_text(client, text)`` is called for each STATUSTEXT (tests inject faults there).
+    ``fence``: fence items (:meth:`mission.geofence.GeoFence.items`) uploaded before the mission.
     ``timeout``: wall s for the flight. The vehicle keeps no state between calls (a fresh state
     directory each time); its output is copied to ``out_dir/vehicle.log``."""
     out_dir = Path(out_dir)
@@ -69,6 +70,9 @@ def fly_mission(items=None, controller="adrc", speedup="max", seed=0, config=Non
                     on_text(client, text)
             client.on_text = text_seen
             items = items if items is not None else builtin_mission_items()
+            if fence:
+                client.upload_mission(fence, mission_type=mavlink.MAV_MISSION_TYPE_FENCE)
+                say(f"fence uploaded: {len(fence)} items")
             client.upload_mission(items)
             say(f"mission uploaded: {len(items) - 1} items")
             client.start_mission()

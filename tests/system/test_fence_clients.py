@@ -30,6 +30,7 @@ from pymavlink import mavutil
 
 from gcs_bridge.tlog import TlogWriter
 from mission.builtin import builtin_mission_yaml
+from mission.formats import read_mission_file
 from mission.geofence import GeoFence, RallyPoint, Zone, numbered
 from mission.items import Cmd, Frame, MissionItem
 from slung_sitl.cli import main as cli_main
@@ -217,3 +218,21 @@ def test_mavsdk_geofence_example_runs_unchanged_and_its_radius_0_circle_never_le
         got.add(m.get_type())
     assert "HOME_POSITION" in got and "MISSION_COUNT" not in got, sorted(got)
     assert v.get_fence() == []
+
+
+def test_the_builtin_sampling_mission_flies_inside_the_pond_fence(tmp_path):
+    """The pond as the natural fence, flown: `slung-sitl plan --fence-pond` (the Round Pond's outline and
+    20 m of shore as the inclusion polygon) and the built-in mission uploaded to `slung-sitl run` over
+    UDP, FENCE_ENABLE 1: take-off, the dip (the canister in the water), the fill and the return stay
+    inside it with the canister's reach; no breach, sampled, home."""
+    from slung_sitl.demo import fly_mission
+    (tmp_path / "m.yaml").write_text(builtin_mission_yaml())
+    assert cli_main(["plan", str(tmp_path / "m.yaml"), "-q", "--fence-pond", "-o", str(tmp_path / "m.plan")]) == 0
+    mf = read_mission_file(tmp_path / "m.plan")
+    assert [z.describe() for z in mf.fence.zones] == ["inclusion polygon (items 0-47)"]
+    res = fly_mission(mf.items, out_dir=tmp_path / "out", quiet=True, timeout=240, params={"FENCE_ENABLE": 1},
+                      fence=mf.fence.items())
+    texts = " | ".join(res["texts"])
+    assert res["ok"], res["texts"][-10:]
+    assert "Fence received" in texts and "breached" not in texts, texts
+    assert res["phases"][:5] == ["approach", "settle", "dip", "fill", "ascend"]
