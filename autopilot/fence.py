@@ -32,10 +32,9 @@ import math
 from dataclasses import dataclass
 
 from autopilot.interface import FenceStatus
-from mission.geofence import GeoFence, LocalZones, local_zones
+from mission.geofence import ALT_MAX, ALT_MIN, CIRCLE, POLYGON, GeoFence, LocalZones, local_zones
 from mission.status import Result, Severity
 
-ALT_MAX, CIRCLE, POLYGON, ALT_MIN = 1, 2, 4, 8          # FENCE_TYPE bits (AC_FENCE_TYPE_*)
 ALL = ALT_MAX | CIRCLE | POLYGON | ALT_MIN
 NAMES = ((ALT_MAX, "Max Alt"), (CIRCLE, "Circle"), (POLYGON, "Polygon"), (ALT_MIN, "Min Alt"))
 BACKUP_M = 20.0       # a breached altitude or circle fence breaches afresh this much further out

@@ -4,7 +4,7 @@ the mission validator (items) and the ``plan`` command. Pure: ENU metres, the EK
 
 * **Range**: home, every position target and every mission position lie within :data:`MAX_RANGE_M`
   horizontally of the EKF origin (ArduPilot refuses a home far from its EKF origin likewise).
-* **Altitude**: a target lies at most the *ceiling* above home — ``FENCE_ALT_MAX`` with the fence
+* **Altitude**: a target lies at most the *ceiling* above home — ``FENCE_ALT_MAX`` with the Max Alt fence
   enabled, else :data:`ALT_LIMIT_M` — and at most :data:`ALT_FLOOR_M` below home or below the EKF
   origin, whichever is lower (so the ground at the origin stays inside the envelope when home is set
   higher).
@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import math
 from typing import Mapping, Sequence
+
+from mission.geofence import ALT_MAX, fences_enabled_by_param
 
 MAX_RANGE_M = 10_000.0      # horizontal distance from the EKF origin, m
 ALT_LIMIT_M = 500.0         # highest target above home with the fence off, m
@@ -40,10 +42,11 @@ def finite(*vals) -> bool:
 
 
 def ceiling(params: Mapping[str, float] | None) -> float:
-    """The highest a target may be above home, m: FENCE_ALT_MAX with the fence on, else ALT_LIMIT_M."""
+    """The highest a target may be above home, m: FENCE_ALT_MAX with the fence on (FENCE_ENABLE 1 and
+    FENCE_TYPE's Max Alt bit), else ALT_LIMIT_M."""
     params = params if params is not None else {}
     try:
-        if int(params.get("FENCE_ENABLE", 0) or 0) >= 1:
+        if fences_enabled_by_param(params) & ALT_MAX:
             return min(float(params.get("FENCE_ALT_MAX", ALT_LIMIT_M)), ALT_LIMIT_M)
     except (TypeError, ValueError):
         pass

@@ -32,6 +32,7 @@ from physics.geo import LocalFrame
 from physics.geometry import ZONE_EXCLUSION, ZONE_HOME_INCLUSION, ZONE_INCLUSION, zones_check
 
 FENCE_TYPE, RALLY_TYPE = 1, 2        # MAV_MISSION_TYPE_FENCE, MAV_MISSION_TYPE_RALLY
+ALT_MAX, CIRCLE, POLYGON, ALT_MIN = 1, 2, 4, 8          # the FENCE_TYPE parameter's bits (AC_FENCE_TYPE_*)
 MAX_VERTICES = 255                   # a polygon's vertex count travels as a uint8 (ArduPilot)
 FENCE_CAPACITY = 512                 # fence items the vehicle keeps (beyond: MAV_MISSION_NO_SPACE)
 RALLY_CAPACITY = 20                  # rally points (ArduPilot's storage holds 20 on most boards)
@@ -53,6 +54,16 @@ class FenceCmd(IntEnum):
 POLYGON_CMDS = frozenset({FenceCmd.POLYGON_INCLUSION, FenceCmd.POLYGON_EXCLUSION})
 CIRCLE_CMDS = frozenset({FenceCmd.CIRCLE_INCLUSION, FenceCmd.CIRCLE_EXCLUSION, FenceCmd.HOME_CIRCLE_INCLUSION})
 FENCE_CMDS = POLYGON_CMDS | CIRCLE_CMDS | {FenceCmd.RETURN_POINT}
+
+
+def fences_enabled_by_param(params) -> int:
+    """The FENCE_TYPE bits FENCE_ENABLE = 1 enables (0 with FENCE_ENABLE 0): what a check that sees only
+    the parameters (a mission's items, the envelope's ceiling) takes as on. The fence in flight
+    (``autopilot.fence``) also knows DO_FENCE_ENABLE and the auto-enables."""
+    try:
+        return int(params.get("FENCE_TYPE", 7)) & 15 if int(params.get("FENCE_ENABLE", 0) or 0) >= 1 else 0
+    except (TypeError, ValueError):
+        return 0
 #: frames a fence item may use: the global ones (ArduPilot's MissionItemProtocol_Fence); z is not used
 FENCE_FRAMES = frozenset({Frame.GLOBAL, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT,
                           Frame.GLOBAL_TERRAIN_ALT, Frame.GLOBAL_TERRAIN_ALT_INT})

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 from mission import bounds as B
+from mission.geofence import ALT_MAX, CIRCLE, fences_enabled_by_param
 from mission.params import MISSION_PARAMS
 from mission.status import Result
 from mission.items import (CONVERT_HINT, LOCATION_COMMANDS, MIN_TRANSIT_ALT_M, NAV_COMMANDS, POSITION_FRAMES,
@@ -79,7 +80,8 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
     """All problems of ``items`` (empty list = acceptable).
 
     ``params``: the parameter values (a ParamStore or dict); with ``FENCE_ENABLE`` = 1 the items are
-    checked against ``FENCE_ALT_MAX`` and ``FENCE_RADIUS`` around the home item. ``liftable_ml``
+    checked against ``FENCE_ALT_MAX`` and ``FENCE_RADIUS`` around the home item, as far as
+    ``FENCE_TYPE`` configures those fences (bits 1 and 2). ``liftable_ml``
     (optional): the fill the vehicle can lift now (at ``battery_voltage``); SAMPLE volumes above it are
     refused. ``home``: the vehicle's (lat, lon, alt AMSL); None: item 0's.
     """
@@ -92,7 +94,7 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
         home = items[0] if n else None
     home_known = home is not None and (home.x != 0.0 or home.y != 0.0)
     home_alt_known = home_known and _finite(home.z)
-    fence_on = int(params.get("FENCE_ENABLE", 0) or 0) == 1
+    fences = fences_enabled_by_param(params)
     fence_alt = float(params.get("FENCE_ALT_MAX", 60.0))
     fence_r = float(params.get("FENCE_RADIUS", 300.0))
     bounds = _sample_bounds()
@@ -142,7 +144,7 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
                 err(it, "z", f"take-off altitude {rel:g} m above home must be > 0")
             if relative and cmd in (Cmd.NAV_WAYPOINT, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM) and rel < 0.0:
                 err(it, "z", f"altitude {rel:g} m is below home")
-            if fence_on and rel is not None and rel > fence_alt:
+            if fences & ALT_MAX and rel is not None and rel > fence_alt:
                 err(it, "z", f"altitude {rel:g} m above home exceeds FENCE_ALT_MAX {fence_alt:g} m")
             elif rel is not None and (relative or rel > 0.0) and B.altitude_problem(rel, None):
                 err(it, "z", B.altitude_problem(rel, None))
@@ -150,7 +152,7 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
                 d = _ground_distance(home.x, home.y, it.x, it.y)
                 if d > B.MAX_RANGE_M:
                     err(it, "x", f"position {d / 1000:.1f} km from home exceeds {B.MAX_RANGE_M / 1000:g} km")
-            if fence_on and home_known and (it.x != 0.0 or it.y != 0.0) and _lat_lon(it.x, it.y) \
+            if fences & CIRCLE and home_known and (it.x != 0.0 or it.y != 0.0) and _lat_lon(it.x, it.y) \
                     and _lat_lon(home.x, home.y):
                 d = _ground_distance(home.x, home.y, it.x, it.y)
                 if d > fence_r:

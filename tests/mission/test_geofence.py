@@ -202,3 +202,25 @@ def test_plan_command_writes_the_fence_and_rally_for_qgc_and_mavproxy(tmp_path, 
 def test_fence_problems_of_a_file_with_an_empty_polygon():
     f = GeoFence(numbered((Zone(True, ()),)))
     assert fence_problems(f, TO_EN)[0][1] == "inclusion polygon (item 0): no vertices"
+
+
+@pytest.mark.parametrize("fence_type,far_refused,high_refused", [(7, True, True), (4, False, False),
+                                                                 (1, False, True), (2, True, False)])
+def test_the_mission_check_and_the_ceiling_follow_fence_type(fence_type, far_refused, high_refused):
+    """With FENCE_ENABLE 1 a mission point beyond FENCE_RADIUS is refused only when FENCE_TYPE configures
+    the circle, one above FENCE_ALT_MAX only with the Max Alt fence (before: FENCE_ENABLE alone decided,
+    so a polygons-only fence, FENCE_TYPE 4, refused a mission 400 m out for a circle nobody asked for)."""
+    from mission import bounds
+    from mission.validate import validate_items
+    params = {"FENCE_ENABLE": 1, "FENCE_TYPE": fence_type, "FENCE_RADIUS": 300.0, "FENCE_ALT_MAX": 60.0}
+
+    def mission(e, alt):
+        return [MissionItem(0, 16, Frame.GLOBAL, x=HOME_LAT, y=HOME_LON, z=25.0),
+                MissionItem(1, 22, Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT, y=HOME_LON, z=10.0),
+                MissionItem(2, 16, Frame.GLOBAL_RELATIVE_ALT, x=ll(e, 0.0)[0], y=ll(e, 0.0)[1], z=alt)]
+    far = validate_items(mission(400.0, 10.0), params)
+    assert any("outside FENCE_RADIUS 300 m" in p for p in far) == far_refused, far
+    high = validate_items(mission(20.0, 80.0), params)
+    assert any("exceeds FENCE_ALT_MAX 60 m" in p for p in high) == high_refused, high
+    assert bounds.ceiling(params) == (60.0 if fence_type & 1 else bounds.ALT_LIMIT_M)
+    assert validate_items(mission(400.0, 80.0), dict(params, FENCE_ENABLE=0)) == []
