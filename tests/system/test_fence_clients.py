@@ -25,6 +25,7 @@ from pathlib import Path
 
 import pytest
 import third_party
+from vehicle_links import vehicle_link  # noqa: F401  (the fixture)
 import yaml
 from pymavlink import mavutil
 

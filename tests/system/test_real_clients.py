@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import third_party
+from vehicle_links import vehicle_link  # noqa: F401  (the fixture)
 from pymavlink import mavutil
 
 from autopilot.sitl import build_vehicle

@@ -1,4 +1,5 @@
-"""Fixtures of the system tests."""
+"""The system tests' shared fixture: import it into a test module (``from vehicle_links import
+vehicle_link``; a conftest.py here would shadow tests/gcs_bridge/conftest.py, which tests import by name)."""
 from __future__ import annotations
 
 import pytest
