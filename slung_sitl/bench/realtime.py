@@ -24,12 +24,14 @@ import queue
 import statistics
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
 from autopilot.flight import Phase
 from autopilot.sitl import build_vehicle
 from gcs_bridge.runner import Runner
+from slung_sitl.run import attach_onboard_log, detach_onboard_log
 from slung_sitl.testing import free_port
 
 
@@ -78,18 +80,28 @@ def _window(runner, v, seconds: float) -> tuple[float, float]:
     return 100.0 * (time.process_time() - c0) / wall, (v.time_s - s0) / wall
 
 
-def _hovering(controller: str):
-    """The vehicle behind its runner, the GCS connected and settled: (vehicle, runner, gcs)."""
+def _hovering(controller: str, logs: bool = True):
+    """The vehicle behind its runner, the GCS connected and settled: (vehicle, runner, gcs, close).
+    ``logs``: the vehicle keeps its onboard log (as ``slung-sitl run``; in a temporary directory);
+    ``close()`` stops the GCS and the runner and drops the log."""
     port = free_port()
     v = build_vehicle(controller=controller)
+    tmp = tempfile.TemporaryDirectory(prefix="slung-sitl-bench-") if logs else None
+    sink = attach_onboard_log(v, f"{tmp.name}/logs") if logs else None
     runner = Runner(v, speedup=1.0, outs=[("127.0.0.1", port)])
     gcs = GcsProcess(port)
-    if not runner.run_until(lambda: gcs.saw("ready"), timeout_wall=60.0) or gcs.saw("error"):
+
+    def close() -> None:
         gcs.close()
         runner.close()
+        if sink is not None:
+            detach_onboard_log(v, sink)
+            tmp.cleanup()
+    if not runner.run_until(lambda: gcs.saw("ready"), timeout_wall=60.0) or gcs.saw("error"):
+        close()
         raise RuntimeError(f"the GCS did not connect: {gcs.seen}")
     runner.run_until(timeout_wall=2.0)                           # the GCS's first requests settle
-    return v, runner, gcs
+    return v, runner, gcs, close
 
 
 def _take_off(v, runner, gcs) -> None:
@@ -101,17 +113,17 @@ def _take_off(v, runner, gcs) -> None:
 
 
 def measure(seconds: float = 20.0, runs: int = 3, ground_s: float = 10.0, ground_runs: int = 3,
-            controller: str = "adrc") -> dict:
-    """The figures of the module doc; raises RuntimeError if the GCS could not fly the vehicle."""
-    v, runner, gcs = _hovering(controller)
+            controller: str = "adrc", logs: bool = True) -> dict:
+    """The figures of the module doc; raises RuntimeError if the GCS could not fly the vehicle.
+    ``logs``: the vehicle keeps its onboard log (as ``slung-sitl run``; in a temporary directory)."""
+    v, runner, gcs, close = _hovering(controller, logs)
     try:
         ground = [_window(runner, v, ground_s)[0] for _ in range(ground_runs)]
         _take_off(v, runner, gcs)
         hover = [_window(runner, v, seconds) for _ in range(runs)]
         hovering = v.armed and not v.landed and v.flight.phase == Phase.HOLD
     finally:
-        gcs.close()
-        runner.close()
+        close()
     cpu = [h[0] for h in hover]
     return {"realtime_cpu_pct": round(statistics.median(cpu), 2), "realtime_cpu_pct_min": round(min(cpu), 2),
             "realtime_cpu_pct_max": round(max(cpu), 2),
@@ -140,7 +152,7 @@ def fence_items(v, polygons: int = 10, vertices: int = 20) -> list:
 
 def measure_fence(seconds: float = 20.0, pairs: int = 3, controller: str = "adrc") -> dict:
     """The hover's CPU with the fence of :func:`fence_items` on and off, in alternating windows."""
-    v, runner, gcs = _hovering(controller)
+    v, runner, gcs, close = _hovering(controller)
     try:
         r = v.set_fence(fence_items(v))
         if not r.ok:
@@ -154,8 +166,7 @@ def measure_fence(seconds: float = 20.0, pairs: int = 3, controller: str = "adrc
                 out.append(_window(runner, v, seconds)[0])
         checked = v.fence.active & 4 and v.fence.zones is not None and v.fence.zones.count == 10
     finally:
-        gcs.close()
-        runner.close()
+        close()
     return {"realtime_fence_on_cpu_pct": round(statistics.median(on), 2),
             "realtime_fence_off_cpu_pct": round(statistics.median(off), 2),
             "realtime_fence_delta_pct": round(statistics.median(a - b for a, b in zip(on, off)), 2),
