@@ -19,7 +19,7 @@ def test_help(cmd):
     ("broken: [\n", "not valid YAML at line 2"),
     ("plant:\n  cable:\n    length: -3\n", "'cable.length' = -3 is out of range [0.05, 20] m"),
     ("plant:\n  cable:\n    lenght: 0.3\n", "unknown key 'cable.lenght'"),
-    ("params:\n  RTL_ALT: 1e9\n", "RTL_ALT: 1e+09 outside [200, 8000] cm"),
+    ("params:\n  RTL_ALT: 1e9\n", "RTL_ALT: 1e+09 outside [0, 8000] cm"),
     ("sim:\n  control_hz: 300\n", "must divide sim.physics_hz"),
 ])
 @pytest.mark.parametrize("cmd", ["run", "demo"])

@@ -35,21 +35,8 @@ from slung_sitl.testing.vehicle import SitlVehicle
 
 RUN = Path(__file__).resolve().parents[1] / "third_party" / "run.py"   # (--mavsdk-grpc: import mavsdk = mavsdk_grpc)
 CLIENT = Path(__file__).resolve().parent / "clients" / "mavsdk_logfiles_client.py"
-MAVSDK_UDP, MAVSDK_GRPC = 14540, 50051        # the example's fixed ports
+MAVSDK_UDP = 14540                              # the example's fixed port (its mavsdk_server: gRPC 50051)
 HOVER_S = 150.0                               # s of simulated hover: a log of about 1 MB
-
-
-def _free(port: int, kind: int) -> bool:
-    s = socket.socket(socket.AF_INET, kind)
-    if kind == socket.SOCK_STREAM:
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    try:
-        s.bind(("0.0.0.0", port))
-        return True
-    except OSError:
-        return False
-    finally:
-        s.close()
 
 
 @pytest.fixture(scope="module")
@@ -195,8 +182,7 @@ def _mavsdk_server():
 def test_mavsdk_pythons_logfile_download_example_runs_unchanged(flown, tmp_path):
     _mavsdk_server()
     example = third_party.script("mavsdk", "logfile_download.py")
-    if not (_free(MAVSDK_UDP, socket.SOCK_DGRAM) and _free(MAVSDK_GRPC, socket.SOCK_STREAM)):
-        pytest.skip(f"UDP {MAVSDK_UDP} or TCP {MAVSDK_GRPC} is in use (the example's fixed ports)")
+    third_party.need_mavsdk_example_ports()
     r = subprocess.run([sys.executable, str(RUN), "--mavsdk-grpc", str(example)], capture_output=True, text=True,
                        timeout=180, cwd=tmp_path)
     out = r.stdout + r.stderr
