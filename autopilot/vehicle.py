@@ -12,8 +12,9 @@ hold, land, RTL: :mod:`autopilot.flight`), the failsafes (:mod:`autopilot.failsa
 snapshots (:mod:`autopilot.snapshot`), the flight recorder and summary, and the watched navigation
 periods (:mod:`autopilot.watch`); parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
 outputs, gripper, landing sequence), :mod:`autopilot.preflight` (checks, calibrations, motor test,
-parameter reset, restart), :mod:`autopilot.missions` and :mod:`autopilot.sticks` (RC input, the pilot's
-sticks, the switches). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
+parameter reset, restart), :mod:`autopilot.missions`, :mod:`autopilot.sticks` (RC input, the pilot's
+sticks, the switches), :mod:`autopilot.health` (faults, the navigation filter) and :mod:`autopilot.fencing`
+(fence, rally points, where RTL goes). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
 a mode may touch (``say``, ``hold_here``, ``begin_*``, ``change_mode``, ``nav_state`` ...).
 """
 from __future__ import annotations
@@ -27,6 +28,7 @@ from autopilot.actions import Actions
 from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure, throttle_failure
 from autopilot.crash import CRASH_ANGLE_DEG, CrashMonitor
 from autopilot.failsafe import Failsafes, Situation, Trip, apply, battery_lands, respond
+from autopilot.fencing import Fencing
 from autopilot.health import Health
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
 from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
@@ -51,7 +53,7 @@ from physics.lift import LiftLimit
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
 
-class Vehicle(Actions, Preflight, Missions, Health, Sticks):
+class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
     """The emulated ArduCopter-like vehicle. ``loop`` steps plant + sensors + controller (see
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store (read in SI with
     ``params.si``)."""
@@ -77,7 +79,8 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
         self.shaper = TargetShaper(self.loop.estimate.pos, length=frame.cable_length + frame.r_pen,
                                    g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]))
         self.nav = FlightPhases(self.shaper, params, self.say)
-        self.fs = Failsafes(params)
+        self._init_fencing()
+        self.fs = Failsafes(params, self.fence)
         self.crash = CrashMonitor(quad_mass=frame.mass)
         self._init_radio()                  # RC input (autopilot.sticks)
         self._gravity = loop.plant.params.vehicle_gravity   # (m/s^2: weighs the load for the crash monitor)
@@ -216,7 +219,7 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
             recorder_due=min(rec.next_due if armed and rec is not None else math.inf, self._radio_due()),
-            log_rows=self.onboard_log.recording,
+            log_rows=self.onboard_log.recording, pos=self.loop.estimate.pos,
             att_err=math.radians(CRASH_ANGLE_DEG) if self.params.si("FS_CRASH_CHECK") >= 1 else math.inf)
 
     def _refresh(self) -> None:
@@ -329,7 +332,7 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
         self.nav.land(self.loop.estimate, self.landed, self.time_s, xy)
 
     def begin_rtl(self) -> None:
-        self.nav.rtl(self.loop.estimate, self.landed, self.time_s, self.home)
+        self.nav.rtl(self.loop.estimate, self.landed, self.time_s, self.home, self.rtl_destination())
 
     def nav_state(self) -> NavState:
         """The mission executor's view now (:mod:`mission.nav`)."""
@@ -364,6 +367,7 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
         self.flight = Flight(Phase.IDLE, self.time_s)
         self._events.append(Event(EventKind.DISARMED))
         self.say(f"Disarming motors ({why})", Severity.INFO)
+        self.fence.disarmed()
         rec = self.recorder
         if rec is not None:
             self._tel = None
@@ -400,7 +404,9 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
     def _check_failsafes(self) -> None:
         tr = self._truth
         for trip in (self.fs.battery(self.time_s, float(tr.battery_voltage), float(tr.charge_drawn_mah)),
-                     self.fs.fence(self.armed, self.loop.estimate.pos, self.home), self._health_failsafes(self.time_s)):
+                     self.fs.fence(self.armed, self.loop.estimate.pos, self.home, self.time_s,
+                                   self.flight.phase == Phase.LAND or self.landed),
+                     self._health_failsafes(self.time_s)):
             if trip is not None:
                 self._failsafe(trip)
 
@@ -418,6 +424,8 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
                         manual_throttle=self.flight_mode.manual_throttle,
                         throttle_zero=self.pilot is not None and self.pilot.throttle_zero)
         r = respond(trip, sit, self.params)
+        if r.notice:
+            self.say(r.notice, Severity.NOTICE)        # (ArduCopter's own words first)
         lead = r.announce or "Failsafe"           # (ArduCopter's words where it has them: the radio's)
         self.say(r.text or f"{lead}: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
         apply(r, self)
@@ -444,7 +452,8 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
     def _prearm(self, mode_check: bool = True) -> str:
         return prearm_failure(self.time_s, self.landed, self.flight_mode, self.params,
                               float(self._truth.battery_voltage), self.fs.battery_failsafe, self.crash.crashed,
-                              mode_check, radio=self.rc) or self._nav_prearm()
+                              mode_check, radio=self.rc,
+                              fence=self.fence.prearm(self.loop.estimate.pos, self.home)) or self._nav_prearm()
 
     def prearm_ok(self) -> bool:
         return self._prearm() == ""
@@ -467,6 +476,7 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
         self.smart_rtl.start(self.loop.estimate.pos)
         self._events.append(Event(EventKind.ARMED))
         self.say("Arming motors", Severity.INFO)
+        self.fence.armed()
         return Result.accepted()
 
     def flight_summary(self, rec: FlightRecorder | None = None) -> dict:
@@ -540,9 +550,10 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks):
             armed=self.armed or self.motor_testing,
             mode=self.mode, phase=self.flight.phase, landed=self.landed, failsafes=self.fs.active,
             home=self.home, quad_z=self.loop.quad_z, prearm=self.armed or self.prearm_ok(),
-            fence_enabled=self.params.si("FENCE_ENABLE") >= 1, executor=self.executor,
+            fence_enabled=self.fence.enabled != 0, executor=self.executor,
             mission_count=len(self._mission_items), crashed=bool(self.crash.crashed),
             servo_outputs=tuple(self.outputs.servo), mag_cal=self.mag_cal.state(self.time_s), rc_pulses=self.rc_pulses,
             shaper=self.shaper, control=self.loop.last_output, level=self._level_attitude(),
-            navigation=self.nav_status(), accel_offset=self.faults.accel_offset(self.time_s))
+            navigation=self.nav_status(), accel_offset=self.faults.accel_offset(self.time_s),
+            fence=self.fence.status())
         return self._tel

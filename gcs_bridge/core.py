@@ -16,7 +16,8 @@ drops our own frames echoed back, and hands every message to the microservice th
 * :mod:`gcs_bridge.gcs_link`: GCS heartbeats, FS_GCS_TIMEOUT in wall time;
 * :mod:`gcs_bridge.rc_input`: RC_CHANNELS_OVERRIDE / MANUAL_CONTROL, RC_OVERRIDE_TIME in wall time;
 * :mod:`gcs_bridge.params_server`: PARAM_REQUEST_LIST / _READ / PARAM_SET;
-* :mod:`gcs_bridge.mission_server`: the mission transfer protocol;
+* :mod:`gcs_bridge.mission_server`: the mission transfer protocol (mission, fence, rally: one store
+  each, :mod:`gcs_bridge.mission_store`);
 * :mod:`gcs_bridge.ftp`: MAVLink FTP (what it serves: :mod:`gcs_bridge.ftp_files`);
 * :mod:`gcs_bridge.log_server`: the log download (LOG_REQUEST_LIST / _DATA / _END, LOG_ERASE).
 
@@ -51,6 +52,7 @@ from gcs_bridge.gcs_link import GcsLinkWatchdog
 from gcs_bridge.identity import LOAD_COMPID, load_sysid_for
 from gcs_bridge.log_server import LogServer
 from gcs_bridge.mission_server import MissionServer
+from gcs_bridge.mission_store import FenceStore, MissionStore, RallyStore
 from gcs_bridge.outbox import Outbox
 from gcs_bridge.params_server import ParamServer
 from gcs_bridge.position_targets import PositionTargetService
@@ -143,7 +145,9 @@ class MavlinkCore:
         self.targets = PositionTargetService(vehicle, out, self.telemetry, origin)
         self.gcs_link = GcsLinkWatchdog(vehicle, out)
         self.params = ParamServer(vehicle.params, out, rate_hz=param_rate_hz, health=self.health)
-        self.missions = MissionServer(vehicle, out, self.telemetry, origin)
+        self.missions = MissionServer(vehicle, out, self.telemetry, origin,
+                                      stores=[MissionStore(vehicle, self.telemetry, origin), FenceStore(vehicle),
+                                              RallyStore(vehicle)])
         self.ftp = FtpServer(vehicle_files(vehicle.params, logs), out)
         self.logs = LogServer(logs, out, self.telemetry)
         self.rc = RcInputService(vehicle, out, self.sysid)

@@ -17,22 +17,24 @@ from pymavlink import mavutil
 from autopilot.sitl import build_vehicle
 from gcs_bridge.runner import Runner
 from gcs_bridge.tlog import TlogWriter
-from test_third_party_scripts import _free, _run, _tlog
+from test_third_party_scripts import _run, _tlog
+
+from slung_sitl.testing import free_port
 
 RUN = Path(__file__).resolve().parents[1] / "third_party" / "run.py"
 
 
 def test_mavsdk_failure_injection_example_runs_unchanged(tmp_path):
     pytest.importorskip("mavsdk_grpc")
-    if not (_free(14540, socket.SOCK_DGRAM) and _free(50051, socket.SOCK_STREAM)):
-        pytest.skip("UDP 14540 or TCP 50051 is in use (the example's fixed ports)")
     script = third_party.script("mavsdk", "failure_injection.py")
     v = build_vehicle(seed=0, state_dir=tmp_path / "state")
     tlog = TlogWriter(str(tmp_path / "flight.tlog"))
-    r = Runner(v, speedup=1.0, outs=[("127.0.0.1", 14540)], tlog=tlog)   # its waits: asyncio sleeps of real time
+    port, grpc = free_port(), free_port(socket.SOCK_STREAM)    # (its fixed 14540 / 50051 moved by run.py)
+    r = Runner(v, speedup=1.0, outs=[("127.0.0.1", port)], tlog=tlog)   # its waits: asyncio sleeps of real time
     r.start()
     try:
-        code, lines = _run([sys.executable, str(RUN), "--mavsdk-grpc", str(script)], timeout=180)
+        code, lines = _run([sys.executable, str(RUN), "--mavsdk-grpc", "--mavsdk-ports", str(port), str(grpc), str(script)],
+                           timeout=180)
     finally:
         r.close()
         assert r.error is None, r.error

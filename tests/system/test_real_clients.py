@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import third_party
+from vehicle_links import vehicle_link  # noqa: F401  (the fixture)
 from pymavlink import mavutil
 
 from autopilot.sitl import build_vehicle
@@ -57,25 +58,6 @@ def plan_files(tmp_path_factory):
     (d / "m.yaml").write_text(builtin_mission_yaml())
     assert cli_main(["plan", str(d / "m.yaml"), "-q", "-o", str(d / "m.plan"), "-o", str(d / "m.waypoints")]) == 0
     return d / "m.plan", d / "m.waypoints"
-
-
-@pytest.fixture
-def vehicle_link(tmp_path):
-    """start(speedup) -> (vehicle, runner, port): the real vehicle behind the bridge, UDP to ``port``."""
-    made = []
-
-    def start(speedup="max"):
-        v = build_vehicle(seed=0, state_dir=tmp_path / f"state{len(made)}")
-        port = free_port()
-        r = Runner(v, speedup=speedup, outs=[("127.0.0.1", port)])
-        made.append(r)
-        r.start()
-        return v, r, port
-
-    yield start
-    for r in made:
-        r.close()
-        assert r.error is None, r.error
 
 
 def _run_client(args, timeout):
