@@ -9,6 +9,7 @@ skips. What they did is read back from the vehicle's .tlog
 from __future__ import annotations
 
 import math
+import socket
 import subprocess
 import sys
 import time
