@@ -51,7 +51,7 @@ SIM_PARAMS: list[ParamDef] = [
     P("SIM_BATT_CAP_AH", "float", 2.2, 0, 100, "Ah", "Simulated battery capacity (0 unlimited: the voltage stays at SIM_BATT_VOLTAGE); a change also re-initialises the state of charge" + _WORLD),
     P("SIM_ENGINE_FAIL", "int", 0, 0, 15, "", "Motors SIM_ENGINE_MUL applies to, a bitmask of ArduPilot's outputs (1 = motor 1 (right), 2 = motor 2 (left), 4 = motor 3 (front), 8 = motor 4 (rear), QUAD-PLUS)"),
     P("SIM_ENGINE_MUL", "float", 0, 0, 1, "", "Fraction of its command a motor of SIM_ENGINE_FAIL gets (0: dead)"),
-    P("SIM_RC_FAIL", "int", 0, 0, 2, "", "Simulated RC failure: 0 none, 1 no pulses, 2 all channels neutral, throttle 950 us (read by the RC receiver with RC input)"),
+    P("SIM_RC_FAIL", "int", 0, 0, 2, "", "Simulated RC failure: 0 none, 1 no pulses, 2 all channels neutral, throttle 950 us (the receiver reads it: the radio failsafe)"),
     P("SIM_BARO_DISABLE", "int", 0, 0, 1, "", "1: the barometer fails (the height from the GPS, SYS_STATUS unhealthy, pre-arm refuses)"),
     P("SIM_BARO_DRIFT", "float", 0, -10, 10, "m/s", "Simulated barometer drift rate: the height estimate drifts with it"),
     P("SIM_MAG1_FAIL", "int", 0, 0, 1, "", "1: the compass fails (the yaw estimate drifts at the gyro bias, SYS_STATUS unhealthy, pre-arm refuses)"),

@@ -13,7 +13,8 @@ from __future__ import annotations
 import math
 
 from autopilot.crash import CRASH_ANGLE_DEG
-from autopilot.faults import Faults, fault_params
+from autopilot import rc
+from autopilot.faults import Faults, fault_params, rc_signal
 from autopilot.gripper import GripperState
 from mission.executor import MissionState
 from mission.status import Result, Severity
@@ -36,6 +37,16 @@ class Health:
     def _health_param(self, name: str, value: float) -> None:
         if name == "FS_EKF_THRESH":        # a new threshold: the EKF check runs again (it may fail now)
             self.fs.ekf_settled = False
+        elif name == "SIM_RC_FAIL":
+            self._rc_fail(int(value))
+
+    def _rc_fail(self, kind: int) -> None:
+        """SITL's SIM_RC_FAIL on the receiver (:func:`autopilot.faults.rc_signal`): 1 no pulses (the radio
+        failsafe after its timeout, unless a GCS's overrides keep coming), 2 every channel at 1500 us but the
+        throttle at 950 us (under FS_THR_VALUE: the throttle failsafe), 0 the receiver as it was."""
+        radio = self.rc
+        radio.signal = kind != 1
+        radio.set_receiver(rc_signal(rc.idle_pulses(), kind, radio.channels["THROTTLE"]))
 
     # -- what the rest of the vehicle reads ----------------------------------------------------------
     @property

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from autopilot.faults import FAULTS, SIM_PARAMS, fault_params, rc_signal, wind_law
+from autopilot.modes import Mode
 from autopilot.params import ParamError, ParamStore
 from autopilot.sitl import build_vehicle
 from physics.layout import P
@@ -158,16 +159,29 @@ def test_the_named_faults_are_the_rows_they_set():
                            "imu_noise", "snag", "cable", "clog"}
 
 
-def test_sim_rc_fail_is_the_hook_rc_input_reads():
-    """The receiver passes what it reads through rc_signal(pulses, vehicle.faults.rc_fail)."""
-    v = build_vehicle(seed=0)
-    pulses = tuple(v.rc_pulses)
-    assert v.faults.rc_fail == 0 and rc_signal(pulses, 0) == pulses
-    v.params.set("SIM_RC_FAIL", 1, persist=False)
-    assert v.faults.rc_fail == 1 and rc_signal(pulses, v.faults.rc_fail) == (0.0,) * len(pulses)
-    v.params.set("SIM_RC_FAIL", 2, persist=False)
-    neutral = rc_signal(pulses, v.faults.rc_fail)
-    assert neutral[2] == pytest.approx(950e-6) and all(x == pytest.approx(1500e-6) for i, x in enumerate(neutral) if i != 2)
+def test_sim_rc_fail_is_what_the_receiver_reads_and_trips_the_radio_failsafe():
+    """SIM_RC_FAIL as ArduPilot SITL's: 1 the receiver has no pulses (the radio failsafe: RTL), 2 every
+    channel neutral with the throttle at 950 us (under FS_THR_VALUE: the throttle failsafe), 0 back."""
+    for kind, why in ((1, "Radio Failsafe"), (2, "Radio Failsafe")):
+        v = build_vehicle(seed=0)
+        v.advance(1.0)
+        pulses = tuple(v.rc_pulses)
+        assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(5.0).ok
+        v.advance(8.0)
+        v.drain_events()
+        v.params.set("SIM_RC_FAIL", kind, persist=False)
+        v.advance(2.0)
+        texts = [e.text for e in v.drain_events() if e.text]
+        assert v.mode == Mode.RTL and any(t.startswith(why) for t in texts), (kind, texts)
+        if kind == 1:
+            assert tuple(v.rc_pulses) == pulses                # (a receiver without pulses: the last ones held)
+        else:
+            neutral = rc_signal(pulses, 2)
+            assert tuple(v.rc_pulses) == pytest.approx(neutral) and neutral[2] == pytest.approx(950e-6)
+        v.params.set("SIM_RC_FAIL", 0, persist=False)
+        v.advance(1.0)
+        assert tuple(v.rc_pulses) == pytest.approx(pulses)
+        assert any("Radio Failsafe Cleared" in (e.text or "") for e in v.drain_events())
 
 
 def test_the_fault_log_goes_into_the_flight_report():
