@@ -45,6 +45,9 @@ def read_mission(path) -> list:
     return list(plan.items)
 
 
+
+REASON_WAIT_S = 2.0     # wall s a refusal waits for the vehicle's reason (its STATUSTEXT follows the ACK)
+
 class GroundClient(VehicleLink):
     """A ground station on one vehicle (``url``: any ``mavutil`` connection string): modes, arming,
     take-off, GUIDED targets, missions, parameters, and waits on the vehicle's state (docs/testing.md).
@@ -162,6 +165,9 @@ class GroundClient(VehicleLink):
         if res != mavlink.MAV_RESULT_ACCEPTED:
             self.drain()
             why = _reasons(self.texts[first_text:])
+            if not why:       # (the vehicle's reason goes out at its next poll, after the ACK: wait for it)
+                self.recv({"STATUSTEXT"}, REASON_WAIT_S, cond=lambda m: m.severity <= mavlink.MAV_SEVERITY_WARNING)
+                why = _reasons(self.texts[first_text:])
             raise SitlError(f"{what} refused: {result_name(res)}"
                             + (f" ({' | '.join(why)})" if why else "") + f"; {self._state()}")
 
