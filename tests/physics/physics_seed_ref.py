@@ -22,11 +22,12 @@ import numpy as np
 import sympy as sp
 
 
-@functools.lru_cache(maxsize=None)
-def _build():
+def kinematics():
+    """The symbols and the kinematics of the corrected (2.3)-(2.6): ``q``, ``L``, ``r_pen``, the rotation
+    ``R``, the canister's position ``xpen`` and the velocity map ``A`` (9x8); shared with the winch's
+    reference (physics_winch_ref.py), which prescribes L(t)."""
     X, Y, Z, a, b, ph, th, ps = sp.symbols("X Y Z a b phi theta psi", real=True)
     q = sp.Matrix([X, Y, Z, a, b, ph, th, ps])
-    qd = sp.Matrix(sp.symbols("Xd Yd Zd ad bd phid thetad psid", real=True))
     L, rpen = sp.symbols("L r_pen", positive=True)
     cf, sf, ct, st, cp, spp = sp.cos(ph), sp.sin(ph), sp.cos(th), sp.sin(th), sp.cos(ps), sp.sin(ps)
     R = sp.Matrix([[cp * ct, cp * st * sf - spp * cf, cp * st * cf + spp * sf],
@@ -39,6 +40,12 @@ def _build():
     A[0:3, 0:3] = sp.eye(3)
     A[3:6, :] = xpen.jacobian(q)
     A[6:9, 5:8] = Tinv
+    return q, L, rpen, R, xpen, A
+
+
+@functools.lru_cache(maxsize=None)
+def _build():
+    q, L, rpen, R, xpen, A = kinematics()
     dA = [sp.diff(A, qi) for qi in q]          # dA/dq_j, 8 matrices 9x8
     args = (list(q), L, rpen)
     f_A = sp.lambdify(args, A, "numpy")

@@ -27,25 +27,12 @@ import functools
 import numpy as np
 import sympy as sp
 
-from physics_seed_ref import SeedReference
+from physics_seed_ref import SeedReference, kinematics
 
 
 @functools.lru_cache(maxsize=None)
 def _build():
-    X, Y, Z, a, b, ph, th, ps = sp.symbols("X Y Z a b phi theta psi", real=True)
-    q = sp.Matrix([X, Y, Z, a, b, ph, th, ps])
-    L, rpen = sp.symbols("L r_pen", positive=True)
-    cf, sf, ct, st, cp, spp = sp.cos(ph), sp.sin(ph), sp.cos(th), sp.sin(th), sp.cos(ps), sp.sin(ps)
-    R = sp.Matrix([[cp * ct, cp * st * sf - spp * cf, cp * st * cf + spp * sf],
-                   [spp * ct, spp * st * sf + cp * cf, spp * st * cf - cp * sf],
-                   [-st, ct * sf, ct * cf]])
-    Tinv = sp.Matrix([[1, 0, -st], [0, cf, sf * ct], [0, -sf, cf * ct]])
-    zeta = -sp.sqrt(L ** 2 - a ** 2 - b ** 2)
-    xpen = sp.Matrix([X, Y, Z]) + R * sp.Matrix([a, b, zeta - rpen])
-    A = sp.zeros(9, 8)
-    A[0:3, 0:3] = sp.eye(3)
-    A[3:6, :] = xpen.jacobian(q)
-    A[6:9, 5:8] = Tinv
+    q, L, rpen, _R, xpen, A = kinematics()
     B = sp.zeros(9, 1)
     B[3:6, 0] = sp.diff(xpen, L)
     args = (list(q), L, rpen)
