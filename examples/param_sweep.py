@@ -9,17 +9,21 @@ apart: too seldom for the 2 Hz ``swing`` value to catch a leg's peak.)
 
 For each value the script sets the parameter (PARAM_SET, checked against the PARAM_VALUE echo: a value
 out of range is refused by the vehicle and reported), flies ``--leg`` metres east from a hover and back
-at ``--alt``, and records from the NAMED_VALUE_FLOAT ``swing`` (deg) the largest swing of the canister
-and the time the legs took (simulated seconds). The vehicle stays in the air between values.
+at ``--alt``, and records from the NAMED_VALUE_FLOAT ``swing`` (rad, printed in degrees) the largest
+swing of the canister and the time the legs took (simulated seconds). Before the first value it hovers
+until the lift-off's swing has died down, so that the first leg's figure is the leg's own. The vehicle stays in the air between values.
 Default: WPNAV_ACCEL (cm/s/s, the navigator's horizontal acceleration limit): a harder start and stop
 swings the canister more and makes the legs shorter. Any parameter works (``slung-sitl params``).
 """
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from slung_sitl.testing import GroundClient, SitlError
+
+SETTLE_S = 8.0      # simulated s of hover after the take-off
 
 
 def fly_leg(gcs: GroundClient, north: float, east: float, alt: float, leg: float) -> tuple[float, float]:
@@ -28,7 +32,7 @@ def fly_leg(gcs: GroundClient, north: float, east: float, alt: float, leg: float
 
     def watch(m):
         if m.get_type() == "NAMED_VALUE_FLOAT" and m.name == "swing":
-            swing[0] = max(swing[0], m.value)
+            swing[0] = max(swing[0], math.degrees(m.value))
     gcs.on_message = watch
     t0 = gcs.sim_time
     try:
@@ -60,6 +64,7 @@ def main(argv=None) -> int:
         before = gcs.get_param(args.param)
         gcs.wait_armable()
         gcs.takeoff(args.alt)
+        gcs.sleep(SETTLE_S)                      # the lift-off's swing dies down before the first leg
         north, east, _ = gcs.position()
         for v in values:
             in_force = gcs.set_param(args.param, v)

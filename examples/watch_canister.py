@@ -6,7 +6,7 @@
 
 The canister is its own MAVLink system (the vehicle's sysid + 100, component MAV_COMP_ID_USER11): its
 GLOBAL_POSITION_INT puts it on a map. The vehicle sends the cable's state as NAMED_VALUE_FLOATs:
-``tension`` (N), ``swing`` (deg from the vertical), ``submerged`` (0..1), ``fill_ml`` and the canister's
+``tension`` (N), ``swing`` (rad from the vertical; plotted in degrees), ``submerged`` (0..1), ``fill_ml`` and the canister's
 offset from the quad ``load_dn``/``load_de``/``load_dd`` (m, NED). This script takes off in GUIDED,
 flies ``--leg`` metres east and back, lands, and plots swing, tension and both altitudes against
 simulated time.
@@ -14,6 +14,7 @@ simulated time.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 import matplotlib
@@ -63,7 +64,7 @@ def main(argv=None) -> int:
     finally:
         gcs.close()
 
-    swing = named.get("swing", [])
+    swing = [(t, math.degrees(v)) for t, v in named.get("swing", [])]     # the vehicle sends radians
     tension = named.get("tension", [])
     if not swing or not tension or not load_alt:
         print(f"watch_canister: no canister data (NAMED_VALUE_FLOATs: {sorted(named)}, "

@@ -220,7 +220,10 @@ def test_wind_of_8_mps_during_the_fill_is_held_or_cut_by_the_lift_margin(sitl):
     assert rep["final_distance_from_home_m"] < 1.5
 
 
-@pytest.mark.sitl(faults=[{"phase": "fill", "after": 5, "snag": 40}, {"phase": "abort", "after": 5, "snag": 0}])
+# speed-up 20: the vehicle polls its streams every 20 ms of wall time; flat out (~270x) the 2 Hz tension
+# value goes out ~5 simulated s apart and can miss the 5 s the canister is held after the abort
+@pytest.mark.sitl(speedup=20,
+                  faults=[{"phase": "fill", "after": 5, "snag": 40}, {"phase": "abort", "after": 5, "snag": 0}])
 def test_a_snag_trips_the_sample_snag_rule_and_the_report_names_it(sitl):
     """The canister caught 5 s into the fill (a 40 N snag, more than the quad can pull): at the climb-out the
     tension passes SAMPLE_TENS_MAX for SAMPLE_SNAG_S, the SAMPLE aborts ("snag") and asks RTL; the vehicle
