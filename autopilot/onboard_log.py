@@ -180,7 +180,7 @@ class OnboardLog:
         """After a watched run: the rows it wrote at the boundaries it passed."""
         if self.recording and watch[NW.ROWS_N] > 0:
             rows = loop.watched_rows(watch)
-            self._add(("rows", rows), float(rows[-1, LR.T]))
+            self._add(("rows", rows), float(rows[-1, LR.T]), float(rows[0, LR.T]))
 
     def events(self, v) -> None:
         """What happened since the last look: the mission executor's and the vehicle's events (in
@@ -313,11 +313,13 @@ class OnboardLog:
     def _event(self, t: float, kind: str, data) -> None:
         self._add(("event", t, kind, data), t)
 
-    def _add(self, item, t: float) -> None:
+    def _add(self, item, t: float, t0: float | None = None) -> None:
+        """``item`` covers simulation time ``t0`` (its first row; default ``t``) .. ``t``: a block
+        holds BLOCK_S of them."""
         self._items.append(item)
         if self._first_t is None:
-            self._first_t = t
-        elif t - self._first_t >= BLOCK_S:
+            self._first_t = t if t0 is None else t0
+        if t - self._first_t >= BLOCK_S:
             self._flush()
 
     def _flush(self) -> None:

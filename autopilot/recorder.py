@@ -9,7 +9,11 @@ import math
 
 import numpy as np
 
+from autopilot.logrow import LR
 from autopilot.watch import NW_EPS_T
+from physics.layout import AUX, X
+from physics.plant import Outputs
+from physics.state import State
 
 FIELDS = ("t", "x", "y", "z", "vx", "vy", "vz", "lx", "ly", "lz", "swing", "tension", "taut", "fill_ml",
           "submerged", "batt_v", "batt_a", "energy_wh", "mah", "armed", "landed", "load_ground",
@@ -46,11 +50,11 @@ class FlightRecorder:
         t = vehicle.time_s
         if t + NW_EPS_T < self._next and not force:
             return False
-        self._next = t + self.dt
-        goal = vehicle.shaper.goal
-        self._taken.append((t, vehicle.loop.state, vehicle.truth, float(vehicle.armed), float(goal[0]), float(goal[1])))
-        if len(self._taken) >= BATCH:
-            self._make_rows()
+        self._take(t, vehicle.loop.state, vehicle.truth, vehicle)
+        return True
+
+    def _labels(self, t: float, vehicle) -> None:
+        """The changes of the phase label, the mode and the failsafes since the last sample."""
         ex = vehicle.executor
         phase = (ex.sample_phase if ex is not None else "") or vehicle.flight.phase
         mode = vehicle.mode.value
@@ -65,7 +69,29 @@ class FlightRecorder:
             if fs not in self._fs_seen:
                 self._fs_seen.add(fs)
                 self.failsafes.append((t, fs))
-        return True
+
+    def sample_rows(self, rows: np.ndarray, vehicle) -> int:
+        """The samples due at the navigation boundaries of ``rows`` (onboard-log rows,
+        :data:`autopilot.logrow.LR`, oldest first) that a watched run passed (:mod:`autopilot.watch`):
+        what :meth:`sample` would have taken at each of them (the mode, the phase and the failsafes
+        cannot change inside a watched run: they are the vehicle's now). Returns the number taken."""
+        n = 0
+        plant = vehicle.loop.plant
+        for r in rows:
+            t = float(r[LR.T])
+            if t + NW_EPS_T >= self._next:
+                x = r[LR.X:LR.X + X.SIZE].copy()
+                self._take(t, State(t, x), Outputs(t, x, r[LR.AUX:LR.AUX + AUX.SIZE].copy(), plant), vehicle)
+                n += 1
+        return n
+
+    def _take(self, t: float, state, truth, vehicle) -> None:
+        self._next = t + self.dt
+        self._labels(t, vehicle)
+        goal = vehicle.shaper.goal
+        self._taken.append((t, state, truth, float(vehicle.armed), float(goal[0]), float(goal[1])))
+        if len(self._taken) >= BATCH:
+            self._make_rows()
 
     def _make_rows(self) -> None:
         for t, st, tr, armed, gx, gy in self._taken:

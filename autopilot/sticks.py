@@ -90,6 +90,15 @@ class Sticks:
             if text:
                 self.say(text, Severity.WARNING)
 
+    def _path_bound(self):
+        """(the path's last point, SRTL_ACCURACY) while :meth:`_sample_path` would add a point to a
+        sample farther than that from it, else None: a watched run keeps inside it
+        (:mod:`autopilot.watch`)."""
+        path = self.smart_rtl
+        if self.flying and self.mode != Mode.SMART_RTL and path.active and path.points:
+            return path.points[-1], self.params.si("SRTL_ACCURACY")
+        return None
+
     def _read_aux_options(self) -> dict[int, int]:
         """Channel -> RCn_OPTION of the channels that have one (ArduPilot reads no other switch)."""
         return {n: int(self.params[f"RC{n}_OPTION"]) for n in range(1, rc.RC_CHANNELS + 1)

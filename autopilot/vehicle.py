@@ -41,7 +41,7 @@ from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
 from autopilot.sticks import Sticks
 from autopilot.summary import flight_summary
-from autopilot.watch import WATCH_MAX_PERIODS, NavigationWatch
+from autopilot.watch import NW, WATCH_MAX_PERIODS, NavigationWatch
 from mission import bounds
 from mission.executor import MissionExecutor, MissionState
 from mission.items import MissionItem
@@ -179,6 +179,8 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
             n -= done
             if watch is not None:
                 self.onboard_log.watched(self.loop, watch)
+                if self.armed and self.recorder is not None and watch[NW.ROWS_N] > 0:
+                    self.recorder.sample_rows(self.loop.watched_rows(watch), self)
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
                     self._truth = tr
@@ -212,14 +214,14 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
                 or not self._health_quiet()):         # a calibration, a switch, a fault: autopilot.health)
             return None
         armed = self.armed
-        rec = self.recorder
+        recording = armed and self.recorder is not None      # (its samples come from the run's rows)
         return self.watch.bounds(
             armed=armed, fs=self.fs, crash=self.crash, events=self._truth.events, tip_angle=self._tip_angle,
             watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
                        and self.flight_mode.watchable(self)),
             landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
-            recorder_due=min(rec.next_due if armed and rec is not None else math.inf, self._radio_due()),
-            log_rows=self.onboard_log.recording, pos=self.loop.estimate.pos,
+            timer_due=self._radio_due(), log_rows=self.onboard_log.recording or recording,
+            pos=self.loop.estimate.pos, path=self._path_bound() if recording else None,
             att_err=math.radians(CRASH_ANGLE_DEG) if self.params.si("FS_CRASH_CHECK") >= 1 else math.inf)
 
     def _refresh(self) -> None:

@@ -2,18 +2,20 @@
 in one compiled call that stops at the first period boundary where a rule would act.
 
 Most navigation ticks change nothing: hovering, flying to a GUIDED target or sitting on the ground, the
-tick only checks the failsafes, the crash registers and the landed flag, and the flight recorder
-samples at 10 Hz. After such a tick :meth:`NavigationWatch.bounds` asks each rule for the bounds inside
-which it would do nothing (the failsafes: the voltage on the same side of ``BATT_LOW_VOLT`` /
-``BATT_CRT_VOLT``, the charge under the next capacity limit, the estimate on the same side of every
-fence's limits; the crash checks: the plant's event registers unchanged, no tilt past the tip angle
-on the ground) and for the first time a timer falls due (a battery timer, the recorder's sample, the
-auto-disarm); :func:`watched_ticks` then runs the periods, evaluating the plant's outputs at each
-boundary as the tick would, and stops before the first boundary outside the bounds, where the Python
-tick runs. A phase that steps (take-off, land, RTL), a mode with work at every tick (AUTO's mission)
-or a velocity target is never watched. The bounds err on the safe side: a stop for nothing costs a
-tick, never a difference. The flight is the same bit for bit as one call per period
-(``Vehicle.watch_periods = False``; ``tests/autopilot/test_watched_periods.py``).
+tick only checks the failsafes, the crash registers and the landed flag, and the flight recorder samples
+at 10 Hz (inside a run, from the onboard log's rows the run writes at each boundary:
+:meth:`autopilot.recorder.FlightRecorder.sample_rows`). After such a tick :meth:`NavigationWatch.bounds`
+asks each rule for the bounds inside which it would do nothing (the failsafes: the voltage on the same
+side of ``BATT_LOW_VOLT`` / ``BATT_CRT_VOLT``, the charge under the next capacity limit, the estimate on
+the same side of every fence's limits; the crash checks: the plant's event registers unchanged, no tilt
+past the tip angle on the ground; SMART_RTL's path: the estimate closer to its last point than
+SRTL_ACCURACY) and for the first time a timer falls due (a battery timer, the auto-disarm, the radio's
+timeout); :func:`watched_ticks` then runs the periods, evaluating the plant's outputs at each boundary
+as the tick would, and stops before the first boundary outside the bounds, where the Python tick runs. A
+phase that steps (take-off, land, RTL), a mode with work at every tick (AUTO's mission) or a velocity
+target is never watched. The bounds err on the safe side: a stop for nothing costs a tick, never a
+difference. The flight is the same bit for bit as one call per period (``Vehicle.watch_periods =
+False``; ``tests/autopilot/test_watched_periods.py``).
 
 Everything of the watch is here: the vector :data:`NW`, the bounds of each rule, the kernels. The
 rules themselves keep their one implementation (:mod:`autopilot.failsafe`, :mod:`autopilot.crash`,
@@ -53,12 +55,13 @@ NW = layout(
     ("ROWS_ON", 1),    # 1: write the onboard log's row (autopilot.logrow) at each boundary passed
     ("ROWS_N", 1),     # out: rows written since the vehicle set it to 0
     ("ATT_ERR", 1),    # rad, an attitude error (desired against estimated thrust axis) beyond this stops the run
+    ("SR", 4),         # m, (x, y, z, r): the estimate within r of (x, y, z) (SMART_RTL's last point; inf: off)
 )
 NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
 NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold
 # NW.WHY: which bound of the navigation watch stopped a watched run
 WATCH_DUE, WATCH_VOLTS, WATCH_CHARGE, WATCH_FENCE, WATCH_LANDED, WATCH_EVENTS, WATCH_TIP = 1, 2, 3, 4, 5, 6, 7
-WATCH_ATTITUDE = 8
+WATCH_ATTITUDE, WATCH_PATH = 8, 9
 WATCH_MAX_PERIODS = 50    # navigation periods in one watched call at most (1 s: bounds the noise drawn ahead)
 
 
@@ -85,6 +88,11 @@ def _watch_broken(W, t, x, aux, est, out):
     fx, fy = est[E.POS] - W[NW.FZ], est[E.POS + 1] - W[NW.FZ + 1]
     if fx * fx + fy * fy > W[NW.FZ + 2] * W[NW.FZ + 2]:
         return WATCH_FENCE
+    r = W[NW.SR + 3]
+    if r < np.inf:
+        sx, sy, sz = est[E.POS] - W[NW.SR], est[E.POS + 1] - W[NW.SR + 1], est[E.POS + 2] - W[NW.SR + 2]
+        if sx * sx + sy * sy + sz * sz >= r * r:
+            return WATCH_PATH
     landed = 1.0 if x[Lx.X.LANDED] > 0.5 else 0.0
     if landed != W[NW.LANDED]:
         return WATCH_LANDED
@@ -170,16 +178,19 @@ class NavigationWatch:
         self.W[NW.PERIOD] = period
 
     def bounds(self, *, armed: bool, watchable: bool, fs, crash, events, tip_angle: float, landed: bool,
-               home, disarm_due: float, recorder_due: float, log_rows: bool = False,
-               att_err: float = math.inf, pos=(0.0, 0.0, 0.0)) -> np.ndarray | None:
+               home, disarm_due: float, timer_due: float, log_rows: bool = False,
+               att_err: float = math.inf, pos=(0.0, 0.0, 0.0), path=None) -> np.ndarray | None:
         """The watch for the periods after a navigation tick, or None when the tick has work at every
         period (``watchable`` False: a phase that steps, a mode's step, a velocity target). ``fs``: the
         :class:`autopilot.failsafe.Failsafes`; ``crash``: the :class:`autopilot.crash.CrashMonitor`
         and the plant's ``events``, ``tip_angle`` (rad); ``disarm_due``: when the auto-disarm falls due
-        (s, inf: never); ``recorder_due``: the flight recorder's next sample (s, inf: not recording);
-        ``log_rows``: the onboard log is recording (the run writes its rows); ``att_err``: the attitude
-        error (rad) past which the crash check counts (inf: it does not); ``pos``: the estimate at the
-        tick (ENU m)."""
+        (s, inf: never); ``timer_due``: another timer's (the radio's; s, inf: none); ``log_rows``: the
+        run writes the onboard log's rows at the boundaries it passes (the log records, or the flight
+        recorder samples from them: :meth:`autopilot.recorder.FlightRecorder.sample_rows`);
+        ``att_err``: the attitude error (rad) past which the crash check counts (inf: it does not);
+        ``pos``: the estimate at the tick (ENU m); ``path``: (SMART_RTL's last point, SRTL_ACCURACY)
+        while the recorder's samples feed its path (:meth:`autopilot.srtl.SmartRtlPath.sample` adds
+        no point closer than that), else None."""
         if armed and not watchable:
             return None
         W = self.W
@@ -188,9 +199,14 @@ class NavigationWatch:
         if not self._crash(W, crash, events, tip_angle):
             return None
         W[NW.LANDED] = 1.0 if landed else 0.0
-        W[NW.T_DUE] = min(due, disarm_due, recorder_due)
+        W[NW.T_DUE] = min(due, disarm_due, timer_due)
         W[NW.ROWS_ON], W[NW.ROWS_N] = (1.0 if log_rows else 0.0), 0.0
         W[NW.ATT_ERR] = att_err * (1.0 - NW_MARGIN) if armed and not landed else math.inf
+        if path is None:
+            W[NW.SR:NW.SR + 4] = (0.0, 0.0, 0.0, math.inf)
+        else:
+            (px, py, pz), acc = path
+            W[NW.SR:NW.SR + 4] = (px, py, pz, acc * (1.0 - NW_MARGIN))
         return W
 
     @staticmethod

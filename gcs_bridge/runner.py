@@ -47,8 +47,10 @@ INPUT_CHECK_S = 0.002      # flat out: wall time between non-blocking looks for 
                            # a SERVICE_PERIOD_S later (seconds of sim time: an arm followed by MISSION_START
                            # raced DISARM_DELAY); each look is one epoll_wait with no timeout
 MAX_HOLD_S = 0.05          # never hold the sockets longer than this while catching up
-FLAT_OUT_PERIODS = 5       # flat out: navigation periods per vehicle.advance between the looks for input
-                           # (0.1 s of sim time, well under INPUT_CHECK_S of wall time at any speed here)
+FLAT_OUT_PERIODS = 25      # flat out: navigation periods per vehicle.advance between the looks for input
+                           # (0.5 s of sim time, 1-5 ms of wall time here): a hover's quiet periods run in
+                           # one watched kernel call of up to that length (x 1.36 in sim s per CPU s
+                           # against 5 periods, in-process A/B of the stack bench)
 CATCH_UP_PERIODS = 10      # navigation periods per vehicle.advance while catching up: a wake's periods in
                            # one call, which runs the quiet ones in one kernel call (autopilot.vehicle);
                            # MAX_HOLD_S is checked between calls

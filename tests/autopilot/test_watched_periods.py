@@ -263,6 +263,7 @@ def _state():
     W[NW.FZ:NW.FZ + 3] = (0.0, 0.0, math.inf)
     W[NW.TIP] = 1.0
     W[NW.ATT_ERR] = math.radians(30.0)
+    W[NW.SR:NW.SR + 4] = (0.0, 0.0, 0.0, math.inf)
     x = np.zeros(Lx.X.SIZE)
     aux = np.zeros(Lx.AUX.SIZE)
     aux[Lx.AUX.VBUS] = 12.0
@@ -285,6 +286,9 @@ def test_each_bound_of_the_watch_stops_the_run():
         L.WATCH_EVENTS: lambda W, x, aux, est: aux.__setitem__(Lx.AUX.SN_N, 1.0),
         L.WATCH_TIP: lambda W, x, aux, est: (aux.__setitem__(Lx.AUX.LEGLOAD, 5.0),
                                              x.__setitem__(Lx.X.EUL, 1.2)),
+        # SMART_RTL's path would take a point: the estimate 2 m from its last one (SRTL_ACCURACY 2)
+        L.WATCH_PATH: lambda W, x, aux, est: (W.__setitem__(slice(NW.SR, NW.SR + 4), (1.0, 2.0, 3.0, 2.0)),
+                                              est.__setitem__(slice(E.POS, E.POS + 3), (1.0, 2.0, 5.0))),
     }
     for why, change in cases.items():
         W, x, aux, est = _state()
@@ -304,6 +308,10 @@ def test_each_bound_of_the_watch_stops_the_run():
     W[NW.FZ:NW.FZ + 3] = (3.0, 4.0, 4.99)        # farther from where the zones were checked than their clearance
     assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == L.WATCH_FENCE
     W[NW.FZ + 2] = 5.01
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == 0
+    W, x, aux, est = _state()
+    W[NW.SR:NW.SR + 4] = (1.0, 2.0, 3.0, 2.0)
+    est[E.POS:E.POS + 3] = (1.0, 2.0, 4.99)       # closer to the path's last point than SRTL_ACCURACY
     assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == 0
     W, x, aux, est = _state()
     x[Lx.X.EUL] = 1.2                             # tilted in the air is no tip-over
@@ -455,6 +463,7 @@ def _pilot_flight(watched: bool, step: float):
 def test_a_pilots_flight_is_the_same_watched_or_not(reasons, step):
     a, ta = _pilot_flight(True, step)
     watched = sum(reasons.values())
+    assert reasons[L.WATCH_PATH] > 0, reasons     # (the stick's leg and the lean: the path took points)
     reasons.clear()
     b, tb = _pilot_flight(False, step)
     assert not reasons

@@ -49,7 +49,8 @@ def test_a_full_queue_drops_blocks_counts_them_and_the_vehicle_warns(tmp_path, m
         slow(self, items, out)
     monkeypatch.setattr(W.DataflashLog, "_data", held)
     v, sink = _vehicle(tmp_path, queue_blocks=2)
-    _arm_and_fly(v, 16.0)                # 8 blocks of 2 s: the queue holds 2
+    _arm_and_fly(v, 24.0)                # 8+ blocks of 2-3 s (a block ends at the run that passes 2 s;
+    # a watched hover's run is up to 1 s): the worker holds the first, the queue 2
     assert sink.dropped >= 4
     texts = [e.text for e in v.drain_events()]
     assert any("block(s) of log data dropped so far: the log writer fell behind" in t for t in texts)
