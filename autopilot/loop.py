@@ -355,8 +355,9 @@ class ControlLoop:
 
     def watched_rows(self, watch: np.ndarray) -> np.ndarray:
         """The onboard log's rows (:data:`autopilot.logrow.LR`) the last watched run wrote at the
-        boundaries it passed (``watch[NW.ROWS_ON]``), a copy, oldest first."""
-        return self._rows[:int(watch[NW.ROWS_N])].copy()
+        boundaries it passed (``watch[NW.ROWS_ON]``), oldest first: a view of the loop's buffer, valid
+        until the next run (copy what is kept)."""
+        return self._rows[:int(watch[NW.ROWS_N])]
 
     def log_row(self, rows: np.ndarray, j: int, truth) -> None:
         """Row ``j`` of ``rows`` (:data:`autopilot.logrow.LR`) at the present navigation boundary, with

@@ -33,11 +33,11 @@ import numpy as np
 
 from autopilot.logrow import LR
 from autopilot.modes import number_of
-from autopilot.watch import NW
 from mission.params import P
 from mission.status import EventKind, Severity
 
 BLOCK_S = 2.0          # s of simulation time handed to the sink at a time (ArduPilot writes at least every 2 s)
+BLOCK_ROWS = 256       # rows a block holds at most (2 s at 50 Hz is 100; a fuller block is handed over early)
 FAULT = "logging"      # the vehicle's storage_faults key
 DROP_REPORT_S = 10.0   # s: blocks dropped are reported at most this often
 RECENT_S = 10.0        # s: how long an event read is remembered (to read it once from two lists)
@@ -110,7 +110,7 @@ class _NoLog:
     def events(self, v) -> None:
         pass
 
-    def watched(self, loop, watch) -> None:
+    def watched(self, rows) -> None:
         pass
 
     def close(self) -> None:
@@ -133,6 +133,11 @@ class OnboardLog:
         self.recording = False     # rows are recorded (armed, or logging disarmed)
         self._items: list = []
         self._first_t: float | None = None
+        # the block's rows, written in place (no array per navigation tick); the items name their span
+        # (("rows", start, end)) until the block is handed over as one copy
+        self._block = np.empty((BLOCK_ROWS, LR.SIZE))
+        self._n = 0
+        self._seg = 0              # the first row not yet named by an item
         self._lists = {"vehicle": (None, 0), "executor": (None, 0)}   # event lists being read, how far
         # the texts and items read lately (id -> (event, t)): the vehicle's drain hands the executor's
         # events on in its own list, so that they can be read twice
@@ -171,16 +176,17 @@ class OnboardLog:
         """At the end of a navigation tick: the row of this boundary as the tick leaves it (what the
         telemetry then shows; ``v.truth`` refreshed at its start), then the tick's events."""
         if self.recording:
-            row = np.empty((1, LR.SIZE))
-            v.loop.log_row(row, 0, v.truth)
-            self._add(("rows", row), v.time_s)
+            j = self._room(1)
+            v.loop.log_row(self._block, j, v.truth)
+            self._rows_added(j + 1, v.time_s, v.time_s)
         self.events(v)
 
-    def watched(self, loop, watch) -> None:
-        """After a watched run: the rows it wrote at the boundaries it passed."""
-        if self.recording and watch[NW.ROWS_N] > 0:
-            rows = loop.watched_rows(watch)
-            self._add(("rows", rows), float(rows[-1, LR.T]), float(rows[0, LR.T]))
+    def watched(self, rows: np.ndarray) -> None:
+        """After a watched run: the rows it wrote at the boundaries it passed (oldest first; copied)."""
+        if self.recording and len(rows):
+            j = self._room(len(rows))
+            self._block[j:j + len(rows)] = rows
+            self._rows_added(j + len(rows), float(rows[-1, LR.T]), float(rows[0, LR.T]))
 
     def events(self, v) -> None:
         """What happened since the last look: the mission executor's and the vehicle's events (in
@@ -311,20 +317,39 @@ class OnboardLog:
         self.open = self.recording = False
 
     def _event(self, t: float, kind: str, data) -> None:
-        self._add(("event", t, kind, data), t)
+        self._name_rows()
+        self._items.append(("event", t, kind, data))
+        self._counted(t, t)
 
-    def _add(self, item, t: float, t0: float | None = None) -> None:
-        """``item`` covers simulation time ``t0`` (its first row; default ``t``) .. ``t``: a block
-        holds BLOCK_S of them."""
-        self._items.append(item)
+    def _room(self, k: int) -> int:
+        """The block's first free row, with room for ``k`` more (the block handed over early if full)."""
+        if self._n + k > BLOCK_ROWS:
+            self._flush()
+        return self._n
+
+    def _rows_added(self, n: int, t: float, t0: float) -> None:
+        """Rows up to ``n`` written, covering simulation time ``t0`` .. ``t``."""
+        self._n = n
+        self._counted(t, t0)
+
+    def _name_rows(self) -> None:
+        if self._n > self._seg:
+            self._items.append(("rows", self._seg, self._n))
+            self._seg = self._n
+
+    def _counted(self, t: float, t0: float) -> None:
+        """What was added covers ``t0`` .. ``t``: a block holds BLOCK_S of simulation time."""
         if self._first_t is None:
-            self._first_t = t if t0 is None else t0
+            self._first_t = t0
         if t - self._first_t >= BLOCK_S:
             self._flush()
 
     def _flush(self) -> None:
+        self._name_rows()
         if self._items:
-            items, self._items, self._first_t = self._items, [], None
+            rows = self._block[:self._n].copy()
+            items = [("rows", rows[it[1]:it[2]]) if it[0] == "rows" else it for it in self._items]
+            self._items, self._first_t, self._n, self._seg = [], None, 0, 0
             self.sink.write(items)
 
     def _health(self, v) -> None:

@@ -41,7 +41,7 @@ from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
 from autopilot.sticks import Sticks
 from autopilot.summary import flight_summary
-from autopilot.watch import NW, WATCH_MAX_PERIODS, NavigationWatch
+from autopilot.watch import WATCH_MAX_PERIODS, NavigationWatch
 from mission import bounds
 from mission.executor import MissionExecutor, MissionState
 from mission.items import MissionItem
@@ -178,9 +178,10 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
             self._ticks += done
             n -= done
             if watch is not None:
-                self.onboard_log.watched(self.loop, watch)
-                if self.armed and self.recorder is not None and watch[NW.ROWS_N] > 0:
-                    self.recorder.sample_rows(self.loop.watched_rows(watch), self)
+                rows = self.loop.watched_rows(watch)
+                self.onboard_log.watched(rows)
+                if self.armed and self.recorder is not None:
+                    self.recorder.sample_rows(rows, self)
                 tr = self.loop.boundary_outputs()
                 if tr is not None:           # the plant's outputs at the last boundary passed
                     self._truth = tr
