@@ -215,12 +215,13 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
                 or not self._health_quiet()):         # a calibration, a switch, a fault: autopilot.health)
             return None
         armed = self.armed
+        if armed and not (self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
+                          and self.flight_mode.watchable(self)):
+            return None                     # (a phase that steps, a mode's step, a velocity target)
         recording = armed and self.recorder is not None      # (its samples come from the run's rows)
         return self.watch.bounds(
             armed=armed, fs=self.fs, crash=self.crash, events=self._truth.events, tip_angle=self._tip_angle,
-            watchable=(self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
-                       and self.flight_mode.watchable(self)),
-            landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
+            watchable=True, landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
             timer_due=self._radio_due(), log_rows=self.onboard_log.recording or recording,
             pos=self.loop.estimate.pos, path=self._path_bound() if recording else None,
             att_err=math.radians(CRASH_ANGLE_DEG) if self.params.si("FS_CRASH_CHECK") >= 1 else math.inf)
