@@ -29,7 +29,7 @@ from autopilot.ekf import NOMINAL_HDOP, NavFilter
 from mission.items import MOTOR_OF_CHANNEL
 from mission.params import P, ParamDef
 from mission.status import Severity
-from physics.dynamics import ocv
+from physics.drive import ocv
 from physics.environment import FluidLaw
 from physics.schema import ConfigError
 

@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from physics import dynamics
+from physics import drive
 from physics import layout as Lx
 from physics.environment import FluidLaw
 
@@ -61,7 +61,7 @@ class FaultInputs:
             p[Lx.P.CAP_C] = math.inf if capacity_mah <= 0.0 else float(capacity_mah) * 3.6
         if voltage is not None:
             per_cell = float(voltage) / self.params.battery_cells
-            soc = float(np.interp(per_cell, dynamics._OCV, dynamics._SOC))      # the OCV curve rises
+            soc = float(np.interp(per_cell, drive._OCV, drive._SOC))      # the OCV curve rises
             p[Lx.P.SOC_OFS] = (1.0 - float(charge_drawn) / float(p[Lx.P.CAP_C])) - soc
 
     def snag(self, breaking_force: float) -> None:

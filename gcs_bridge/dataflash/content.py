@@ -23,7 +23,7 @@ from gcs_bridge.dataflash.fields import (BLOCKWIDE_FNS, BLOCKWIDE_WIDTH, CRASH_C
 from gcs_bridge.dataflash.format import RowPacker
 from gcs_bridge.dataflash.messages import BITS, BY_NAME, MESSAGES
 from gcs_bridge.identity import VERSION_TEXT
-from physics.dynamics import ocv
+from physics.drive import ocv
 
 NAN = math.nan
 

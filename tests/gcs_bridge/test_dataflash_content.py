@@ -21,7 +21,7 @@ from autopilot.sitl import build_vehicle
 from gcs_bridge import convert as C
 from gcs_bridge.dataflash.writer import DataflashLog
 from physics import layout as Lx
-from physics.dynamics import ocv
+from physics.drive import ocv
 from physics.plant import Outputs
 
 X, AUX = Lx.X, Lx.AUX

@@ -37,6 +37,7 @@ LATENCY = "tests/autopilot/test_control_margins.py::test_the_flown_plant_tolerat
 D_, C_, E_ = "physics/dynamics.py", "physics/canister.py", "physics/events.py"
 R_, H_, T_, P_ = "physics/rotor.py", "physics/hull.py", "physics/terrain.py", "physics/params.py"
 W_ = "physics/winch.py"
+DR_ = "physics/drive.py"
 LQR_ = "autopilot/control/lqr.py"
 PACKAGES = ("physics", "mission", "autopilot", "gcs_bridge", "slung_sitl")
 MUTATIONS = [
@@ -71,21 +72,21 @@ MUTATIONS = [
      "return 1.2 * math.sqrt(2.0) * self.vehicle_arm_length", ROT),
     ("inflow momentum 2 lam_c x1.2", R_, "bq = 2.0 * lam_c + k", "bq = 2.4 * lam_c + k", ROT),
     ("inflow lift slope x1.2", P_, "LIFT_SLOPE = 5.73", "LIFT_SLOPE = 6.876", ROT),
-    ("inflow axial velocity sign", D_, "vbz = R02 * ra0 + R12 * ra1 + R22 * ra2", "vbz = -(R02 * ra0 + R12 * ra1 + R22 * ra2)", ROT),
-    ("inflow pitch-rate sign", D_, "        T1 *= inflow_factor(vbz - qr * l, om1, Rr, ik, ith, ict0)\n"
+    ("inflow axial velocity sign", DR_, "vbz = R02 * ra0 + R12 * ra1 + R22 * ra2", "vbz = -(R02 * ra0 + R12 * ra1 + R22 * ra2)", ROT),
+    ("inflow pitch-rate sign", DR_, "        T1 *= inflow_factor(vbz - qr * l, om1, Rr, ik, ith, ict0)\n"
      "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
      "        T3 *= inflow_factor(vbz + qr * l, om3, Rr, ik, ith, ict0)",
      "        T1 *= inflow_factor(vbz + qr * l, om1, Rr, ik, ith, ict0)\n"
      "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
      "        T3 *= inflow_factor(vbz - qr * l, om3, Rr, ik, ith, ict0)", ROT),
-    ("inflow pitch-rate sign (the flown plant's latency tolerance)", D_,
+    ("inflow pitch-rate sign (the flown plant's latency tolerance)", DR_,
      "        T1 *= inflow_factor(vbz - qr * l, om1, Rr, ik, ith, ict0)\n"
      "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
      "        T3 *= inflow_factor(vbz + qr * l, om3, Rr, ik, ith, ict0)",
      "        T1 *= inflow_factor(vbz + qr * l, om1, Rr, ik, ith, ict0)\n"
      "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
      "        T3 *= inflow_factor(vbz - qr * l, om3, Rr, ik, ith, ict0)", LATENCY),
-    ("inflow roll-rate sign", D_, "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
+    ("inflow roll-rate sign", DR_, "        T2 *= inflow_factor(vbz - pr * l, om2, Rr, ik, ith, ict0)\n"
      "        T3 *= inflow_factor(vbz + qr * l, om3, Rr, ik, ith, ict0)\n"
      "        T4 *= inflow_factor(vbz + pr * l, om4, Rr, ik, ith, ict0)",
      "        T2 *= inflow_factor(vbz + pr * l, om2, Rr, ik, ith, ict0)\n"

@@ -44,7 +44,7 @@ CTRL = ["tests/autopilot/test_control_signs.py"]
 #: the battery per file: the suite's fast tests that pin the file's behaviour
 BATTERY = {
     "physics/dynamics.py": PHYS, "physics/canister.py": PHYS, "physics/events.py": PHYS,
-    "physics/integrator.py": PHYS, "physics/rotor.py": PHYS, "physics/hull.py": PHYS,
+    "physics/integrator.py": PHYS, "physics/rotor.py": PHYS, "physics/drive.py": PHYS, "physics/hull.py": PHYS,
     "physics/terrain.py": PHYS, "physics/geometry.py": PHYS + CTRL,
     "autopilot/control/pid.py": CTRL, "autopilot/control/adrc.py": CTRL, "autopilot/control/eso.py": CTRL,
     "autopilot/control/lqr.py": CTRL, "autopilot/control/common.py": CTRL, "autopilot/control/sensors.py": CTRL,
