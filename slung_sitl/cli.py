@@ -18,7 +18,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("demo", "slung_sitl.demo", "fly the built-in sampling mission over real UDP and report"),
     ("plan", "slung_sitl.plan_cmd", "validate a sampling-mission YAML and write .waypoints/.plan"),
     ("experiments", "slung_sitl.experiments.cli", "reproduce the thesis' chapter 4 (PID vs PD-ADRC)"),
-    ("margins", "slung_sitl.margins", "gain, phase and delay margins of every control loop (linearised, python-control)"),
+    ("margins", "slung_sitl.margins_cli", "gain, phase and delay margins of every control loop (linearised, python-control)"),
     ("bench", "slung_sitl.bench", "measure speed (plant, controller, stack, demo)"),
     ("params", "slung_sitl.params_cmd", "list the parameter table (or write it as Markdown)"),
     ("logs", "slung_sitl.logs_cmd", "list the onboard log's messages (or write them as Markdown), or a state dir's logs"),

@@ -14,6 +14,7 @@ import pytest
 
 from autopilot.control import table
 from slung_sitl import margins as M
+from slung_sitl import margins_cli
 
 KINDS = table.names()
 TICK = 1.0 / M.CONTROL_HZ
@@ -155,8 +156,8 @@ def test_margins_command_reports_both_plants_and_reads_a_config(capsys, tmp_path
     cfg = tmp_path / "seedish.yaml"
     cfg.write_text("plant: seed\n")
     p = argparse.ArgumentParser()
-    M.configure(p)
-    assert M.run(p.parse_args(["--controller", "pid", "--latency", "1", "--fill", "empty",
+    margins_cli.configure(p)
+    assert margins_cli.run(p.parse_args(["--controller", "pid", "--latency", "1", "--fill", "empty",
                                "--config", str(cfg)])) == 0
     rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith("| flown") or r.startswith("| seed")]
     flown_rows = [r.split("|")[2:] for r in rows if r.startswith("| flown")]
@@ -175,7 +176,7 @@ def test_margins_command_reports_both_plants_and_reads_a_config(capsys, tmp_path
 def test_margins_command_rejects_bad_input_in_one_line(capsys, argv, expect):
     import argparse
     p = argparse.ArgumentParser()
-    M.configure(p)
-    assert M.run(p.parse_args(argv)) == 2
+    margins_cli.configure(p)
+    assert margins_cli.run(p.parse_args(argv)) == 2
     err = capsys.readouterr().err
     assert expect in err and err.count("\n") == 1
