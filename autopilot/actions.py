@@ -2,8 +2,9 @@
 implementation for both: a command calls these, AUTO calls :meth:`Actions.do_action` with what the
 executor queued): where the nose points (CONDITION_YAW, ROI: :mod:`autopilot.heading`), the servo and
 relay outputs (:mod:`autopilot.outputs`), the canister's gripper (:mod:`autopilot.gripper`), the
-landing sequence (DO_LAND_START: AUTO_RTL, :mod:`autopilot.modes.auto_rtl`) and, from a mission,
-DO_FENCE_ENABLE (:mod:`autopilot.fencing`).
+landing sequence (DO_LAND_START: AUTO_RTL, :mod:`autopilot.modes.auto_rtl`), the winch (DO_WINCH:
+:mod:`autopilot.winch`; ``winch`` None without a drum) and, from a mission, DO_FENCE_ENABLE
+(:mod:`autopilot.fencing`).
 
 A mixin of :class:`autopilot.vehicle.Vehicle` (part of its VehicleAPI facade, split by job): it uses the
 vehicle's ``flight``, ``heading``, ``params``, ``time_s``, ``say``, ``change_mode`` and the loop's plant.
@@ -14,6 +15,8 @@ from autopilot import heading as H
 from autopilot.gripper import Gripper
 from autopilot.modes import Mode
 from autopilot.outputs import Outputs
+from autopilot.winch import WinchControl, type_problem
+from mission import winch as W
 from mission.nav import DoAction, YawRequest
 from mission.status import Result, Severity
 
@@ -22,6 +25,14 @@ class Actions:
     def _init_actions(self) -> None:
         self.outputs = Outputs()
         self.grip = Gripper(self.loop.plant.release_load, lambda text: self.say(text, Severity.INFO))
+        plant = self.loop.plant
+        fitted = bool(plant.params.winch_enabled)
+        why = type_problem(self.params["WINCH_TYPE"], fitted)
+        if why:                       # (a stored value from a configuration that had a drum)
+            self.params.set("WINCH_TYPE", 0, persist=False)
+            self.say(f"{why}; set to 0", Severity.WARNING)
+        self.params.add_check("WINCH_TYPE", lambda v: type_problem(v, fitted))
+        self.winch = WinchControl(plant, self.params, self.say) if fitted else None
 
     @property
     def heading(self):
@@ -38,11 +49,14 @@ class Actions:
             self.outputs.step(t)
         if self.grip.moving:
             self.grip.step(t)
+        if self.winch is not None and self.winch.busy:
+            self.winch.step(self._truth)
 
     @property
     def _actions_busy(self) -> bool:
         """An output or the gripper moves: the navigation tick has work at every period."""
-        return self.outputs.busy or self.grip.moving or self.nav.heading is not None
+        return self.outputs.busy or self.grip.moving or self.nav.heading is not None or \
+            (self.winch is not None and self.winch.busy)
 
     # ---------------------------------------------------------------------------- VehicleAPI
     def set_yaw(self, yaw: float, rate: float = 0.0, turn: int = 0, relative: bool = False) -> Result:
@@ -65,6 +79,23 @@ class Actions:
 
     def gripper(self, action: float) -> Result:
         return self.grip.command(action, int(self.params["GRIP_ENABLE"]) == 1, self.time_s)
+
+    def do_winch(self, instance: float, action: float, length: float, rate: float,
+                 component: bool = False) -> Result:
+        """DO_WINCH: params 1-4 read as ArduCopter's (:func:`mission.winch.parse`; the winch component
+        takes more actions), then the controller's (:mod:`autopilot.winch`); no winch first, as ArduCopter."""
+        if self.winch is None or not self.winch.enabled:
+            return self.winch_request(None)
+        return self.winch_request(W.parse(instance, action, length, rate,
+                                          W.COMPONENT_ACTIONS if component else W.ARDUPILOT_ACTIONS))
+
+    def winch_request(self, req) -> Result:
+        """A parsed DO_WINCH (or the reason it was refused) carried out."""
+        if self.winch is None:
+            return Result.failed("Winch: none (WINCH_TYPE 0: no winch fitted)")
+        if isinstance(req, str):
+            return Result.denied(req)
+        return self.winch.command(req, float(self._truth.line_length))
 
     def land_start(self) -> Result:
         """DO_LAND_START (MAVProxy's ``land``): ArduCopter jumps to the mission's nearest DO_LAND_START
@@ -90,6 +121,8 @@ class Actions:
             r = self.gripper(v)
         elif a.kind == "fence":
             r = self.fence_enable(*v)
+        elif a.kind == "winch":
+            r = self.winch_request(v)
         else:
             r = Result.failed(f"unknown action {a.kind!r}")
         if not r.ok:

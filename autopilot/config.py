@@ -92,8 +92,14 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> SimCo
             check.check(str(k), v)
         except ParamError as e:
             raise ConfigError(f"{src}: params.{e}") from None
+    params = dict(params)
+    if plant.winch_enabled:       # a fitted drum is the autopilot's winch unless the params say otherwise
+        params.setdefault("WINCH_TYPE", 1)
+    elif params.get("WINCH_TYPE", 0) != 0:
+        raise ConfigError(f"{src}: params.WINCH_TYPE {params['WINCH_TYPE']}: no winch fitted (plant: winch: "
+                          f"enabled is 0): only 0 is valid")
     return SimConfig(site, env, plant, vals["physics_hz"], vals["control_hz"], vals["nav_hz"], vals["seed"],
-                     dict(params), src)
+                     params, src)
 
 
 def _merge(base: dict, user: dict) -> None:

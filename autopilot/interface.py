@@ -62,6 +62,25 @@ class FenceStatus(NamedTuple):
     action: int = 0
 
 
+class WinchStatus(NamedTuple):
+    """The winch as WINCH_STATUS tells it (:mod:`autopilot.winch`): the line out (m) and its speed (m/s,
+    payout positive), the cable's tension (N); ``healthy`` (not stalled), ``fully_retracted`` (the line
+    at the drum's shortest), ``moving`` (the brake off), ``driven`` (the motor drives the drum: not
+    RELAXED); the control mode ("relaxed", "position", "rate"), its target length (m, NaN: none) and
+    the rate it commands (m/s)."""
+
+    line_length: float
+    line_speed: float
+    tension: float
+    healthy: bool
+    fully_retracted: bool
+    moving: bool
+    driven: bool
+    mode: str
+    length_desired: float
+    rate_desired: float
+
+
 @dataclass(frozen=True)
 class Telemetry:
     """A snapshot of the vehicle for the bridge: estimated (what a real autopilot knows)."""
@@ -120,6 +139,7 @@ class Telemetry:
     # reading, the barometer's and compass's health); None: a snapshot made without one (all healthy)
     navigation: object = None
     fence: FenceStatus = FenceStatus()   # the geofence (autopilot.fence)
+    winch: WinchStatus | None = None     # the winch (autopilot.winch); None: none (WINCH_TYPE 0)
 
 
 @dataclass(frozen=True)
@@ -216,6 +236,12 @@ class VehicleAPI(Protocol):
 
     def gripper(self, action: float) -> Result:
         """DO_GRIPPER: 0 release (the canister is let go), 1 grab."""
+        ...
+
+    def do_winch(self, instance: float, action: float, length: float, rate: float,
+                 component: bool = False) -> Result:
+        """DO_WINCH's params 1-4 (:mod:`mission.winch`: ArduCopter's reading), addressed to the autopilot
+        or (``component``) to the winch component, which takes more actions; refused with the reason."""
         ...
 
     def land_start(self) -> Result:

@@ -26,6 +26,7 @@ from autopilot.faults import SIM_PARAMS
 from autopilot.onboard_log import LOG_PARAMS
 from autopilot.pilot import PILOT_PARAMS
 from autopilot.rc import RC_PARAMS
+from autopilot.winch import WINCH_PARAMS
 from mission.fileio import atomic_write_text
 from mission.params import MISSION_PARAMS, P, ParamDef
 from physics.schema import ConfigError
@@ -144,10 +145,10 @@ READ_AT_START = frozenset({"SCHED_LOOP_RATE", "SENS_GYRO_NOISE", "SENS_GYRO_BIAS
 
 def all_params() -> list[ParamDef]:
     """The whole table in its fixed order (core, controllers, sampling, RC input, onboard log, navigation
-    filter, faults, the pilot's modes)."""
+    filter, faults, the pilot's modes, the winch)."""
     defs = list(CORE_PARAMS) + [replace(d, reboot=True) if d.name in READ_AT_START else d
                                 for d in CONTROL_PARAMS] + MISSION_PARAMS + RC_PARAMS + LOG_PARAMS + NAV_PARAMS \
-        + SIM_PARAMS + PILOT_PARAMS
+        + SIM_PARAMS + PILOT_PARAMS + WINCH_PARAMS
     seen: set[str] = set()
     for d in defs:
         if d.name in seen:
@@ -178,6 +179,7 @@ class ParamStore:
         self.path = Path(path) if path else None
         self.load_warnings: list[str] = []
         self._listeners: list = []
+        self._checks: dict = {}              # name -> fn(value) -> why it is refused here ('' if not)
         self.dirty = False                    # a deferred change not yet written
         self.save_error: str | None = None    # why the last write failed
         self._stored: set[str] | None = None  # after erase(): the names set since (None: every value)
@@ -220,6 +222,11 @@ class ParamStore:
     def items(self):
         return [(d.name, self._values[d.name]) for d in self.defs]
 
+    def add_check(self, name: str, fn) -> None:
+        """Refuse a value of ``name`` for which ``fn(value)`` gives a reason (a rule of this vehicle
+        beyond the row's range, e.g. WINCH_TYPE without a winch): :meth:`check` raises it."""
+        self._checks[name] = fn
+
     def on_change(self, fn) -> None:
         """Register ``fn(name, value)`` called after every accepted change."""
         self._listeners.append(fn)
@@ -254,6 +261,9 @@ class ParamStore:
         v = self._coerce(d, v)
         if not (d.min <= v <= d.max):
             raise ParamError(f"{name}: {v:g} outside [{d.min:g}, {d.max:g}] {d.units}".rstrip())
+        why = self._checks[name](v) if name in self._checks else ""
+        if why:
+            raise ParamError(why)
         return v
 
     def set(self, name: str, value, persist: bool = True, defer: bool = False) -> float:

@@ -57,7 +57,7 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
               home, quad_z: float, prearm: bool, fence_enabled: bool, executor, mission_count: int,
               crashed: bool = False, servo_outputs: tuple = (), mag_cal: tuple = (),
               rc_pulses: tuple = (), shaper=None, control=None, level: bool = False, navigation=None,
-              accel_offset=None, fence=None) -> Telemetry:
+              accel_offset=None, fence=None, winch=None) -> Telemetry:
     """The GCS's snapshot: estimated state, battery, motors, canister sensors, mission progress.
 
     ``est`` (the estimate), ``truth`` (the plant's outputs) and ``state`` are read-only and kept;
@@ -69,7 +69,8 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     (:func:`targets`); ``level``: a level-attitude mode is flying (no position target); ``navigation``
     the navigation filter's report (:class:`autopilot.ekf.NavStatus`: the GPS's fix and reading, the
     sensors' health), ``accel_offset`` the accelerometer's added noise (m/s^2, SIM_ACC1_RND; None); ``fence``
-    the geofence's :class:`autopilot.interface.FenceStatus`."""
+    the geofence's :class:`autopilot.interface.FenceStatus`, ``winch`` the winch's
+    :class:`autopilot.interface.WinchStatus` (None: no winch)."""
     ex = executor
     fs = tuple(sorted(failsafes))
     tel = _Telemetry.__new__(_Telemetry)
@@ -91,6 +92,8 @@ def telemetry(*, t: float, est, truth, state, armed: bool, mode, phase: str, lan
     d["wind_enu"] = tuple(truth.wind.tolist())
     if fence is not None:
         d["fence"] = fence
+    if winch is not None:
+        d["winch"] = winch
     return tel
 
 

@@ -557,5 +557,5 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
             servo_outputs=tuple(self.outputs.servo), mag_cal=self.mag_cal.state(self.time_s), rc_pulses=self.rc_pulses,
             shaper=self.shaper, control=self.loop.last_output, level=self._level_attitude(),
             navigation=self.nav_status(), accel_offset=self.faults.accel_offset(self.time_s),
-            fence=self.fence.status())
+            fence=self.fence.status(), winch=self.winch.status(self._truth) if self.winch is not None else None)
         return self._tel

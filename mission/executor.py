@@ -25,6 +25,7 @@ from typing import Sequence
 
 from mission.items import (LOCATION_COMMANDS, NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name,
                            sample_anchor)
+from mission import winch
 from mission.nav import DoAction, NavCommand, NavKind, NavState, Vec3, YawRequest
 from mission.sample import ALT_TOL_M, SAMPLE_PHASES, SampleContext, SampleResult, SampleRun
 from mission.status import Event, EventKind, Label, Result, Severity
@@ -38,6 +39,7 @@ ACTION_ITEMS = {
     Cmd.CONDITION_YAW: "yaw", Cmd.DO_SET_ROI_LOCATION: "roi", Cmd.DO_SET_ROI: "roi", Cmd.DO_SET_ROI_NONE: "roi",
     Cmd.DO_SET_SERVO: "servo", Cmd.DO_REPEAT_SERVO: "repeat_servo", Cmd.DO_SET_RELAY: "relay",
     Cmd.DO_REPEAT_RELAY: "repeat_relay", Cmd.DO_GRIPPER: "gripper", Cmd.DO_FENCE_ENABLE: "fence",
+    Cmd.DO_WINCH: "winch",
 }
 
 
@@ -516,6 +518,11 @@ class MissionExecutor:
             value = (int(it.param1), int(it.param2), float(it.param3))
         elif kind == "fence":
             value = (float(it.param1), float(it.param2))
+        elif kind == "winch":
+            value = winch.parse(it.param1, it.param2, it.param3, it.param4)
+            if isinstance(value, str):
+                self._say(f"Mission: item {it.seq} {value}: skipped", Severity.ERROR)
+                return
         else:
             value = int(it.param2)
         self._actions.append(DoAction(kind, value, it.seq))

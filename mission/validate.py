@@ -27,6 +27,7 @@ from mission.status import Result
 from mission.items import (CONVERT_HINT, LOCATION_COMMANDS, MIN_TRANSIT_ALT_M, NAV_COMMANDS, POSITION_FRAMES,
                            POINT_COMMANDS, RELATIVE_FRAMES, RELAYS, SAMPLE_FRAMES, SERVO_CHANNELS, Cmd,
                            MissionItem, command_name, motor_channel, sample_anchor)
+from mission import winch
 from mission.nav import YawRequest
 
 SUPPORTED_COMMANDS: frozenset[int] = frozenset(int(c) for c in Cmd)
@@ -191,6 +192,8 @@ def mission_errors(items: Sequence[MissionItem], params: Mapping[str, float] | N
                 body = [items[k] for k in range(lo, hi + (0 if int(tgt) < i else 1))]
                 if int(tgt) < i and not any(int(b.command) in NAV_COMMANDS for b in body):
                     err(it, "param1", f"loop {int(tgt)}..{i} contains no navigation item")
+        elif cmd == Cmd.DO_WINCH:
+            _winch_errors(it, err, int(params.get("WINCH_TYPE", 0)))
         elif cmd in _DO_CHECKS:
             _DO_CHECKS[cmd](it, err)
         elif cmd == Cmd.SAMPLE:
@@ -270,6 +273,18 @@ def _fence_enable_errors(it: MissionItem, err) -> None:
 def _gripper_errors(it: MissionItem, err) -> None:
     if not (_finite(it.param2) and it.param2 in (0.0, 1.0)):
         err(it, "param2", f"gripper action {it.param2:g} must be 0 (release) or 1 (grab)")
+
+
+def _winch_errors(it: MissionItem, err, winch_type: int) -> None:
+    """DO_WINCH: a winch to drive (WINCH_TYPE, which only a configured drum allows) and ArduCopter's
+    reading of params 1-4 (:func:`mission.winch.parse`); what the drum can reach is judged when it runs."""
+    if winch_type == 0:
+        err(it, "command", "no winch (WINCH_TYPE 0): DO_WINCH cannot be flown")
+        return
+    r = winch.parse(it.param1, it.param2, it.param3, it.param4)
+    if isinstance(r, str):
+        field = {"instance": "param1", "action": "param2", "length": "param3"}.get(r.split()[1], "param4")
+        err(it, field, r.removeprefix("DO_WINCH: "))
 
 
 #: Upload checks of the DO items that act on the vehicle (``DoAction`` s) and of the point items.
