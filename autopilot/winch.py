@@ -10,7 +10,8 @@ ArduPilot's three control modes (``AP_Winch::ControlMode``): RELAXED (the motor 
 * the length is measured (the drum's encoder, as the Daiwa winch reports it), not integrated from the
   commanded rate as the PWM backend does; within :data:`ARRIVED_M` of a target the drum stops and brakes;
 * a stall (reeling in against more than the drum's torque limit: a snag) stops the controller: rate 0,
-  braked, a WARNING; the next command moves it again (AP_Winch has no stall, the Daiwa retries).
+  braked, a WARNING; the next command moves it again (AP_Winch has no stall, the Daiwa retries);
+* a rate that has run the drum to an end (it brakes there) becomes 0.
 
 WINCH_TYPE 0: no winch for the GCS (DO_WINCH refused, no WINCH_STATUS, no winch component); a value
 other than 0 is refused unless the configuration fits a drum (``plant: winch: {enabled: 1}``). With one,
@@ -67,6 +68,7 @@ class WinchControl:
         self.rate_desired = 0.0
         self._limit = 0.0                           # the length move's speed limit (m/s)
         self._arrived = True
+        self._ticks = 0                             # navigation ticks since the rate was set
         params.on_change(self._param_changed)
 
     @property
@@ -87,7 +89,7 @@ class WinchControl:
         return max(0.0, self.params.si("WINCH_RATE_MAX"))
 
     def _drive(self, mode: ControlMode, rate: float) -> None:
-        self.mode, self.rate_desired = mode, rate
+        self.mode, self.rate_desired, self._ticks = mode, rate, 0
         self._plant.winch(rate)
 
     # ---------------------------------------------------------------------------------- commands
@@ -115,8 +117,9 @@ class WinchControl:
                 target = min(max(target, self.min_length), self.max_length)
             elif a == W.LOAD_PAYLOAD:
                 target, limit = self.load_length, 0.0
-            else:                                   # RETRACT, LOCK: fully in, braked there
-                target, limit = self.min_length, 0.0
+            else:                                   # RETRACT, LOCK: in to the drum's end, braked there
+                self._drive(ControlMode.RATE, -vmax)
+                return Result.accepted()
             self.length_desired, self._limit, self._arrived = target, (limit if limit > 0 else vmax), False
             self.mode = ControlMode.POSITION
             self._length_step(line_length)
@@ -134,6 +137,10 @@ class WinchControl:
             return
         if self.mode == ControlMode.POSITION:
             self._length_step(float(truth.line_length))
+        else:
+            self._ticks += 1
+            if truth.winch_braked and self._ticks > 1:  # at an end of the drum (the tick after the
+                self._drive(ControlMode.RATE, 0.0)      # command it may not have released yet): stopped
 
     def _length_step(self, line_length: float) -> None:
         err = self.length_desired - line_length

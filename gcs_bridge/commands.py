@@ -8,7 +8,9 @@
   COMMAND_ACK: accepted / in progress, or the refusal's MAV_RESULT with a STATUSTEXT giving the reason;
   an unknown command is UNSUPPORTED; a handler that raises is FAILED. Commands for other systems are
   not answered. Commands addressed to the canister's system go to the ``load_command`` handler and are
-  acknowledged by the canister.
+  acknowledged by the canister; those addressed to another component of ours (``components``: the
+  winch, :mod:`gcs_bridge.winch`) go to its handler and are acknowledged by it (a handler that returns
+  None: the component does not exist now, no answer).
 * A retry (``confirmation`` > 0) is answered from memory (its ACK repeated: ours was lost), not
   executed again, only when it is the same command with the same parameters (bit for bit, frame
   included) as the last one of that command id from the same peer, GCS system and component, within
@@ -124,10 +126,11 @@ Handler = Callable[[Command], Result]
 class CommandService:
     def __init__(self, vehicle, outbox, telemetry, origin, sysid: int, compid: int, load_sysid: int,
                  load_compid: int, send_mission_current: Callable | None = None,
-                 load_command: Handler | None = None):
+                 load_command: Handler | None = None, components: dict | None = None):
         """``telemetry``: the shared :class:`gcs_bridge.snapshot.TelemetrySnapshot`;
         ``send_mission_current(peer)`` reports the mission item in force (after DO_SET_MISSION_CURRENT
-        and MISSION_SET_CURRENT); ``load_command(cmd)`` answers commands to the canister's system."""
+        and MISSION_SET_CURRENT); ``load_command(cmd)`` answers commands to the canister's system;
+        ``components``: compid -> (handler, its encoder) of our other components."""
         self.vehicle = vehicle
         self.out = outbox
         self.telemetry = telemetry
@@ -136,6 +139,7 @@ class CommandService:
         self.load_sysid, self.load_compid = int(load_sysid), int(load_compid)
         self._send_mission_current = send_mission_current or (lambda peer: None)
         self._load_command = load_command or (lambda cmd: Result.unsupported(""))
+        self.components = dict(components or {})
         # (peer, src sysid, src compid, command id) -> (the command's identity, wall time, MAV_RESULT)
         self._last_ack: dict = {}
         self.handlers: dict[int, Handler] = {
@@ -170,10 +174,11 @@ class CommandService:
                 cmd = Command.from_msg(m, peer, wall_time, sim_time)
                 self._ack(cmd.command, result_code(self._load_command(cmd)), m, peer)
             return
-        if m.target_system not in (0, self.sysid) or m.target_component not in (0, self.compid):
+        comp = self.components.get(m.target_component) if m.target_system == self.sysid else None
+        if comp is None and (m.target_system not in (0, self.sysid) or m.target_component not in (0, self.compid)):
             return
         cmd = Command.from_msg(m, peer, wall_time, sim_time)
-        key = (peer, cmd.src_system, cmd.src_component, cmd.command)
+        key = (peer, cmd.src_system, cmd.src_component, cmd.command, m.target_component if comp else 0)
         ident = cmd.identity()
         if cmd.confirmation > 0:
             prev = self._last_ack.get(key)
@@ -181,9 +186,11 @@ class CommandService:
                 # a retry of the command we last executed (our ACK was lost): repeat the answer
                 self._ack(cmd.command, prev[2], m, peer)
                 return
-        handler = self.handlers.get(cmd.command)
+        handler = comp[0] if comp is not None else self.handlers.get(cmd.command)
         try:
             res = handler(cmd) if handler is not None else Result.unsupported("")
+            if res is None:          # (a component that is not there now)
+                return
         except Exception as e:
             log.warning("command %d failed: %s", cmd.command, e, exc_info=log.isEnabledFor(logging.DEBUG))
             self.out.stats["handler_errors"] += 1
@@ -213,6 +220,9 @@ class CommandService:
     def _ack(self, command: int, result: int, m, peer, progress: int = 0) -> None:
         enc = self.out.load_enc if getattr(m, "target_system", 0) == self.load_sysid and \
             self.load_sysid != self.sysid else self.out.enc
+        comp = self.components.get(getattr(m, "target_component", 0))
+        if comp is not None and enc is self.out.enc and m.target_system == self.sysid:
+            enc = comp[1]
         self.out.send(enc.command_ack_encode(int(command), int(result), progress, 0,
                                              m.get_srcSystem(), m.get_srcComponent()), peer, enc)
 

@@ -282,6 +282,11 @@ def s_to_us(t: float) -> int:
     return int(t * 1e6)
 
 
+def newton_to_kgf(f: float) -> float:
+    """A force (N) as MAVLink's kg of force (WINCH_STATUS's tension: N / g0); NaN stays NaN."""
+    return float(f) / G0
+
+
 def interval_us_to_s(us: float) -> float | None:
     """SET_MESSAGE_INTERVAL param2 (µs) -> seconds; -1 -> 0.0 (off); 0 -> None (default)."""
     if not finite(us):

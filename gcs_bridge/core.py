@@ -62,6 +62,7 @@ from gcs_bridge.signing import SigningState
 from gcs_bridge.snapshot import TelemetrySnapshot
 from gcs_bridge.storage import StorageHealth
 from gcs_bridge.streams import TelemetryStreams
+from gcs_bridge.winch import COMPID as WINCH_COMPID, WinchCommands
 
 log = logging.getLogger(__name__)
 
@@ -135,10 +136,13 @@ class MavlinkCore:
         self.streams = TelemetryStreams(vehicle, out, self.telemetry, origin, self.sysid,
                                         default_rates_hz=default_rates_hz, load_position_hz=load_position_hz,
                                         health=self.health)
+        self.winch = WinchCommands(vehicle, self.telemetry)
         self.commands = CommandService(vehicle, out, self.telemetry, origin, self.sysid, self.compid,
                                        self.load_sysid, self.load_compid,
                                        send_mission_current=self.streams.send_mission_current,
-                                       load_command=self.streams.load_command)
+                                       load_command=self.streams.load_command,
+                                       components={WINCH_COMPID: (self.winch.component, out.winch_enc)})
+        self.commands.register(mav.MAV_CMD_DO_WINCH, self.winch.autopilot)
         for command, handler in (self.streams.command_handlers() | SetupCommands(vehicle).handlers()
                                  | FailureInjection(vehicle).handlers()).items():
             self.commands.register(command, handler)

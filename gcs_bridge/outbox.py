@@ -50,7 +50,8 @@ class _Sink:
 class Outbox:
     """Encoders, signing clock and send queue of one vehicle (and its canister).
 
-    ``enc`` encodes as (``sysid``, ``compid``), ``load_enc`` as (``load_sysid``, ``load_compid``); with
+    ``enc`` encodes as (``sysid``, ``compid``), ``load_enc`` as (``load_sysid``, ``load_compid``),
+    ``winch_enc`` as (``sysid``, MAV_COMP_ID_WINCH); with
     a ``signing_key`` (32 bytes) both sign every frame, stamped by the vehicle's one
     :class:`gcs_bridge.signing.SigningState` (``signing``; made from the key when not given).
     ``stats`` is the router's counter dict (``tx_frames`` and ``handler_errors`` are counted here)."""
@@ -67,7 +68,8 @@ class Outbox:
         self._sink = _Sink()
         self.enc = mav.MAVLink(self._sink, int(sysid), int(compid))
         self.load_enc = mav.MAVLink(self._sink, int(load_sysid), int(load_compid))
-        for e in (self.enc, self.load_enc):
+        self.winch_enc = mav.MAVLink(self._sink, int(sysid), mav.MAV_COMP_ID_WINCH)   # the winch component's
+        for e in (self.enc, self.load_enc, self.winch_enc):
             if self.signing_key is not None:
                 e.signing.secret_key = self.signing_key
                 e.signing.sign_outgoing = True

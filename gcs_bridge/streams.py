@@ -30,6 +30,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
 from gcs_bridge import telemetry as T
+from gcs_bridge import winch
 from gcs_bridge.identity import CAPABILITIES, FIRMWARE_HASH, FLIGHT_SW_VERSION
 from mission.status import Result
 
@@ -73,6 +74,10 @@ class TelemetryStreams:
         self.default_intervals = {n: (1.0 / r if r > 0 else 0.0) for n, r in rates.items()}
         for n in T.BUILDERS:
             self.default_intervals.setdefault(n, 0.0)
+        # streams of hardware the vehicle has not (no drum: no WINCH_STATUS, never scheduled)
+        self.absent = frozenset() if getattr(vehicle, "winch", None) is not None else frozenset({"WINCH_STATUS"})
+        for n in self.absent:
+            self.default_intervals[n] = 0.0
         self.intervals = dict(self.default_intervals)   # name -> interval s of sim time (0 = off)
         self._next_due: dict[str, float] = {}
         self.max_stream_wall_hz = float(max_stream_wall_hz)
@@ -192,6 +197,8 @@ class TelemetryStreams:
         return Result.unsupported("")
 
     def _set_interval(self, name: str, iv: float, sim_time: float) -> None:
+        if name in self.absent:
+            return
         iv = clamp_interval(iv)
         self.intervals[name] = iv
         if iv > 0:
@@ -210,10 +217,13 @@ class TelemetryStreams:
             0, 0, uid), peer)
 
     def send_heartbeats(self, peer) -> None:
-        """The vehicle's HEARTBEAT (if its telemetry is available) and the canister's."""
+        """The vehicle's HEARTBEAT (if its telemetry is available), the winch component's (while the
+        vehicle has a winch) and the canister's."""
         tel = self.telemetry.get()
         if tel is not None:
             self.out.send(T.heartbeat(self.out.enc, tel), peer)
+            if tel.winch is not None:        # the winch component (gcs_bridge.winch), while there is one
+                self.out.send(winch.heartbeat(self.out.winch_enc), peer, self.out.winch_enc)
         self.out.send(T.load_heartbeat(self.out.load_enc), peer, self.out.load_enc)
 
     def send_stream(self, name: str, peer) -> None:

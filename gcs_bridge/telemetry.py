@@ -14,6 +14,7 @@ from autopilot.interface import LandedState, SystemStatus, Telemetry
 from gcs_bridge import convert as C
 from gcs_bridge.fence_telemetry import fence_status, geofence_bits
 from gcs_bridge.nav_telemetry import ekf_status_report, gps_raw_int
+from gcs_bridge.winch import winch_status
 
 # ---- HEARTBEAT ------------------------------------------------------------------------------
 SYSTEM_STATUS = {
@@ -433,6 +434,7 @@ BUILDERS = {
     "ATTITUDE_TARGET": (lambda e, t, o, p, w: attitude_target(e, t), mav.MAVLINK_MSG_ID_ATTITUDE_TARGET),
     "HIGHRES_IMU": (lambda e, t, o, p, w: highres_imu(e, t, o), mav.MAVLINK_MSG_ID_HIGHRES_IMU),
     "FENCE_STATUS": (lambda e, t, o, p, w: fence_status(e, t), mav.MAVLINK_MSG_ID_FENCE_STATUS),
+    "WINCH_STATUS": (lambda e, t, o, p, w: winch_status(e, t), mav.MAVLINK_MSG_ID_WINCH_STATUS),
     # VIBRATION needs the filter state of the streams service: built there (streams.TelemetryStreams)
     "VIBRATION": (None, mav.MAVLINK_MSG_ID_VIBRATION),
 }
@@ -450,6 +452,7 @@ DEFAULT_RATES_HZ = {
     "EKF_STATUS_REPORT": 2.0, "RANGEFINDER": 2.0, "POWER_STATUS": 1.0, "VIBRATION": 1.0,
     "MAG_CAL_PROGRESS": 2.0, "MAG_CAL_REPORT": 2.0,
     "RC_CHANNELS": 2.0, "NAV_CONTROLLER_OUTPUT": 2.0, "WIND": 1.0, "FENCE_STATUS": 1.0,
+    "WINCH_STATUS": 2.0,     # (only with a winch: gcs_bridge.winch)
     # ATTITUDE_TARGET and HIGHRES_IMU: on request only (SET_MESSAGE_INTERVAL, REQUEST_MESSAGE), as ArduCopter
     "ATTITUDE_TARGET": 0.0, "HIGHRES_IMU": 0.0,
 }
@@ -466,5 +469,6 @@ STREAM_GROUPS = {
     mav.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mav.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
     mav.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "WIND", "RANGEFINDER", "DISTANCE_SENSOR", "BATTERY_STATUS",
-                                 "EKF_STATUS_REPORT", "VIBRATION", "MAG_CAL_REPORT", "MAG_CAL_PROGRESS"),
+                                 "EKF_STATUS_REPORT", "VIBRATION", "MAG_CAL_REPORT", "MAG_CAL_PROGRESS",
+                                 "WINCH_STATUS"),
 }
