@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from pymavlink import DFReader
 
 from autopilot import config as cfgmod
 from autopilot.modes import Mode
@@ -13,6 +14,7 @@ from autopilot.params import ParamError
 from autopilot.sitl import build_vehicle
 from mission.items import Cmd, Frame, MissionItem
 from physics.schema import ConfigError
+from slung_sitl.run import attach_onboard_log, detach_onboard_log
 
 NAN = math.nan
 RELAXED, LENGTH, RATE = 0, 1, 2
@@ -150,8 +152,9 @@ def test_a_stall_reeling_in_stops_the_drum_and_says_so(tmp_path):
 
 def test_do_winch_as_a_mission_item_in_auto(tmp_path):
     """Take-off to 8 m, DO_WINCH +3 m, a waypoint 10 m east: the drum pays out while the vehicle flies,
-    as ArduCopter's do_winch starts the winch and goes on."""
+    as ArduCopter's do_winch starts the winch and goes on; the onboard log has the item as a CMD."""
     v = _vehicle(tmp_path)
+    sink = attach_onboard_log(v, tmp_path / "logs")
     o = v.origin
     lat, lon, _ = o.to_geodetic(10.0, 0.0, 0.0)
     items = [MissionItem(0, Cmd.NAV_WAYPOINT, Frame.GLOBAL, x=o.lat0, y=o.lon0, z=o.alt0),
@@ -170,3 +173,10 @@ def test_do_winch_as_a_mission_item_in_auto(tmp_path):
     assert v.telemetry().mission_current == 4 and w.length_desired == pytest.approx(3.25)
     _fly(v, 6.0)
     assert abs(v.telemetry().winch.line_length - 3.25) < 0.01
+    detach_onboard_log(v, sink)
+    r = DFReader.DFReader_binary(str(tmp_path / "logs" / "00000001.BIN"))
+    cmds = []
+    while (m := r.recv_msg()) is not None:
+        if m.get_type() == "CMD":
+            cmds.append((m.CNum, m.CId, m.Prm1, m.Prm2, m.Prm3))
+    assert (2, 42600, 1.0, 1.0, 3.0) in cmds, cmds
