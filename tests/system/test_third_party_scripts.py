@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 import third_party
+from vehicle_links import tlog_messages
 from pymavlink import mavutil
 
 from autopilot.sitl import build_vehicle
@@ -29,15 +30,7 @@ L = mavutil.mavlink
 RUN = Path(__file__).resolve().parents[1] / "third_party" / "run.py"
 
 
-def _tlog(path):
-    """(wall s, message) of every frame in the .tlog."""
-    m = mavutil.mavlink_connection(str(path))
-    out = []
-    while True:
-        msg = m.recv_match()
-        if msg is None:
-            return out
-        out.append((msg._timestamp, msg))
+_tlog = tlog_messages
 
 
 def _run(cmd, timeout):

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 import third_party
 from pymavlink import mavutil
+from vehicle_links import tlog_messages, vehicle_link  # noqa: F401  (the fixture)
 
 from autopilot.modes import Mode
 from autopilot.sitl import build_vehicle
@@ -28,38 +29,27 @@ RUN = Path(__file__).resolve().parents[1] / "third_party" / "run.py"
 WINCH = L.MAV_COMP_ID_WINCH
 
 
+WINCH_CONFIG = "plant:\n  winch: {enabled: 1, max_length: 12.0}\n"
+
+
 def _winch_vehicle(tmp_path):
     cfg = tmp_path / "winch.yaml"
-    cfg.write_text("plant:\n  winch: {enabled: 1, max_length: 12.0}\n")
+    cfg.write_text(WINCH_CONFIG)
     return build_vehicle(str(cfg), seed=0, state_dir=tmp_path / "state")
 
 
 def _tlog(path):
-    m = mavutil.mavlink_connection(str(path))
-    out = []
-    while True:
-        msg = m.recv_match()
-        if msg is None:
-            return out
-        out.append(msg)
+    return [m for _, m in tlog_messages(path)]
 
 
 @pytest.fixture
-def winch_link(tmp_path):
-    made = []
-
-    def start(speedup, v=None):
-        v = v or _winch_vehicle(tmp_path)
-        port = free_port()
-        r = Runner(v, speedup=speedup, outs=[("127.0.0.1", port)], tlog=TlogWriter(str(tmp_path / "flight.tlog")))
-        made.append(r)
-        r.start()
-        return v, r, port
-
-    yield start
-    for r in made:
-        r.close()
-        assert r.error is None, r.error
+def winch_link(vehicle_link, tmp_path):
+    """start(speedup) -> (vehicle with a drum, runner, port), every frame in tmp_path/flight.tlog."""
+    def start(speedup):
+        cfg = tmp_path / "winch.yaml"
+        cfg.write_text(WINCH_CONFIG)
+        return vehicle_link(speedup, config=str(cfg), tlog=TlogWriter(str(tmp_path / "flight.tlog")))
+    return start
 
 
 def test_mavsdk_winch_plugin(winch_link, tmp_path):

@@ -16,24 +16,7 @@ import sys
 
 import mavsdk_grpc as mavsdk
 from mavsdk_grpc.winch import WinchError
-
-
-def say(*a):
-    print(*a, flush=True)
-
-
-async def first(agen, pred, timeout, what):
-    async def run():
-        async for x in agen:
-            if pred(x):
-                return x
-    try:
-        x = await asyncio.wait_for(run(), timeout)
-    except asyncio.TimeoutError:
-        say("TIMEOUT", what)
-        raise SystemExit(1)
-    say("OK", what)
-    return x
+from mavsdk_grpc_client import first, say      # (this folder: the script's own)
 
 
 async def refused(coro, what):
