@@ -332,6 +332,10 @@ class FakeVehicle:
         self._note("gripper", action)
         return Result.accepted()
 
+    def do_winch(self, instance, action, length, rate, component=False) -> Result:
+        self._note("do_winch", instance, action, length, rate, component)
+        return Result.failed("Winch: none (WINCH_TYPE 0: no winch fitted)")   # (no drum: winch None)
+
     def land_start(self) -> Result:
         self._note("land_start")
         return Result.failed("Mode change to AUTO RTL failed: No landing sequence found")

@@ -139,3 +139,16 @@ def test_without_a_winch_there_is_none_on_the_wire(tmp_path):
 def test_tension_goes_out_in_kg_of_force():
     assert C.newton_to_kgf(9.80665) == pytest.approx(1.0, rel=1e-12)
     assert C.newton_to_kgf(0.0) == 0.0 and math.isnan(C.newton_to_kgf(NAN))
+
+
+def test_a_retried_length_command_pays_out_once(tmp_path):
+    """MAVSDK retries an unanswered command with confirmation 1, 2 ...: the same DO_WINCH (bit for bit)
+    from the same GCS within 5 s is answered from memory, so a relative length is not paid out twice."""
+    gcs, v = _gcs(tmp_path)
+    _hover(gcs, v)
+    assert gcs.command(DO_WINCH, 1, 1, 1.0, 0, target_component=WINCH).result == mav.MAV_RESULT_ACCEPTED
+    ack = gcs.command(DO_WINCH, 1, 1, 1.0, 0, target_component=WINCH, confirmation=1)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED and ack.get_srcComponent() == WINCH
+    gcs.step(0.1, 60)
+    assert v.telemetry().winch.length_desired == pytest.approx(1.25) and \
+        v.telemetry().winch.line_length == pytest.approx(1.25, abs=0.01)
