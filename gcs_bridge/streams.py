@@ -38,6 +38,9 @@ log = logging.getLogger(__name__)
 
 HEARTBEAT_INTERVAL_S = 1.0
 LOAD_NAMED_VALUE_INTERVAL_S = 0.5
+#: streams of hardware a vehicle may not have: name -> (the vehicle's attribute, None without it; what
+#: a request for the stream is told then)
+ABSENT = {"WINCH_STATUS": ("winch", "no winch fitted")}
 MIN_INTERVAL_S = 0.001     # the fastest interval a SET_MESSAGE_INTERVAL may ask for
 MAX_INTERVAL_S = 60.0      # the slowest: a longer one is 60 s, as ArduPilot clamps it (GCS_Common.cpp)
 DUE_EPS_S = 1e-6           # a timer is due this close before its time (sums of intervals drift by ulps)
@@ -75,7 +78,7 @@ class TelemetryStreams:
         for n in T.BUILDERS:
             self.default_intervals.setdefault(n, 0.0)
         # streams of hardware the vehicle has not (no drum: no WINCH_STATUS, never scheduled)
-        self.absent = frozenset() if getattr(vehicle, "winch", None) is not None else frozenset({"WINCH_STATUS"})
+        self.absent = frozenset(n for n, (what, _) in ABSENT.items() if getattr(vehicle, what, None) is None)
         for n in self.absent:
             self.default_intervals[n] = 0.0
         self.intervals = dict(self.default_intervals)   # name -> interval s of sim time (0 = off)
@@ -135,8 +138,15 @@ class TelemetryStreams:
         name = T.NAME_BY_ID.get(mid)
         if name is None:
             return Result.unsupported("")
+        if name in self.absent:
+            return self._absent(name)
         cmd.after.append(lambda: self.send_stream(name, peer))
         return Result.accepted()
+
+    @staticmethod
+    def _absent(name: str) -> Result:
+        """A request for a stream of hardware this vehicle has not (:data:`ABSENT`): FAILED, saying why."""
+        return Result.failed(f"{name}: not available on this vehicle ({ABSENT[name][1]})")
 
     def _cmd_autopilot_capabilities(self, cmd) -> Result:
         peer = cmd.peer
@@ -152,6 +162,8 @@ class TelemetryStreams:
         name = T.NAME_BY_ID.get(int(msg_id))
         if name is None:
             return Result.unsupported(f"Message {int(msg_id)} not streamable")
+        if name in self.absent:
+            return self._absent(name)
         iv = C.interval_us_to_s(interval_us)
         if iv is None:
             iv = self.default_intervals.get(name, 0.0)

@@ -107,7 +107,11 @@ def test_bad_input_is_refused_with_the_reason_and_changes_nothing(tmp_path):
         assert not r.ok and r.code == code and words in r.reason, (p, r)
     run = _fly(v, 1.0)
     assert run[-1][1] == pytest.approx(0.25) and not run[-1][3].moving
-    v.params.set("WINCH_TYPE", 0)                               # the drum is there, the GCS's winch is not
+    assert v.do_winch(1, RATE, 0, 0.3).ok
+    _fly(v, 1.0)
+    v.params.set("WINCH_TYPE", 0)           # the drum is there, the GCS's winch is not: it stops (braked)
+    v.advance(1.0)
+    assert v.loop.plant.outputs(v.loop.state).winch_braked and v.loop.plant.winch_rate == 0.0
     r = v.do_winch(1, RATE, 0, 0.2)
     assert not r.ok and r.code == "failed" and "WINCH_TYPE 0" in r.reason
     v.advance(0.02)                  # (the next navigation tick's snapshot)

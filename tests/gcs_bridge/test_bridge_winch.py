@@ -128,6 +128,13 @@ def test_without_a_winch_there_is_none_on_the_wire(tmp_path):
     gcs.step(0.1, 3)
     assert any("no winch fitted" in t for t in gcs.texts(n)), gcs.texts(n)
     assert gcs.command(DO_WINCH, 1, 2, NAN, 0.5, target_component=WINCH) is None
+    for c in (mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_CMD_SET_MESSAGE_INTERVAL):
+        n = len(gcs.received)
+        assert gcs.command(c, mav.MAVLINK_MSG_ID_WINCH_STATUS, 500000).result == mav.MAV_RESULT_FAILED
+        gcs.step(0.1, 3)
+        assert "WINCH_STATUS: not available on this vehicle (no winch fitted)" in gcs.texts(n)
+        gcs.step(REPEAT_S, 1)
+    assert not [m for m in gcs.received if m.get_type() == "WINCH_STATUS"]
     # the drum fitted, WINCH_TYPE 0: the same for the GCS
     gcs, v = _gcs(tmp_path / "off", params="params: {WINCH_TYPE: 0}\n")
     gcs.step(0.1, 25)
