@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from autopilot.params import ParamStore
 from mission import winch as W
@@ -83,3 +84,15 @@ def test_the_items_are_queued_as_the_vehicles_actions_in_order():
     assert [(a.kind, a.value, a.seq) for a in got] == [
         ("winch", W.WinchRequest(W.RELATIVE_LENGTH_CONTROL, 3.0, 0.0), 2),
         ("winch", W.WinchRequest(W.RATE_CONTROL, 0.0, -0.4), 3), ("winch", W.WinchRequest(W.RELAXED), 4)]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), min_size=4, max_size=4),
+       st.booleans())
+def test_any_four_floats_are_a_request_or_a_reason_never_a_crash(p, component):
+    r = W.parse(*p, W.COMPONENT_ACTIONS if component else W.ARDUPILOT_ACTIONS)
+    if isinstance(r, str):
+        assert r.startswith("DO_WINCH: ") and "(param" in r
+    else:
+        assert r.action in (W.COMPONENT_ACTIONS if component else W.ARDUPILOT_ACTIONS)
+        assert math.isfinite(r.length) and math.isfinite(r.rate)
