@@ -10,7 +10,7 @@ ArduPilot's three control modes (``AP_Winch::ControlMode``): RELAXED (the motor 
 * the length is measured (the drum's encoder, as the Daiwa winch reports it), not integrated from the
   commanded rate as the PWM backend does; within :data:`ARRIVED_M` of a target the drum stops and brakes;
 * a stall (reeling in against more than the drum's torque limit: a snag) stops the controller: rate 0,
-  braked, a WARNING; the next command moves it again (AP_Winch has no stall, the Daiwa retries);
+  braked, a WARNING, WINCH_STATUS not HEALTHY; the next command moves it again (AP_Winch has no stall, the Daiwa retries);
 * a rate that has run the drum to an end (it brakes there) becomes 0.
 
 WINCH_TYPE 0: no winch for the GCS (DO_WINCH refused, no WINCH_STATUS, no winch component); a value
@@ -69,6 +69,7 @@ class WinchControl:
         self._limit = 0.0                           # the length move's speed limit (m/s)
         self._arrived = True
         self._ticks = 0                             # navigation ticks since the rate was set
+        self.stalled = False                        # stopped by a stall, until the next command
         params.on_change(self._param_changed)
 
     @property
@@ -98,6 +99,7 @@ class WinchControl:
         if not self.enabled:
             return Result.failed("Winch: none (WINCH_TYPE 0)")
         a, vmax = req.action, self._rate_max()
+        self.stalled = False
         if a == W.RELAXED:
             self._drive(ControlMode.RELAXED, 0.0)
         elif a == W.HOLD:
@@ -132,7 +134,7 @@ class WinchControl:
         if truth.winch_stalled and self.rate_desired < 0.0:
             self._say(f"Winch: stalled reeling in at {truth.tension:.1f} N (limit {self.max_tension:g} N): "
                       f"stopped at {truth.line_length:.2f} m", Severity.WARNING)
-            self._arrived = True
+            self._arrived, self.stalled = True, True
             self._drive(ControlMode.RATE, 0.0)
             return
         if self.mode == ControlMode.POSITION:
@@ -161,6 +163,6 @@ class WinchControl:
             return None
         L, v = float(truth.line_length), float(truth.line_speed)
         return WinchStatus(line_length=L, line_speed=v, tension=float(truth.tension),
-                           healthy=not truth.winch_stalled, fully_retracted=L <= self.min_length + RETRACTED_M,
+                           healthy=not (truth.winch_stalled or self.stalled), fully_retracted=L <= self.min_length + RETRACTED_M,
                            moving=not truth.winch_braked, driven=self.mode != ControlMode.RELAXED,
                            mode=str(self.mode), length_desired=self.length_desired, rate_desired=self.rate_desired)

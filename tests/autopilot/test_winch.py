@@ -149,9 +149,10 @@ def test_a_stall_reeling_in_stops_the_drum_and_says_so(tmp_path):
     assert any(t.startswith("Winch: stalled reeling in at") and "(limit 0.5 N)" in t for t in texts), texts
     w = run[-1][3]
     assert w.mode == "rate" and w.rate_desired == 0.0 and not w.moving and run[-1][1] > 2.2
+    assert not w.healthy                                        # (until the next command)
     assert v.do_winch(1, LENGTH, 1.0, 0).ok                     # paying out is not torque-limited
     run = _fly(v, 2.0)
-    assert run[-1][1] > w.line_length + 0.5
+    assert run[-1][1] > w.line_length + 0.5 and run[-1][3].healthy
 
 
 def test_do_winch_as_a_mission_item_in_auto(tmp_path):
