@@ -117,6 +117,8 @@ class WinchControl:
                         f"Winch: length {target:.2f} m ({line_length:.2f} m {req.length:+g} m) beyond the drum "
                         f"({self.min_length:g}..{self.max_length:g} m)")
                 target = min(max(target, self.min_length), self.max_length)
+                # (AP_Winch::release_length's text, WINCH_OPTIONS' default "verbose output")
+                self._say(f"Winch: lowering {req.length:4.1f}m to {target:4.1f}m", Severity.INFO)
             elif a == W.LOAD_PAYLOAD:
                 target, limit = self.load_length, 0.0
             else:                                   # RETRACT, LOCK: in to the drum's end, braked there

@@ -58,7 +58,9 @@ def test_length_control_pays_out_at_winch_rate_max_then_closes_at_winch_pos_p(tm
     v.params.set("WINCH_POS_P", pos_p)
     _hover(v)
     assert v.telemetry().winch.line_length == pytest.approx(0.25)
+    _texts(v)
     assert v.do_winch(1, LENGTH, 3.0, 0).ok
+    assert "Winch: lowering  3.0m to  3.2m" in _texts(v)          # ArduPilot's words ("%4.1fm")
     run = _fly(v, 12.0)
     assert max(s for _, _, s, _ in run) == pytest.approx(0.5, abs=1e-6)
     t04 = next(t for t, L, _, _ in run if 3.25 - L < 0.16)
