@@ -138,12 +138,19 @@ def _wpl(path, v):
 
 @pytest.mark.skipif(not mavproxy_available(), reason="MAVProxy not installed")
 def test_mavproxy_wp_load_of_do_winch_items_flown_in_auto(winch_link, tmp_path):
+    """MAVProxy's `long DO_WINCH` (to the autopilot) answered; `wp load` of three DO_WINCH items stored as
+    sent and flown in AUTO: paid out 3 m at WINCH_RATE_MAX, reeled in at 0.5 m/s, relaxed, RTL."""
     v, r, port = winch_link(5.0)
     wpl = tmp_path / "winch.waypoints"
     _wpl(wpl, v)
     mp = MavproxyConsole(f"udpin:127.0.0.1:{port}", tmp_path)
     try:
         mp.expect("Received", timeout=60)
+        # MAVProxy's `long`: DO_WINCH to the autopilot, ArduCopter's way; a component's action refused
+        mp.send("long DO_WINCH 1 9 0 0")
+        mp.expect("LOAD_PAYLOAD is not supported here", timeout=20)
+        mp.send("long DO_WINCH 1 0 0 0")
+        mp.expect("Got COMMAND_ACK: DO_WINCH: ACCEPTED", timeout=20)
         mp.send(f"wp load {wpl}")
         mp.expect("Sent all", timeout=30)
         mp.send("mode guided")
@@ -163,4 +170,5 @@ def test_mavproxy_wp_load_of_do_winch_items_flown_in_auto(winch_link, tmp_path):
     assert max(m.speed for m in ws) == pytest.approx(1.0, abs=1e-3)          # at WINCH_RATE_MAX
     assert min(m.speed for m in ws) == pytest.approx(-0.5, abs=1e-3)         # reeled in at 0.5 m/s
     assert ws[-1].status & L.MAV_WINCH_STATUS_FULLY_RETRACTED and not ws[-1].status & L.MAV_WINCH_STATUS_CLUTCH_ENGAGED
-    assert not any(m.get_type() == "STATUSTEXT" and "DO_WINCH" in m.text for m in log)
+    texts = "".join(m.text for m in log if m.get_type() == "STATUSTEXT")
+    assert "LOAD_PAYLOAD is not supported here" in texts and "skipped" not in texts and "Winch: length" not in texts
