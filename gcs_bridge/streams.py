@@ -30,6 +30,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from gcs_bridge import convert as C
 from gcs_bridge import telemetry as T
+from gcs_bridge import winch
 from gcs_bridge.identity import CAPABILITIES, FIRMWARE_HASH, FLIGHT_SW_VERSION
 from mission.status import Result
 
@@ -37,6 +38,9 @@ log = logging.getLogger(__name__)
 
 HEARTBEAT_INTERVAL_S = 1.0
 LOAD_NAMED_VALUE_INTERVAL_S = 0.5
+#: streams of hardware a vehicle may not have: name -> (the vehicle's attribute, None without it; what
+#: a request for the stream is told then)
+ABSENT = {"WINCH_STATUS": ("winch", "no winch fitted")}
 MIN_INTERVAL_S = 0.001     # the fastest interval a SET_MESSAGE_INTERVAL may ask for
 MAX_INTERVAL_S = 60.0      # the slowest: a longer one is 60 s, as ArduPilot clamps it (GCS_Common.cpp)
 DUE_EPS_S = 1e-6           # a timer is due this close before its time (sums of intervals drift by ulps)
@@ -73,6 +77,10 @@ class TelemetryStreams:
         self.default_intervals = {n: (1.0 / r if r > 0 else 0.0) for n, r in rates.items()}
         for n in T.BUILDERS:
             self.default_intervals.setdefault(n, 0.0)
+        # streams of hardware the vehicle has not (no drum: no WINCH_STATUS, never scheduled)
+        self.absent = frozenset(n for n, (what, _) in ABSENT.items() if getattr(vehicle, what, None) is None)
+        for n in self.absent:
+            self.default_intervals[n] = 0.0
         self.intervals = dict(self.default_intervals)   # name -> interval s of sim time (0 = off)
         self._next_due: dict[str, float] = {}
         self.max_stream_wall_hz = float(max_stream_wall_hz)
@@ -130,8 +138,15 @@ class TelemetryStreams:
         name = T.NAME_BY_ID.get(mid)
         if name is None:
             return Result.unsupported("")
+        if name in self.absent:
+            return self._absent(name)
         cmd.after.append(lambda: self.send_stream(name, peer))
         return Result.accepted()
+
+    @staticmethod
+    def _absent(name: str) -> Result:
+        """A request for a stream of hardware this vehicle has not (:data:`ABSENT`): FAILED, saying why."""
+        return Result.failed(f"{name}: not available on this vehicle ({ABSENT[name][1]})")
 
     def _cmd_autopilot_capabilities(self, cmd) -> Result:
         peer = cmd.peer
@@ -147,6 +162,8 @@ class TelemetryStreams:
         name = T.NAME_BY_ID.get(int(msg_id))
         if name is None:
             return Result.unsupported(f"Message {int(msg_id)} not streamable")
+        if name in self.absent:
+            return self._absent(name)
         iv = C.interval_us_to_s(interval_us)
         if iv is None:
             iv = self.default_intervals.get(name, 0.0)
@@ -192,6 +209,8 @@ class TelemetryStreams:
         return Result.unsupported("")
 
     def _set_interval(self, name: str, iv: float, sim_time: float) -> None:
+        if name in self.absent:
+            return
         iv = clamp_interval(iv)
         self.intervals[name] = iv
         if iv > 0:
@@ -210,10 +229,13 @@ class TelemetryStreams:
             0, 0, uid), peer)
 
     def send_heartbeats(self, peer) -> None:
-        """The vehicle's HEARTBEAT (if its telemetry is available) and the canister's."""
+        """The vehicle's HEARTBEAT (if its telemetry is available), the winch component's (while the
+        vehicle has a winch) and the canister's."""
         tel = self.telemetry.get()
         if tel is not None:
             self.out.send(T.heartbeat(self.out.enc, tel), peer)
+            if tel.winch is not None:        # the winch component (gcs_bridge.winch), while there is one
+                self.out.send(winch.heartbeat(self.out.winch_enc), peer, self.out.winch_enc)
         self.out.send(T.load_heartbeat(self.out.load_enc), peer, self.out.load_enc)
 
     def send_stream(self, name: str, peer) -> None:
