@@ -25,23 +25,14 @@ from typing import Sequence
 
 from mission.items import (LOCATION_COMMANDS, NAV_COMMANDS, RELATIVE_FRAMES, Cmd, MissionItem, command_name,
                            sample_anchor)
-from mission import winch
-from mission.nav import DoAction, NavCommand, NavKind, NavState, Vec3, YawRequest
+from mission.do_items import ACTION_ITEMS, do_action
+from mission.nav import DoAction, NavCommand, NavKind, NavState, Vec3, hdist
 from mission.sample import ALT_TOL_M, SAMPLE_PHASES, SampleContext, SampleResult, SampleRun
 from mission.status import Event, EventKind, Label, Result, Severity
 
 __all__ = ["MissionExecutor", "NavCommand", "NavState", "SampleResult", "SAMPLE_PHASES"]
 
 MAX_CHAIN = 256          # instantaneous items processed in one tick at most
-
-#: DO items that are carried out by the vehicle (:class:`mission.nav.DoAction`), by the kind they become
-ACTION_ITEMS = {
-    Cmd.CONDITION_YAW: "yaw", Cmd.DO_SET_ROI_LOCATION: "roi", Cmd.DO_SET_ROI: "roi", Cmd.DO_SET_ROI_NONE: "roi",
-    Cmd.DO_SET_SERVO: "servo", Cmd.DO_REPEAT_SERVO: "repeat_servo", Cmd.DO_SET_RELAY: "relay",
-    Cmd.DO_REPEAT_RELAY: "repeat_relay", Cmd.DO_GRIPPER: "gripper", Cmd.DO_FENCE_ENABLE: "fence",
-    Cmd.DO_WINCH: "winch",
-}
-
 
 @dataclass
 class _Run:
@@ -56,6 +47,10 @@ class _Run:
     sample: SampleRun | None = None      # a SAMPLE item's phases
 
 
+def _dist(a: Sequence[float], b: Sequence[float]) -> float:
+    return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
+
+
 def _upcoming(items: Sequence[MissionItem], seq: int, n: int = 3) -> tuple:
     """The item at ``seq`` and the navigation items after it, ``n`` in all at most, without their
     ``current`` flag: what ArduCopter's ``AP_Mission_ChangeDetector`` compares when a mission changes."""
@@ -66,14 +61,6 @@ def _upcoming(items: Sequence[MissionItem], seq: int, n: int = 3) -> tuple:
         if not out or int(it.command) in NAV_COMMANDS:
             out.append(with_fields(it, current=False))
     return tuple(out)
-
-
-def _dist(a: Sequence[float], b: Sequence[float]) -> float:
-    return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
-
-
-def _hdist(a: Sequence[float], b: Sequence[float]) -> float:
-    return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
 class LandPhase(Label):
@@ -479,7 +466,7 @@ class MissionExecutor:
         if s.landed:
             return None
         if r.phase == LandPhase.APPROACH:
-            if _hdist(s.pos_enu, r.target) <= self._wp_radius():
+            if hdist(s.pos_enu, r.target) <= self._wp_radius():
                 r.phase = LandPhase.DESCEND
             else:
                 return self._pos_cmd(NavKind.POSITION, r.target)
@@ -499,33 +486,11 @@ class MissionExecutor:
     def _act(self, it: MissionItem) -> None:
         """Queue the vehicle's action of a DO item (validated at upload: an item that is not is skipped
         loudly)."""
-        cmd, kind = int(it.command), ACTION_ITEMS[int(it.command)]
-        if cmd == Cmd.CONDITION_YAW:
-            value = YawRequest.from_condition_yaw(it.param1, it.param2, it.param3, it.param4)
-            if isinstance(value, str):
-                self._say(f"Mission: item {it.seq} {value}: skipped", Severity.ERROR)
-                return
-        elif kind == "roi":
-            value = None
-            if cmd != Cmd.DO_SET_ROI_NONE and (it.x != 0.0 or it.y != 0.0):
-                e, n, _ = self.frame.to_enu(it.x, it.y, self.frame.alt0)
-                value = (float(e), float(n))      # (no gimbal: only the bearing matters)
-        elif kind in ("servo", "relay"):
-            value = (int(it.param1), int(it.param2) if kind == "servo" else it.param2)
-        elif kind == "repeat_servo":
-            value = (int(it.param1), int(it.param2), int(it.param3), float(it.param4))
-        elif kind == "repeat_relay":
-            value = (int(it.param1), int(it.param2), float(it.param3))
-        elif kind == "fence":
-            value = (float(it.param1), float(it.param2))
-        elif kind == "winch":
-            value = winch.parse(it.param1, it.param2, it.param3, it.param4)
-            if isinstance(value, str):
-                self._say(f"Mission: item {it.seq} {value}: skipped", Severity.ERROR)
-                return
+        action = do_action(it, self.frame)
+        if isinstance(action, str):
+            self._say(f"Mission: item {it.seq} {action}: skipped", Severity.ERROR)
         else:
-            value = int(it.param2)
-        self._actions.append(DoAction(kind, value, it.seq))
+            self._actions.append(action)
 
     def _jump(self, it: MissionItem) -> None:
         seq = it.seq

@@ -32,6 +32,11 @@ from physics.geo import heading_to_yaw
 Vec3 = tuple[float, float, float]
 
 
+def hdist(a, b) -> float:
+    """m, the horizontal distance of two ENU points."""
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
 class NavState(NamedTuple):
     """What the vehicle knows at one tick. SI units, local ENU metres, radians. (A named tuple: made
     at every navigation tick in AUTO, where a frozen dataclass's field-by-field set-up costs more

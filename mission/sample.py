@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from mission.nav import NavCommand, NavKind, NavState, Vec3
+from mission.nav import NavCommand, NavKind, NavState, Vec3, hdist
 from mission.status import Label, Severity
 
 ALT_TOL_M = 0.3          # a climb counts as done within this of the target altitude
@@ -66,10 +66,6 @@ class SampleContext:
     say: Callable[..., None]                         # say(text, severity, **event data)
     command: Callable[..., NavCommand]               # command(kind, pos, **speed overrides), the mission's speeds
     climb_speed: Callable[[], float]                 # m/s, the mission's climb speed
-
-
-def _hdist(a, b) -> float:
-    return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
 class SampleRun:
@@ -184,13 +180,13 @@ class SampleRun:
 
     # -- phases ------------------------------------------------------------------------------------
     def _approach(self, s: NavState) -> NavCommand:
-        if _hdist(s.pos_enu, self.target) <= self.radius and abs(s.pos_enu[2] - self.transit_z) <= ALT_TOL_M:
+        if hdist(s.pos_enu, self.target) <= self.radius and abs(s.pos_enu[2] - self.transit_z) <= ALT_TOL_M:
             self.set_phase(s, SamplePhase.SETTLE, f"over the sample point, waiting for the swing < "
                                         f"{self._raw('SAMPLE_SWING_MAX'):g} deg")
         return self.ctx.command(NavKind.POSITION, self.target)
 
     def _settle(self, s: NavState) -> NavCommand | None:
-        if s.swing_angle < self._si("SAMPLE_SWING_MAX") and _hdist(s.pos_enu, self.target) <= self.radius:
+        if s.swing_angle < self._si("SAMPLE_SWING_MAX") and hdist(s.pos_enu, self.target) <= self.radius:
             if self.settle_since is None:
                 self.settle_since = s.time_s
             if s.time_s - self.settle_since >= self._si("SAMPLE_SETTLE_S"):
@@ -230,7 +226,7 @@ class SampleRun:
 
     def _in_water(self, s: NavState, dt: float) -> NavCommand | None:
         """dip and fill: the quad's height above the surface is the commanded ``h_cmd``."""
-        inside = _hdist(s.pos_enu, self.target) <= self.radius
+        inside = hdist(s.pos_enu, self.target) <= self.radius
         if not self._rng_ok and s.time_s - self.range_seen > RANGE_LOST_S:
             self._abort(s, "no_range", f"no rangefinder reading for {RANGE_LOST_S:g} s: sample abandoned")
             return self._again(s)
@@ -273,7 +269,7 @@ class SampleRun:
             self.h_cmd = min(self.h_start, max(self._si("SAMPLE_MIN_RNG"), self.h_cmd + rate * dt))
         if not inside and not self.drift_warned:
             self.drift_warned = True
-            self._say(f"drifted {_hdist(s.pos_enu, self.target):.1f} m from the sample "
+            self._say(f"drifted {hdist(s.pos_enu, self.target):.1f} m from the sample "
                       f"point (hold radius {self.radius:g} m)", Severity.WARNING, sample_phase=SamplePhase.FILL)
         return False
 
