@@ -13,7 +13,8 @@ snapshots (:mod:`autopilot.snapshot`), the flight recorder and summary, and the 
 periods (:mod:`autopilot.watch`); parts of the facade are mixins: :mod:`autopilot.actions` (yaw, ROI,
 outputs, gripper, landing sequence), :mod:`autopilot.preflight` (checks, calibrations, motor test,
 parameter reset, restart), :mod:`autopilot.missions`, :mod:`autopilot.sticks` (RC input, the pilot's
-sticks, the switches), :mod:`autopilot.health` (faults, the navigation filter) and :mod:`autopilot.fencing`
+sticks, the switches), :mod:`autopilot.health` (faults, the navigation filter), :mod:`autopilot.safety`
+(what a failsafe's trip or a crash finding does) and :mod:`autopilot.fencing`
 (fence, rally points, where RTL goes). The vehicle is also the :class:`autopilot.modes.ModeContext`: what
 a mode may touch (``say``, ``hold_here``, ``begin_*``, ``change_mode``, ``nav_state`` ...).
 """
@@ -27,7 +28,7 @@ from autopilot import snapshot
 from autopilot.actions import Actions
 from autopilot.arming import auto_disarm, auto_disarm_due, prearm_failure, throttle_failure
 from autopilot.crash import CRASH_ANGLE_DEG, CrashMonitor
-from autopilot.failsafe import Failsafes, Situation, Trip, apply, battery_lands, respond
+from autopilot.failsafe import Failsafes
 from autopilot.fencing import Fencing
 from autopilot.health import Health
 from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
@@ -39,11 +40,12 @@ from autopilot.onboard_log import NO_LOG
 from autopilot.params import ParamStore
 from autopilot.preflight import Preflight
 from autopilot.recorder import FlightRecorder
+from autopilot.safety import Safety
 from autopilot.sticks import Sticks
 from autopilot.summary import flight_summary
 from autopilot.watch import WATCH_MAX_PERIODS, NavigationWatch
 from mission import bounds
-from mission.executor import MissionExecutor, MissionState
+from mission.executor import MissionExecutor
 from mission.items import MissionItem
 from mission.nav import NavState
 from mission.status import Event, EventKind, Result, Severity
@@ -53,7 +55,7 @@ from physics.lift import LiftLimit
 IDLE_VOLTS = 1.2          # motors spinning while armed on the ground (ArduCopter MOT_SPIN_ARM)
 
 
-class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
+class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing, Safety):
     """The emulated ArduCopter-like vehicle. ``loop`` steps plant + sensors + controller (see
     :mod:`autopilot.sitl`); ``params`` is the one parameter table's store (read in SI with
     ``params.si``)."""
@@ -392,60 +394,6 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
                         self.recorder.note(self.time_s, e.severity, e.text)
             ev += mev
         return ev
-
-    # ------------------------------------------------------------------ crash checks and failsafes
-    def _check_crash(self, t: float) -> None:
-        """The plant's events since the last tick (autopilot.crash): a crash stops the motors."""
-        tr = self._truth
-        stop = self.params.si("FS_CRASH_CHECK") >= 1
-        found = self.crash.check(t, tr.events, tr, self._gravity, stop_motors=stop)
-        att = self._crash_attitude(t)
-        for f in found + ([att] if att is not None else []):
-            self.say(f.text, f.severity)
-            if f.crash and self.armed and stop:
-                self.disarm_now(f"crash: {f.kind.replace('_', ' ')}")
-
-    def _check_failsafes(self) -> None:
-        tr = self._truth
-        for trip in (self.fs.battery(self.time_s, float(tr.battery_voltage), float(tr.charge_drawn_mah)),
-                     self.fs.fence(self.armed, self.loop.estimate.pos, self.home, self.time_s,
-                                   self.flight.phase == Phase.LAND or self.landed),
-                     self._health_failsafes(self.time_s)):
-            if trip is not None:
-                self._failsafe(trip)
-
-    def _failsafe(self, trip: Trip) -> None:
-        """Announce a tripped failsafe and do what :func:`autopilot.failsafe.respond` decides for the
-        present mode (in AUTO the mission is paused by the mode change)."""
-        ex = self.executor
-        mission = self.mode in (Mode.AUTO, Mode.AUTO_RTL) and ex is not None and ex.state == MissionState.ACTIVE
-        sit = Situation(mode=self.mode, flying=self.flying, mission_active=mission,
-                        sampling_mission=mission and ex.has_samples,
-                        over_water=(mission and ex.sampling) or self._over_water(self.loop.estimate.pos),
-                        landing=self.flight.phase == Phase.LAND, autopilot_mode=self.flight_mode.is_autopilot,
-                        battery_lands=battery_lands(self.fs, self.params), armed=self.armed,
-                        requires_position=self.flight_mode.requires_position,
-                        manual_throttle=self.flight_mode.manual_throttle,
-                        throttle_zero=self.pilot is not None and self.pilot.throttle_zero)
-        r = respond(trip, sit, self.params)
-        if r.notice:
-            self.say(r.notice, Severity.NOTICE)        # (ArduCopter's own words first)
-        lead = r.announce or "Failsafe"           # (ArduCopter's words where it has them: the radio's)
-        self.say(r.text or f"{lead}: {trip.what}: {r.outcome}", Severity.CRITICAL if r.critical else Severity.WARNING)
-        apply(r, self)
-
-    def gcs_heartbeat(self, sysid: int) -> None:
-        if self.fs.gcs_regained():
-            self.say("GCS link regained", Severity.NOTICE)
-
-    def gcs_link_lost(self) -> None:
-        if self.motor_testing:
-            return                   # ArduCopter turns the GCS failsafe off for the motor test
-        trip = self.fs.gcs_lost()
-        if trip is not None:
-            if int(self.params["FS_GCS_ENABLE"]) != 0:
-                self.rc.clear_overrides()   # ArduCopter's failsafe_gcs_on_event: the GCS's sticks are gone
-            self._failsafe(trip)
 
     @property
     def flying(self) -> bool:
