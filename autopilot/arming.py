@@ -116,7 +116,12 @@ def auto_disarm(t: float, phase: Phase, landed_since: float | None, armed_at: fl
 
 def auto_disarm_due(phase: Phase, landed_since: float | None, armed_at: float, delay: float,
                     throttle_low: bool = True) -> float:
-    """s, when :func:`auto_disarm` falls due on the ground at ground idle (inf: not counting)."""
-    if phase != Phase.IDLE or landed_since is None or delay <= 0 or not throttle_low:
+    """s, when :func:`auto_disarm` falls due (inf: not counting): after a landing's touch-down, or on the
+    ground at ground idle (from then on it disarms at the first navigation tick past that time)."""
+    if landed_since is None:
+        return math.inf
+    if phase == Phase.LAND:
+        return landed_since + LANDED_DISARM_S
+    if phase != Phase.IDLE or delay <= 0 or not throttle_low:
         return math.inf
     return max(landed_since, armed_at) + delay

@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.heading import Heading
+from autopilot.landing import land_step
 from autopilot.navigator import TargetShaper
 from mission.bounds import ceiling
 from mission.status import Label
@@ -56,8 +57,6 @@ TAKEOFF_TARGET_TOL = 0.05     # m, the take-off target has reached its altitude
 TAKEOFF_VEHICLE_TOL = 0.3     # m, ... and the vehicle is this close to it
 RTL_TARGET_TOL = 0.1          # m, an RTL leg's target has arrived (and stopped)
 RTL_ALT_MIN = 0.3             # m, the lowest an RTL returns at over home (ArduCopter's RTL_ALT_MIN 30 cm)
-LAND_XY_GAIN = 0.1            # per navigation tick: the landing target's pull back to its x/y
-LAND_TARGET_LEAD = 1.0        # m, the landing target stays at most this far below the vehicle
 
 
 @dataclass
@@ -249,20 +248,16 @@ class FlightPhases:
         v_low = p.si("LAND_SPEED")
         return max(p.si("LAND_SPEED_HIGH") or p.si("WPNAV_SPEED_DN"), v_low), v_low
 
-    def _descend(self, est, h: float) -> None:
-        low = self.params.si("LAND_ALT_LOW")
+    def land_args(self) -> tuple:
+        """(LAND_ALT_LOW, v_high, v_low, has_xy, x, y): the landing's step's inputs
+        (:func:`autopilot.landing.land_step`), constant while the landing goes on."""
         v_high, v_low = self.land_speeds()
-        v = v_high if (not math.isnan(h) and h > low) else v_low
-        sh = self.shaper
-        xy = self.flight.land_xy or (sh.pos[0], sh.pos[1])
-        sh.set_velocity((0.0, 0.0, -v))
-        # hold xy by steering the shaper's horizontal position back
-        sh.pos[0] += (xy[0] - sh.pos[0]) * LAND_XY_GAIN
-        sh.pos[1] += (xy[1] - sh.pos[1]) * LAND_XY_GAIN
-        sh.vel[0] = sh.vel[1] = 0.0
-        # keep the target within reach of the vehicle so that it does not run away below ground
-        if sh.pos[2] < est.pos[2] - LAND_TARGET_LEAD:
-            sh.pos[2] = est.pos[2] - LAND_TARGET_LEAD
+        xy = self.flight.land_xy
+        return (self.params.si("LAND_ALT_LOW"), v_high, v_low,
+                *((1.0, float(xy[0]), float(xy[1])) if xy else (0.0, 0.0, 0.0)))
+
+    def _descend(self, est, h: float) -> None:
+        land_step(self.shaper.vector, est.vector(), h, *self.land_args())
 
     # -- speeds ----------------------------------------------------------------------------------
     def speeds(self, speed_override: float | None, returning: bool,

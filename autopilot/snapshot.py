@@ -14,19 +14,12 @@ from typing import NamedTuple
 from autopilot.arming import BOOT_READY_S
 from autopilot.flight import Phase
 from autopilot.interface import LandedState, SystemStatus, Telemetry
+from autopilot.landing import RANGEFINDER_MAX, range_down  # noqa: F401 (re-exported: the telemetry's)
 from mission.nav import NavState
 
-RANGEFINDER_MAX = 20.0    # m, downward rangefinder range
 # s of simulation time until the GPS reports healthy: the instant the estimator counts as converged (the
 # pre-arm check; the bridge's EKF_STATUS_REPORT reports convergence from the GPS health)
 GPS_READY_S = BOOT_READY_S
-
-
-def range_down(quad_z: float, ground_z: float, phi: float, theta: float) -> float:
-    """The downward rangefinder (m): the quad's height ``quad_z`` above the surface below it
-    (``ground_z``: ground or water), tilt-corrected; nan out of range."""
-    h = (quad_z - ground_z) / max(0.3, math.cos(phi) * math.cos(theta))
-    return h if 0.0 <= h <= RANGEFINDER_MAX else math.nan
 
 
 def landed_state(landed: bool, armed: bool, phase: str) -> LandedState:

@@ -217,15 +217,28 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing, Safety):
                 or not self._health_quiet()):         # a calibration, a switch, a fault: autopilot.health)
             return None
         armed = self.armed
-        if armed and not (self.flight.phase in STILL_PHASES and self.shaper.vel_goal is None
-                          and self.flight_mode.watchable(self)):
-            return None                     # (a phase that steps, a mode's step, a velocity target)
+        land = envelope = None
+        if armed:
+            f = self.flight
+            if not self.flight_mode.watchable(self):
+                return None                 # (a mode's step)
+            if f.phase == Phase.LAND:       # (its step runs at each boundary: autopilot.landing)
+                if f.attitude is not None or self.nav.heading is not None:
+                    return None
+                envelope = bounds.envelope(self.home, self.params)
+                if not self.landed:
+                    land = self.nav.land_args()
+                    if land[3] and math.hypot(land[4], land[5]) >= envelope[2] * 0.5:
+                        return None         # (a landing point far out: its target's pull is not bounded here)
+            elif not (f.phase in STILL_PHASES and self.shaper.vel_goal is None):
+                return None                 # (a phase that steps, a velocity target)
         recording = armed and self.recorder is not None      # (its samples come from the run's rows)
         return self.watch.bounds(
             armed=armed, fs=self.fs, crash=self.crash, events=self._truth.events, tip_angle=self._tip_angle,
             watchable=True, landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
             timer_due=self._radio_due(), log_rows=self.onboard_log.recording or recording,
-            pos=self.loop.estimate.pos, path=self._path_bound() if recording else None,
+            pos=self.loop.estimate.pos, path=self._path_bound() if recording else None, land=land,
+            envelope=envelope,
             att_err=math.radians(CRASH_ANGLE_DEG) if self.params.si("FS_CRASH_CHECK") >= 1 else math.inf)
 
     def _refresh(self) -> None:

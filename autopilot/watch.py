@@ -29,7 +29,8 @@ import math
 import numpy as np
 
 from autopilot import fence as F
-from autopilot.layout import E, IO, OUT
+from autopilot.landing import LAND_TARGET_LEAD, land_step, range_down
+from autopilot.layout import E, IO, OUT, SH
 from autopilot.logrow import write_row
 from autopilot.ticks import held_noise, ticks
 from physics import layout as Lx
@@ -56,22 +57,26 @@ NW = layout(
     ("ROWS_N", 1),     # out: rows written since the vehicle set it to 0
     ("ATT_ERR", 1),    # rad, an attitude error (desired against estimated thrust axis) beyond this stops the run
     ("SR", 4),         # m, (x, y, z, r): the estimate within r of (x, y, z) (SMART_RTL's last point; inf: off)
+    ("LAND", 1),       # 1: a landing descends at each boundary passed (autopilot.landing.land_step)
+    ("LAND_ARG", 6),   # its inputs: LAND_ALT_LOW, v_high, v_low, has_xy, x, y
+    ("ENV", 4),        # a velocity target's envelope (mission.bounds.envelope): on (1/0), z_lo, z_hi, r_max
 )
 NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
 NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold
 # NW.WHY: which bound of the navigation watch stopped a watched run
 WATCH_DUE, WATCH_VOLTS, WATCH_CHARGE, WATCH_FENCE, WATCH_LANDED, WATCH_EVENTS, WATCH_TIP = 1, 2, 3, 4, 5, 6, 7
-WATCH_ATTITUDE, WATCH_PATH = 8, 9
+WATCH_ATTITUDE, WATCH_PATH, WATCH_ENVELOPE = 8, 9, 10
 WATCH_MAX_PERIODS = 50    # navigation periods in one watched call at most (1 s: bounds the noise drawn ahead)
 
 
 # ---- the kernels --------------------------------------------------------------------------------
 
 @kernel
-def _watch_broken(W, t, x, aux, est, out):
+def _watch_broken(W, t, x, aux, est, out, sh):
     """0 if the state at a navigation boundary (``t``, plant state ``x``, the plant's outputs ``aux``
-    there, the estimate ``est`` of the tick before and the controller's output ``out``) is inside the
-    navigation watch ``W`` (:data:`NW`), else the WATCH_* code of the bound it left."""
+    there, the estimate ``est`` of the tick before, the controller's output ``out`` and the target
+    shaper ``sh``) is inside the navigation watch ``W`` (:data:`NW`), else the WATCH_* code of the
+    bound it left."""
     v = aux[Lx.AUX.VBUS]
     for o in (NW.V_LOW, NW.V_CRT):
         thr = W[o]
@@ -88,6 +93,12 @@ def _watch_broken(W, t, x, aux, est, out):
     fx, fy = est[E.POS] - W[NW.FZ], est[E.POS + 1] - W[NW.FZ + 1]
     if fx * fx + fy * fy > W[NW.FZ + 2] * W[NW.FZ + 2]:
         return WATCH_FENCE
+    if W[NW.ENV] != 0.0:                 # the target (and where a landing's step may lift it) inside
+        z_lo, z_hi, r_max = W[NW.ENV + 1], W[NW.ENV + 2], W[NW.ENV + 3]
+        tz = sh[SH.POS + 2]
+        if (not (z_lo < tz < z_hi) or est[E.POS + 2] - LAND_TARGET_LEAD >= z_hi
+                or sh[SH.POS] * sh[SH.POS] + sh[SH.POS + 1] * sh[SH.POS + 1] >= r_max * r_max):
+            return WATCH_ENVELOPE
     r = W[NW.SR + 3]
     if r < np.inf:
         sx, sy, sz = est[E.POS] - W[NW.SR], est[E.POS + 1] - W[NW.SR + 1], est[E.POS + 2] - W[NW.SR + 2]
@@ -147,11 +158,15 @@ def watched_ticks(i0, k, W, L, T, sh, xs, auxs, rows):
             t = io[IO.T]
             _outputs_at(t, x, V, p, env, water, NZ, k0, nz_ts, dx, aux, xs, auxs)
             io[IO.NAV_T] = t
-            why = _watch_broken(W, t, x, aux, est, out)
+            why = _watch_broken(W, t, x, aux, est, out, sh)
             if why != 0:
                 W[NW.WHY] = why
                 io[IO.DONE] = i
                 return
+            if W[NW.LAND] != 0.0:        # (as the navigation tick's phase step would, before its row)
+                a = NW.LAND_ARG
+                land_step(sh, est, range_down(x[Lx.X.POS + 2], aux[Lx.AUX.GROUND], est[E.EUL], est[E.EUL + 1]),
+                          W[a], W[a + 1], W[a + 2], W[a + 3], W[a + 4], W[a + 5])
             m = int(W[NW.ROWS_N])
             if W[NW.ROWS_ON] != 0.0 and m < rows.shape[0]:
                 a = int(io[IO.ACTIVE])
@@ -179,7 +194,8 @@ class NavigationWatch:
 
     def bounds(self, *, armed: bool, watchable: bool, fs, crash, events, tip_angle: float, landed: bool,
                home, disarm_due: float, timer_due: float, log_rows: bool = False,
-               att_err: float = math.inf, pos=(0.0, 0.0, 0.0), path=None) -> np.ndarray | None:
+               att_err: float = math.inf, pos=(0.0, 0.0, 0.0), path=None, land=None,
+               envelope=None) -> np.ndarray | None:
         """The watch for the periods after a navigation tick, or None when the tick has work at every
         period (``watchable`` False: a phase that steps, a mode's step, a velocity target). ``fs``: the
         :class:`autopilot.failsafe.Failsafes`; ``crash``: the :class:`autopilot.crash.CrashMonitor`
@@ -190,7 +206,10 @@ class NavigationWatch:
         ``att_err``: the attitude error (rad) past which the crash check counts (inf: it does not);
         ``pos``: the estimate at the tick (ENU m); ``path``: (SMART_RTL's last point, SRTL_ACCURACY)
         while the recorder's samples feed its path (:meth:`autopilot.srtl.SmartRtlPath.sample` adds
-        no point closer than that), else None."""
+        no point closer than that), else None; ``land``: a landing's step's inputs
+        (:meth:`autopilot.flight.FlightPhases.land_args`) while it descends, else None; ``envelope``:
+        (z_lo, z_hi, r_max) of :func:`mission.bounds.envelope` while a velocity target flies (the
+        target must stay strictly inside), else None."""
         if armed and not watchable:
             return None
         W = self.W
@@ -202,6 +221,15 @@ class NavigationWatch:
         W[NW.T_DUE] = min(due, disarm_due, timer_due)
         W[NW.ROWS_ON], W[NW.ROWS_N] = (1.0 if log_rows else 0.0), 0.0
         W[NW.ATT_ERR] = att_err * (1.0 - NW_MARGIN) if armed and not landed else math.inf
+        W[NW.LAND] = 0.0 if land is None else 1.0
+        if land is not None:
+            W[NW.LAND_ARG:NW.LAND_ARG + 6] = land
+        if envelope is None:
+            W[NW.ENV] = 0.0
+        else:
+            lo, hi, r = envelope
+            W[NW.ENV:NW.ENV + 4] = (1.0, lo + NW_MARGIN * max(1.0, abs(lo)), hi - NW_MARGIN * max(1.0, abs(hi)),
+                                    r * (1.0 - NW_MARGIN))
         if path is None:
             W[NW.SR:NW.SR + 4] = (0.0, 0.0, 0.0, math.inf)
         else:

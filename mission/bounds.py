@@ -90,6 +90,13 @@ def target_problem(pos_enu: Sequence[float], home_enu: Sequence[float], params) 
         altitude_problem(pos_enu[2] - home_enu[2], params, home_enu[2])
 
 
+def envelope(home_enu: Sequence[float], params) -> tuple[float, float, float]:
+    """(lowest z, highest z, farthest horizontal distance from the origin), m ENU: where a target is
+    inside the envelope of :func:`target_problem` (strictly inside these limits)."""
+    z = float(home_enu[2])
+    return z - floor_below_home(z), z + ceiling(params), MAX_RANGE_M
+
+
 def home_problem(pos_enu: Sequence[float]) -> str:
     """Why a home (ENU m) is refused, or ""."""
     if len(pos_enu) != 3 or not finite(*pos_enu):

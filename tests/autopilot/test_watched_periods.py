@@ -11,8 +11,9 @@ import pytest
 
 import autopilot.loop as loop
 import autopilot.watch as L
+from autopilot.flight import Phase
 from autopilot.interface import PositionTarget
-from autopilot.layout import E, OUT
+from autopilot.layout import E, OUT, SH
 from autopilot.watch import NW
 from autopilot.modes import Mode
 from autopilot.sitl import build_vehicle
@@ -272,11 +273,12 @@ def _state():
 
 
 OUT0 = np.zeros(OUT.SIZE)     # the controller's output at a boundary: level desired attitude
+SH0 = np.zeros(SH.SIZE)       # the target shaper there: at the origin
 
 
 def test_each_bound_of_the_watch_stops_the_run():
     W, x, aux, est = _state()
-    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == 0
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == 0
     cases = {
         L.WATCH_DUE: lambda W, x, aux, est: W.__setitem__(NW.T_DUE, 1.0 + 5e-10),
         L.WATCH_VOLTS: lambda W, x, aux, est: aux.__setitem__(Lx.AUX.VBUS, 10.4),
@@ -286,6 +288,8 @@ def test_each_bound_of_the_watch_stops_the_run():
         L.WATCH_EVENTS: lambda W, x, aux, est: aux.__setitem__(Lx.AUX.SN_N, 1.0),
         L.WATCH_TIP: lambda W, x, aux, est: (aux.__setitem__(Lx.AUX.LEGLOAD, 5.0),
                                              x.__setitem__(Lx.X.EUL, 1.2)),
+        # a velocity target's envelope (z_lo, z_hi, r_max): the target below its floor
+        L.WATCH_ENVELOPE: lambda W, x, aux, est: W.__setitem__(slice(NW.ENV, NW.ENV + 4), (1.0, 0.5, 100.0, 50.0)),
         # SMART_RTL's path would take a point: the estimate 2 m from its last one (SRTL_ACCURACY 2)
         L.WATCH_PATH: lambda W, x, aux, est: (W.__setitem__(slice(NW.SR, NW.SR + 4), (1.0, 2.0, 3.0, 2.0)),
                                               est.__setitem__(slice(E.POS, E.POS + 3), (1.0, 2.0, 5.0))),
@@ -293,36 +297,42 @@ def test_each_bound_of_the_watch_stops_the_run():
     for why, change in cases.items():
         W, x, aux, est = _state()
         change(W, x, aux, est)
-        assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == why, why
+        assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == why, why
     # a voltage back above its threshold is a change too; so is the height above home
     W, x, aux, est = _state()
     W[NW.V_LOW_BELOW] = 1.0
-    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == L.WATCH_VOLTS
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == L.WATCH_VOLTS
     W, x, aux, est = _state()
     est[E.POS + 2] = 61.0
-    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == L.WATCH_FENCE
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == L.WATCH_FENCE
     W, x, aux, est = _state()
     W[NW.DZ_MIN] = 2.0                            # under the floor
-    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == L.WATCH_FENCE
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == L.WATCH_FENCE
     W, x, aux, est = _state()
     W[NW.FZ:NW.FZ + 3] = (3.0, 4.0, 4.99)        # farther from where the zones were checked than their clearance
-    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == L.WATCH_FENCE
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == L.WATCH_FENCE
     W[NW.FZ + 2] = 5.01
-    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == 0
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == 0
     W, x, aux, est = _state()
     W[NW.SR:NW.SR + 4] = (1.0, 2.0, 3.0, 2.0)
     est[E.POS:E.POS + 3] = (1.0, 2.0, 4.99)       # closer to the path's last point than SRTL_ACCURACY
-    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == 0
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == 0
+    W, x, aux, est = _state()
+    W[NW.ENV:NW.ENV + 4] = (1.0, -0.5, 30.0, 50.0)    # the target inside its envelope
+    est[E.POS + 2] = 30.9
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == 0
+    est[E.POS + 2] = 31.1                         # a landing's step would lift the target above it
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == L.WATCH_ENVELOPE
     W, x, aux, est = _state()
     x[Lx.X.EUL] = 1.2                             # tilted in the air is no tip-over
-    assert L._watch_broken(W, 1.0, x, aux, est, OUT0) == 0
+    assert L._watch_broken(W, 1.0, x, aux, est, OUT0, SH0) == 0
     # the crash check: the estimate's thrust axis 31 deg off the desired one (29 deg: inside)
     for deg, why in ((29.0, 0), (31.0, L.WATCH_ATTITUDE)):
         W, x, aux, est = _state()
         out = OUT0.copy()
         out[OUT.ATT_D + 1] = math.radians(10.0)
         est[E.EUL + 1] = math.radians(10.0 + deg)
-        assert L._watch_broken(W, 1.0, x, aux, est, out) == why, deg
+        assert L._watch_broken(W, 1.0, x, aux, est, out, SH0) == why, deg
 
 
 def test_draws_given_back_are_the_next_ones():
@@ -475,3 +485,65 @@ def test_a_pilots_flight_is_the_same_watched_or_not(reasons, step):
     modes = [r[2] for r in ta]
     assert {"LOITER", "ALT_HOLD", "RTL", "SMART_RTL"} <= set(modes)
     assert watched > 0 and len(a.smart_rtl.points) == 0 and len(ta[-1][7]) == 0
+
+
+def _landing_flight(watched: bool, step: float, config_path=None):
+    """Two landings advancing ``step`` s at a time: LAND from 6 m where the vehicle is (no landing
+    point: the target is not pulled) to the touch-down and the disarm, then a take-off, a leg 8 m east
+    and an RTL whose final LAND has home's x/y as its landing point; what a user sees after each step."""
+    v = build_vehicle(controller="adrc", config_path=config_path)
+    v.watch_periods = watched
+    trace = []
+
+    def fly(seconds):
+        for _ in range(int(round(seconds / step))):
+            v.advance(step)
+            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.mode.value, v.flight.phase,
+                          v.shaper.vector.tolist(), [(e.kind, e.text) for e in v.drain_events()], v.armed))
+
+    fly(2.0)
+    v.params.set("RTL_ALT", 600, persist=False)
+    v.set_mode(Mode.GUIDED)
+    assert v.arm().ok and v.takeoff(6.0).ok
+    fly(10.0)
+    assert v.set_mode(Mode.LAND).ok
+    fly(30.0)
+    assert not v.armed
+    v.set_mode(Mode.GUIDED)
+    assert v.arm().ok and v.takeoff(6.0).ok
+    fly(10.0)
+    assert v.set_position_target(PositionTarget(pos_enu=(8.0, 0.0, 6.0))).ok
+    fly(8.0)
+    assert v.set_mode(Mode.RTL).ok
+    fly(60.0)
+    return v, trace
+
+
+@pytest.mark.parametrize("step,noisy", [(0.5, False), (0.1, False), (0.5, True)],
+                         ids=["0.5s", "0.1s", "0.5s-plant-noise-latency"])
+def test_a_landing_is_watched_and_flies_as_one_call_per_period(monkeypatch, step, noisy, tmp_path):
+    """A landing's descent runs in watched calls (its step at each boundary in the kernel:
+    autopilot.landing.land_step) and lands exactly where one call per period does."""
+    cfg = None
+    if noisy:          # (the plant's noise and the sensors' latency; the thesis preset's wind: below)
+        cfg = tmp_path / "noisy.yaml"
+        cfg.write_text("environment: {noise: {power: 0.005, sample_time: 0.1}}\nparams: {SENS_LATENCY: 3}\n")
+    landing_watches = []
+    watch = Vehicle._watch
+
+    def counting(self):
+        w = watch(self)
+        if w is not None and self.flight.phase == Phase.LAND and not self.landed:
+            landing_watches.append(bool(w[NW.LAND_ARG + 3]))     # with a landing point?
+        return w
+    monkeypatch.setattr(Vehicle, "_watch", counting)
+    a, ta = _landing_flight(True, step, cfg)
+    b, tb = _landing_flight(False, step, cfg)
+    assert len(ta) == len(tb)
+    for x, y in zip(ta, tb):
+        assert x == y, f"the flights part at t = {y[0]:.2f} s"
+    assert a.recorder.rows == b.recorder.rows
+    texts = " | ".join(t for r in ta for _, t in r[5])
+    assert texts.count("Disarming") >= 2 or texts.count("disarm") >= 2, texts
+    assert not a.armed and not b.armed
+    assert len(landing_watches) >= 10 and all(landing_watches)     # (each landing has its point)
