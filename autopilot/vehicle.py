@@ -31,7 +31,8 @@ from autopilot.crash import CRASH_ANGLE_DEG, CrashMonitor
 from autopilot.failsafe import Failsafes
 from autopilot.fencing import Fencing
 from autopilot.health import Health
-from autopilot.flight import RTL_PHASES, STILL_PHASES, Flight, FlightPhases, Phase
+from autopilot.flight import (RTL_PHASES, STILL_PHASES, TAKEOFF_TARGET_TOL, TAKEOFF_VEHICLE_TOL, Flight,
+                              FlightPhases, Phase)
 from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
 from autopilot.missions import Missions
@@ -217,12 +218,16 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing, Safety):
                 or not self._health_quiet()):         # a calibration, a switch, a fault: autopilot.health)
             return None
         armed = self.armed
-        land = envelope = None
+        land = envelope = takeoff = None
         if armed:
             f = self.flight
             if not self.flight_mode.watchable(self):
                 return None                 # (a mode's step)
-            if f.phase == Phase.LAND:       # (its step runs at each boundary: autopilot.landing)
+            if f.phase == Phase.TAKEOFF:    # (until the boundary where it completes)
+                if f.attitude is not None or self.nav.heading is not None or self.shaper.vel_goal is not None:
+                    return None
+                takeoff = (TAKEOFF_TARGET_TOL, TAKEOFF_VEHICLE_TOL)
+            elif f.phase == Phase.LAND:     # (its step runs at each boundary: autopilot.landing)
                 if f.attitude is not None or self.nav.heading is not None:
                     return None
                 envelope = bounds.envelope(self.home, self.params)
@@ -238,7 +243,7 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing, Safety):
             watchable=True, landed=self.landed, home=self.home, disarm_due=min(self._disarm_due(), self._health_due()),
             timer_due=self._radio_due(), log_rows=self.onboard_log.recording or recording,
             pos=self.loop.estimate.pos, path=self._path_bound() if recording else None, land=land,
-            envelope=envelope,
+            envelope=envelope, takeoff=takeoff,
             att_err=math.radians(CRASH_ANGLE_DEG) if self.params.si("FS_CRASH_CHECK") >= 1 else math.inf)
 
     def _refresh(self) -> None:

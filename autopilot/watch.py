@@ -60,12 +60,13 @@ NW = layout(
     ("LAND", 1),       # 1: a landing descends at each boundary passed (autopilot.landing.land_step)
     ("LAND_ARG", 6),   # its inputs: LAND_ALT_LOW, v_high, v_low, has_xy, x, y
     ("ENV", 4),        # a velocity target's envelope (mission.bounds.envelope): on (1/0), z_lo, z_hi, r_max
+    ("TKO", 3),        # a take-off: on (1/0), the target's and the vehicle's tolerances (m) of its completion
 )
 NW_EPS_T = 1e-9        # s: a timer at T is due from t + NW_EPS_T >= T on (the flight recorder's sampling too)
 NW_MARGIN = 1e-9       # relative: a bound of the watch stops this much short of its rule's threshold
 # NW.WHY: which bound of the navigation watch stopped a watched run
 WATCH_DUE, WATCH_VOLTS, WATCH_CHARGE, WATCH_FENCE, WATCH_LANDED, WATCH_EVENTS, WATCH_TIP = 1, 2, 3, 4, 5, 6, 7
-WATCH_ATTITUDE, WATCH_PATH, WATCH_ENVELOPE = 8, 9, 10
+WATCH_ATTITUDE, WATCH_PATH, WATCH_ENVELOPE, WATCH_TAKEOFF = 8, 9, 10, 11
 WATCH_MAX_PERIODS = 50    # navigation periods in one watched call at most (1 s: bounds the noise drawn ahead)
 
 
@@ -99,6 +100,10 @@ def _watch_broken(W, t, x, aux, est, out, sh):
         if (not (z_lo < tz < z_hi) or est[E.POS + 2] - LAND_TARGET_LEAD >= z_hi
                 or sh[SH.POS] * sh[SH.POS] + sh[SH.POS + 1] * sh[SH.POS + 1] >= r_max * r_max):
             return WATCH_ENVELOPE
+    if W[NW.TKO] != 0.0:                 # the take-off completes here (autopilot.flight's test)
+        gz, tol, vtol = sh[SH.GOAL + 2], W[NW.TKO + 1], W[NW.TKO + 2]
+        if abs(sh[SH.POS + 2] - gz) < tol and abs(sh[SH.REF + 2] - gz) < tol and abs(est[E.POS + 2] - gz) < vtol:
+            return WATCH_TAKEOFF
     r = W[NW.SR + 3]
     if r < np.inf:
         sx, sy, sz = est[E.POS] - W[NW.SR], est[E.POS + 1] - W[NW.SR + 1], est[E.POS + 2] - W[NW.SR + 2]
@@ -195,7 +200,7 @@ class NavigationWatch:
     def bounds(self, *, armed: bool, watchable: bool, fs, crash, events, tip_angle: float, landed: bool,
                home, disarm_due: float, timer_due: float, log_rows: bool = False,
                att_err: float = math.inf, pos=(0.0, 0.0, 0.0), path=None, land=None,
-               envelope=None) -> np.ndarray | None:
+               envelope=None, takeoff=None) -> np.ndarray | None:
         """The watch for the periods after a navigation tick, or None when the tick has work at every
         period (``watchable`` False: a phase that steps, a mode's step, a velocity target). ``fs``: the
         :class:`autopilot.failsafe.Failsafes`; ``crash``: the :class:`autopilot.crash.CrashMonitor`
@@ -209,7 +214,8 @@ class NavigationWatch:
         no point closer than that), else None; ``land``: a landing's step's inputs
         (:meth:`autopilot.flight.FlightPhases.land_args`) while it descends, else None; ``envelope``:
         (z_lo, z_hi, r_max) of :func:`mission.bounds.envelope` while a velocity target flies (the
-        target must stay strictly inside), else None."""
+        target must stay strictly inside), else None; ``takeoff``: the take-off's completion tolerances
+        (target, vehicle; m) while one climbs, else None."""
         if armed and not watchable:
             return None
         W = self.W
@@ -221,6 +227,10 @@ class NavigationWatch:
         W[NW.T_DUE] = min(due, disarm_due, timer_due)
         W[NW.ROWS_ON], W[NW.ROWS_N] = (1.0 if log_rows else 0.0), 0.0
         W[NW.ATT_ERR] = att_err * (1.0 - NW_MARGIN) if armed and not landed else math.inf
+        if takeoff is None:
+            W[NW.TKO] = 0.0
+        else:                               # (a little wider: a stop for nothing costs a tick)
+            W[NW.TKO:NW.TKO + 3] = (1.0, takeoff[0] * (1.0 + 1e-6), takeoff[1] * (1.0 + 1e-6))
         W[NW.LAND] = 0.0 if land is None else 1.0
         if land is not None:
             W[NW.LAND_ARG:NW.LAND_ARG + 6] = land

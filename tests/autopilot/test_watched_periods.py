@@ -104,7 +104,8 @@ def test_watched_periods_fly_the_same_flight_as_one_call_per_period(reasons, ste
     # the runs were watched, and stopped where the rules' bounds were left (the recorder's 10 Hz
     # samples are due in flight; the capacity limit and the tip-over: test_each_bound_...)
     # (with the plant's noise the voltage wanders across its threshold: most stops are for it)
-    required = {L.WATCH_DUE, L.WATCH_VOLTS} | (set() if noisy else {L.WATCH_FENCE, L.WATCH_LANDED, L.WATCH_EVENTS})
+    required = {L.WATCH_DUE, L.WATCH_VOLTS, L.WATCH_TAKEOFF} | (set() if noisy else {L.WATCH_FENCE, L.WATCH_LANDED,
+                                                                                      L.WATCH_EVENTS})
     assert required <= set(watched), watched
     assert watched.get(0, 0) > 0
 
