@@ -33,6 +33,7 @@ class Actions:
             self.say(f"{why}; set to 0", Severity.WARNING)
         self.params.add_check("WINCH_TYPE", lambda v: type_problem(v, fitted))
         self.winch = WinchControl(plant, self.params, self.say) if fitted else None
+        self._attach_offset = float(self.loop.controller.frame.r_pen)   # m, the pendulum's below the line
 
     @property
     def heading(self):
@@ -44,13 +45,23 @@ class Actions:
         self.nav.heading = h
 
     def _actions_step(self, t: float) -> None:
-        """The navigation tick's share: repeating outputs, a moving gripper."""
+        """The navigation tick's share: repeating outputs, a moving gripper, the winch (and what follows
+        its line: the input shaper, the LQR's model)."""
         if self.outputs.busy:
             self.outputs.step(t)
         if self.grip.moving:
             self.grip.step(t)
-        if self.winch is not None and self.winch.busy:
-            self.winch.step(self._truth)
+        if self.winch is not None:
+            if self.winch.busy:
+                self.winch.step(self._truth)
+            self._retune_shaper()
+            self.loop.controller.set_line_length(float(self._truth.line_length))
+
+    def _retune_shaper(self) -> None:
+        """The input shaper's pendulum is the line out now (the drum's encoder) plus the attachment
+        offset: its frequency follows the winch (each navigation tick; without a winch the configured
+        cable's, set once)."""
+        self.shaper.set_length(float(self._truth.line_length) + self._attach_offset)
 
     @property
     def _actions_busy(self) -> bool:

@@ -206,17 +206,20 @@ class TargetShaper:
 
     ``length`` (m, cable + attachment offset; 0: no shaping possible), ``g`` (m/s^2), ``dt`` (s, the
     control period) and ``zeta`` (the pendulum's damping ratio the impulses are designed for) size the
-    ring (:func:`history_capacity`); ``kind`` is the shaper asked for (0 off, 1 ZV, 2 ZVD)."""
+    ring (:func:`history_capacity`) for ``longest`` (m, default ``length``: the longest pendulum
+    :meth:`set_length` will give, a winch's drum paid out); ``kind`` is the shaper asked for (0 off, 1 ZV,
+    2 ZVD)."""
 
     def __init__(self, pos=(0.0, 0.0, 0.0), *, length: float = 0.0, g: float = 9.8, dt: float = 0.002,
-                 zeta: float = 0.0, kind: int = 0):
+                 zeta: float = 0.0, kind: int = 0, longest: float | None = None):
+        longest = length if longest is None else longest
         for name, value, ok in (("length", length, length >= 0.0), ("g", g, g > 0.0), ("dt", dt, dt > 0.0),
-                                ("zeta", zeta, 0.0 <= zeta < 1.0)):
+                                ("zeta", zeta, 0.0 <= zeta < 1.0), ("longest", longest, longest >= length)):
             if not (math.isfinite(value) and ok):
                 raise ValueError(f"target shaper: {name} {value!r} must be finite and "
                                  + {"length": ">= 0 m", "g": "> 0 m/s^2", "dt": "> 0 s",
-                                    "zeta": "in [0, 1)"}[name])
-        cap = history_capacity(length, g, dt, zeta)
+                                    "zeta": "in [0, 1)", "longest": f">= the length {length!r} m"}[name])
+        cap = history_capacity(longest, g, dt, zeta)
         self.vector = np.zeros(SH.SIZE + 4 * (cap - 1))
         self.vector[SH.HCAP] = cap
         self.vector[SH.LEN] = length
@@ -268,6 +271,17 @@ class TargetShaper:
     def period(self) -> float:
         """s, the damped pendulum period the last tick's impulses used (0: not shaping)."""
         return float(self.vector[SH.PERIOD])
+
+    @property
+    def length(self) -> float:
+        """m, the pendulum length the shaper's frequency is computed for (cable + attachment offset)."""
+        return float(self.vector[SH.LEN])
+
+    def set_length(self, length: float) -> None:
+        """Re-tune to a pendulum of ``length`` m (cable + attachment offset: a winch's line paid out or
+        reeled in); from the next tick on. A pendulum longer than the ring was sized for (``longest``)
+        reads the oldest sample it holds for the later impulses (no error: a shorter delay)."""
+        self.vector[SH.LEN] = length
 
     @property
     def capacity(self) -> int:

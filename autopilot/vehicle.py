@@ -76,8 +76,10 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing):
         self._events: list[Event] = []
         self.recorder: FlightRecorder | None = None
         frame = loop.controller.frame       # what the autopilot knows of the pendulum (cable, masses)
+        pp = loop.plant.params              # (a winch's drum: the ring holds its longest line's period)
         self.shaper = TargetShaper(self.loop.estimate.pos, length=frame.cable_length + frame.r_pen,
-                                   g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]))
+                                   g=frame.g, dt=loop.dt, kind=int(params["SWING_SHAPE"]),
+                                   longest=(pp.winch_max_length + frame.r_pen) if pp.winch_enabled else None)
         self.nav = FlightPhases(self.shaper, params, self.say)
         self._init_fencing()
         self.fs = Failsafes(params, self.fence)

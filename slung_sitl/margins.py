@@ -28,15 +28,18 @@ extra pure delay the loop tolerates, the minimum of PM_i / w_i over all gain cro
 time at the control rate (500 Hz), so the zero-order hold and the sampling are in.
 
     slung-sitl margins [--controller pid,adrc,lqr] [--latency 0,1,5] [--fill empty,full] [--swing 0,1]
-                       [--plant flown,seed] [--config FILE] [--markdown FILE]
+                       [--plant flown,seed] [--length 0.25,5,10] [--config FILE] [--markdown FILE]
 
 ``--swing``: the vehicle's anti-swing term (``SWING_DAMP``, 1/s) in the loop: a slow attitude loop
 turns it into positive feedback at the pendulum frequency, so it is part of what is checked.
+``--length``: the cable's length (m; default the configuration's ``cable.length``): the plant is linearised
+with the canister hanging that far below the attachment point (a winch braked there), the controllers as
+the vehicle flies them at that length (:func:`operating_point`).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import control
 import numpy as np
@@ -45,6 +48,7 @@ from autopilot.control import SensorConfig, Sensors, Setpoint, make_controller, 
 from autopilot.control.common import mixer_inverse, motor_voltage
 from autopilot.layout import SP, E
 from physics import Environment, Plant, PlantParams, rotation_matrix
+from physics.params import SPEC
 from physics.integrator import rk4_steps
 from physics import layout as Lx
 from physics.state import State
@@ -61,6 +65,13 @@ SWINGS = (0.0,)                # 1/s: the anti-swing gains every default tuning 
 HOME = (0.0, 0.0, 2.0)
 PLANTS = ("flown", "seed")     # the plant the emulator flies (its configuration's) and the seed's
 SEED_PHYSICS_HZ = 1000         # the seed plant's step (PlantParams.from_seed(): the experiments' 1 kHz)
+CABLE_LENGTH_RANGE = next((f.min, f.max) for f in SPEC if f.name == "cable.length")   # m, --length's range
+
+
+def hover_point(length: float) -> tuple:
+    """m, ENU: where the models hover with a cable of ``length`` m: :data:`HOME` (2 m up), raised so that
+    the canister hangs at least 1.5 m above the ground (no contact in the linearisation)."""
+    return (HOME[0], HOME[1], max(HOME[2], length + 1.6))
 
 
 @dataclass
@@ -72,6 +83,11 @@ class OperatingPoint:
     v0: np.ndarray           # trim voltages
     fill: float              # m^3 of water in the canister
     name: str = "seed"       # "flown" or "seed" (PLANTS)
+
+    @property
+    def home(self) -> np.ndarray:
+        """m, ENU: the trim's position (the set-point held)."""
+        return self.x0[Lx.X.POS:Lx.X.POS + 3].copy()
 
     @property
     def n_x(self) -> int:
@@ -96,15 +112,32 @@ def plant_params(plant: str = "flown", config_path=None) -> PlantParams:
     raise ValueError(f"plant {plant!r}: one of {', '.join(PLANTS)}")
 
 
-def operating_point(fill: str = "empty", plant: str = "seed", params: PlantParams | None = None) -> OperatingPoint:
+def with_length(p: PlantParams, length: float | None) -> PlantParams:
+    """``p`` with the cable ``length`` m long (None: as it is), as a winch braked there leaves it: the
+    length within the ``cable.length`` row's range (ValueError otherwise); with a drum, within its ends."""
+    if length is None:
+        return p
+    lo, hi = CABLE_LENGTH_RANGE
+    if not (math.isfinite(length) and lo <= length <= hi):
+        raise ValueError(f"cable length {length!r} m: from {lo:g} to {hi:g} m (cable.length's range)")
+    if p.winch_enabled and not (p.winch_min_length <= length <= p.winch_max_length):
+        raise ValueError(f"cable length {length:g} m: beyond the winch's drum ({p.winch_min_length:g}.."
+                         f"{p.winch_max_length:g} m)")
+    return replace(p, cable_length=float(length))
+
+
+def operating_point(fill: str = "empty", plant: str = "seed", params: PlantParams | None = None,
+                    length: float | None = None) -> OperatingPoint:
     """Calm-air hover at 2 m with the canister ``empty`` (0.1 kg) or ``full`` (0.617 kg), of the plant
-    ``plant`` (:data:`PLANTS`; ``params``: its parameters, e.g. :func:`plant_params` of a config)."""
+    ``plant`` (:data:`PLANTS`; ``params``: its parameters, e.g. :func:`plant_params` of a config) with the
+    cable ``length`` m long (None: the parameters'; :func:`with_length`), at :func:`hover_point` (2 m, or
+    higher so that the canister hangs 1.5 m or more above the ground)."""
     if fill not in ("empty", "full"):
         raise ValueError(f"fill {fill!r}: 'empty' or 'full'")
-    p = params if params is not None else plant_params(plant)
+    p = with_length(params if params is not None else plant_params(plant), length)
     pl = Plant(p, Environment())
     vol = p.canister_volume if fill == "full" else 0.0
-    s0, v0 = pl.trim_hover(HOME, fill_volume=vol)
+    s0, v0 = pl.trim_hover(hover_point(p.cable_length), fill_volume=vol)
     return OperatingPoint(p, pl, s0.as_array().copy(), np.asarray(v0, dtype=float), vol, plant)
 
 
@@ -213,10 +246,11 @@ def linear_controller(kind, op: OperatingPoint, dt: float = 1.0 / CONTROL_HZ, sw
     ``swing`` (1/s): the vehicle's anti-swing term in the loop (``SWING_DAMP``: the velocity set-point
     moves with the canister's velocity relative to the quad, as ``autopilot.loop`` does it)."""
     ctrl = make_controller(kind, **gains)
+    ctrl.set_line_length(op.params.cable_length)        # as the vehicle flies it on a winch's line
     sens = Sensors(op.plant, SensorConfig.ideal())
     est0 = sens.measure(State(0.0, op.x0), op.v0).vector()
     sp = np.zeros(SP.SIZE)
-    flags = Setpoint(pos=np.array(HOME), vel=np.zeros(3), acc=np.zeros(3), yaw=0.0).pack(sp)
+    flags = Setpoint(pos=op.home, vel=np.zeros(3), acc=np.zeros(3), yaw=0.0).pack(sp)
     ctrl.prepare(dt)
     step = ctrl.step_kernel
     ctrl.reset_kernel(ctrl.S, ctrl.G, est0, np.zeros(4), False, ctrl.S, False)
@@ -374,10 +408,10 @@ def margins(L) -> dict:
 
 
 def table_rows(kinds=None, latencies=(0, 1, 5), fill: str = "empty", swing: float = 0.0, plant: str = "seed",
-               params: PlantParams | None = None, **gains) -> list[dict]:
+               params: PlantParams | None = None, length: float | None = None, **gains) -> list[dict]:
     """One row per (controller, latency, loop): closed loop stable, and the margins, on ``plant``
-    (:data:`PLANTS`; ``params``: its parameters)."""
-    op = operating_point(fill, plant, params)
+    (:data:`PLANTS`; ``params``: its parameters) with the cable ``length`` m long (None: the parameters')."""
+    op = operating_point(fill, plant, params, length)
     pm_ = linear_plant(op)
     rows = []
     for kind in kinds or table.names():
@@ -389,6 +423,7 @@ def table_rows(kinds=None, latencies=(0, 1, 5), fill: str = "empty", swing: floa
                                                             "dm_s": math.nan, "wc": math.nan}
                 rows.append({"plant": plant, "controller": ll.kind, "latency_ticks": lat,
                              "latency_ms": lat * 1000 / CONTROL_HZ, "fill": fill, "swing": swing, "loop": loop,
+                             "length": op.params.cable_length,
                              "stable": st, **m})
     return rows
 
@@ -420,11 +455,13 @@ def flies_unstable(kind, op: OperatingPoint, latency: int, duration: float = 8.0
     from autopilot.loop import ControlLoop          # (the loop that flies; imported when needed)
     plant = Plant(op.params, Environment())
     sens = Sensors(plant, SensorConfig(latency=int(latency)))
-    loop = ControlLoop(plant, make_controller(kind, **gains), sens, physics_hz=round(1.0 / plant.dt),
+    ctrl = make_controller(kind, **gains)
+    ctrl.set_line_length(op.params.cable_length)
+    loop = ControlLoop(plant, ctrl, sens, physics_hz=round(1.0 / plant.dt),
                        control_hz=CONTROL_HZ)
     s0 = State(0.0, op.x0.copy())
     loop.reset(s0.replace(omega=(kick, kick, kick)), volts=op.v0)
-    sp = Setpoint(pos=np.array(HOME), vel=np.zeros(3), acc=np.zeros(3), yaw=0.0)
+    sp = Setpoint(pos=op.home, vel=np.zeros(3), acc=np.zeros(3), yaw=0.0)
     n = int(round(duration * CONTROL_HZ))
     w = np.empty(n)
     for k in range(n):

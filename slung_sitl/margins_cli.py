@@ -7,14 +7,14 @@ import sys
 
 from autopilot.control import table
 from mission.fileio import atomic_write_text
-from slung_sitl.margins import CONTROL_HZ, PLANTS, plant_params, table_rows
+from slung_sitl.margins import CONTROL_HZ, PLANTS, plant_params, table_rows, with_length
 
 
 def markdown(rows: list[dict]) -> str:
-    L = ["| plant | controller | canister | anti-swing (1/s) | latency (ms) | loop | closed loop | GM (dB) | PM (deg) | DM (ms) | crossover (rad/s) |",
-         "|---|---|---|---|---|---|---|---|---|---|---|"]
+    L = ["| plant | controller | canister | cable (m) | anti-swing (1/s) | latency (ms) | loop | closed loop | GM (dB) | PM (deg) | DM (ms) | crossover (rad/s) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        L.append(f"| {r.get('plant', 'seed')} | {r['controller']} | {r['fill']} | {r['swing']:g} | {r['latency_ms']:g} | {r['loop']} | "
+        L.append(f"| {r.get('plant', 'seed')} | {r['controller']} | {r['fill']} | {r['length']:g} | {r['swing']:g} | {r['latency_ms']:g} | {r['loop']} | "
                  f"{'stable' if r['stable'] else 'UNSTABLE'} | {_f(r['gm_db'], 1)} | {_f(r['pm_deg'], 1)} | "
                  f"{_f(r['dm_s'] * 1000, 1)} | {_f(r['wc'], 1)} |")
     return "\n".join(L) + "\n"
@@ -44,6 +44,9 @@ def configure(p) -> None:
                    "SWING_DAMP default; e.g. 0,1 to see what the anti-swing term does)")
     p.add_argument("--plant", default="flown,seed", help="flown (the configuration's plant, what the emulator "
                    "flies) and/or seed (PlantParams.from_seed(), the chapter-4 experiments'); default both")
+    p.add_argument("--length", default=None, metavar="L[,L2..]", help="cable lengths in m, one table per "
+                   "length (the plant linearised with the canister that far below: a winch braked there; "
+                   "default the configuration's cable.length)")
     p.add_argument("--config", default=None, metavar="FILE", help="the configuration whose plant is 'flown' "
                    "(default: the embedded default configuration)")
     p.add_argument("--markdown", default=None, metavar="FILE", help="also write the table there (atomically)")
@@ -67,6 +70,16 @@ def run(args) -> int:
             if x not in PLANTS:
                 raise ValueError(f"--plant {x!r}: one of {', '.join(PLANTS)}")
         params = {x: plant_params(x, getattr(args, "config", None)) for x in plants}
+        arg = getattr(args, "length", None)
+        lengths = [float(x) for x in str(arg).split(",") if x.strip()] if arg else [None]
+        if not lengths:
+            raise ValueError(f"--length {arg!r}: one or more lengths in m")
+        for x in plants:
+            for L in lengths:
+                try:
+                    with_length(params[x], L)
+                except ValueError as e:
+                    raise ValueError(f"--length {arg}: {e}") from None
         if "flown" in params:
             _check_rate(getattr(args, "config", None))
     except (ValueError, OSError) as e:       # (physics.ConfigError is a ValueError)
@@ -74,9 +87,10 @@ def run(args) -> int:
         return 2
     rows = []
     for x in plants:
-        for sw in swings:
-            for f in fills:
-                rows += table_rows(kinds, lats, f, sw, plant=x, params=params[x])
+        for L in lengths:
+            for sw in swings:
+                for f in fills:
+                    rows += table_rows(kinds, lats, f, sw, plant=x, params=params[x], length=L)
     md = markdown(rows)
     print(md, end="")
     if args.markdown:

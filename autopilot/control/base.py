@@ -230,6 +230,10 @@ class ControllerBase:
     def _configure(self) -> None:
         pass
 
+    def set_line_length(self, length: float) -> None:
+        """The cable's length now (m; a winch's line, each navigation tick while there is one): a law with
+        a model of the pendulum re-designs for it (the LQR); the others have none and ignore it."""
+
     def prepare(self, dt: float) -> None:
         """Make the controller ready to step at the period ``dt`` (s); the loop calls it when a step
         finds ``S[SC.PREP_DT]`` different from its period."""

@@ -42,6 +42,7 @@ from physics.jit import kernel
 
 N_H = 8       # horizontal axis states
 N_V = 4       # Z and yaw states
+REDESIGN_REL = 0.02   # the model's cable length follows the line once it differs by more than 2 %
 
 
 @kernel
@@ -202,15 +203,27 @@ class LQRController(ControllerBase):
     TUNED = ("LQR_Q_POS", "LQR_Q_VEL", "LQR_Q_ANG", "LQR_Q_SWING", "LQR_Q_INT", "LQR_R_TORQUE",
              "LQR_Q_Z", "LQR_Q_VZ", "LQR_Q_IZ", "LQR_Q_YAW", "LQR_Q_IYAW")
 
+    def _init_state(self) -> None:
+        self.line_length = float(self.frame.cable_length)   # m, the design model's L
+
     def _configure(self) -> None:
         self.G[GLQR.IMAX] = self.g["LQR_IMAX"]
         self.S[SC.PREP_DT] = 0.0           # solved again for the period before the next step
+
+    def set_line_length(self, length: float) -> None:
+        """The design model at the present line (a winch's): once ``length`` differs from the model's by
+        more than :data:`REDESIGN_REL`, the gains are solved again at it before the next step (the loop's
+        prepare; ~40 re-designs from 0.25 to 10 m). Designed at 0.25 m, the loop is unstable on 1-10 m
+        of line (docs/control.md, "On a winch's line")."""
+        if math.isfinite(length) and length > 0.0 and abs(length - self.line_length) > REDESIGN_REL * self.line_length:
+            self.line_length = float(length)
+            self.S[SC.PREP_DT] = 0.0
 
     def design(self, dt: float) -> dict:
         """{"h", "z", "yaw"}: the gain rows (see the module doc) for the period ``dt`` (s)."""
         g, fr = self.g, self.frame
         m = g["LQR_LOAD_MASS"]
-        Mq, grav, L, r = fr.mass, fr.g, fr.cable_length, fr.r_pen
+        Mq, grav, L, r = fr.mass, fr.g, self.line_length, fr.r_pen
         tau = fr.motor_time_constant(fr.hover_speed(Mq + m))
         U1, T, I = (Mq + m) * grav, m * grav, fr.iyy
         # horizontal: s = (e, e', th, th', a, a', Um, i)

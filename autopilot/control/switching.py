@@ -53,6 +53,12 @@ class SwitchingController:
         self.active = self.wanted
         self.switches.append((t, self.name))
 
+    def set_line_length(self, length: float) -> None:
+        """The cable's length now (m: a winch's line), to every controller
+        (:meth:`autopilot.control.base.ControllerBase.set_line_length`)."""
+        for c in self.ctrls.values():
+            c.set_line_length(length)
+
     def _param_changed(self, name: str, value: float) -> None:
         if name == "CTRL_TYPE":
             self.select(int(value))

@@ -65,6 +65,47 @@ def test_the_flown_plant_tolerates_more_latency_than_the_seed(plants, flown, kin
         assert not M.flies_unstable(kind, flown["empty"][0], 22)          # 44 ms
 
 
+def test_on_10_m_of_line_the_flying_code_diverges_where_its_delay_margin_says():
+    """Issue 29: the margins per cable length (``--length``) still predict what flies. On 10 m of line
+    (the plant linearised there, the LQR re-designed at it as the vehicle flies it), full canister: the
+    flying code is stable two ticks short of 1 tick + the smallest delay margin and diverges two past."""
+    op = M.operating_point("full", "flown", length=10.0)
+    assert op.params.cable_length == 10.0 and op.home[2] >= 11.6       # the canister clear of the ground
+    pm = M.linear_plant(op)
+    pred = _predicted_onset(op, pm, "LQR")
+    assert 15 < pred < 30, pred
+    assert not M.flies_unstable("LQR", op, math.floor(pred) - 2), pred
+    assert M.flies_unstable("LQR", op, math.ceil(pred) + 2), pred
+
+
+def test_the_lqr_designed_at_0_25_m_is_unstable_on_a_long_line_and_re_designed_is_not():
+    """Why the LQR's model follows the winch's line (``set_line_length``): its swing feedback designed for
+    0.25 m is unstable on 5 m of line; re-designed at 5 m it keeps the margins it has at 0.25 m."""
+    op = M.operating_point("empty", "flown", length=5.0)
+    pm = M.linear_plant(op)
+    assert M.build_loop("LQR", op, 1, plant_model=pm).stable()
+    real = M.make_controller
+
+    class At025:                    # the controller as it was: set_line_length ignored
+        def __init__(self, kind, **g):
+            self.c = real(kind, **g)
+
+        def __getattr__(self, name):
+            return getattr(self.c, name)
+
+        def set_line_length(self, length):
+            pass
+    try:
+        M.make_controller = At025
+        assert not M.build_loop("LQR", op, 1, plant_model=pm).stable()
+    finally:
+        M.make_controller = real
+    ll = M.build_loop("LQR", op, 1, plant_model=pm)
+    for loop in M.LOOPS:
+        m = M.margins(ll.loop_gain(loop))
+        assert m["pm_deg"] >= M.REQUIRED_PM and m["dm_s"] >= M.REQUIRED_DM and m["gm_db"] > 3.0, (loop, m)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("plant", M.PLANTS)
 @pytest.mark.parametrize("kind", KINDS)
@@ -165,13 +206,30 @@ def test_margins_command_reports_both_plants_and_reads_a_config(capsys, tmp_path
     # ``plant: seed`` at the config's 2 ms step: not the seed's 1 kHz plant, but its margins within a hair
     assert len(flown_rows) == len(seed_rows) == len(M.LOOPS)
     for a, b in zip(flown_rows, seed_rows):
-        assert a[:6] == b[:6]
-        assert float(a[8]) == pytest.approx(float(b[8]), rel=0.05)
+        assert a[:7] == b[:7]
+        assert float(a[9]) == pytest.approx(float(b[9]), rel=0.05)
+
+
+def test_margins_command_reports_per_cable_length(capsys):
+    """``--length 0.25,5``: one table per length, its rows saying the length; at 0.25 m the default's."""
+    import argparse
+    p = argparse.ArgumentParser()
+    margins_cli.configure(p)
+    base = ["--controller", "lqr", "--latency", "1", "--fill", "full", "--plant", "flown"]
+    assert margins_cli.run(p.parse_args(base)) == 0
+    default = [r.split("|")[1:] for r in capsys.readouterr().out.splitlines() if r.startswith("| flown")]
+    assert margins_cli.run(p.parse_args(base + ["--length", "0.25,5"])) == 0
+    rows = [r.split("|")[1:] for r in capsys.readouterr().out.splitlines() if r.startswith("| flown")]
+    assert [r[3].strip() for r in rows] == ["0.25"] * len(M.LOOPS) + ["5"] * len(M.LOOPS)
+    assert rows[:len(M.LOOPS)] == default
+    assert all(r[7].strip() == "stable" for r in rows)
+    assert rows[len(M.LOOPS):] != default
 
 
 @pytest.mark.parametrize("argv, expect", [(["--latency", "99"], "--latency"), (["--controller", "fuzzy"], "fuzzy"),
                                           (["--fill", "half"], "half"), (["--swing", "9"], "--swing"),
-                                          (["--plant", "wooden"], "wooden"),
+                                          (["--plant", "wooden"], "wooden"), (["--length", "50"], "--length"),
+                                          (["--length", "nan"], "--length"), (["--length", "x"], "x"),
                                           (["--config", "/nonexistent/x.yaml"], "x.yaml")])
 def test_margins_command_rejects_bad_input_in_one_line(capsys, argv, expect):
     import argparse

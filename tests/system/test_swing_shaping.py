@@ -34,11 +34,8 @@ FIRST3_MAX_DEG = 5.0        # the first 3 s after the stop, shaped (unshaped: >=
 SETTLED_MAX_DEG = 3.0       # from 3 s after the stop on, shaped (the brief: <= 10)
 
 
-def fly_leg(controller: str, shape: int, leg: float = 10.0, alt: float = 5.0) -> dict:
-    """Take off to ``alt``, hover 10 s, fly ``leg`` m East in GUIDED, hold 10 s, land; the swing (deg)
-    during the leg, in the 3 s after the stop and after them, and where it stopped and landed."""
-    v = build_vehicle(controller=controller)
-    v.params.set("SWING_SHAPE", shape)
+def take_off(v, alt: float) -> None:
+    """Arm ``v`` in GUIDED on the ground and take off to ``alt`` m, until it holds there (within 20 s)."""
     v.advance(1.3)
     assert v.set_mode(Mode.GUIDED).ok and v.arm().ok
     v.advance(0.3)
@@ -46,8 +43,11 @@ def fly_leg(controller: str, shape: int, leg: float = 10.0, alt: float = 5.0) ->
     while v.flight.phase != "hold":
         v.advance(0.02)
         assert v.time_s < 20.0
-    v.advance(10.0)
-    goal = (v.home[0] + leg, v.home[1], v.home[2] + alt)
+
+
+def swing_of_leg(v, goal, limit_s: float):
+    """Fly ``v`` to ``goal`` (GUIDED) and 10 s on from the stop (the shaped reference arrived): the times
+    (s), the swing (deg, every 20 ms) and the stop's time; the leg must end within ``limit_s``."""
     assert v.set_position_target(PositionTarget(pos_enu=goal)).ok
     t0, t_stop, rows = v.time_s, None, []
     while t_stop is None or v.time_s < t_stop + 10.0:
@@ -55,8 +55,21 @@ def fly_leg(controller: str, shape: int, leg: float = 10.0, alt: float = 5.0) ->
         rows.append((v.time_s, math.degrees(v.loop.outputs().cable_angle)))
         if t_stop is None and v.shaper.at_goal():
             t_stop = v.time_s
-        assert v.time_s - t0 < 30.0, "the leg did not end"
+        assert v.time_s - t0 < limit_s, "the leg did not end"
     t, swing = np.array(rows).T
+    return t, swing, t_stop
+
+
+def fly_leg(controller: str, shape: int, leg: float = 10.0, alt: float = 5.0) -> dict:
+    """Take off to ``alt``, hover 10 s, fly ``leg`` m East in GUIDED, hold 10 s, land; the swing (deg)
+    during the leg, in the 3 s after the stop and after them, and where it stopped and landed."""
+    v = build_vehicle(controller=controller)
+    v.params.set("SWING_SHAPE", shape)
+    take_off(v, alt)
+    v.advance(10.0)
+    goal = (v.home[0] + leg, v.home[1], v.home[2] + alt)
+    t0 = v.time_s
+    t, swing, t_stop = swing_of_leg(v, goal, 30.0)
     stopped = math.dist(v.loop.state.pos, goal)
     ref_at_goal = tuple(v.shaper.ref) == goal
     assert v.land().ok
