@@ -19,8 +19,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
+from autopilot.modes import Mode
 from autopilot.navigator import impulses, pendulum_omega
 from autopilot.sitl import build_vehicle
 from test_swing_shaping import swing_of_leg, take_off
@@ -79,3 +81,60 @@ def test_the_shaper_s_ring_holds_the_longest_line_s_period(tmp_path):
     assert v.shaper.capacity == math.ceil(2 * math.pi / math.sqrt(g / 10.05) / dt) + 2
     d = build_vehicle(seed=0)
     assert d.shaper.capacity == math.ceil(2 * math.pi / math.sqrt(g / 0.30) / dt) + 2
+
+
+# ---- 0.25 m -> 10 m -> 0.25 m at WINCH_RATE_MAX, full canister, over the pond's current -------------
+POND_POINT = (-45.0, 0.0, 9.5)        # m: 45 m west of home over the Round Pond; at 10 m of line the
+                                      # canister hangs 0.15 m under its surface (-0.4 m), in the current
+
+
+def fly_line_out_and_in(tmp_path, controller) -> dict:
+    """GUIDED hold at :data:`POND_POINT` with the canister full; DO_WINCH RATE_CONTROL at +WINCH_RATE_MAX
+    (1 m/s) to the drum's 10 m end, 10 s there dipped in the 0.7 m/s current, -WINCH_RATE_MAX back to
+    0.25 m, 10 s more. Per phase (``out``, ``dipped``, ``in``, ``after``): the largest swing (deg),
+    horizontal and vertical distance from the held point (m) and tilt (deg), sampled every 50 ms."""
+    v = _winch_vehicle(tmp_path, controller, 10.0)
+    v.loop.reset(v.loop.state.replace(fill_volume=v.loop.plant.params.canister_volume))
+    take_off(v, POND_POINT[2])
+    assert v.reposition(POND_POINT).ok
+    v.advance(25.0)
+    phases: dict[str, dict] = {}
+
+    def run(seconds, name):
+        worst = {"swing": 0.0, "h": 0.0, "z": 0.0, "tilt": 0.0}
+        for _ in range(int(round(seconds / 0.05))):
+            v.advance(0.05)
+            o, s = v.loop.outputs(), v.loop.state
+            assert np.all(np.isfinite(s.as_array())) and v.armed and v.mode == Mode.GUIDED and not o.landed
+            for k, x in (("swing", math.degrees(o.cable_angle)),
+                         ("h", math.hypot(s.pos[0] - POND_POINT[0], s.pos[1] - POND_POINT[1])),
+                         ("z", abs(s.pos[2] - POND_POINT[2])),
+                         ("tilt", math.degrees(max(abs(s.euler[0]), abs(s.euler[1]))))):
+                worst[k] = max(worst[k], x)
+        phases[name] = worst
+    assert v.do_winch(1, 2, 0.0, 1.0).ok                 # RATE_CONTROL, payout at WINCH_RATE_MAX
+    run(12.0, "out")
+    o = v.loop.outputs()
+    assert abs(o.line_length - 10.0) < 0.01 and o.load_pos[2] < v.loop.plant.environment.water[0].surface_z
+    run(10.0, "dipped")
+    assert v.do_winch(1, 2, 0.0, -1.0).ok
+    run(12.0, "in")
+    assert abs(v.loop.outputs().line_length - 0.25) < 0.01
+    run(10.0, "after")
+    return phases
+
+
+@pytest.mark.parametrize("controller", ["pid", "adrc", "lqr"])
+def test_every_controller_holds_while_the_line_goes_to_10_m_and_back(tmp_path, controller):
+    """No controller diverges: within 0.6 m and 0.3 m of the held point, tilted less than 20 deg, and
+    settled 10 s after the line is back (swing < 6 deg, within 0.1 m). Measured (seed 0; swing / distance
+    / height / tilt at worst): out PID 4.0 deg / 0.03 / 0.05 m / 0.5 deg, ADRC 4.0 / 0.04 / 0.10 / 0.5,
+    LQR 4.3 / 0.07 / 0.05 / 1.4; dipped 10.2-10.5 deg (the current's drag); in (reeling a swinging
+    canister in pumps its angle, about as L^-3/4) PID 39.7 deg / 0.13 / 0.11 m / 13.0 deg, ADRC 23.8 /
+    0.19 / 0.11 / 8.4, LQR 9.9 / 0.50 / 0.12 / 3.3 (its model designed at 0.25 m: 94 deg, 27.6 deg of
+    tilt, 0.55 m of height lost); after PID 1.1 deg / 0.02 m, ADRC 4.8 / 0.07, LQR 0.4 / 0.005."""
+    p = fly_line_out_and_in(tmp_path, controller)
+    for name, w in p.items():
+        assert w["h"] < 0.6 and w["z"] < 0.3 and w["tilt"] < 20.0, (name, w)
+    assert p["after"]["swing"] < 6.0 and p["after"]["h"] < 0.1, p["after"]
+    assert p["in"]["swing"] < (20.0 if controller == "lqr" else 60.0), p["in"]
