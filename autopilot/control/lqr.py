@@ -213,7 +213,7 @@ class LQRController(ControllerBase):
     def set_line_length(self, length: float) -> None:
         """The design model at the present line (a winch's): once ``length`` differs from the model's by
         more than :data:`REDESIGN_REL`, the gains are solved again at it before the next step (the loop's
-        prepare; ~40 re-designs from 0.25 to 10 m). Designed at 0.25 m, the loop is unstable on 1-10 m
+        prepare; about 190 re-designs from 0.25 to 10 m). Designed at 0.25 m, the loop is unstable on 2-10 m
         of line (docs/control.md, "On a winch's line")."""
         if math.isfinite(length) and length > 0.0 and abs(length - self.line_length) > REDESIGN_REL * self.line_length:
             self.line_length = float(length)
