@@ -67,15 +67,17 @@ def test_the_flown_plant_tolerates_more_latency_than_the_seed(plants, flown, kin
 
 def test_on_10_m_of_line_the_flying_code_diverges_where_its_delay_margin_says():
     """Issue 29: the margins per cable length (``--length``) still predict what flies. On 10 m of line
-    (the plant linearised there, the LQR re-designed at it as the vehicle flies it), full canister: the
-    flying code is stable two ticks short of 1 tick + the smallest delay margin and diverges two past."""
+    (the plant linearised there, the LQR re-designed at it as the vehicle flies it), full canister: a
+    closed-loop latency sweep of the flying code finds the first unstable latency within two ticks of 1 tick
+    + the smallest delay margin (measured: predicted 21.6 ticks, the sweep's and the linear loop's 22)."""
     op = M.operating_point("full", "flown", length=10.0)
     assert op.params.cable_length == 10.0 and op.home[2] >= 11.6       # the canister clear of the ground
     pm = M.linear_plant(op)
     pred = _predicted_onset(op, pm, "LQR")
     assert 15 < pred < 30, pred
-    assert not M.flies_unstable("LQR", op, math.floor(pred) - 2), pred
-    assert M.flies_unstable("LQR", op, math.ceil(pred) + 2), pred
+    onset = next(L for L in range(math.floor(pred) - 3, math.ceil(pred) + 6) if M.flies_unstable("LQR", op, L))
+    assert onset > math.floor(pred) - 3 and abs(onset - pred) <= 2.0, (onset, pred)
+    assert abs(M.onset_latency("LQR", op, plant_model=pm) - onset) <= 1, onset
 
 
 def test_the_lqr_designed_at_0_25_m_is_unstable_on_a_long_line_and_re_designed_is_not():
