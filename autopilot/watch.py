@@ -12,8 +12,9 @@ past the tip angle on the ground; SMART_RTL's path: the estimate closer to its l
 SRTL_ACCURACY) and for the first time a timer falls due (a battery timer, the auto-disarm, the radio's
 timeout); :func:`watched_ticks` then runs the periods, evaluating the plant's outputs at each boundary
 as the tick would, and stops before the first boundary outside the bounds, where the Python tick runs. A
-phase that steps (take-off, land, RTL), a mode with work at every tick (AUTO's mission) or a velocity
-target is never watched. The bounds err on the safe side: a stop for nothing costs a tick, never a
+landing's descent is watched with its step at each boundary (:mod:`autopilot.landing`), a take-off up to
+the boundary where it completes; an RTL's legs, a mode with work at every tick (AUTO's mission) or a
+velocity target are not watched. The bounds err on the safe side: a stop for nothing costs a tick, never a
 difference. The flight is the same bit for bit as one call per period (``Vehicle.watch_periods =
 False``; ``tests/autopilot/test_watched_periods.py``).
 
@@ -291,7 +292,8 @@ class NavigationWatch:
             return NW_MARGIN * max(1.0, abs(v))
         lo, hi = -math.inf, math.inf                  # the height above home
         act, br = g.active, g.breached
-        landing = landed or not armed                 # (a landing phase is never watched)
+        landing = landed or not armed                 # (in a LAND phase the floor's bound stays: a stop
+                                                      #  for nothing at worst)
         if act & F.ALT_MAX:
             top = si("FENCE_ALT_MAX")
             if br & F.ALT_MAX:
