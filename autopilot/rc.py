@@ -161,9 +161,11 @@ class Debounce:
         self.current = position
         self._seen = position
         self._since = 0.0
+        self._reset = False            # reset since the last read: the next read has work
 
     def update(self, position, t: float) -> bool:
         """True when ``position`` (read at ``t``, s) has become the switch's position."""
+        self._reset = False
         if position is None or position == self.current:
             self._seen = self.current
             return False
@@ -177,10 +179,12 @@ class Debounce:
 
     @property
     def settled(self) -> bool:
-        return self._seen == self.current
+        """Nothing counts at the next read (no new position being debounced, no reset to read)."""
+        return not self._reset and self._seen == self.current
 
     def reset(self) -> None:
         self.current = self._seen = None
+        self._reset = True
 
 
 class Sticks(NamedTuple):

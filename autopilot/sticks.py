@@ -117,6 +117,8 @@ class Sticks:
             pos = rc.mode_position(self._fm_pulse)
             if ms.update(pos, t):
                 self._mode_switch(pos)
+        elif not 1 <= fm <= rc.RC_CHANNELS and not ms.settled:
+            ms.update(None, t)               # (no mode switch to read: a reset has nothing to wait for)
         for n, option in self._aux_options.items():      # (a switch without a function is not read:
             pos = rc.switch_position(r.pulses[n - 1])     # ArduPilot's read_aux)
             if r.switches[n].update(pos, t) and n != fm:

@@ -94,7 +94,8 @@ def test_one_noise_draw_equals_k_draws():
 
 
 def test_the_chunks_are_flown_in_one_call_each():
-    """Each advance of a navigation period is one kernel call, not one per tick."""
+    """Each advance of a navigation period is one kernel call, not one per tick (the navigation watch
+    off: a watched climb runs several periods in one call, tests/autopilot/test_watched_periods.py)."""
     import autopilot.loop as L
 
     calls = []
@@ -105,6 +106,7 @@ def test_the_chunks_are_flown_in_one_call_each():
         return real(*a)
 
     v = build_vehicle(controller="adrc")
+    v.watch_periods = False
     v.advance(1.3)
     assert v.set_mode(Mode.GUIDED).ok and v.arm().ok and v.takeoff(2.0).ok
     v.advance(0.1)
