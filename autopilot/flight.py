@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from autopilot.heading import Heading
 from autopilot.landing import land_step
 from autopilot.navigator import TargetShaper
-from mission.bounds import ceiling
+from mission.bounds import ceiling, envelope as envelope_of
 from mission.status import Label
 
 
@@ -247,6 +247,28 @@ class FlightPhases:
         p = self.params
         v_low = p.si("LAND_SPEED")
         return max(p.si("LAND_SPEED_HIGH") or p.si("WPNAV_SPEED_DN"), v_low), v_low
+
+    def watched_phase(self, landed: bool, home):
+        """What the navigation watch needs of the phase (:mod:`autopilot.watch`): (the landing's step's
+        inputs or None, the velocity target's envelope or None, the take-off's tolerances or None), or
+        None when the phase has work at every period (a phase that steps, a velocity target, an attitude
+        or a heading being flown: those are the vehicle's busy checks)."""
+        f, sh = self.flight, self.shaper
+        if f.attitude is not None:
+            return None
+        if f.phase == Phase.TAKEOFF:        # (until the boundary where it completes)
+            return (None, None, (TAKEOFF_TARGET_TOL, TAKEOFF_VEHICLE_TOL)) if sh.vel_goal is None else None
+        if f.phase == Phase.LAND:           # (its step runs at each boundary: autopilot.landing)
+            envelope = envelope_of(home, self.params)
+            if landed:
+                return None, envelope, None
+            land = self.land_args()
+            if land[3] and math.hypot(land[4], land[5]) >= envelope[2] * 0.5:
+                return None                 # (a landing point far out: its target's pull is not bounded there)
+            return land, envelope, None
+        if f.phase in STILL_PHASES and sh.vel_goal is None:
+            return None, None, None
+        return None
 
     def land_args(self) -> tuple:
         """(LAND_ALT_LOW, v_high, v_low, has_xy, x, y): the landing's step's inputs

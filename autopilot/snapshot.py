@@ -14,7 +14,7 @@ from typing import NamedTuple
 from autopilot.arming import BOOT_READY_S
 from autopilot.flight import Phase
 from autopilot.interface import LandedState, SystemStatus, Telemetry
-from autopilot.landing import RANGEFINDER_MAX, range_down  # noqa: F401 (re-exported: the telemetry's)
+from autopilot.landing import RANGEFINDER_MAX, range_down
 from mission.nav import NavState
 
 # s of simulation time until the GPS reports healthy: the instant the estimator counts as converged (the

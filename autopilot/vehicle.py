@@ -31,8 +31,7 @@ from autopilot.crash import CRASH_ANGLE_DEG, CrashMonitor
 from autopilot.failsafe import Failsafes
 from autopilot.fencing import Fencing
 from autopilot.health import Health
-from autopilot.flight import (RTL_PHASES, STILL_PHASES, TAKEOFF_TARGET_TOL, TAKEOFF_VEHICLE_TOL, Flight,
-                              FlightPhases, Phase)
+from autopilot.flight import RTL_PHASES, Flight, FlightPhases, Phase
 from autopilot.interface import AttitudeTarget, PositionTarget, Telemetry
 from autopilot.modes import FlightMode, Mode, guided, make_modes
 from autopilot.missions import Missions
@@ -222,23 +221,12 @@ class Vehicle(Actions, Preflight, Missions, Health, Sticks, Fencing, Safety):
         armed = self.armed
         land = envelope = takeoff = None
         if armed:
-            f = self.flight
             if not self.flight_mode.watchable(self):
                 return None                 # (a mode's step)
-            if f.phase == Phase.TAKEOFF:    # (until the boundary where it completes)
-                if f.attitude is not None or self.nav.heading is not None or self.shaper.vel_goal is not None:
-                    return None
-                takeoff = (TAKEOFF_TARGET_TOL, TAKEOFF_VEHICLE_TOL)
-            elif f.phase == Phase.LAND:     # (its step runs at each boundary: autopilot.landing)
-                if f.attitude is not None or self.nav.heading is not None:
-                    return None
-                envelope = bounds.envelope(self.home, self.params)
-                if not self.landed:
-                    land = self.nav.land_args()
-                    if land[3] and math.hypot(land[4], land[5]) >= envelope[2] * 0.5:
-                        return None         # (a landing point far out: its target's pull is not bounded here)
-            elif not (f.phase in STILL_PHASES and self.shaper.vel_goal is None):
+            phase = self.nav.watched_phase(self.landed, self.home)
+            if phase is None:
                 return None                 # (a phase that steps, a velocity target)
+            land, envelope, takeoff = phase
         recording = armed and self.recorder is not None      # (its samples come from the run's rows)
         return self.watch.bounds(
             armed=armed, fs=self.fs, crash=self.crash, events=self._truth.events, tip_angle=self._tip_angle,

@@ -41,11 +41,9 @@ NOISY = ("environment: {preset: thesis, noise: {power: 0.005, sample_time: 0.1}}
          "params: {SENS_LATENCY: 3}\n")
 
 
-def _flight(watched: bool, step: float, config_path=None):
-    """Advancing ``step`` s at a time: ground, an auto-disarm, a take-off, a hover and a leg across the geofence with the battery's
-    voltage threshold and capacity limit in reach, a descent, a forced disarm in the air (the fall, the
-    touchdown, the snatches), the ground again. After each step (several navigation periods),
-    what a user sees: the plant state, the truth, the mode, phase, failsafes and every message."""
+def _traced(watched: bool, step: float, config_path, seen):
+    """A vehicle (watched or not), its trace and ``fly(seconds)``: advancing ``step`` s at a time, each
+    step's ``seen(vehicle)`` appended to the trace."""
     v = build_vehicle(controller="adrc", config_path=config_path)
     v.watch_periods = watched
     trace = []
@@ -53,8 +51,18 @@ def _flight(watched: bool, step: float, config_path=None):
     def fly(seconds):
         for _ in range(int(round(seconds / step))):
             v.advance(step)
-            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.truth, v.mode.value, v.flight.phase,
-                          sorted(v.failsafes), [(e.kind, e.text) for e in v.drain_events()], v.armed))
+            trace.append(seen(v))
+    return v, trace, fly
+
+
+def _flight(watched: bool, step: float, config_path=None):
+    """Advancing ``step`` s at a time: ground, an auto-disarm, a take-off, a hover and a leg across the geofence with the battery's
+    voltage threshold and capacity limit in reach, a descent, a forced disarm in the air (the fall, the
+    touchdown, the snatches), the ground again. After each step (several navigation periods),
+    what a user sees: the plant state, the truth, the mode, phase, failsafes and every message."""
+    v, trace, fly = _traced(watched, step, config_path, lambda v: (
+        v.time_s, v.loop.state.as_array().tolist(), v.truth, v.mode.value, v.flight.phase, sorted(v.failsafes),
+        [(e.kind, e.text) for e in v.drain_events()], v.armed))
 
     fly(2.0)
     for name, value in dict(BATT_LOW_VOLT=12.35, BATT_CRT_VOLT=0, BATT_FS_LOW_ACT=0, BATT_CAPACITY=1000,
@@ -492,15 +500,9 @@ def _landing_flight(watched: bool, step: float, config_path=None):
     """Two landings advancing ``step`` s at a time: LAND from 6 m where the vehicle is (no landing
     point: the target is not pulled) to the touch-down and the disarm, then a take-off, a leg 8 m east
     and an RTL whose final LAND has home's x/y as its landing point; what a user sees after each step."""
-    v = build_vehicle(controller="adrc", config_path=config_path)
-    v.watch_periods = watched
-    trace = []
-
-    def fly(seconds):
-        for _ in range(int(round(seconds / step))):
-            v.advance(step)
-            trace.append((v.time_s, v.loop.state.as_array().tolist(), v.mode.value, v.flight.phase,
-                          v.shaper.vector.tolist(), [(e.kind, e.text) for e in v.drain_events()], v.armed))
+    v, trace, fly = _traced(watched, step, config_path, lambda v: (
+        v.time_s, v.loop.state.as_array().tolist(), v.mode.value, v.flight.phase, v.shaper.vector.tolist(),
+        [(e.kind, e.text) for e in v.drain_events()], v.armed))
 
     fly(2.0)
     v.params.set("RTL_ALT", 600, persist=False)
